@@ -1,0 +1,1 @@
+//! SQuadGen networks (placeholder until the nets issue lands).

@@ -1,0 +1,8 @@
+//! Mesh core: indexed polygon and triangle meshes, half-edge connectivity, validation and
+//! normalisation. Every later stage (layout analysis, CDF, recovery, extraction) builds on these
+//! types; the element vocabulary (face-opposite and vertex-opposite edges) is the paper's
+//! section 4.1.
+
+mod poly;
+
+pub use poly::{bounding_box, polygon_vector_area, FaceKindCounts, PolyMesh, TriMesh};
