@@ -6,3 +6,6 @@
 mod poly;
 
 pub use poly::{bounding_box, polygon_vector_area, FaceKindCounts, PolyMesh, TriMesh};
+mod halfedge;
+
+pub use halfedge::{EdgeId, FaceId, HalfEdgeMesh, HalfedgeId, OutgoingIter, TopologyError, VertexId};
