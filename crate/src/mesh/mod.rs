@@ -9,3 +9,6 @@ pub use poly::{bounding_box, polygon_vector_area, FaceKindCounts, PolyMesh, TriM
 mod halfedge;
 
 pub use halfedge::{EdgeId, FaceId, HalfEdgeMesh, HalfedgeId, OutgoingIter, TopologyError, VertexId};
+mod validate;
+
+pub use validate::{MeshError, ValidatedMesh, Validation, ValidationMode, ValidationReport};
