@@ -12,3 +12,6 @@ pub use halfedge::{EdgeId, FaceId, HalfEdgeMesh, HalfedgeId, OutgoingIter, Topol
 mod validate;
 
 pub use validate::{MeshError, ValidatedMesh, Validation, ValidationMode, ValidationReport};
+mod normalize;
+
+pub use normalize::{Normalization, RADIUS_FACTOR};
