@@ -1,1 +1,2 @@
 pub mod mesh;
+pub mod io;

@@ -1,0 +1,305 @@
+//! Mesh file I/O: the pipeline's entry and exit.
+//!
+//! Every stage starts from a [`PolyMesh`] read here and ends with a mesh (and per-element
+//! fields, [`MeshAttributes`]) written here. Readers work on bytes, so the browser build reads
+//! dropped files the same way the CLI reads paths; native builds add path-based functions that
+//! also resolve a `.gltf` file's external buffers next to it. Readers keep polygons as they are
+//! and check only what the format needs (index ranges included); topology validation and
+//! welding belong to [`crate::mesh`]. Every failure is a [`MeshIoError`] naming the file and the
+//! line or byte where it applies; no input makes a reader panic (each parser has a fuzz target
+//! in `crate/fuzz`).
+
+pub mod attributes;
+pub mod error;
+pub mod gltf;
+pub mod obj;
+pub mod off;
+pub mod ply;
+pub mod stl;
+mod text;
+
+use std::fmt;
+use std::str::FromStr;
+
+pub use self::attributes::MeshAttributes;
+pub use self::error::{Location, MeshIoError};
+pub use self::gltf::{read_gltf, read_gltf_with_resources, write_glb, write_gltf_embedded};
+pub use self::obj::{read_obj, write_obj};
+pub use self::off::{read_off, write_off};
+pub use self::ply::{read_ply, read_ply_with_attributes, write_ply};
+pub use self::stl::{read_stl, write_stl};
+use crate::mesh::PolyMesh;
+
+/// Vertex, face and corner counts must fit the `u32` indices of [`PolyMesh`].
+pub(crate) const MAX_ELEMENTS: usize = u32::MAX as usize;
+
+/// A supported mesh file format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MeshFormat {
+    /// Wavefront OBJ (text).
+    Obj,
+    /// Stanford PLY (ascii or binary).
+    Ply,
+    /// STL (ascii or binary).
+    Stl,
+    /// Object File Format (text).
+    Off,
+    /// glTF 2.0 JSON (`.gltf`), buffers embedded or external.
+    Gltf,
+    /// Binary glTF 2.0 (`.glb`).
+    Glb,
+}
+
+impl MeshFormat {
+    /// Every format, in the order of the enum.
+    pub const ALL: [MeshFormat; 6] =
+        [MeshFormat::Obj, MeshFormat::Ply, MeshFormat::Stl, MeshFormat::Off, MeshFormat::Gltf, MeshFormat::Glb];
+
+    /// The usual file extension, without the dot.
+    pub fn extension(self) -> &'static str {
+        match self {
+            MeshFormat::Obj => "obj",
+            MeshFormat::Ply => "ply",
+            MeshFormat::Stl => "stl",
+            MeshFormat::Off => "off",
+            MeshFormat::Gltf => "gltf",
+            MeshFormat::Glb => "glb",
+        }
+    }
+
+    /// The format named by a file name's or path's extension (case-insensitive).
+    pub fn from_extension(name: &str) -> Option<Self> {
+        let file = name.rsplit(['/', '\\']).next().unwrap_or(name);
+        let (_, ext) = file.rsplit_once('.')?;
+        ext.parse().ok()
+    }
+
+    /// The format recognised from the first bytes of a file (and its size, for binary STL).
+    pub fn from_magic(bytes: &[u8]) -> Option<Self> {
+        if bytes.starts_with(b"glTF") {
+            return Some(MeshFormat::Glb);
+        }
+        if bytes.starts_with(b"ply\n") || bytes.starts_with(b"ply\r\n") {
+            return Some(MeshFormat::Ply);
+        }
+        if stl::is_binary_stl_size(bytes) {
+            return Some(MeshFormat::Stl);
+        }
+        let head = &bytes[..bytes.len().min(4096)];
+        if head.trim_ascii_start().starts_with(b"{") {
+            return Some(MeshFormat::Gltf);
+        }
+        if stl::starts_with_solid(head) {
+            return Some(MeshFormat::Stl);
+        }
+        // The first statement of a text file, skipping blank and comment lines.
+        let first = text::lines(head).map(|(_, l)| l.trim_ascii()).find(|l| !l.is_empty() && !l.starts_with(b"#"))?;
+        let keyword = text::words(first).next()?;
+        if keyword.ends_with(b"OFF") || text::words(first).take(3).all(|w| text::parse_i64(w).is_some()) {
+            return Some(MeshFormat::Off);
+        }
+        const OBJ: [&[u8]; 12] = [b"v", b"vt", b"vn", b"vp", b"f", b"o", b"g", b"s", b"l", b"p", b"usemtl", b"mtllib"];
+        OBJ.contains(&keyword).then_some(MeshFormat::Obj)
+    }
+
+    /// The format of a file: by extension, else by contents; `.gltf` and `.glb` are told apart by
+    /// contents since both are read the same way.
+    pub fn detect(name: &str, bytes: &[u8]) -> Option<Self> {
+        match Self::from_extension(name) {
+            Some(MeshFormat::Gltf | MeshFormat::Glb) => {
+                Some(if bytes.starts_with(b"glTF") { MeshFormat::Glb } else { MeshFormat::Gltf })
+            }
+            Some(f) => Some(f),
+            None => Self::from_magic(bytes),
+        }
+    }
+
+    /// True for the formats [`write_mesh_bytes`] can write (all of them).
+    pub fn can_write(self) -> bool {
+        true
+    }
+}
+
+impl fmt::Display for MeshFormat {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.extension())
+    }
+}
+
+impl FromStr for MeshFormat {
+    type Err = String;
+
+    /// Parses an extension or format name (`obj`, `.PLY`, `glb`, ...).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let s = s.strip_prefix('.').unwrap_or(s);
+        MeshFormat::ALL
+            .into_iter()
+            .find(|f| f.extension().eq_ignore_ascii_case(s))
+            .ok_or_else(|| format!("unknown mesh format {s:?} (expected obj, ply, stl, off, gltf or glb)"))
+    }
+}
+
+/// Reads a mesh from bytes; `name` (a file name or path) picks the format when `format` is
+/// `None` and names the file in errors. A `.gltf` with external buffers needs
+/// [`read_gltf_with_resources`].
+pub fn read_mesh_bytes(name: &str, bytes: &[u8], format: Option<MeshFormat>) -> Result<PolyMesh, MeshIoError> {
+    read_mesh_bytes_with_attributes(name, bytes, format).map(|(mesh, _)| mesh)
+}
+
+/// Like [`read_mesh_bytes`], also returning the per-element properties a PLY file carries
+/// (empty attributes for the other formats).
+pub fn read_mesh_bytes_with_attributes(
+    name: &str,
+    bytes: &[u8],
+    format: Option<MeshFormat>,
+) -> Result<(PolyMesh, MeshAttributes), MeshIoError> {
+    let format = format
+        .or_else(|| MeshFormat::detect(name, bytes))
+        .ok_or_else(|| MeshIoError::UnknownFormat { file: name.to_owned() })?;
+    let plain = |m: PolyMesh| (m, MeshAttributes::default());
+    match format {
+        MeshFormat::Obj => read_obj(name, bytes).map(plain),
+        MeshFormat::Ply => read_ply_with_attributes(name, bytes),
+        MeshFormat::Stl => read_stl(name, bytes).map(plain),
+        MeshFormat::Off => read_off(name, bytes).map(plain),
+        MeshFormat::Gltf | MeshFormat::Glb => read_gltf(name, bytes).map(plain),
+    }
+}
+
+/// Writes a mesh in `format`; attributes go into PLY properties and GLB/glTF colours, and are
+/// ignored by OBJ, OFF and STL. `name` names the output in errors.
+pub fn write_mesh_bytes(
+    name: &str,
+    format: MeshFormat,
+    mesh: &PolyMesh,
+    attributes: &MeshAttributes,
+) -> Result<Vec<u8>, MeshIoError> {
+    match format {
+        MeshFormat::Obj => write_obj(name, mesh),
+        MeshFormat::Ply => write_ply(name, mesh, attributes),
+        MeshFormat::Stl => write_stl(name, mesh),
+        MeshFormat::Off => write_off(name, mesh),
+        MeshFormat::Gltf => write_gltf_embedded(name, mesh, attributes),
+        MeshFormat::Glb => write_glb(name, mesh, attributes),
+    }
+}
+
+/// Reads a mesh file, choosing the reader by extension (else by contents) and resolving a
+/// `.gltf` file's external buffers relative to its folder.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn read_mesh_path(path: impl AsRef<std::path::Path>) -> Result<PolyMesh, MeshIoError> {
+    read_mesh_path_with_attributes(path).map(|(mesh, _)| mesh)
+}
+
+/// Like [`read_mesh_path`], also returning the per-element properties of a PLY file.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn read_mesh_path_with_attributes(
+    path: impl AsRef<std::path::Path>,
+) -> Result<(PolyMesh, MeshAttributes), MeshIoError> {
+    let path = path.as_ref();
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| MeshIoError::Io { file: name.clone(), source })?;
+    match MeshFormat::detect(&name, &bytes) {
+        Some(MeshFormat::Gltf | MeshFormat::Glb) => {
+            let dir = path.parent().map(std::path::Path::to_path_buf).unwrap_or_default();
+            let resolve = |uri: &str| std::fs::read(dir.join(uri)).ok();
+            read_gltf_with_resources(&name, &bytes, &resolve).map(|m| (m, MeshAttributes::default()))
+        }
+        Some(format) => read_mesh_bytes_with_attributes(&name, &bytes, Some(format)),
+        None => Err(MeshIoError::UnknownFormat { file: name }),
+    }
+}
+
+/// Writes a mesh file in the format its extension names (`.gltf` gets an embedded buffer).
+#[cfg(not(target_arch = "wasm32"))]
+pub fn write_mesh_path(
+    path: impl AsRef<std::path::Path>,
+    mesh: &PolyMesh,
+    attributes: &MeshAttributes,
+) -> Result<(), MeshIoError> {
+    let path = path.as_ref();
+    let name = path.display().to_string();
+    let format = MeshFormat::from_extension(&name).ok_or_else(|| MeshIoError::UnknownFormat { file: name.clone() })?;
+    let bytes = write_mesh_bytes(&name, format, mesh, attributes)?;
+    std::fs::write(path, bytes).map_err(|source| MeshIoError::Io { file: name, source })
+}
+
+/// Refuses to write a mesh whose faces name vertices it does not have.
+pub(crate) fn check_faces_for_write(name: &str, mesh: &PolyMesh) -> Result<(), MeshIoError> {
+    let nv = mesh.num_vertices();
+    for (f, face) in mesh.faces().enumerate() {
+        if let Some(&v) = face.iter().find(|&&v| v as usize >= nv) {
+            return Err(MeshIoError::invalid_mesh(name, format!("face {f} refers to vertex {v}, mesh has {nv} vertices")));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+
+    #[test]
+    fn detection_by_extension_and_magic() {
+        assert_eq!(MeshFormat::from_extension("dir.v2/Model.OBJ"), Some(MeshFormat::Obj));
+        assert_eq!(MeshFormat::from_extension("a.glb"), Some(MeshFormat::Glb));
+        assert_eq!(MeshFormat::from_extension("noext"), None);
+        assert_eq!(MeshFormat::from_extension("a.xyz"), None);
+        assert_eq!(MeshFormat::from_magic(b"glTF\x02\0\0\0"), Some(MeshFormat::Glb));
+        assert_eq!(MeshFormat::from_magic(b"ply\r\nformat ascii 1.0\r\n"), Some(MeshFormat::Ply));
+        assert_eq!(MeshFormat::from_magic(b"  {\"asset\":{}}"), Some(MeshFormat::Gltf));
+        assert_eq!(MeshFormat::from_magic(b"solid cube\nfacet normal"), Some(MeshFormat::Stl));
+        assert_eq!(MeshFormat::from_magic(b"# c\nOFF\n"), Some(MeshFormat::Off));
+        assert_eq!(MeshFormat::from_magic(b"COFF 1 0 0\n"), Some(MeshFormat::Off));
+        assert_eq!(MeshFormat::from_magic(b"# blender\nmtllib x.mtl\nv 0 0 0\n"), Some(MeshFormat::Obj));
+        assert_eq!(MeshFormat::from_magic(b"hello"), None);
+        let mut stl = vec![0u8; 84 + 50];
+        stl[..5].copy_from_slice(b"solid");
+        stl[80] = 1;
+        assert_eq!(MeshFormat::from_magic(&stl), Some(MeshFormat::Stl));
+        assert_eq!(MeshFormat::detect("x.gltf", b"glTF...."), Some(MeshFormat::Glb));
+        assert_eq!(".Ply".parse::<MeshFormat>(), Ok(MeshFormat::Ply));
+        assert!("fbx".parse::<MeshFormat>().is_err());
+    }
+
+    #[test]
+    fn bytes_api_dispatches_and_reports_unknown() {
+        let m = read_mesh_bytes("mesh", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", None).unwrap();
+        assert_eq!(m.num_faces(), 1);
+        let e = read_mesh_bytes("mystery.bin", b"\x00\x01", None).unwrap_err();
+        assert!(matches!(e, MeshIoError::UnknownFormat { .. }), "{e}");
+        assert!(e.to_string().starts_with("mystery.bin: unknown mesh format"), "{e}");
+        for format in MeshFormat::ALL {
+            let bytes = write_mesh_bytes("o", format, &m, &MeshAttributes::default()).unwrap();
+            let back = read_mesh_bytes("o", &bytes, Some(format)).unwrap();
+            assert_eq!(back, m, "{format}");
+            assert_eq!(MeshFormat::detect("o", &bytes).map(|f| f == format || (format == MeshFormat::Gltf)), Some(true), "{format}");
+        }
+    }
+
+    #[cfg(not(target_arch = "wasm32"))]
+    #[test]
+    fn path_api_round_trips_and_reports_io_errors() {
+        let dir = std::env::temp_dir().join(format!("squadgen-io-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let m = PolyMesh::from_faces(vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::ONE], [vec![0u32, 1, 3, 2]]);
+        for ext in ["obj", "ply", "off", "glb", "gltf", "stl"] {
+            let path = dir.join(format!("quad.{ext}"));
+            write_mesh_path(&path, &m, &MeshAttributes::default()).unwrap();
+            let back = read_mesh_path(&path).unwrap();
+            let expected = if matches!(ext, "obj" | "ply" | "off") { m.clone() } else { m.triangulated().0.to_poly() };
+            assert_eq!(back.num_faces(), expected.num_faces(), "{ext}");
+            if ext != "stl" {
+                assert_eq!(back, expected, "{ext}");
+            }
+        }
+        let missing = dir.join("missing.obj");
+        let e = read_mesh_path(&missing).unwrap_err();
+        assert!(matches!(e, MeshIoError::Io { .. }), "{e}");
+        assert!(e.to_string().contains("missing.obj"), "{e}");
+        let e = write_mesh_path(dir.join("x.fbx"), &m, &MeshAttributes::default()).unwrap_err();
+        assert!(matches!(e, MeshIoError::UnknownFormat { .. }), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

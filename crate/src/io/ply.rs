@@ -1,0 +1,776 @@
+//! Stanford PLY reading (ascii, binary little and big endian) and binary writing.
+//!
+//! PLY is how the pipeline stores meshes together with per-element fields: later stages write
+//! cross-field data and chart colours as vertex and face properties and read them back with
+//! [`read_ply_with_attributes`]. The reader accepts every scalar type of the format for any
+//! property, skips elements and properties it does not use (lists included), and checks
+//! declared counts against the bytes present before allocating anything.
+
+use std::fmt::Write as _;
+
+use super::attributes::MeshAttributes;
+use super::error::{Location, MeshIoError};
+use super::text::{self, parse_f64, show, Tokens};
+use super::{check_faces_for_write, MAX_ELEMENTS};
+use crate::mesh::PolyMesh;
+use glam::DVec3;
+
+/// A PLY scalar type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Scalar {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+}
+
+impl Scalar {
+    fn parse(name: &[u8]) -> Option<Self> {
+        Some(match name {
+            b"char" | b"int8" => Scalar::I8,
+            b"uchar" | b"uint8" => Scalar::U8,
+            b"short" | b"int16" => Scalar::I16,
+            b"ushort" | b"uint16" => Scalar::U16,
+            b"int" | b"int32" => Scalar::I32,
+            b"uint" | b"uint32" => Scalar::U32,
+            b"float" | b"float32" => Scalar::F32,
+            b"double" | b"float64" => Scalar::F64,
+            _ => return None,
+        })
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Scalar::I8 | Scalar::U8 => 1,
+            Scalar::I16 | Scalar::U16 => 2,
+            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
+            Scalar::F64 => 8,
+        }
+    }
+
+    fn is_int(self) -> bool {
+        !matches!(self, Scalar::F32 | Scalar::F64)
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Kind {
+    Scalar(Scalar),
+    List { count: Scalar, item: Scalar },
+}
+
+#[derive(Debug)]
+struct Property {
+    name: String,
+    kind: Kind,
+}
+
+#[derive(Debug)]
+struct Element {
+    name: String,
+    count: u64,
+    props: Vec<Property>,
+    line: usize,
+}
+
+impl Element {
+    /// The fewest bytes one instance takes in a binary body (lists may be empty).
+    fn min_binary_size(&self) -> usize {
+        self.props
+            .iter()
+            .map(|p| match p.kind {
+                Kind::Scalar(s) => s.size(),
+                Kind::List { count, .. } => count.size(),
+            })
+            .sum()
+    }
+
+    fn find(&self, name: &str) -> Option<usize> {
+        self.props.iter().position(|p| p.name == name)
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Encoding {
+    Ascii,
+    BinaryLe,
+    BinaryBe,
+}
+
+struct Header {
+    encoding: Encoding,
+    elements: Vec<Element>,
+    /// Byte offset of the body.
+    data_start: usize,
+    /// Line on which the body starts (for ascii bodies).
+    data_line: usize,
+}
+
+fn parse_header(file: &str, bytes: &[u8]) -> Result<Header, MeshIoError> {
+    let mut encoding = None;
+    let mut elements: Vec<Element> = Vec::new();
+    let mut offset = 0usize;
+    for (line_no, raw) in bytes.split(|&b| b == b'\n').enumerate() {
+        let line_no = line_no + 1;
+        let at = Location::Line(line_no);
+        let line = raw.strip_suffix(b"\r").unwrap_or(raw);
+        offset += raw.len() + 1;
+        if line_no == 1 {
+            if line.trim_ascii_end() != b"ply" {
+                return Err(MeshIoError::header(file, at, "missing \"ply\" magic on the first line"));
+            }
+            continue;
+        }
+        let mut words = text::words(line);
+        let Some(keyword) = words.next() else { continue };
+        match keyword {
+            b"format" => {
+                let kind = words.next().unwrap_or(b"");
+                encoding = Some(match kind {
+                    b"ascii" => Encoding::Ascii,
+                    b"binary_little_endian" => Encoding::BinaryLe,
+                    b"binary_big_endian" => Encoding::BinaryBe,
+                    other => {
+                        return Err(MeshIoError::unsupported(file, at, format!("PLY format {:?}", show(other))));
+                    }
+                });
+            }
+            b"comment" | b"obj_info" => {}
+            b"element" => {
+                let (Some(name), Some(count)) = (words.next(), words.next()) else {
+                    return Err(MeshIoError::header(file, at, "element needs a name and a count"));
+                };
+                let count = text::parse_i64(count)
+                    .and_then(|c| u64::try_from(c).ok())
+                    .ok_or_else(|| MeshIoError::header(file, at, format!("bad element count {:?}", show(count))))?;
+                elements.push(Element { name: String::from_utf8_lossy(name).into_owned(), count, props: Vec::new(), line: line_no });
+            }
+            b"property" => {
+                let element = elements
+                    .last_mut()
+                    .ok_or_else(|| MeshIoError::header(file, at, "property before any element"))?;
+                let ty_word = words.next().unwrap_or(b"");
+                let bad_type = |w: &[u8]| MeshIoError::header(file, at, format!("unknown property type {:?}", show(w)));
+                let kind = if ty_word == b"list" {
+                    let c = words.next().unwrap_or(b"");
+                    let count = Scalar::parse(c).ok_or_else(|| bad_type(c))?;
+                    let i = words.next().unwrap_or(b"");
+                    let item = Scalar::parse(i).ok_or_else(|| bad_type(i))?;
+                    if !count.is_int() {
+                        return Err(MeshIoError::header(file, at, "list count type must be an integer type"));
+                    }
+                    Kind::List { count, item }
+                } else {
+                    Kind::Scalar(Scalar::parse(ty_word).ok_or_else(|| bad_type(ty_word))?)
+                };
+                let name = words.next().ok_or_else(|| MeshIoError::header(file, at, "property without a name"))?;
+                element.props.push(Property { name: String::from_utf8_lossy(name).into_owned(), kind });
+            }
+            b"end_header" => {
+                let encoding =
+                    encoding.ok_or_else(|| MeshIoError::header(file, at, "no format line before end_header"))?;
+                return Ok(Header { encoding, elements, data_start: offset.min(bytes.len()), data_line: line_no + 1 });
+            }
+            other => {
+                return Err(MeshIoError::header(file, at, format!("unknown header keyword {:?}", show(other))));
+            }
+        }
+    }
+    Err(MeshIoError::truncated(file, Location::Line(bytes.split(|&b| b == b'\n').count()), "PLY header: no end_header"))
+}
+
+/// The body of a PLY file, read value by value.
+enum Body<'a> {
+    Ascii(Tokens<'a>),
+    Binary { data: &'a [u8], pos: usize, base: usize, big: bool },
+}
+
+impl Body<'_> {
+    fn location(&self) -> Location {
+        match self {
+            Body::Ascii(t) => Location::Line(t.line()),
+            Body::Binary { pos, base, .. } => Location::Byte((base + pos) as u64),
+        }
+    }
+
+    fn remaining(&self) -> usize {
+        match self {
+            Body::Ascii(_) => usize::MAX,
+            Body::Binary { data, pos, .. } => data.len().saturating_sub(*pos),
+        }
+    }
+
+    /// Reads one value of type `ty`; every PLY scalar is exact in an f64.
+    fn read(&mut self, file: &str, ty: Scalar, what: &dyn Fn() -> String) -> Result<f64, MeshIoError> {
+        match self {
+            Body::Ascii(tokens) => {
+                let Some((token, line)) = tokens.next_token() else {
+                    return Err(MeshIoError::truncated(file, Location::Line(tokens.line()), format!("PLY data: {}", what())));
+                };
+                parse_f64(token).ok_or_else(|| {
+                    MeshIoError::syntax(file, Location::Line(line), format!("bad number {:?} in {}", show(token), what()))
+                })
+            }
+            Body::Binary { data, pos, base, big } => {
+                let size = ty.size();
+                let Some(b) = data.get(*pos..*pos + size) else {
+                    return Err(MeshIoError::truncated(
+                        file,
+                        Location::Byte((*base + *pos) as u64),
+                        format!("binary PLY data: {}", what()),
+                    ));
+                };
+                *pos += size;
+                let mut a = [0u8; 8];
+                a[..size].copy_from_slice(b);
+                if *big {
+                    a[..size].reverse();
+                }
+                Ok(match ty {
+                    Scalar::I8 => f64::from(a[0] as i8),
+                    Scalar::U8 => f64::from(a[0]),
+                    Scalar::I16 => f64::from(i16::from_le_bytes([a[0], a[1]])),
+                    Scalar::U16 => f64::from(u16::from_le_bytes([a[0], a[1]])),
+                    Scalar::I32 => f64::from(i32::from_le_bytes([a[0], a[1], a[2], a[3]])),
+                    Scalar::U32 => f64::from(u32::from_le_bytes([a[0], a[1], a[2], a[3]])),
+                    Scalar::F32 => f64::from(f32::from_le_bytes([a[0], a[1], a[2], a[3]])),
+                    Scalar::F64 => f64::from_le_bytes(a),
+                })
+            }
+        }
+    }
+}
+
+/// What a vertex property is used for.
+#[derive(Clone, Copy)]
+enum VertexRole {
+    Coord(usize),
+    Color(usize),
+    Scalar(usize),
+    Skip,
+}
+
+/// What a face property is used for.
+#[derive(Clone, Copy)]
+enum FaceRole {
+    Indices,
+    Color(usize),
+    Scalar(usize),
+    Int(usize),
+    Skip,
+}
+
+fn color_byte(ty: Scalar, v: f64) -> u8 {
+    // Float colours are conventionally in [0, 1].
+    let v = if ty.is_int() { v } else { (v * 255.0).round() };
+    v.clamp(0.0, 255.0) as u8
+}
+
+/// Indices of `red`, `green`, `blue` scalar properties when all three are present.
+fn color_props(e: &Element) -> Option<[usize; 3]> {
+    let find = |n: &str| e.find(n).filter(|&i| matches!(e.props[i].kind, Kind::Scalar(_)));
+    Some([find("red")?, find("green")?, find("blue")?])
+}
+
+/// Reads a PLY file (any encoding) into a polygon mesh; `name` is used in error messages.
+pub fn read_ply(name: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
+    read(name, bytes, false).map(|(mesh, _)| mesh)
+}
+
+/// Reads a PLY file and the vertex and face properties beyond positions and indices: float and
+/// integer vertex properties as `vertex_scalars`, float face properties as `face_scalars`,
+/// integer face properties as `face_ints`, `red`/`green`/`blue` as colours.
+pub fn read_ply_with_attributes(name: &str, bytes: &[u8]) -> Result<(PolyMesh, MeshAttributes), MeshIoError> {
+    read(name, bytes, true)
+}
+
+fn read(file: &str, bytes: &[u8], want_attributes: bool) -> Result<(PolyMesh, MeshAttributes), MeshIoError> {
+    let header = parse_header(file, bytes)?;
+    let data = bytes.get(header.data_start..).unwrap_or(&[]);
+    let mut body = match header.encoding {
+        Encoding::Ascii => Body::Ascii(Tokens::new(data, header.data_line, None)),
+        Encoding::BinaryLe | Encoding::BinaryBe => Body::Binary {
+            data,
+            pos: 0,
+            base: header.data_start,
+            big: header.encoding == Encoding::BinaryBe,
+        },
+    };
+    let num_vertices = header.elements.iter().find(|e| e.name == "vertex").map_or(0, |e| e.count);
+    if num_vertices > MAX_ELEMENTS as u64 {
+        return Err(MeshIoError::too_large(file, Location::Line(1), format!("{num_vertices} vertices")));
+    }
+    let nv = num_vertices as usize;
+    let mut mesh = PolyMesh::new();
+    let mut attrs = MeshAttributes::default();
+    let mut seen_vertex = false;
+    let mut seen_face = false;
+    let mut face: Vec<u32> = Vec::new();
+    for element in &header.elements {
+        if element.count == 0 || element.props.is_empty() {
+            continue;
+        }
+        let element_at = Location::Line(element.line);
+        let min_size = element.min_binary_size();
+        if let Body::Binary { .. } = body {
+            let needed = element.count.checked_mul(min_size as u64).unwrap_or(u64::MAX);
+            if needed > body.remaining() as u64 {
+                return Err(MeshIoError::truncated(
+                    file,
+                    body.location(),
+                    format!(
+                        "binary PLY data: header declares {} {:?} elements of at least {min_size} bytes, {} bytes remain",
+                        element.count,
+                        element.name,
+                        body.remaining()
+                    ),
+                ));
+            }
+        }
+        // Ascii tokens take at least two bytes each, so this caps reservations by the input size.
+        let capacity = (element.count as usize).min(data.len() / (2 * element.props.len()).max(min_size).max(1));
+        let first_instance = |element: &Element, i: u64, p: &Property| -> String {
+            format!("property {:?} of {} {} of {}", p.name, element.name, i, element.count)
+        };
+        let is_vertex = element.name == "vertex" && !seen_vertex;
+        let is_face = element.name == "face" && !seen_face;
+        if is_vertex {
+            seen_vertex = true;
+            let mut roles = vec![VertexRole::Skip; element.props.len()];
+            for (axis, n) in ["x", "y", "z"].iter().enumerate() {
+                let i = element
+                    .find(n)
+                    .ok_or_else(|| MeshIoError::header(file, element_at, format!("vertex element has no property {n}")))?;
+                if !matches!(element.props[i].kind, Kind::Scalar(_)) {
+                    return Err(MeshIoError::header(file, element_at, format!("vertex property {n} is a list")));
+                }
+                roles[i] = VertexRole::Coord(axis);
+            }
+            let mut colors: Vec<[u8; 3]> = Vec::new();
+            if want_attributes {
+                let rgb = color_props(element);
+                for (i, p) in element.props.iter().enumerate() {
+                    if matches!(roles[i], VertexRole::Coord(_)) || !matches!(p.kind, Kind::Scalar(_)) {
+                        continue;
+                    }
+                    if let Some(c) = rgb.and_then(|rgb| rgb.iter().position(|&j| j == i)) {
+                        roles[i] = VertexRole::Color(c);
+                    } else {
+                        roles[i] = VertexRole::Scalar(attrs.vertex_scalars.len());
+                        attrs.vertex_scalars.push((p.name.clone(), Vec::with_capacity(capacity)));
+                    }
+                }
+                if rgb.is_some() {
+                    colors.reserve(capacity);
+                }
+            }
+            mesh.positions.reserve(capacity);
+            for v in 0..element.count {
+                let mut xyz = [0.0f64; 3];
+                let mut rgb = [0u8; 3];
+                for (p, role) in element.props.iter().zip(&roles) {
+                    let what = || first_instance(element, v, p);
+                    match (p.kind, *role) {
+                        (Kind::Scalar(ty), role) => {
+                            let value = body.read(file, ty, &what)?;
+                            match role {
+                                VertexRole::Coord(axis) => xyz[axis] = value,
+                                VertexRole::Color(c) => rgb[c] = color_byte(ty, value),
+                                VertexRole::Scalar(s) => attrs.vertex_scalars[s].1.push(value as f32),
+                                VertexRole::Skip => {}
+                            }
+                        }
+                        (Kind::List { count, item }, _) => skip_list(file, &mut body, count, item, &what)?,
+                    }
+                }
+                mesh.positions.push(DVec3::from_array(xyz));
+                if want_attributes && color_props(element).is_some() {
+                    colors.push(rgb);
+                }
+            }
+            if want_attributes && color_props(element).is_some() {
+                attrs.vertex_colors = Some(colors);
+            }
+        } else if is_face {
+            seen_face = true;
+            let list = ["vertex_indices", "vertex_index"]
+                .iter()
+                .find_map(|n| element.find(n).filter(|&i| matches!(element.props[i].kind, Kind::List { .. })))
+                .ok_or_else(|| {
+                    MeshIoError::header(file, element_at, "face element has no vertex_indices (or vertex_index) list")
+                })?;
+            if let Kind::List { item, .. } = element.props[list].kind {
+                if !item.is_int() {
+                    return Err(MeshIoError::header(file, element_at, "face indices must have an integer type"));
+                }
+            }
+            let mut roles = vec![FaceRole::Skip; element.props.len()];
+            roles[list] = FaceRole::Indices;
+            let mut colors: Vec<[u8; 3]> = Vec::new();
+            let rgb = if want_attributes { color_props(element) } else { None };
+            if want_attributes {
+                for (i, p) in element.props.iter().enumerate() {
+                    let Kind::Scalar(ty) = p.kind else { continue };
+                    if let Some(c) = rgb.and_then(|rgb| rgb.iter().position(|&j| j == i)) {
+                        roles[i] = FaceRole::Color(c);
+                    } else if ty.is_int() {
+                        roles[i] = FaceRole::Int(attrs.face_ints.len());
+                        attrs.face_ints.push((p.name.clone(), Vec::with_capacity(capacity)));
+                    } else {
+                        roles[i] = FaceRole::Scalar(attrs.face_scalars.len());
+                        attrs.face_scalars.push((p.name.clone(), Vec::with_capacity(capacity)));
+                    }
+                }
+                if rgb.is_some() {
+                    colors.reserve(capacity);
+                }
+            }
+            for f in 0..element.count {
+                let mut color = [0u8; 3];
+                for (p, role) in element.props.iter().zip(&roles) {
+                    let what = || first_instance(element, f, p);
+                    match (p.kind, *role) {
+                        (Kind::List { count, item }, FaceRole::Indices) => {
+                            let n = read_count(file, &mut body, count, item, &what)?;
+                            face.clear();
+                            face.reserve(n.min(body.remaining()));
+                            for _ in 0..n {
+                                let at = body.location();
+                                let value = body.read(file, item, &what)?;
+                                if !(value >= 0.0 && value < nv as f64) || value.fract() != 0.0 {
+                                    let at = match (at, &body) {
+                                        // The token's own line, not the previous one.
+                                        (Location::Line(_), Body::Ascii(t)) => Location::Line(t.line()),
+                                        _ => at,
+                                    };
+                                    return Err(MeshIoError::index(file, at, value as i64, nv));
+                                }
+                                face.push(value as u32);
+                            }
+                            if mesh.num_corners() + face.len() > MAX_ELEMENTS {
+                                return Err(MeshIoError::too_large(file, body.location(), "more than 2^32-1 face corners"));
+                            }
+                            mesh.push_face(&face);
+                        }
+                        (Kind::List { count, item }, _) => skip_list(file, &mut body, count, item, &what)?,
+                        (Kind::Scalar(ty), role) => {
+                            let value = body.read(file, ty, &what)?;
+                            match role {
+                                FaceRole::Color(c) => color[c] = color_byte(ty, value),
+                                FaceRole::Scalar(s) => attrs.face_scalars[s].1.push(value as f32),
+                                FaceRole::Int(s) => attrs.face_ints[s].1.push(value as i32),
+                                FaceRole::Indices | FaceRole::Skip => {}
+                            }
+                        }
+                    }
+                }
+                if rgb.is_some() {
+                    colors.push(color);
+                }
+            }
+            if rgb.is_some() {
+                attrs.face_colors = Some(colors);
+            }
+        } else {
+            for i in 0..element.count {
+                for p in &element.props {
+                    let what = || first_instance(element, i, p);
+                    match p.kind {
+                        Kind::Scalar(ty) => {
+                            body.read(file, ty, &what)?;
+                        }
+                        Kind::List { count, item } => skip_list(file, &mut body, count, item, &what)?,
+                    }
+                }
+            }
+        }
+    }
+    if !seen_vertex && nv > 0 {
+        // A vertex element with a count but no properties was skipped, yet faces were checked
+        // against its count.
+        return Err(MeshIoError::header(file, Location::Line(1), "vertex element without properties"));
+    }
+    Ok((mesh, attrs))
+}
+
+/// Reads a list length and checks the list can fit in what remains of a binary body.
+fn read_count(
+    file: &str,
+    body: &mut Body<'_>,
+    count: Scalar,
+    item: Scalar,
+    what: &dyn Fn() -> String,
+) -> Result<usize, MeshIoError> {
+    let at = body.location();
+    let n = body.read(file, count, what)?;
+    if !(n >= 0.0) || n.fract() != 0.0 || n > u32::MAX as f64 {
+        return Err(MeshIoError::syntax(file, at, format!("bad list length {n} in {}", what())));
+    }
+    let n = n as usize;
+    if let Body::Binary { .. } = body {
+        if n.saturating_mul(item.size()) > body.remaining() {
+            return Err(MeshIoError::truncated(
+                file,
+                body.location(),
+                format!("binary PLY data: list of {n} values in {}", what()),
+            ));
+        }
+    }
+    Ok(n)
+}
+
+fn skip_list(
+    file: &str,
+    body: &mut Body<'_>,
+    count: Scalar,
+    item: Scalar,
+    what: &dyn Fn() -> String,
+) -> Result<(), MeshIoError> {
+    let n = read_count(file, body, count, item, what)?;
+    if let Body::Binary { pos, .. } = body {
+        *pos += n * item.size();
+        return Ok(());
+    }
+    for _ in 0..n {
+        body.read(file, item, what)?;
+    }
+    Ok(())
+}
+
+/// Writes a binary little-endian PLY with the given attributes; positions are `float` when
+/// every coordinate is exactly an f32 and `double` otherwise, so the file reads back exactly.
+pub fn write_ply(name: &str, mesh: &PolyMesh, attributes: &MeshAttributes) -> Result<Vec<u8>, MeshIoError> {
+    check_faces_for_write(name, mesh)?;
+    attributes.validate(name, mesh)?;
+    let single = mesh
+        .positions
+        .iter()
+        .flat_map(|p| p.to_array())
+        .all(|c| f64::from(c as f32).to_bits() == c.to_bits());
+    let coord_type = if single { "float" } else { "double" };
+    let big_faces = mesh.faces().any(|f| f.len() > 255);
+    let count_type = if big_faces { "int" } else { "uchar" };
+    let index_type = if mesh.num_vertices() > i32::MAX as usize { "uint" } else { "int" };
+
+    let mut h = String::new();
+    let _ = writeln!(h, "ply\nformat binary_little_endian 1.0\ncomment written by squadgen");
+    let _ = writeln!(h, "element vertex {}", mesh.num_vertices());
+    for axis in ["x", "y", "z"] {
+        let _ = writeln!(h, "property {coord_type} {axis}");
+    }
+    for (n, _) in &attributes.vertex_scalars {
+        let _ = writeln!(h, "property float {n}");
+    }
+    if attributes.vertex_colors.is_some() {
+        h.push_str("property uchar red\nproperty uchar green\nproperty uchar blue\n");
+    }
+    let _ = writeln!(h, "element face {}", mesh.num_faces());
+    let _ = writeln!(h, "property list {count_type} {index_type} vertex_indices");
+    for (n, _) in &attributes.face_scalars {
+        let _ = writeln!(h, "property float {n}");
+    }
+    for (n, _) in &attributes.face_ints {
+        let _ = writeln!(h, "property int {n}");
+    }
+    if attributes.face_colors.is_some() {
+        h.push_str("property uchar red\nproperty uchar green\nproperty uchar blue\n");
+    }
+    h.push_str("end_header\n");
+
+    let mut out = h.into_bytes();
+    out.reserve(mesh.num_vertices() * 24 + mesh.num_corners() * 4 + mesh.num_faces() * 4);
+    for (v, p) in mesh.positions.iter().enumerate() {
+        for c in p.to_array() {
+            if single {
+                out.extend_from_slice(&(c as f32).to_le_bytes());
+            } else {
+                out.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        for (_, values) in &attributes.vertex_scalars {
+            out.extend_from_slice(&values[v].to_le_bytes());
+        }
+        if let Some(colors) = &attributes.vertex_colors {
+            out.extend_from_slice(&colors[v]);
+        }
+    }
+    for (f, face) in mesh.faces().enumerate() {
+        if big_faces {
+            out.extend_from_slice(&(face.len() as i32).to_le_bytes());
+        } else {
+            out.push(face.len() as u8);
+        }
+        for &i in face {
+            out.extend_from_slice(&i.to_le_bytes());
+        }
+        for (_, values) in &attributes.face_scalars {
+            out.extend_from_slice(&values[f].to_le_bytes());
+        }
+        for (_, values) in &attributes.face_ints {
+            out.extend_from_slice(&values[f].to_le_bytes());
+        }
+        if let Some(colors) = &attributes.face_colors {
+            out.extend_from_slice(&colors[f]);
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ASCII_CUBE: &str = "ply\r\nformat ascii 1.0\r\ncomment a quad cube with extras\r\n\
+        element vertex 8\nproperty float x\nproperty float y\nproperty double z\nproperty uchar red\n\
+        property uchar green\nproperty uchar blue\nproperty float quality\n\
+        element face 6\nproperty list uchar int vertex_indices\nproperty int chart\nproperty float w\n\
+        property list uchar float texcoord\n\
+        element edge 1\nproperty int vertex1\nproperty list uchar int more\nend_header\n\
+        0 0 0 255 0 0 0.5\n1 0 0 0 255 0 1\n1 1 0 0 0 255 1.5\n0 1 0 1 2 3 2\n\
+        0 0 1 0 0 0 0\n1 0 1 0 0 0 0\n1 1 1 0 0 0 0\n0 1 1 0 0 0 -1\n\
+        4 0 3 2 1 7 0.25 2 0 0\n4 4 5 6 7 8 0.5 0\n4 0 1 5 4 9 1 0\n4 1 2 6 5 10 1 0\n4 2 3 7 6 11 1 0\n4 3 0 4 7 12 1 0\n\
+        0 3 1 2 3\n";
+
+    #[test]
+    fn reads_ascii_with_attributes_and_skips_extras() {
+        let (m, a) = read_ply_with_attributes("c.ply", ASCII_CUBE.as_bytes()).unwrap();
+        assert_eq!(m.num_vertices(), 8);
+        assert_eq!(m.num_faces(), 6);
+        assert!(m.is_all_quad());
+        assert_eq!(m.face(1), &[4, 5, 6, 7]);
+        assert_eq!(m.positions[6], DVec3::ONE);
+        assert_eq!(a.vertex_colors.as_ref().unwrap()[3], [1, 2, 3]);
+        assert_eq!(a.vertex_scalar("quality").unwrap()[2], 1.5);
+        assert_eq!(a.face_int("chart").unwrap(), &[7, 8, 9, 10, 11, 12]);
+        assert_eq!(a.face_scalar("w").unwrap()[1], 0.5);
+        assert!(a.face_colors.is_none());
+        assert_eq!(read_ply("c.ply", ASCII_CUBE.as_bytes()).unwrap(), m);
+    }
+
+    #[test]
+    fn ascii_to_binary_round_trip() {
+        let (m, a) = read_ply_with_attributes("c.ply", ASCII_CUBE.as_bytes()).unwrap();
+        let bin = write_ply("c.ply", &m, &a).unwrap();
+        let (m2, a2) = read_ply_with_attributes("c.ply", &bin).unwrap();
+        assert_eq!(m2, m);
+        assert_eq!(a2, a);
+    }
+
+    #[test]
+    fn binary_round_trip_with_doubles_colours_and_big_faces() {
+        let n = 300;
+        let positions: Vec<DVec3> = (0..n).map(|i| DVec3::new(0.1 * i as f64, (i as f64).sin(), 1.0 / 3.0)).collect();
+        let big: Vec<u32> = (0..n as u32).collect();
+        let m = PolyMesh::from_faces(positions, [big.clone(), vec![0, 1, 2]]);
+        let a = MeshAttributes {
+            vertex_scalars: vec![("cdf".into(), (0..n).map(|i| i as f32 * 0.5).collect())],
+            face_scalars: vec![("area".into(), vec![1.0, 2.0])],
+            vertex_colors: Some((0..n).map(|i| [i as u8, 2, 3]).collect()),
+            face_colors: Some(vec![[9, 8, 7], [1, 2, 3]]),
+            face_ints: vec![("chart".into(), vec![-1, 5])],
+        };
+        let bin = write_ply("b.ply", &m, &a).unwrap();
+        let (m2, a2) = read_ply_with_attributes("b.ply", &bin).unwrap();
+        assert_eq!(m2, m);
+        assert_eq!(a2, a);
+    }
+
+    #[test]
+    fn reads_big_endian_with_odd_types() {
+        let mut bytes = b"ply\nformat binary_big_endian 1.0\nelement vertex 3\nproperty short x\nproperty uint8 y\n\
+            property float64 z\nproperty list uchar int junk\nelement face 1\nproperty list ushort uint vertex_index\nend_header\n"
+            .to_vec();
+        for (x, y, z) in [(-1i16, 0u8, 0.5f64), (2, 1, 0.0), (0, 255, -2.0)] {
+            bytes.extend_from_slice(&x.to_be_bytes());
+            bytes.push(y);
+            bytes.extend_from_slice(&z.to_be_bytes());
+            bytes.push(1);
+            bytes.extend_from_slice(&7i32.to_be_bytes());
+        }
+        bytes.extend_from_slice(&3u16.to_be_bytes());
+        for i in [2u32, 1, 0] {
+            bytes.extend_from_slice(&i.to_be_bytes());
+        }
+        let m = read_ply("be.ply", &bytes).unwrap();
+        assert_eq!(m.positions, vec![DVec3::new(-1.0, 0.0, 0.5), DVec3::new(2.0, 1.0, 0.0), DVec3::new(0.0, 255.0, -2.0)]);
+        assert_eq!(m.face(0), &[2, 1, 0]);
+    }
+
+    #[test]
+    fn malformed_files_give_typed_errors() {
+        let e = read_ply("x.ply", b"plx\nformat ascii 1.0\nend_header\n").unwrap_err();
+        assert!(matches!(e, MeshIoError::Header { at: Location::Line(1), .. }), "{e}");
+        let e = read_ply("x.ply", b"ply\nformat binary_middle_endian 1.0\nend_header\n").unwrap_err();
+        assert!(matches!(e, MeshIoError::Unsupported { at: Location::Line(2), .. }), "{e}");
+        let e = read_ply("x.ply", b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n").unwrap_err();
+        assert!(matches!(e, MeshIoError::Truncated { .. }), "{e}");
+        let e = read_ply("x.ply", b"ply\nformat ascii 1.0\nelement vertex 1\nproperty quux x\nend_header\n").unwrap_err();
+        assert!(matches!(e, MeshIoError::Header { at: Location::Line(4), .. }), "{e}");
+        let e = read_ply("x.ply", b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n").unwrap_err();
+        assert!(matches!(e, MeshIoError::Header { at: Location::Line(3), .. }), "{e}");
+        // Out-of-range face index, ascii: the line is named.
+        let s = b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+            element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 12\n";
+        let e = read_ply("x.ply", s).unwrap_err();
+        assert_eq!(e.to_string(), "x.ply:13: face index 12 out of range (mesh has 3 vertices)");
+        // Bad number.
+        let s = b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 zz 0\n";
+        let e = read_ply("x.ply", s).unwrap_err();
+        assert!(matches!(e, MeshIoError::Syntax { at: Location::Line(8), .. }), "{e}");
+        // Ascii data ends early.
+        let s = b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n1 1\n";
+        let e = read_ply("x.ply", s).unwrap_err();
+        assert!(matches!(e, MeshIoError::Truncated { .. }), "{e}");
+    }
+
+    #[test]
+    fn absurd_counts_are_rejected_before_allocating() {
+        let s = b"ply\nformat binary_little_endian 1.0\nelement vertex 1000000000000\nproperty float x\nproperty float y\n\
+            property float z\nend_header\n\0\0\0\0";
+        let e = read_ply("huge.ply", s).unwrap_err();
+        assert!(matches!(e, MeshIoError::TooLarge { .. }), "{e}");
+        let s = b"ply\nformat binary_little_endian 1.0\nelement vertex 100000000\nproperty float x\nproperty float y\n\
+            property float z\nend_header\n\0\0\0\0";
+        let e = read_ply("huge.ply", s).unwrap_err();
+        assert!(matches!(e, MeshIoError::Truncated { at: Location::Byte(_), .. }), "{e}");
+        assert!(e.to_string().starts_with(&format!("huge.ply: byte {}: truncated", s.len() - 4)), "{e}");
+        let mut s = b"ply\nformat binary_little_endian 1.0\nelement vertex 0\nproperty float x\nproperty float y\n\
+            property float z\nelement face 1\nproperty list int int vertex_indices\nend_header\n"
+            .to_vec();
+        s.extend_from_slice(&i32::MAX.to_le_bytes());
+        let e = read_ply("huge.ply", &s).unwrap_err();
+        assert!(matches!(e, MeshIoError::Truncated { at: Location::Byte(_), .. }), "{e}");
+        let mut s = b"ply\nformat binary_little_endian 1.0\nelement face 1\nproperty list int int vertex_indices\nend_header\n"
+            .to_vec();
+        s.extend_from_slice(&(-5i32).to_le_bytes());
+        let e = read_ply("neg.ply", &s).unwrap_err();
+        assert!(matches!(e, MeshIoError::Syntax { at: Location::Byte(_), .. }), "{e}");
+    }
+
+    #[test]
+    fn binary_out_of_range_index_names_its_offset() {
+        let mut s = b"ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\n\
+            property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+            .to_vec();
+        let start = s.len();
+        s.extend_from_slice(&[0u8; 12]);
+        s.push(3);
+        for i in [0i32, 0, 5] {
+            s.extend_from_slice(&i.to_le_bytes());
+        }
+        let e = read_ply("b.ply", &s).unwrap_err();
+        let at = (start + 12 + 1 + 8) as u64;
+        assert!(matches!(e, MeshIoError::IndexOutOfRange { index: 5, vertices: 1, at: Location::Byte(b), .. } if b == at), "{e}");
+    }
+
+    #[test]
+    fn writer_validates_attributes() {
+        let m = PolyMesh::from_faces(vec![DVec3::ZERO, DVec3::X, DVec3::Y], [[0u32, 1, 2]]);
+        let a = MeshAttributes { face_colors: Some(vec![]), ..Default::default() };
+        assert!(matches!(write_ply("o.ply", &m, &a), Err(MeshIoError::Attribute { element: "face", .. })));
+    }
+}
