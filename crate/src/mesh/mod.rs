@@ -15,3 +15,7 @@ pub use validate::{MeshError, ValidatedMesh, Validation, ValidationMode, Validat
 mod normalize;
 
 pub use normalize::{Normalization, RADIUS_FACTOR};
+mod summary;
+
+pub use summary::{summarize, ComponentTopology, MeshSummary};
+pub mod primitives;

@@ -1,0 +1,237 @@
+//! Counts and topology of a mesh as read, before validation: what `squadgen info` reports.
+//!
+//! Works on any face list, manifold or not, so a user can see what is wrong with a file before
+//! deciding to repair it. Edges are counted by sorting vertex pairs; components are
+//! vertex-connected; boundary loops are counted in the graph of one-sided edges; genus follows
+//! from χ = V − E + F = 2 − 2g − b per component.
+
+use super::PolyMesh;
+use glam::DVec3;
+
+/// Topology of one connected component.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ComponentTopology {
+    /// Vertices referenced by the component.
+    pub vertices: usize,
+    /// Undirected edges.
+    pub edges: usize,
+    /// Faces.
+    pub faces: usize,
+    /// Boundary loops.
+    pub boundary_loops: usize,
+    /// V − E + F.
+    pub euler_characteristic: i64,
+    /// (2 − χ − b) / 2; `None` when that is not a whole number (non-orientable or non-manifold).
+    pub genus: Option<i64>,
+}
+
+/// Everything `squadgen info` prints about a mesh.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct MeshSummary {
+    /// Vertices stored (referenced or not).
+    pub vertices: usize,
+    /// Faces.
+    pub faces: usize,
+    /// Faces with three sides.
+    pub triangles: usize,
+    /// Faces with four sides.
+    pub quads: usize,
+    /// Faces with more than four sides.
+    pub polygons: usize,
+    /// Undirected edges.
+    pub edges: usize,
+    /// Edges with one face.
+    pub boundary_edges: usize,
+    /// Boundary loops over all components.
+    pub boundary_loops: usize,
+    /// Edges with more than two faces.
+    pub non_manifold_edges: usize,
+    /// Vertex-connected components.
+    pub components: usize,
+    /// Per component, largest first.
+    pub component_topology: Vec<ComponentTopology>,
+    /// Axis-aligned bounding box `[min, max]`, `None` for a mesh without vertices.
+    pub bbox: Option<[[f64; 3]; 2]>,
+}
+
+impl MeshSummary {
+    /// Genus values of the components, deduplicated in order: one entry when all agree.
+    pub fn distinct_genera(&self) -> Vec<Option<i64>> {
+        let mut out: Vec<Option<i64>> = Vec::new();
+        for c in &self.component_topology {
+            if !out.contains(&c.genus) {
+                out.push(c.genus);
+            }
+        }
+        out
+    }
+}
+
+/// Summarises `mesh`; faces with out-of-range indices are ignored for the topology counts.
+pub fn summarize(mesh: &PolyMesh) -> MeshSummary {
+    let nv = mesh.num_vertices();
+    let kinds = mesh.face_kind_counts();
+    let valid_face = |f: &[u32]| f.iter().all(|&v| (v as usize) < nv);
+
+    // Undirected edges with their face counts.
+    let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(mesh.num_corners());
+    for face in mesh.faces().filter(|f| valid_face(f)) {
+        for i in 0..face.len() {
+            let (a, b) = (face[i], face[(i + 1) % face.len()]);
+            if a != b {
+                pairs.push((a.min(b), a.max(b)));
+            }
+        }
+    }
+    pairs.sort_unstable();
+    let mut edges: Vec<((u32, u32), u32)> = Vec::new();
+    for p in pairs {
+        match edges.last_mut() {
+            Some((q, n)) if *q == p => *n += 1,
+            _ => edges.push((p, 1)),
+        }
+    }
+
+    // Vertex-connected components through faces.
+    let mut parent: Vec<u32> = (0..nv as u32).collect();
+    fn find(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            p[x as usize] = p[p[x as usize] as usize];
+            x = p[x as usize];
+        }
+        x
+    }
+    let mut referenced = vec![false; nv];
+    for face in mesh.faces().filter(|f| valid_face(f)) {
+        for &v in face {
+            referenced[v as usize] = true;
+            let (a, b) = (find(&mut parent, face[0]), find(&mut parent, v));
+            parent[a as usize] = b;
+        }
+    }
+    let mut comp_of = vec![u32::MAX; nv];
+    let mut ncomp = 0usize;
+    for v in 0..nv {
+        if referenced[v] {
+            let r = find(&mut parent, v as u32) as usize;
+            if comp_of[r] == u32::MAX {
+                comp_of[r] = ncomp as u32;
+                ncomp += 1;
+            }
+            comp_of[v] = comp_of[r];
+        }
+    }
+    let mut topo: Vec<(usize, usize, usize, usize)> = vec![(0, 0, 0, 0); ncomp]; // V, E, F, b
+    for v in 0..nv {
+        if referenced[v] {
+            topo[comp_of[v] as usize].0 += 1;
+        }
+    }
+    for face in mesh.faces().filter(|f| valid_face(f)) {
+        if let Some(&v) = face.first() {
+            topo[comp_of[v as usize] as usize].2 += 1;
+        }
+    }
+    // Boundary graph: a loop per component of it, plus one more per extra pair of boundary edges
+    // at a vertex where several loops touch.
+    let mut bdeg = vec![0u32; nv];
+    let mut bparent: Vec<u32> = (0..nv as u32).collect();
+    let (mut boundary_edges, mut non_manifold_edges) = (0, 0);
+    for &((a, b), n) in &edges {
+        topo[comp_of[a as usize] as usize].1 += 1;
+        if n == 1 {
+            boundary_edges += 1;
+            bdeg[a as usize] += 1;
+            bdeg[b as usize] += 1;
+            let (ra, rb) = (find(&mut bparent, a), find(&mut bparent, b));
+            bparent[ra as usize] = rb;
+        } else if n > 2 {
+            non_manifold_edges += 1;
+        }
+    }
+    for v in 0..nv {
+        if bdeg[v] == 0 {
+            continue;
+        }
+        let c = comp_of[v] as usize;
+        if find(&mut bparent, v as u32) == v as u32 {
+            topo[c].3 += 1;
+        }
+        topo[c].3 += (bdeg[v] / 2).saturating_sub(1) as usize;
+    }
+    let mut component_topology: Vec<ComponentTopology> = topo
+        .into_iter()
+        .map(|(v, e, f, b)| {
+            let chi = v as i64 - e as i64 + f as i64;
+            let twice = 2 - chi - b as i64;
+            ComponentTopology {
+                vertices: v,
+                edges: e,
+                faces: f,
+                boundary_loops: b,
+                euler_characteristic: chi,
+                genus: (twice >= 0 && twice % 2 == 0).then_some(twice / 2),
+            }
+        })
+        .collect();
+    component_topology.sort_by(|a, b| b.faces.cmp(&a.faces).then(b.vertices.cmp(&a.vertices)));
+    let bbox = mesh.bounding_box().map(|(lo, hi): (DVec3, DVec3)| [lo.to_array(), hi.to_array()]);
+    MeshSummary {
+        vertices: nv,
+        faces: mesh.num_faces(),
+        triangles: kinds.triangles,
+        quads: kinds.quads,
+        polygons: kinds.polygons,
+        edges: edges.len(),
+        boundary_edges,
+        boundary_loops: component_topology.iter().map(|c| c.boundary_loops).sum(),
+        non_manifold_edges,
+        components: ncomp,
+        component_topology,
+        bbox,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cube() -> PolyMesh {
+        let p = (0..8).map(|i| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64)).collect();
+        PolyMesh::from_faces(p, [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]])
+    }
+
+    #[test]
+    fn cube_is_a_sphere() {
+        let s = summarize(&cube());
+        assert_eq!((s.vertices, s.faces, s.quads, s.edges), (8, 6, 6, 12));
+        assert_eq!((s.components, s.boundary_loops, s.non_manifold_edges), (1, 0, 0));
+        assert_eq!(s.component_topology[0].genus, Some(0));
+        assert_eq!(s.bbox, Some([[0.0; 3], [1.0; 3]]));
+    }
+
+    #[test]
+    fn open_cube_and_two_components() {
+        let mut m = cube();
+        m.retain_faces(|f, _| f != 0);
+        let s = summarize(&m);
+        assert_eq!((s.boundary_loops, s.boundary_edges), (1, 4));
+        assert_eq!(s.component_topology[0].genus, Some(0));
+        // append a disjoint triangle
+        let base = m.num_vertices() as u32;
+        m.positions.extend([DVec3::new(5.0, 0.0, 0.0), DVec3::new(6.0, 0.0, 0.0), DVec3::new(5.0, 1.0, 0.0)]);
+        m.push_face(&[base, base + 1, base + 2]);
+        let s = summarize(&m);
+        assert_eq!((s.components, s.boundary_loops, s.triangles), (2, 2, 1));
+        assert_eq!(s.distinct_genera(), vec![Some(0)]);
+    }
+
+    #[test]
+    fn counts_non_manifold_edges_and_ignores_bad_indices() {
+        let p = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z, DVec3::ONE];
+        let m = PolyMesh::from_faces(p, [vec![0, 1, 2], vec![1, 0, 3], vec![0, 1, 4], vec![0, 1, 99]]);
+        let s = summarize(&m);
+        assert_eq!(s.non_manifold_edges, 1);
+        assert_eq!(s.faces, 4);
+    }
+}
