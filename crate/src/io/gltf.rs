@@ -22,6 +22,25 @@ use super::error::{Location, MeshIoError};
 use super::{check_faces_for_write, MAX_ELEMENTS};
 use crate::mesh::PolyMesh;
 
+/// How meshes referenced by several nodes are taken.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum GltfInstancing {
+    /// Once per node that references the mesh, each with its node's transform (the scene as
+    /// rendered).
+    #[default]
+    PerNode,
+    /// Once per mesh, with the transform of the first node (depth-first) that references it:
+    /// the geometry as stored, which is how `shared/meshes/MANIFEST.tsv` counts glTF assets.
+    Once,
+}
+
+/// Options of the glTF reader.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct GltfOptions {
+    /// How instanced meshes are taken.
+    pub instancing: GltfInstancing,
+}
+
 /// Reads a glTF or GLB whose buffers are all embedded (GLB `BIN` chunk or `data:` URIs).
 pub fn read_gltf(name: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
     read_gltf_with_resources(name, bytes, &|_| None)
@@ -34,6 +53,17 @@ pub fn read_gltf_with_resources(
     bytes: &[u8],
     resolve: &dyn Fn(&str) -> Option<Vec<u8>>,
 ) -> Result<PolyMesh, MeshIoError> {
+    read_gltf_with_options(name, bytes, resolve, GltfOptions::default())
+}
+
+/// Reads a glTF or GLB with explicit [`GltfOptions`]; `resolve` as for
+/// [`read_gltf_with_resources`].
+pub fn read_gltf_with_options(
+    name: &str,
+    bytes: &[u8],
+    resolve: &dyn Fn(&str) -> Option<Vec<u8>>,
+    options: GltfOptions,
+) -> Result<PolyMesh, MeshIoError> {
     let gltf = ::gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| gltf_error(name, e))?;
     let root = gltf.document.as_json();
     let mut reader = Reader {
@@ -44,6 +74,7 @@ pub fn read_gltf_with_resources(
         buffers: HashMap::new(),
         input_bytes: bytes.len(),
         emitted: 0,
+        options,
     };
     reader.read_scene()
 }
@@ -74,6 +105,7 @@ struct Reader<'a> {
     input_bytes: usize,
     /// Vertices plus corners emitted so far, against [`Reader::limit`].
     emitted: usize,
+    options: GltfOptions,
 }
 
 impl<'a> Reader<'a> {
@@ -145,6 +177,7 @@ impl<'a> Reader<'a> {
             if let Some(m) = node.mesh {
                 let m = m.value();
                 let prims = match cache.get(&m) {
+                    Some(_) if self.options.instancing == GltfInstancing::Once => std::rc::Rc::new(Vec::new()),
                     Some(p) => p.clone(),
                     None => {
                         let p = std::rc::Rc::new(self.mesh_primitives(m)?);
@@ -709,6 +742,10 @@ mod tests {
         let doc = doc_with(nodes, r#""scene":0,"scenes":[{"nodes":[0]}],"#, "tri%20angle.bin");
         let bin = triangle_bin();
         let resolve = |uri: &str| (uri == "tri angle.bin").then(|| bin.clone());
+        let once = GltfOptions { instancing: GltfInstancing::Once };
+        let m = read_gltf_with_options("s.gltf", doc.as_bytes(), &resolve, once).unwrap();
+        assert_eq!(m.num_vertices(), 3);
+        assert_eq!(m.positions[1], DVec3::new(12.0, 0.0, 0.0));
         let m = read_gltf_with_resources("s.gltf", doc.as_bytes(), &resolve).unwrap();
         assert_eq!(m.num_vertices(), 6);
         assert_eq!(m.num_faces(), 2);

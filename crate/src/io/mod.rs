@@ -23,7 +23,10 @@ use std::str::FromStr;
 
 pub use self::attributes::MeshAttributes;
 pub use self::error::{Location, MeshIoError};
-pub use self::gltf::{read_gltf, read_gltf_with_resources, write_glb, write_gltf_embedded};
+pub use self::gltf::{
+    read_gltf, read_gltf_with_options, read_gltf_with_resources, write_glb, write_gltf_embedded, GltfInstancing,
+    GltfOptions,
+};
 pub use self::obj::{read_obj, write_obj};
 pub use self::off::{read_off, write_off};
 pub use self::ply::{read_ply, read_ply_with_attributes, write_ply};
@@ -196,6 +199,15 @@ pub fn read_mesh_path(path: impl AsRef<std::path::Path>) -> Result<PolyMesh, Mes
 pub fn read_mesh_path_with_attributes(
     path: impl AsRef<std::path::Path>,
 ) -> Result<(PolyMesh, MeshAttributes), MeshIoError> {
+    read_mesh_path_with_options(path, GltfOptions::default())
+}
+
+/// Like [`read_mesh_path_with_attributes`], with explicit options for glTF files.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn read_mesh_path_with_options(
+    path: impl AsRef<std::path::Path>,
+    gltf_options: GltfOptions,
+) -> Result<(PolyMesh, MeshAttributes), MeshIoError> {
     let path = path.as_ref();
     let name = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|source| MeshIoError::Io { file: name.clone(), source })?;
@@ -203,7 +215,7 @@ pub fn read_mesh_path_with_attributes(
         Some(MeshFormat::Gltf | MeshFormat::Glb) => {
             let dir = path.parent().map(std::path::Path::to_path_buf).unwrap_or_default();
             let resolve = |uri: &str| std::fs::read(dir.join(uri)).ok();
-            read_gltf_with_resources(&name, &bytes, &resolve).map(|m| (m, MeshAttributes::default()))
+            read_gltf_with_options(&name, &bytes, &resolve, gltf_options).map(|m| (m, MeshAttributes::default()))
         }
         Some(format) => read_mesh_bytes_with_attributes(&name, &bytes, Some(format)),
         None => Err(MeshIoError::UnknownFormat { file: name }),
