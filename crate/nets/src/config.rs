@@ -379,3 +379,27 @@ fn parse_sit(v: &Value, in_channels: usize, cond_dim: usize) -> Result<SitConfig
         target_std,
     })
 }
+
+impl NetsConfig {
+    /// Resolves a config name for tools: a preset (`released`, `small`), `reduced` (the shared
+    /// fixture config: `$SQUADGEN_SHARED/parity`, else `../shared/parity` from the working
+    /// directory), or a path to a `reduced_config.json` or to a directory holding one.
+    pub fn resolve(spec: &str) -> Result<Self> {
+        if let Ok(c) = Self::preset(spec) {
+            return Ok(c);
+        }
+        let path = if spec == "reduced" {
+            let base = std::env::var_os("SQUADGEN_SHARED")
+                .map(std::path::PathBuf::from)
+                .unwrap_or_else(|| std::path::PathBuf::from("../shared"));
+            base.join("parity").join("reduced_config.json")
+        } else {
+            let p = std::path::PathBuf::from(spec);
+            if p.is_dir() { p.join("reduced_config.json") } else { p }
+        };
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            NetsError::Config(format!("`{spec}` is not a preset (released, small, reduced) and {} is unreadable: {e}", path.display()))
+        })?;
+        Self::from_json(if spec == "reduced" { "reduced" } else { spec }, &text)
+    }
+}

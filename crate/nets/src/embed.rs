@@ -11,7 +11,7 @@ use crate::config::feature_dim;
 use crate::error::{NetsError, Result};
 use crate::host::Ctx;
 use crate::layers::{silu, Linear};
-use crate::load::{SpecList, Weights};
+use crate::load::{key, SpecList, Weights};
 
 /// Learned Fourier features of xyz, optionally fused with per-point input features.
 #[derive(Debug, Clone)]
@@ -23,29 +23,29 @@ pub struct PointEmbed {
 }
 
 impl PointEmbed {
-    /// Declares the parameters of `PointEmbed(dim, keys)` (keys must already be sorted).
+    /// Declares the parameters of `PointEmbed(dim, keys)` (keys sorted; empty prefix = bare keys).
     pub fn spec(s: &mut SpecList, prefix: &str, dim: usize, keys: &[String]) -> Result<()> {
-        Linear::spec(s, &format!("{prefix}.mlp_pos"), 3, dim / 2, false);
-        Linear::spec(s, &format!("{prefix}.mlp_pos_post"), dim / 2 * 2 + 3, dim, true);
+        Linear::spec(s, &key(prefix, "mlp_pos"), 3, dim / 2, false);
+        Linear::spec(s, &key(prefix, "mlp_pos_post"), dim / 2 * 2 + 3, dim, true);
         for k in keys {
             let kd = feature_dim(k).ok_or_else(|| NetsError::Config(format!("unknown feature `{k}`")))?;
-            Linear::spec(s, &format!("{prefix}.mlp_{k}.0"), kd, dim, true);
+            Linear::spec(s, &key(prefix, &format!("mlp_{k}.0")), kd, dim, true);
         }
         if !keys.is_empty() {
-            Linear::spec(s, &format!("{prefix}.mlp"), dim * (1 + keys.len()), dim, true);
+            Linear::spec(s, &key(prefix, "mlp"), dim * (1 + keys.len()), dim, true);
         }
         Ok(())
     }
 
     /// Takes the parameters declared by [`PointEmbed::spec`].
     pub fn take(w: &mut Weights, prefix: &str, keys: &[String]) -> Result<Self> {
-        let mlp_pos = Linear::take(w, &format!("{prefix}.mlp_pos"), false)?;
-        let mlp_pos_post = Linear::take(w, &format!("{prefix}.mlp_pos_post"), true)?;
+        let mlp_pos = Linear::take(w, &key(prefix, "mlp_pos"), false)?;
+        let mlp_pos_post = Linear::take(w, &key(prefix, "mlp_pos_post"), true)?;
         let mut features = Vec::with_capacity(keys.len());
         for k in keys {
-            features.push((k.clone(), Linear::take(w, &format!("{prefix}.mlp_{k}.0"), true)?));
+            features.push((k.clone(), Linear::take(w, &key(prefix, &format!("mlp_{k}.0")), true)?));
         }
-        let mlp = if keys.is_empty() { None } else { Some(Linear::take(w, &format!("{prefix}.mlp"), true)?) };
+        let mlp = if keys.is_empty() { None } else { Some(Linear::take(w, &key(prefix, "mlp"), true)?) };
         Ok(Self { mlp_pos, mlp_pos_post, features, mlp })
     }
 

@@ -45,7 +45,7 @@ impl HostTensor {
         let data = t
             .into_data()
             .convert::<f32>()
-            .into_vec::<f32>()
+            .try_into_vec::<f32>()
             .map_err(|e| NetsError::Backend(format!("reading tensor back: {e:?}")))?;
         Ok(Self { shape, data })
     }

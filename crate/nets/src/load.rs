@@ -55,6 +55,15 @@ impl SpecList {
     }
 }
 
+/// `prefix.name`, or `name` alone for an empty prefix (bare state_dict keys).
+pub fn key(prefix: &str, name: &str) -> String {
+    if prefix.is_empty() {
+        name.to_string()
+    } else {
+        format!("{prefix}.{name}")
+    }
+}
+
 /// Options of checkpoint loading.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Precision {

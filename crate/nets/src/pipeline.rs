@@ -1,0 +1,120 @@
+//! The published inference pipeline from a normalised surface sample to decoded fields:
+//! FPS of n latent positions and 4n context points → Geom-AE posterior mode → geometry code →
+//! seeded noise, Taubin-smoothed over xyz ⊕ 0.1·normal → ODE over the SiT velocity (dopri5 by
+//! default) → denormalise → SQ-VAE decode at the query points (in chunks). The SQ-VAE encoder is
+//! not used at inference. Reference: official-architecture.md §5 steps 6–7.
+
+use std::collections::BTreeMap;
+
+use burn::tensor::Tensor;
+
+use crate::error::{NetsError, Result};
+use crate::fps::farthest_points_padded;
+use crate::host::{Ctx, HostTensor};
+use crate::kl_ae::{JointVae, PointSet};
+use crate::noise::gaussian;
+use crate::sampler::{integrate, Sampler, SolveStats};
+use crate::sit::{Sit, SitCondition};
+use crate::taubin::{points6, taubin_smooth, TaubinParams};
+
+/// Settings of one generation.
+#[derive(Debug, Clone)]
+pub struct GenerateOptions {
+    /// Latent tokens n (the published inference uses 4096 or 8192); context = 4n.
+    pub num_latents: usize,
+    /// Noise seed (the published code uses the generation index).
+    pub seed: u64,
+    /// ODE sampler.
+    pub sampler: Sampler,
+    /// Initial-noise smoothing; None disables it (`--use_latent_smoothing 0`).
+    pub taubin: Option<TaubinParams>,
+    /// Query points decoded per chunk.
+    pub query_chunk: usize,
+}
+
+impl Default for GenerateOptions {
+    fn default() -> Self {
+        Self { num_latents: 4096, seed: 0, sampler: Sampler::default(), taubin: Some(TaubinParams::default()), query_chunk: 100_000 }
+    }
+}
+
+/// Decoded fields (`cdf`, `dcdf`, `offset`, ...) at the query points, plus the solver's work.
+#[derive(Debug, Clone)]
+pub struct Generation {
+    /// Output name → [Q, dim] values.
+    pub fields: BTreeMap<String, HostTensor>,
+    /// The denormalised latent [1, n, C].
+    pub latent: HostTensor,
+    /// ODE statistics.
+    pub stats: SolveStats,
+}
+
+fn gather(ctx: &Ctx, rows: &[[f32; 3]], idx: &[usize]) -> Tensor<3> {
+    let data: Vec<f32> = idx.iter().flat_map(|&i| rows[i]).collect();
+    ctx.tensor(data, vec![1, idx.len(), 3])
+}
+
+/// Runs the pipeline on surface samples (points and unit normals in the network's normalised
+/// frame) and decodes the SQ-VAE outputs at `queries`.
+pub fn generate(
+    ctx: &Ctx,
+    vae: &JointVae,
+    sit: &Sit,
+    points: &[[f32; 3]],
+    normals: &[[f32; 3]],
+    queries: &[[f32; 3]],
+    opt: &GenerateOptions,
+) -> Result<Generation> {
+    if points.len() != normals.len() || points.is_empty() {
+        return Err(NetsError::Shape {
+            name: "normals".into(),
+            got: vec![normals.len()],
+            expected: format!("{} normals (one per point, at least one point)", points.len()),
+        });
+    }
+    let dec = vae.latent.as_ref().ok_or_else(|| NetsError::Config("the checkpoint has no SQ-VAE".into()))?;
+    let n = opt.num_latents;
+    let idx_ctx = farthest_points_padded(points, 4 * n, opt.seed);
+    let idx_lat = &idx_ctx[..n.min(idx_ctx.len())];
+    let set = |idx: &[usize]| {
+        let mut features = BTreeMap::new();
+        features.insert("normal".to_string(), gather(ctx, normals, idx));
+        PointSet { xyz: gather(ctx, points, idx), features }
+    };
+    let (fps, kv) = (set(idx_lat), set(&idx_ctx));
+    let (_, code) = vae.geometry_code(&fps, &kv)?;
+    let c = sit.cfg.in_channels;
+    let mut noise = gaussian(&[1, n, c], opt.seed);
+    if let Some(tp) = &opt.taubin {
+        let lat_pts: Vec<[f32; 3]> = idx_lat.iter().map(|&i| points[i]).collect();
+        let lat_nrm: Vec<[f32; 3]> = idx_lat.iter().map(|&i| normals[i]).collect();
+        let p6 = points6(&lat_pts, &lat_nrm, tp.normal_weight);
+        let p6 = HostTensor::new(vec![1, n, 6], p6.into_iter().flatten().collect())?;
+        noise = taubin_smooth(&p6, &noise, tp)?;
+    }
+    let cond = SitCondition { code, xyz: fps.xyz.clone(), normal: fps.features["normal"].clone() };
+    let prep = sit.prepare(&cond)?;
+    let mut v = |x: &Tensor<3>, t: f64| -> Result<Tensor<3>> { Ok(sit.forward(x.clone(), ctx.tensor(vec![t as f32], vec![1]), &prep)) };
+    let (x1, stats) = integrate(&mut v, ctx.upload("noise", &noise)?, 0.0, 1.0, &opt.sampler)?;
+    let z = sit.denormalize(x1);
+    let last = dec.last_features(z.clone());
+    let mut fields: BTreeMap<String, Vec<f32>> = BTreeMap::new();
+    let mut dims: BTreeMap<String, usize> = BTreeMap::new();
+    for chunk in queries.chunks(opt.query_chunk.max(1)) {
+        let q = gather(ctx, chunk, &(0..chunk.len()).collect::<Vec<_>>());
+        for (k, t) in dec.query_heads(last.clone(), q) {
+            let h = HostTensor::from_tensor(t)?;
+            dims.insert(k.clone(), *h.shape.last().unwrap_or(&1));
+            fields.entry(k).or_default().extend(h.data);
+        }
+    }
+    let fields = fields
+        .into_iter()
+        .map(|(k, data)| {
+            let d = dims[&k];
+            let h = HostTensor::new(vec![data.len() / d.max(1), d], data)?;
+            Ok((k, h))
+        })
+        .collect::<Result<_>>()?;
+    Ok(Generation { fields, latent: HostTensor::from_tensor(z)?, stats })
+}
