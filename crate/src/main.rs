@@ -1,1 +1,7 @@
-fn main(){}
+//! The native `squadgen` command: one subcommand per pipeline stage.
+
+mod cli;
+
+fn main() -> std::process::ExitCode {
+    cli::main()
+}

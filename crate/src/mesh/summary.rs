@@ -30,6 +30,8 @@ pub struct ComponentTopology {
 pub struct MeshSummary {
     /// Vertices stored (referenced or not).
     pub vertices: usize,
+    /// Stored vertices that no face uses (not counted in the Euler characteristics).
+    pub unreferenced_vertices: usize,
     /// Faces.
     pub faces: usize,
     /// Faces with three sides.
@@ -178,6 +180,7 @@ pub fn summarize(mesh: &PolyMesh) -> MeshSummary {
     let bbox = mesh.bounding_box().map(|(lo, hi): (DVec3, DVec3)| [lo.to_array(), hi.to_array()]);
     MeshSummary {
         vertices: nv,
+        unreferenced_vertices: referenced.iter().filter(|&&r| !r).count(),
         faces: mesh.num_faces(),
         triangles: kinds.triangles,
         quads: kinds.quads,

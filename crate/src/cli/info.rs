@@ -1,0 +1,101 @@
+//! `squadgen info MESH [--json]`: counts and topology of a mesh as read (no repair).
+
+use super::{print_json, UserError};
+use squadgen::io::read_mesh_path;
+use squadgen::mesh::{summarize, MeshSummary};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `squadgen info`.
+#[derive(clap::Args, Debug)]
+pub struct InfoArgs {
+    /// Mesh file (.obj, .ply, .stl, .off, .gltf, .glb).
+    mesh: PathBuf,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The JSON shape of `info --json`.
+#[derive(serde::Serialize)]
+struct InfoJson<'a> {
+    file: String,
+    vertices: usize,
+    unreferenced_vertices: usize,
+    faces: usize,
+    triangles: usize,
+    quads: usize,
+    polygons: usize,
+    edges: usize,
+    boundary_edges: usize,
+    boundary_loops: usize,
+    components: usize,
+    non_manifold_edges: usize,
+    /// One number when every component has the same genus, else one entry per component.
+    genus: serde_json::Value,
+    bbox: Option<[[f64; 3]; 2]>,
+    component_topology: &'a [squadgen::mesh::ComponentTopology],
+}
+
+/// Runs `info`.
+pub fn run(args: &InfoArgs) -> Result<ExitCode, UserError> {
+    let mesh = read_mesh_path(&args.mesh)?;
+    if mesh.num_faces() == 0 {
+        let e = squadgen::mesh::MeshError::Empty { vertices: mesh.num_vertices(), faces: 0 };
+        return Err(UserError(format!("{}: {e}", args.mesh.display())));
+    }
+    let s = summarize(&mesh);
+    if args.json {
+        print_json(&InfoJson {
+            file: args.mesh.display().to_string(),
+            vertices: s.vertices,
+            unreferenced_vertices: s.unreferenced_vertices,
+            faces: s.faces,
+            triangles: s.triangles,
+            quads: s.quads,
+            polygons: s.polygons,
+            edges: s.edges,
+            boundary_edges: s.boundary_edges,
+            boundary_loops: s.boundary_loops,
+            components: s.components,
+            non_manifold_edges: s.non_manifold_edges,
+            genus: genus_json(&s),
+            bbox: s.bbox,
+            component_topology: &s.component_topology,
+        })?;
+    } else {
+        print_text(&args.mesh.display().to_string(), &s);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn genus_json(s: &MeshSummary) -> serde_json::Value {
+    let distinct = s.distinct_genera();
+    if distinct.len() <= 1 {
+        serde_json::json!(distinct.first().copied().flatten())
+    } else {
+        serde_json::json!(s.component_topology.iter().map(|c| c.genus).collect::<Vec<_>>())
+    }
+}
+
+fn print_text(file: &str, s: &MeshSummary) {
+    println!("{file}");
+    println!("  vertices            {} ({} unreferenced)", s.vertices, s.unreferenced_vertices);
+    println!("  faces               {} ({} triangles, {} quads, {} polygons)", s.faces, s.triangles, s.quads, s.polygons);
+    println!("  edges               {} ({} boundary, {} non-manifold)", s.edges, s.boundary_edges, s.non_manifold_edges);
+    println!("  boundary loops      {}", s.boundary_loops);
+    println!("  components          {}", s.components);
+    let genus = match genus_json(s) {
+        serde_json::Value::Array(per) => {
+            let per: Vec<String> = per.iter().map(|g| if g.is_null() { "undefined".into() } else { g.to_string() }).collect();
+            format!("per component {}", per.join(", "))
+        }
+        serde_json::Value::Null => "undefined (not an orientable manifold surface)".to_owned(),
+        g => g.to_string(),
+    };
+    println!("  genus               {genus}");
+    if let Some([lo, hi]) = s.bbox {
+        println!("  bbox min            {:.6} {:.6} {:.6}", lo[0], lo[1], lo[2]);
+        println!("  bbox max            {:.6} {:.6} {:.6}", hi[0], hi[1], hi[2]);
+    }
+}

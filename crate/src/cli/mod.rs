@@ -1,0 +1,78 @@
+//! Command-line front end: parses arguments, runs one pipeline stage, prints text or JSON.
+//!
+//! Exit codes: 0 success, 1 a check that ran but failed (e.g. parity out of tolerance),
+//! 2 bad input or usage (the typed error goes to stderr), 70 an internal error (a bug: the
+//! message asks for a report). No input makes the program exit with Rust's panic code 101.
+
+mod info;
+#[cfg(feature = "nets")]
+mod nets;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Simple quad layouts from triangle meshes (SQuadGen).
+#[derive(Parser, Debug)]
+#[command(name = "squadgen", version, about, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Print counts and topology of a mesh file.
+    Info(info::InfoArgs),
+    /// Inspect the networks and check them against parity fixtures.
+    #[cfg(feature = "nets")]
+    Nets(nets::NetsArgs),
+}
+
+/// A failure the user can act on: bad input or a bad argument (exit code 2).
+#[derive(Debug)]
+pub struct UserError(pub String);
+
+impl<E: std::error::Error> From<E> for UserError {
+    fn from(e: E) -> Self {
+        UserError(e.to_string())
+    }
+}
+
+/// Parses the command line, runs it, and maps the outcome to an exit code.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    // A panic is a bug, never the user's fault; report it as such rather than as exit 101.
+    std::panic::set_hook(Box::new(|info| {
+        eprintln!("squadgen: internal error: {info}\nThis is a bug; please report it with the input file.");
+    }));
+    match std::panic::catch_unwind(|| run(cli.command)) {
+        Ok(Ok(code)) => code,
+        Ok(Err(UserError(msg))) => {
+            eprintln!("squadgen: error: {msg}");
+            ExitCode::from(2)
+        }
+        Err(_) => ExitCode::from(70),
+    }
+}
+
+fn run(command: Command) -> Result<ExitCode, UserError> {
+    match command {
+        Command::Info(args) => info::run(&args),
+        #[cfg(feature = "nets")]
+        Command::Nets(args) => nets::run(&args).map_err(UserError),
+    }
+}
+
+/// Prints a serialisable value as pretty JSON on stdout.
+pub fn print_json<T: serde::Serialize>(value: &T) -> Result<(), UserError> {
+    let text = serde_json::to_string_pretty(value)?;
+    println!("{text}");
+    Ok(())
+}

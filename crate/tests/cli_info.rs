@@ -1,0 +1,115 @@
+//! `squadgen info` end to end: every shared mesh agrees with MANIFEST.tsv, and bad input gives
+//! exit code 2 with the file named, never a panic.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn shared_dir() -> PathBuf {
+    if let Ok(dir) = std::env::var("SQUADGEN_SHARED") {
+        return PathBuf::from(dir);
+    }
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared");
+    assert!(dir.join("meshes/MANIFEST.tsv").exists(), "shared data not found at {} (set SQUADGEN_SHARED)", dir.display());
+    dir
+}
+
+fn squadgen(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_squadgen")).args(args).output().expect("run squadgen")
+}
+
+/// `key=value` pairs of the manifest's notes column.
+fn note_value(notes: &str, key: &str) -> Option<i64> {
+    notes.split(['|', ';']).find_map(|part| {
+        let (k, v) = part.trim().split_once('=')?;
+        (k.trim() == key).then(|| v.trim().parse().ok()).flatten()
+    })
+}
+
+#[test]
+fn info_json_matches_manifest_for_every_shared_mesh() {
+    let shared = shared_dir();
+    let manifest = std::fs::read_to_string(shared.join("meshes/MANIFEST.tsv")).unwrap();
+    let mut checked = 0;
+    for line in manifest.lines().skip(1) {
+        let cols: Vec<&str> = line.split('\t').collect();
+        let (file, faces, notes) = (cols[1], cols[5], cols[7]);
+        let path = shared.join("meshes").join(file);
+        let out = squadgen(&["info", "--json", path.to_str().unwrap()]);
+        assert!(out.status.success(), "{file}: {}", String::from_utf8_lossy(&out.stderr));
+        let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let get = |k: &str| j[k].as_i64().unwrap_or_else(|| panic!("{file}: key {k} missing"));
+        if file.ends_with(".glb") || file.ends_with(".gltf") {
+            // The manifest counts each glTF mesh once; the scene may instance a mesh at several
+            // nodes, and squadgen reads the scene as drawn.
+            assert!(get("faces") >= faces.parse::<i64>().unwrap(), "{file}: faces");
+            assert_eq!(get("triangles"), get("faces"), "{file}: glTF gives triangles");
+            checked += 1;
+            continue;
+        }
+        assert_eq!(get("faces"), faces.parse::<i64>().unwrap(), "{file}: faces");
+        for (key, note) in [("vertices", "V"), ("triangles", "tri"), ("quads", "quad"), ("polygons", "ngon")] {
+            if let Some(want) = note_value(notes, note) {
+                assert_eq!(get(key), want, "{file}: {key}");
+            }
+        }
+        if let Some(want) = note_value(notes, "nonmanifold_edges") {
+            assert_eq!(get("non_manifold_edges"), want, "{file}: non_manifold_edges");
+        }
+        if let Some(want) = note_value(notes, "boundary_edges") {
+            assert_eq!(get("boundary_edges"), want, "{file}: boundary_edges");
+        }
+        if let Some(want) = note_value(notes, "V-E+F") {
+            assert_eq!(get("vertices") - get("unreferenced_vertices") - get("edges") + get("faces"), want, "{file}: Euler characteristic");
+        }
+        for key in ["boundary_loops", "components", "bbox", "genus"] {
+            assert!(j.get(key).is_some(), "{file}: key {key}");
+        }
+        checked += 1;
+    }
+    assert!(checked >= 30, "only {checked} meshes in the manifest");
+}
+
+#[test]
+fn known_topology_of_shared_meshes() {
+    let shared = shared_dir().join("meshes");
+    let info = |f: &str| -> serde_json::Value {
+        let out = squadgen(&["info", "--json", shared.join(f).to_str().unwrap()]);
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    assert_eq!(info("A_tri/fertility.off")["genus"], 4);
+    assert_eq!(info("B_quad/hexbnd_smf2019_torus.obj")["genus"], 1);
+    let spot = info("A_tri/spot.obj");
+    assert_eq!((spot["genus"].as_i64(), spot["components"].as_i64(), spot["boundary_loops"].as_i64()), (Some(0), Some(1), Some(0)));
+}
+
+#[test]
+fn bad_input_exits_2_and_names_the_file() {
+    let dir = std::env::temp_dir().join(format!("squadgen-info-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A binary STL that declares 5 triangles and holds one.
+    let mut short_stl = vec![0u8; 80];
+    short_stl.extend(5u32.to_le_bytes());
+    short_stl.extend([0u8; 50]);
+    let cases: &[(&str, &[u8])] = &[
+        ("garbage.obj", b"v 1 2\nf 1 2 x\n"),
+        ("range.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n"),
+        ("empty.ply", b""),
+        ("bad.ply", b"ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\nproperty float x\nend_header\n"),
+        ("short.stl", &short_stl),
+        ("nofaces.obj", b"v 0 0 0\nv 1 0 0\n"),
+        ("bad.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n"),
+        ("bad.glb", b"glTF\x02\x00\x00\x00\xff\xff\xff\xff"),
+        ("unknown.xyz", b"hello"),
+    ];
+    for (name, bytes) in cases {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).unwrap();
+        let out = squadgen(&["info", path.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        assert!(err.contains(name), "{name}: error does not name the file: {err}");
+    }
+    let out = squadgen(&["info", dir.join("missing.obj").to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    std::fs::remove_dir_all(&dir).ok();
+}
