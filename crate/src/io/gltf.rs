@@ -64,29 +64,77 @@ pub fn read_gltf_with_options(
     resolve: &dyn Fn(&str) -> Option<Vec<u8>>,
     options: GltfOptions,
 ) -> Result<PolyMesh, MeshIoError> {
-    let gltf = ::gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| gltf_error(name, e))?;
-    let root = gltf.document.as_json();
+    let (json_bytes, blob) = if bytes.starts_with(b"glTF") {
+        split_glb(name, bytes)?
+    } else {
+        (bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes), None)
+    };
+    // The document is used as deserialised, without the crate's validation pass: every index
+    // and range is checked where it is used, and slightly off-spec files still load.
+    let root: json::Root =
+        json::deserialize::from_slice(json_bytes).map_err(|e| MeshIoError::gltf(name, format!("JSON: {e}")))?;
     let mut reader = Reader {
         file: name,
-        root,
-        blob: gltf.blob.as_deref(),
+        root: &root,
+        blob,
         resolve,
         buffers: HashMap::new(),
         input_bytes: bytes.len(),
         emitted: 0,
+        decoded: 0,
         options,
     };
     reader.read_scene()
 }
 
-fn gltf_error(file: &str, e: ::gltf::Error) -> MeshIoError {
-    match e {
-        ::gltf::Error::Validation(errors) => {
-            let shown: Vec<String> = errors.iter().take(5).map(|(path, err)| format!("{path}: {err}")).collect();
-            MeshIoError::gltf(file, shown.join("; "))
-        }
-        other => MeshIoError::gltf(file, other.to_string()),
+/// Splits a GLB container into its JSON chunk and its BIN chunk (if any), checking every
+/// length against the file (the `gltf` crate's own GLB parser can overflow on a short header).
+fn split_glb<'b>(file: &str, bytes: &'b [u8]) -> Result<(&'b [u8], Option<&'b [u8]>), MeshIoError> {
+    let u32_at = |at: usize| -> Option<usize> {
+        let b = bytes.get(at..at + 4)?;
+        Some(u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+    };
+    let (Some(version), Some(length)) = (u32_at(4), u32_at(8)) else {
+        return Err(MeshIoError::truncated(file, Location::Byte(bytes.len() as u64), "GLB header: 12 bytes needed"));
+    };
+    if version != 2 {
+        return Err(MeshIoError::unsupported(file, Location::Byte(4), format!("GLB version {version} (only 2)")));
     }
+    if length < 12 {
+        return Err(MeshIoError::header(file, Location::Byte(8), format!("GLB length {length} is below the header size")));
+    }
+    if length > bytes.len() {
+        return Err(MeshIoError::truncated(
+            file,
+            Location::Byte(bytes.len() as u64),
+            format!("GLB: header declares {length} bytes, the file has {}", bytes.len()),
+        ));
+    }
+    let data = &bytes[..length];
+    let mut at = 12usize;
+    let mut json = None;
+    let mut bin = None;
+    while at < data.len() {
+        let (Some(len), Some(ty)) = (u32_at(at).filter(|_| at + 8 <= data.len()), data.get(at + 4..at + 8)) else {
+            return Err(MeshIoError::truncated(file, Location::Byte(at as u64), "GLB chunk header: 8 bytes needed"));
+        };
+        let start = at + 8;
+        let chunk = start.checked_add(len).and_then(|end| data.get(start..end)).ok_or_else(|| {
+            MeshIoError::truncated(file, Location::Byte(start as u64), format!("GLB chunk of {len} bytes"))
+        })?;
+        match ty {
+            b"JSON" if json.is_none() && at == 12 => json = Some(chunk),
+            _ if at == 12 => {
+                return Err(MeshIoError::header(file, Location::Byte(16), "the first GLB chunk must be JSON"));
+            }
+            b"BIN\0" if bin.is_none() => bin = Some(chunk),
+            // Unknown chunk types are skipped, as the specification asks.
+            _ => {}
+        }
+        at = (start + len + 3) & !3;
+    }
+    let json = json.ok_or_else(|| MeshIoError::truncated(file, Location::Byte(12), "GLB: no JSON chunk"))?;
+    Ok((json, bin))
 }
 
 /// One primitive's triangles in its mesh's local frame.
@@ -105,6 +153,8 @@ struct Reader<'a> {
     input_bytes: usize,
     /// Vertices plus corners emitted so far, against [`Reader::limit`].
     emitted: usize,
+    /// Accessor components decoded so far, against the same limit.
+    decoded: usize,
     options: GltfOptions,
 }
 
@@ -782,8 +832,20 @@ mod tests {
     #[test]
     fn malformed_assets_give_typed_errors() {
         let e = read_gltf("x.glb", b"glTF\x02\0\0\0\x10\0\0\0").unwrap_err();
+        assert!(matches!(e, MeshIoError::Truncated { at: Location::Byte(12), .. }), "{e}");
+        assert!(e.to_string().starts_with("x.glb: byte 12: truncated GLB: header declares 16 bytes"), "{e}");
+        // Declared length below the header size (overflows the gltf crate's own parser).
+        let e = read_gltf("x.glb", b"glTF\x02\0\0\0\x04\0\0\0").unwrap_err();
+        assert!(matches!(e, MeshIoError::Truncated { .. } | MeshIoError::Header { .. }), "{e}");
+        let e = read_gltf("x.glb", b"glTF\x01\0\0\0\x0c\0\0\0").unwrap_err();
+        assert!(matches!(e, MeshIoError::Unsupported { at: Location::Byte(4), .. }), "{e}");
+        let e = read_gltf("x.glb", b"glTF\x02\0\0\0\x20\0\0\0\x0c\0\0\0JSON{}").unwrap_err();
+        assert!(matches!(e, MeshIoError::Truncated { .. }), "{e}");
+        let e = read_gltf("x.glb", b"glTF\x02\0\0\0\x1c\0\0\0\x08\0\0\0BIN\0abcdefgh").unwrap_err();
+        assert!(matches!(e, MeshIoError::Header { at: Location::Byte(16), .. }), "{e}");
+        let e = read_gltf("x.glb", b"glTF\x02\0\0\0\x1c\0\0\0\x08\0\0\0JSON{}      ").unwrap_err();
         assert!(matches!(e, MeshIoError::Gltf { .. }), "{e}");
-        assert!(e.to_string().starts_with("x.glb: invalid glTF"), "{e}");
+        assert!(e.to_string().starts_with("x.glb: invalid glTF: JSON"), "{e}");
         let e = read_gltf("x.gltf", b"{ not json").unwrap_err();
         assert!(matches!(e, MeshIoError::Gltf { .. }), "{e}");
         let bin = triangle_bin();

@@ -292,6 +292,44 @@ mod tests {
 
     #[cfg(not(target_arch = "wasm32"))]
     #[test]
+    fn hand_written_data_files() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/io");
+        // (file, vertices, triangles, quads, n-gons)
+        let cases = [
+            ("cube_quads.obj", 8, 0, 6, 0),
+            ("mixed_crlf.obj", 8, 1, 0, 1),
+            ("cube_extras.ply", 8, 0, 6, 0),
+            ("quad_be.ply", 4, 0, 1, 0),
+            ("tetra_ascii.stl", 4, 4, 0, 0),
+            ("tetra_solid_header_binary.stl", 4, 4, 0, 0),
+            ("cube_colors.off", 8, 0, 6, 0),
+            ("two_instances.glb", 6, 2, 0, 0),
+            ("external_buffer.gltf", 6, 2, 0, 0),
+        ];
+        for (file, v, tri, quad, ngon) in cases {
+            let (m, attrs) = read_mesh_path_with_attributes(dir.join(file)).unwrap_or_else(|e| panic!("{e}"));
+            let c = m.face_kind_counts();
+            assert_eq!((m.num_vertices(), c.triangles, c.quads, c.polygons), (v, tri, quad, ngon), "{file}");
+            if file == "cube_extras.ply" {
+                assert_eq!(attrs.face_int("chart").unwrap(), &[0, 1, 2, 3, 4, 5]);
+                assert_eq!(attrs.vertex_scalar("cdf").unwrap()[7], 0.7);
+                assert_eq!(attrs.vertex_colors.as_ref().unwrap()[5], [255, 0, 255]);
+            }
+        }
+        let e = read_mesh_path(dir.join("bad_index.obj")).unwrap_err();
+        assert!(matches!(e, MeshIoError::IndexOutOfRange { index: 9, at: Location::Line(5), .. }), "{e}");
+        assert!(e.to_string().ends_with("bad_index.obj:5: face index 9 out of range (mesh has 3 vertices)"), "{e}");
+        // The same .gltf read from bytes: the resolver supplies the dropped .bin file.
+        let gltf = std::fs::read(dir.join("external_buffer.gltf")).unwrap();
+        let bin = std::fs::read(dir.join("triangle data.bin")).unwrap();
+        let resolve = |uri: &str| (uri == "triangle data.bin").then(|| bin.clone());
+        assert_eq!(read_gltf_with_resources("external_buffer.gltf", &gltf, &resolve).unwrap().num_faces(), 2);
+        let e = read_mesh_bytes("external_buffer.gltf", &gltf, None).unwrap_err();
+        assert!(matches!(e, MeshIoError::MissingResource { .. }), "{e}");
+    }
+
+    #[cfg(not(target_arch = "wasm32"))]
+    #[test]
     fn path_api_round_trips_and_reports_io_errors() {
         let dir = std::env::temp_dir().join(format!("squadgen-io-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();

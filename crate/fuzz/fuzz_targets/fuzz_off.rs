@@ -1,0 +1,19 @@
+//! OFF reader: no input may panic; whatever reads must write and read back to the same mesh.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use squadgen::io::{read_off, write_off};
+
+fuzz_target!(|data: &[u8]| {
+    if let Ok(mesh) = read_off("fuzz.off", data) {
+        let text = write_off("fuzz.off", &mesh).expect("a mesh the reader produced is writable");
+        let back = read_off("fuzz.off", &text).expect("written OFF reads back");
+        assert_eq!(back.faces().collect::<Vec<_>>(), mesh.faces().collect::<Vec<_>>());
+        assert_eq!(back.num_vertices(), mesh.num_vertices());
+        for (a, b) in back.positions.iter().zip(&mesh.positions) {
+            for (x, y) in a.to_array().into_iter().zip(b.to_array()) {
+                assert!(x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()), "{x} != {y}");
+            }
+        }
+    }
+});
