@@ -1,2 +1,3 @@
 pub mod mesh;
 pub mod io;
+pub mod cdf;

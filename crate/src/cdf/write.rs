@@ -1,0 +1,106 @@
+//! Output writers of `squadgen cdf`: the quad mesh as PLY with per-vertex `cdf`/`dcdf` and the
+//! red-to-blue colour map, samples as CSV (the exact header), and samples as
+//! safetensors under the published feature names (`xyz`, `normal`, `cdf`, `dcdf`, `gcdf`,
+//! `gdcdf`, `offset`, `offset1..3`, `offsetb/c/d`, plus `face`), float32 as CDFGen's npz.
+
+use super::colormap::red_blue;
+use super::fields::{OFFSET_CENTRE, OFFSET_DUAL};
+use super::sampling::FieldSamples;
+use super::split::ChartSplit;
+use super::CdfError;
+use crate::io::MeshAttributes;
+use safetensors::tensor::TensorView;
+use safetensors::Dtype;
+use std::collections::HashMap;
+use std::fmt::Write as _;
+
+/// The CSV header (offc = offset to the chart centre, offdc = to the dual-chart centre).
+pub const CSV_HEADER: &str =
+    "x,y,z,nx,ny,nz,cdf,dcdf,gcdf_x,gcdf_y,gcdf_z,gdcdf_x,gdcdf_y,gdcdf_z,offc_x,offc_y,offc_z,offdc_x,offdc_y,offdc_z,face";
+
+/// Which field colours the PLY vertices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ColorField {
+    /// Colour by CDF.
+    Cdf,
+    /// Colour by DCDF.
+    Dcdf,
+}
+
+/// Per-vertex `cdf`, `dcdf` properties and colours for writing the quad mesh.
+pub fn vertex_attributes(split: &ChartSplit, densify_n: u32, color: ColorField) -> MeshAttributes {
+    let (c, d) = split.vertex_fields(densify_n);
+    let colors = match color {
+        ColorField::Cdf => c.iter().map(|&v| red_blue(v)).collect(),
+        ColorField::Dcdf => d.iter().map(|&v| red_blue(v)).collect(),
+    };
+    MeshAttributes {
+        vertex_scalars: vec![
+            ("cdf".into(), c.iter().map(|&v| v as f32).collect()),
+            ("dcdf".into(), d.iter().map(|&v| v as f32).collect()),
+        ],
+        vertex_colors: Some(colors),
+        ..Default::default()
+    }
+}
+
+/// The samples as CSV text, one row per sample.
+pub fn to_csv(s: &FieldSamples) -> String {
+    let mut out = String::with_capacity(64 + s.len() * 200);
+    out.push_str(CSV_HEADER);
+    out.push('\n');
+    let v = |out: &mut String, a: [f32; 3]| {
+        let _ = write!(out, ",{},{},{}", a[0], a[1], a[2]);
+    };
+    for i in 0..s.len() {
+        let p = s.position[i];
+        let _ = write!(out, "{},{},{}", p[0], p[1], p[2]);
+        v(&mut out, s.normal[i]);
+        let _ = write!(out, ",{},{}", s.cdf[i], s.dcdf[i]);
+        v(&mut out, s.gcdf[i]);
+        v(&mut out, s.gdcdf[i]);
+        v(&mut out, s.offsets[OFFSET_CENTRE][i]);
+        v(&mut out, s.offsets[OFFSET_DUAL][i]);
+        let _ = writeln!(out, ",{}", s.face[i]);
+    }
+    out
+}
+
+fn bytes3(v: &[[f32; 3]]) -> Vec<u8> {
+    v.iter().flat_map(|a| a.iter().flat_map(|x| x.to_le_bytes())).collect()
+}
+
+fn bytes1(v: &[f32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// The samples as a safetensors file. Scalars are `[N, 1]` and vectors `[N, 3]` float32 (the
+/// published npz shapes), `face` is `[N]` int64. With `fps = Some(idx)` the farthest-point
+/// subset is added under `{name}_fps_{k}` (the published loader's keys) and `fps_index_{k}`.
+pub fn to_safetensors(s: &FieldSamples, fps: Option<&[u32]>, metadata: HashMap<String, String>) -> Result<Vec<u8>, CdfError> {
+    let mut owned: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = Vec::new();
+    let add_all = |suffix: &str, s: &FieldSamples, owned: &mut Vec<(String, Dtype, Vec<usize>, Vec<u8>)>| {
+        let n = s.len();
+        owned.push((format!("cdf{suffix}"), Dtype::F32, vec![n, 1], bytes1(&s.cdf)));
+        owned.push((format!("dcdf{suffix}"), Dtype::F32, vec![n, 1], bytes1(&s.dcdf)));
+        for (name, v) in s.vectors() {
+            owned.push((format!("{name}{suffix}"), Dtype::F32, vec![n, 3], bytes3(v)));
+        }
+        let face: Vec<u8> = s.face.iter().flat_map(|&f| (f as i64).to_le_bytes()).collect();
+        owned.push((format!("face{suffix}"), Dtype::I64, vec![n], face));
+    };
+    add_all("", s, &mut owned);
+    if let Some(idx) = fps {
+        let k = idx.len();
+        add_all(&format!("_fps_{k}"), &s.select(idx), &mut owned);
+        let ib: Vec<u8> = idx.iter().flat_map(|&i| (i as i64).to_le_bytes()).collect();
+        owned.push((format!("fps_index_{k}"), Dtype::I64, vec![k], ib));
+    }
+    let mut views = Vec::with_capacity(owned.len());
+    for (name, dtype, shape, data) in &owned {
+        let view = TensorView::new(*dtype, shape.clone(), data).map_err(|e| CdfError::Write(format!("safetensors: {e:?}")))?;
+        views.push((name.clone(), view));
+    }
+    let meta = if metadata.is_empty() { None } else { Some(metadata) };
+    safetensors::serialize(views, &meta).map_err(|e| CdfError::Write(format!("safetensors: {e:?}")))
+}
