@@ -1,3 +1,4 @@
 pub mod mesh;
 pub mod io;
 pub mod cdf;
+pub mod layout;

@@ -1,0 +1,216 @@
+//! Procedural quad meshes with known layouts: planar grids, subdivided cubes, tori, open
+//! cylinder bands, a helical strip and a self-crossing ribbon.
+//!
+//! They are the known-answer inputs of the layout analysis (paper section 4: charts, irregular
+//! vertices, loop simplicity) and serve later stages (CDF, extraction) as test and benchmark
+//! meshes whose base complex is known in closed form. All faces are counter-clockwise seen from
+//! outside (or from +z for planar meshes).
+
+use super::PolyMesh;
+use glam::DVec3;
+use std::f64::consts::TAU;
+
+/// An `nx` × `ny` grid of unit quads in the plane z = 0, vertices row-major from the origin.
+pub fn grid(nx: u32, ny: u32) -> PolyMesh {
+    let mut positions = Vec::with_capacity(((nx + 1) * (ny + 1)) as usize);
+    for j in 0..=ny {
+        for i in 0..=nx {
+            positions.push(DVec3::new(i as f64, j as f64, 0.0));
+        }
+    }
+    let mut faces = Vec::with_capacity((nx * ny) as usize);
+    for j in 0..ny {
+        for i in 0..nx {
+            let v = j * (nx + 1) + i;
+            faces.push([v, v + 1, v + nx + 2, v + nx + 1]);
+        }
+    }
+    PolyMesh::from_faces(positions, faces)
+}
+
+/// The cube [-1, 1]³ with every side split into `k` × `k` quads (6k² faces, 8 valence-3
+/// corners).
+pub fn cube(k: u32) -> PolyMesh {
+    let k = k.max(1);
+    let mut positions: Vec<DVec3> = Vec::new();
+    let mut index = std::collections::HashMap::new();
+    // Lattice coordinates are integers in [0, k], so vertices on shared cube edges weld exactly.
+    let mut vertex = |c: [u32; 3]| -> u32 {
+        *index.entry(c).or_insert_with(|| {
+            positions.push(DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) * (2.0 / k as f64) - DVec3::ONE);
+            (positions.len() - 1) as u32
+        })
+    };
+    let mut faces = Vec::with_capacity(6 * (k * k) as usize);
+    // (normal axis, side); u, v span the side so that u × v points outward.
+    for axis in 0..3 {
+        for high in [false, true] {
+            let (mut u, mut v) = ((axis + 1) % 3, (axis + 2) % 3);
+            if !high {
+                std::mem::swap(&mut u, &mut v);
+            }
+            let w = if high { k } else { 0 };
+            let at = |a: u32, b: u32| {
+                let mut c = [0u32; 3];
+                c[axis] = w;
+                c[u] = a;
+                c[v] = b;
+                c
+            };
+            for b in 0..k {
+                for a in 0..k {
+                    faces.push([
+                        vertex(at(a, b)),
+                        vertex(at(a + 1, b)),
+                        vertex(at(a + 1, b + 1)),
+                        vertex(at(a, b + 1)),
+                    ]);
+                }
+            }
+        }
+    }
+    PolyMesh::from_faces(positions, faces)
+}
+
+/// A torus of `n_major` × `n_minor` quads (major radius `big_r`, tube radius `small_r`): no
+/// irregular vertex, no boundary.
+pub fn torus(n_major: u32, n_minor: u32, big_r: f64, small_r: f64) -> PolyMesh {
+    let (n, m) = (n_major.max(3), n_minor.max(3));
+    let mut positions = Vec::with_capacity((n * m) as usize);
+    for i in 0..n {
+        let a = TAU * i as f64 / n as f64;
+        for j in 0..m {
+            let b = TAU * j as f64 / m as f64;
+            let rr = big_r + small_r * b.cos();
+            positions.push(DVec3::new(rr * a.cos(), rr * a.sin(), small_r * b.sin()));
+        }
+    }
+    let id = |i: u32, j: u32| (i % n) * m + (j % m);
+    let mut faces = Vec::with_capacity((n * m) as usize);
+    for i in 0..n {
+        for j in 0..m {
+            faces.push([id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    PolyMesh::from_faces(positions, faces)
+}
+
+/// An open cylinder band of `n_around` × `n_rows` quads (radius `radius`, height `height`):
+/// two boundary circles, every boundary vertex of valence 3.
+pub fn cylinder(n_around: u32, n_rows: u32, radius: f64, height: f64) -> PolyMesh {
+    let (n, h) = (n_around.max(3), n_rows.max(1));
+    let mut positions = Vec::with_capacity((n * (h + 1)) as usize);
+    for j in 0..=h {
+        for i in 0..n {
+            let a = TAU * i as f64 / n as f64;
+            positions.push(DVec3::new(radius * a.cos(), radius * a.sin(), height * j as f64 / h as f64));
+        }
+    }
+    let id = |i: u32, j: u32| j * n + (i % n);
+    let mut faces = Vec::with_capacity((n * h) as usize);
+    for j in 0..h {
+        for i in 0..n {
+            faces.push([id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    PolyMesh::from_faces(positions, faces)
+}
+
+/// A cylinder of `n_around` columns whose seam joins row j to row j + 1, `turns` rows high:
+/// its faces along the rows form one face loop spiralling `turns` times around the axis.
+/// Vertex `k` sits at angle 2πk/n and height k/n; face `k` is `(k, k+1, k+1+n, k+n)`.
+pub fn helix_strip(n_around: u32, turns: u32) -> PolyMesh {
+    let n = n_around.max(3);
+    let turns = turns.max(1);
+    let radius = n as f64 / TAU;
+    let num_vertices = n * (turns + 1) + 1;
+    let positions = (0..num_vertices)
+        .map(|k| {
+            let a = TAU * k as f64 / n as f64;
+            DVec3::new(radius * a.cos(), radius * a.sin(), k as f64 / n as f64)
+        })
+        .collect();
+    let faces = (0..n * turns).map(|k| [k, k + 1, k + 1 + n, k + n]);
+    PolyMesh::from_faces(positions, faces)
+}
+
+/// A planar figure-eight ribbon of quads one face wide: two loops of `k` faces each hang off a
+/// central square, one entering it through the left and right sides, the other through the
+/// bottom and top, so its one long face loop passes the central face twice (a self-intersecting
+/// face loop with rotation index 0).
+pub fn figure_eight_ribbon(k: u32) -> PolyMesh {
+    let k = k.max(4);
+    // Central square A B C D; the first loop leaves through B C (going +x), turns clockwise
+    // around `o` and comes back in through A B (going +y); the second is its point reflection.
+    let (a, b, c, d) = (DVec3::new(-1.0, -1.0, 0.0), DVec3::new(1.0, -1.0, 0.0), DVec3::new(1.0, 1.0, 0.0), DVec3::new(-1.0, 1.0, 0.0));
+    let mut positions = vec![a, b, c, d];
+    let mut faces: Vec<[u32; 4]> = vec![[0, 1, 2, 3]];
+    for sign in [1.0, -1.0] {
+        let (ia, ib, ic) = if sign > 0.0 { (0u32, 1u32, 2u32) } else { (2, 3, 0) };
+        let o = DVec3::new(3.0, -3.0, 0.0) * sign;
+        let start = (DVec3::new(1.0, 0.0, 0.0) * sign - o).y.atan2((DVec3::new(1.0, 0.0, 0.0) * sign - o).x);
+        let end = (DVec3::new(0.0, -1.0, 0.0) * sign - o).y.atan2((DVec3::new(0.0, -1.0, 0.0) * sign - o).x) - TAU;
+        // Rungs 1..k-1 on circles of radius 2 (inner) and 4 (outer) around `o`.
+        let mut rungs = vec![(ib, ic)];
+        for r in 1..k {
+            let t = start + (end - start) * r as f64 / k as f64;
+            let dir = DVec3::new(t.cos(), t.sin(), 0.0);
+            positions.push(o + 2.0 * dir);
+            positions.push(o + 4.0 * dir);
+            rungs.push((positions.len() as u32 - 2, positions.len() as u32 - 1));
+        }
+        rungs.push((ib, ia));
+        for w in rungs.windows(2) {
+            let ((i0, o0), (i1, o1)) = (w[0], w[1]);
+            faces.push([i0, i1, o1, o0]);
+        }
+    }
+    PolyMesh::from_faces(positions, faces)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::HalfEdgeMesh;
+
+    fn total_normal_z(m: &PolyMesh) -> f64 {
+        m.faces().map(|f| crate::mesh::polygon_vector_area(&m.positions, f).z).sum()
+    }
+
+    #[test]
+    fn primitives_are_manifold_with_expected_topology() {
+        let g = grid(4, 3);
+        assert_eq!(HalfEdgeMesh::new(&g).unwrap().euler_characteristic(), 1);
+        let c = cube(3);
+        let he = HalfEdgeMesh::new(&c).unwrap();
+        assert_eq!((he.num_faces(), he.euler_characteristic(), he.boundary_loops().len()), (54, 2, 0));
+        let t = torus(8, 5, 3.0, 1.0);
+        let he = HalfEdgeMesh::new(&t).unwrap();
+        assert_eq!((he.euler_characteristic(), he.boundary_loops().len()), (0, 0));
+        let cy = cylinder(8, 3, 1.0, 2.0);
+        let he = HalfEdgeMesh::new(&cy).unwrap();
+        assert_eq!((he.euler_characteristic(), he.boundary_loops().len()), (0, 2));
+        let h = helix_strip(16, 4);
+        let he = HalfEdgeMesh::new(&h).unwrap();
+        assert_eq!((he.num_faces(), he.euler_characteristic(), he.boundary_loops().len()), (64, 0, 2));
+        let r = figure_eight_ribbon(8);
+        let he = HalfEdgeMesh::new(&r).unwrap();
+        assert_eq!(he.num_faces(), 17);
+        assert_eq!(he.euler_characteristic(), -1, "a disk with two holes");
+        assert!(total_normal_z(&g) > 0.0);
+        // Every ribbon face faces +z: the two loops are consistently oriented with the centre.
+        for f in r.faces() {
+            assert!(crate::mesh::polygon_vector_area(&r.positions, f).z > 0.0);
+        }
+    }
+
+    #[test]
+    fn cube_faces_point_outward() {
+        let c = cube(2);
+        for f in c.faces() {
+            let n = crate::mesh::polygon_vector_area(&c.positions, f);
+            let centre = f.iter().map(|&v| c.positions[v as usize]).sum::<DVec3>() / 4.0;
+            assert!(n.dot(centre) > 0.0);
+        }
+    }
+}
