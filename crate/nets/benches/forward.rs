@@ -103,4 +103,18 @@ fn main() {
     for n in [1024usize, 4096, 8192] {
         println!("released SiT, {n} tokens: {:.2} TFLOP per velocity evaluation", sit_flops(&rel, n) / 1e12);
     }
+    // The released SiT (802M parameters, random weights): meant for a GPU (wgpu) run.
+    if std::env::var("SQUADGEN_BENCH_RELEASED").ok().as_deref() == Some("1") {
+        let sit = Sit::from_weights(Weights::random(&Sit::spec(&rel).unwrap(), 3, &ctx), &rel, &ctx).unwrap();
+        println!("| released SiT velocity ({kind}) | tokens | median ms | TFLOP/s |\n|---|---|---|---|");
+        for n in [1024usize, 4096] {
+            let up = |shape: &[usize], seed: u64| ctx.upload::<3>("x", &gaussian(shape, seed)).unwrap();
+            let cond = SitCondition { code: up(&[1, n, rel.cond_dim], 1), xyz: up(&[1, n, 3], 2), normal: up(&[1, n, 3], 3) };
+            let prep = sit.prepare(&cond).unwrap();
+            let x = up(&[1, n, rel.in_channels], 4);
+            let tt = ctx.tensor::<1>(vec![0.3], vec![1]);
+            let t = median_ms(5, || sync(sit.forward(x.clone(), tt.clone(), &prep)));
+            println!("| 1 evaluation | {n} | {t:.1} | {:.1} |", sit_flops(&rel, n) / (t * 1e-3) / 1e12);
+        }
+    }
 }

@@ -66,6 +66,12 @@ impl Ctx {
         Self { device, dtype: DType::F32 }
     }
 
+    /// A context whose tensors use the dtype of `precision`; load weights with the same precision
+    /// (f16 halves GPU memory and bandwidth; CPU backends may not support it).
+    pub fn with_precision(device: Device, precision: crate::load::Precision) -> Self {
+        Self { device, dtype: precision.dtype() }
+    }
+
     /// Uploads host data as a rank-`D` tensor, checking the rank.
     pub fn upload<const D: usize>(&self, name: &str, h: &HostTensor) -> Result<Tensor<D>> {
         if h.shape.len() != D {
