@@ -398,6 +398,41 @@ mod tests {
     }
 
     #[test]
+    fn half_precision_files_decode() {
+        let vals = [1.5f32, -2.25, 0.0];
+        let mut data = Vec::new();
+        for v in vals {
+            data.extend_from_slice(&half::f16::from_f32(v).to_le_bytes());
+        }
+        let h = br#"{"a":{"dtype":"F16","shape":[3],"data_offsets":[0,6]}}"#;
+        let mut bytes = (h.len() as u64).to_le_bytes().to_vec();
+        bytes.extend_from_slice(h);
+        bytes.extend_from_slice(&data);
+        let (t, _) = read_host_tensors(&bytes).unwrap();
+        assert_eq!(t["a"].data, vals.to_vec());
+    }
+
+    #[test]
+    fn weights_load_checks_then_streams() {
+        let ctx = crate::test_util::cpu_ctx();
+        let bytes = st_bytes(&[("l.weight", vec![2, 3], (0..6).map(|i| i as f32).collect()), ("l.bias", vec![2], vec![0.5, -0.5])]);
+        let mut specs = SpecList::default();
+        crate::layers::Linear::spec(&mut specs, "l", 3, 2, true);
+        let mut w = Weights::from_bytes(&bytes, &specs, Precision::F32, &ctx).unwrap();
+        let lin = crate::layers::Linear::take(&mut w, "l", true).unwrap();
+        w.finish().unwrap();
+        let x = ctx.tensor::<3>(vec![1.0, 0.0, 2.0], vec![1, 1, 3]);
+        let y = HostTensor::from_tensor(lin.forward(x)).unwrap();
+        // PyTorch layout: W = [[0,1,2],[3,4,5]] → y = W·x + b
+        assert_eq!(y.data, vec![4.5, 12.5]);
+        specs.push("missing".into(), vec![1]);
+        match Weights::from_bytes(&bytes, &specs, Precision::F32, &ctx) {
+            Err(NetsError::KeyMismatch(m)) => assert_eq!(m.missing, vec!["missing".to_string()]),
+            other => panic!("expected a key mismatch, got {other:?}"),
+        }
+    }
+
+    #[test]
     fn host_roundtrip() {
         let bytes = st_bytes(&[("x", vec![2, 2], vec![1.0, -2.0, 3.5, 4.0])]);
         let (t, _) = read_host_tensors(&bytes).unwrap();

@@ -118,3 +118,69 @@ pub fn generate(
         .collect::<Result<_>>()?;
     Ok(Generation { fields, latent: HostTensor::from_tensor(z)?, stats })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{JointConfig, SitConfig, VaeConfig, SQVAE_IN_KEYS, SQVAE_OUT_KEYS};
+    use crate::load::Weights;
+    use crate::test_util::{cpu_ctx, rand_host};
+
+    fn models(ctx: &Ctx) -> (JointVae, Sit) {
+        let vae = |ins: &[&str], outs: &[&str], latent: usize, geom: Option<usize>, cn: bool| VaeConfig {
+            in_keys: ins.iter().map(|s| s.to_string()).collect(),
+            out_keys: outs.iter().map(|s| s.to_string()).collect(),
+            dim: 16,
+            latent_dim: latent,
+            depth: 1,
+            heads: 2,
+            dim_head: 8,
+            context_norm: cn,
+            geom_code_dim: geom,
+            geom_code_and_pe: true,
+            grad_norm_in: true,
+        };
+        let jc = JointConfig {
+            cond: vae(&["normal"], &["udf"], 4, None, true),
+            latent: Some(vae(&SQVAE_IN_KEYS, &SQVAE_OUT_KEYS, 6, Some(16), false)),
+        };
+        let sc = SitConfig {
+            depth: 2,
+            heads: 2,
+            head_dim: 8,
+            in_channels: 6,
+            cond_dim: 16,
+            freq_dim: 32,
+            mlp_ratio: 4,
+            qk_norm: true,
+            pecode: true,
+            pecode_pe: true,
+            target_mu: vec![0.0; 6],
+            target_std: vec![1.0; 6],
+        };
+        let j = JointVae::from_weights(Weights::random(&JointVae::spec(&jc).unwrap(), 1, ctx), &jc).unwrap();
+        let s = Sit::from_weights(Weights::random(&Sit::spec(&sc).unwrap(), 2, ctx), &sc, ctx).unwrap();
+        (j, s)
+    }
+
+    #[test]
+    fn generate_is_seeded_and_shaped() {
+        let ctx = cpu_ctx();
+        let (vae, sit) = models(&ctx);
+        let rows = |h: HostTensor| h.data.chunks_exact(3).map(|r| [r[0], r[1], r[2]]).collect::<Vec<_>>();
+        let pts = rows(rand_host(&[200, 3], 1));
+        let nrm = rows(rand_host(&[200, 3], 2));
+        let q = rows(rand_host(&[7, 3], 3));
+        let opt = GenerateOptions { num_latents: 16, seed: 5, sampler: Sampler::Heun { steps: 3 }, query_chunk: 4, ..Default::default() };
+        let a = generate(&ctx, &vae, &sit, &pts, &nrm, &q, &opt).unwrap();
+        assert_eq!(a.latent.shape, vec![1, 16, 6]);
+        assert_eq!(a.fields["offset"].shape, vec![7, 3]);
+        assert_eq!(a.fields["cdf"].shape, vec![7, 1]);
+        assert_eq!(a.stats.evaluations, 6);
+        let b = generate(&ctx, &vae, &sit, &pts, &nrm, &q, &opt).unwrap();
+        assert_eq!(a.latent, b.latent);
+        let c = generate(&ctx, &vae, &sit, &pts, &nrm, &q, &GenerateOptions { seed: 6, ..opt.clone() }).unwrap();
+        assert_ne!(a.latent, c.latent);
+        assert!(generate(&ctx, &vae, &sit, &pts, &nrm[..10], &q, &opt).is_err());
+    }
+}
