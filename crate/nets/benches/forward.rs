@@ -33,7 +33,8 @@ fn sync<const D: usize>(t: Tensor<D>) {
 fn sit_flops(cfg: &squadgen_nets::SitConfig, n: usize) -> f64 {
     let h = cfg.hidden() as f64;
     let n = n as f64;
-    let per_block = 2.0 * n * (3.0 * h * h + h * h + 2.0 * cfg.mlp_ratio as f64 * h * h) + 4.0 * n * n * h;
+    let per_block =
+        2.0 * n * (3.0 * h * h + h * h + 2.0 * cfg.mlp_ratio as f64 * h * h) + 4.0 * n * n * h;
     let io = 2.0 * n * h * cfg.in_channels as f64 * 2.0;
     cfg.depth as f64 * per_block + io
 }
@@ -41,13 +42,28 @@ fn sit_flops(cfg: &squadgen_nets::SitConfig, n: usize) -> f64 {
 fn main() {
     let shared = std::env::var_os("SQUADGEN_SHARED")
         .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared"));
-    let text = std::fs::read_to_string(shared.join("parity/reduced_config.json")).expect("reduced_config.json");
+        .unwrap_or_else(|| {
+            std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared")
+        });
+    let text = std::fs::read_to_string(shared.join("parity/reduced_config.json"))
+        .expect("reduced_config.json");
     let cfg = NetsConfig::from_json("reduced", &text).expect("config");
-    let kind: BackendKind = std::env::var("SQUADGEN_BENCH_BACKEND").unwrap_or_else(|_| "ndarray".into()).parse().expect("backend");
+    let kind: BackendKind = std::env::var("SQUADGEN_BENCH_BACKEND")
+        .unwrap_or_else(|_| "ndarray".into())
+        .parse()
+        .expect("backend");
     let ctx = Ctx::new(device(kind).expect("device"));
-    let vae = JointVae::from_weights(Weights::random(&JointVae::spec(&cfg.sqvae).unwrap(), 1, &ctx), &cfg.sqvae).unwrap();
-    let sit = Sit::from_weights(Weights::random(&Sit::spec(&cfg.sit).unwrap(), 2, &ctx), &cfg.sit, &ctx).unwrap();
+    let vae = JointVae::from_weights(
+        Weights::random(&JointVae::spec(&cfg.sqvae).unwrap(), 1, &ctx),
+        &cfg.sqvae,
+    )
+    .unwrap();
+    let sit = Sit::from_weights(
+        Weights::random(&Sit::spec(&cfg.sit).unwrap(), 2, &ctx),
+        &cfg.sit,
+        &ctx,
+    )
+    .unwrap();
     let lat = vae.latent.as_ref().unwrap();
     println!("| stage (reduced config, {kind}) | tokens | median ms |\n|---|---|---|");
     for &n in &[64usize, 1024] {
@@ -72,7 +88,9 @@ fn main() {
         let (_, code) = vae.geometry_code(&fps, &kv).unwrap();
         let sfps = set(n, &lat.cfg.in_keys, 30);
         let skv = set(m, &lat.cfg.in_keys, 40);
-        let t = median_ms(reps, || sync(lat.encode(&sfps, &skv, Some(code.clone())).unwrap().mean));
+        let t = median_ms(reps, || {
+            sync(lat.encode(&sfps, &skv, Some(code.clone())).unwrap().mean)
+        });
         println!("| SQ-VAE encode ({m} context pts) | {n} | {t:.1} |");
         let z = lat.encode(&sfps, &skv, Some(code.clone())).unwrap().mode();
         let mut qs = BTreeMap::new();
@@ -83,7 +101,11 @@ fn main() {
             }
         });
         println!("| SQ-VAE decode, 1000 queries | {n} | {t:.1} |");
-        let cond = SitCondition { code: code.clone(), xyz: fps.xyz.clone(), normal: fps.features["normal"].clone() };
+        let cond = SitCondition {
+            code: code.clone(),
+            xyz: fps.xyz.clone(),
+            normal: fps.features["normal"].clone(),
+        };
         let prep = sit.prepare(&cond).unwrap();
         let x = up(&[1, n, cfg.sit.in_channels], 60);
         let tt = ctx.tensor::<1>(vec![0.3], vec![1]);
@@ -91,8 +113,17 @@ fn main() {
         println!("| SiT velocity (1 evaluation) | {n} | {t:.1} |");
         let mut evals = 0;
         let t = median_ms(if n > 256 { 1 } else { 3 }, || {
-            let mut v = |x: &Tensor<3>, t: f64| -> squadgen_nets::Result<Tensor<3>> { Ok(sit.forward(x.clone(), ctx.tensor(vec![t as f32], vec![1]), &prep)) };
-            let Sampler::Dopri5 { atol, rtol, max_steps } = Sampler::default() else { unreachable!() };
+            let mut v = |x: &Tensor<3>, t: f64| -> squadgen_nets::Result<Tensor<3>> {
+                Ok(sit.forward(x.clone(), ctx.tensor(vec![t as f32], vec![1]), &prep))
+            };
+            let Sampler::Dopri5 {
+                atol,
+                rtol,
+                max_steps,
+            } = Sampler::default()
+            else {
+                unreachable!()
+            };
             let (y, st) = dopri5(&mut v, x.clone(), 0.0, 1.0, atol, rtol, max_steps).unwrap();
             evals = st.evaluations;
             sync(y);
@@ -101,20 +132,38 @@ fn main() {
     }
     let rel = NetsConfig::released().sit;
     for n in [1024usize, 4096, 8192] {
-        println!("released SiT, {n} tokens: {:.2} TFLOP per velocity evaluation", sit_flops(&rel, n) / 1e12);
+        println!(
+            "released SiT, {n} tokens: {:.2} TFLOP per velocity evaluation",
+            sit_flops(&rel, n) / 1e12
+        );
     }
     // The released SiT (802M parameters, random weights): meant for a GPU (wgpu) run.
     if std::env::var("SQUADGEN_BENCH_RELEASED").ok().as_deref() == Some("1") {
-        let sit = Sit::from_weights(Weights::random(&Sit::spec(&rel).unwrap(), 3, &ctx), &rel, &ctx).unwrap();
-        println!("| released SiT velocity ({kind}) | tokens | median ms | TFLOP/s |\n|---|---|---|---|");
+        let sit = Sit::from_weights(
+            Weights::random(&Sit::spec(&rel).unwrap(), 3, &ctx),
+            &rel,
+            &ctx,
+        )
+        .unwrap();
+        println!(
+            "| released SiT velocity ({kind}) | tokens | median ms | TFLOP/s |\n|---|---|---|---|"
+        );
         for n in [1024usize, 4096] {
-            let up = |shape: &[usize], seed: u64| ctx.upload::<3>("x", &gaussian(shape, seed)).unwrap();
-            let cond = SitCondition { code: up(&[1, n, rel.cond_dim], 1), xyz: up(&[1, n, 3], 2), normal: up(&[1, n, 3], 3) };
+            let up =
+                |shape: &[usize], seed: u64| ctx.upload::<3>("x", &gaussian(shape, seed)).unwrap();
+            let cond = SitCondition {
+                code: up(&[1, n, rel.cond_dim], 1),
+                xyz: up(&[1, n, 3], 2),
+                normal: up(&[1, n, 3], 3),
+            };
             let prep = sit.prepare(&cond).unwrap();
             let x = up(&[1, n, rel.in_channels], 4);
             let tt = ctx.tensor::<1>(vec![0.3], vec![1]);
             let t = median_ms(5, || sync(sit.forward(x.clone(), tt.clone(), &prep)));
-            println!("| 1 evaluation | {n} | {t:.1} | {:.1} |", sit_flops(&rel, n) / (t * 1e-3) / 1e12);
+            println!(
+                "| 1 evaluation | {n} | {t:.1} | {:.1} |",
+                sit_flops(&rel, n) / (t * 1e-3) / 1e12
+            );
         }
     }
 }

@@ -10,12 +10,20 @@ use crate::layers::{Linear, RmsNorm};
 use crate::load::{SpecList, Weights};
 
 /// softmax(q kᵀ · scale) v over heads: q [B, N, h·d], k/v [B, M, h·d] → [B, N, h·d].
-pub fn scaled_dot_product(q: Tensor<3>, k: Tensor<3>, v: Tensor<3>, heads: usize, scale: f64) -> Tensor<3> {
+pub fn scaled_dot_product(
+    q: Tensor<3>,
+    k: Tensor<3>,
+    v: Tensor<3>,
+    heads: usize,
+    scale: f64,
+) -> Tensor<3> {
     let [b, n, inner] = q.dims();
     let m = k.dims()[1];
     let d = inner / heads;
     let split = |t: Tensor<3>, len: usize| t.reshape([b, len, heads, d]).swap_dims(1, 2);
-    split4(split(q, n), split(k, m), split(v, m), scale).swap_dims(1, 2).reshape([b, n, inner])
+    split4(split(q, n), split(k, m), split(v, m), scale)
+        .swap_dims(1, 2)
+        .reshape([b, n, inner])
 }
 
 /// Attention on head-split tensors [B, h, N, d].
@@ -36,7 +44,14 @@ pub struct Attention {
 
 impl Attention {
     /// Declares `{prefix}.to_q`, `.to_kv`, `.to_out`.
-    pub fn spec(s: &mut SpecList, prefix: &str, dim: usize, context_dim: usize, heads: usize, dim_head: usize) {
+    pub fn spec(
+        s: &mut SpecList,
+        prefix: &str,
+        dim: usize,
+        context_dim: usize,
+        heads: usize,
+        dim_head: usize,
+    ) {
         let inner = heads * dim_head;
         Linear::spec(s, &format!("{prefix}.to_q"), dim, inner, false);
         Linear::spec(s, &format!("{prefix}.to_kv"), context_dim, 2 * inner, false);
@@ -61,7 +76,8 @@ impl Attention {
         let inner = kv.dims()[2] / 2;
         // First half is k, second v (`chunk(2, dim=-1)`).
         let (k, v) = (kv.clone().narrow(2, 0, inner), kv.narrow(2, inner, inner));
-        self.to_out.forward(scaled_dot_product(q, k, v, self.heads, self.scale))
+        self.to_out
+            .forward(scaled_dot_product(q, k, v, self.heads, self.scale))
     }
 }
 
@@ -89,7 +105,13 @@ impl SitAttention {
     }
 
     /// Takes the parameters.
-    pub fn take(w: &mut Weights, prefix: &str, heads: usize, head_dim: usize, qk_norm: bool) -> Result<Self> {
+    pub fn take(
+        w: &mut Weights,
+        prefix: &str,
+        heads: usize,
+        head_dim: usize,
+        qk_norm: bool,
+    ) -> Result<Self> {
         let qkv = Linear::take(w, &format!("{prefix}.qkv"), true)?;
         let (q_norm, k_norm) = if qk_norm {
             (
@@ -100,14 +122,24 @@ impl SitAttention {
             (None, None)
         };
         let proj = Linear::take(w, &format!("{prefix}.proj"), true)?;
-        Ok(Self { qkv, q_norm, k_norm, proj, heads, head_dim })
+        Ok(Self {
+            qkv,
+            q_norm,
+            k_norm,
+            proj,
+            heads,
+            head_dim,
+        })
     }
 
     /// Self-attention over [B, N, H].
     pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
         let [b, n, h] = x.dims();
         // (B, N, 3, heads, d) → three [B, heads, N, d]
-        let qkv = self.qkv.forward(x).reshape([b, n, 3, self.heads * self.head_dim]);
+        let qkv = self
+            .qkv
+            .forward(x)
+            .reshape([b, n, 3, self.heads * self.head_dim]);
         let part = |i: usize| {
             qkv.clone()
                 .narrow(2, i, 1)

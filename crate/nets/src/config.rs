@@ -20,7 +20,11 @@ pub fn feature_dim(key: &str) -> Option<usize> {
 
 /// Output key → (head name, query-set name) by the official suffix rules.
 pub fn split_out_key(key: &str) -> (&str, &'static str) {
-    for (suffix, set) in [("_near", "xyz_near"), ("_global", "xyz_global"), ("_edge", "xyz_queryedge")] {
+    for (suffix, set) in [
+        ("_near", "xyz_near"),
+        ("_global", "xyz_global"),
+        ("_edge", "xyz_queryedge"),
+    ] {
         if let Some(head) = key.strip_suffix(suffix) {
             return (head, set);
         }
@@ -58,7 +62,11 @@ pub struct VaeConfig {
 impl VaeConfig {
     /// The `to_outputs` head names: sorted set of output keys without their query-set suffix.
     pub fn heads_out(&self) -> Vec<String> {
-        let mut v: Vec<String> = self.out_keys.iter().map(|k| split_out_key(k).0.to_string()).collect();
+        let mut v: Vec<String> = self
+            .out_keys
+            .iter()
+            .map(|k| split_out_key(k).0.to_string())
+            .collect();
         v.sort();
         v.dedup();
         v
@@ -135,13 +143,80 @@ pub const SQVAE_IN_KEYS: [&str; 12] = [
     "offsetc", "offsetd",
 ];
 /// SQ-VAE outputs of the released config.
-pub const SQVAE_OUT_KEYS: [&str; 9] =
-    ["dcdf", "cdf", "offset", "offset1", "offset2", "offset3", "offsetb", "offsetc", "offsetd"];
+pub const SQVAE_OUT_KEYS: [&str; 9] = [
+    "dcdf", "cdf", "offset", "offset1", "offset2", "offset3", "offsetb", "offsetc", "offsetd",
+];
 
 /// Published latent mean (sqdiffuse.yaml `target_mu`).
-pub const TARGET_MU: [f32; 32] = [-0.24537603557109833, -0.7267504930496216, -0.0816086083650589, -0.17939254641532898, 0.1138397604227066, -0.8360004425048828, 0.47255510091781616, -0.07358624786138535, 0.1038229838013649, -0.07785441726446152, 0.7885988354682922, -1.165297269821167, -0.2916831970214844, 0.5662569403648376, -0.6377986669540405, -0.05221424624323845, -0.6274069547653198, 0.13630224764347076, -0.29677602648735046, -0.6062723398208618, -0.2247072458267212, 0.35355159640312195, 0.36897560954093933, 0.27751320600509644, -0.14971300959587097, -0.19294434785842896, -0.1479526162147522, -0.02374897710978985, -0.14040935039520264, 0.25790536403656006, 0.16871976852416992, -0.06627867370843887];
+pub const TARGET_MU: [f32; 32] = [
+    -0.24537603557109833,
+    -0.7267504930496216,
+    -0.0816086083650589,
+    -0.17939254641532898,
+    0.1138397604227066,
+    -0.8360004425048828,
+    0.47255510091781616,
+    -0.07358624786138535,
+    0.1038229838013649,
+    -0.07785441726446152,
+    0.7885988354682922,
+    -1.165297269821167,
+    -0.2916831970214844,
+    0.5662569403648376,
+    -0.6377986669540405,
+    -0.05221424624323845,
+    -0.6274069547653198,
+    0.13630224764347076,
+    -0.29677602648735046,
+    -0.6062723398208618,
+    -0.2247072458267212,
+    0.35355159640312195,
+    0.36897560954093933,
+    0.27751320600509644,
+    -0.14971300959587097,
+    -0.19294434785842896,
+    -0.1479526162147522,
+    -0.02374897710978985,
+    -0.14040935039520264,
+    0.25790536403656006,
+    0.16871976852416992,
+    -0.06627867370843887,
+];
 /// Published latent std (sqdiffuse.yaml `target_std`).
-pub const TARGET_STD: [f32; 32] = [2.350555181503296, 1.936501145362854, 1.0859044790267944, 3.1779537200927734, 1.4753531217575073, 2.520535707473755, 2.101593017578125, 3.3897223472595215, 1.3110147714614868, 1.770803451538086, 1.8564962148666382, 2.5058887004852295, 2.455212354660034, 2.7981133460998535, 2.7846906185150146, 2.51442289352417, 2.157825469970703, 1.4927104711532593, 2.9518864154815674, 1.0375343561172485, 3.0358963012695312, 2.821928024291992, 1.0281389951705933, 2.0190064907073975, 2.2814815044403076, 2.8889224529266357, 0.8938020467758179, 2.296116352081299, 2.3712480068206787, 1.9524204730987549, 2.948482036590576, 1.6851431131362915];
+pub const TARGET_STD: [f32; 32] = [
+    2.350555181503296,
+    1.936501145362854,
+    1.0859044790267944,
+    3.1779537200927734,
+    1.4753531217575073,
+    2.520535707473755,
+    2.101593017578125,
+    3.3897223472595215,
+    1.3110147714614868,
+    1.770803451538086,
+    1.8564962148666382,
+    2.5058887004852295,
+    2.455212354660034,
+    2.7981133460998535,
+    2.7846906185150146,
+    2.51442289352417,
+    2.157825469970703,
+    1.4927104711532593,
+    2.9518864154815674,
+    1.0375343561172485,
+    3.0358963012695312,
+    2.821928024291992,
+    1.0281389951705933,
+    2.0190064907073975,
+    2.2814815044403076,
+    2.8889224529266357,
+    0.8938020467758179,
+    2.296116352081299,
+    2.3712480068206787,
+    1.9524204730987549,
+    2.948482036590576,
+    1.6851431131362915,
+];
 
 impl NetsConfig {
     /// Exactly the published sizes (107,505,537 + 114,834,775 + 802,034,528 parameters).
@@ -198,8 +273,14 @@ impl NetsConfig {
         };
         Self {
             name: name.into(),
-            geom_ae: JointConfig { cond: geom("udf_near"), latent: None },
-            sqvae: JointConfig { cond: geom("udf"), latent: Some(sq) },
+            geom_ae: JointConfig {
+                cond: geom("udf_near"),
+                latent: None,
+            },
+            sqvae: JointConfig {
+                cond: geom("udf"),
+                latent: Some(sq),
+            },
             sit: SitConfig {
                 depth: sit_depth,
                 heads: sit_heads,
@@ -220,7 +301,8 @@ impl NetsConfig {
 
     /// Parses a fixture's `reduced_config.json` (keys `geom_ae`, `sqvae_geomae`, `sqdiffuse`).
     pub fn from_json(name: &str, text: &str) -> Result<Self> {
-        let v: Value = serde_json::from_str(text).map_err(|e| NetsError::Config(format!("JSON: {e}")))?;
+        let v: Value =
+            serde_json::from_str(text).map_err(|e| NetsError::Config(format!("JSON: {e}")))?;
         let geom_ae = parse_joint(get(&v, "geom_ae")?)?;
         let sqvae = parse_joint(get(&v, "sqvae_geomae")?)?;
         let latent = sqvae
@@ -234,7 +316,13 @@ impl NetsConfig {
             .and_then(Value::as_u64)
             .map(|n| n as usize)
             .unwrap_or(1024);
-        Ok(Self { name: name.into(), geom_ae, sqvae, sit, num_latents })
+        Ok(Self {
+            name: name.into(),
+            geom_ae,
+            sqvae,
+            sit,
+            num_latents,
+        })
     }
 
     /// Looks up a named preset (`released`, `small`).
@@ -250,7 +338,8 @@ impl NetsConfig {
 }
 
 fn get<'a>(v: &'a Value, key: &str) -> Result<&'a Value> {
-    v.get(key).ok_or_else(|| NetsError::Config(format!("missing `{key}`")))
+    v.get(key)
+        .ok_or_else(|| NetsError::Config(format!("missing `{key}`")))
 }
 
 fn get_usize(v: &Value, key: &str) -> Result<usize> {
@@ -277,7 +366,9 @@ fn get_strs(v: &Value, key: &str) -> Result<Vec<String>> {
         .ok_or_else(|| NetsError::Config(format!("`{key}` is not a list")))?
         .iter()
         .map(|x| {
-            x.as_str().map(str::to_string).ok_or_else(|| NetsError::Config(format!("`{key}` holds a non-string")))
+            x.as_str()
+                .map(str::to_string)
+                .ok_or_else(|| NetsError::Config(format!("`{key}` holds a non-string")))
         })
         .collect()
 }
@@ -299,11 +390,15 @@ fn parse_vae(v: &Value, geom_code_dim: Option<usize>) -> Result<Option<VaeConfig
         ("decoder_ff", "a decoder feed-forward"),
     ] {
         if get_flag(v, flag, false)? {
-            return Err(NetsError::Config(format!("{what} (`{flag}`) is not part of the published models")));
+            return Err(NetsError::Config(format!(
+                "{what} (`{flag}`) is not part of the published models"
+            )));
         }
     }
     if v.get("attn_depth_enc").and_then(Value::as_u64).unwrap_or(0) != 0 {
-        return Err(NetsError::Config("encoder self-attention (`attn_depth_enc`) is not supported".into()));
+        return Err(NetsError::Config(
+            "encoder self-attention (`attn_depth_enc`) is not supported".into(),
+        ));
     }
     let mut in_keys = get_strs(v, "in_keys_list")?;
     in_keys.sort();
@@ -340,11 +435,18 @@ fn parse_joint(v: &Value) -> Result<JointConfig> {
 
 fn parse_sit(v: &Value, in_channels: usize, cond_dim: usize) -> Result<SitConfig> {
     if !get_flag(v, "is_last_feature", false)? {
-        return Err(NetsError::Config("only is_last_feature = 1 (Geom-AE last features) is supported".into()));
+        return Err(NetsError::Config(
+            "only is_last_feature = 1 (Geom-AE last features) is supported".into(),
+        ));
     }
-    if let Some(list) = v.get("condition_global_keys_list").and_then(Value::as_array) {
+    if let Some(list) = v
+        .get("condition_global_keys_list")
+        .and_then(Value::as_array)
+    {
         if !list.is_empty() {
-            return Err(NetsError::Config("global conditioning keys are not supported".into()));
+            return Err(NetsError::Config(
+                "global conditioning keys are not supported".into(),
+            ));
         }
     }
     let floats = |key: &str| -> Result<Vec<f32>> {
@@ -352,7 +454,11 @@ fn parse_sit(v: &Value, in_channels: usize, cond_dim: usize) -> Result<SitConfig
             .as_array()
             .ok_or_else(|| NetsError::Config(format!("`{key}` is not a list")))?
             .iter()
-            .map(|x| x.as_f64().map(|f| f as f32).ok_or_else(|| NetsError::Config(format!("`{key}` holds a non-number"))))
+            .map(|x| {
+                x.as_f64()
+                    .map(|f| f as f32)
+                    .ok_or_else(|| NetsError::Config(format!("`{key}` holds a non-number")))
+            })
             .collect()
     };
     let target_mu = floats("target_mu")?;
@@ -395,10 +501,17 @@ impl NetsConfig {
             base.join("parity").join("reduced_config.json")
         } else {
             let p = std::path::PathBuf::from(spec);
-            if p.is_dir() { p.join("reduced_config.json") } else { p }
+            if p.is_dir() {
+                p.join("reduced_config.json")
+            } else {
+                p
+            }
         };
         let text = std::fs::read_to_string(&path).map_err(|e| {
-            NetsError::Config(format!("`{spec}` is not a preset (released, small, reduced) and {} is unreadable: {e}", path.display()))
+            NetsError::Config(format!(
+                "`{spec}` is not a preset (released, small, reduced) and {} is unreadable: {e}",
+                path.display()
+            ))
         })?;
         Self::from_json(if spec == "reduced" { "reduced" } else { spec }, &text)
     }

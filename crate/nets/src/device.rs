@@ -23,7 +23,9 @@ impl FromStr for BackendKind {
         match s {
             "ndarray" | "cpu" => Ok(Self::Ndarray),
             "wgpu" => Ok(Self::Wgpu),
-            other => Err(NetsError::Backend(format!("unknown backend `{other}` (ndarray, wgpu)"))),
+            other => Err(NetsError::Backend(format!(
+                "unknown backend `{other}` (ndarray, wgpu)"
+            ))),
         }
     }
 }
@@ -53,7 +55,9 @@ fn ndarray_device() -> Result<Device> {
 
 #[cfg(not(feature = "ndarray"))]
 fn ndarray_device() -> Result<Device> {
-    Err(NetsError::Backend("squadgen-nets was built without the `ndarray` feature".into()))
+    Err(NetsError::Backend(
+        "squadgen-nets was built without the `ndarray` feature".into(),
+    ))
 }
 
 #[cfg(all(feature = "wgpu", not(target_family = "wasm")))]
@@ -61,19 +65,27 @@ fn wgpu_device() -> Result<Device> {
     use std::sync::OnceLock;
     // The runtime can be initialised only once per process; keep the outcome.
     static DEV: OnceLock<std::result::Result<Device, String>> = OnceLock::new();
-    DEV.get_or_init(|| Device::wgpu_options().init().map_err(|e| format!("no wgpu adapter: {e}")))
-        .clone()
-        .map_err(NetsError::Backend)
+    DEV.get_or_init(|| {
+        Device::wgpu_options()
+            .init()
+            .map_err(|e| format!("no wgpu adapter: {e}"))
+    })
+    .clone()
+    .map_err(NetsError::Backend)
 }
 
 #[cfg(all(feature = "wgpu", target_family = "wasm"))]
 fn wgpu_device() -> Result<Device> {
     // In the browser the adapter must be acquired asynchronously (`Device::wgpu_options().init_async()`)
     // by the caller before any model is built.
-    Err(NetsError::Backend("in the browser, initialise wgpu with init_async and pass its Device".into()))
+    Err(NetsError::Backend(
+        "in the browser, initialise wgpu with init_async and pass its Device".into(),
+    ))
 }
 
 #[cfg(not(feature = "wgpu"))]
 fn wgpu_device() -> Result<Device> {
-    Err(NetsError::Backend("squadgen-nets was built without the `wgpu` feature".into()))
+    Err(NetsError::Backend(
+        "squadgen-nets was built without the `wgpu` feature".into(),
+    ))
 }

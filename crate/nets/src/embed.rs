@@ -28,7 +28,8 @@ impl PointEmbed {
         Linear::spec(s, &key(prefix, "mlp_pos"), 3, dim / 2, false);
         Linear::spec(s, &key(prefix, "mlp_pos_post"), dim / 2 * 2 + 3, dim, true);
         for k in keys {
-            let kd = feature_dim(k).ok_or_else(|| NetsError::Config(format!("unknown feature `{k}`")))?;
+            let kd = feature_dim(k)
+                .ok_or_else(|| NetsError::Config(format!("unknown feature `{k}`")))?;
             Linear::spec(s, &key(prefix, &format!("mlp_{k}.0")), kd, dim, true);
         }
         if !keys.is_empty() {
@@ -43,10 +44,22 @@ impl PointEmbed {
         let mlp_pos_post = Linear::take(w, &key(prefix, "mlp_pos_post"), true)?;
         let mut features = Vec::with_capacity(keys.len());
         for k in keys {
-            features.push((k.clone(), Linear::take(w, &key(prefix, &format!("mlp_{k}.0")), true)?));
+            features.push((
+                k.clone(),
+                Linear::take(w, &key(prefix, &format!("mlp_{k}.0")), true)?,
+            ));
         }
-        let mlp = if keys.is_empty() { None } else { Some(Linear::take(w, &key(prefix, "mlp"), true)?) };
-        Ok(Self { mlp_pos, mlp_pos_post, features, mlp })
+        let mlp = if keys.is_empty() {
+            None
+        } else {
+            Some(Linear::take(w, &key(prefix, "mlp"), true)?)
+        };
+        Ok(Self {
+            mlp_pos,
+            mlp_pos_post,
+            features,
+            mlp,
+        })
     }
 
     /// Feature names in concat order.
@@ -68,11 +81,17 @@ impl PointEmbed {
             return Err(NetsError::Shape {
                 name: "point features".into(),
                 got: vec![feats.len()],
-                expected: format!("{} feature tensors ({:?})", self.features.len(), self.feature_keys()),
+                expected: format!(
+                    "{} feature tensors ({:?})",
+                    self.features.len(),
+                    self.feature_keys()
+                ),
             });
         }
         let base = self.query(xyz);
-        let Some(mlp) = &self.mlp else { return Ok(base) };
+        let Some(mlp) = &self.mlp else {
+            return Ok(base);
+        };
         let mut parts = vec![base];
         for ((k, lin), f) in self.features.iter().zip(feats) {
             if f.dims()[2] != lin.d_in() {

@@ -58,6 +58,10 @@ mod tests {
         assert_eq!(farthest_points(&pts, 50).len(), 11);
         let padded = farthest_points_padded(&pts, 15, 1);
         assert_eq!(padded.len(), 15);
-        assert_eq!(padded, farthest_points_padded(&pts, 15, 1), "padding must follow the seed");
+        assert_eq!(
+            padded,
+            farthest_points_padded(&pts, 15, 1),
+            "padding must follow the seed"
+        );
     }
 }

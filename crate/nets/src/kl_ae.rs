@@ -86,7 +86,10 @@ impl Posterior {
     pub fn kl(&self) -> Tensor<1> {
         let [b, _, _] = self.mean.dims();
         let t = self.mean.clone().square() + self.logvar.clone().exp() - self.logvar.clone();
-        t.sub_scalar(1.0).mean_dims(&[1, 2]).reshape([b]).mul_scalar(0.5)
+        t.sub_scalar(1.0)
+            .mean_dims(&[1, 2])
+            .reshape([b])
+            .mul_scalar(0.5)
     }
 }
 
@@ -145,7 +148,8 @@ impl KlAutoEncoder {
         }
         Attention::spec(s, &format!("{dca}.fn"), d, d, 1, d);
         for k in cfg.heads_out() {
-            let kd = feature_dim(&k).ok_or_else(|| NetsError::Config(format!("unknown output `{k}`")))?;
+            let kd = feature_dim(&k)
+                .ok_or_else(|| NetsError::Config(format!("unknown output `{k}`")))?;
             let h = format!("{prefix}.to_outputs.{k}");
             Linear::spec(s, &format!("{h}.0"), d, d, true);
             Linear::spec(s, &format!("{h}.2"), d, d, true);
@@ -168,7 +172,11 @@ impl KlAutoEncoder {
         let ln = |w: &mut Weights, p: String| LayerNorm::take(w, &p, LN_EPS);
         let point_embed = PointEmbed::take(w, &format!("{prefix}.point_embed"), &cfg.in_keys)?;
         let enc_norm = ln(w, format!("{cab}.0.norm"))?;
-        let enc_norm_ctx = if cfg.context_norm { Some(ln(w, format!("{cab}.0.norm_context"))?) } else { None };
+        let enc_norm_ctx = if cfg.context_norm {
+            Some(ln(w, format!("{cab}.0.norm_context"))?)
+        } else {
+            None
+        };
         let enc_attn = Attention::take(w, &format!("{cab}.0.fn"), 1, d)?;
         let enc_ff_norm = ln(w, format!("{cab}.1.norm"))?;
         let enc_ff = FeedForward::take(w, &format!("{cab}.1.fn"))?;
@@ -183,7 +191,11 @@ impl KlAutoEncoder {
             });
         }
         let dec_norm = ln(w, format!("{dca}.norm"))?;
-        let dec_norm_ctx = if cfg.context_norm { Some(ln(w, format!("{dca}.norm_context"))?) } else { None };
+        let dec_norm_ctx = if cfg.context_norm {
+            Some(ln(w, format!("{dca}.norm_context"))?)
+        } else {
+            None
+        };
         let dec_attn = Attention::take(w, &format!("{dca}.fn"), 1, d)?;
         let mut heads = Vec::new();
         for k in cfg.heads_out() {
@@ -201,7 +213,11 @@ impl KlAutoEncoder {
         let mean_fc = Linear::take(w, &format!("{prefix}.mean_fc"), true)?;
         let logvar_fc = Linear::take(w, &format!("{prefix}.logvar_fc"), true)?;
         let proj_geom = match cfg.geom_code_dim {
-            Some(_) => Some(Linear::take(w, &format!("{prefix}.proj_geom_code_fps"), true)?),
+            Some(_) => Some(Linear::take(
+                w,
+                &format!("{prefix}.proj_geom_code_fps"),
+                true,
+            )?),
             None => None,
         };
         Ok(Self {
@@ -234,7 +250,11 @@ impl KlAutoEncoder {
     pub fn embed_set(&self, set: &PointSet) -> Result<Tensor<3>> {
         let mut feats = Vec::with_capacity(self.cfg.in_keys.len());
         for k in &self.cfg.in_keys {
-            let f = set.features.get(k).ok_or_else(|| NetsError::MissingTensor(k.clone()))?.clone();
+            let f = set
+                .features
+                .get(k)
+                .ok_or_else(|| NetsError::MissingTensor(k.clone()))?
+                .clone();
             let f = if self.cfg.grad_norm_in && (k == "gcdf" || k == "gdcdf") {
                 let norm = f.clone().square().sum_dim(2).sqrt();
                 f / norm.add_scalar(1e-6)
@@ -248,7 +268,11 @@ impl KlAutoEncoder {
 
     /// The latent query embeddings: point embedding of the latent positions, or (SQ-VAE) the
     /// projected geometry code plus that embedding.
-    pub fn latent_queries(&self, fps: &PointSet, geom_code: Option<Tensor<3>>) -> Result<Tensor<3>> {
+    pub fn latent_queries(
+        &self,
+        fps: &PointSet,
+        geom_code: Option<Tensor<3>>,
+    ) -> Result<Tensor<3>> {
         match (&self.proj_geom, geom_code) {
             (Some(p), Some(code)) => {
                 let g = p.forward(code);
@@ -258,7 +282,9 @@ impl KlAutoEncoder {
                     Ok(g)
                 }
             }
-            (Some(_), None) => Err(NetsError::MissingTensor("geometry code for the SQ-VAE queries".into())),
+            (Some(_), None) => Err(NetsError::MissingTensor(
+                "geometry code for the SQ-VAE queries".into(),
+            )),
             (None, _) => self.embed_set(fps),
         }
     }
@@ -269,7 +295,10 @@ impl KlAutoEncoder {
             Some(n) => n.forward(context),
             None => context,
         };
-        let x = self.enc_attn.forward(self.enc_norm.forward(queries.clone()), ctx) + queries;
+        let x = self
+            .enc_attn
+            .forward(self.enc_norm.forward(queries.clone()), ctx)
+            + queries;
         let x = self.enc_ff.forward(self.enc_ff_norm.forward(x.clone())) + x;
         let mean = self.mean_fc.forward(x.clone());
         let logvar = self.logvar_fc.forward(x).clamp(-10.0, 10.0);
@@ -277,7 +306,12 @@ impl KlAutoEncoder {
     }
 
     /// Encodes: latent queries at `fps` attend to the embedded context set `kv`.
-    pub fn encode(&self, fps: &PointSet, kv: &PointSet, geom_code: Option<Tensor<3>>) -> Result<Posterior> {
+    pub fn encode(
+        &self,
+        fps: &PointSet,
+        kv: &PointSet,
+        geom_code: Option<Tensor<3>>,
+    ) -> Result<Posterior> {
         let q = self.latent_queries(fps, geom_code)?;
         let c = self.embed_set(kv)?;
         Ok(self.encode_embedded(q, c))
@@ -333,10 +367,14 @@ impl KlAutoEncoder {
         for key in &self.cfg.out_keys {
             let (head, set) = split_out_key(key);
             if !per_set.contains_key(set) {
-                let q = query_sets.get(set).ok_or_else(|| NetsError::MissingTensor(set.to_string()))?;
+                let q = query_sets
+                    .get(set)
+                    .ok_or_else(|| NetsError::MissingTensor(set.to_string()))?;
                 per_set.insert(set, self.query_heads(last.clone(), q.clone()));
             }
-            let t = per_set[set].get(head).ok_or_else(|| NetsError::MissingTensor(head.to_string()))?;
+            let t = per_set[set]
+                .get(head)
+                .ok_or_else(|| NetsError::MissingTensor(head.to_string()))?;
             out.insert(key.clone(), t.clone());
         }
         Ok(out)
@@ -427,7 +465,10 @@ mod tests {
         let mut features = BTreeMap::new();
         features.insert("cdf".into(), ctx.upload::<3>("cdf", cdf).unwrap());
         features.insert("normal".into(), ctx.upload::<3>("normal", nrm).unwrap());
-        PointSet { xyz: ctx.upload("xyz", xyz).unwrap(), features }
+        PointSet {
+            xyz: ctx.upload("xyz", xyz).unwrap(),
+            features,
+        }
     }
 
     fn model(ctx: &Ctx) -> KlAutoEncoder {
@@ -436,7 +477,11 @@ mod tests {
         KlAutoEncoder::spec(&mut s, "m", &cfg).unwrap();
         let mut w = Weights::random(&s, 7, ctx);
         let m = KlAutoEncoder::take(&mut w, "m", &cfg).unwrap();
-        assert!(w.remaining().is_empty(), "spec and take disagree: {:?}", w.remaining());
+        assert!(
+            w.remaining().is_empty(),
+            "spec and take disagree: {:?}",
+            w.remaining()
+        );
         m
     }
 
@@ -451,13 +496,22 @@ mod tests {
         assert_eq!(post.kl().dims(), [1]);
         assert_eq!(m.last_features(post.mode()).dims(), [1, 8, 16]);
         let mut qs = BTreeMap::new();
-        qs.insert("xyz_near".to_string(), ctx.upload::<3>("q", &rand_host(&[1, 5, 3], 3)).unwrap());
-        qs.insert("xyz_query".to_string(), ctx.upload::<3>("q", &rand_host(&[1, 6, 3], 4)).unwrap());
+        qs.insert(
+            "xyz_near".to_string(),
+            ctx.upload::<3>("q", &rand_host(&[1, 5, 3], 3)).unwrap(),
+        );
+        qs.insert(
+            "xyz_query".to_string(),
+            ctx.upload::<3>("q", &rand_host(&[1, 6, 3], 4)).unwrap(),
+        );
         let out = m.decode(post.mode(), &qs).unwrap();
         assert_eq!(out["udf_near"].dims(), [1, 5, 1]);
         assert_eq!(out["offset"].dims(), [1, 6, 3]);
         qs.remove("xyz_near");
-        assert!(m.decode(post.mode(), &qs).is_err(), "a missing query set must be an error");
+        assert!(
+            m.decode(post.mode(), &qs).is_err(),
+            "a missing query set must be an error"
+        );
     }
 
     #[test]
@@ -467,9 +521,19 @@ mod tests {
         let (fps, h) = set(&ctx, 8, 1);
         let (kv, hk) = set(&ctx, 32, 10);
         let perm: Vec<usize> = vec![3, 7, 0, 5, 1, 6, 2, 4];
-        let fps_p = mk(&ctx, &permute_rows(&h[0], &perm), &permute_rows(&h[1], &perm), &permute_rows(&h[2], &perm));
+        let fps_p = mk(
+            &ctx,
+            &permute_rows(&h[0], &perm),
+            &permute_rows(&h[1], &perm),
+            &permute_rows(&h[2], &perm),
+        );
         let kperm: Vec<usize> = (0..32).rev().collect();
-        let kv_p = mk(&ctx, &permute_rows(&hk[0], &kperm), &permute_rows(&hk[1], &kperm), &permute_rows(&hk[2], &kperm));
+        let kv_p = mk(
+            &ctx,
+            &permute_rows(&hk[0], &kperm),
+            &permute_rows(&hk[1], &kperm),
+            &permute_rows(&hk[2], &kperm),
+        );
         let a = m.encode(&fps, &kv, None).unwrap().mode();
         let b = m.encode(&fps_p, &kv_p, None).unwrap().mode();
         let ha = HostTensor::from_tensor(a.clone()).unwrap();
@@ -481,8 +545,11 @@ mod tests {
         assert!(max_abs_diff(&permute_rows(&fa, &perm), &fb) < 1e-5);
         // decoded fields do not depend on the latent order
         let q = ctx.upload::<3>("q", &rand_host(&[1, 5, 3], 3)).unwrap();
-        let da = HostTensor::from_tensor(m.query_heads(m.last_features(a), q.clone())["udf"].clone()).unwrap();
-        let db = HostTensor::from_tensor(m.query_heads(m.last_features(b), q)["udf"].clone()).unwrap();
+        let da =
+            HostTensor::from_tensor(m.query_heads(m.last_features(a), q.clone())["udf"].clone())
+                .unwrap();
+        let db =
+            HostTensor::from_tensor(m.query_heads(m.last_features(b), q)["udf"].clone()).unwrap();
         assert!(max_abs_diff(&da, &db) < 1e-5);
         assert!(da.data.iter().any(|v| v.abs() > 1e-6), "degenerate output");
     }
@@ -496,7 +563,10 @@ mod tests {
         };
         let kl = HostTensor::from_tensor(p.kl()).unwrap();
         assert!(kl.data[0].abs() < 1e-7);
-        let p2 = Posterior { mean: ctx.tensor(vec![1.0; 12], vec![1, 3, 4]), logvar: p.logvar.clone() };
+        let p2 = Posterior {
+            mean: ctx.tensor(vec![1.0; 12], vec![1, 3, 4]),
+            logvar: p.logvar.clone(),
+        };
         assert!((HostTensor::from_tensor(p2.kl()).unwrap().data[0] - 0.5).abs() < 1e-6);
     }
 }

@@ -51,7 +51,11 @@ impl SpecList {
 
     /// Scalar count of the keys starting with `prefix`.
     pub fn numel_under(&self, prefix: &str) -> usize {
-        self.specs.iter().filter(|s| s.key.starts_with(prefix)).map(ParamSpec::numel).sum()
+        self.specs
+            .iter()
+            .filter(|s| s.key.starts_with(prefix))
+            .map(ParamSpec::numel)
+            .sum()
     }
 }
 
@@ -114,13 +118,17 @@ const MAX_HEADER: u64 = 100 << 20;
 /// Reads and parses the 8-byte length and the JSON header from `r`.
 pub fn read_header<R: Read>(r: &mut R) -> Result<Header> {
     let mut len8 = [0u8; 8];
-    r.read_exact(&mut len8).map_err(|e| NetsError::Format(format!("reading header length: {e}")))?;
+    r.read_exact(&mut len8)
+        .map_err(|e| NetsError::Format(format!("reading header length: {e}")))?;
     let n = u64::from_le_bytes(len8);
     if n > MAX_HEADER {
-        return Err(NetsError::Format(format!("header length {n} is implausible")));
+        return Err(NetsError::Format(format!(
+            "header length {n} is implausible"
+        )));
     }
     let mut buf = vec![0u8; n as usize];
-    r.read_exact(&mut buf).map_err(|e| NetsError::Format(format!("reading header: {e}")))?;
+    r.read_exact(&mut buf)
+        .map_err(|e| NetsError::Format(format!("reading header: {e}")))?;
     let raw: BTreeMap<String, serde_json::Value> =
         serde_json::from_slice(&buf).map_err(|e| NetsError::Format(format!("header JSON: {e}")))?;
     let mut tensors = BTreeMap::new();
@@ -141,11 +149,17 @@ pub fn read_header<R: Read>(r: &mut R) -> Result<Header> {
         let e: HeaderEntry = serde_json::from_value(v)
             .map_err(|e| NetsError::Format(format!("header entry `{k}`: {e}")))?;
         if e.data_offsets[1] < e.data_offsets[0] {
-            return Err(NetsError::Format(format!("tensor `{k}` has reversed offsets")));
+            return Err(NetsError::Format(format!(
+                "tensor `{k}` has reversed offsets"
+            )));
         }
         tensors.insert(k, (e.dtype, e.shape, e.data_offsets));
     }
-    Ok(Header { tensors, metadata, header_len: n as usize })
+    Ok(Header {
+        tensors,
+        metadata,
+        header_len: n as usize,
+    })
 }
 
 fn dtype_size(dtype: &str) -> Option<usize> {
@@ -160,7 +174,10 @@ fn dtype_size(dtype: &str) -> Option<usize> {
 /// Decodes little-endian bytes of a supported dtype to f32.
 fn decode_f32(key: &str, dtype: &str, bytes: &[u8]) -> Result<Vec<f32>> {
     Ok(match dtype {
-        "F32" => bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect(),
+        "F32" => bytes
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect(),
         "F16" => bytes
             .chunks_exact(2)
             .map(|c| half::f16::from_le_bytes([c[0], c[1]]).to_f32())
@@ -181,20 +198,29 @@ fn decode_f32(key: &str, dtype: &str, bytes: &[u8]) -> Result<Vec<f32>> {
             .chunks_exact(4)
             .map(|c| i32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f32)
             .collect(),
-        other => return Err(NetsError::Dtype { key: key.into(), dtype: other.into() }),
+        other => {
+            return Err(NetsError::Dtype {
+                key: key.into(),
+                dtype: other.into(),
+            })
+        }
     })
 }
 
 /// Compares a header with the specs; empty when they agree key for key.
 pub fn match_specs(header: &Header, specs: &SpecList) -> KeyMismatch {
     let mut m = KeyMismatch::default();
-    let want: HashMap<&str, &Vec<usize>> =
-        specs.specs.iter().map(|s| (s.key.as_str(), &s.shape)).collect();
+    let want: HashMap<&str, &Vec<usize>> = specs
+        .specs
+        .iter()
+        .map(|s| (s.key.as_str(), &s.shape))
+        .collect();
     for s in &specs.specs {
         match header.tensors.get(&s.key) {
             None => m.missing.push(s.key.clone()),
             Some((_, shape, _)) if shape != &s.shape => {
-                m.misshaped.push((s.key.clone(), shape.clone(), s.shape.clone()))
+                m.misshaped
+                    .push((s.key.clone(), shape.clone(), s.shape.clone()))
             }
             Some(_) => {}
         }
@@ -213,13 +239,16 @@ fn stream_tensors<R: Read>(
     header: &Header,
     mut visit: impl FnMut(&str, &str, &[usize], &[u8]) -> Result<()>,
 ) -> Result<()> {
-    let mut order: Vec<(&String, &(String, Vec<usize>, [usize; 2]))> = header.tensors.iter().collect();
+    let mut order: Vec<(&String, &(String, Vec<usize>, [usize; 2]))> =
+        header.tensors.iter().collect();
     order.sort_by_key(|(_, (_, _, off))| off[0]);
     let mut pos = 0usize;
     let mut buf = Vec::new();
     for (key, (dtype, shape, off)) in order {
         if off[0] < pos {
-            return Err(NetsError::Format(format!("tensor `{key}` overlaps the previous one")));
+            return Err(NetsError::Format(format!(
+                "tensor `{key}` overlaps the previous one"
+            )));
         }
         if off[0] > pos {
             let gap = (off[0] - pos) as u64;
@@ -239,7 +268,8 @@ fn stream_tensors<R: Read>(
             }
         }
         buf.resize(n, 0);
-        r.read_exact(&mut buf).map_err(|e| NetsError::Format(format!("reading `{key}`: {e}")))?;
+        r.read_exact(&mut buf)
+            .map_err(|e| NetsError::Format(format!("reading `{key}`: {e}")))?;
         visit(key, dtype, shape, &buf)?;
         pos = off[1];
     }
@@ -249,25 +279,41 @@ fn stream_tensors<R: Read>(
 impl Weights {
     /// Loads a checkpoint stream whose keys must equal `specs` exactly (strict, as PyTorch's
     /// `load_state_dict`). Nothing is allocated on the device before the header has been checked.
-    pub fn load<R: Read>(mut r: R, specs: &SpecList, precision: Precision, ctx: &Ctx) -> Result<Self> {
+    pub fn load<R: Read>(
+        mut r: R,
+        specs: &SpecList,
+        precision: Precision,
+        ctx: &Ctx,
+    ) -> Result<Self> {
         let header = read_header(&mut r)?;
         let mismatch = match_specs(&header, specs);
         if !mismatch.is_empty() {
             return Err(NetsError::KeyMismatch(mismatch));
         }
         let mut map = HashMap::with_capacity(specs.specs.len());
-        let ctx = Ctx { device: ctx.device.clone(), dtype: precision.dtype() };
+        let ctx = Ctx {
+            device: ctx.device.clone(),
+            dtype: precision.dtype(),
+        };
         stream_tensors(&mut r, &header, |key, dtype, shape, bytes| {
             let data = decode_f32(key, dtype, bytes)?;
             let n = data.len();
-            map.insert(key.to_string(), (ctx.tensor::<1>(data, vec![n]), shape.to_vec()));
+            map.insert(
+                key.to_string(),
+                (ctx.tensor::<1>(data, vec![n]), shape.to_vec()),
+            );
             Ok(())
         })?;
         Ok(Self { map })
     }
 
     /// Loads from an in-memory checkpoint (no file system needed, e.g. in the browser).
-    pub fn from_bytes(bytes: &[u8], specs: &SpecList, precision: Precision, ctx: &Ctx) -> Result<Self> {
+    pub fn from_bytes(
+        bytes: &[u8],
+        specs: &SpecList,
+        precision: Precision,
+        ctx: &Ctx,
+    ) -> Result<Self> {
         Self::load(bytes, specs, precision, ctx)
     }
 
@@ -286,7 +332,10 @@ impl Weights {
             } else {
                 (0..n).map(|_| 0.05 * gauss(&mut rng)).collect()
             };
-            map.insert(s.key.clone(), (ctx.tensor::<1>(data, vec![n]), s.shape.clone()));
+            map.insert(
+                s.key.clone(),
+                (ctx.tensor::<1>(data, vec![n]), s.shape.clone()),
+            );
         }
         Self { map }
     }
@@ -294,7 +343,10 @@ impl Weights {
     /// Removes a parameter and returns it with rank `D`.
     pub fn take<const D: usize>(&mut self, key: &str) -> Result<Tensor<D>> {
         let (t, shape) = self.map.remove(key).ok_or_else(|| {
-            NetsError::KeyMismatch(KeyMismatch { missing: vec![key.to_string()], ..Default::default() })
+            NetsError::KeyMismatch(KeyMismatch {
+                missing: vec![key.to_string()],
+                ..Default::default()
+            })
         })?;
         if shape.len() != D {
             return Err(NetsError::KeyMismatch(KeyMismatch {
@@ -320,7 +372,10 @@ impl Weights {
         if rest.is_empty() {
             Ok(())
         } else {
-            Err(NetsError::KeyMismatch(KeyMismatch { unexpected: rest, ..Default::default() }))
+            Err(NetsError::KeyMismatch(KeyMismatch {
+                unexpected: rest,
+                ..Default::default()
+            }))
         }
     }
 }
@@ -333,13 +388,21 @@ pub fn gauss(rng: &mut StdRng) -> f32 {
 }
 
 /// Reads every tensor of a safetensors byte buffer to host f32 arrays (fixtures, small files).
-pub fn read_host_tensors(bytes: &[u8]) -> Result<(BTreeMap<String, HostTensor>, BTreeMap<String, String>)> {
+pub fn read_host_tensors(
+    bytes: &[u8],
+) -> Result<(BTreeMap<String, HostTensor>, BTreeMap<String, String>)> {
     let mut r = bytes;
     let header = read_header(&mut r)?;
     let mut out = BTreeMap::new();
     stream_tensors(&mut r, &header, |key, dtype, shape, b| {
         let data = decode_f32(key, dtype, b)?;
-        out.insert(key.to_string(), HostTensor { shape: shape.to_vec(), data });
+        out.insert(
+            key.to_string(),
+            HostTensor {
+                shape: shape.to_vec(),
+                data,
+            },
+        );
         Ok(())
     })?;
     Ok((out, header.metadata))
@@ -386,7 +449,10 @@ mod tests {
         assert_eq!(m.unexpected, vec!["extra".to_string()]);
         assert_eq!(m.misshaped, vec![("b.bias".to_string(), vec![4], vec![5])]);
         let msg = NetsError::KeyMismatch(m).to_string();
-        assert!(msg.contains("c.weight") && msg.contains("extra") && msg.contains("b.bias"), "{msg}");
+        assert!(
+            msg.contains("c.weight") && msg.contains("extra") && msg.contains("b.bias"),
+            "{msg}"
+        );
     }
 
     #[test]
@@ -415,7 +481,10 @@ mod tests {
     #[test]
     fn weights_load_checks_then_streams() {
         let ctx = crate::test_util::cpu_ctx();
-        let bytes = st_bytes(&[("l.weight", vec![2, 3], (0..6).map(|i| i as f32).collect()), ("l.bias", vec![2], vec![0.5, -0.5])]);
+        let bytes = st_bytes(&[
+            ("l.weight", vec![2, 3], (0..6).map(|i| i as f32).collect()),
+            ("l.bias", vec![2], vec![0.5, -0.5]),
+        ]);
         let mut specs = SpecList::default();
         crate::layers::Linear::spec(&mut specs, "l", 3, 2, true);
         let mut w = Weights::from_bytes(&bytes, &specs, Precision::F32, &ctx).unwrap();

@@ -11,7 +11,10 @@ use crate::load::gauss;
 pub fn gaussian(shape: &[usize], seed: u64) -> HostTensor {
     let mut rng = StdRng::seed_from_u64(seed);
     let n = shape.iter().product();
-    HostTensor { shape: shape.to_vec(), data: (0..n).map(|_| gauss(&mut rng)).collect() }
+    HostTensor {
+        shape: shape.to_vec(),
+        data: (0..n).map(|_| gauss(&mut rng)).collect(),
+    }
 }
 
 #[cfg(test)]

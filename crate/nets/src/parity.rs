@@ -65,7 +65,9 @@ impl ParityReport {
 
     /// Entry by group and name.
     pub fn get(&self, group: &str, name: &str) -> Option<&ParityEntry> {
-        self.entries.iter().find(|e| e.group == group && e.name == name)
+        self.entries
+            .iter()
+            .find(|e| e.group == group && e.name == name)
     }
 }
 
@@ -79,7 +81,10 @@ pub struct Fixtures {
 impl Fixtures {
     /// Reads the `*.safetensors` files and `reduced_config.json` of a directory.
     pub fn from_dir(dir: &Path) -> Result<Self> {
-        let io = |p: &Path, e| NetsError::Io { path: p.display().to_string(), source: e };
+        let io = |p: &Path, e| NetsError::Io {
+            path: p.display().to_string(),
+            source: e,
+        };
         let mut files = BTreeMap::new();
         for entry in std::fs::read_dir(dir).map_err(|e| io(dir, e))? {
             let entry = entry.map_err(|e| io(dir, e))?;
@@ -90,18 +95,28 @@ impl Fixtures {
             }
         }
         if !files.contains_key("reduced_config.json") {
-            return Err(NetsError::Config(format!("{} has no reduced_config.json", dir.display())));
+            return Err(NetsError::Config(format!(
+                "{} has no reduced_config.json",
+                dir.display()
+            )));
         }
         Ok(Self { files })
     }
 
     fn bytes(&self, name: &str) -> Result<&[u8]> {
-        self.files.get(name).map(Vec::as_slice).ok_or_else(|| NetsError::MissingTensor(format!("fixture file {name}")))
+        self.files
+            .get(name)
+            .map(Vec::as_slice)
+            .ok_or_else(|| NetsError::MissingTensor(format!("fixture file {name}")))
     }
 
     fn tensors(&self, name: &str) -> Result<Tensors> {
         let (t, meta) = read_host_tensors(self.bytes(name)?)?;
-        Ok(Tensors { file: name.to_string(), t, meta })
+        Ok(Tensors {
+            file: name.to_string(),
+            t,
+            meta,
+        })
     }
 
     /// The parsed `reduced_config.json`.
@@ -120,7 +135,9 @@ struct Tensors {
 
 impl Tensors {
     fn get(&self, k: &str) -> Result<&HostTensor> {
-        self.t.get(k).ok_or_else(|| NetsError::MissingTensor(format!("{k} in {}", self.file)))
+        self.t
+            .get(k)
+            .ok_or_else(|| NetsError::MissingTensor(format!("{k} in {}", self.file)))
     }
 
     fn up<const D: usize>(&self, ctx: &Ctx, k: &str) -> Result<Tensor<D>> {
@@ -129,12 +146,19 @@ impl Tensors {
 
     /// The latent and context set sizes from the `xyz_fps_{n}` names (smaller = latents).
     fn fps_sizes(&self) -> Result<(usize, usize)> {
-        let mut sizes: Vec<usize> =
-            self.t.keys().filter_map(|k| k.strip_prefix("xyz_fps_")).filter_map(|s| s.parse().ok()).collect();
+        let mut sizes: Vec<usize> = self
+            .t
+            .keys()
+            .filter_map(|k| k.strip_prefix("xyz_fps_"))
+            .filter_map(|s| s.parse().ok())
+            .collect();
         sizes.sort_unstable();
         match sizes.as_slice() {
             [a, b] => Ok((*a, *b)),
-            _ => Err(NetsError::Config(format!("{}: expected two xyz_fps_<n> sets, found {sizes:?}", self.file))),
+            _ => Err(NetsError::Config(format!(
+                "{}: expected two xyz_fps_<n> sets, found {sizes:?}",
+                self.file
+            ))),
         }
     }
 
@@ -143,7 +167,10 @@ impl Tensors {
         for k in keys {
             features.insert(k.clone(), self.up::<3>(ctx, &format!("{k}_fps_{n}"))?);
         }
-        Ok(PointSet { xyz: self.up(ctx, &format!("xyz_fps_{n}"))?, features })
+        Ok(PointSet {
+            xyz: self.up(ctx, &format!("xyz_fps_{n}"))?,
+            features,
+        })
     }
 }
 
@@ -157,19 +184,42 @@ pub fn compare(ours: &HostTensor, reference: &HostTensor) -> Option<(f64, f64)> 
     if ours.shape != reference.shape {
         return None;
     }
-    let scale = reference.data.iter().fold(0.0f64, |m, v| m.max((*v as f64).abs()));
-    let abs = ours.data.iter().zip(&reference.data).fold(0.0f64, |m, (a, b)| {
-        let d = (*a as f64 - *b as f64).abs();
-        if d.is_nan() { f64::INFINITY } else { m.max(d) }
-    });
+    let scale = reference
+        .data
+        .iter()
+        .fold(0.0f64, |m, v| m.max((*v as f64).abs()));
+    let abs = ours
+        .data
+        .iter()
+        .zip(&reference.data)
+        .fold(0.0f64, |m, (a, b)| {
+            let d = (*a as f64 - *b as f64).abs();
+            if d.is_nan() {
+                f64::INFINITY
+            } else {
+                m.max(d)
+            }
+        });
     Some((if scale > 0.0 { abs / scale } else { abs }, abs))
 }
 
 impl Run<'_> {
-    fn record(&mut self, group: &str, name: &str, ours: HostTensor, reference: &HostTensor, tol: f64, note: String) {
+    fn record(
+        &mut self,
+        group: &str,
+        name: &str,
+        ours: HostTensor,
+        reference: &HostTensor,
+        tol: f64,
+        note: String,
+    ) {
         let (max_rel, max_abs, note) = match compare(&ours, reference) {
             Some((r, a)) => (r, a, note),
-            None => (f64::NAN, f64::NAN, format!("shape {:?} vs reference {:?}", ours.shape, reference.shape)),
+            None => (
+                f64::NAN,
+                f64::NAN,
+                format!("shape {:?} vs reference {:?}", ours.shape, reference.shape),
+            ),
         };
         self.entries.push(ParityEntry {
             group: group.into(),
@@ -183,9 +233,23 @@ impl Run<'_> {
         });
     }
 
-    fn cmp<const D: usize>(&mut self, group: &str, name: &str, ours: Tensor<D>, out: &Tensors, tol: f64) -> Result<()> {
+    fn cmp<const D: usize>(
+        &mut self,
+        group: &str,
+        name: &str,
+        ours: Tensor<D>,
+        out: &Tensors,
+        tol: f64,
+    ) -> Result<()> {
         let r = out.get(name)?;
-        self.record(group, name, HostTensor::from_tensor(ours)?, r, tol, String::new());
+        self.record(
+            group,
+            name,
+            HostTensor::from_tensor(ours)?,
+            r,
+            tol,
+            String::new(),
+        );
         Ok(())
     }
 
@@ -211,7 +275,10 @@ impl Run<'_> {
 /// computation fails shows up as a failed entry (the run itself fails only on an unreadable config).
 pub fn run_parity(fx: &Fixtures, ctx: &Ctx, backend: &str) -> Result<ParityReport> {
     let cfg = fx.config()?;
-    let mut run = Run { ctx, entries: Vec::new() };
+    let mut run = Run {
+        ctx,
+        entries: Vec::new(),
+    };
     type Group = fn(&mut Run, &Fixtures, &NetsConfig) -> Result<()>;
     let groups: [(&str, Group); 6] = [
         ("point_embed", point_embed_group),
@@ -226,18 +293,32 @@ pub fn run_parity(fx: &Fixtures, ctx: &Ctx, backend: &str) -> Result<ParityRepor
             run.fail(name, e);
         }
     }
-    Ok(ParityReport { backend: backend.into(), entries: run.entries })
+    Ok(ParityReport {
+        backend: backend.into(),
+        entries: run.entries,
+    })
 }
 
 fn point_embed_group(run: &mut Run, fx: &Fixtures, _cfg: &NetsConfig) -> Result<()> {
-    let text = std::str::from_utf8(fx.bytes("reduced_config.json")?).map_err(|e| NetsError::Config(e.to_string()))?;
-    let v: serde_json::Value = serde_json::from_str(text).map_err(|e| NetsError::Config(e.to_string()))?;
-    let pe = v.get("point_embed").ok_or_else(|| NetsError::Config("missing `point_embed`".into()))?;
-    let dim = pe.get("dim").and_then(|d| d.as_u64()).ok_or_else(|| NetsError::Config("point_embed.dim".into()))? as usize;
+    let text = std::str::from_utf8(fx.bytes("reduced_config.json")?)
+        .map_err(|e| NetsError::Config(e.to_string()))?;
+    let v: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| NetsError::Config(e.to_string()))?;
+    let pe = v
+        .get("point_embed")
+        .ok_or_else(|| NetsError::Config("missing `point_embed`".into()))?;
+    let dim = pe
+        .get("dim")
+        .and_then(|d| d.as_u64())
+        .ok_or_else(|| NetsError::Config("point_embed.dim".into()))? as usize;
     let mut keys: Vec<String> = pe
         .get("in_keys_list")
         .and_then(|l| l.as_array())
-        .map(|l| l.iter().filter_map(|s| s.as_str().map(String::from)).collect())
+        .map(|l| {
+            l.iter()
+                .filter_map(|s| s.as_str().map(String::from))
+                .collect()
+        })
         .unwrap_or_default();
     keys.sort();
     let mut specs = SpecList::default();
@@ -248,15 +329,27 @@ fn point_embed_group(run: &mut Run, fx: &Fixtures, _cfg: &NetsConfig) -> Result<
     let inp = fx.tensors("point_embed_inputs.safetensors")?;
     let out = fx.tensors("point_embed_outputs.safetensors")?;
     let xyz: Tensor<3> = inp.up(run.ctx, "xyz")?;
-    let feats = keys.iter().map(|k| inp.up::<3>(run.ctx, k)).collect::<Result<Vec<_>>>()?;
-    run.cmp("point_embed", "forward", pe.forward(xyz.clone(), feats)?, &out, TOL_FORWARD)?;
+    let feats = keys
+        .iter()
+        .map(|k| inp.up::<3>(run.ctx, k))
+        .collect::<Result<Vec<_>>>()?;
+    run.cmp(
+        "point_embed",
+        "forward",
+        pe.forward(xyz.clone(), feats)?,
+        &out,
+        TOL_FORWARD,
+    )?;
     run.cmp("point_embed", "query", pe.query(xyz), &out, TOL_FORWARD)
 }
 
 fn geom_ae_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()> {
     let g = "geom_ae";
     let jc = &cfg.geom_ae;
-    let vae = JointVae::from_weights(run.weights(fx, "geom_ae_weights.safetensors", &JointVae::spec(jc)?)?, jc)?;
+    let vae = JointVae::from_weights(
+        run.weights(fx, "geom_ae_weights.safetensors", &JointVae::spec(jc)?)?,
+        jc,
+    )?;
     let inp = fx.tensors("geom_ae_inputs.safetensors")?;
     let out = fx.tensors("geom_ae_outputs.safetensors")?;
     let (n, m) = inp.fps_sizes()?;
@@ -271,8 +364,20 @@ fn geom_ae_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()> {
     run.cmp(g, "logvar_clamped", post.logvar.clone(), &out, TOL_FORWARD)?;
     run.cmp(g, "latent_mode", post.mode(), &out, TOL_FORWARD)?;
     run.cmp(g, "kl", post.kl(), &out, TOL_FORWARD)?;
-    run.cmp(g, "last_features", ae.last_features(post.mode()), &out, TOL_FORWARD)?;
-    run.cmp(g, "last_features_normed", ae.last_features_and_norm(post.mode()), &out, TOL_FORWARD)?;
+    run.cmp(
+        g,
+        "last_features",
+        ae.last_features(post.mode()),
+        &out,
+        TOL_FORWARD,
+    )?;
+    run.cmp(
+        g,
+        "last_features_normed",
+        ae.last_features_and_norm(post.mode()),
+        &out,
+        TOL_FORWARD,
+    )?;
     let sets = query_sets(run.ctx, &inp, &jc.cond.out_keys)?;
     for (k, t) in ae.decode(post.mode(), &sets)? {
         run.cmp(g, &k, t, &out, TOL_FORWARD)?;
@@ -281,7 +386,11 @@ fn geom_ae_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()> {
 }
 
 /// Query sets the outputs need, read from an inputs file.
-fn query_sets(ctx: &Ctx, inp: &Tensors, out_keys: &[String]) -> Result<BTreeMap<String, Tensor<3>>> {
+fn query_sets(
+    ctx: &Ctx,
+    inp: &Tensors,
+    out_keys: &[String],
+) -> Result<BTreeMap<String, Tensor<3>>> {
     let mut sets = BTreeMap::new();
     for k in out_keys {
         let set = split_out_key(k).1;
@@ -295,14 +404,22 @@ fn query_sets(ctx: &Ctx, inp: &Tensors, out_keys: &[String]) -> Result<BTreeMap<
 fn sqvae_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()> {
     let g = "sqvae";
     let jc = &cfg.sqvae;
-    let vae = JointVae::from_weights(run.weights(fx, "sqvae_weights.safetensors", &JointVae::spec(jc)?)?, jc)?;
-    let lat = vae.latent.as_ref().ok_or_else(|| NetsError::Config("sqvae_geomae has no latent_vae".into()))?;
+    let vae = JointVae::from_weights(
+        run.weights(fx, "sqvae_weights.safetensors", &JointVae::spec(jc)?)?,
+        jc,
+    )?;
+    let lat = vae
+        .latent
+        .as_ref()
+        .ok_or_else(|| NetsError::Config("sqvae_geomae has no latent_vae".into()))?;
     let inp = fx.tensors("sqvae_inputs.safetensors")?;
     let out = fx.tensors("sqvae_outputs.safetensors")?;
     if let Some(order) = inp.meta.get("feature_key_order_in_point_embed") {
         let ours = lat.point_embed().feature_keys().join(",");
         if &ours != order {
-            return Err(NetsError::Config(format!("feature order {ours} differs from the fixture's {order}")));
+            return Err(NetsError::Config(format!(
+                "feature order {ours} differs from the fixture's {order}"
+            )));
         }
     }
     let (n, m) = inp.fps_sizes()?;
@@ -310,18 +427,42 @@ fn sqvae_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()> {
     let cond_kv = inp.point_set(run.ctx, m, &jc.cond.in_keys)?;
     let (cpost, code) = vae.geometry_code(&cond_fps, &cond_kv)?;
     run.cmp(g, "cond_latent_mode", cpost.mode(), &out, TOL_FORWARD)?;
-    run.cmp(g, "cond_last_feature_normed", code.clone(), &out, TOL_FORWARD)?;
+    run.cmp(
+        g,
+        "cond_last_feature_normed",
+        code.clone(),
+        &out,
+        TOL_FORWARD,
+    )?;
     let fps = inp.point_set(run.ctx, n, &lat.cfg.in_keys)?;
     let kv = inp.point_set(run.ctx, m, &lat.cfg.in_keys)?;
-    run.cmp(g, "fps_point_embed", lat.embed_set(&fps)?, &out, TOL_FORWARD)?;
-    run.cmp(g, "fps_queries", lat.latent_queries(&fps, Some(code.clone()))?, &out, TOL_FORWARD)?;
+    run.cmp(
+        g,
+        "fps_point_embed",
+        lat.embed_set(&fps)?,
+        &out,
+        TOL_FORWARD,
+    )?;
+    run.cmp(
+        g,
+        "fps_queries",
+        lat.latent_queries(&fps, Some(code.clone()))?,
+        &out,
+        TOL_FORWARD,
+    )?;
     run.cmp(g, "pc_embed", lat.embed_set(&kv)?, &out, TOL_FORWARD)?;
     let post = lat.encode(&fps, &kv, Some(code))?;
     run.cmp(g, "mean", post.mean.clone(), &out, TOL_FORWARD)?;
     run.cmp(g, "logvar_clamped", post.logvar.clone(), &out, TOL_FORWARD)?;
     run.cmp(g, "latent_mode", post.mode(), &out, TOL_FORWARD)?;
     run.cmp(g, "kl", post.kl(), &out, TOL_FORWARD)?;
-    run.cmp(g, "dec_last_features", lat.last_features(post.mode()), &out, TOL_FORWARD)?;
+    run.cmp(
+        g,
+        "dec_last_features",
+        lat.last_features(post.mode()),
+        &out,
+        TOL_FORWARD,
+    )?;
     let sets = query_sets(run.ctx, &inp, &jc.cond.out_keys)?;
     for (k, t) in vae.cond.decode(cpost.mode(), &sets)? {
         run.cmp(g, &format!("out_cond_{k}"), t, &out, TOL_FORWARD)?;
@@ -336,7 +477,11 @@ fn sqvae_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()> {
 /// 6-D Taubin points [B, N, 6] = xyz ⊕ w·normal from host tensors [B, N, 3].
 fn points6_host(xyz: &HostTensor, normal: &HostTensor, w: f32) -> Result<HostTensor> {
     if xyz.shape != normal.shape || xyz.shape.last() != Some(&3) {
-        return Err(NetsError::Shape { name: "xyz/normal".into(), got: normal.shape.clone(), expected: format!("{:?}", xyz.shape) });
+        return Err(NetsError::Shape {
+            name: "xyz/normal".into(),
+            got: normal.shape.clone(),
+            expected: format!("{:?}", xyz.shape),
+        });
     }
     let mut data = Vec::with_capacity(xyz.len() * 2);
     for (p, n) in xyz.data.chunks_exact(3).zip(normal.data.chunks_exact(3)) {
@@ -351,7 +496,11 @@ fn points6_host(xyz: &HostTensor, normal: &HostTensor, w: f32) -> Result<HostTen
 fn sqdiffuse_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()> {
     let g = "sqdiffuse";
     let ctx = run.ctx;
-    let sit = Sit::from_weights(run.weights(fx, "sqdiffuse_weights.safetensors", &Sit::spec(&cfg.sit)?)?, &cfg.sit, ctx)?;
+    let sit = Sit::from_weights(
+        run.weights(fx, "sqdiffuse_weights.safetensors", &Sit::spec(&cfg.sit)?)?,
+        &cfg.sit,
+        ctx,
+    )?;
     let inp = fx.tensors("sqdiffuse_inputs.safetensors")?;
     let out = fx.tensors("sqdiffuse_outputs.safetensors")?;
     let n = inp.get("cond_code")?.shape.get(1).copied().unwrap_or(0);
@@ -363,18 +512,41 @@ fn sqdiffuse_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()>
     let prep = sit.prepare(&cond)?;
     let x_t: Tensor<3> = inp.up(ctx, "x_t")?;
     let b = x_t.dims()[0];
-    run.cmp(g, "velocity", sit.forward(x_t, inp.up(ctx, "t")?, &prep), &out, TOL_FORWARD)?;
+    run.cmp(
+        g,
+        "velocity",
+        sit.forward(x_t, inp.up(ctx, "t")?, &prep),
+        &out,
+        TOL_FORWARD,
+    )?;
     let t_list: Tensor<1> = inp.up(ctx, "t_list")?;
-    run.cmp(g, "t_freq", timestep_features(ctx, t_list.clone(), cfg.sit.freq_dim), &out, TOL_FORWARD)?;
+    run.cmp(
+        g,
+        "t_freq",
+        timestep_features(ctx, t_list.clone(), cfg.sit.freq_dim),
+        &out,
+        TOL_FORWARD,
+    )?;
     run.cmp(g, "t_emb", sit.time_embedding(t_list), &out, TOL_FORWARD)?;
     if let Some(inj) = sit.injection(0, &cond)? {
         run.cmp(g, "pe_block0", inj, &out, TOL_FORWARD)?;
     }
     // Initial noise: Taubin smoothing over xyz ⊕ 0.1·normal.
     let tp = TaubinParams::default();
-    let pts = points6_host(inp.get(&format!("xyz_fps_{n}"))?, inp.get(&format!("normal_fps_{n}"))?, tp.normal_weight)?;
+    let pts = points6_host(
+        inp.get(&format!("xyz_fps_{n}"))?,
+        inp.get(&format!("normal_fps_{n}"))?,
+        tp.normal_weight,
+    )?;
     let smoothed = taubin_smooth(&pts, inp.get("noise_seed0")?, &tp)?;
-    run.record(g, "noise_taubin", smoothed.clone(), out.get("noise_taubin")?, TOL_FORWARD, String::new());
+    run.record(
+        g,
+        "noise_taubin",
+        smoothed.clone(),
+        out.get("noise_taubin")?,
+        TOL_FORWARD,
+        String::new(),
+    );
     // Fixed-step Euler from the reference smoothed noise (isolates the integrator from Taubin).
     let x0: Tensor<3> = out.up(ctx, "noise_taubin")?;
     let ts = out.get("euler_ts")?;
@@ -383,13 +555,31 @@ fn sqdiffuse_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()>
         Ok(sit.forward(x.clone(), ctx.tensor(vec![t as f32; b], vec![b]), &prep))
     };
     let (_, _, traj) = fixed(&mut velocity, x0.clone(), 0.0, 1.0, steps, false)?;
-    let our_ts: Vec<f32> = (0..=steps).map(|i| crate::sampler::linspace_at(0.0, 1.0, steps + 1, i) as f32).collect();
-    run.record(g, "euler_ts", HostTensor::new(vec![steps + 1], our_ts)?, ts, TOL_FORWARD, String::new());
+    let our_ts: Vec<f32> = (0..=steps)
+        .map(|i| crate::sampler::linspace_at(0.0, 1.0, steps + 1, i) as f32)
+        .collect();
+    run.record(
+        g,
+        "euler_ts",
+        HostTensor::new(vec![steps + 1], our_ts)?,
+        ts,
+        TOL_FORWARD,
+        String::new(),
+    );
     let mut vs = Vec::with_capacity(steps);
     for (i, x) in traj.iter().take(steps).enumerate() {
         vs.push(velocity(x, ts.data[i] as f64)?.unsqueeze_dim::<4>(0));
     }
-    run.cmp(g, "euler_x", Tensor::cat(traj.into_iter().map(|x| x.unsqueeze_dim::<4>(0)).collect(), 0), &out, TOL_FORWARD)?;
+    run.cmp(
+        g,
+        "euler_x",
+        Tensor::cat(
+            traj.into_iter().map(|x| x.unsqueeze_dim::<4>(0)).collect(),
+            0,
+        ),
+        &out,
+        TOL_FORWARD,
+    )?;
     run.cmp(g, "euler_v", Tensor::cat(vs, 0), &out, TOL_FORWARD)?;
     // The published sampler: dopri5 from the smoothed noise, then denormalise.
     let (x1, st) = dopri5(&mut velocity, x0, 0.0, 1.0, 1e-6, 1e-3, 100_000)?;
@@ -401,16 +591,39 @@ fn sqdiffuse_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()>
         HostTensor::from_tensor(lat.clone())?,
         r,
         TOL_DOPRI5,
-        format!("{} evaluations, {} accepted / {} rejected steps", st.evaluations, st.accepted, st.rejected),
+        format!(
+            "{} evaluations, {} accepted / {} rejected steps",
+            st.evaluations, st.accepted, st.rejected
+        ),
     );
     let mu = HostTensor::new(vec![cfg.sit.target_mu.len()], cfg.sit.target_mu.clone())?;
     let sd = HostTensor::new(vec![cfg.sit.target_std.len()], cfg.sit.target_std.clone())?;
-    run.record(g, "target_mu", mu, out.get("target_mu")?, TOL_FORWARD, "config vs fixture".into());
-    run.record(g, "target_std", sd, out.get("target_std")?, TOL_FORWARD, "config vs fixture".into());
+    run.record(
+        g,
+        "target_mu",
+        mu,
+        out.get("target_mu")?,
+        TOL_FORWARD,
+        "config vs fixture".into(),
+    );
+    run.record(
+        g,
+        "target_std",
+        sd,
+        out.get("target_std")?,
+        TOL_FORWARD,
+        "config vs fixture".into(),
+    );
     // Decode with the SQ-VAE decoder: the reference latent (decoder parity) and ours (end to end).
     let jc = &cfg.sqvae;
-    let vae = JointVae::from_weights(run.weights(fx, "sqvae_weights.safetensors", &JointVae::spec(jc)?)?, jc)?;
-    let dec = vae.latent.as_ref().ok_or_else(|| NetsError::Config("no latent_vae".into()))?;
+    let vae = JointVae::from_weights(
+        run.weights(fx, "sqvae_weights.safetensors", &JointVae::spec(jc)?)?,
+        jc,
+    )?;
+    let dec = vae
+        .latent
+        .as_ref()
+        .ok_or_else(|| NetsError::Config("no latent_vae".into()))?;
     let sets = query_sets(ctx, &inp, &dec.cfg.out_keys)?;
     let ref_lat: Tensor<3> = out.up(ctx, "dopri5_latent_denorm")?;
     for (k, t) in dec.decode(ref_lat, &sets)? {
@@ -419,7 +632,14 @@ fn sqdiffuse_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()>
     for (k, t) in dec.decode(lat, &sets)? {
         let name = format!("decoded_{k}");
         let r = out.get(&name)?;
-        run.record(g, &format!("{name} (from our dopri5)"), HostTensor::from_tensor(t)?, r, TOL_DOPRI5, String::new());
+        run.record(
+            g,
+            &format!("{name} (from our dopri5)"),
+            HostTensor::from_tensor(t)?,
+            r,
+            TOL_DOPRI5,
+            String::new(),
+        );
     }
     Ok(())
 }
@@ -428,7 +648,12 @@ fn taubin_group(run: &mut Run, fx: &Fixtures, _cfg: &NetsConfig) -> Result<()> {
     let g = "taubin";
     let inp = fx.tensors("taubin_inputs.safetensors")?;
     let out = fx.tensors("taubin_outputs.safetensors")?;
-    let meta = |k: &str, d: f64| inp.meta.get(k).and_then(|v| v.parse::<f64>().ok()).unwrap_or(d);
+    let meta = |k: &str, d: f64| {
+        inp.meta
+            .get(k)
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(d)
+    };
     let p = TaubinParams {
         k: meta("k", 32.0) as usize,
         ring_size: meta("ring_size", 2.0) as f32,
@@ -437,34 +662,100 @@ fn taubin_group(run: &mut Run, fx: &Fixtures, _cfg: &NetsConfig) -> Result<()> {
     };
     let pts = inp.get("pts6")?;
     let noise = inp.get("noise_in")?;
-    run.record(g, "noise_out", taubin_smooth(pts, noise, &p)?, out.get("noise_out")?, TOL_FORWARD, String::new());
+    run.record(
+        g,
+        "noise_out",
+        taubin_smooth(pts, noise, &p)?,
+        out.get("noise_out")?,
+        TOL_FORWARD,
+        String::new(),
+    );
     let one = TaubinParams { iterations: 1, ..p };
-    run.record(g, "noise_out_1iter", taubin_smooth(pts, noise, &one)?, out.get("noise_out_1iter")?, TOL_FORWARD, String::new());
+    run.record(
+        g,
+        "noise_out_1iter",
+        taubin_smooth(pts, noise, &one)?,
+        out.get("noise_out_1iter")?,
+        TOL_FORWARD,
+        String::new(),
+    );
     // k-NN tables of the first batch element.
-    let n = pts.shape.get(pts.shape.len().saturating_sub(2)).copied().unwrap_or(0);
-    let p6: Vec<[f32; 6]> = pts.data[..n * 6].chunks_exact(6).map(|r| [r[0], r[1], r[2], r[3], r[4], r[5]]).collect();
+    let n = pts
+        .shape
+        .get(pts.shape.len().saturating_sub(2))
+        .copied()
+        .unwrap_or(0);
+    let p6: Vec<[f32; 6]> = pts.data[..n * 6]
+        .chunks_exact(6)
+        .map(|r| [r[0], r[1], r[2], r[3], r[4], r[5]])
+        .collect();
     let nn = knn(&p6, p.k);
     let shape = vec![1, n, nn.k];
     let idx_ref = out.get("knn_indices")?;
-    let idx = HostTensor::new(shape.clone(), nn.indices.iter().map(|i| *i as f32).collect())?;
-    let mismatched = idx.data.iter().zip(&idx_ref.data).filter(|(a, b)| a != b).count();
-    run.record(g, "knn_indices", idx, idx_ref, 0.0, format!("{mismatched} differing indices"));
-    run.record(g, "knn_sq_dist", HostTensor::new(shape.clone(), nn.sq_dist.clone())?, out.get("knn_sq_dist")?, TOL_FORWARD, String::new());
+    let idx = HostTensor::new(
+        shape.clone(),
+        nn.indices.iter().map(|i| *i as f32).collect(),
+    )?;
+    let mismatched = idx
+        .data
+        .iter()
+        .zip(&idx_ref.data)
+        .filter(|(a, b)| a != b)
+        .count();
+    run.record(
+        g,
+        "knn_indices",
+        idx,
+        idx_ref,
+        0.0,
+        format!("{mismatched} differing indices"),
+    );
+    run.record(
+        g,
+        "knn_sq_dist",
+        HostTensor::new(shape.clone(), nn.sq_dist.clone())?,
+        out.get("knn_sq_dist")?,
+        TOL_FORWARD,
+        String::new(),
+    );
     let w = gaussian_weights(&nn, p.ring_size);
-    run.record(g, "knn_weights", HostTensor::new(shape, w.clone())?, out.get("knn_weights")?, TOL_FORWARD, String::new());
+    run.record(
+        g,
+        "knn_weights",
+        HostTensor::new(shape, w.clone())?,
+        out.get("knn_weights")?,
+        TOL_FORWARD,
+        String::new(),
+    );
     Ok(())
 }
 
 fn fps_group(run: &mut Run, fx: &Fixtures, _cfg: &NetsConfig) -> Result<()> {
     let f = fx.tensors("fps_reference.safetensors")?;
-    let pts: Vec<[f32; 3]> = f.get("points_all")?.data.chunks_exact(3).map(|r| [r[0], r[1], r[2]]).collect();
-    let names: Vec<String> = f.t.keys().filter(|k| k.starts_with("fps_idx_")).cloned().collect();
+    let pts: Vec<[f32; 3]> = f
+        .get("points_all")?
+        .data
+        .chunks_exact(3)
+        .map(|r| [r[0], r[1], r[2]])
+        .collect();
+    let names: Vec<String> =
+        f.t.keys()
+            .filter(|k| k.starts_with("fps_idx_"))
+            .cloned()
+            .collect();
     for name in names {
         let r = f.get(&name)?;
         let ours = farthest_points(&pts, r.len());
         let h = HostTensor::new(r.shape.clone(), ours.iter().map(|i| *i as f32).collect())?;
         let mismatched = h.data.iter().zip(&r.data).filter(|(a, b)| a != b).count();
-        run.record("fps", &name, h, r, 0.0, format!("{mismatched} differing indices"));
+        run.record(
+            "fps",
+            &name,
+            h,
+            r,
+            0.0,
+            format!("{mismatched} differing indices"),
+        );
     }
     Ok(())
 }

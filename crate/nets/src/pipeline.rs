@@ -34,7 +34,13 @@ pub struct GenerateOptions {
 
 impl Default for GenerateOptions {
     fn default() -> Self {
-        Self { num_latents: 4096, seed: 0, sampler: Sampler::default(), taubin: Some(TaubinParams::default()), query_chunk: 100_000 }
+        Self {
+            num_latents: 4096,
+            seed: 0,
+            sampler: Sampler::default(),
+            taubin: Some(TaubinParams::default()),
+            query_chunk: 100_000,
+        }
     }
 }
 
@@ -69,17 +75,26 @@ pub fn generate(
         return Err(NetsError::Shape {
             name: "normals".into(),
             got: vec![normals.len()],
-            expected: format!("{} normals (one per point, at least one point)", points.len()),
+            expected: format!(
+                "{} normals (one per point, at least one point)",
+                points.len()
+            ),
         });
     }
-    let dec = vae.latent.as_ref().ok_or_else(|| NetsError::Config("the checkpoint has no SQ-VAE".into()))?;
+    let dec = vae
+        .latent
+        .as_ref()
+        .ok_or_else(|| NetsError::Config("the checkpoint has no SQ-VAE".into()))?;
     let n = opt.num_latents;
     let idx_ctx = farthest_points_padded(points, 4 * n, opt.seed);
     let idx_lat = &idx_ctx[..n.min(idx_ctx.len())];
     let set = |idx: &[usize]| {
         let mut features = BTreeMap::new();
         features.insert("normal".to_string(), gather(ctx, normals, idx));
-        PointSet { xyz: gather(ctx, points, idx), features }
+        PointSet {
+            xyz: gather(ctx, points, idx),
+            features,
+        }
     };
     let (fps, kv) = (set(idx_lat), set(&idx_ctx));
     let (_, code) = vae.geometry_code(&fps, &kv)?;
@@ -92,9 +107,15 @@ pub fn generate(
         let p6 = HostTensor::new(vec![1, n, 6], p6.into_iter().flatten().collect())?;
         noise = taubin_smooth(&p6, &noise, tp)?;
     }
-    let cond = SitCondition { code, xyz: fps.xyz.clone(), normal: fps.features["normal"].clone() };
+    let cond = SitCondition {
+        code,
+        xyz: fps.xyz.clone(),
+        normal: fps.features["normal"].clone(),
+    };
     let prep = sit.prepare(&cond)?;
-    let mut v = |x: &Tensor<3>, t: f64| -> Result<Tensor<3>> { Ok(sit.forward(x.clone(), ctx.tensor(vec![t as f32], vec![1]), &prep)) };
+    let mut v = |x: &Tensor<3>, t: f64| -> Result<Tensor<3>> {
+        Ok(sit.forward(x.clone(), ctx.tensor(vec![t as f32], vec![1]), &prep))
+    };
     let (x1, stats) = integrate(&mut v, ctx.upload("noise", &noise)?, 0.0, 1.0, &opt.sampler)?;
     let z = sit.denormalize(x1);
     let last = dec.last_features(z.clone());
@@ -116,7 +137,11 @@ pub fn generate(
             Ok((k, h))
         })
         .collect::<Result<_>>()?;
-    Ok(Generation { fields, latent: HostTensor::from_tensor(z)?, stats })
+    Ok(Generation {
+        fields,
+        latent: HostTensor::from_tensor(z)?,
+        stats,
+    })
 }
 
 #[cfg(test)]
@@ -127,19 +152,20 @@ mod tests {
     use crate::test_util::{cpu_ctx, rand_host};
 
     fn models(ctx: &Ctx) -> (JointVae, Sit) {
-        let vae = |ins: &[&str], outs: &[&str], latent: usize, geom: Option<usize>, cn: bool| VaeConfig {
-            in_keys: ins.iter().map(|s| s.to_string()).collect(),
-            out_keys: outs.iter().map(|s| s.to_string()).collect(),
-            dim: 16,
-            latent_dim: latent,
-            depth: 1,
-            heads: 2,
-            dim_head: 8,
-            context_norm: cn,
-            geom_code_dim: geom,
-            geom_code_and_pe: true,
-            grad_norm_in: true,
-        };
+        let vae =
+            |ins: &[&str], outs: &[&str], latent: usize, geom: Option<usize>, cn: bool| VaeConfig {
+                in_keys: ins.iter().map(|s| s.to_string()).collect(),
+                out_keys: outs.iter().map(|s| s.to_string()).collect(),
+                dim: 16,
+                latent_dim: latent,
+                depth: 1,
+                heads: 2,
+                dim_head: 8,
+                context_norm: cn,
+                geom_code_dim: geom,
+                geom_code_and_pe: true,
+                grad_norm_in: true,
+            };
         let jc = JointConfig {
             cond: vae(&["normal"], &["udf"], 4, None, true),
             latent: Some(vae(&SQVAE_IN_KEYS, &SQVAE_OUT_KEYS, 6, Some(16), false)),
@@ -158,8 +184,10 @@ mod tests {
             target_mu: vec![0.0; 6],
             target_std: vec![1.0; 6],
         };
-        let j = JointVae::from_weights(Weights::random(&JointVae::spec(&jc).unwrap(), 1, ctx), &jc).unwrap();
-        let s = Sit::from_weights(Weights::random(&Sit::spec(&sc).unwrap(), 2, ctx), &sc, ctx).unwrap();
+        let j = JointVae::from_weights(Weights::random(&JointVae::spec(&jc).unwrap(), 1, ctx), &jc)
+            .unwrap();
+        let s =
+            Sit::from_weights(Weights::random(&Sit::spec(&sc).unwrap(), 2, ctx), &sc, ctx).unwrap();
         (j, s)
     }
 
@@ -167,11 +195,22 @@ mod tests {
     fn generate_is_seeded_and_shaped() {
         let ctx = cpu_ctx();
         let (vae, sit) = models(&ctx);
-        let rows = |h: HostTensor| h.data.chunks_exact(3).map(|r| [r[0], r[1], r[2]]).collect::<Vec<_>>();
+        let rows = |h: HostTensor| {
+            h.data
+                .chunks_exact(3)
+                .map(|r| [r[0], r[1], r[2]])
+                .collect::<Vec<_>>()
+        };
         let pts = rows(rand_host(&[200, 3], 1));
         let nrm = rows(rand_host(&[200, 3], 2));
         let q = rows(rand_host(&[7, 3], 3));
-        let opt = GenerateOptions { num_latents: 16, seed: 5, sampler: Sampler::Heun { steps: 3 }, query_chunk: 4, ..Default::default() };
+        let opt = GenerateOptions {
+            num_latents: 16,
+            seed: 5,
+            sampler: Sampler::Heun { steps: 3 },
+            query_chunk: 4,
+            ..Default::default()
+        };
         let a = generate(&ctx, &vae, &sit, &pts, &nrm, &q, &opt).unwrap();
         assert_eq!(a.latent.shape, vec![1, 16, 6]);
         assert_eq!(a.fields["offset"].shape, vec![7, 3]);
@@ -179,7 +218,19 @@ mod tests {
         assert_eq!(a.stats.evaluations, 6);
         let b = generate(&ctx, &vae, &sit, &pts, &nrm, &q, &opt).unwrap();
         assert_eq!(a.latent, b.latent);
-        let c = generate(&ctx, &vae, &sit, &pts, &nrm, &q, &GenerateOptions { seed: 6, ..opt.clone() }).unwrap();
+        let c = generate(
+            &ctx,
+            &vae,
+            &sit,
+            &pts,
+            &nrm,
+            &q,
+            &GenerateOptions {
+                seed: 6,
+                ..opt.clone()
+            },
+        )
+        .unwrap();
         assert_ne!(a.latent, c.latent);
         assert!(generate(&ctx, &vae, &sit, &pts, &nrm[..10], &q, &opt).is_err());
     }

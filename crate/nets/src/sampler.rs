@@ -35,7 +35,11 @@ pub enum Sampler {
 
 impl Default for Sampler {
     fn default() -> Self {
-        Sampler::Dopri5 { atol: 1e-6, rtol: 1e-3, max_steps: 10_000 }
+        Sampler::Dopri5 {
+            atol: 1e-6,
+            rtol: 1e-3,
+            max_steps: 10_000,
+        }
     }
 }
 
@@ -71,9 +75,19 @@ fn rms(t: Tensor<3>) -> f64 {
 }
 
 /// Integrates from t0 to t1 with the chosen sampler.
-pub fn integrate(f: &mut impl Velocity, x0: Tensor<3>, t0: f64, t1: f64, s: &Sampler) -> Result<(Tensor<3>, SolveStats)> {
+pub fn integrate(
+    f: &mut impl Velocity,
+    x0: Tensor<3>,
+    t0: f64,
+    t1: f64,
+    s: &Sampler,
+) -> Result<(Tensor<3>, SolveStats)> {
     match *s {
-        Sampler::Dopri5 { atol, rtol, max_steps } => dopri5(f, x0, t0, t1, atol, rtol, max_steps),
+        Sampler::Dopri5 {
+            atol,
+            rtol,
+            max_steps,
+        } => dopri5(f, x0, t0, t1, atol, rtol, max_steps),
         Sampler::Euler { steps } => fixed(f, x0, t0, t1, steps, false).map(|(x, st, _)| (x, st)),
         Sampler::Heun { steps } => fixed(f, x0, t0, t1, steps, true).map(|(x, st, _)| (x, st)),
     }
@@ -89,9 +103,13 @@ pub fn fixed(
     heun: bool,
 ) -> Result<(Tensor<3>, SolveStats, Vec<Tensor<3>>)> {
     if steps == 0 {
-        return Err(NetsError::Numeric("a fixed-step sampler needs at least one step".into()));
+        return Err(NetsError::Numeric(
+            "a fixed-step sampler needs at least one step".into(),
+        ));
     }
-    let ts: Vec<f64> = (0..=steps).map(|i| linspace_at(t0, t1, steps + 1, i)).collect();
+    let ts: Vec<f64> = (0..=steps)
+        .map(|i| linspace_at(t0, t1, steps + 1, i))
+        .collect();
     let mut stats = SolveStats::default();
     let mut x = x0;
     let mut traj = vec![x.clone()];
@@ -132,9 +150,27 @@ const BETA: [&[f64]; 6] = [
     &[1.0 / 5.0],
     &[3.0 / 40.0, 9.0 / 40.0],
     &[44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0],
-    &[19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0],
-    &[9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0],
-    &[35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+    &[
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+    ],
+    &[
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+    ],
+    &[
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
 ];
 const C_ERROR: [f64; 7] = [
     35.0 / 384.0 - 1951.0 / 21600.0,
@@ -182,15 +218,30 @@ fn weighted(k: &[Tensor<3>], c: &[f64], dt: f64) -> Tensor<3> {
 }
 
 /// torchdiffeq `_select_initial_step` for a method of order 5 (its `order - 1` = 4 passed in).
-fn initial_step(f: &mut impl Velocity, t0: f64, y0: &Tensor<3>, f0: &Tensor<3>, atol: f64, rtol: f64) -> Result<f64> {
+fn initial_step(
+    f: &mut impl Velocity,
+    t0: f64,
+    y0: &Tensor<3>,
+    f0: &Tensor<3>,
+    atol: f64,
+    rtol: f64,
+) -> Result<f64> {
     let scale = y0.clone().abs().mul_scalar(rtol).add_scalar(atol);
     let d0 = rms(y0.clone() / scale.clone());
     let d1 = rms(f0.clone() / scale.clone());
-    let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+    let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+        1e-6
+    } else {
+        0.01 * d0 / d1
+    };
     let y1 = y0.clone() + f0.clone().mul_scalar(h0);
     let f1 = f.velocity(&y1, t0 + h0)?;
     let d2 = rms((f1 - f0.clone()) / scale) / h0;
-    let h1 = if d1 <= 1e-15 && d2 <= 1e-15 { (h0 * 1e-3).max(1e-6) } else { (0.01 / d1.max(d2)).powf(1.0 / 5.0) };
+    let h1 = if d1 <= 1e-15 && d2 <= 1e-15 {
+        (h0 * 1e-3).max(1e-6)
+    } else {
+        (0.01 / d1.max(d2)).powf(1.0 / 5.0)
+    };
     Ok((100.0 * h0).min(h1))
 }
 
@@ -214,10 +265,14 @@ pub fn dopri5(
     let (mut y, mut t) = (y0, t0);
     loop {
         if stats.accepted + stats.rejected >= max_steps {
-            return Err(NetsError::Numeric(format!("dopri5 exceeded {max_steps} steps at t = {t}")));
+            return Err(NetsError::Numeric(format!(
+                "dopri5 exceeded {max_steps} steps at t = {t}"
+            )));
         }
         if !dt.is_finite() || t + dt <= t {
-            return Err(NetsError::Numeric(format!("dopri5 step size underflow at t = {t} (dt = {dt})")));
+            return Err(NetsError::Numeric(format!(
+                "dopri5 step size underflow at t = {t} (dt = {dt})"
+            )));
         }
         let t_next = t + dt;
         let mut k = vec![f0.clone()];
@@ -231,10 +286,17 @@ pub fn dopri5(
         // FSAL: the last stage state is the 5th-order solution.
         let y1 = yi;
         let err = weighted(&k, &C_ERROR, dt);
-        let tol = y.clone().abs().max_pair(y1.clone().abs()).mul_scalar(rtol).add_scalar(atol);
+        let tol = y
+            .clone()
+            .abs()
+            .max_pair(y1.clone().abs())
+            .mul_scalar(rtol)
+            .add_scalar(atol);
         let ratio = rms(err / tol);
         if !ratio.is_finite() {
-            return Err(NetsError::Numeric(format!("non-finite error estimate at t = {t}")));
+            return Err(NetsError::Numeric(format!(
+                "non-finite error estimate at t = {t}"
+            )));
         }
         let accept = ratio <= 1.0;
         let dt_new = if ratio == 0.0 {
@@ -261,18 +323,32 @@ pub fn dopri5(
 }
 
 /// Dense output of the last step at fraction x ∈ [0, 1] (torchdiffeq `_interp_fit` + evaluate).
-fn interpolate(y0: &Tensor<3>, y1: &Tensor<3>, y_mid: &Tensor<3>, f0: &Tensor<3>, f1: &Tensor<3>, dt: f64, x: f64) -> Tensor<3> {
-    let a = (f1.clone() - f0.clone()).mul_scalar(2.0 * dt) - (y1.clone() + y0.clone()).mul_scalar(8.0)
+fn interpolate(
+    y0: &Tensor<3>,
+    y1: &Tensor<3>,
+    y_mid: &Tensor<3>,
+    f0: &Tensor<3>,
+    f1: &Tensor<3>,
+    dt: f64,
+    x: f64,
+) -> Tensor<3> {
+    let a = (f1.clone() - f0.clone()).mul_scalar(2.0 * dt)
+        - (y1.clone() + y0.clone()).mul_scalar(8.0)
         + y_mid.clone().mul_scalar(16.0);
     let b = (f0.clone().mul_scalar(5.0) - f1.clone().mul_scalar(3.0)).mul_scalar(dt)
         + y0.clone().mul_scalar(18.0)
         + y1.clone().mul_scalar(14.0)
         - y_mid.clone().mul_scalar(32.0);
-    let c = (f1.clone() - f0.clone().mul_scalar(4.0)).mul_scalar(dt) - y0.clone().mul_scalar(11.0)
+    let c = (f1.clone() - f0.clone().mul_scalar(4.0)).mul_scalar(dt)
+        - y0.clone().mul_scalar(11.0)
         - y1.clone().mul_scalar(5.0)
         + y_mid.clone().mul_scalar(16.0);
     let d = f0.clone().mul_scalar(dt);
-    y0.clone() + d.mul_scalar(x) + c.mul_scalar(x * x) + b.mul_scalar(x * x * x) + a.mul_scalar(x * x * x * x)
+    y0.clone()
+        + d.mul_scalar(x)
+        + c.mul_scalar(x * x)
+        + b.mul_scalar(x * x * x)
+        + a.mul_scalar(x * x * x * x)
 }
 
 #[cfg(test)]
@@ -299,7 +375,11 @@ mod tests {
         let (x, st) = dopri5(&mut f, x0, 0.0, 1.0, 1e-8, 1e-7, 10_000).unwrap();
         let h = HostTensor::from_tensor(x).unwrap();
         for (v, x0) in h.data.iter().zip([1.0, -0.5, 2.0]) {
-            assert!((*v as f64 - exact(x0, 1.0)).abs() < 1e-5, "{v} vs {}", exact(x0, 1.0));
+            assert!(
+                (*v as f64 - exact(x0, 1.0)).abs() < 1e-5,
+                "{v} vs {}",
+                exact(x0, 1.0)
+            );
         }
         assert!(st.accepted > 3 && st.evaluations == 2 + 6 * (st.accepted + st.rejected));
     }

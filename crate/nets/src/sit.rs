@@ -25,7 +25,10 @@ fn modulate(x: Tensor<3>, shift: &Tensor<3>, scale: &Tensor<3>) -> Tensor<3> {
 
 /// Splits [B, k·H] into k tensors [B, 1, H].
 fn chunks(m: Tensor<2>, k: usize) -> Vec<Tensor<3>> {
-    m.chunk(k, 1).into_iter().map(|t| t.unsqueeze_dim::<3>(1)).collect()
+    m.chunk(k, 1)
+        .into_iter()
+        .map(|t| t.unsqueeze_dim::<3>(1))
+        .collect()
 }
 
 /// One adaLN-Zero SiT block.
@@ -40,7 +43,13 @@ pub struct SitBlock {
 impl SitBlock {
     fn spec(s: &mut SpecList, p: &str, cfg: &SitConfig) {
         let h = cfg.hidden();
-        SitAttention::spec(s, &format!("{p}.attn"), cfg.heads, cfg.head_dim, cfg.qk_norm);
+        SitAttention::spec(
+            s,
+            &format!("{p}.attn"),
+            cfg.heads,
+            cfg.head_dim,
+            cfg.qk_norm,
+        );
         Linear::spec(s, &format!("{p}.mlp.fc1"), h, h * cfg.mlp_ratio, true);
         Linear::spec(s, &format!("{p}.mlp.fc2"), h * cfg.mlp_ratio, h, true);
         Linear::spec(s, &format!("{p}.adaLN_modulation.1"), h, 6 * h, true);
@@ -48,7 +57,13 @@ impl SitBlock {
 
     fn take(w: &mut Weights, p: &str, cfg: &SitConfig) -> Result<Self> {
         Ok(Self {
-            attn: SitAttention::take(w, &format!("{p}.attn"), cfg.heads, cfg.head_dim, cfg.qk_norm)?,
+            attn: SitAttention::take(
+                w,
+                &format!("{p}.attn"),
+                cfg.heads,
+                cfg.head_dim,
+                cfg.qk_norm,
+            )?,
             fc1: Linear::take(w, &format!("{p}.mlp.fc1"), true)?,
             fc2: Linear::take(w, &format!("{p}.mlp.fc2"), true)?,
             ada: Linear::take(w, &format!("{p}.adaLN_modulation.1"), true)?,
@@ -61,9 +76,15 @@ impl SitBlock {
         let (shift_msa, scale_msa, gate_msa, shift_mlp, scale_mlp, gate_mlp) =
             (&m[0], &m[1], &m[2], &m[3], &m[4], &m[5]);
         let ln = LayerNorm::plain(LN_EPS);
-        let h = self.attn.forward(modulate(ln.forward(x.clone()), shift_msa, scale_msa));
+        let h = self
+            .attn
+            .forward(modulate(ln.forward(x.clone()), shift_msa, scale_msa));
         let x = x + gate_msa.clone() * h;
-        let h = self.fc2.forward(gelu_tanh(self.fc1.forward(modulate(ln.forward(x.clone()), shift_mlp, scale_mlp))));
+        let h = self.fc2.forward(gelu_tanh(self.fc1.forward(modulate(
+            ln.forward(x.clone()),
+            shift_mlp,
+            scale_mlp,
+        ))));
         x + gate_mlp.clone() * h
     }
 }
@@ -114,12 +135,23 @@ impl Sit {
         Linear::spec(&mut s, "final_layer.adaLN_modulation.1", h, 2 * h, true);
         if cfg.pecode {
             for i in 0..cfg.depth {
-                Linear::spec(&mut s, &format!("pe_embed_list.{i}"), cfg.cond_dim, h, false);
+                Linear::spec(
+                    &mut s,
+                    &format!("pe_embed_list.{i}"),
+                    cfg.cond_dim,
+                    h,
+                    false,
+                );
             }
         }
         if cfg.pecode_pe {
             for i in 0..cfg.depth {
-                PointEmbed::spec(&mut s, &format!("pe_embed_list2.{i}"), h, &["normal".to_string()])?;
+                PointEmbed::spec(
+                    &mut s,
+                    &format!("pe_embed_list2.{i}"),
+                    h,
+                    &["normal".to_string()],
+                )?;
             }
         }
         Ok(s)
@@ -135,19 +167,37 @@ impl Sit {
         let final_linear = Linear::take(&mut w, "final_layer.linear", true)?;
         let final_ada = Linear::take(&mut w, "final_layer.adaLN_modulation.1", true)?;
         let pe_code = if cfg.pecode {
-            (0..cfg.depth).map(|i| Linear::take(&mut w, &format!("pe_embed_list.{i}"), false)).collect::<Result<_>>()?
+            (0..cfg.depth)
+                .map(|i| Linear::take(&mut w, &format!("pe_embed_list.{i}"), false))
+                .collect::<Result<_>>()?
         } else {
             Vec::new()
         };
         let pe_pts = if cfg.pecode_pe {
             (0..cfg.depth)
-                .map(|i| PointEmbed::take(&mut w, &format!("pe_embed_list2.{i}"), &["normal".to_string()]))
+                .map(|i| {
+                    PointEmbed::take(
+                        &mut w,
+                        &format!("pe_embed_list2.{i}"),
+                        &["normal".to_string()],
+                    )
+                })
                 .collect::<Result<_>>()?
         } else {
             Vec::new()
         };
         w.finish()?;
-        Ok(Self { cfg: cfg.clone(), ctx: ctx.clone(), t_embedder, input_proj, blocks, pe_code, pe_pts, final_ada, final_linear })
+        Ok(Self {
+            cfg: cfg.clone(),
+            ctx: ctx.clone(),
+            t_embedder,
+            input_proj,
+            blocks,
+            pe_code,
+            pe_pts,
+            final_ada,
+            final_linear,
+        })
     }
 
     /// The timestep embedding c = t_embedder(t): [B] → [B, H].
@@ -175,10 +225,15 @@ impl Sit {
             return Err(NetsError::Shape {
                 name: "SiT condition".into(),
                 got: cond.code.dims().to_vec(),
-                expected: format!("[B, N, {}] code with N latent positions and normals", self.cfg.cond_dim),
+                expected: format!(
+                    "[B, N, {}] code with N latent positions and normals",
+                    self.cfg.cond_dim
+                ),
             });
         }
-        let per_block = (0..self.cfg.depth).map(|i| self.injection(i, cond)).collect::<Result<_>>()?;
+        let per_block = (0..self.cfg.depth)
+            .map(|i| self.injection(i, cond))
+            .collect::<Result<_>>()?;
         Ok(PreparedCondition { per_block })
     }
 
@@ -271,7 +326,12 @@ mod tests {
         let v = run(&hx, &hc, &hp, &hn);
         assert_eq!(v.shape, vec![1, n, 4]);
         let perm: Vec<usize> = vec![9, 2, 5, 0, 1, 8, 3, 7, 6, 4];
-        let vp = run(&permute_rows(&hx, &perm), &permute_rows(&hc, &perm), &permute_rows(&hp, &perm), &permute_rows(&hn, &perm));
+        let vp = run(
+            &permute_rows(&hx, &perm),
+            &permute_rows(&hc, &perm),
+            &permute_rows(&hp, &perm),
+            &permute_rows(&hn, &perm),
+        );
         assert!(max_abs_diff(&permute_rows(&v, &perm), &vp) < 1e-5);
         assert!(v.data.iter().any(|x| x.abs() > 1e-4));
     }
@@ -280,12 +340,18 @@ mod tests {
     fn normalisation_roundtrip() {
         let ctx = cpu_ctx();
         let cfg = tiny();
-        let sit = Sit::from_weights(Weights::random(&Sit::spec(&cfg).unwrap(), 3, &ctx), &cfg, &ctx).unwrap();
+        let sit = Sit::from_weights(
+            Weights::random(&Sit::spec(&cfg).unwrap(), 3, &ctx),
+            &cfg,
+            &ctx,
+        )
+        .unwrap();
         let z = rand_host(&[1, 3, 4], 9);
         let zt = ctx.upload::<3>("z", &z).unwrap();
         let back = HostTensor::from_tensor(sit.denormalize(sit.normalize(zt.clone()))).unwrap();
         assert!(max_abs_diff(&back, &z) < 1e-5);
-        let d = HostTensor::from_tensor(sit.denormalize(ctx.tensor(vec![0.0; 12], vec![1, 3, 4]))).unwrap();
+        let d = HostTensor::from_tensor(sit.denormalize(ctx.tensor(vec![0.0; 12], vec![1, 3, 4])))
+            .unwrap();
         assert_eq!(&d.data[..4], &[0.5, -1.0, 0.0, 2.0]);
     }
 }

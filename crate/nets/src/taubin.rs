@@ -31,7 +31,12 @@ pub struct TaubinParams {
 
 impl Default for TaubinParams {
     fn default() -> Self {
-        Self { k: 32, ring_size: 2.0, iterations: 10, normal_weight: 0.1 }
+        Self {
+            k: 32,
+            ring_size: 2.0,
+            iterations: 10,
+            normal_weight: 0.1,
+        }
     }
 }
 
@@ -73,7 +78,11 @@ pub fn knn_brute(points: &[[f32; 6]], k: usize) -> Knn {
             sq_dist.push(d);
         }
     }
-    Knn { k, indices, sq_dist }
+    Knn {
+        k,
+        indices,
+        sq_dist,
+    }
 }
 
 const BUCKET: usize = 64;
@@ -98,16 +107,27 @@ pub fn knn(points: &[[f32; 6]], k: usize) -> Knn {
     let mut indices = Vec::with_capacity(n * k);
     let mut sq_dist = Vec::with_capacity(n * k);
     for (i, p) in points.iter().enumerate() {
-        let mut nn: Vec<(f32, usize)> =
-            tree.nearest_n::<SquaredEuclidean>(p, k).into_iter().map(|r| (r.distance, r.item as usize)).collect();
+        let mut nn: Vec<(f32, usize)> = tree
+            .nearest_n::<SquaredEuclidean>(p, k)
+            .into_iter()
+            .map(|r| (r.distance, r.item as usize))
+            .collect();
         // Put self first on distance ties with duplicates, as topk of a zero diagonal does.
-        nn.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1 != i).cmp(&(b.1 != i))).then(a.1.cmp(&b.1)));
+        nn.sort_by(|a, b| {
+            a.0.total_cmp(&b.0)
+                .then((a.1 != i).cmp(&(b.1 != i)))
+                .then(a.1.cmp(&b.1))
+        });
         for (d, j) in nn {
             indices.push(j);
             sq_dist.push(d);
         }
     }
-    Knn { k, indices, sq_dist }
+    Knn {
+        k,
+        indices,
+        sq_dist,
+    }
 }
 
 /// Normalised Gaussian weights [n, k] of a k-NN table: w = exp(−d²/(2σ²)), σ² = ring²·d²[:, 1].
@@ -118,7 +138,11 @@ pub fn gaussian_weights(knn: &Knn, ring_size: f32) -> Vec<f32> {
         let nearest = if k > 1 { row[1] } else { 0.0 };
         // Coincident points would divide by zero (NaN in the reference); use the nearest
         // positive distance, or plain averaging when the whole neighbourhood coincides.
-        let base = if nearest > 0.0 { nearest } else { row.iter().copied().find(|d| *d > 0.0).unwrap_or(1.0) };
+        let base = if nearest > 0.0 {
+            nearest
+        } else {
+            row.iter().copied().find(|d| *d > 0.0).unwrap_or(1.0)
+        };
         let s2 = ring_size * ring_size * base;
         let mut total = 0.0f32;
         for (o, d) in out.iter_mut().zip(row) {
@@ -133,13 +157,23 @@ pub fn gaussian_weights(knn: &Knn, ring_size: f32) -> Vec<f32> {
 }
 
 /// Applies `iterations` Taubin steps to `signal` ([n, c] row-major) over the weighted graph.
-pub fn smooth_signal(knn: &Knn, weights: &[f32], signal: &[f32], c: usize, iterations: usize) -> Vec<f32> {
+pub fn smooth_signal(
+    knn: &Knn,
+    weights: &[f32],
+    signal: &[f32],
+    c: usize,
+    iterations: usize,
+) -> Vec<f32> {
     let k = knn.k;
     let n = knn.indices.len() / k.max(1);
     let mut x = signal.to_vec();
     let mut avg = vec![0.0f32; n * c];
     for it in 0..iterations {
-        let lam = if it % 2 == 0 { TAUBIN_LAMBDA } else { TAUBIN_MU };
+        let lam = if it % 2 == 0 {
+            TAUBIN_LAMBDA
+        } else {
+            TAUBIN_MU
+        };
         avg.iter_mut().for_each(|v| *v = 0.0);
         for p in 0..n {
             let a = &mut avg[p * c..(p + 1) * c];
@@ -160,12 +194,20 @@ pub fn smooth_signal(knn: &Knn, weights: &[f32], signal: &[f32], c: usize, itera
 }
 
 /// Smooths noise [B, N, C] (or [N, C]) over 6-D points [B, N, 6] (or [N, 6]).
-pub fn taubin_smooth(points6: &HostTensor, noise: &HostTensor, p: &TaubinParams) -> Result<HostTensor> {
+pub fn taubin_smooth(
+    points6: &HostTensor,
+    noise: &HostTensor,
+    p: &TaubinParams,
+) -> Result<HostTensor> {
     let (b, n, c) = match noise.shape.as_slice() {
         [n, c] => (1, *n, *c),
         [b, n, c] => (*b, *n, *c),
         s => {
-            return Err(NetsError::Shape { name: "noise".into(), got: s.to_vec(), expected: "[B, N, C]".into() })
+            return Err(NetsError::Shape {
+                name: "noise".into(),
+                got: s.to_vec(),
+                expected: "[B, N, C]".into(),
+            })
         }
     };
     if points6.len() != b * n * 6 {
@@ -200,7 +242,10 @@ mod tests {
 
     fn cloud(n: usize, seed: u64) -> Vec<[f32; 6]> {
         let h = rand_host(&[n, 6], seed);
-        h.data.chunks_exact(6).map(|r| [r[0], r[1], r[2], r[3] * 0.1, r[4] * 0.1, r[5] * 0.1]).collect()
+        h.data
+            .chunks_exact(6)
+            .map(|r| [r[0], r[1], r[2], r[3] * 0.1, r[4] * 0.1, r[5] * 0.1])
+            .collect()
     }
 
     #[test]
@@ -212,7 +257,10 @@ mod tests {
         for (x, y) in a.sq_dist.iter().zip(&b.sq_dist) {
             assert!((x - y).abs() <= 1e-6 * y.max(1.0));
         }
-        assert!((0..300).all(|i| a.indices[i * 16] == i), "self must come first");
+        assert!(
+            (0..300).all(|i| a.indices[i * 16] == i),
+            "self must come first"
+        );
     }
 
     #[test]
@@ -233,7 +281,11 @@ mod tests {
         }
         let mut x: Vec<f64> = sig.iter().map(|v| *v as f64).collect();
         for it in 0..10 {
-            let lam = if it % 2 == 0 { TAUBIN_LAMBDA } else { TAUBIN_MU } as f64;
+            let lam = if it % 2 == 0 {
+                TAUBIN_LAMBDA
+            } else {
+                TAUBIN_MU
+            } as f64;
             let mut y = vec![0.0f64; n * c];
             for p in 0..n {
                 for q in 0..n {
@@ -249,7 +301,11 @@ mod tests {
                 x[i] = lam * y[i] + (1.0 - lam) * x[i];
             }
         }
-        let err = fast.iter().zip(&x).map(|(a, b)| (*a as f64 - b).abs()).fold(0.0, f64::max);
+        let err = fast
+            .iter()
+            .zip(&x)
+            .map(|(a, b)| (*a as f64 - b).abs())
+            .fold(0.0, f64::max);
         assert!(err < 1e-5, "max err {err}");
         // rows of W sum to one, and the smoothing really changed the signal
         for p in 0..n {

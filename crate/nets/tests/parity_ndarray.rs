@@ -11,14 +11,41 @@ fn shared_parity_fixtures_pass_on_ndarray() {
     let ctx = Ctx::new(device(BackendKind::Ndarray).unwrap());
     let report = run_parity(&fx, &ctx, "ndarray").unwrap();
     for e in &report.entries {
-        println!("{:<10} {:<40} rel {:.3e} (tol {:.0e}) {} {}", e.group, e.name, e.max_rel, e.tol, if e.pass { "ok" } else { "FAIL" }, e.note);
+        println!(
+            "{:<10} {:<40} rel {:.3e} (tol {:.0e}) {} {}",
+            e.group,
+            e.name,
+            e.max_rel,
+            e.tol,
+            if e.pass { "ok" } else { "FAIL" },
+            e.note
+        );
     }
-    let failed: Vec<_> = report.entries.iter().filter(|e| !e.pass).map(|e| format!("{}/{}", e.group, e.name)).collect();
+    let failed: Vec<_> = report
+        .entries
+        .iter()
+        .filter(|e| !e.pass)
+        .map(|e| format!("{}/{}", e.group, e.name))
+        .collect();
     assert!(failed.is_empty(), "failed: {failed:?}");
     // every group of the README is present
-    for g in ["point_embed", "geom_ae", "sqvae", "sqdiffuse", "taubin", "fps"] {
-        assert!(report.entries.iter().any(|e| e.group == g), "group {g} missing");
+    for g in [
+        "point_embed",
+        "geom_ae",
+        "sqvae",
+        "sqdiffuse",
+        "taubin",
+        "fps",
+    ] {
+        assert!(
+            report.entries.iter().any(|e| e.group == g),
+            "group {g} missing"
+        );
     }
     assert!(report.get("sqdiffuse", "dopri5_latent_denorm").is_some());
-    assert!(report.entries.len() > 60, "only {} tensors compared", report.entries.len());
+    assert!(
+        report.entries.len() > 60,
+        "only {} tensors compared",
+        report.entries.len()
+    );
 }

@@ -15,9 +15,21 @@ fn shared_parity_fixtures_pass_on_wgpu() {
     let fx = Fixtures::from_dir(&common::parity_dir()).expect("fixtures");
     let report = run_parity(&fx, &Ctx::new(dev), "wgpu").unwrap();
     for e in &report.entries {
-        println!("{:<10} {:<40} rel {:.3e} (tol {:.0e}) {}", e.group, e.name, e.max_rel, e.tol, if e.pass { "ok" } else { "FAIL" });
+        println!(
+            "{:<10} {:<40} rel {:.3e} (tol {:.0e}) {}",
+            e.group,
+            e.name,
+            e.max_rel,
+            e.tol,
+            if e.pass { "ok" } else { "FAIL" }
+        );
     }
-    let failed: Vec<_> = report.entries.iter().filter(|e| !e.pass).map(|e| format!("{}/{}", e.group, e.name)).collect();
+    let failed: Vec<_> = report
+        .entries
+        .iter()
+        .filter(|e| !e.pass)
+        .map(|e| format!("{}/{}", e.group, e.name))
+        .collect();
     assert!(failed.is_empty(), "failed: {failed:?}");
 }
 
