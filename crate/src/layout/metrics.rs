@@ -318,3 +318,191 @@ fn triangles_of(mesh: &PolyMesh) -> Vec<[DVec3; 3]> {
 pub fn layout_metrics(mesh: &PolyMesh, reference: Option<&TriMesh>, options: &MetricsOptions) -> Result<LayoutMetrics, LayoutError> {
     analyze(mesh, options.mode)?.metrics(reference, options.hausdorff_samples)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::primitives;
+    use glam::{DQuat, EulerRot};
+    use rand::{rngs::StdRng, seq::SliceRandom, SeedableRng};
+
+    fn metrics(m: &PolyMesh) -> LayoutMetrics {
+        layout_metrics(m, None, &MetricsOptions::default()).unwrap()
+    }
+
+    fn layout_charts(m: &PolyMesh) -> usize {
+        let o = MetricsOptions { mode: ComplexMode::Layout, ..MetricsOptions::default() };
+        layout_metrics(m, None, &o).unwrap().totals.charts
+    }
+
+    #[test]
+    fn planar_grid_is_one_simple_chart() {
+        let t = metrics(&primitives::grid(7, 4)).totals;
+        assert_eq!((t.faces, t.quads, t.non_quads, t.charts), (28, 28, 0, 1));
+        assert_eq!(t.irregular_vertices, 4, "the four corners (valence 2)");
+        assert_eq!((t.s_fl, t.s_el, t.s_l, t.s_fl_si, t.s_el_si), (1.0, 1.0, 1.0, 1.0, 1.0));
+        assert_eq!((t.f_spiral, t.e_spiral), (0.0, 0.0));
+        assert!((t.sj_mean - 1.0).abs() < 1e-9 && (t.sj_min - 1.0).abs() < 1e-9);
+        assert_eq!(layout_charts(&primitives::grid(7, 4)), 1);
+    }
+
+    #[test]
+    fn cube_has_six_charts_and_eight_singularities() {
+        for k in [1, 2, 5] {
+            let t = metrics(&primitives::cube(k)).totals;
+            assert_eq!((t.charts, t.irregular_vertices), (6, 8), "k = {k}");
+            assert_eq!(t.s_l, 1.0);
+            assert_eq!(layout_charts(&primitives::cube(k)), 6);
+        }
+    }
+
+    #[test]
+    fn torus_and_band_are_regular_and_simple() {
+        // Evaluation mode (QuadQuality): no separatrix, so one chart each. Layout mode: the
+        // torus gets two cuts and the band one, leaving one 4-sided chart each.
+        let torus = primitives::torus(32, 16, 3.0, 1.0);
+        let t = metrics(&torus).totals;
+        assert_eq!((t.irregular_vertices, t.charts), (0, 1));
+        assert_eq!(t.s_l, 1.0);
+        assert_eq!(layout_charts(&torus), 1);
+        let band = primitives::cylinder(24, 6, 2.0, 3.0);
+        let b = metrics(&band).totals;
+        assert_eq!((b.irregular_vertices, b.charts), (0, 1));
+        assert_eq!(b.s_l, 1.0);
+        assert_eq!(layout_charts(&band), 1);
+    }
+
+    #[test]
+    fn helical_strip_spirals() {
+        let m = primitives::helix_strip(32, 4);
+        let a = analyze(&m, ComplexMode::Evaluation).unwrap();
+        let c = &a.components[0];
+        let s = loop_scores(&c.halfedges, &c.mesh.positions, &c.loops, &face_areas(&c.halfedges, &c.mesh.positions));
+        let (long, stats) = c.loops.face_loops.iter().zip(&s.face_loops).max_by_key(|(l, _)| l.faces.len()).unwrap();
+        assert_eq!(long.faces.len(), 128);
+        assert!((stats.rotation_index - 4.0).abs() < 0.1, "{}", stats.rotation_index);
+        let t = metrics(&m).totals;
+        assert!(t.s_fl < 0.6, "S_fl {}", t.s_fl);
+        assert!(t.f_spiral > 0.4);
+        assert_eq!(t.s_fl_si, 1.0);
+    }
+
+    #[test]
+    fn self_intersecting_face_loop_lowers_si_score() {
+        let t = metrics(&primitives::figure_eight_ribbon(10)).totals;
+        assert!(t.s_fl_si < 1.0);
+        assert_eq!(t.s_fl_si, 0.0, "the ribbon's only face loop crosses itself");
+        assert_eq!(t.f_spiral, 0.0);
+    }
+
+    #[test]
+    fn quad_dominant_input_is_split_and_components_pool() {
+        // A cube and a separate grid with a triangle fan glued on: two components.
+        let cube = primitives::cube(2);
+        let grid = primitives::grid(2, 1);
+        let mut positions = cube.positions.clone();
+        let off = positions.len() as u32;
+        positions.extend(grid.positions.iter().map(|p| *p + DVec3::new(5.0, 0.0, 0.0)));
+        positions.push(DVec3::new(6.0, -1.0, 0.0));
+        let apex = positions.len() as u32 - 1;
+        let mut faces: Vec<Vec<u32>> = cube.faces().map(|f| f.to_vec()).collect();
+        faces.extend(grid.faces().map(|f| f.iter().map(|v| v + off).collect()));
+        faces.push(vec![off + 1, off, apex]);
+        faces.push(vec![off + 2, off + 1, apex]);
+        let m = PolyMesh::from_faces(positions, faces);
+        let r = metrics(&m);
+        assert_eq!(r.components.len(), 2);
+        assert_eq!((r.totals.faces, r.totals.quads, r.totals.non_quads), (24 + 4, 26, 2));
+        assert_eq!(r.components[1].non_quads, 2);
+        assert_eq!(r.totals.charts, r.components[0].charts + r.components[1].charts);
+        assert_eq!(r.components[0].charts, 6);
+        let json = serde_json::to_value(&r).unwrap();
+        let keys: Vec<&str> = json.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+        let expected = [
+            "faces", "quads", "non_quads", "irregular_vertices", "charts", "s_fl", "s_el", "s_l", "s_fl_si", "s_el_si",
+            "f_spiral", "e_spiral", "sj_mean", "sj_min", "hausdorff", "components",
+        ];
+        let mut sorted_keys = keys.clone();
+        sorted_keys.sort();
+        let mut sorted_expected = expected.to_vec();
+        sorted_expected.sort();
+        assert_eq!(sorted_keys, sorted_expected);
+        assert!(json["hausdorff"].is_null());
+        assert_eq!(json["components"].as_array().unwrap().len(), 2);
+    }
+
+    #[test]
+    fn non_manifold_input_is_a_typed_error() {
+        let p = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z, DVec3::ONE];
+        let m = PolyMesh::from_faces(p, [[0, 1, 2], [1, 0, 3], [0, 1, 4]]);
+        assert!(matches!(layout_metrics(&m, None, &MetricsOptions::default()), Err(LayoutError::Topology(_))));
+        assert_eq!(layout_metrics(&PolyMesh::new(), None, &MetricsOptions::default()), Err(LayoutError::Empty));
+        let bad = PolyMesh::from_faces(vec![DVec3::ZERO, DVec3::X, DVec3::splat(f64::NAN)], [[0, 1, 2]]);
+        assert!(matches!(layout_metrics(&bad, None, &MetricsOptions::default()), Err(LayoutError::NonFinitePosition { vertex: 2 })));
+    }
+
+    #[test]
+    fn hausdorff_against_itself_and_a_shifted_copy() {
+        let m = primitives::cube(3);
+        let (tri, _) = m.triangulated();
+        let same = layout_metrics(&m, Some(&tri), &MetricsOptions { hausdorff_samples: 5000, ..Default::default() }).unwrap();
+        assert!(same.hausdorff.unwrap() < 1e-12);
+        let mut shifted = tri.clone();
+        for p in &mut shifted.positions {
+            *p += DVec3::new(0.0, 0.0, 0.1);
+        }
+        let d = layout_metrics(&m, Some(&shifted), &MetricsOptions { hausdorff_samples: 5000, ..Default::default() }).unwrap();
+        // Top and bottom faces are 0.1 apart; the reference bbox diagonal is √12.
+        let expected = 0.1 / 12f64.sqrt();
+        assert!((d.hausdorff.unwrap() - expected).abs() < 1e-9, "{:?} vs {expected}", d.hausdorff);
+    }
+
+    /// The scores of a mesh as a comparable tuple (floats rounded to 1e-9).
+    fn fingerprint(m: &PolyMesh) -> Vec<i64> {
+        let t = metrics(m).totals;
+        let r = |x: f64| (x * 1e9).round() as i64;
+        vec![
+            t.faces as i64,
+            t.irregular_vertices as i64,
+            t.charts as i64,
+            r(t.s_fl),
+            r(t.s_el),
+            r(t.s_fl_si),
+            r(t.s_el_si),
+            r(t.f_spiral),
+            r(t.e_spiral),
+            r(t.sj_mean),
+            r(t.sj_min),
+            layout_charts(m) as i64,
+        ]
+    }
+
+    #[test]
+    fn invariant_under_similarity_and_renumbering() {
+        let mut rng = StdRng::seed_from_u64(7);
+        // A bumpy cube and the helix, so rotation indices and Jacobians are not trivial.
+        let mut bumpy = primitives::cube(4);
+        for (i, p) in bumpy.positions.iter_mut().enumerate() {
+            *p *= 1.0 + 0.05 * ((i * 7919) % 13) as f64 / 13.0;
+        }
+        for m in [bumpy, primitives::helix_strip(20, 3), primitives::figure_eight_ribbon(7), primitives::torus(20, 12, 3.0, 1.0)] {
+            let base = fingerprint(&m);
+            let q = DQuat::from_euler(EulerRot::XYZ, 0.7, -0.3, 2.1);
+            let moved = PolyMesh::from_faces(
+                m.positions.iter().map(|p| q * (*p * 3.7) + DVec3::new(12.0, -40.0, 7.5)).collect(),
+                m.faces(),
+            );
+            assert_eq!(fingerprint(&moved), base, "rigid motion + scale");
+            let mut vperm: Vec<u32> = (0..m.num_vertices() as u32).collect();
+            vperm.shuffle(&mut rng);
+            let mut positions = vec![DVec3::ZERO; m.num_vertices()];
+            for (old, &new) in vperm.iter().enumerate() {
+                positions[new as usize] = m.positions[old];
+            }
+            let mut faces: Vec<Vec<u32>> = m.faces().map(|f| f.iter().map(|&v| vperm[v as usize]).collect()).collect();
+            faces.shuffle(&mut rng);
+            let renumbered = PolyMesh::from_faces(positions, faces);
+            assert_eq!(fingerprint(&renumbered), base, "renumbering");
+        }
+    }
+}
