@@ -1,0 +1,38 @@
+//! Browser bindings of the core (wasm-bindgen), compiled only for `wasm32`.
+//!
+//! The page's Web Worker (`web/src/worker.js`) is the only caller: it loads a mesh from the bytes
+//! of dropped files into a [`Mesh`] handle that stays in wasm memory, asks it for its summary,
+//! render buffers and exports, and runs the layout stages on it. Results cross into JavaScript
+//! as plain objects (serde-wasm-bindgen, JSON-compatible so they survive `postMessage`) or typed
+//! arrays; every failure becomes a JS `Error` whose `name` is the Rust error type and whose
+//! `kind` is the variant, so the page shows the same typed message the CLI prints. Later stages
+//! (recover, cdf, extract, nets) add methods beside [`Mesh::analyze_layout`] in files of their
+//! own, following the split of burn's mnist-inference-web example.
+
+mod error;
+mod layout;
+mod mesh;
+
+pub use self::layout::Layout;
+pub use self::mesh::{load_mesh, Mesh};
+
+use wasm_bindgen::prelude::*;
+
+/// Installs the panic hook once, when the module is instantiated, so a bug shows its Rust
+/// message in the console instead of `unreachable executed`.
+#[wasm_bindgen(start)]
+pub fn start() {
+    console_error_panic_hook::set_once();
+}
+
+/// The crate version, shown by the page so bug reports name the build.
+#[wasm_bindgen]
+pub fn version() -> String {
+    env!("CARGO_PKG_VERSION").to_owned()
+}
+
+/// File extensions (without the dot) that [`load_mesh`] reads and [`Mesh::export_mesh`] writes.
+#[wasm_bindgen(js_name = supportedFormats)]
+pub fn supported_formats() -> Vec<String> {
+    crate::io::MeshFormat::ALL.iter().map(|f| f.extension().to_owned()).collect()
+}

@@ -1,0 +1,305 @@
+// The page: drop zone and file picker, sample meshes, the 3D view, the info and metrics panels,
+// downloads, status and progress. All computation goes through the same worker client that
+// editors embed (squadgen.js); this file only moves data between it and the DOM.
+import { createSquadGen, readFiles } from './squadgen.js';
+import { createViewer } from './viewer.js';
+
+/** Samples from www-assets/samples (CC0; see CREDITS.md there). */
+const SAMPLES = [
+  { label: 'Spot, quad control mesh (OBJ)', files: ['spot_control_mesh.obj'] },
+  { label: 'Blub, quad control mesh (OBJ)', files: ['blub_fish_control_mesh.obj'] },
+  { label: 'Spot, triangulated (OBJ)', files: ['spot.obj'] },
+  { label: 'Avocado (glTF + .bin)', files: ['Avocado/Avocado.gltf', 'Avocado/Avocado.bin'] },
+];
+
+const $ = (id) => document.getElementById(id);
+const ui = {
+  fileInput: $('file-input'),
+  sample: $('sample-select'),
+  metrics: $('run-metrics'),
+  cancel: $('cancel'),
+  wireframe: $('wireframe-toggle'),
+  charts: $('charts-toggle'),
+  status: $('status'),
+  progress: $('progress'),
+  error: $('error'),
+  info: $('info-panel'),
+  metricsSection: $('metrics-section'),
+  metricsPanel: $('metrics-panel'),
+  resultJson: $('result-json'),
+  version: $('version'),
+  downloads: { obj: $('download-obj'), ply: $('download-ply'), glb: $('download-glb') },
+};
+
+const squadgen = createSquadGen();
+const viewer = createViewer($('view'));
+if (!viewer) $('no-webgl').hidden = false;
+
+/** What is loaded: the source (to reload after a cancel), its worker id and last results. */
+const state = { source: null, meshId: null, render: null, charts: null, busy: false, objectUrls: {} };
+
+function setStatus(text, kind) {
+  ui.status.textContent = text;
+  ui.status.dataset.state = kind;
+}
+
+function showError(e) {
+  const kind = e.kind ? `${e.name} (${e.kind})` : e.name || 'Error';
+  ui.error.replaceChildren(Object.assign(document.createElement('span'), { className: 'kind', textContent: kind }), e.message);
+  ui.error.hidden = false;
+  setStatus(e.name === 'CancelledError' ? 'Cancelled' : `Error: ${e.message}`, e.name === 'CancelledError' ? 'cancelled' : 'error');
+}
+
+function onProgress({ stage, fraction }) {
+  ui.progress.hidden = false;
+  ui.progress.value = fraction;
+  ui.status.textContent = `${ui.status.dataset.label}: ${stage}…`;
+}
+
+/** Runs one request with the busy state, progress and error display around it. */
+async function busy(label, run) {
+  state.busy = true;
+  ui.error.hidden = true;
+  ui.status.dataset.label = label;
+  setStatus(`${label}…`, 'busy');
+  ui.progress.hidden = false;
+  ui.progress.value = 0;
+  updateControls();
+  try {
+    return await run();
+  } catch (e) {
+    showError(e);
+    return null;
+  } finally {
+    state.busy = false;
+    ui.progress.hidden = true;
+    updateControls();
+  }
+}
+
+function updateControls() {
+  const loaded = state.meshId !== null;
+  ui.metrics.disabled = !loaded || state.busy;
+  ui.cancel.disabled = !state.busy;
+  ui.charts.disabled = !state.charts;
+  for (const a of Object.values(ui.downloads)) a.classList.toggle('disabled', !loaded);
+}
+
+function table(el, rows) {
+  el.tBodies[0].replaceChildren(
+    ...rows.map(([k, v]) => {
+      const tr = document.createElement('tr');
+      tr.dataset.key = k;
+      const value = Object.assign(document.createElement('td'), { textContent: v });
+      if (typeof v === 'number') value.className = 'num';
+      tr.append(Object.assign(document.createElement('td'), { textContent: k }), value);
+      return tr;
+    }),
+  );
+}
+
+const fmt = (x, digits = 4) => (typeof x === 'number' && !Number.isInteger(x) ? Number(x.toFixed(digits)) : x);
+const ms = (t) => `${t.toFixed(1)} ms`;
+
+function showInfo(info, timings) {
+  const genus = info.genus === null ? 'undefined' : Array.isArray(info.genus) ? info.genus.map((g) => g ?? '–').join(', ') : info.genus;
+  const size = info.bbox ? info.bbox[1].map((hi, i) => fmt(hi - info.bbox[0][i], 3)).join(' × ') : '–';
+  table(ui.info, [
+    ['file', info.file],
+    ['vertices', info.vertices],
+    ['faces', info.faces],
+    ['triangles', info.triangles],
+    ['quads', info.quads],
+    ['polygons', info.polygons],
+    ['edges', info.edges],
+    ['boundary loops', info.boundary_loops],
+    ['non-manifold edges', info.non_manifold_edges],
+    ['components', info.components],
+    ['genus', genus],
+    ['size', size],
+    ['read', ms(timings.read_ms)],
+  ]);
+}
+
+function showMetrics(result) {
+  const m = result.metrics;
+  table(ui.metricsPanel, [
+    ['S_l (loop simplicity)', fmt(m.s_l)],
+    ['S_fl / S_el', `${fmt(m.s_fl)} / ${fmt(m.s_el)}`],
+    ['N_c (charts)', m.charts],
+    ['N_I (irregular vertices)', m.irregular_vertices],
+    ['SJ mean / min', `${fmt(m.sj_mean)} / ${fmt(m.sj_min)}`],
+    ['quads / non-quads', `${m.quads} / ${m.non_quads}`],
+    ['components', m.components.length],
+    ['time', ms(result.timings.metrics_ms)],
+  ]);
+  ui.metricsSection.hidden = false;
+}
+
+function redraw(keepView) {
+  if (!viewer || !state.render) return;
+  const useCharts = state.charts && ui.charts.checked;
+  viewer.show(useCharts ? state.charts : state.render, { keepView });
+}
+
+function revokeDownloads() {
+  for (const [format, url] of Object.entries(state.objectUrls)) {
+    URL.revokeObjectURL(url);
+    ui.downloads[format].href = '#';
+    ui.downloads[format].removeAttribute('download');
+  }
+  state.objectUrls = {};
+}
+
+async function load(source) {
+  const result = await busy(`Loading ${source.name}`, async () => {
+    // Keep a copy to reload after a cancel: the worker takes the transferred one.
+    state.source = { ...source, bytes: source.bytes.slice(0) };
+    if (state.meshId !== null) squadgen.freeMesh(state.meshId).catch(() => {});
+    state.meshId = null;
+    state.charts = null;
+    revokeDownloads();
+    ui.metricsSection.hidden = true;
+    return squadgen.loadMesh(source, { onProgress });
+  });
+  if (!result) return;
+  state.meshId = result.meshId;
+  state.render = result.render;
+  ui.resultJson.textContent = JSON.stringify(result.info, null, 2);
+  showInfo(result.info, result.timings);
+  redraw(false);
+  setStatus(`Loaded ${result.info.file}: ${result.info.vertices} vertices, ${result.info.faces} faces`, 'loaded');
+  updateControls();
+}
+
+async function loadFiles(files) {
+  try {
+    await load(await readFiles(files));
+  } catch (e) {
+    showError(e);
+  }
+}
+
+async function loadSample(index) {
+  const sample = SAMPLES[index];
+  setStatus(`Fetching ${sample.label}…`, 'busy');
+  try {
+    const files = await Promise.all(
+      sample.files.map(async (path) => {
+        const r = await fetch(`samples/${path}`);
+        if (!r.ok) throw Object.assign(new Error(`samples/${path}: HTTP ${r.status}`), { name: 'FetchError' });
+        return new File([await r.arrayBuffer()], path.split('/').pop());
+      }),
+    );
+    await loadFiles(files);
+  } catch (e) {
+    showError(e);
+  }
+}
+
+async function runMetrics() {
+  const result = await busy('Metrics', () => squadgen.metrics(state.meshId, { onProgress }));
+  if (!result) return;
+  state.charts = result.charts;
+  ui.resultJson.textContent = JSON.stringify(result.metrics, null, 2);
+  showMetrics(result);
+  ui.charts.checked = true;
+  redraw(true);
+  const m = result.metrics;
+  setStatus(`Metrics: S_l ${fmt(m.s_l, 3)}, ${m.charts} charts, ${m.irregular_vertices} irregular vertices`, 'metrics');
+  updateControls();
+}
+
+async function download(format, event) {
+  const a = ui.downloads[format];
+  if (state.objectUrls[format]) return; // the href is set: let the click download it
+  event.preventDefault();
+  const bytes = await busy(`Exporting ${format.toUpperCase()}`, () => squadgen.exportMesh(state.meshId, format));
+  if (!bytes) return;
+  const stem = state.source.name.replace(/\.[^.]*$/, '');
+  state.objectUrls[format] = URL.createObjectURL(new Blob([bytes], { type: 'application/octet-stream' }));
+  a.href = state.objectUrls[format];
+  a.download = `${stem}.${format}`;
+  setStatus(`Exported ${a.download} (${bytes.length} bytes)`, 'loaded');
+  a.click();
+}
+
+// Controls.
+ui.fileInput.addEventListener('change', () => {
+  if (ui.fileInput.files.length) loadFiles(ui.fileInput.files);
+  ui.fileInput.value = ''; // so choosing the same file again fires change
+});
+SAMPLES.forEach((s, i) => ui.sample.append(new Option(s.label, String(i))));
+ui.sample.addEventListener('change', () => {
+  if (ui.sample.value !== '') loadSample(Number(ui.sample.value));
+});
+ui.metrics.addEventListener('click', runMetrics);
+ui.cancel.addEventListener('click', async () => {
+  squadgen.cancel();
+  // The worker and its meshes are gone: load the same file again, quietly.
+  const source = state.source;
+  state.meshId = null;
+  state.charts = null;
+  if (source) {
+    await load({ ...source, bytes: source.bytes.slice(0) });
+    setStatus('Cancelled; mesh reloaded', 'cancelled');
+  }
+});
+ui.wireframe.addEventListener('change', () => viewer?.setWireframe(ui.wireframe.checked));
+ui.charts.addEventListener('change', () => redraw(true));
+for (const [format, a] of Object.entries(ui.downloads)) a.addEventListener('click', (e) => download(format, e));
+
+// Drop zone over the whole window, as in the three.js editor: dragover must be cancelled for
+// drop to fire; a dragged folder's files are gathered so a glTF finds its .bin.
+const overlay = $('drop-overlay');
+let dragDepth = 0;
+document.addEventListener('dragenter', (e) => {
+  e.preventDefault();
+  dragDepth++;
+  overlay.hidden = false;
+});
+document.addEventListener('dragleave', () => {
+  if (--dragDepth <= 0) {
+    dragDepth = 0;
+    overlay.hidden = true;
+  }
+});
+document.addEventListener('dragover', (e) => {
+  e.preventDefault();
+  e.dataTransfer.dropEffect = 'copy';
+});
+document.addEventListener('drop', async (e) => {
+  e.preventDefault();
+  dragDepth = 0;
+  overlay.hidden = true;
+  const entries = [...e.dataTransfer.items].map((i) => i.webkitGetAsEntry?.()).filter(Boolean);
+  const files = entries.length ? (await Promise.all(entries.map(filesOfEntry))).flat() : [...e.dataTransfer.files];
+  if (files.length) loadFiles(files);
+});
+
+/** All files under a dropped file or folder entry, with their relative paths. */
+async function filesOfEntry(entry) {
+  if (entry.isFile) {
+    const file = await new Promise((resolve, reject) => entry.file(resolve, reject));
+    file.relativePath = entry.fullPath;
+    return [file];
+  }
+  const reader = entry.createReader();
+  const children = [];
+  // readEntries returns the entries in batches until an empty one.
+  for (;;) {
+    const batch = await new Promise((resolve, reject) => reader.readEntries(resolve, reject));
+    if (!batch.length) break;
+    children.push(...batch);
+  }
+  return (await Promise.all(children.map(filesOfEntry))).flat();
+}
+
+// Start the worker at once so the first file loads without waiting for wasm.
+squadgen.ready.then(
+  ({ version, formats }) => {
+    ui.version.textContent = `squadgen ${version} · formats ${formats.join(', ')} · ${crossOriginIsolated ? 'cross-origin isolated' : 'not cross-origin isolated'}`;
+    if (ui.status.dataset.state === 'starting') setStatus('Ready: drop a mesh, open one, or pick a sample', 'ready');
+  },
+  (e) => showError(e),
+);

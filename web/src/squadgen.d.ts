@@ -1,0 +1,122 @@
+// Type declarations of the embeddable module (squadgen.js).
+
+/** `squadgen info --json` of a mesh. */
+export interface MeshInfo {
+  file: string;
+  vertices: number;
+  unreferenced_vertices: number;
+  faces: number;
+  triangles: number;
+  quads: number;
+  polygons: number;
+  edges: number;
+  boundary_edges: number;
+  boundary_loops: number;
+  components: number;
+  non_manifold_edges: number;
+  /** One genus for all components, one per component, or null where undefined. */
+  genus: number | null | (number | null)[];
+  bbox: [[number, number, number], [number, number, number]] | null;
+  component_topology: {
+    vertices: number;
+    edges: number;
+    faces: number;
+    boundary_loops: number;
+    euler_characteristic: number;
+    genus: number | null;
+  }[];
+}
+
+/** Section 8 metrics of one component or pooled (`squadgen metrics --json` keys). */
+export interface ComponentMetrics {
+  faces: number;
+  quads: number;
+  non_quads: number;
+  irregular_vertices: number;
+  charts: number;
+  s_fl: number;
+  s_el: number;
+  s_l: number;
+  s_fl_si: number;
+  s_el_si: number;
+  f_spiral: number;
+  e_spiral: number;
+  sj_mean: number;
+  sj_min: number;
+}
+
+export interface LayoutMetrics extends ComponentMetrics {
+  hausdorff: number | null;
+  components: ComponentMetrics[];
+}
+
+/** Buffers for drawing: positions (xyz), fan triangles, their source faces, polygon edges. */
+export interface RenderBuffers {
+  positions: Float32Array;
+  triangles: Uint32Array;
+  triangleFaces: Uint32Array;
+  edges: Uint32Array;
+}
+
+export interface ChartBuffers extends RenderBuffers {
+  /** Per face, its chart id. */
+  faceCharts: Uint32Array;
+  /** Vertex indices of the irregular vertices. */
+  irregularVertices: Uint32Array;
+}
+
+export interface Progress {
+  stage: string;
+  fraction: number;
+}
+
+export interface MeshSource {
+  name: string;
+  bytes: ArrayBuffer | Uint8Array;
+  /** Other files (a glTF's buffers) by name or relative path. */
+  extraFiles?: Record<string, ArrayBuffer | Uint8Array> | null;
+}
+
+export interface LoadResult {
+  meshId: number;
+  info: MeshInfo;
+  render: RenderBuffers;
+  timings: Record<string, number>;
+}
+
+export interface MetricsResult {
+  meshId: number;
+  metrics: LayoutMetrics;
+  numCharts: number;
+  charts: ChartBuffers;
+  timings: Record<string, number>;
+}
+
+export type ExportFormat = 'obj' | 'ply' | 'stl' | 'off' | 'gltf' | 'glb';
+
+/** Thrown by every call: `name` is the Rust error type (MeshIoError, LayoutError, ...) or CancelledError. */
+export class SquadGenError extends Error {
+  kind: string | null;
+}
+
+export interface SquadGenClient {
+  readonly supported: boolean;
+  readonly ready: Promise<{ version: string; formats: string[] }>;
+  loadMesh(input: FileList | File[] | File | MeshSource, options?: { onProgress?: (p: Progress) => void }): Promise<LoadResult>;
+  metrics(meshId: number, options?: { mode?: 'evaluation' | 'layout'; onProgress?: (p: Progress) => void }): Promise<MetricsResult>;
+  exportMesh(meshId: number, format: ExportFormat): Promise<Uint8Array>;
+  freeMesh(meshId: number): Promise<{ meshId: number }>;
+  cancel(): void;
+}
+
+export const supported: boolean;
+export function createSquadGen(options?: { workerUrl?: string | URL }): SquadGenClient;
+export function readFiles(files: FileList | File[]): Promise<Required<MeshSource>>;
+export const SquadGen: Omit<SquadGenClient, 'info'>;
+export function init(): Promise<{ version: string; formats: string[] }>;
+export const loadMesh: SquadGenClient['loadMesh'];
+export const metrics: SquadGenClient['metrics'];
+export const exportMesh: SquadGenClient['exportMesh'];
+export const freeMesh: SquadGenClient['freeMesh'];
+export const cancel: SquadGenClient['cancel'];
+export default SquadGen;

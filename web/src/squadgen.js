@@ -1,0 +1,188 @@
+// squadgen for web 3D editors: load a mesh, read its summary, measure its quad layout and
+// export it, all in a Web Worker so the editor's frame loop never stalls. The shape follows
+// meshoptimizer's JS modules: `supported` and `ready` first, then the operations.
+//
+//   import { SquadGen } from './squadgen.js';
+//   await SquadGen.ready;
+//   const { meshId, info, render } = await SquadGen.loadMesh(fileList);   // File[] or {name, bytes}
+//   const { metrics, charts } = await SquadGen.metrics(meshId, { onProgress: console.log });
+//   const glb = await SquadGen.exportMesh(meshId, 'glb');                  // Uint8Array
+//   SquadGen.cancel();                                                     // stop a long call
+//
+// Several clients can coexist (`createSquadGen()`); `SquadGen` is one made on first use.
+
+const MESH_EXTENSIONS = ['gltf', 'glb', 'obj', 'ply', 'stl', 'off'];
+
+/** True where this module can run: WebAssembly and module workers. */
+export const supported = typeof WebAssembly === 'object' && typeof Worker === 'function';
+
+/** An error from the worker, with the Rust error type as `name` and the variant as `kind`. */
+export class SquadGenError extends Error {
+  constructor({ name, kind, message }) {
+    super(message);
+    this.name = name || 'SquadGenError';
+    this.kind = kind ?? null;
+  }
+}
+
+/** Lower-case extension of a file name, without the dot. */
+function extension(name) {
+  const dot = name.lastIndexOf('.');
+  return dot < 0 ? '' : name.slice(dot + 1).toLowerCase();
+}
+
+/**
+ * Picks the mesh among a set of files (a `.gltf` wins over its `.bin` and textures) and reads
+ * all of them; the others become `extraFiles`, keyed by name and by relative path when known.
+ */
+export async function readFiles(files) {
+  const list = Array.from(files);
+  const main = MESH_EXTENSIONS.map((ext) => list.find((f) => extension(f.name) === ext)).find(Boolean);
+  if (!main) {
+    const names = list.map((f) => f.name).join(', ') || 'nothing';
+    throw new SquadGenError({
+      name: 'MeshIoError',
+      kind: 'UnknownFormat',
+      message: `${names}: unknown mesh format (supported: .obj, .ply, .stl, .off, .gltf, .glb)`,
+    });
+  }
+  const extraFiles = {};
+  for (const f of list) {
+    if (f === main) continue;
+    const bytes = await f.arrayBuffer();
+    extraFiles[f.name] = bytes;
+    const path = f.relativePath || f.webkitRelativePath;
+    if (path) extraFiles[path.replace(/^\/+/, '')] = bytes;
+  }
+  return { name: main.name, bytes: await main.arrayBuffer(), extraFiles };
+}
+
+/**
+ * A client with its own worker. `workerUrl` overrides where the worker script is (bundlers
+ * resolve the default).
+ */
+export function createSquadGen({ workerUrl } = {}) {
+  let worker = null;
+  let ready = null;
+  let info = null;
+  let nextId = 1;
+  const pending = new Map();
+
+  function start() {
+    worker = workerUrl
+      ? new Worker(workerUrl, { type: 'module' })
+      : new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
+    ready = new Promise((resolve, reject) => {
+      worker.onmessage = ({ data }) => {
+        if (data.type === 'ready') {
+          info = { version: data.version, formats: data.formats };
+          resolve(info);
+          return;
+        }
+        if (data.id === null) {
+          reject(new SquadGenError(data.error));
+          return;
+        }
+        const p = pending.get(data.id);
+        if (!p) return;
+        if (data.type === 'progress') {
+          p.onProgress?.({ stage: data.stage, fraction: data.fraction });
+        } else {
+          pending.delete(data.id);
+          if (data.type === 'result') p.resolve(data.result);
+          else p.reject(new SquadGenError(data.error));
+        }
+      };
+      worker.onerror = (e) => {
+        const error = new SquadGenError({ name: 'WorkerError', kind: null, message: e.message || 'the worker failed to start' });
+        reject(error);
+        for (const p of pending.values()) p.reject(error);
+        pending.clear();
+      };
+    });
+    return ready;
+  }
+
+  function request(op, args, { onProgress, transfer = [] } = {}) {
+    if (!worker) start();
+    const id = nextId++;
+    return new Promise((resolve, reject) => {
+      pending.set(id, { resolve, reject, onProgress });
+      worker.postMessage({ id, op, ...args }, transfer);
+    });
+  }
+
+  return {
+    supported,
+    /** Resolves with `{ version, formats }` once the wasm module is ready. */
+    get ready() {
+      return ready ?? start();
+    },
+    /** The version and formats once ready, else null. */
+    get info() {
+      return info;
+    },
+    /**
+     * Loads a mesh from a `FileList`/`File[]` (a `.gltf` with its `.bin` files) or from
+     * `{ name, bytes, extraFiles }`; resolves with `{ meshId, info, render, timings }`.
+     */
+    async loadMesh(input, { onProgress } = {}) {
+      const given = input && 'bytes' in input;
+      const src = given ? input : await readFiles(input instanceof File ? [input] : input);
+      // The bytes are transferred to the worker; copy the caller's so theirs stay usable.
+      const bytes = given ? new Uint8Array(src.bytes).slice().buffer : src.bytes;
+      return request('load', { name: src.name, bytes, extraFiles: src.extraFiles ?? null }, { onProgress, transfer: [bytes] });
+    },
+    /** Quad layout metrics and chart colouring of a loaded mesh (`mode`: evaluation | layout). */
+    metrics(meshId, { mode, onProgress } = {}) {
+      return request('metrics', { meshId, mode: mode ?? null }, { onProgress });
+    },
+    /** The mesh as file bytes (`obj`, `ply`, `stl`, `off`, `gltf`, `glb`). */
+    async exportMesh(meshId, format) {
+      return (await request('export', { meshId, format })).bytes;
+    },
+    /** Frees a mesh in the worker. */
+    freeMesh(meshId) {
+      return request('free', { meshId });
+    },
+    /**
+     * Stops whatever is running by terminating the worker; pending calls reject with a
+     * `CancelledError` and loaded meshes are gone (load them again). The next call starts a
+     * fresh worker.
+     */
+    cancel() {
+      if (!worker) return;
+      worker.terminate();
+      worker = null;
+      ready = null;
+      const error = new SquadGenError({ name: 'CancelledError', kind: 'Cancelled', message: 'cancelled' });
+      for (const p of pending.values()) p.reject(error);
+      pending.clear();
+    },
+  };
+}
+
+let defaultClient = null;
+
+/** The shared client, created on first use. */
+function client() {
+  return (defaultClient ??= createSquadGen());
+}
+
+/** The shared client's API, in meshoptimizer's `{ supported, ready, ... }` shape. */
+export const SquadGen = {
+  supported,
+  get ready() {
+    return client().ready;
+  },
+  loadMesh: (input, options) => client().loadMesh(input, options),
+  metrics: (meshId, options) => client().metrics(meshId, options),
+  exportMesh: (meshId, format) => client().exportMesh(meshId, format),
+  freeMesh: (meshId) => client().freeMesh(meshId),
+  cancel: () => client().cancel(),
+};
+
+/** Starts the shared client's worker; resolves when its wasm is ready. */
+export const init = () => SquadGen.ready;
+export const { loadMesh, metrics, exportMesh, freeMesh, cancel } = SquadGen;
+export default SquadGen;

@@ -1,0 +1,126 @@
+// The compute worker: owns the wasm module and the meshes loaded into it, so parsing, analysis
+// and export never block the page. It speaks the small protocol of burn's mnist-inference-web
+// worker, with request ids so several requests can be in flight:
+//
+//   page -> worker  { id, op: 'load', name, bytes, extraFiles }      bytes: ArrayBuffer (transferred)
+//                   { id, op: 'metrics', meshId, mode }
+//                   { id, op: 'export', meshId, format }
+//                   { id, op: 'free', meshId }
+//   worker -> page  { type: 'ready', version, formats }              once, after wasm init
+//                   { type: 'progress', id, stage, fraction }        at each stage boundary
+//                   { type: 'result', id, result }
+//                   { type: 'error', id, error: { name, kind, message } }  id null: init failed
+//
+// Cancellation is the page terminating this worker (wasm cannot be interrupted mid-call); the
+// page then starts a fresh one.
+import init, * as wasm from 'squadgen-wasm/squadgen.js';
+import wasmUrl from 'squadgen-wasm/squadgen_bg.wasm?url';
+
+/** Meshes (and their last layout) by id; wasm objects must be freed explicitly. */
+const meshes = new Map();
+let nextMeshId = 1;
+
+/** Plain-object form of a thrown value; wasm errors carry `name` (Rust type) and `kind`. */
+function errorInfo(e) {
+  if (e instanceof Error) {
+    return { name: e.name || 'Error', kind: e.kind ?? null, message: e.message };
+  }
+  return { name: 'Error', kind: null, message: String(e) };
+}
+
+/** Typed arrays for three.js, plus the list of their buffers to transfer instead of copy. */
+function renderBuffers(mesh) {
+  const render = {
+    positions: mesh.positions(),
+    triangles: mesh.triangles(),
+    triangleFaces: mesh.triangleFaces(),
+    edges: mesh.edges(),
+  };
+  return [render, Object.values(render).map((a) => a.buffer)];
+}
+
+function entry(meshId) {
+  const e = meshes.get(meshId);
+  if (!e) throw Object.assign(new Error(`no mesh with id ${meshId} (it was freed or the worker restarted)`), { name: 'ArgumentError', kind: 'UnknownMesh' });
+  return e;
+}
+
+const ops = {
+  load({ name, bytes, extraFiles }, progress) {
+    progress('read', 0);
+    const t0 = performance.now();
+    const mesh = wasm.loadMesh(name, new Uint8Array(bytes), extraFiles ?? undefined);
+    const t1 = performance.now();
+    progress('summary', 0.5);
+    const info = mesh.info();
+    const t2 = performance.now();
+    progress('buffers', 0.8);
+    const [render, transfer] = renderBuffers(mesh);
+    const meshId = nextMeshId++;
+    meshes.set(meshId, { mesh, layout: null });
+    const timings = { read_ms: t1 - t0, info_ms: t2 - t1, buffers_ms: performance.now() - t2 };
+    return [{ meshId, info, render, timings }, transfer];
+  },
+
+  metrics({ meshId, mode }, progress) {
+    const e = entry(meshId);
+    progress('analyze', 0);
+    const t0 = performance.now();
+    const layout = e.mesh.analyzeLayout(mode ?? undefined);
+    e.layout?.free();
+    e.layout = layout;
+    const metrics = layout.metrics();
+    const t1 = performance.now();
+    progress('charts', 0.8);
+    const chartMesh = layout.chartMesh();
+    let render, transfer;
+    try {
+      [render, transfer] = renderBuffers(chartMesh);
+    } finally {
+      chartMesh.free();
+    }
+    render.faceCharts = layout.faceCharts();
+    render.irregularVertices = layout.irregularVertices();
+    transfer.push(render.faceCharts.buffer, render.irregularVertices.buffer);
+    const timings = { metrics_ms: t1 - t0, charts_ms: performance.now() - t1 };
+    return [{ meshId, metrics, numCharts: layout.numCharts, charts: render, timings }, transfer];
+  },
+
+  export({ meshId, format }) {
+    const bytes = entry(meshId).mesh.exportMesh(format);
+    return [{ meshId, format, bytes }, [bytes.buffer]];
+  },
+
+  free({ meshId }) {
+    const e = meshes.get(meshId);
+    if (e) {
+      e.layout?.free();
+      e.mesh.free();
+      meshes.delete(meshId);
+    }
+    return [{ meshId }, []];
+  },
+};
+
+// Requests that arrive before wasm is ready wait for it.
+const ready = init({ module_or_path: wasmUrl }).then(
+  () => postMessage({ type: 'ready', version: wasm.version(), formats: wasm.supportedFormats() }),
+  (e) => {
+    postMessage({ type: 'error', id: null, error: errorInfo(e) });
+    throw e;
+  },
+);
+
+self.onmessage = async ({ data }) => {
+  const { id, op } = data;
+  const progress = (stage, fraction) => postMessage({ type: 'progress', id, stage, fraction });
+  try {
+    await ready;
+    const run = ops[op];
+    if (!run) throw Object.assign(new Error(`unknown operation ${JSON.stringify(op)}`), { name: 'ArgumentError', kind: 'UnknownOperation' });
+    const [result, transfer] = run(data, progress);
+    postMessage({ type: 'result', id, result }, transfer);
+  } catch (e) {
+    postMessage({ type: 'error', id, error: errorInfo(e) });
+  }
+};

@@ -1,0 +1,175 @@
+// End-to-end test of the built page in Debian's chromium, driven by playwright-core (no browser
+// download): serves web/dist cross-origin isolated on 127.0.0.1, loads sample meshes through
+// the file input, checks the info panel against `squadgen info --json` of the native CLI for
+// the same file, checks metrics and downloads, shows an invalid file's typed error, and saves
+// screenshots to web/tests/out/.
+//
+//   SQUADGEN_BIN=path/to/squadgen node --test tests/
+// SQUADGEN_BIN defaults to $CARGO_TARGET_DIR/debug/squadgen (what web/test.sh builds).
+import { after, before, test } from 'node:test';
+import assert from 'node:assert/strict';
+import { execFileSync, spawnSync } from 'node:child_process';
+import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
+import { tmpdir, homedir } from 'node:os';
+import { join, resolve } from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+import { serve } from './server.mjs';
+
+const WEB = resolve(fileURLToPath(new URL('..', import.meta.url)));
+const SAMPLES = resolve(WEB, '../www-assets/samples');
+const OUT = join(WEB, 'tests/out');
+const DIST = process.env.SQUADGEN_WEB_DIST ?? join(WEB, 'dist');
+const TARGET = process.env.CARGO_TARGET_DIR ?? join(homedir(), '.cache/squadgen/target');
+const BIN = process.env.SQUADGEN_BIN ?? join(TARGET, 'debug/squadgen');
+const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
+
+let server, context, page, profile;
+const consoleErrors = [];
+
+before(async () => {
+  assert.ok(existsSync(join(DIST, 'index.html')), `no built page at ${DIST}: run web/build.sh`);
+  assert.ok(existsSync(BIN), `no native squadgen at ${BIN}: set SQUADGEN_BIN or run web/test.sh`);
+  mkdirSync(OUT, { recursive: true });
+  server = await serve(DIST);
+  profile = mkdtempSync(join(tmpdir(), 'squadgen-chromium-'));
+  context = await chromium.launchPersistentContext(profile, {
+    executablePath: CHROMIUM,
+    headless: true,
+    viewport: { width: 1280, height: 800 },
+    acceptDownloads: true,
+    args: [
+      '--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+      '--disable-background-networking', '--disable-component-update', '--disable-sync',
+      // WebGL without a GPU: SwiftShader, which chromium only enables when asked to.
+      '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
+    ],
+  });
+  page = context.pages()[0] ?? (await context.newPage());
+  page.on('console', (m) => m.type() === 'error' && consoleErrors.push(m.text()));
+  page.on('pageerror', (e) => consoleErrors.push(String(e)));
+  await page.goto(server.url);
+  await page.getByTestId('status').and(page.locator('[data-state=ready]')).waitFor({ timeout: 30_000 });
+});
+
+after(async () => {
+  await context?.close();
+  await server?.close();
+  if (profile) rmSync(profile, { recursive: true, force: true });
+});
+
+/** `squadgen info --json FILE` run natively, from FILE's folder so `file` names match. */
+function nativeInfo(dir, file) {
+  return JSON.parse(execFileSync(BIN, ['info', '--json', file], { cwd: dir, encoding: 'utf8' }));
+}
+
+/** Waits until the status line reaches `state` (or fails fast on an error state). */
+async function waitForState(state, timeout = 60_000) {
+  const status = page.getByTestId('status');
+  await page.waitForFunction(
+    (s) => ['error', s].includes(document.querySelector('[data-testid=status]').dataset.state),
+    state,
+    { timeout },
+  );
+  const got = await status.getAttribute('data-state');
+  assert.equal(got, state, `status: ${await status.textContent()}`);
+}
+
+async function resultJson() {
+  return JSON.parse(await page.getByTestId('result-json').textContent());
+}
+
+test('the page is cross-origin isolated and its worker has the wasm module', async () => {
+  assert.equal(await page.evaluate(() => crossOriginIsolated), true);
+  assert.match(await page.locator('#version').textContent(), /^squadgen \d+\.\d+\.\d+ · formats obj, ply, stl, off, gltf, glb/);
+});
+
+for (const file of ['spot_control_mesh.obj', 'spot.obj']) {
+  test(`info of ${file} matches the native CLI`, async () => {
+    await page.getByTestId('file-input').setInputFiles(join(SAMPLES, file));
+    await waitForState('loaded');
+    const info = await resultJson();
+    assert.deepEqual(info, nativeInfo(SAMPLES, file));
+    const row = (key) => page.locator(`[data-testid=info-panel] tr[data-key="${key}"] td:last-child`).textContent();
+    assert.equal(Number(await row('faces')), info.faces);
+    assert.equal(Number(await row('vertices')), info.vertices);
+    await page.waitForTimeout(300); // a few frames so the view shows the new mesh
+    await page.screenshot({ path: join(OUT, `${file.replace(/\W/g, '_')}.png`) });
+  });
+}
+
+test('a glTF with its separate .bin loads through the file input', async () => {
+  const dir = join(SAMPLES, 'Avocado');
+  await page.getByTestId('file-input').setInputFiles([join(dir, 'Avocado.gltf'), join(dir, 'Avocado.bin')]);
+  await waitForState('loaded');
+  assert.deepEqual(await resultJson(), nativeInfo(dir, 'Avocado.gltf'));
+});
+
+test('a sample from the list loads', async () => {
+  await page.getByTestId('sample-select').selectOption({ label: 'Blub, quad control mesh (OBJ)' });
+  await waitForState('loaded');
+  assert.deepEqual(await resultJson(), nativeInfo(SAMPLES, 'blub_fish_control_mesh.obj'));
+});
+
+test('metrics of the quad control mesh, with chart colours', async () => {
+  await page.getByTestId('file-input').setInputFiles(join(SAMPLES, 'spot_control_mesh.obj'));
+  await waitForState('loaded');
+  await page.getByTestId('run-metrics').click();
+  await waitForState('metrics');
+  const m = await resultJson();
+  const native = spawnSync(BIN, ['metrics', '--json', 'spot_control_mesh.obj'], { cwd: SAMPLES, encoding: 'utf8' });
+  if (native.status === 0) {
+    // The CLI has the metrics command: the browser must agree with it exactly.
+    const expected = JSON.parse(native.stdout);
+    for (const key of ['faces', 'quads', 'non_quads', 'irregular_vertices', 'charts', 's_l', 's_fl', 's_el', 'sj_mean', 'sj_min']) {
+      assert.deepEqual(m[key], expected[key], key);
+    }
+  }
+  assert.equal(m.faces, nativeInfo(SAMPLES, 'spot_control_mesh.obj').faces);
+  assert.equal(m.quads + m.non_quads, m.faces);
+  assert.ok(m.charts >= 1 && m.irregular_vertices > 0, JSON.stringify(m));
+  assert.ok(m.s_l >= 0 && m.s_l <= 1 && m.sj_min <= m.sj_mean, JSON.stringify(m));
+  await page.waitForTimeout(300);
+  await page.screenshot({ path: join(OUT, 'spot_control_mesh_charts.png') });
+});
+
+test('the OBJ download parses back to the same faces', async () => {
+  await page.getByTestId('file-input').setInputFiles(join(SAMPLES, 'spot_control_mesh.obj'));
+  await waitForState('loaded');
+  const [download] = await Promise.all([page.waitForEvent('download'), page.getByTestId('download-obj').click()]);
+  assert.equal(download.suggestedFilename(), 'spot_control_mesh.obj');
+  const path = join(OUT, 'download.obj');
+  await download.saveAs(path);
+  const faces = readFileSync(path, 'utf8').split('\n').filter((l) => l.startsWith('f ')).length;
+  assert.equal(faces, nativeInfo(SAMPLES, 'spot_control_mesh.obj').faces);
+  // And the native reader agrees on everything but the name.
+  const again = nativeInfo(OUT, 'download.obj');
+  const original = nativeInfo(SAMPLES, 'spot_control_mesh.obj');
+  assert.deepEqual({ ...again, file: '' }, { ...original, file: '' });
+});
+
+test('an invalid file shows the typed error the CLI prints', async () => {
+  const dir = mkdtempSync(join(tmpdir(), 'squadgen-bad-'));
+  const bad = 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n';
+  writeFileSync(join(dir, 'broken.obj'), bad);
+  const native = spawnSync(BIN, ['info', 'broken.obj'], { cwd: dir, encoding: 'utf8' });
+  rmSync(dir, { recursive: true, force: true });
+  assert.notEqual(native.status, 0);
+  const message = native.stderr.trim().replace(/^squadgen: error: /, '');
+  assert.match(message, /^broken\.obj:4: face index 9 out of range/);
+  await page.getByTestId('file-input').setInputFiles({ name: 'broken.obj', mimeType: 'text/plain', buffer: Buffer.from(bad) });
+  await page.waitForFunction(() => document.querySelector('[data-testid=status]').dataset.state === 'error');
+  const error = page.getByTestId('error');
+  assert.equal(await error.isVisible(), true);
+  assert.equal(await error.locator('.kind').textContent(), 'MeshIoError (IndexOutOfRange)');
+  assert.ok((await error.textContent()).endsWith(message), await error.textContent());
+  await page.screenshot({ path: join(OUT, 'invalid_file.png') });
+  // An unknown format is refused the same way, before reaching the worker.
+  await page.getByTestId('file-input').setInputFiles({ name: 'notes.txt', mimeType: 'text/plain', buffer: Buffer.from('hello') });
+  await page.waitForFunction(() => document.querySelector('[data-testid=error]').textContent.includes('unknown mesh format'));
+});
+
+test('no uncaught errors in the page', () => {
+  // Downloads and errors above are expected to be handled, never thrown.
+  assert.deepEqual(consoleErrors, []);
+});
