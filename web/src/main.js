@@ -44,10 +44,14 @@ function setStatus(text, kind) {
 }
 
 function showError(e) {
+  if (e.name === 'CancelledError') {
+    setStatus('Cancelled', 'cancelled');
+    return;
+  }
   const kind = e.kind ? `${e.name} (${e.kind})` : e.name || 'Error';
   ui.error.replaceChildren(Object.assign(document.createElement('span'), { className: 'kind', textContent: kind }), e.message);
   ui.error.hidden = false;
-  setStatus(e.name === 'CancelledError' ? 'Cancelled' : `Error: ${e.message}`, e.name === 'CancelledError' ? 'cancelled' : 'error');
+  setStatus(`Error: ${e.message}`, 'error');
 }
 
 function onProgress({ stage, fraction }) {
@@ -151,18 +155,16 @@ function revokeDownloads() {
   state.objectUrls = {};
 }
 
+/** Loads a mesh; the one shown before stays (and stays usable) unless this one loads. */
 async function load(source) {
-  const result = await busy(`Loading ${source.name}`, async () => {
-    // Keep a copy to reload after a cancel: the worker takes the transferred one.
-    state.source = { ...source, bytes: source.bytes.slice(0) };
-    if (state.meshId !== null) squadgen.freeMesh(state.meshId).catch(() => {});
-    state.meshId = null;
-    state.charts = null;
-    revokeDownloads();
-    ui.metricsSection.hidden = true;
-    return squadgen.loadMesh(source, { onProgress });
-  });
+  const result = await busy(`Loading ${source.name}`, () => squadgen.loadMesh(source, { onProgress }));
   if (!result) return;
+  if (state.meshId !== null) squadgen.freeMesh(state.meshId).catch(() => {});
+  // Kept to reload after a cancel; loadMesh sent the worker a copy.
+  state.source = source;
+  state.charts = null;
+  revokeDownloads();
+  ui.metricsSection.hidden = true;
   state.meshId = result.meshId;
   state.render = result.render;
   ui.resultJson.textContent = JSON.stringify(result.info, null, 2);
@@ -173,6 +175,8 @@ async function load(source) {
 }
 
 async function loadFiles(files) {
+  // Busy at once, before the first await, so a watcher never sees the previous load's state.
+  setStatus('Reading files…', 'busy');
   try {
     await load(await readFiles(files));
   } catch (e) {
@@ -236,12 +240,14 @@ ui.sample.addEventListener('change', () => {
 ui.metrics.addEventListener('click', runMetrics);
 ui.cancel.addEventListener('click', async () => {
   squadgen.cancel();
-  // The worker and its meshes are gone: load the same file again, quietly.
+  // The worker and its meshes are gone: load the same file again, once the cancelled
+  // request's handlers have run (they reject on the next microtasks).
   const source = state.source;
   state.meshId = null;
   state.charts = null;
+  await new Promise((resolve) => setTimeout(resolve));
   if (source) {
-    await load({ ...source, bytes: source.bytes.slice(0) });
+    await load(source);
     setStatus('Cancelled; mesh reloaded', 'cancelled');
   }
 });

@@ -105,6 +105,23 @@ test('a glTF with its separate .bin loads through the file input', async () => {
   assert.deepEqual(await resultJson(), nativeInfo(dir, 'Avocado.gltf'));
 });
 
+test('a file dropped on the page loads', async () => {
+  const text = readFileSync(join(SAMPLES, 'spot_control_mesh.obj'), 'utf8');
+  // A synthetic drop, as a drag from the desktop delivers it: DataTransfer with one File.
+  await page.evaluate((obj) => {
+    const dt = new DataTransfer();
+    dt.items.add(new File([obj], 'dropped.obj', { type: 'text/plain' }));
+    for (const type of ['dragenter', 'dragover', 'drop']) {
+      document.querySelector('#view').dispatchEvent(new DragEvent(type, { dataTransfer: dt, bubbles: true, cancelable: true }));
+    }
+  }, text);
+  await waitForState('loaded');
+  const info = await resultJson();
+  assert.equal(info.file, 'dropped.obj');
+  assert.deepEqual({ ...info, file: '' }, { ...nativeInfo(SAMPLES, 'spot_control_mesh.obj'), file: '' });
+  assert.equal(await page.locator('#drop-overlay').isVisible(), false);
+});
+
 test('a sample from the list loads', async () => {
   await page.getByTestId('sample-select').selectOption({ label: 'Blub, quad control mesh (OBJ)' });
   await waitForState('loaded');
@@ -131,6 +148,22 @@ test('metrics of the quad control mesh, with chart colours', async () => {
   assert.ok(m.s_l >= 0 && m.s_l <= 1 && m.sj_min <= m.sj_mean, JSON.stringify(m));
   await page.waitForTimeout(300);
   await page.screenshot({ path: join(OUT, 'spot_control_mesh_charts.png') });
+});
+
+test('cancel stops a running computation and the page recovers', async () => {
+  await page.getByTestId('file-input').setInputFiles(join(SAMPLES, 'spot.obj'));
+  await waitForState('loaded');
+  // Both clicks in one task, so the cancel lands while the worker is busy with the metrics.
+  await page.evaluate(() => {
+    document.querySelector('[data-testid=run-metrics]').click();
+    document.querySelector('[data-testid=cancel]').click();
+  });
+  await page.waitForFunction(() => document.querySelector('[data-testid=status]').textContent === 'Cancelled; mesh reloaded');
+  assert.equal(await page.getByTestId('error').isVisible(), false);
+  // A fresh worker holds the reloaded mesh: metrics run to the end now.
+  await page.getByTestId('run-metrics').click();
+  await waitForState('metrics');
+  assert.equal((await resultJson()).faces, nativeInfo(SAMPLES, 'spot.obj').faces);
 });
 
 test('the OBJ download parses back to the same faces', async () => {
@@ -163,6 +196,8 @@ test('an invalid file shows the typed error the CLI prints', async () => {
   assert.equal(await error.isVisible(), true);
   assert.equal(await error.locator('.kind').textContent(), 'MeshIoError (IndexOutOfRange)');
   assert.ok((await error.textContent()).endsWith(message), await error.textContent());
+  // The mesh shown before stays loaded and usable.
+  assert.equal(await page.getByTestId('run-metrics').isEnabled(), true);
   await page.screenshot({ path: join(OUT, 'invalid_file.png') });
   // An unknown format is refused the same way, before reaching the worker.
   await page.getByTestId('file-input').setInputFiles({ name: 'notes.txt', mimeType: 'text/plain', buffer: Buffer.from('hello') });
