@@ -4,3 +4,4 @@ pub mod cdf;
 pub mod layout;
 #[cfg(target_arch = "wasm32")]
 pub mod wasm;
+pub mod recover;

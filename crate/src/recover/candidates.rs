@@ -1,0 +1,125 @@
+//! Candidate merges and the pairing state (paper section 7.1, "Edge Sorting"): every interior
+//! edge between two triangles is a candidate whose quad is scored by rectangularity; edges with
+//! a dihedral angle below the threshold (120° by default) or a non-convex projected quad are
+//! never merged. [`Pairing`] holds which triangle is merged with which and builds the output.
+
+use super::geometry::{convex_rectangularity, dihedral_deg};
+use crate::mesh::{polygon_vector_area, EdgeId, FaceId, HalfEdgeMesh, HalfedgeId, PolyMesh};
+use glam::DVec3;
+
+pub(crate) const UNMATCHED: u32 = u32::MAX;
+
+/// The candidate table of one component: per edge its rectangularity, or `None` if the edge
+/// cannot be merged.
+pub(crate) struct Candidates<'a> {
+    pub he: &'a HalfEdgeMesh,
+    pub positions: &'a [DVec3],
+    pub is_triangle: Vec<bool>,
+    pub rect: Vec<Option<f64>>,
+    /// Whether the fallback may merge any two adjacent triangles (at the lowest weight).
+    pub fallback_any_pair: bool,
+}
+
+impl<'a> Candidates<'a> {
+    /// Scores every edge of `he` whose two faces are triangles.
+    pub fn new(he: &'a HalfEdgeMesh, positions: &'a [DVec3], min_dihedral_deg: f64, fallback_any_pair: bool) -> Self {
+        let is_triangle: Vec<bool> = he.faces().map(|f| he.face_degree(f) == 3).collect();
+        let normals: Vec<DVec3> = he
+            .faces()
+            .map(|f| {
+                let vs: Vec<u32> = he.face_vertices(f).map(|v| v.0).collect();
+                polygon_vector_area(positions, &vs)
+            })
+            .collect();
+        let rect = he
+            .edges()
+            .map(|e| {
+                let h = he.edge_halfedge(e);
+                let (f1, f2) = (he.face(h)?, he.face(he.twin(h))?);
+                if !(is_triangle[f1.idx()] && is_triangle[f2.idx()]) {
+                    return None;
+                }
+                if dihedral_deg(normals[f1.idx()], normals[f2.idx()])? < min_dihedral_deg {
+                    return None;
+                }
+                convex_rectangularity(quad_vertices(he, h).map(|v| positions[v as usize]))
+            })
+            .collect();
+        Self { he, positions, is_triangle, rect, fallback_any_pair }
+    }
+
+    /// The two faces of a mergeable edge.
+    pub fn faces(&self, e: EdgeId) -> (FaceId, FaceId) {
+        let h = self.he.edge_halfedge(e);
+        (self.he.face(h).expect("candidate edges are interior"), self.he.face(self.he.twin(h)).expect("interior"))
+    }
+
+    /// Mergeable edges, best (lowest rectangularity) first, ties by edge id.
+    pub fn sorted(&self) -> Vec<EdgeId> {
+        let mut es: Vec<(f64, EdgeId)> = self.he.edges().filter_map(|e| self.rect[e.idx()].map(|r| (r, e))).collect();
+        es.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        es.into_iter().map(|(_, e)| e).collect()
+    }
+}
+
+/// The quad formed by removing the edge of `h` (from `a = tail` to `b = head`) between triangles
+/// (a, b, c) and (b, a, d): `[a, d, b, c]`, oriented like the triangles.
+pub(crate) fn quad_vertices(he: &HalfEdgeMesh, h: HalfedgeId) -> [u32; 4] {
+    let t = he.twin(h);
+    [he.tail(h).0, he.head(he.next(t)).0, he.head(h).0, he.head(he.next(h)).0]
+}
+
+/// The four sides of that quad as half-edges, in the order a→d, d→b, b→c, c→a; side `i` and side
+/// `i + 2` are face-opposite.
+pub(crate) fn quad_sides(he: &HalfEdgeMesh, h: HalfedgeId) -> [HalfedgeId; 4] {
+    let t = he.twin(h);
+    [he.next(t), he.prev(t), he.next(h), he.prev(h)]
+}
+
+/// Which triangle is merged with which.
+#[derive(Clone)]
+pub(crate) struct Pairing {
+    /// Per face its partner triangle, or [`UNMATCHED`].
+    pub mate: Vec<u32>,
+}
+
+impl Pairing {
+    pub fn new(num_faces: usize) -> Self {
+        Self { mate: vec![UNMATCHED; num_faces] }
+    }
+    pub fn is_free(&self, f: FaceId) -> bool {
+        self.mate[f.idx()] == UNMATCHED
+    }
+    pub fn merge(&mut self, a: FaceId, b: FaceId) {
+        self.mate[a.idx()] = b.0;
+        self.mate[b.idx()] = a.0;
+    }
+    pub fn split(&mut self, a: FaceId) {
+        let b = self.mate[a.idx()];
+        if b != UNMATCHED {
+            self.mate[b as usize] = UNMATCHED;
+        }
+        self.mate[a.idx()] = UNMATCHED;
+    }
+    /// Triangles without a partner.
+    pub fn free_triangles(&self, c: &Candidates) -> usize {
+        (0..self.mate.len()).filter(|&f| c.is_triangle[f] && self.mate[f] == UNMATCHED).count()
+    }
+    /// The polygon mesh: merged pairs become quads (at the first triangle's place), everything else
+    /// stays as it was.
+    pub fn to_mesh(&self, c: &Candidates) -> PolyMesh {
+        let he = c.he;
+        let mut out = PolyMesh::from_faces(c.positions.to_vec(), std::iter::empty::<[u32; 3]>());
+        for f in he.faces() {
+            let m = self.mate[f.idx()];
+            if m == UNMATCHED {
+                let vs: Vec<u32> = he.face_vertices(f).map(|v| v.0).collect();
+                out.push_face(&vs);
+            } else if f.0 < m {
+                let h = he.face_halfedges(f).find(|&h| he.face(he.twin(h)) == Some(FaceId(m))).expect("partners are adjacent");
+                out.push_face(&quad_vertices(he, h));
+            }
+        }
+        out
+    }
+}
