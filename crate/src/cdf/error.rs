@@ -14,6 +14,9 @@ pub enum CdfError {
     /// A face is not a quad.
     #[error("face {face} has {degree} sides; chart distance fields need a pure-quad mesh (try --repair)")]
     NotQuad { face: u32, degree: usize },
+    /// Mesh validation failed (strict) or could not repair the mesh.
+    #[error("{0}")]
+    InvalidMesh(#[from] crate::mesh::MeshError),
     /// Half-edge connectivity could not be built (non-manifold or inconsistently oriented).
     #[error("not a manifold quad mesh: {0}")]
     Topology(#[from] TopologyError),

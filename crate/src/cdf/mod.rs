@@ -1,7 +1,7 @@
 //! Chart distance fields (paper section 5, appendices A.1 and A.2): the training targets of the
 //! nets, the input of layout extraction, and what the browser shows.
 //!
-//! Pipeline, one file per step: the layout-mode base complex of a pure-quad mesh as chart grids
+//! Pipeline, one file per step: input checks and optional repair ([`input`]); the layout-mode base complex of a pure-quad mesh as chart grids
 //! ([`chart`]); ring-based edge lengths ([`ring`]); chart splitting into four subcharts at the
 //! loop midpoints, possibly inside faces, with chart centres and the dual complex ([`split`]);
 //! subchart coordinates by appendix A.1's ray construction ([`coords`]); CDF, DCDF, unit
@@ -59,6 +59,7 @@ pub mod densify;
 mod error;
 pub mod fields;
 pub mod fps;
+pub mod input;
 pub mod render;
 pub mod ring;
 pub mod sampling;
@@ -71,6 +72,7 @@ pub use chart::{charts_from_complex, layout_charts, ChartDesc};
 pub use error::CdfError;
 pub use fields::{PointFields, OFFSET_NAMES};
 pub use fps::farthest_point_sampling;
+pub use input::{prepare_quad_mesh, PreparedMesh};
 pub use sampling::FieldSamples;
 pub use split::{ChartSplit, LayoutPoints};
 

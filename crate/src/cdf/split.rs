@@ -272,11 +272,24 @@ impl ChartSplit {
     /// The point of chart `c`'s split surface at metric position (X, Y) (clamped to the chart):
     /// the inverse of the subchart coordinates, through appendix A.1's affine triangles.
     pub fn point_at(&self, c: usize, x: f64, y: f64) -> DVec3 {
+        let (cell, tx, ty) = self.cell_at(c, x, y);
+        self.cells[cell as usize].quad.point_at(tx, ty)
+    }
+
+    /// The split triangle holding metric position (X, Y) of chart `c`.
+    pub fn triangle_at(&self, c: usize, x: f64, y: f64) -> u32 {
+        let (cell, tx, ty) = self.cell_at(c, x, y);
+        2 * cell + (SubQuad::half_at(tx, ty) == TriangleHalf::Upper) as u32
+    }
+
+    /// The sub-quad at metric position (X, Y) and A.1's fractions (t_x, t_y) there.
+    fn cell_at(&self, c: usize, x: f64, y: f64) -> (u32, f64, f64) {
         let m = &self.metrics[c];
         let piece = |b: &[f64], x: f64| b.partition_point(|&v| v <= x).saturating_sub(1).min(b.len() - 2);
         let (px, py) = (piece(&m.breaks[0], x), piece(&m.breaks[1], y));
         let npx = m.breaks[0].len() - 1;
-        let cell = &self.cells[m.cell_index[py * npx + px] as usize];
+        let id = m.cell_index[py * npx + px];
+        let cell = &self.cells[id as usize];
         let [[x0, x1], [y0, y1]] = cell.metric;
         let mut tx = ((x - x0) / (x1 - x0)).clamp(0.0, 1.0);
         let mut ty = ((y - y0) / (y1 - y0)).clamp(0.0, 1.0);
@@ -286,7 +299,7 @@ impl ChartSplit {
         if cell.flip[1] {
             ty = 1.0 - ty;
         }
-        cell.quad.point_at(tx, ty)
+        (id, tx, ty)
     }
 
     /// Layout points of the sub-rectangle of `rect` at corner `k` (0..4 counter-clockwise from

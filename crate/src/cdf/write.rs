@@ -104,3 +104,77 @@ pub fn to_safetensors(s: &FieldSamples, fps: Option<&[u32]>, metadata: HashMap<S
     let meta = if metadata.is_empty() { None } else { Some(metadata) };
     safetensors::serialize(views, &meta).map_err(|e| CdfError::Write(format!("safetensors: {e:?}")))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cdf::{farthest_point_sampling, ChartSplit, DEFAULT_SHARP_ANGLE_DEG, OFFSET_NAMES};
+    use crate::mesh::primitives;
+    use safetensors::SafeTensors;
+
+    fn samples() -> (ChartSplit, FieldSamples) {
+        let split = ChartSplit::from_quad_mesh(&primitives::cube(2), DEFAULT_SHARP_ANGLE_DEG).unwrap();
+        let s = split.sample(100, 0, 0).unwrap();
+        (split, s)
+    }
+
+    #[test]
+    fn csv_has_the_issue_header_and_one_row_per_sample() {
+        let (_, s) = samples();
+        let text = to_csv(&s);
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some(CSV_HEADER));
+        let rows: Vec<&str> = lines.collect();
+        assert_eq!(rows.len(), 100);
+        for (i, r) in rows.iter().enumerate() {
+            let cols: Vec<&str> = r.split(',').collect();
+            assert_eq!(cols.len(), 21);
+            assert_eq!(cols[6].parse::<f32>().unwrap(), s.cdf[i]);
+            assert_eq!(cols[14].parse::<f32>().unwrap(), s.offsets[OFFSET_CENTRE][i][0]);
+            assert_eq!(cols[17].parse::<f32>().unwrap(), s.offsets[OFFSET_DUAL][i][0]);
+            assert_eq!(cols[20].parse::<u32>().unwrap(), s.face[i]);
+        }
+    }
+
+    #[test]
+    fn safetensors_carry_the_published_feature_names() {
+        let (_, s) = samples();
+        let idx = farthest_point_sampling(&s.position, 16).unwrap();
+        let bytes = to_safetensors(&s, Some(&idx), HashMap::from([("seed".to_owned(), "0".to_owned())])).unwrap();
+        let st = SafeTensors::deserialize(&bytes).unwrap();
+        let mut names = vec!["xyz", "normal", "cdf", "dcdf", "gcdf", "gdcdf", "face"];
+        names.extend(OFFSET_NAMES);
+        for n in &names {
+            let t = st.tensor(n).unwrap();
+            let want: Vec<usize> = match *n {
+                "cdf" | "dcdf" => vec![100, 1],
+                "face" => vec![100],
+                _ => vec![100, 3],
+            };
+            assert_eq!(t.shape(), want.as_slice(), "{n}");
+            let fps = st.tensor(&format!("{n}_fps_16")).unwrap();
+            assert_eq!(fps.shape()[0], 16);
+        }
+        let cdf = st.tensor("cdf").unwrap();
+        let first = f32::from_le_bytes(cdf.data()[..4].try_into().unwrap());
+        assert_eq!(first, s.cdf[0]);
+        let offc = st.tensor("offsetc").unwrap();
+        let x = f32::from_le_bytes(offc.data()[12..16].try_into().unwrap());
+        assert_eq!(x, s.offsets[OFFSET_CENTRE][1][0]);
+        assert_eq!(st.tensor("fps_index_16").unwrap().shape(), &[16]);
+    }
+
+    #[test]
+    fn ply_attributes_match_the_mesh() {
+        let (split, _) = samples();
+        let a = vertex_attributes(&split, 0, ColorField::Dcdf);
+        let mesh = primitives::cube(2);
+        a.validate("cube.ply", &mesh).unwrap();
+        let bytes = crate::io::write_ply("cube.ply", &mesh, &a).unwrap();
+        let (_, back) = crate::io::read_ply_with_attributes("cube.ply", &bytes).unwrap();
+        let dcdf = &back.vertex_scalars.iter().find(|(n, _)| n == "dcdf").unwrap().1;
+        // Cube corners have DCDF 1 (dark red), face centres 0 (dark blue).
+        assert_eq!(dcdf.iter().filter(|&&d| d == 1.0).count(), 8);
+        assert_eq!(back.vertex_colors.unwrap().iter().filter(|&&c| c == [128, 0, 0]).count(), 8);
+    }
+}

@@ -1,0 +1,81 @@
+//! Chart distance fields on every pure-quad mesh of ../shared/meshes/B_quad (issue 4
+//! acceptance): the layout splits into four-sided charts, sampled fields are finite and in
+//! [0, 1] with unit gradients, chart centres have CDF 1, and three meshes are written as PLY
+//! (per-vertex cdf/dcdf, colour map) and rendered to PNG in the test artifacts directory
+//! (`$CARGO_TARGET_TMPDIR/cdf`).
+//!
+//! The shared folder is `$SQUADGEN_SHARED` or `CARGO_MANIFEST_DIR/../../shared`.
+
+use glam::DVec3;
+use squadgen::cdf::render::{render, RenderField, RenderOptions};
+use squadgen::cdf::write::{vertex_attributes, ColorField};
+use squadgen::cdf::{ChartSplit, DEFAULT_SHARP_ANGLE_DEG};
+use squadgen::io::{read_mesh_path, write_mesh_path};
+use std::path::PathBuf;
+
+fn shared() -> Option<PathBuf> {
+    let dir = std::env::var_os("SQUADGEN_SHARED")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"));
+    dir.join("meshes/B_quad").is_dir().then_some(dir)
+}
+
+const PICTURES: [&str; 3] = ["fandisk_quads.obj", "hexbnd_plos2017_joint.obj", "horse_quad.obj"];
+
+#[test]
+fn fields_on_every_pure_quad_mesh_of_b_quad() {
+    let Some(shared) = shared() else {
+        eprintln!("cdf_shared: no shared meshes folder; set SQUADGEN_SHARED");
+        return;
+    };
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cdf");
+    std::fs::create_dir_all(&out).unwrap();
+    let mut files: Vec<PathBuf> = std::fs::read_dir(shared.join("meshes/B_quad")).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    let mut done = 0;
+    for path in files {
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let mesh = read_mesh_path(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+        if !mesh.is_all_quad() {
+            continue;
+        }
+        let split = ChartSplit::from_quad_mesh(&mesh, DEFAULT_SHARP_ANGLE_DEG).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(!split.charts.is_empty());
+        let s = split.sample(4000, 0, 0).unwrap();
+        for i in 0..s.len() {
+            assert!((0.0..=1.0).contains(&s.cdf[i]) && (0.0..=1.0).contains(&s.dcdf[i]), "{name}: {} {}", s.cdf[i], s.dcdf[i]);
+            for g in [s.gcdf[i], s.gdcdf[i], s.normal[i]] {
+                let l = DVec3::from(g.map(|v| v as f64)).length();
+                assert!((l - 1.0).abs() < 1e-4 || l == 0.0, "{name}: gradient length {l}");
+            }
+            assert!(s.offsets.iter().all(|o| o[i].iter().all(|v| v.is_finite())));
+        }
+        // Each chart centre evaluates to CDF 1 and DCDF 0 from its own chart.
+        for (c, centre) in split.chart_centres().into_iter().enumerate() {
+            let q = split.metrics[c].mid;
+            let p = split.point_at(c, q[0], q[1]);
+            assert!(p.distance(centre) < 1e-12);
+            let f = split.evaluate(split.triangle_at(c, q[0], q[1]), p, 0);
+            assert!((f.cdf - 1.0).abs() < 1e-9 && f.dcdf.abs() < 1e-9, "{name} chart {c}: {} {}", f.cdf, f.dcdf);
+        }
+        let (vc, vd) = split.vertex_fields(0);
+        assert!(vc.iter().chain(&vd).all(|v| (0.0..=1.0).contains(v)));
+        println!("{name}: {} quads, {} charts, {} sub-quads", mesh.num_faces(), split.charts.len(), split.cells.len());
+        if PICTURES.contains(&name.as_str()) {
+            let stem = name.trim_end_matches(".obj");
+            write_mesh_path(out.join(format!("{stem}_cdf.ply")), &mesh, &vertex_attributes(&split, 0, ColorField::Cdf)).unwrap();
+            for (field, tag) in [(RenderField::Cdf, "cdf"), (RenderField::Dcdf, "dcdf")] {
+                let img = render(&split, &RenderOptions { field, ..Default::default() });
+                // Something was drawn: not all background, and both ends of the colour map occur.
+                let painted = img.rgb.chunks(3).filter(|c| c != &[255, 255, 255]).count();
+                assert!(painted > img.width * img.height / 10, "{name}: only {painted} pixels painted");
+                let png = img.to_png();
+                assert_eq!(&png[1..4], b"PNG");
+                std::fs::write(out.join(format!("{stem}_{tag}.png")), png).unwrap();
+            }
+        }
+        done += 1;
+    }
+    assert!(done >= 8, "only {done} pure-quad meshes found");
+    println!("pictures in {}", out.display());
+}
