@@ -5,6 +5,7 @@
 //! message asks for a report). No input makes the program exit with Rust's panic code 101.
 
 mod info;
+mod metrics;
 #[cfg(feature = "nets")]
 mod nets;
 
@@ -23,6 +24,8 @@ struct Cli {
 enum Command {
     /// Print counts and topology of a mesh file.
     Info(info::InfoArgs),
+    /// Loop simplicity and layout metrics of a quad mesh (paper §4, §8; QuadQuality conventions).
+    Metrics(metrics::MetricsArgs),
     /// Inspect the networks and check them against parity fixtures.
     #[cfg(feature = "nets")]
     Nets(nets::NetsArgs),
@@ -65,6 +68,7 @@ pub fn main() -> ExitCode {
 fn run(command: Command) -> Result<ExitCode, UserError> {
     match command {
         Command::Info(args) => info::run(&args),
+        Command::Metrics(args) => metrics::run(&args),
         #[cfg(feature = "nets")]
         Command::Nets(args) => nets::run(&args).map_err(UserError),
     }
