@@ -393,9 +393,11 @@ impl<'a> Reader<'a> {
         let normalized = acc.normalized;
         let elem = ct.size() * dims;
         let count = usize::try_from(acc.count.0).unwrap_or(usize::MAX);
-        let total = count.checked_mul(dims).filter(|&n| n <= self.limit()).ok_or_else(|| {
-            MeshIoError::too_large(self.file, Location::File, format!("{what}: accessor {a} has {count} elements"))
-        })?;
+        let total = count
+            .checked_mul(dims)
+            .filter(|&n| self.decoded.saturating_add(n) <= self.limit())
+            .ok_or_else(|| MeshIoError::too_large(file, Location::File, format!("{what}: accessor {a} has {count} elements")))?;
+        self.decoded += total;
         let mut out = Vec::new();
         match acc.buffer_view {
             Some(v) => {
@@ -410,7 +412,7 @@ impl<'a> Reader<'a> {
                         .checked_mul(stride)
                         .and_then(|x| x.checked_add(offset))
                         .and_then(|x| x.checked_add(elem as u64));
-                    if end.is_none_or_over(data.len() as u64) {
+                    if end.map_or(true, |end| end > data.len() as u64) {
                         return Err(MeshIoError::gltf(
                             file,
                             format!("{what}: accessor {a} ({count} elements from byte {offset}) reaches past its buffer view ({} bytes)", data.len()),
@@ -465,16 +467,6 @@ impl<'a> Reader<'a> {
             }
         }
         Ok((out, dims))
-    }
-}
-
-trait NoneOrOver {
-    fn is_none_or_over(self, limit: u64) -> bool;
-}
-
-impl NoneOrOver for Option<u64> {
-    fn is_none_or_over(self, limit: u64) -> bool {
-        self.map_or(true, |x| x > limit)
     }
 }
 
@@ -560,7 +552,10 @@ struct Payload {
 const ARRAY_BUFFER: u32 = 34962;
 const ELEMENT_ARRAY_BUFFER: u32 = 34963;
 
-fn build(name: &str, mesh: &PolyMesh, attributes: &MeshAttributes, uri: Option<&dyn Fn(&[u8]) -> String>) -> Result<Payload, MeshIoError> {
+/// Turns the binary buffer into a `data:` URI for embedded `.gltf` output.
+type UriEncoder<'f> = &'f dyn Fn(&[u8]) -> String;
+
+fn build(name: &str, mesh: &PolyMesh, attributes: &MeshAttributes, uri: Option<UriEncoder<'_>>) -> Result<Payload, MeshIoError> {
     check_faces_for_write(name, mesh)?;
     attributes.validate(name, mesh)?;
     // Face colours need their own corners; vertex colours (if given) take precedence.

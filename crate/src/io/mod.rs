@@ -98,7 +98,9 @@ impl MeshFormat {
         // The first statement of a text file, skipping blank and comment lines.
         let first = text::lines(head).map(|(_, l)| l.trim_ascii()).find(|l| !l.is_empty() && !l.starts_with(b"#"))?;
         let keyword = text::words(first).next()?;
-        if keyword.ends_with(b"OFF") || text::words(first).take(3).all(|w| text::parse_i64(w).is_some()) {
+        // OFF starts with its header keyword, or (header omitted) with two or three counts.
+        let counts = text::words(first).map(text::parse_i64).collect::<Option<Vec<_>>>();
+        if keyword.ends_with(b"OFF") || counts.is_some_and(|c| (2..=3).contains(&c.len())) {
             return Some(MeshFormat::Off);
         }
         const OBJ: [&[u8]; 12] = [b"v", b"vt", b"vn", b"vp", b"f", b"o", b"g", b"s", b"l", b"p", b"usemtl", b"mtllib"];

@@ -108,7 +108,7 @@ pub fn read_obj(name: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
         }
     }
     let nv = mesh.positions.len();
-    if let Some(&(line, index)) = forward.iter().find(|&&(_, index)| index - 1 >= nv as i64) {
+    if let Some(&(line, index)) = forward.iter().find(|&&(_, index)| index > nv as i64) {
         return Err(MeshIoError::index(name, Location::Line(line), index, nv));
     }
     Ok(mesh)

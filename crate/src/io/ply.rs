@@ -199,7 +199,7 @@ impl Body<'_> {
 
     fn remaining(&self) -> usize {
         match self {
-            Body::Ascii(_) => usize::MAX,
+            Body::Ascii(t) => t.remaining(),
             Body::Binary { data, pos, .. } => data.len().saturating_sub(*pos),
         }
     }
@@ -317,7 +317,7 @@ fn read(file: &str, bytes: &[u8], want_attributes: bool) -> Result<(PolyMesh, Me
         let element_at = Location::Line(element.line);
         let min_size = element.min_binary_size();
         if let Body::Binary { .. } = body {
-            let needed = element.count.checked_mul(min_size as u64).unwrap_or(u64::MAX);
+            let needed = element.count.saturating_mul(min_size as u64);
             if needed > body.remaining() as u64 {
                 return Err(MeshIoError::truncated(
                     file,
@@ -351,6 +351,7 @@ fn read(file: &str, bytes: &[u8], want_attributes: bool) -> Result<(PolyMesh, Me
                 roles[i] = VertexRole::Coord(axis);
             }
             let mut colors: Vec<[u8; 3]> = Vec::new();
+            let has_colors = want_attributes && color_props(element).is_some();
             if want_attributes {
                 let rgb = color_props(element);
                 for (i, p) in element.props.iter().enumerate() {
@@ -364,7 +365,7 @@ fn read(file: &str, bytes: &[u8], want_attributes: bool) -> Result<(PolyMesh, Me
                         attrs.vertex_scalars.push((p.name.clone(), Vec::with_capacity(capacity)));
                     }
                 }
-                if rgb.is_some() {
+                if has_colors {
                     colors.reserve(capacity);
                 }
             }
@@ -388,11 +389,11 @@ fn read(file: &str, bytes: &[u8], want_attributes: bool) -> Result<(PolyMesh, Me
                     }
                 }
                 mesh.positions.push(DVec3::from_array(xyz));
-                if want_attributes && color_props(element).is_some() {
+                if has_colors {
                     colors.push(rgb);
                 }
             }
-            if want_attributes && color_props(element).is_some() {
+            if has_colors {
                 attrs.vertex_colors = Some(colors);
             }
         } else if is_face {
@@ -507,7 +508,7 @@ fn read_count(
 ) -> Result<usize, MeshIoError> {
     let at = body.location();
     let n = body.read(file, count, what)?;
-    if !(n >= 0.0) || n.fract() != 0.0 || n > u32::MAX as f64 {
+    if n.is_nan() || n < 0.0 || n.fract() != 0.0 || n > u32::MAX as f64 {
         return Err(MeshIoError::syntax(file, at, format!("bad list length {n} in {}", what())));
     }
     let n = n as usize;
@@ -749,6 +750,13 @@ mod tests {
         s.extend_from_slice(&(-5i32).to_le_bytes());
         let e = read_ply("neg.ply", &s).unwrap_err();
         assert!(matches!(e, MeshIoError::Syntax { at: Location::Byte(_), .. }), "{e}");
+        // An ascii list length is only bounded by the text that follows it.
+        let s = b"ply\nformat ascii 1.0\nelement face 1\nproperty list uint int vertex_indices\nend_header\n4000000000 1 2\n";
+        let e = read_ply("big.ply", s).unwrap_err();
+        assert!(matches!(e, MeshIoError::IndexOutOfRange { .. }), "{e}");
+        let s = b"ply\nformat ascii 1.0\nelement face 1\nproperty list uint int junk\nproperty list uint int vertex_indices\nend_header\n4000000000 1 2\n";
+        let e = read_ply("big.ply", s).unwrap_err();
+        assert!(matches!(e, MeshIoError::Truncated { at: Location::Line(8), .. }), "{e}");
     }
 
     #[test]

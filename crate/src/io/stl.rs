@@ -107,8 +107,7 @@ fn read_ascii(file: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
     let kw = |t: &[u8], k: &str| t.eq_ignore_ascii_case(k.as_bytes());
     // `solid` and `endsolid` are followed by an optional name on their own line.
     let mut skip_line_of: Option<usize> = None;
-    loop {
-        let Some((token, line)) = tokens.next_token() else { break };
+    while let Some((token, line)) = tokens.next_token() {
         if skip_line_of == Some(line) && !kw(token, "facet") && !kw(token, "endsolid") {
             continue;
         }

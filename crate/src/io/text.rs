@@ -65,6 +65,11 @@ impl<'a> Tokens<'a> {
         self.line
     }
 
+    /// Bytes not yet consumed; bounds how many tokens can follow.
+    pub(crate) fn remaining(&self) -> usize {
+        self.bytes.len().saturating_sub(self.pos)
+    }
+
     /// Skips what is left of the current line (the newline itself stays, to count the line).
     pub(crate) fn skip_line(&mut self) {
         while let Some(&c) = self.bytes.get(self.pos) {
