@@ -109,12 +109,14 @@ fn main() {
         let prep = sit.prepare(&cond).unwrap();
         let x = up(&[1, n, cfg.sit.in_channels], 60);
         let tt = ctx.tensor::<1>(vec![0.3], vec![1]);
-        let t = median_ms(reps, || sync(sit.forward(x.clone(), tt.clone(), &prep)));
+        let t = median_ms(reps, || {
+            sync(sit.forward(x.clone(), tt.clone(), &prep).unwrap())
+        });
         println!("| SiT velocity (1 evaluation) | {n} | {t:.1} |");
         let mut evals = 0;
         let t = median_ms(if n > 256 { 1 } else { 3 }, || {
             let mut v = |x: &Tensor<3>, t: f64| -> squadgen_nets::Result<Tensor<3>> {
-                Ok(sit.forward(x.clone(), ctx.tensor(vec![t as f32], vec![1]), &prep))
+                sit.forward(x.clone(), ctx.tensor(vec![t as f32], vec![1]), &prep)
             };
             let Sampler::Dopri5 {
                 atol,
@@ -159,7 +161,9 @@ fn main() {
             let prep = sit.prepare(&cond).unwrap();
             let x = up(&[1, n, rel.in_channels], 4);
             let tt = ctx.tensor::<1>(vec![0.3], vec![1]);
-            let t = median_ms(5, || sync(sit.forward(x.clone(), tt.clone(), &prep)));
+            let t = median_ms(5, || {
+                sync(sit.forward(x.clone(), tt.clone(), &prep).unwrap())
+            });
             println!(
                 "| 1 evaluation | {n} | {t:.1} | {:.1} |",
                 sit_flops(&rel, n) / (t * 1e-3) / 1e12

@@ -88,23 +88,38 @@ impl PointEmbed {
                 ),
             });
         }
+        check_points("xyz", &xyz)?;
+        let [b, n, _] = xyz.dims();
         let base = self.query(xyz);
         let Some(mlp) = &self.mlp else {
             return Ok(base);
         };
         let mut parts = vec![base];
         for ((k, lin), f) in self.features.iter().zip(feats) {
-            if f.dims()[2] != lin.d_in() {
+            let [fb, fn_, fd] = f.dims();
+            if fd != lin.d_in() || fb != b || fn_ != n {
                 return Err(NetsError::Shape {
                     name: k.clone(),
                     got: f.dims().to_vec(),
-                    expected: format!("last axis {}", lin.d_in()),
+                    expected: format!("[{b}, {n}, {}]", lin.d_in()),
                 });
             }
             parts.push(lin.forward(f));
         }
         Ok(mlp.forward(Tensor::cat(parts, 2)))
     }
+}
+
+/// Checks that a point tensor is [B, N, 3].
+pub fn check_points(name: &str, xyz: &Tensor<3>) -> Result<()> {
+    if xyz.dims()[2] != 3 {
+        return Err(NetsError::Shape {
+            name: name.into(),
+            got: xyz.dims().to_vec(),
+            expected: "[B, N, 3]".into(),
+        });
+    }
+    Ok(())
 }
 
 /// Sinusoidal features of flow times t ([B]) → [B, dim]: `cat(cos(t·f), sin(t·f))` with

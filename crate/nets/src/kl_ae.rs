@@ -370,6 +370,14 @@ impl KlAutoEncoder {
                 let q = query_sets
                     .get(set)
                     .ok_or_else(|| NetsError::MissingTensor(set.to_string()))?;
+                crate::embed::check_points(set, q)?;
+                if q.dims()[0] != last.dims()[0] {
+                    return Err(NetsError::Shape {
+                        name: set.to_string(),
+                        got: q.dims().to_vec(),
+                        expected: format!("batch {} like the latent", last.dims()[0]),
+                    });
+                }
                 per_set.insert(set, self.query_heads(last.clone(), q.clone()));
             }
             let t = per_set[set]
@@ -507,6 +515,13 @@ mod tests {
         let out = m.decode(post.mode(), &qs).unwrap();
         assert_eq!(out["udf_near"].dims(), [1, 5, 1]);
         assert_eq!(out["offset"].dims(), [1, 6, 3]);
+        let bad = ctx.upload::<3>("q", &rand_host(&[1, 5, 2], 3)).unwrap();
+        let mut bad_qs = qs.clone();
+        bad_qs.insert("xyz_near".to_string(), bad);
+        assert!(
+            m.decode(post.mode(), &bad_qs).is_err(),
+            "2-D query points must be rejected"
+        );
         qs.remove("xyz_near");
         assert!(
             m.decode(post.mode(), &qs).is_err(),

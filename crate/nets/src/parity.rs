@@ -515,7 +515,7 @@ fn sqdiffuse_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()>
     run.cmp(
         g,
         "velocity",
-        sit.forward(x_t, inp.up(ctx, "t")?, &prep),
+        sit.forward(x_t, inp.up(ctx, "t")?, &prep)?,
         &out,
         TOL_FORWARD,
     )?;
@@ -552,7 +552,7 @@ fn sqdiffuse_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()>
     let ts = out.get("euler_ts")?;
     let steps = ts.len().saturating_sub(1);
     let mut velocity = |x: &Tensor<3>, t: f64| -> Result<Tensor<3>> {
-        Ok(sit.forward(x.clone(), ctx.tensor(vec![t as f32; b], vec![b]), &prep))
+        sit.forward(x.clone(), ctx.tensor(vec![t as f32; b], vec![b]), &prep)
     };
     let (_, _, traj) = fixed(&mut velocity, x0.clone(), 0.0, 1.0, steps, false)?;
     let our_ts: Vec<f32> = (0..=steps)

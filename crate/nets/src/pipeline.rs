@@ -114,7 +114,7 @@ pub fn generate(
     };
     let prep = sit.prepare(&cond)?;
     let mut v = |x: &Tensor<3>, t: f64| -> Result<Tensor<3>> {
-        Ok(sit.forward(x.clone(), ctx.tensor(vec![t as f32], vec![1]), &prep))
+        sit.forward(x.clone(), ctx.tensor(vec![t as f32], vec![1]), &prep)
     };
     let (x1, stats) = integrate(&mut v, ctx.upload("noise", &noise)?, 0.0, 1.0, &opt.sampler)?;
     let z = sit.denormalize(x1);

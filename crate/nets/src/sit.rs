@@ -237,8 +237,35 @@ impl Sit {
         Ok(PreparedCondition { per_block })
     }
 
-    /// Velocity v(x, t): x [B, N, C] (normalised latents), t [B] in [0, 1] (0 = noise).
-    pub fn forward(&self, x: Tensor<3>, t: Tensor<1>, cond: &PreparedCondition) -> Tensor<3> {
+    /// Velocity v(x, t): x [B, N, C] (normalised latents), t [B] in [0, 1] (0 = noise); the
+    /// shapes are checked against the config and the prepared condition.
+    pub fn forward(
+        &self,
+        x: Tensor<3>,
+        t: Tensor<1>,
+        cond: &PreparedCondition,
+    ) -> Result<Tensor<3>> {
+        let [b, n, c] = x.dims();
+        let cond_shape = cond.per_block.iter().flatten().next().map(|t| t.dims());
+        let cond_ok = cond_shape.is_none_or(|[cb, cn, _]| (cb == b || cb == 1) && cn == n);
+        if c != self.cfg.in_channels
+            || t.dims()[0] != b
+            || !cond_ok
+            || cond.per_block.len() != self.blocks.len()
+        {
+            return Err(NetsError::Shape {
+                name: "SiT input".into(),
+                got: vec![b, n, c, t.dims()[0]],
+                expected: format!(
+                    "x [B, N, {}] with B times and a condition prepared for N tokens",
+                    self.cfg.in_channels
+                ),
+            });
+        }
+        Ok(self.forward_unchecked(x, t, cond))
+    }
+
+    fn forward_unchecked(&self, x: Tensor<3>, t: Tensor<1>, cond: &PreparedCondition) -> Tensor<3> {
         let c = self.time_embedding(t);
         let c_act = silu(c);
         let mut x = self.input_proj.forward(x);
@@ -321,7 +348,8 @@ mod tests {
             };
             let prep = sit.prepare(&cond).unwrap();
             let t = ctx.tensor::<1>(vec![0.3], vec![1]);
-            HostTensor::from_tensor(sit.forward(ctx.upload("x", x).unwrap(), t, &prep)).unwrap()
+            HostTensor::from_tensor(sit.forward(ctx.upload("x", x).unwrap(), t, &prep).unwrap())
+                .unwrap()
         };
         let v = run(&hx, &hc, &hp, &hn);
         assert_eq!(v.shape, vec![1, n, 4]);

@@ -1,6 +1,7 @@
 //! Parity of ../shared/parity on the wgpu backend. Runs only when `SQUADGEN_WGPU=1` (CI sets it
 //! and installs lavapipe); then a missing adapter is a failure, not a skip.
 
+#[cfg(feature = "wgpu")]
 mod common;
 
 #[cfg(feature = "wgpu")]
