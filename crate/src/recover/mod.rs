@@ -1,7 +1,7 @@
 //! Loop-aware triangle-to-quad recovery (paper section 7.1, "Data from Triangle Merging", and the
 //! published LoopQuad tool): artist assets are modelled in quads and stored as triangles; this
 //! stage pairs the triangles back into quads so the layout analysis (section 4) and curation
-//! (section 7.3) can use them.
+//! (section 7.3, [`curate`]) can use them.
 //!
 //! Per component: [`preprocess`] (seam welding, non-manifold submeshes dropped), candidate
 //! edges scored by rectangularity ([`candidates`]), direction-aligned loop growing ([`grow`]),
@@ -11,6 +11,7 @@
 
 pub mod blossom;
 mod candidates;
+pub mod curate;
 mod fallback;
 pub mod geometry;
 mod grow;
