@@ -392,46 +392,61 @@ fn cuts_needed(boundary_loops: usize, chi: i64) -> i64 {
     }
 }
 
-/// Adds non-separatrix edge loops as [`CutKind::Extra`] until every chart is a disk: per chart
-/// that is not, the candidate loop crossing the fewest charts (fewest extra charts created).
-fn insert_extra_loops(mesh: &HalfEdgeMesh, loops: &LoopSet, edge_cut: &mut [CutKind]) {
-    let mut banned = vec![false; loops.edge_loops.len()];
-    for _round in 0..32 {
+/// Charts of a cut and how many more cuts each needs to become a disk.
+struct CutState {
+    cut: Vec<bool>,
+    face_chart: Vec<u32>,
+    topology: Vec<(usize, i64)>,
+    need: Vec<i64>,
+    total: i64,
+}
+
+impl CutState {
+    fn new(mesh: &HalfEdgeMesh, edge_cut: &[CutKind]) -> Self {
         let cut: Vec<bool> = edge_cut.iter().map(|&k| k != CutKind::None).collect();
         let (face_chart, n) = flood_fill(mesh, &cut);
-        let topo = chart_topology(mesh, &cut, &face_chart, n);
-        let need: Vec<i64> = topo.iter().map(|&(b, chi)| cuts_needed(b, chi).max(0)).collect();
-        let total: i64 = need.iter().sum();
-        if total == 0 {
+        let topology = chart_topology(mesh, &cut, &face_chart, n);
+        let need: Vec<i64> = topology.iter().map(|&(b, chi)| cuts_needed(b, chi).max(0)).collect();
+        let total = need.iter().sum();
+        Self { cut, face_chart, topology, need, total }
+    }
+}
+
+/// Adds non-separatrix edge loops as [`CutKind::Extra`] until every chart is a disk: per chart
+/// that is not, the candidate loop crossing the fewest charts (fewest extra charts created).
+/// A round that does not lower the number of cuts still needed is undone and its loops banned.
+fn insert_extra_loops(mesh: &HalfEdgeMesh, loops: &LoopSet, edge_cut: &mut [CutKind]) {
+    let mut banned = vec![false; loops.edge_loops.len()];
+    let mut state = CutState::new(mesh, edge_cut);
+    for _round in 0..32 {
+        if state.total == 0 {
             return;
         }
+        let n = state.need.len();
+        let touches_cut: Vec<bool> = mesh.vertices().map(|v| mesh.outgoing(v).any(|h| state.cut[mesh.edge(h).idx()])).collect();
         // Per failing chart, its best candidate loop: (arcs, length, loop index).
         let mut best: Vec<Option<(usize, usize, usize)>> = vec![None; n];
-        let touches_cut = |v: VertexId| mesh.outgoing(v).any(|h| cut[mesh.edge(h).idx()]);
+        let mut candidate_for: Vec<usize> = Vec::new();
         for (li, l) in loops.edge_loops.iter().enumerate() {
-            if l.separatrix || banned[li] || cut[mesh.edge(l.halfedges[0]).idx()] {
+            if l.separatrix || banned[li] || state.cut[mesh.edge(l.halfedges[0]).idx()] {
                 continue;
             }
             let mut arcs = 0;
-            let mut candidate_for: Vec<usize> = Vec::new();
+            candidate_for.clear();
             for (k, &h) in l.halfedges.iter().enumerate() {
                 let Some(f) = mesh.face(h) else { continue };
-                let c = face_chart[f.idx()] as usize;
-                let crossing = k == 0 || touches_cut(mesh.tail(h));
-                if crossing {
+                let c = state.face_chart[f.idx()] as usize;
+                let (t, hd) = (touches_cut[mesh.tail(h).idx()], touches_cut[mesh.head(h).idx()]);
+                if k == 0 || t {
                     arcs += 1;
                 }
-                if need[c] > 0 {
-                    let (b, _) = topo[c];
-                    // A chart with boundary is opened by a loop reaching its boundary; a closed
-                    // one by any loop inside it.
-                    let useful = b == 0 || touches_cut(mesh.tail(h)) || touches_cut(mesh.head(h));
-                    if useful && !candidate_for.contains(&c) {
-                        candidate_for.push(c);
-                    }
+                // A chart with boundary is opened by a loop reaching its boundary; a closed one
+                // by any loop inside it.
+                if state.need[c] > 0 && (state.topology[c].0 == 0 || t || hd) && !candidate_for.contains(&c) {
+                    candidate_for.push(c);
                 }
             }
-            for c in candidate_for {
+            for &c in &candidate_for {
                 let key = (arcs, l.halfedges.len(), li);
                 if best[c].map_or(true, |b| key < b) {
                     best[c] = Some(key);
@@ -447,7 +462,7 @@ fn insert_extra_loops(mesh: &HalfEdgeMesh, loops: &LoopSet, edge_cut: &mut [CutK
             }
             for &h in &loops.edge_loops[li].halfedges {
                 if let Some(f) = mesh.face(h) {
-                    covered[face_chart[f.idx()] as usize] = true;
+                    covered[state.face_chart[f.idx()] as usize] = true;
                 }
                 edge_cut[mesh.edge(h).idx()] = CutKind::Extra;
             }
@@ -456,11 +471,10 @@ fn insert_extra_loops(mesh: &HalfEdgeMesh, loops: &LoopSet, edge_cut: &mut [CutK
         if added.is_empty() {
             return;
         }
-        // A round that did not lower the number of cuts still needed is undone.
-        let cut: Vec<bool> = edge_cut.iter().map(|&k| k != CutKind::None).collect();
-        let (face_chart, n) = flood_fill(mesh, &cut);
-        let after: i64 = chart_topology(mesh, &cut, &face_chart, n).iter().map(|&(b, chi)| cuts_needed(b, chi).max(0)).sum();
-        if after >= total {
+        let after = CutState::new(mesh, edge_cut);
+        if after.total < state.total {
+            state = after;
+        } else {
             for &li in &added {
                 banned[li] = true;
                 for &h in &loops.edge_loops[li].halfedges {

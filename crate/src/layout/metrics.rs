@@ -130,9 +130,19 @@ pub fn analyze_component(
     source_faces: Vec<u32>,
     mode: ComplexMode,
 ) -> Result<AnalyzedComponent, LayoutError> {
+    let he = HalfEdgeMesh::new(&mesh)?;
+    analyze_connected(mesh, he, source_faces, mode)
+}
+
+/// [`analyze_component`] with the component's connectivity already built.
+fn analyze_connected(
+    mesh: PolyMesh,
+    he: HalfEdgeMesh,
+    source_faces: Vec<u32>,
+    mode: ComplexMode,
+) -> Result<AnalyzedComponent, LayoutError> {
     let counts = mesh.face_kind_counts();
     let input_counts = [mesh.num_faces(), counts.quads, mesh.num_faces() - counts.quads];
-    let he = HalfEdgeMesh::new(&mesh)?;
     let (mesh, halfedges, source_faces) = if mesh.is_all_quad() {
         (mesh, he, source_faces)
     } else {
@@ -169,7 +179,7 @@ pub fn analyze(mesh: &PolyMesh, mode: ComplexMode) -> Result<LayoutAnalysis, Lay
     let mut components = Vec::with_capacity(n);
     if n == 1 {
         let src = (0..mesh.num_faces() as u32).collect();
-        components.push(analyze_component(mesh.clone(), src, mode)?);
+        components.push(analyze_connected(mesh.clone(), he, src, mode)?);
         return Ok(LayoutAnalysis { components });
     }
     let mut faces_of: Vec<Vec<u32>> = vec![Vec::new(); n];

@@ -16,6 +16,9 @@ use glam::DVec3;
 pub const SIMPLE_ROTATION_INDEX: f64 = 1.1;
 /// The paper's rotation-index bound for simple loops (section 4.2).
 pub const PAPER_SIMPLE_ROTATION_INDEX: f64 = 1.0;
+/// Rounding allowance for the paper's bound: a closed loop's index is an integer up to float
+/// error, and a simple ring (index 1 ± 1e-15) must not fail `≤ 1`.
+const PAPER_TOLERANCE: f64 = 1e-6;
 
 /// Self-intersections and rotation index of one loop, with its weight.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -51,7 +54,7 @@ impl RatioSums {
             if s.rotation_index <= SIMPLE_ROTATION_INDEX {
                 self.simple += s.weight;
             }
-            if s.rotation_index <= PAPER_SIMPLE_ROTATION_INDEX {
+            if s.rotation_index <= PAPER_SIMPLE_ROTATION_INDEX + PAPER_TOLERANCE {
                 self.simple_paper += s.weight;
             }
         }

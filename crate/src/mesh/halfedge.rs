@@ -104,21 +104,27 @@ impl HalfEdgeMesh {
             face_start.push(dir_tail.len() as u32);
         }
         let nd = dir_tail.len();
-        let mut order: Vec<u32> = (0..nd as u32).collect();
-        let key = |d: u32| {
-            let (a, b) = (dir_tail[d as usize], dir_head[d as usize]);
-            (a.min(b), a.max(b))
-        };
-        order.sort_unstable_by_key(|&d| (key(d), d));
+        // (packed undirected key, directed index): sorting plain pairs keeps the data contiguous,
+        // several times faster than sorting indices by a looked-up key on large meshes.
+        let mut sorted: Vec<(u64, u32)> = (0..nd)
+            .map(|d| {
+                let (a, b) = (dir_tail[d], dir_head[d]);
+                (((a.min(b) as u64) << 32) | a.max(b) as u64, d as u32)
+            })
+            .collect();
+        sorted.sort_unstable();
+        let order: Vec<u32> = sorted.iter().map(|&(_, d)| d).collect();
+        let keys: Vec<u64> = sorted.into_iter().map(|(k, _)| k).collect();
+        let key = |i: usize| ((keys[i] >> 32) as u32, keys[i] as u32);
 
         // slot[d] = half-edge index of directed face half-edge d.
         let mut slot = vec![NONE; nd];
         let mut num_edges = 0u32;
         let mut i = 0;
         while i < nd {
-            let k = key(order[i]);
+            let k = key(i);
             let mut j = i + 1;
-            while j < nd && key(order[j]) == k {
+            while j < nd && keys[j] == keys[i] {
                 j += 1;
             }
             let e = num_edges;

@@ -1,0 +1,64 @@
+//! Benchmark of the section 8 layout metrics (`squadgen metrics` without a reference) on
+//! 200k-quad meshes: a 448 × 448 torus and a 183 × 183-per-side cube. Prints per-phase times
+//! and the median of several full runs. Run with `cargo bench -p squadgen --bench metrics`.
+
+use squadgen::layout::{analyze, loops::LoopSet, scores, BaseComplex, ComplexMode};
+use squadgen::mesh::{primitives, HalfEdgeMesh, PolyMesh};
+use std::time::Instant;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn time<T>(f: impl FnOnce() -> T) -> (T, f64) {
+    let t = Instant::now();
+    let out = f();
+    (out, t.elapsed().as_secs_f64())
+}
+
+fn bench(name: &str, mesh: &PolyMesh, mode: ComplexMode, reps: usize) {
+    let (he, t_he) = time(|| HalfEdgeMesh::new(mesh).expect("manifold"));
+    let (loops, t_loops) = time(|| LoopSet::trace(&he));
+    let (complex, t_complex) = time(|| match mode {
+        ComplexMode::Evaluation => BaseComplex::evaluation(&he, &loops),
+        ComplexMode::Layout => BaseComplex::layout(&he, &mesh.positions, &loops),
+    });
+    let (_, t_scores) = time(|| {
+        let areas = scores::face_areas(&he, &mesh.positions);
+        let s = scores::loop_scores(&he, &mesh.positions, &loops, &areas);
+        let sj = scores::scaled_jacobians(&he, &mesh.positions);
+        (s.face.total, sj.len())
+    });
+    let mut runs = Vec::with_capacity(reps);
+    let mut last = None;
+    for _ in 0..reps {
+        let (m, t) = time(|| analyze(mesh, mode).expect("analysis").metrics(None, 0).expect("metrics"));
+        runs.push(t);
+        last = Some(m);
+    }
+    let m = last.expect("at least one run").totals;
+    println!(
+        "{name} ({mode:?}): {} faces, {} charts, S_l {:.4} | halfedge {:.3}s loops {:.3}s complex {:.3}s scores {:.3}s | full metrics median {:.3}s (min {:.3}s, {} runs)",
+        m.faces,
+        complex.num_charts(),
+        m.s_l,
+        t_he,
+        t_loops,
+        t_complex,
+        t_scores,
+        median(runs.clone()),
+        runs.iter().copied().fold(f64::INFINITY, f64::min),
+        reps
+    );
+}
+
+fn main() {
+    let reps = std::env::var("SQUADGEN_BENCH_REPS").ok().and_then(|s| s.parse().ok()).unwrap_or(7);
+    let torus = primitives::torus(448, 448, 3.0, 1.0);
+    let cube = primitives::cube(183);
+    for mode in [ComplexMode::Evaluation, ComplexMode::Layout] {
+        bench("torus 448x448", &torus, mode, reps);
+        bench("cube 6x183x183", &cube, mode, reps);
+    }
+}
