@@ -71,7 +71,7 @@ mod tests;
 pub use chart::{charts_from_complex, layout_charts, ChartDesc};
 pub use error::CdfError;
 pub use fields::{PointFields, OFFSET_NAMES};
-pub use fps::farthest_point_sampling;
+pub use fps::{farthest_point_sampling, farthest_point_sampling_reference};
 pub use input::{prepare_quad_mesh, PreparedMesh};
 pub use sampling::FieldSamples;
 pub use split::{ChartSplit, LayoutPoints};
