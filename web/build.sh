@@ -37,7 +37,9 @@ WASM="$CARGO_TARGET_DIR/wasm32-unknown-unknown/wasm-release/squadgen.wasm"
 
 step "wasm-bindgen"
 rm -rf "$PKG"
-wasm-bindgen --target web --out-dir "$PKG" --out-name squadgen "$WASM"
+# No default wasm path in the glue: the workers pass it explicitly, and the library build would
+# otherwise inline the wasm a second time through that path.
+wasm-bindgen --target web --omit-default-module-path --out-dir "$PKG" --out-name squadgen "$WASM"
 bindgen_size=$(stat -c %s "$PKG/squadgen_bg.wasm")
 
 step "npm ci"
@@ -58,11 +60,21 @@ if [ "${SQUADGEN_WASM_OPT:-1}" != 0 ]; then
   mv "$PKG/squadgen_bg.opt.wasm" "$PKG/squadgen_bg.wasm"
 fi
 
-step "vite build"
+# The library build inlines the wasm in its worker; base64 in a JS module is the one form
+# every bundler inlines without asset plugins.
+node -e 'const fs = require("fs"); const [src, out] = process.argv.slice(1);
+  fs.writeFileSync(out, `export default "${fs.readFileSync(src).toString("base64")}";\n`);' \
+  "$PKG/squadgen_bg.wasm" "$PKG/squadgen_bg.wasm.base64.js"
+
+step "vite build (page, then the self-contained library)"
 npx --no-install vite build
+npx --no-install vite build --config vite.lib.config.js
+cp src/squadgen.d.ts dist/lib/squadgen.d.ts
 
 step "sizes"
 raw=$(stat -c %s "$WASM")
 out=$(stat -c %s "$PKG/squadgen_bg.wasm")
 gz=$(gzip -9c "$PKG/squadgen_bg.wasm" | wc -c)
 printf 'squadgen.wasm: %d bytes from cargo, %d after wasm-bindgen, %d shipped (%d gzipped)\n' "$raw" "$bindgen_size" "$out" "$gz"
+printf 'dist/lib/squadgen.js (worker and wasm inlined): %d bytes (%d gzipped)\n' \
+  "$(stat -c %s dist/lib/squadgen.js)" "$(gzip -9c dist/lib/squadgen.js | wc -c)"

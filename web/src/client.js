@@ -1,15 +1,7 @@
-// squadgen for web 3D editors: load a mesh, read its summary, measure its quad layout and
-// export it, all in a Web Worker so the editor's frame loop never stalls. The shape follows
-// meshoptimizer's JS modules: `supported` and `ready` first, then the operations.
-//
-//   import { SquadGen } from './squadgen.js';
-//   await SquadGen.ready;
-//   const { meshId, info, render } = await SquadGen.loadMesh(fileList);   // File[] or {name, bytes}
-//   const { metrics, charts } = await SquadGen.metrics(meshId, { onProgress: console.log });
-//   const glb = await SquadGen.exportMesh(meshId, 'glb');                  // Uint8Array
-//   SquadGen.cancel();                                                     // stop a long call
-//
-// Several clients can coexist (`createSquadGen()`); `SquadGen` is one made on first use.
+// The worker client behind squadgen.js and the self-contained library build: loads meshes,
+// reads their summary, measures their quad layout and exports them, all in a Web Worker so the
+// caller's frame loop never stalls. `apiFor(createWorker)` gives the public API for one way of
+// starting the worker (a bundled worker file, or one inlined with its wasm).
 
 const MESH_EXTENSIONS = ['gltf', 'glb', 'obj', 'ply', 'stl', 'off'];
 
@@ -58,10 +50,10 @@ export async function readFiles(files) {
 }
 
 /**
- * A client with its own worker. `workerUrl` overrides where the worker script is (bundlers
- * resolve the default).
+ * A client with its own worker, started by `createWorker()` on first use and again after a
+ * cancel.
  */
-export function createSquadGen({ workerUrl } = {}) {
+export function createClient(createWorker) {
   let worker = null;
   let ready = null;
   let info = null;
@@ -69,9 +61,7 @@ export function createSquadGen({ workerUrl } = {}) {
   const pending = new Map();
 
   function start() {
-    worker = workerUrl
-      ? new Worker(workerUrl, { type: 'module' })
-      : new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
+    worker = createWorker();
     ready = new Promise((resolve, reject) => {
       worker.onmessage = ({ data }) => {
         if (data.type === 'ready') {
@@ -162,27 +152,26 @@ export function createSquadGen({ workerUrl } = {}) {
   };
 }
 
-let defaultClient = null;
-
-/** The shared client, created on first use. */
-function client() {
-  return (defaultClient ??= createSquadGen());
+/**
+ * The public API for one way of starting the worker: `createSquadGen()` for separate clients,
+ * and a shared client made on first use, in meshoptimizer's `{ supported, ready, ... }` shape.
+ */
+export function apiFor(defaultWorker) {
+  let shared = null;
+  const client = () => (shared ??= createClient(defaultWorker));
+  const SquadGen = {
+    supported,
+    get ready() {
+      return client().ready;
+    },
+    loadMesh: (input, options) => client().loadMesh(input, options),
+    metrics: (meshId, options) => client().metrics(meshId, options),
+    exportMesh: (meshId, format) => client().exportMesh(meshId, format),
+    freeMesh: (meshId) => client().freeMesh(meshId),
+    cancel: () => client().cancel(),
+  };
+  /** A client with its own worker; `workerUrl` points at a worker script of your own hosting. */
+  const createSquadGen = ({ workerUrl } = {}) =>
+    createClient(workerUrl ? () => new Worker(workerUrl, { type: 'module' }) : defaultWorker);
+  return { SquadGen, createSquadGen, init: () => SquadGen.ready };
 }
-
-/** The shared client's API, in meshoptimizer's `{ supported, ready, ... }` shape. */
-export const SquadGen = {
-  supported,
-  get ready() {
-    return client().ready;
-  },
-  loadMesh: (input, options) => client().loadMesh(input, options),
-  metrics: (meshId, options) => client().metrics(meshId, options),
-  exportMesh: (meshId, format) => client().exportMesh(meshId, format),
-  freeMesh: (meshId) => client().freeMesh(meshId),
-  cancel: () => client().cancel(),
-};
-
-/** Starts the shared client's worker; resolves when its wasm is ready. */
-export const init = () => SquadGen.ready;
-export const { loadMesh, metrics, exportMesh, freeMesh, cancel } = SquadGen;
-export default SquadGen;

@@ -1,6 +1,7 @@
-// The compute worker: owns the wasm module and the meshes loaded into it, so parsing, analysis
-// and export never block the page. It speaks the small protocol of burn's mnist-inference-web
-// worker, with request ids so several requests can be in flight:
+// The compute worker's body, started by worker.js or worker-inline.js with the wasm: owns the
+// wasm module and the meshes loaded into it, so parsing, analysis and export never block the
+// page. It speaks the small protocol of burn's mnist-inference-web worker, with request ids so
+// several requests can be in flight:
 //
 //   page -> worker  { id, op: 'load', name, bytes, extraFiles }      bytes: ArrayBuffer (transferred)
 //                   { id, op: 'metrics', meshId, mode }
@@ -14,7 +15,6 @@
 // Cancellation is the page terminating this worker (wasm cannot be interrupted mid-call); the
 // page then starts a fresh one.
 import init, * as wasm from 'squadgen-wasm/squadgen.js';
-import wasmUrl from 'squadgen-wasm/squadgen_bg.wasm?url';
 
 /** Meshes (and their last layout) by id; wasm objects must be freed explicitly. */
 const meshes = new Map();
@@ -102,16 +102,20 @@ const ops = {
   },
 };
 
-// Requests that arrive before wasm is ready wait for it.
-const ready = init({ module_or_path: wasmUrl }).then(
-  () => postMessage({ type: 'ready', version: wasm.version(), formats: wasm.supportedFormats() }),
-  (e) => {
-    postMessage({ type: 'error', id: null, error: errorInfo(e) });
-    throw e;
-  },
-);
+/** Instantiates the wasm (a URL or its bytes) and serves requests; those that arrive first wait. */
+export function startWorker(wasmSource) {
+  const ready = init({ module_or_path: wasmSource }).then(
+    () => postMessage({ type: 'ready', version: wasm.version(), formats: wasm.supportedFormats() }),
+    (e) => {
+      postMessage({ type: 'error', id: null, error: errorInfo(e) });
+      throw e;
+    },
+  );
+  ready.catch(() => {}); // reported above; requests see the rejection through `await ready`
+  self.onmessage = ({ data }) => serve(ready, data);
+}
 
-self.onmessage = async ({ data }) => {
+async function serve(ready, data) {
   const { id, op } = data;
   const progress = (stage, fraction) => postMessage({ type: 'progress', id, stage, fraction });
   try {
@@ -123,4 +127,4 @@ self.onmessage = async ({ data }) => {
   } catch (e) {
     postMessage({ type: 'error', id, error: errorInfo(e) });
   }
-};
+}

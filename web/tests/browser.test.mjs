@@ -134,14 +134,14 @@ test('metrics of the quad control mesh, with chart colours', async () => {
   await page.getByTestId('run-metrics').click();
   await waitForState('metrics');
   const m = await resultJson();
+  // The browser runs the same code as `squadgen metrics`, so it must agree exactly.
   const native = spawnSync(BIN, ['metrics', '--json', 'spot_control_mesh.obj'], { cwd: SAMPLES, encoding: 'utf8' });
-  if (native.status === 0) {
-    // The CLI has the metrics command: the browser must agree with it exactly.
-    const expected = JSON.parse(native.stdout);
-    for (const key of ['faces', 'quads', 'non_quads', 'irregular_vertices', 'charts', 's_l', 's_fl', 's_el', 'sj_mean', 'sj_min']) {
-      assert.deepEqual(m[key], expected[key], key);
-    }
+  assert.equal(native.status, 0, native.stderr);
+  const expected = JSON.parse(native.stdout);
+  for (const key of ['faces', 'quads', 'non_quads', 'irregular_vertices', 'charts', 's_fl', 's_el', 's_l', 's_fl_si', 's_el_si', 'f_spiral', 'e_spiral', 'sj_mean', 'sj_min']) {
+    assert.deepEqual(m[key], expected[key], key);
   }
+  assert.equal(m.components.length, expected.components.length);
   assert.equal(m.faces, nativeInfo(SAMPLES, 'spot_control_mesh.obj').faces);
   assert.equal(m.quads + m.non_quads, m.faces);
   assert.ok(m.charts >= 1 && m.irregular_vertices > 0, JSON.stringify(m));
@@ -202,6 +202,42 @@ test('an invalid file shows the typed error the CLI prints', async () => {
   // An unknown format is refused the same way, before reaching the worker.
   await page.getByTestId('file-input').setInputFiles({ name: 'notes.txt', mimeType: 'text/plain', buffer: Buffer.from('hello') });
   await page.waitForFunction(() => document.querySelector('[data-testid=error]').textContent.includes('unknown mesh format'));
+});
+
+test('the self-contained library (dist/lib/squadgen.js) loads, measures, exports and throws typed errors', async () => {
+  const text = readFileSync(join(SAMPLES, 'spot_control_mesh.obj'), 'utf8');
+  const r = await page.evaluate(async (obj) => {
+    const sg = await import('./lib/squadgen.js');
+    const bytes = new TextEncoder().encode(obj);
+    const { version } = await sg.init();
+    const { meshId, info, render } = await sg.loadMesh({ name: 'spot_control_mesh.obj', bytes });
+    const { metrics } = await sg.metrics(meshId);
+    const glb = await sg.exportMesh(meshId, 'glb');
+    let error = null;
+    try {
+      await sg.loadMesh({ name: 'x.obj', bytes: new TextEncoder().encode('v 0 0 0\nf 1 2 3\n') });
+    } catch (e) {
+      error = { name: e.name, kind: e.kind, message: e.message, typed: e instanceof sg.SquadGenError };
+    }
+    return {
+      supported: sg.supported,
+      version,
+      info,
+      callerBytesKept: bytes.byteLength === obj.length,
+      positions: render.positions.length,
+      charts: metrics.charts,
+      glbMagic: String.fromCharCode(...glb.slice(0, 4)),
+      error,
+    };
+  }, text);
+  assert.equal(r.supported, true);
+  assert.match(r.version, /^\d+\.\d+\.\d+$/);
+  assert.deepEqual(r.info, nativeInfo(SAMPLES, 'spot_control_mesh.obj'));
+  assert.equal(r.callerBytesKept, true);
+  assert.equal(r.positions, 3 * r.info.vertices);
+  assert.ok(r.charts >= 1);
+  assert.equal(r.glbMagic, 'glTF');
+  assert.deepEqual(r.error, { name: 'MeshIoError', kind: 'IndexOutOfRange', message: 'x.obj:2: face index 2 out of range (mesh has 1 vertices)', typed: true });
 });
 
 test('no uncaught errors in the page', () => {
