@@ -215,3 +215,54 @@ fn bad_inputs_do_not_panic() {
     assert_eq!(r.components.len(), n as usize);
     assert_eq!(r.triangles_left(), n as usize);
 }
+
+/// Per glTF asset of ../shared/meshes/C_artist: components, share recovered all-quad and
+/// triangles left, with the full pipeline, without the fallback's sharp/non-convex pairs, and
+/// with loop growing and shifting only (the table of crate/src/recover/RESULTS.md).
+#[test]
+fn c_artist_assets_report() {
+    let dir = shared_dir().join("meshes/C_artist");
+    let mut assets: Vec<PathBuf> = Vec::new();
+    for e in std::fs::read_dir(&dir).expect("C_artist readable") {
+        let p = e.expect("dir entry").path();
+        if p.is_dir() {
+            for f in std::fs::read_dir(&p).expect("asset dir readable") {
+                let f = f.expect("dir entry").path();
+                if f.extension().is_some_and(|x| x == "gltf" || x == "glb") {
+                    assets.push(f);
+                }
+            }
+        } else if p.extension().is_some_and(|x| x == "gltf" || x == "glb") {
+            assets.push(p);
+        }
+    }
+    assets.sort();
+    assert!(!assets.is_empty(), "no glTF assets in {}", dir.display());
+    let full = RecoverOptions::default();
+    let strict = RecoverOptions { fallback_any_pair: false, ..full };
+    let growing = RecoverOptions { blossom_fallback: false, ..full };
+    eprintln!("| asset | triangles | components | all-quad (full) | left (full) | all-quad (strict fallback) | left (strict) | all-quad (growing+shifting) | left (growing) | methods (full) |");
+    for path in &assets {
+        let mesh = read_mesh_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let [a, b, c] = [full, strict, growing].map(|o| recover(&mesh, &o).expect("recoverable"));
+        let share = |r: &Recovery| r.components.iter().filter(|c| c.all_quad()).count() as f64 / r.components.len().max(1) as f64;
+        // Each added step may only remove triangles.
+        assert!(a.triangles_left() <= b.triangles_left() && b.triangles_left() <= c.triangles_left(), "{}", path.display());
+        let mut methods: Vec<String> = a.components.iter().map(|c| format!("{:?}", c.method)).collect();
+        methods.sort();
+        methods.dedup();
+        eprintln!(
+            "| {} | {} | {} | {:.0}% | {} | {:.0}% | {} | {:.0}% | {} | {} |",
+            path.file_name().unwrap().to_string_lossy(),
+            a.triangles_in,
+            a.components.len(),
+            100.0 * share(&a),
+            a.triangles_left(),
+            100.0 * share(&b),
+            b.triangles_left(),
+            100.0 * share(&c),
+            c.triangles_left(),
+            methods.join(", ")
+        );
+    }
+}
