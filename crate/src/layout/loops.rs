@@ -65,14 +65,15 @@ impl LoopSet {
     /// Traces every edge loop and face loop of `mesh`; faces that are not quads stop face loops.
     pub fn trace(mesh: &HalfEdgeMesh) -> Self {
         let irregular = irregular_vertices(mesh);
-        let (edge_loops, edge_loop_of) = trace_edge_loops(mesh, &irregular);
+        // Edge and face loops use separate tags, so the two traversals run side by side.
+        let ((edge_loops, edge_loop_of), face_loops) =
+            rayon::join(|| trace_edge_loops(mesh, &irregular), || trace_face_loops(mesh));
         let mut separatrix_edge = vec![false; mesh.num_edges()];
         for l in edge_loops.iter().filter(|l| l.separatrix) {
             for &h in &l.halfedges {
                 separatrix_edge[mesh.edge(h).idx()] = true;
             }
         }
-        let face_loops = trace_face_loops(mesh);
         Self { edge_loops, face_loops, edge_loop_of, separatrix_edge }
     }
 

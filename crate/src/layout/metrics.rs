@@ -218,9 +218,8 @@ impl AnalyzedComponent {
     pub fn metrics(&self) -> ComponentMetrics {
         let he = &self.halfedges;
         let positions = &self.mesh.positions;
-        let areas = face_areas(he, positions);
+        let (areas, sj) = rayon::join(|| face_areas(he, positions), || scaled_jacobians(he, positions));
         let scores = loop_scores(he, positions, &self.loops, &areas);
-        let sj = scaled_jacobians(he, positions);
         let sj_sum = (sj.iter().sum::<f64>(), sj.len());
         let sj_min = sj.iter().copied().fold(f64::INFINITY, f64::min);
         let irregular = irregular_vertices(he).iter().filter(|&&s| s).count();

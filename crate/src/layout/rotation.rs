@@ -28,28 +28,32 @@ pub fn rotation_index(points: &[DVec3], closed: bool) -> f64 {
         let d = p - origin;
         DVec2::new(d.dot(x), d.dot(y))
     };
+    // Each point is projected once; turning i is between segments i and i + 1 (mod n).
     let count = if closed { n } else { n - 2 };
+    let mut current = project(points[1]);
+    let mut incoming = current - project(points[0]);
     let mut total = 0.0;
     for i in 0..count {
-        let p0 = project(points[i]);
-        let p1 = project(points[(i + 1) % n]);
-        let p2 = project(points[(i + 2) % n]);
-        total += turning_angle(p1 - p0, p2 - p1);
+        let next = project(points[(i + 2) % n]);
+        let outgoing = next - current;
+        total += turning_angle(incoming, outgoing);
+        incoming = outgoing;
+        current = next;
     }
     total.abs() / TAU
 }
 
-/// Signed angle from direction `a` to direction `b`; zero when either is degenerate, where
-/// QuadQuality would normalise a zero vector.
+/// Signed angle from direction `a` to direction `b` (the sign of their 2-D cross product, an
+/// exact reversal counting as +π); zero when either is degenerate, where QuadQuality would
+/// normalise a zero vector.
 fn turning_angle(a: DVec2, b: DVec2) -> f64 {
-    let (la, lb) = (a.length(), b.length());
-    if la <= f64::MIN_POSITIVE || lb <= f64::MIN_POSITIVE {
+    if a == DVec2::ZERO || b == DVec2::ZERO {
         return 0.0;
     }
-    let (a, b) = (a / la, b / lb);
-    let angle = a.dot(b).clamp(-1.0, 1.0).acos();
-    if a.perp_dot(b) < 0.0 {
-        -angle
+    let cross = a.perp_dot(b);
+    let angle = cross.atan2(a.dot(b));
+    if cross == 0.0 {
+        angle.abs()
     } else {
         angle
     }

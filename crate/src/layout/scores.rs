@@ -116,11 +116,19 @@ fn face_centroid(mesh: &HalfEdgeMesh, positions: &[DVec3], f: FaceId) -> DVec3 {
 
 /// Self-intersections, rotation indices and weights of every loop in `loops`.
 pub fn loop_scores(mesh: &HalfEdgeMesh, positions: &[DVec3], loops: &LoopSet, areas: &[f64]) -> LoopScores {
+    let ((face_loops, face), (edge_loops, edge)) = rayon::join(
+        || face_loop_stats(mesh, positions, loops, areas),
+        || edge_loop_stats(mesh, positions, loops, areas),
+    );
+    LoopScores { face_loops, edge_loops, face, edge }
+}
+
+fn face_loop_stats(mesh: &HalfEdgeMesh, positions: &[DVec3], loops: &LoopSet, areas: &[f64]) -> (Vec<LoopStats>, RatioSums) {
     let centroids: Vec<DVec3> = mesh.faces().map(|f| face_centroid(mesh, positions, f)).collect();
     let mut face_scratch = vec![0u32; mesh.num_faces()];
     let mut points = Vec::new();
-    let mut face = RatioSums::default();
-    let face_loops: Vec<LoopStats> = loops
+    let mut sums = RatioSums::default();
+    let stats = loops
         .face_loops
         .iter()
         .map(|l| {
@@ -144,25 +152,24 @@ pub fn loop_scores(mesh: &HalfEdgeMesh, positions: &[DVec3], loops: &LoopSet, ar
                 0.0
             };
             let s = LoopStats { self_intersections, rotation_index, weight };
-            face.add(&s);
+            sums.add(&s);
             s
         })
         .collect();
+    (stats, sums)
+}
+
+fn edge_loop_stats(mesh: &HalfEdgeMesh, positions: &[DVec3], loops: &LoopSet, areas: &[f64]) -> (Vec<LoopStats>, RatioSums) {
     let mut vertex_scratch = vec![0u32; mesh.num_vertices()];
-    let mut edge = RatioSums::default();
-    let edge_loops: Vec<LoopStats> = loops
+    let mut points = Vec::new();
+    let mut sums = RatioSums::default();
+    let stats = loops
         .edge_loops
         .iter()
         .map(|l| {
             let self_intersections = edge_loop_self_intersections(mesh, l, &mut vertex_scratch);
-            let weight: f64 = l
-                .halfedges
-                .iter()
-                .map(|&h| {
-                    let side = |h| mesh.face(h).map_or(0.0, |f: FaceId| areas[f.idx()]);
-                    side(h) + side(mesh.twin(h))
-                })
-                .sum();
+            let side = |h| mesh.face(h).map_or(0.0, |f: FaceId| areas[f.idx()]);
+            let weight: f64 = l.halfedges.iter().map(|&h| side(h) + side(mesh.twin(h))).sum();
             let rotation_index = if l.halfedges.len() >= 2 {
                 points.clear();
                 points.extend(l.halfedges.iter().map(|&h| positions[mesh.tail(h).idx()]));
@@ -174,11 +181,11 @@ pub fn loop_scores(mesh: &HalfEdgeMesh, positions: &[DVec3], loops: &LoopSet, ar
                 0.0
             };
             let s = LoopStats { self_intersections, rotation_index, weight };
-            edge.add(&s);
+            sums.add(&s);
             s
         })
         .collect();
-    LoopScores { face_loops, edge_loops, face, edge }
+    (stats, sums)
 }
 
 /// Per face, QuadQuality's scaled Jacobian: the minimum over corners of

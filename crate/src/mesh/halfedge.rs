@@ -112,7 +112,7 @@ impl HalfEdgeMesh {
                 (((a.min(b) as u64) << 32) | a.max(b) as u64, d as u32)
             })
             .collect();
-        sorted.sort_unstable();
+        rayon::slice::ParallelSliceMut::par_sort_unstable(&mut sorted[..]);
         let order: Vec<u32> = sorted.iter().map(|&(_, d)| d).collect();
         let keys: Vec<u64> = sorted.into_iter().map(|(k, _)| k).collect();
         let key = |i: usize| ((keys[i] >> 32) as u32, keys[i] as u32);
