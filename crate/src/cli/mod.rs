@@ -4,8 +4,11 @@
 //! 2 bad input or usage (the typed error goes to stderr), 70 an internal error (a bug: the
 //! message asks for a report). No input makes the program exit with Rust's panic code 101.
 
+mod cdf;
+mod curate;
 mod info;
 mod metrics;
+mod recover;
 #[cfg(feature = "nets")]
 mod nets;
 
@@ -26,6 +29,12 @@ enum Command {
     Info(info::InfoArgs),
     /// Loop simplicity and layout metrics of a quad mesh (paper §4, §8; QuadQuality conventions).
     Metrics(metrics::MetricsArgs),
+    /// Recover the quads of a triangulated quad mesh (paper §7, LoopQuad).
+    Recover(recover::RecoverArgs),
+    /// Filter meshes into a training set of simple quad layouts (paper §7).
+    Curate(curate::CurateArgs),
+    /// Chart distance fields of a quad mesh: PLY for viewing, CSV or safetensors samples (paper §5).
+    Cdf(cdf::CdfArgs),
     /// Inspect the networks and check them against parity fixtures.
     #[cfg(feature = "nets")]
     Nets(nets::NetsArgs),
@@ -69,6 +78,9 @@ fn run(command: Command) -> Result<ExitCode, UserError> {
     match command {
         Command::Info(args) => info::run(&args),
         Command::Metrics(args) => metrics::run(&args),
+        Command::Recover(args) => recover::run(&args),
+        Command::Curate(args) => curate::run(&args),
+        Command::Cdf(args) => cdf::run(&args),
         #[cfg(feature = "nets")]
         Command::Nets(args) => nets::run(&args).map_err(UserError),
     }
