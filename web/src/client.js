@@ -127,6 +127,13 @@ export function createClient(createWorker) {
     metrics(meshId, { mode, onProgress } = {}) {
       return request('metrics', { meshId, mode: mode ?? null }, { onProgress });
     },
+    /**
+     * Triangle-to-quad recovery; resolves with a new mesh `{ meshId, report, info, render,
+     * timings }` (the source mesh stays loaded).
+     */
+    recover(meshId, { onProgress } = {}) {
+      return request('recover', { meshId }, { onProgress });
+    },
     /** The mesh as file bytes (`obj`, `ply`, `stl`, `off`, `gltf`, `glb`). */
     async exportMesh(meshId, format) {
       return (await request('export', { meshId, format })).bytes;
@@ -166,6 +173,7 @@ export function apiFor(defaultWorker) {
     },
     loadMesh: (input, options) => client().loadMesh(input, options),
     metrics: (meshId, options) => client().metrics(meshId, options),
+    recover: (meshId, options) => client().recover(meshId, options),
     exportMesh: (meshId, format) => client().exportMesh(meshId, format),
     freeMesh: (meshId) => client().freeMesh(meshId),
     cancel: () => client().cancel(),

@@ -16,6 +16,7 @@ const $ = (id) => document.getElementById(id);
 const ui = {
   fileInput: $('file-input'),
   sample: $('sample-select'),
+  recover: $('run-recover'),
   metrics: $('run-metrics'),
   cancel: $('cancel'),
   wireframe: $('wireframe-toggle'),
@@ -24,6 +25,8 @@ const ui = {
   progress: $('progress'),
   error: $('error'),
   info: $('info-panel'),
+  recoverSection: $('recover-section'),
+  recoverPanel: $('recover-panel'),
   metricsSection: $('metrics-section'),
   metricsPanel: $('metrics-panel'),
   resultJson: $('result-json'),
@@ -35,8 +38,11 @@ const squadgen = createSquadGen();
 const viewer = createViewer($('view'));
 if (!viewer) $('no-webgl').hidden = false;
 
-/** What is loaded: the source (to reload after a cancel), its worker id and last results. */
-const state = { source: null, meshId: null, render: null, charts: null, busy: false, objectUrls: {} };
+/**
+ * What is loaded: the source file (to reload after a cancel), the worker id of the mesh shown
+ * (the file's, or the quads recovered from it), the name downloads get, and the last results.
+ */
+const state = { source: null, meshId: null, stem: '', render: null, charts: null, busy: false, objectUrls: {} };
 
 function setStatus(text, kind) {
   ui.status.textContent = text;
@@ -84,6 +90,7 @@ async function busy(label, run) {
 function updateControls() {
   const loaded = state.meshId !== null;
   ui.metrics.disabled = !loaded || state.busy;
+  ui.recover.disabled = !loaded || state.busy;
   ui.cancel.disabled = !state.busy;
   ui.charts.disabled = !state.charts;
   for (const a of Object.values(ui.downloads)) a.classList.toggle('disabled', !loaded);
@@ -121,7 +128,7 @@ function showInfo(info, timings) {
     ['components', info.components],
     ['genus', genus],
     ['size', size],
-    ['read', ms(timings.read_ms)],
+    ...(timings.read_ms === undefined ? [] : [['read', ms(timings.read_ms)]]),
   ]);
 }
 
@@ -162,15 +169,46 @@ async function load(source) {
   if (state.meshId !== null) squadgen.freeMesh(state.meshId).catch(() => {});
   // Kept to reload after a cancel; loadMesh sent the worker a copy.
   state.source = source;
+  state.stem = source.name.replace(/\.[^.]*$/, '');
+  showMesh(result);
+  ui.recoverSection.hidden = true;
+  ui.resultJson.textContent = JSON.stringify(result.info, null, 2);
+  setStatus(`Loaded ${result.info.file}: ${result.info.vertices} vertices, ${result.info.faces} faces`, 'loaded');
+  updateControls();
+}
+
+/** Makes a mesh from the worker the one shown, measured and downloaded. */
+function showMesh(result) {
   state.charts = null;
   revokeDownloads();
   ui.metricsSection.hidden = true;
   state.meshId = result.meshId;
   state.render = result.render;
-  ui.resultJson.textContent = JSON.stringify(result.info, null, 2);
   showInfo(result.info, result.timings);
   redraw(false);
-  setStatus(`Loaded ${result.info.file}: ${result.info.vertices} vertices, ${result.info.faces} faces`, 'loaded');
+}
+
+async function runRecover() {
+  const source = state.meshId;
+  const result = await busy('Recovering quads', () => squadgen.recover(source, { onProgress }));
+  if (!result) return;
+  squadgen.freeMesh(source).catch(() => {});
+  state.stem = `${state.stem.replace(/_quads$/, '')}_quads`;
+  showMesh(result);
+  const r = result.report;
+  table(ui.recoverPanel, [
+    ['triangles in', r.triangles_in],
+    ['quads out', r.quads_out],
+    ['triangles left', r.triangles_left],
+    ['components (all quad)', `${r.components} (${r.components_all_quad})`],
+    ['dropped submeshes', r.dropped_components],
+    ['invalid faces', r.invalid_faces],
+    ['welded vertices', r.welded_vertices],
+    ['time', ms(result.timings.recover_ms)],
+  ]);
+  ui.recoverSection.hidden = false;
+  ui.resultJson.textContent = JSON.stringify(r, null, 2);
+  setStatus(`Recovered ${r.quads_out} quads, ${r.triangles_left} triangles left`, 'recovered');
   updateControls();
 }
 
@@ -220,10 +258,9 @@ async function download(format, event) {
   event.preventDefault();
   const bytes = await busy(`Exporting ${format.toUpperCase()}`, () => squadgen.exportMesh(state.meshId, format));
   if (!bytes) return;
-  const stem = state.source.name.replace(/\.[^.]*$/, '');
   state.objectUrls[format] = URL.createObjectURL(new Blob([bytes], { type: 'application/octet-stream' }));
   a.href = state.objectUrls[format];
-  a.download = `${stem}.${format}`;
+  a.download = `${state.stem}.${format}`;
   setStatus(`Exported ${a.download} (${bytes.length} bytes)`, 'loaded');
   a.click();
 }
@@ -238,6 +275,7 @@ ui.sample.addEventListener('change', () => {
   if (ui.sample.value !== '') loadSample(Number(ui.sample.value));
 });
 ui.metrics.addEventListener('click', runMetrics);
+ui.recover.addEventListener('click', runRecover);
 ui.cancel.addEventListener('click', async () => {
   squadgen.cancel();
   // The worker and its meshes are gone: load the same file again, once the cancelled

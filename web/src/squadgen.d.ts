@@ -92,9 +92,28 @@ export interface MetricsResult {
   timings: Record<string, number>;
 }
 
+/** `squadgen recover --json` keys, plus the dropped submeshes. */
+export interface RecoverReport {
+  triangles_in: number;
+  quads_out: number;
+  triangles_left: number;
+  components: number;
+  components_all_quad: number;
+  all_quad: boolean;
+  dropped_components: number;
+  invalid_faces: number;
+  welded_vertices: number;
+  dropped: { faces: number; reason: string }[];
+}
+
+export interface RecoverResult extends LoadResult {
+  sourceMeshId: number;
+  report: RecoverReport;
+}
+
 export type ExportFormat = 'obj' | 'ply' | 'stl' | 'off' | 'gltf' | 'glb';
 
-/** Thrown by every call: `name` is the Rust error type (MeshIoError, LayoutError, ...) or CancelledError. */
+/** Thrown by every call: `name` is the Rust error type (MeshIoError, LayoutError, RecoverError, ...) or CancelledError. */
 export class SquadGenError extends Error {
   kind: string | null;
 }
@@ -104,6 +123,7 @@ export interface SquadGenClient {
   readonly ready: Promise<{ version: string; formats: string[] }>;
   loadMesh(input: FileList | File[] | File | MeshSource, options?: { onProgress?: (p: Progress) => void }): Promise<LoadResult>;
   metrics(meshId: number, options?: { mode?: 'evaluation' | 'layout'; onProgress?: (p: Progress) => void }): Promise<MetricsResult>;
+  recover(meshId: number, options?: { onProgress?: (p: Progress) => void }): Promise<RecoverResult>;
   exportMesh(meshId: number, format: ExportFormat): Promise<Uint8Array>;
   freeMesh(meshId: number): Promise<{ meshId: number }>;
   cancel(): void;
@@ -116,6 +136,7 @@ export const SquadGen: Omit<SquadGenClient, 'info'>;
 export function init(): Promise<{ version: string; formats: string[] }>;
 export const loadMesh: SquadGenClient['loadMesh'];
 export const metrics: SquadGenClient['metrics'];
+export const recover: SquadGenClient['recover'];
 export const exportMesh: SquadGenClient['exportMesh'];
 export const freeMesh: SquadGenClient['freeMesh'];
 export const cancel: SquadGenClient['cancel'];

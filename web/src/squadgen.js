@@ -7,6 +7,7 @@
 //   await SquadGen.ready;
 //   const { meshId, info, render } = await SquadGen.loadMesh(fileList);   // File[] or {name, bytes}
 //   const { metrics, charts } = await SquadGen.metrics(meshId, { onProgress: console.log });
+//   const quads = await SquadGen.recover(meshId);                         // a new mesh, quads merged
 //   const glb = await SquadGen.exportMesh(meshId, 'glb');                  // Uint8Array
 //   SquadGen.cancel();                                                     // stop a long call
 import { apiFor } from './client.js';
@@ -21,5 +22,5 @@ export const SquadGen = api.SquadGen;
 export const createSquadGen = api.createSquadGen;
 /** Starts the shared client's worker; resolves with `{ version, formats }` when ready. */
 export const init = api.init;
-export const { loadMesh, metrics, exportMesh, freeMesh, cancel } = SquadGen;
+export const { loadMesh, metrics, recover, exportMesh, freeMesh, cancel } = SquadGen;
 export default SquadGen;

@@ -5,6 +5,7 @@
 //
 //   page -> worker  { id, op: 'load', name, bytes, extraFiles }      bytes: ArrayBuffer (transferred)
 //                   { id, op: 'metrics', meshId, mode }
+//                   { id, op: 'recover', meshId }                      result: a new mesh
 //                   { id, op: 'export', meshId, format }
 //                   { id, op: 'free', meshId }
 //   worker -> page  { type: 'ready', version, formats }              once, after wasm init
@@ -84,6 +85,28 @@ const ops = {
     transfer.push(render.faceCharts.buffer, render.irregularVertices.buffer);
     const timings = { metrics_ms: t1 - t0, charts_ms: performance.now() - t1 };
     return [{ meshId, metrics, numCharts: layout.numCharts, charts: render, timings }, transfer];
+  },
+
+  recover({ meshId }, progress) {
+    const e = entry(meshId);
+    progress('recover', 0);
+    const t0 = performance.now();
+    const recovered = e.mesh.recoverQuads();
+    let report, mesh;
+    try {
+      report = recovered.report();
+      mesh = recovered.takeMesh();
+    } finally {
+      recovered.free();
+    }
+    const t1 = performance.now();
+    progress('summary', 0.8);
+    const info = mesh.info();
+    const [render, transfer] = renderBuffers(mesh);
+    const newId = nextMeshId++;
+    meshes.set(newId, { mesh, layout: null });
+    const timings = { recover_ms: t1 - t0, info_ms: performance.now() - t1 };
+    return [{ meshId: newId, sourceMeshId: meshId, report, info, render, timings }, transfer];
   },
 
   export({ meshId, format }) {

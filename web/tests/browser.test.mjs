@@ -150,6 +150,46 @@ test('metrics of the quad control mesh, with chart colours', async () => {
   await page.screenshot({ path: join(OUT, 'spot_control_mesh_charts.png') });
 });
 
+test('recovering quads of the triangulated Spot: report, panel and OBJ download agree', async (t) => {
+  await page.getByTestId('file-input').setInputFiles(join(SAMPLES, 'spot.obj'));
+  await waitForState('loaded');
+  await page.getByTestId('run-recover').click();
+  await waitForState('recovered');
+  const report = await resultJson();
+  const strip = (info) => ({ ...info, file: '' });
+  const dir = mkdtempSync(join(tmpdir(), 'squadgen-recover-'));
+  try {
+    const input = nativeInfo(SAMPLES, 'spot.obj');
+    assert.equal(report.triangles_in, input.triangles);
+    assert.ok(report.quads_out > input.triangles / 4, JSON.stringify(report));
+    assert.equal(report.triangles_in, 2 * report.quads_out + report.triangles_left + report.invalid_faces);
+    const [download] = await Promise.all([page.waitForEvent('download'), page.getByTestId('download-obj').click()]);
+    assert.equal(download.suggestedFilename(), 'spot_quads.obj');
+    await download.saveAs(join(dir, 'browser.obj'));
+    const downloaded = nativeInfo(dir, 'browser.obj');
+    assert.equal(downloaded.quads, report.quads_out);
+    assert.equal(downloaded.triangles, report.triangles_left);
+    const cell = (key) => page.locator(`[data-testid=info-panel] tr[data-key="${key}"] td:last-child`).textContent();
+    assert.equal(Number(await cell('quads')), report.quads_out);
+    assert.equal(Number(await cell('faces')), downloaded.faces);
+    await page.waitForTimeout(300);
+    await page.screenshot({ path: join(OUT, 'spot_recovered.png') });
+    // Where the CLI has `recover`, the browser must agree with it exactly.
+    if (!/^\s+recover\b/m.test(execFileSync(BIN, ['--help'], { encoding: 'utf8' }))) {
+      t.diagnostic('native squadgen has no recover subcommand yet: compared with info only');
+      return;
+    }
+    const native = spawnSync(BIN, ['recover', join(SAMPLES, 'spot.obj'), '-o', join(dir, 'native.obj'), '--json'], { encoding: 'utf8' });
+    assert.equal(native.status, 0, native.stderr);
+    const expected = JSON.parse(native.stdout);
+    delete expected.seconds; // timing differs by nature; the page reports its own
+    for (const [key, value] of Object.entries(expected)) assert.deepEqual(report[key], value, key);
+    assert.deepEqual(strip(downloaded), strip(nativeInfo(dir, 'native.obj')));
+  } finally {
+    rmSync(dir, { recursive: true, force: true });
+  }
+});
+
 test('cancel stops a running computation and the page recovers', async () => {
   await page.getByTestId('file-input').setInputFiles(join(SAMPLES, 'spot.obj'));
   await waitForState('loaded');
