@@ -1,6 +1,7 @@
 //! Chart distance fields on every pure-quad mesh of ../shared/meshes/B_quad (issue 4
 //! acceptance): the layout splits into four-sided charts, sampled fields are finite and in
-//! [0, 1] with unit gradients, chart centres have CDF 1, and three meshes are written as PLY
+//! [0, 1] with unit gradients, chart centres have CDF 1, the fields are C0 across every edge
+//! (meshes up to 2,500 quads), the dual complex covers every subchart, and three meshes are written as PLY
 //! (per-vertex cdf/dcdf, colour map) and rendered to PNG in the test artifacts directory
 //! (`$CARGO_TARGET_TMPDIR/cdf`).
 //!
@@ -9,7 +10,9 @@
 use glam::DVec3;
 use squadgen::cdf::render::{render, RenderField, RenderOptions};
 use squadgen::cdf::write::{vertex_attributes, ColorField};
+use squadgen::cdf::check::continuity_defect;
 use squadgen::cdf::{ChartSplit, DEFAULT_SHARP_ANGLE_DEG};
+use squadgen::mesh::HalfEdgeMesh;
 use squadgen::io::{read_mesh_path, write_mesh_path};
 use std::path::PathBuf;
 
@@ -57,6 +60,15 @@ fn fields_on_every_pure_quad_mesh_of_b_quad() {
             assert!(p.distance(centre) < 1e-12);
             let f = split.evaluate(split.triangle_at(c, q[0], q[1]), p, 0);
             assert!((f.cdf - 1.0).abs() < 1e-9 && f.dcdf.abs() < 1e-9, "{name} chart {c}: {} {}", f.cdf, f.dcdf);
+        }
+        // The dual complex covers every subchart once.
+        let duals = split.dual_charts();
+        assert_eq!(duals.iter().map(|d| d.subcharts.len()).sum::<usize>(), 4 * split.charts.len());
+        // C0 across every edge (checked on the smaller meshes; the check is quadratic per face).
+        if mesh.num_faces() <= 2500 {
+            let he = HalfEdgeMesh::new(&mesh).unwrap();
+            let r = continuity_defect(&he, &split, 0);
+            assert!(r.checked > 0 && r.max_cdf_jump < 1e-7 && r.max_dcdf_jump < 1e-7, "{name}: {r:?}");
         }
         let (vc, vd) = split.vertex_fields(0);
         assert!(vc.iter().chain(&vd).all(|v| (0.0..=1.0).contains(v)));

@@ -137,7 +137,7 @@ pub fn farthest_point_sampling(points: &[[f32; 3]], k: usize) -> Result<Vec<u32>
         taken.push(cur as u32);
         let c = points[cur];
         let bound = min_d2[cur];
-        let mut visit = |i: u32, min_d2: &mut [f32], heap: &mut BinaryHeap<Entry>| {
+        let visit = |i: u32, min_d2: &mut [f32], heap: &mut BinaryHeap<Entry>| {
             let e = d2(points[i as usize], c);
             if e < min_d2[i as usize] {
                 min_d2[i as usize] = e;

@@ -7,7 +7,7 @@
 //! subchart coordinates by appendix A.1's ray construction ([`coords`]); CDF, DCDF, unit
 //! surface gradients and offsets ([`fields`]); densification ([`densify`]); area-weighted and
 //! farthest-point sampling into [`FieldSamples`] ([`sampling`], [`fps`]); writers ([`write`])
-//! and pictures ([`render`], [`colormap`]).
+//! and pictures ([`render`], [`colormap`]); a continuity check ([`check`]).
 //!
 //! # Features (the published SQ-VAE reads all twelve)
 //!
@@ -53,6 +53,7 @@
 //!   radius −1); gradient ties pick p_x.
 
 pub mod chart;
+pub mod check;
 pub mod colormap;
 pub mod coords;
 pub mod densify;

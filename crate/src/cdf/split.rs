@@ -20,7 +20,7 @@
 use super::coords::{SubQuad, TriangleHalf};
 use super::ring::RingLengths;
 use super::{CdfError, ChartDesc};
-use crate::mesh::{FaceId, HalfEdgeMesh};
+use crate::mesh::{FaceId, HalfEdgeMesh, VertexId};
 use glam::DVec3;
 
 /// Metric coordinates of one chart under ring-based edge lengths.
@@ -91,6 +91,17 @@ pub struct LayoutPoints {
     pub mid_prev: DVec3,
     /// The chart centre.
     pub centre: DVec3,
+}
+
+/// A dual chart (paper section 5.1): the subcharts around one chart corner, centred there.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DualChart {
+    /// The chart-corner vertex.
+    pub vertex: VertexId,
+    /// Its position, the dual-chart centre.
+    pub centre: DVec3,
+    /// The subcharts as (chart, corner index 0..4), in chart order.
+    pub subcharts: Vec<(u32, u8)>,
 }
 
 /// An axis-aligned rectangle of chart metric coordinates `[[X0, X1], [Y0, Y1]]`: a chart, or one
@@ -324,6 +335,18 @@ impl ChartSplit {
         let sx = if hi[0] { 1.0 } else { -1.0 };
         let sy = if hi[1] { 1.0 } else { -1.0 };
         [m.mid[0] + sx * p[0] * m.mid[0], m.mid[1] + sy * p[1] * m.mid[1]]
+    }
+
+    /// The dual complex: one dual chart per chart-corner vertex, ordered by vertex id.
+    pub fn dual_charts(&self) -> Vec<DualChart> {
+        let mut by_vertex: std::collections::BTreeMap<VertexId, DualChart> = Default::default();
+        for (c, chart) in self.charts.iter().enumerate() {
+            for (k, v) in chart.corners().into_iter().enumerate() {
+                let centre = self.subcharts[c][k].corners[0];
+                by_vertex.entry(v).or_insert_with(|| DualChart { vertex: v, centre, subcharts: Vec::new() }).subcharts.push((c as u32, k as u8));
+            }
+        }
+        by_vertex.into_values().collect()
     }
 
     /// Chart centres (the point at subchart coordinates (0, 0) of every chart).

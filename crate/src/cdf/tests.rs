@@ -110,57 +110,15 @@ fn centres_are_one_boundaries_zero_and_offsets_point_at_the_layout() {
     }
 }
 
-/// Every split triangle edge, evaluated from each triangle that holds it (same face and faces
-/// across the mesh edge): the fields agree (C0 across quad edges, chart boundaries, flow lines
-/// and the A.1 diagonals).
-fn assert_c0(mesh: &PolyMesh, split: &ChartSplit, densify_n: u32) -> usize {
-    let he = HalfEdgeMesh::new(mesh).unwrap();
-    let mut checked = 0;
-    for f in he.faces() {
-        let mut near: Vec<FaceId> = vec![f];
-        near.extend(he.face_neighbors(f));
-        let tris: Vec<u32> = near
-            .iter()
-            .flat_map(|g| {
-                let (a, n) = split.face_cells[g.idx()];
-                2 * a..2 * (a + n)
-            })
-            .collect();
-        let (a, n) = split.face_cells[f.idx()];
-        for t in 2 * a..2 * (a + n) {
-            let tri = &split.triangles[t as usize];
-            let pts = split.cells[tri.cell as usize].quad.triangle(tri.half);
-            for e in 0..3 {
-                let p = pts[e].lerp(pts[(e + 1) % 3], 0.37);
-                let here = split.evaluate(t, p, densify_n);
-                for &u in &tris {
-                    if u == t {
-                        continue;
-                    }
-                    let tu = &split.triangles[u as usize];
-                    let [x, y, z] = split.cells[tu.cell as usize].quad.triangle(tu.half);
-                    let w = super::split::barycentric(x, y, z, p);
-                    let on_plane = (p - x).dot(tu.normal).abs() < 1e-9;
-                    if w.iter().all(|&v| v > -1e-9) && on_plane {
-                        let there = split.evaluate(u, p, densify_n);
-                        assert!((here.cdf - there.cdf).abs() < 1e-9, "cdf jump at {p}: {} vs {}", here.cdf, there.cdf);
-                        assert!((here.dcdf - there.dcdf).abs() < 1e-9, "dcdf jump at {p}: {} vs {}", here.dcdf, there.dcdf);
-                        checked += 1;
-                    }
-                }
-            }
-        }
-    }
-    checked
-}
-
 #[test]
 fn fields_are_c0_across_every_edge() {
     for mesh in [square(5), primitives::cube(3), primitives::cube(4)] {
         let split = ChartSplit::from_quad_mesh(&mesh, DEFAULT_SHARP_ANGLE_DEG).unwrap();
+        let he = HalfEdgeMesh::new(&mesh).unwrap();
         for n in [0, 1, 2] {
-            let checked = assert_c0(&mesh, &split, n);
-            assert!(checked > split.triangles.len(), "only {checked} shared points checked");
+            let r = super::check::continuity_defect(&he, &split, n);
+            assert!(r.checked > split.triangles.len(), "only {} shared points checked", r.checked);
+            assert!(r.max_cdf_jump < 1e-9 && r.max_dcdf_jump < 1e-9, "N = {n}: {r:?}");
         }
     }
 }
@@ -327,4 +285,21 @@ fn non_quad_input_is_a_typed_error() {
     let tri = PolyMesh::from_faces(vec![DVec3::ZERO, DVec3::X, DVec3::Y], [[0u32, 1, 2]]);
     assert_eq!(ChartSplit::from_quad_mesh(&tri, 130.0).unwrap_err(), CdfError::NotQuad { face: 0, degree: 3 });
     assert_eq!(ChartSplit::from_quad_mesh(&PolyMesh::new(), 130.0).unwrap_err(), CdfError::Empty);
+}
+
+#[test]
+fn dual_complex_of_grid_and_cube() {
+    let split = ChartSplit::from_quad_mesh(&square(3), DEFAULT_SHARP_ANGLE_DEG).unwrap();
+    let duals = split.dual_charts();
+    assert_eq!(duals.len(), 4);
+    assert!(duals.iter().all(|d| d.subcharts.len() == 1 && (d.centre.x.abs() - 1.0).abs() < 1e-12));
+    let cube = primitives::cube(3);
+    let split = ChartSplit::from_quad_mesh(&cube, DEFAULT_SHARP_ANGLE_DEG).unwrap();
+    let duals = split.dual_charts();
+    assert_eq!(duals.len(), 8);
+    for d in &duals {
+        assert_eq!(d.subcharts.len(), 3);
+        assert!((d.centre.abs() - DVec3::ONE).length() < 1e-12);
+        assert_eq!(d.centre, cube.positions[d.vertex.idx()]);
+    }
 }
