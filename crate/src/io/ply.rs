@@ -781,4 +781,25 @@ mod tests {
         let a = MeshAttributes { face_colors: Some(vec![]), ..Default::default() };
         assert!(matches!(write_ply("o.ply", &m, &a), Err(MeshIoError::Attribute { element: "face", .. })));
     }
+
+    /// Bitwise comparison: NaN coordinates are equal to themselves here.
+    fn same(a: &PolyMesh, b: &PolyMesh) -> bool {
+        a.faces().eq(b.faces())
+            && a.positions.len() == b.positions.len()
+            && a.positions.iter().zip(&b.positions).all(|(p, q)| p.to_array().map(f64::to_bits) == q.to_array().map(f64::to_bits))
+    }
+
+    #[test]
+    fn fuzz_regressions() {
+        // fuzz_ply crash-9f94291d: big-endian doubles with a NaN and a face with an empty index
+        // list. The reader was right; the harness compared NaN with `==`. Both readers must agree
+        // bitwise and the binary round trip must keep the NaN and the empty face.
+        let data = include_bytes!("../../../tests/data/io/fuzz/ply-nan-empty-face.ply");
+        let (mesh, attrs) = read_ply_with_attributes("f.ply", data).unwrap();
+        assert!(mesh.positions[0].y.is_nan());
+        assert_eq!(mesh.face(0), &[] as &[u32]);
+        assert!(same(&read_ply("f.ply", data).unwrap(), &mesh));
+        let back = read_ply("f.ply", &write_ply("f.ply", &mesh, &attrs).unwrap()).unwrap();
+        assert!(same(&back, &mesh));
+    }
 }
