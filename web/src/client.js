@@ -134,6 +134,14 @@ export function createClient(createWorker) {
     recover(meshId, { onProgress } = {}) {
       return request('recover', { meshId }, { onProgress });
     },
+    /**
+     * Chart distance fields of a quad mesh; resolves with a new mesh carrying per-vertex
+     * `cdf`/`dcdf` (PLY export) and their colour map (`render.vertexColors`, GLB export).
+     * `repair` splits non-quads and drops bad faces instead of failing.
+     */
+    cdf(meshId, { repair = false, densify = 0, color = 'cdf', onProgress } = {}) {
+      return request('cdf', { meshId, repair, densify, color }, { onProgress });
+    },
     /** The mesh as file bytes (`obj`, `ply`, `stl`, `off`, `gltf`, `glb`). */
     async exportMesh(meshId, format) {
       return (await request('export', { meshId, format })).bytes;
@@ -174,6 +182,7 @@ export function apiFor(defaultWorker) {
     loadMesh: (input, options) => client().loadMesh(input, options),
     metrics: (meshId, options) => client().metrics(meshId, options),
     recover: (meshId, options) => client().recover(meshId, options),
+    cdf: (meshId, options) => client().cdf(meshId, options),
     exportMesh: (meshId, format) => client().exportMesh(meshId, format),
     freeMesh: (meshId) => client().freeMesh(meshId),
     cancel: () => client().cancel(),

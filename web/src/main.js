@@ -17,6 +17,10 @@ const ui = {
   fileInput: $('file-input'),
   sample: $('sample-select'),
   recover: $('run-recover'),
+  cdf: $('run-cdf'),
+  cdfRepair: $('cdf-repair'),
+  cdfSection: $('cdf-section'),
+  cdfPanel: $('cdf-panel'),
   metrics: $('run-metrics'),
   cancel: $('cancel'),
   wireframe: $('wireframe-toggle'),
@@ -91,6 +95,7 @@ function updateControls() {
   const loaded = state.meshId !== null;
   ui.metrics.disabled = !loaded || state.busy;
   ui.recover.disabled = !loaded || state.busy;
+  ui.cdf.disabled = !loaded || state.busy;
   ui.cancel.disabled = !state.busy;
   ui.charts.disabled = !state.charts;
   for (const a of Object.values(ui.downloads)) a.classList.toggle('disabled', !loaded);
@@ -172,6 +177,7 @@ async function load(source) {
   state.stem = source.name.replace(/\.[^.]*$/, '');
   showMesh(result);
   ui.recoverSection.hidden = true;
+  ui.cdfSection.hidden = true;
   ui.resultJson.textContent = JSON.stringify(result.info, null, 2);
   setStatus(`Loaded ${result.info.file}: ${result.info.vertices} vertices, ${result.info.faces} faces`, 'loaded');
   updateControls();
@@ -186,6 +192,27 @@ function showMesh(result) {
   state.render = result.render;
   showInfo(result.info, result.timings);
   redraw(false);
+}
+
+async function runCdf() {
+  const source = state.meshId;
+  const repair = ui.cdfRepair.checked;
+  const result = await busy('CDF', () => squadgen.cdf(source, { repair, onProgress }));
+  if (!result) return;
+  squadgen.freeMesh(source).catch(() => {});
+  state.stem = `${state.stem.replace(/_cdf$/, '')}_cdf`;
+  showMesh(result);
+  const r = result.report;
+  table(ui.cdfPanel, [
+    ['charts', r.charts],
+    ['vertices / faces', `${r.vertices} / ${r.faces}`],
+    ['repairs', r.repairs.length ? r.repairs.join('; ') : 'none'],
+    ['time', ms(result.timings.cdf_ms)],
+  ]);
+  ui.cdfSection.hidden = false;
+  ui.resultJson.textContent = JSON.stringify(r, null, 2);
+  setStatus(`CDF of ${r.charts} charts (blue 0 → red 1); the PLY download carries cdf and dcdf`, 'cdf');
+  updateControls();
 }
 
 async function runRecover() {
@@ -276,6 +303,7 @@ ui.sample.addEventListener('change', () => {
 });
 ui.metrics.addEventListener('click', runMetrics);
 ui.recover.addEventListener('click', runRecover);
+ui.cdf.addEventListener('click', runCdf);
 ui.cancel.addEventListener('click', async () => {
   squadgen.cancel();
   // The worker and its meshes are gone: load the same file again, once the cancelled

@@ -111,6 +111,20 @@ export interface RecoverResult extends LoadResult {
   report: RecoverReport;
 }
 
+export interface CdfReport {
+  charts: number;
+  vertices: number;
+  faces: number;
+  /** Repairs made with `repair: true`, one line each. */
+  repairs: string[];
+}
+
+export interface CdfResult extends LoadResult {
+  sourceMeshId: number;
+  report: CdfReport;
+  render: RenderBuffers & { vertexColors: Uint8Array };
+}
+
 export type ExportFormat = 'obj' | 'ply' | 'stl' | 'off' | 'gltf' | 'glb';
 
 /** Thrown by every call: `name` is the Rust error type (MeshIoError, LayoutError, RecoverError, ...) or CancelledError. */
@@ -124,6 +138,10 @@ export interface SquadGenClient {
   loadMesh(input: FileList | File[] | File | MeshSource, options?: { onProgress?: (p: Progress) => void }): Promise<LoadResult>;
   metrics(meshId: number, options?: { mode?: 'evaluation' | 'layout'; onProgress?: (p: Progress) => void }): Promise<MetricsResult>;
   recover(meshId: number, options?: { onProgress?: (p: Progress) => void }): Promise<RecoverResult>;
+  cdf(
+    meshId: number,
+    options?: { repair?: boolean; densify?: number; color?: 'cdf' | 'dcdf'; onProgress?: (p: Progress) => void },
+  ): Promise<CdfResult>;
   exportMesh(meshId: number, format: ExportFormat): Promise<Uint8Array>;
   freeMesh(meshId: number): Promise<{ meshId: number }>;
   cancel(): void;
@@ -137,6 +155,7 @@ export function init(): Promise<{ version: string; formats: string[] }>;
 export const loadMesh: SquadGenClient['loadMesh'];
 export const metrics: SquadGenClient['metrics'];
 export const recover: SquadGenClient['recover'];
+export const cdf: SquadGenClient['cdf'];
 export const exportMesh: SquadGenClient['exportMesh'];
 export const freeMesh: SquadGenClient['freeMesh'];
 export const cancel: SquadGenClient['cancel'];

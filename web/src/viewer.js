@@ -1,6 +1,7 @@
 // The 3D view: three.js with OrbitControls (orbit, zoom, pan), the mesh shaded flat so quads
 // read as quads, an optional wireframe of the polygon edges (not the triangulation), faces
-// coloured per chart in random colours as the paper draws them, and irregular vertices as dots.
+// coloured per chart in random colours as the paper draws them or by a per-vertex colour map
+// (the CDF), and irregular vertices as dots.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 
@@ -76,7 +77,7 @@ export function createViewer(container) {
      * Shows a mesh from the worker's render buffers; `faceCharts` (per face) colours faces by
      * chart, `irregularVertices` marks vertices; `keepView` keeps the camera where it is.
      */
-    show({ positions, triangles, triangleFaces, edges, faceCharts, irregularVertices }, { keepView = false } = {}) {
+    show({ positions, triangles, triangleFaces, edges, faceCharts, irregularVertices, vertexColors }, { keepView = false } = {}) {
       clear();
       const base = new THREE.BufferGeometry();
       base.setAttribute('position', new THREE.BufferAttribute(positions, 3));
@@ -95,7 +96,19 @@ export function createViewer(container) {
         polygonOffsetFactor: 1,
         polygonOffsetUnits: 1,
       });
-      if (faceCharts) {
+      if (vertexColors?.length) {
+        // Per-vertex colours (the CDF colour map), bytes in sRGB.
+        const colors = new Float32Array(triangles.length * 3);
+        const c = new THREE.Color();
+        for (let i = 0; i < triangles.length; i++) {
+          const v = 3 * triangles[i];
+          c.setRGB(vertexColors[v] / 255, vertexColors[v + 1] / 255, vertexColors[v + 2] / 255, THREE.SRGBColorSpace);
+          c.toArray(colors, 3 * i);
+        }
+        surface.setAttribute('color', new THREE.BufferAttribute(colors, 3));
+        material.color.set(0xffffff);
+        material.vertexColors = true;
+      } else if (faceCharts) {
         const colors = new Float32Array(triangles.length * 3);
         const c = new THREE.Color();
         for (let t = 0; t < triangleFaces.length; t++) {

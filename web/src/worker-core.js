@@ -6,6 +6,7 @@
 //   page -> worker  { id, op: 'load', name, bytes, extraFiles }      bytes: ArrayBuffer (transferred)
 //                   { id, op: 'metrics', meshId, mode }
 //                   { id, op: 'recover', meshId }                      result: a new mesh
+//                   { id, op: 'cdf', meshId, repair, densify, color }  result: a new mesh
 //                   { id, op: 'export', meshId, format }
 //                   { id, op: 'free', meshId }
 //   worker -> page  { type: 'ready', version, formats }              once, after wasm init
@@ -106,6 +107,30 @@ const ops = {
     const newId = nextMeshId++;
     meshes.set(newId, { mesh, layout: null });
     const timings = { recover_ms: t1 - t0, info_ms: performance.now() - t1 };
+    return [{ meshId: newId, sourceMeshId: meshId, report, info, render, timings }, transfer];
+  },
+
+  cdf({ meshId, repair, densify, color }, progress) {
+    const e = entry(meshId);
+    progress('cdf', 0);
+    const t0 = performance.now();
+    const result = e.mesh.cdf(Boolean(repair), densify ?? 0, color ?? undefined);
+    let report, mesh;
+    try {
+      report = result.report();
+      mesh = result.takeMesh();
+    } finally {
+      result.free();
+    }
+    const t1 = performance.now();
+    progress('summary', 0.8);
+    const info = mesh.info();
+    const [render, transfer] = renderBuffers(mesh);
+    render.vertexColors = mesh.vertexColors();
+    transfer.push(render.vertexColors.buffer);
+    const newId = nextMeshId++;
+    meshes.set(newId, { mesh, layout: null });
+    const timings = { cdf_ms: t1 - t0, info_ms: performance.now() - t1 };
     return [{ meshId: newId, sourceMeshId: meshId, report, info, render, timings }, transfer];
   },
 

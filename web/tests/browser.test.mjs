@@ -190,6 +190,35 @@ test('recovering quads of the triangulated Spot: report, panel and OBJ download 
   }
 });
 
+test('CDF: a typed refusal without repair, then the PLY equals `squadgen cdf --repair` byte for byte', async () => {
+  await page.getByTestId('file-input').setInputFiles(join(SAMPLES, 'spot_control_mesh.obj'));
+  await waitForState('loaded');
+  // The control mesh has triangles and n-gons: without repair the stage refuses it.
+  await page.getByTestId('cdf-repair').setChecked(false);
+  await page.getByTestId('run-cdf').click();
+  await waitForState('error');
+  assert.match(await page.getByTestId('error').locator('.kind').textContent(), /^CdfError \(\w+\)$/);
+  await page.getByTestId('cdf-repair').setChecked(true);
+  await page.getByTestId('run-cdf').click();
+  await waitForState('cdf');
+  const report = await resultJson();
+  const dir = mkdtempSync(join(tmpdir(), 'squadgen-cdf-'));
+  try {
+    const native = spawnSync(BIN, ['cdf', 'spot_control_mesh.obj', '--repair', '-o', join(dir, 'native.ply')], { cwd: SAMPLES, encoding: 'utf8' });
+    assert.equal(native.status, 0, native.stderr);
+    assert.match(native.stdout, new RegExp(`: ${report.charts} charts; ${report.vertices} vertices`));
+    const [download] = await Promise.all([page.waitForEvent('download'), page.getByTestId('download-ply').click()]);
+    assert.equal(download.suggestedFilename(), 'spot_control_mesh_cdf.ply');
+    await download.saveAs(join(dir, 'browser.ply'));
+    assert.ok(readFileSync(join(dir, 'browser.ply')).equals(readFileSync(join(dir, 'native.ply'))), 'PLY bytes differ');
+  } finally {
+    rmSync(dir, { recursive: true, force: true });
+  }
+  await page.getByTestId('cdf-repair').setChecked(false);
+  await page.waitForTimeout(300);
+  await page.screenshot({ path: join(OUT, 'spot_control_mesh_cdf.png') });
+});
+
 test('cancel stops a running computation and the page recovers', async () => {
   await page.getByTestId('file-input').setInputFiles(join(SAMPLES, 'spot.obj'));
   await waitForState('loaded');

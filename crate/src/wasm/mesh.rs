@@ -120,6 +120,11 @@ impl Mesh {
     pub(crate) fn poly(&self) -> &PolyMesh {
         &self.mesh
     }
+
+    /// Its per-element attributes (PLY properties, colours), for the stages' bindings.
+    pub(crate) fn attributes(&self) -> &MeshAttributes {
+        &self.attributes
+    }
 }
 
 #[wasm_bindgen]
