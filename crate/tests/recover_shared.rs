@@ -121,7 +121,7 @@ fn primitives_set() -> Vec<(String, PolyMesh)> {
 }
 
 #[test]
-fn split_quad_meshes_come_back_identical() {
+fn recover_split_quad_meshes_come_back_identical() {
     let shared = shared_dir();
     let mut cases = primitives_set();
     let mut names: Vec<PathBuf> = std::fs::read_dir(shared.join("meshes/B_quad"))
@@ -172,7 +172,7 @@ fn split_quad_meshes_come_back_identical() {
 }
 
 #[test]
-fn bad_inputs_do_not_panic() {
+fn recover_bad_inputs_do_not_panic() {
     let opts = RecoverOptions::default();
     // Empty.
     assert!(recover(&PolyMesh::new(), &opts).is_err());
@@ -220,7 +220,7 @@ fn bad_inputs_do_not_panic() {
 /// triangles left, with the full pipeline, without the fallback's sharp/non-convex pairs, and
 /// with loop growing and shifting only (the table of crate/src/recover/RESULTS.md).
 #[test]
-fn c_artist_assets_report() {
+fn recover_c_artist_assets_report() {
     let dir = shared_dir().join("meshes/C_artist");
     let mut assets: Vec<PathBuf> = Vec::new();
     for e in std::fs::read_dir(&dir).expect("C_artist readable") {

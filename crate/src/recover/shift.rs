@@ -8,7 +8,7 @@
 use super::candidates::{quad_sides, Candidates, Pairing, UNMATCHED};
 use super::grow::misalignment;
 use crate::mesh::{EdgeId, FaceId, HalfedgeId};
-use std::collections::VecDeque;
+use std::collections::{HashSet, VecDeque};
 
 /// A walk along a strip from a free triangle.
 struct Strip {
@@ -32,7 +32,7 @@ fn walk(c: &Candidates, p: &Pairing, u: FaceId, hu: HalfedgeId, max_len: usize) 
         return None;
     }
     let mut strip = Strip { new_pairs: vec![first], old_pairs: Vec::new(), augments: false };
-    let mut visited = vec![u, t1, FaceId(t2)];
+    let mut visited: HashSet<FaceId> = [u, t1, FaceId(t2)].into_iter().collect();
     let (mut a, mut entry) = (t1, he.twin(hu));
     while strip.old_pairs.len() < max_len {
         let b = FaceId(p.mate[a.idx()]);
@@ -51,8 +51,8 @@ fn walk(c: &Candidates, p: &Pairing, u: FaceId, hu: HalfedgeId, max_len: usize) 
             break;
         }
         let y = FaceId(p.mate[x.idx()]);
-        visited.push(x);
-        visited.push(y);
+        visited.insert(x);
+        visited.insert(y);
         a = x;
         entry = he.twin(exit);
     }
