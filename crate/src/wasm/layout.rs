@@ -33,6 +33,12 @@ impl Mesh {
         let metrics = analysis.metrics(None, 0).map_err(to_js("LayoutError"))?;
         Ok(Layout { analysis, metrics, name: self.name() })
     }
+
+    /// The section 8 metrics alone (what `squadgen metrics --json` prints), for callers that
+    /// need no chart colouring.
+    pub fn metrics(&self, mode: Option<String>) -> Result<JsValue, JsValue> {
+        self.analyze_layout(mode)?.metrics()
+    }
 }
 
 #[wasm_bindgen]
