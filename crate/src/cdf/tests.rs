@@ -154,6 +154,11 @@ fn cube_has_six_cdf_maxima_at_face_centres_and_eight_dcdf_maxima_at_corners() {
             }
         }
         assert!(hit_c.iter().all(|&h| h) && hit_d.iter().all(|&h| h), "{hit_c:?} {hit_d:?}");
+        // Normals keep the mesh's outward orientation in mirrored subcharts too.
+        for i in 0..s.len() {
+            let (p, n) = (DVec3::from(s.position[i].map(|v| v as f64)), DVec3::from(s.normal[i].map(|v| v as f64)));
+            assert!(p.dot(n) > 0.99, "inward normal {n} at {p}");
+        }
         // Vertex values: DCDF = 1 exactly at the 8 corners; CDF = 1 at the 6 centre vertices (k even).
         let (vc, vd) = split.vertex_fields(0);
         let corners_at_one: Vec<usize> = (0..vd.len()).filter(|&v| vd[v] == 1.0).collect();
@@ -162,6 +167,11 @@ fn cube_has_six_cdf_maxima_at_face_centres_and_eight_dcdf_maxima_at_corners() {
             assert!(cube_corners.iter().any(|c| c.distance(mesh.positions[v]) < 1e-12));
         }
         assert_eq!(vc.iter().filter(|&&c| (c - 1.0).abs() < 1e-12).count(), if k % 2 == 0 { 6 } else { 0 });
+        // Chart boundaries are the cube's edges: CDF 0 at every vertex on them, > 0 elsewhere.
+        for (v, p) in mesh.positions.iter().enumerate() {
+            let on_edge = [p.x, p.y, p.z].iter().filter(|c| (c.abs() - 1.0).abs() < 1e-12).count() >= 2;
+            assert_eq!(vc[v] == 0.0, on_edge, "vertex {p}: cdf {}", vc[v]);
+        }
     }
 }
 
