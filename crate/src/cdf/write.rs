@@ -75,9 +75,16 @@ fn bytes1(v: &[f32]) -> Vec<u8> {
 }
 
 /// The samples as a safetensors file. Scalars are `[N, 1]` and vectors `[N, 3]` float32 (the
-/// published npz shapes), `face` is `[N]` int64. With `fps = Some(idx)` the farthest-point
-/// subset is added under `{name}_fps_{k}` (the published loader's keys) and `fps_index_{k}`.
-pub fn to_safetensors(s: &FieldSamples, fps: Option<&[u32]>, metadata: HashMap<String, String>) -> Result<Vec<u8>, CdfError> {
+/// published npz shapes), `face` is `[N]` int64. `fps` is a farthest-point ordering (index 0
+/// first); for every k in `fps_sizes` its first k entries — which are exactly the k-point FPS,
+/// FPS being greedy — are added under `{name}_fps_{k}` (the published loader's keys, e.g.
+/// `xyz_fps_1024` and `xyz_fps_4096`) with the indices as `fps_index_{k}`.
+pub fn to_safetensors(
+    s: &FieldSamples,
+    fps: &[u32],
+    fps_sizes: &[usize],
+    metadata: HashMap<String, String>,
+) -> Result<Vec<u8>, CdfError> {
     let mut owned: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = Vec::new();
     let add_all = |suffix: &str, s: &FieldSamples, owned: &mut Vec<(String, Dtype, Vec<usize>, Vec<u8>)>| {
         let n = s.len();
@@ -90,8 +97,14 @@ pub fn to_safetensors(s: &FieldSamples, fps: Option<&[u32]>, metadata: HashMap<S
         owned.push((format!("face{suffix}"), Dtype::I64, vec![n], face));
     };
     add_all("", s, &mut owned);
-    if let Some(idx) = fps {
-        let k = idx.len();
+    let mut sizes = fps_sizes.to_vec();
+    sizes.sort_unstable();
+    sizes.dedup();
+    for k in sizes {
+        if k > fps.len() {
+            return Err(CdfError::TooFewSamples { requested: k, available: fps.len() });
+        }
+        let idx = &fps[..k];
         add_all(&format!("_fps_{k}"), &s.select(idx), &mut owned);
         let ib: Vec<u8> = idx.iter().flat_map(|&i| (i as i64).to_le_bytes()).collect();
         owned.push((format!("fps_index_{k}"), Dtype::I64, vec![k], ib));
@@ -140,7 +153,7 @@ mod tests {
     fn safetensors_carry_the_published_feature_names() {
         let (_, s) = samples();
         let idx = farthest_point_sampling(&s.position, 16).unwrap();
-        let bytes = to_safetensors(&s, Some(&idx), HashMap::from([("seed".to_owned(), "0".to_owned())])).unwrap();
+        let bytes = to_safetensors(&s, &idx, &[16, 4], HashMap::from([("seed".to_owned(), "0".to_owned())])).unwrap();
         let st = SafeTensors::deserialize(&bytes).unwrap();
         let mut names = vec!["xyz", "normal", "cdf", "dcdf", "gcdf", "gdcdf", "face"];
         names.extend(OFFSET_NAMES);
@@ -162,6 +175,12 @@ mod tests {
         let x = f32::from_le_bytes(offc.data()[12..16].try_into().unwrap());
         assert_eq!(x, s.offsets[OFFSET_CENTRE][1][0]);
         assert_eq!(st.tensor("fps_index_16").unwrap().shape(), &[16]);
+        // The 4-point set is the prefix of the 16-point ordering, i.e. the 4-point FPS.
+        let four = st.tensor("fps_index_4").unwrap();
+        let got: Vec<i64> = four.data().chunks(8).map(|b| i64::from_le_bytes(b.try_into().unwrap())).collect();
+        let want = farthest_point_sampling(&s.position, 4).unwrap();
+        assert_eq!(got, want.iter().map(|&i| i as i64).collect::<Vec<_>>());
+        assert!(to_safetensors(&s, &idx, &[17], HashMap::new()).is_err());
     }
 
     #[test]

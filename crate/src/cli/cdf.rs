@@ -1,8 +1,8 @@
 //! `squadgen cdf QUAD_MESH [--samples N] [--fps N] [--seed S] [--densify N] -o OUT`: chart
 //! distance fields of a quad layout (paper section 5). OUT's extension picks the output: `.ply`
 //! the quad mesh with per-vertex `cdf`/`dcdf` and the red-to-blue colour map; `.csv` one row
-//! per sample (the farthest-point subset when `--fps` is given); `.safetensors` every sample
-//! under the published feature names, plus the `_fps_N` subset.
+//! per sample (the largest farthest-point subset when `--fps` is given); `.safetensors` every
+//! sample under the published feature names, plus `_fps_K` subsets for each K of `--fps`.
 
 use super::UserError;
 use squadgen::cdf::write::{to_csv, to_safetensors, vertex_attributes, ColorField};
@@ -32,9 +32,10 @@ pub struct CdfArgs {
     /// Number of area-weighted uniform random samples (CDFGen's -n).
     #[arg(long, default_value_t = DEFAULT_SAMPLES)]
     samples: usize,
-    /// Also take this many farthest-point samples of them (first = sample 0).
-    #[arg(long)]
-    fps: Option<usize>,
+    /// Also take farthest-point subsets of these sizes (comma-separated, e.g. 1024,4096; first
+    /// point = sample 0). CSV output writes the largest subset.
+    #[arg(long, value_delimiter = ',')]
+    fps: Vec<usize>,
     /// Random seed of the sampler (CDFGen's -s).
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -68,7 +69,8 @@ pub fn run(args: &CdfArgs) -> Result<ExitCode, UserError> {
         Some("safetensors") => Output::Safetensors,
         _ => return Err(UserError(format!("{out_name}: output must end in .ply, .csv or .safetensors"))),
     };
-    if let Some(k) = args.fps {
+    let fps_max = args.fps.iter().copied().max();
+    if let Some(k) = fps_max {
         if k > args.samples {
             return Err(UserError(format!("--fps {k} is more than --samples {}", args.samples)));
         }
@@ -89,7 +91,7 @@ pub fn run(args: &CdfArgs) -> Result<ExitCode, UserError> {
         }
         Output::Csv | Output::Safetensors => {
             let samples = split.sample(args.samples, args.seed, args.densify).map_err(|e| UserError(format!("{file}: {e}")))?;
-            let fps = match args.fps {
+            let fps = match fps_max {
                 Some(k) => Some(farthest_point_sampling(&samples.position, k)?),
                 None => None,
             };
@@ -105,7 +107,7 @@ pub fn run(args: &CdfArgs) -> Result<ExitCode, UserError> {
                     ("densify".to_owned(), args.densify.to_string()),
                     ("charts".to_owned(), split.charts.len().to_string()),
                 ]);
-                to_safetensors(&samples, fps.as_deref(), meta)?
+                to_safetensors(&samples, fps.as_deref().unwrap_or(&[]), &args.fps, meta)?
             };
             std::fs::write(&args.output, bytes).map_err(|e| UserError(format!("{out_name}: {e}")))?;
             let rows = fps.as_ref().map_or(samples.len(), |f| f.len());
