@@ -150,7 +150,7 @@ test('metrics of the quad control mesh, with chart colours', async () => {
   await page.screenshot({ path: join(OUT, 'spot_control_mesh_charts.png') });
 });
 
-test('recovering quads of the triangulated Spot: report, panel and OBJ download agree', async (t) => {
+test('recovering quads of the triangulated Spot agrees with `squadgen recover`, panel and OBJ download too', async () => {
   await page.getByTestId('file-input').setInputFiles(join(SAMPLES, 'spot.obj'));
   await waitForState('loaded');
   await page.getByTestId('run-recover').click();
@@ -174,11 +174,7 @@ test('recovering quads of the triangulated Spot: report, panel and OBJ download 
     assert.equal(Number(await cell('faces')), downloaded.faces);
     await page.waitForTimeout(300);
     await page.screenshot({ path: join(OUT, 'spot_recovered.png') });
-    // Where the CLI has `recover`, the browser must agree with it exactly.
-    if (!/^\s+recover\b/m.test(execFileSync(BIN, ['--help'], { encoding: 'utf8' }))) {
-      t.diagnostic('native squadgen has no recover subcommand yet: compared with info only');
-      return;
-    }
+    // The browser runs the same code as `squadgen recover`, so it must agree exactly.
     const native = spawnSync(BIN, ['recover', join(SAMPLES, 'spot.obj'), '-o', join(dir, 'native.obj'), '--json'], { encoding: 'utf8' });
     assert.equal(native.status, 0, native.stderr);
     const expected = JSON.parse(native.stdout);
