@@ -6,6 +6,16 @@ use squadgen::layout::{analyze, loops::LoopSet, scores, BaseComplex, ComplexMode
 use squadgen::mesh::{primitives, HalfEdgeMesh, PolyMesh};
 use std::time::Instant;
 
+/// CPU seconds (user + system, all threads) of this process so far, from /proc on Linux; the
+/// machine is shared, so CPU time is reported beside wall time.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = stat.rsplit_once(')')?.1;
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -32,14 +42,19 @@ fn bench(name: &str, mesh: &PolyMesh, mode: ComplexMode, reps: usize) {
     });
     let mut runs = Vec::with_capacity(reps);
     let mut last = None;
+    let cpu_start = cpu_seconds();
     for _ in 0..reps {
         let (m, t) = time(|| analyze(mesh, mode).expect("analysis").metrics(None, 0).expect("metrics"));
         runs.push(t);
         last = Some(m);
     }
+    let cpu = match (cpu_start, cpu_seconds()) {
+        (Some(a), Some(b)) => format!("{:.3}s", (b - a) / reps as f64),
+        _ => "n/a".to_owned(),
+    };
     let m = last.expect("at least one run").totals;
     println!(
-        "{name} ({mode:?}): {} faces, {} charts, S_l {:.4} | halfedge {:.3}s loops {:.3}s complex {:.3}s scores {:.3}s | full metrics median {:.3}s (min {:.3}s, {} runs)",
+        "{name} ({mode:?}): {} faces, {} charts, S_l {:.4} | halfedge {:.3}s loops {:.3}s complex {:.3}s scores {:.3}s | full metrics median {:.3}s (min {:.3}s, {} runs), CPU {} per run",
         m.faces,
         complex.num_charts(),
         m.s_l,
@@ -49,7 +64,8 @@ fn bench(name: &str, mesh: &PolyMesh, mode: ComplexMode, reps: usize) {
         t_scores,
         median(runs.clone()),
         runs.iter().copied().fold(f64::INFINITY, f64::min),
-        reps
+        reps,
+        cpu
     );
 }
 

@@ -46,6 +46,8 @@ pub struct LoopSet {
     pub edge_loop_of: Vec<u32>,
     /// Per edge, true when it lies on a separatrix.
     pub separatrix_edge: Vec<bool>,
+    /// Per vertex, true when it is irregular (where separatrices start).
+    pub irregular: Vec<bool>,
 }
 
 impl FaceLoop {
@@ -74,7 +76,7 @@ impl LoopSet {
                 separatrix_edge[mesh.edge(h).idx()] = true;
             }
         }
-        Self { edge_loops, face_loops, edge_loop_of, separatrix_edge }
+        Self { edge_loops, face_loops, edge_loop_of, separatrix_edge, irregular }
     }
 
     /// The separatrices (edge loops traced from irregular vertices).

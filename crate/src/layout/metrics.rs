@@ -11,7 +11,6 @@ use super::hausdorff::hausdorff_distance;
 use super::loops::LoopSet;
 use super::quadify::split_into_quads;
 use super::scores::{face_areas, loop_scores, scaled_jacobians, RatioSums};
-use super::singularity::irregular_vertices;
 use crate::mesh::{HalfEdgeMesh, PolyMesh, TriMesh};
 use glam::DVec3;
 use serde::Serialize;
@@ -222,7 +221,7 @@ impl AnalyzedComponent {
         let scores = loop_scores(he, positions, &self.loops, &areas);
         let sj_sum = (sj.iter().sum::<f64>(), sj.len());
         let sj_min = sj.iter().copied().fold(f64::INFINITY, f64::min);
-        let irregular = irregular_vertices(he).iter().filter(|&&s| s).count();
+        let irregular = self.loops.irregular.iter().filter(|&&s| s).count();
         let [faces, quads, non_quads] = self.input_counts;
         ComponentMetrics::from_sums(
             [faces, quads, non_quads, irregular, self.complex.num_charts()],
