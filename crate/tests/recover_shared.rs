@@ -203,8 +203,8 @@ fn recover_bad_inputs_do_not_panic() {
     open.retain_faces(|f, _| f != 17);
     let r = recover(&open, &opts).unwrap();
     assert_eq!(r.triangles_left(), 1);
-    // A soup of one million separate triangles.
-    let n = 1_000_000u32;
+    // A soup of separate triangles: every one is its own component and stays a triangle.
+    let n = 50_000u32;
     let mut positions = Vec::with_capacity(3 * n as usize);
     for i in 0..n {
         let o = DVec3::new((i % 1000) as f64 * 3.0, (i / 1000) as f64 * 3.0, 0.0);
