@@ -91,3 +91,50 @@ fn fields_on_every_pure_quad_mesh_of_b_quad() {
     assert!(done >= 8, "only {done} pure-quad meshes found");
     println!("pictures in {}", out.display());
 }
+
+fn squadgen(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_squadgen")).args(args).output().expect("run squadgen")
+}
+
+#[test]
+fn cli_writes_ply_csv_and_safetensors_and_rejects_bad_input() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cdf_cli");
+    std::fs::create_dir_all(&dir).unwrap();
+    let cube = dir.join("cube.obj");
+    write_mesh_path(&cube, &squadgen::mesh::primitives::cube(3), &Default::default()).unwrap();
+    let c = cube.to_str().unwrap();
+    let path = |n: &str| dir.join(n).to_str().unwrap().to_owned();
+
+    let out = squadgen(&["cdf", c, "-o", &path("cube.ply"), "--densify", "1"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (_, attrs) = squadgen::io::read_mesh_path_with_attributes(dir.join("cube.ply")).unwrap();
+    assert!(attrs.vertex_scalars.iter().any(|(n, v)| n == "cdf" && v.len() == 56));
+    assert!(attrs.vertex_colors.is_some());
+
+    let out = squadgen(&["cdf", c, "-o", &path("cube.csv"), "--samples", "500", "--fps", "64", "--seed", "4"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(dir.join("cube.csv")).unwrap();
+    assert_eq!(text.lines().next(), Some(squadgen::cdf::write::CSV_HEADER));
+    assert_eq!(text.lines().count(), 65);
+
+    let out = squadgen(&["cdf", c, "-o", &path("cube.safetensors"), "--samples", "500", "--fps", "16,64"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let bytes = std::fs::read(dir.join("cube.safetensors")).unwrap();
+    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+    let header = std::str::from_utf8(&bytes[8..8 + n]).unwrap();
+    for key in ["\"xyz\"", "\"offsetc\"", "\"offset3\"", "\"gdcdf\"", "\"xyz_fps_16\"", "\"cdf_fps_64\""] {
+        assert!(header.contains(key), "{key} missing");
+    }
+
+    // Bad input and bad arguments: exit code 2 with a message, no output file.
+    let tri = dir.join("tri.obj");
+    std::fs::write(&tri, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let out = squadgen(&["cdf", tri.to_str().unwrap(), "-o", &path("tri.csv")]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("pure-quad"));
+    assert!(!dir.join("tri.csv").exists());
+    let out = squadgen(&["cdf", c, "-o", &path("cube.txt")]);
+    assert_eq!(out.status.code(), Some(2));
+    let out = squadgen(&["cdf", c, "-o", &path("x.csv"), "--samples", "10", "--fps", "11"]);
+    assert_eq!(out.status.code(), Some(2));
+}
