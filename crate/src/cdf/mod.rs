@@ -16,8 +16,9 @@
 //! mesh whose faces are the subcharts with vertices corner → side midpoint → chart centre →
 //! side midpoint; `save_samples_to_npz` exports `offset_abcd_id` and `offset_123_id` per
 //! subchart; `get_grading_color_all` the colours and gradients) and from the published loader
-//! (microsoft/SQuadGen `squadgen/util/datasets.py`: `get_patch_grading_colors`,
-//! `convert_offset_to_oldformat`, and `data_tools/gen_npz_data.py`):
+//! (microsoft/SQuadGen `data_tools/test_load_new_format.py`: `load_patch_data_reformat`,
+//! `get_patch_grading_colors`, `convert_offset_to_oldformat`; the training dataset
+//! `squadgen/network/data_loader.py` calls it):
 //!
 //! | name      | what it is, for a point p in the subchart of chart corner K |
 //! |-----------|--------------------------------------------------------------|
