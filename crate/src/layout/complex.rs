@@ -549,6 +549,60 @@ mod tests {
         assert_eq!(size, [4, 10]);
     }
 
+    /// Corners, sides, cells and bottoms of every chart agree with each other and the mesh.
+    fn assert_grids_consistent(he: &HalfEdgeMesh, bc: &BaseComplex) {
+        let mut covered = vec![0u32; he.num_faces()];
+        for (c, chart) in bc.charts.iter().enumerate() {
+            let g = chart.grid.as_ref().expect("4-sided chart");
+            let [m, n] = g.size;
+            assert_eq!([g.sides[0].len(), g.sides[1].len(), g.sides[2].len(), g.sides[3].len()], [m, n, m, n]);
+            for i in 0..4 {
+                assert_eq!(he.tail(g.sides[i][0]), g.corners[i]);
+                assert_eq!(he.head(*g.sides[i].last().unwrap()), g.corners[(i + 1) % 4]);
+                for w in g.sides[i].windows(2) {
+                    assert_eq!(he.head(w[0]), he.tail(w[1]));
+                }
+                assert!(g.sides[i].iter().all(|&h| bc.edge_cut[he.edge(h).idx()] != CutKind::None));
+            }
+            for j in 0..n {
+                for i in 0..m {
+                    let (f, b) = (g.cell(i, j), g.cell_bottoms[j * m + i]);
+                    assert_eq!(he.face(b), Some(f));
+                    assert_eq!(bc.face_chart[f.idx()], c as u32);
+                    covered[f.idx()] += 1;
+                    if j == 0 {
+                        assert_eq!(b, g.sides[0][i]);
+                    }
+                    if i + 1 < m {
+                        // The right neighbour shares this cell's right edge.
+                        let right = he.next(b);
+                        assert_eq!(he.face(he.twin(right)), Some(g.cell(i + 1, j)));
+                    }
+                }
+            }
+        }
+        assert!(covered.iter().all(|&k| k == 1));
+    }
+
+    #[test]
+    fn chart_grids_are_consistent() {
+        let meshes = [
+            primitives::grid(5, 3),
+            primitives::cube(3),
+            primitives::torus(24, 12, 3.0, 1.0),
+            primitives::torus(12, 6, 3.0, 1.0),
+            primitives::cylinder(10, 4, 1.0, 2.0),
+            primitives::helix_strip(16, 3),
+        ];
+        for m in meshes {
+            let he = HalfEdgeMesh::new(&m).unwrap();
+            let loops = LoopSet::trace(&he);
+            let layout = BaseComplex::layout(&he, &m.positions, &loops);
+            assert!(layout.is_quad_layout());
+            assert_grids_consistent(&he, &layout);
+        }
+    }
+
     #[test]
     fn sharp_loops_cut_a_folded_grid() {
         // A 4×2 grid folded by 90° along x = 2: the fold line is a sharp edge loop.
