@@ -26,7 +26,7 @@ fn shared() -> Option<PathBuf> {
 const PICTURES: [&str; 3] = ["fandisk_quads.obj", "hexbnd_plos2017_joint.obj", "horse_quad.obj"];
 
 #[test]
-fn fields_on_every_pure_quad_mesh_of_b_quad() {
+fn cdf_fields_on_every_pure_quad_mesh_of_b_quad() {
     let Some(shared) = shared() else {
         eprintln!("cdf_shared: no shared meshes folder; set SQUADGEN_SHARED");
         return;
@@ -97,7 +97,7 @@ fn squadgen(args: &[&str]) -> std::process::Output {
 }
 
 #[test]
-fn cli_writes_ply_csv_and_safetensors_and_rejects_bad_input() {
+fn cdf_cli_writes_ply_csv_and_safetensors_and_rejects_bad_input() {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cdf_cli");
     std::fs::create_dir_all(&dir).unwrap();
     let cube = dir.join("cube.obj");
