@@ -17,6 +17,11 @@ PKG="$ROOT/pkg"
 step() { printf '\n--- web/build: %s (%s)\n' "$1" "$(date -u +%H:%M:%S)"; }
 
 step "tools"
+# Vite 8 needs Node 20.19 or later; say so plainly instead of failing inside the bundler.
+if ! node -e 'const [a, b] = process.versions.node.split(".").map(Number); process.exit(a > 20 || (a === 20 && b >= 19) ? 0 : 1)' 2>/dev/null; then
+  echo "web/build: needs Node.js >= 20.19 and npm (found: $(node --version 2>/dev/null || echo none))" >&2
+  exit 1
+fi
 rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
 # The CLI must match the wasm-bindgen crate exactly, or the generated glue refuses the module.
 WB_VERSION="$(awk '/^name = "wasm-bindgen"$/ { getline; gsub(/version = |"/, ""); print; exit }' "$CRATE_ROOT/Cargo.lock")"
