@@ -1,7 +1,8 @@
 pub mod mesh;
 pub mod io;
-pub mod cdf;
 pub mod layout;
+pub mod cdf;
 #[cfg(target_arch = "wasm32")]
 pub mod wasm;
 pub mod recover;
+pub mod remesh;

@@ -1,0 +1,270 @@
+//! Axis-aligned bounding-box tree for closest-point queries on triangles and segments: the
+//! remesher (paper section 6.4, "Discretization") projects moved vertices back onto the input
+//! surface and its feature lines with it, refinement re-projects subdivided layouts, and the
+//! oracle field source transfers fields by closest point.
+
+use glam::DVec3;
+
+/// A primitive the tree can hold: its box and the closest point on it to a query.
+pub trait Primitive {
+    /// Lower and upper corner of its bounding box.
+    fn bounds(&self) -> (DVec3, DVec3);
+    /// The point of the primitive closest to `p`.
+    fn closest(&self, p: DVec3) -> DVec3;
+}
+
+/// A triangle by its three corners.
+impl Primitive for [DVec3; 3] {
+    fn bounds(&self) -> (DVec3, DVec3) {
+        (self[0].min(self[1]).min(self[2]), self[0].max(self[1]).max(self[2]))
+    }
+    fn closest(&self, p: DVec3) -> DVec3 {
+        closest_on_triangle(p, self[0], self[1], self[2])
+    }
+}
+
+/// A segment by its two ends.
+impl Primitive for [DVec3; 2] {
+    fn bounds(&self) -> (DVec3, DVec3) {
+        (self[0].min(self[1]), self[0].max(self[1]))
+    }
+    fn closest(&self, p: DVec3) -> DVec3 {
+        closest_on_segment(p, self[0], self[1])
+    }
+}
+
+/// Closest point to `p` on segment `a`–`b` (a degenerate segment gives `a`).
+pub fn closest_on_segment(p: DVec3, a: DVec3, b: DVec3) -> DVec3 {
+    let d = b - a;
+    let len2 = d.length_squared();
+    if len2 <= 0.0 {
+        return a;
+    }
+    a + d * ((p - a).dot(d) / len2).clamp(0.0, 1.0)
+}
+
+/// Closest point to `p` on triangle (`a`, `b`, `c`) (Ericson, Real-Time Collision Detection
+/// 5.1.5: Voronoi regions of vertices, then edges, then the face).
+pub fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return a + ab * (d1 / (d1 - d3));
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return a + ac * (d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    }
+    let denom = va + vb + vc;
+    if !(denom.abs() > 0.0) || !denom.is_finite() {
+        // Degenerate (collinear) triangle: nearest of its three edges.
+        let cands = [closest_on_segment(p, a, b), closest_on_segment(p, b, c), closest_on_segment(p, c, a)];
+        return cands.into_iter().min_by(|x, y| (*x - p).length_squared().total_cmp(&(*y - p).length_squared())).unwrap_or(a);
+    }
+    let v = vb / denom;
+    let w = vc / denom;
+    a + ab * v + ac * w
+}
+
+/// One tree node: a box, and either two children or a range of `order`.
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    lo: DVec3,
+    hi: DVec3,
+    /// Leaf: first index into `order`; inner: index of the left child (right = left + 1).
+    start: u32,
+    /// Leaf: number of primitives; inner: 0.
+    count: u32,
+}
+
+/// The result of a closest-point query.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Index of the primitive in the slice the tree was built from.
+    pub index: u32,
+    /// The closest point.
+    pub point: DVec3,
+    /// Squared distance from the query to `point`.
+    pub dist2: f64,
+}
+
+/// A bounding-volume hierarchy over primitives of type `P`.
+#[derive(Clone, Debug)]
+pub struct Bvh<P> {
+    prims: Vec<P>,
+    order: Vec<u32>,
+    nodes: Vec<Node>,
+}
+
+const LEAF_SIZE: usize = 4;
+
+fn box_dist2(lo: DVec3, hi: DVec3, p: DVec3) -> f64 {
+    let d = (lo - p).max(DVec3::ZERO).max(p - hi);
+    d.length_squared()
+}
+
+impl<P: Primitive> Bvh<P> {
+    /// Builds the tree (median split on the longest axis of the centroid box).
+    pub fn new(prims: Vec<P>) -> Self {
+        let bounds: Vec<(DVec3, DVec3)> = prims.iter().map(|p| p.bounds()).collect();
+        let mut order: Vec<u32> = (0..prims.len() as u32).collect();
+        let mut nodes = Vec::with_capacity(2 * prims.len() / LEAF_SIZE + 1);
+        if !prims.is_empty() {
+            nodes.push(Node { lo: DVec3::ZERO, hi: DVec3::ZERO, start: 0, count: 0 });
+            // Explicit stack of (node, start, end) so deep trees cannot overflow the call stack.
+            let mut stack = vec![(0usize, 0usize, prims.len())];
+            while let Some((ni, s, e)) = stack.pop() {
+                let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+                let (mut clo, mut chi) = (lo, hi);
+                for &i in &order[s..e] {
+                    let (a, b) = bounds[i as usize];
+                    lo = lo.min(a);
+                    hi = hi.max(b);
+                    let c = 0.5 * (a + b);
+                    clo = clo.min(c);
+                    chi = chi.max(c);
+                }
+                nodes[ni].lo = lo;
+                nodes[ni].hi = hi;
+                if e - s <= LEAF_SIZE {
+                    nodes[ni].start = s as u32;
+                    nodes[ni].count = (e - s) as u32;
+                    continue;
+                }
+                let ext = chi - clo;
+                let axis = if ext.x >= ext.y && ext.x >= ext.z { 0 } else if ext.y >= ext.z { 1 } else { 2 };
+                let mid = (s + e) / 2;
+                let key = |i: &u32| {
+                    let (a, b) = bounds[*i as usize];
+                    (a[axis] + b[axis]) * 0.5
+                };
+                order[s..e].select_nth_unstable_by(mid - s, |x, y| key(x).total_cmp(&key(y)));
+                let left = nodes.len();
+                nodes.push(Node { lo: DVec3::ZERO, hi: DVec3::ZERO, start: 0, count: 0 });
+                nodes.push(Node { lo: DVec3::ZERO, hi: DVec3::ZERO, start: 0, count: 0 });
+                nodes[ni].start = left as u32;
+                nodes[ni].count = 0;
+                stack.push((left, s, mid));
+                stack.push((left + 1, mid, e));
+            }
+        }
+        Self { prims, order, nodes }
+    }
+
+    /// The primitives, in the order given to [`Bvh::new`].
+    pub fn primitives(&self) -> &[P] {
+        &self.prims
+    }
+
+    /// True when the tree holds no primitive.
+    pub fn is_empty(&self) -> bool {
+        self.prims.is_empty()
+    }
+
+    /// The closest primitive point to `p`, or `None` for an empty tree.
+    pub fn closest(&self, p: DVec3) -> Option<Hit> {
+        self.closest_filtered(p, |_| true)
+    }
+
+    /// The closest point to `p` among primitives for which `keep(index)` holds.
+    pub fn closest_filtered(&self, p: DVec3, keep: impl Fn(u32) -> bool) -> Option<Hit> {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let mut best: Option<Hit> = None;
+        let mut best_d2 = f64::INFINITY;
+        let mut stack: Vec<(u32, f64)> = vec![(0, box_dist2(self.nodes[0].lo, self.nodes[0].hi, p))];
+        while let Some((ni, d2)) = stack.pop() {
+            if d2 >= best_d2 {
+                continue;
+            }
+            let n = self.nodes[ni as usize];
+            if n.count > 0 {
+                for &i in &self.order[n.start as usize..(n.start + n.count) as usize] {
+                    if !keep(i) {
+                        continue;
+                    }
+                    let q = self.prims[i as usize].closest(p);
+                    let dq = (q - p).length_squared();
+                    if dq < best_d2 {
+                        best_d2 = dq;
+                        best = Some(Hit { index: i, point: q, dist2: dq });
+                    }
+                }
+            } else {
+                let (l, r) = (n.start, n.start + 1);
+                let dl = box_dist2(self.nodes[l as usize].lo, self.nodes[l as usize].hi, p);
+                let dr = box_dist2(self.nodes[r as usize].lo, self.nodes[r as usize].hi, p);
+                // Push the farther child first so the nearer one is searched first.
+                if dl < dr {
+                    stack.push((r, dr));
+                    stack.push((l, dl));
+                } else {
+                    stack.push((l, dl));
+                    stack.push((r, dr));
+                }
+            }
+        }
+        best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn closest_matches_brute_force() {
+        // A wavy grid of triangles; queries above and beside it.
+        let mut tris = Vec::new();
+        let h = |x: f64, y: f64| (x * 1.3).sin() * 0.3 + (y * 0.7).cos() * 0.2;
+        for i in 0..20 {
+            for j in 0..20 {
+                let (x, y) = (i as f64 * 0.25, j as f64 * 0.25);
+                let p = |x: f64, y: f64| DVec3::new(x, y, h(x, y));
+                tris.push([p(x, y), p(x + 0.25, y), p(x + 0.25, y + 0.25)]);
+                tris.push([p(x, y), p(x + 0.25, y + 0.25), p(x, y + 0.25)]);
+            }
+        }
+        let bvh = Bvh::new(tris.clone());
+        for k in 0..200 {
+            let t = k as f64;
+            let q = DVec3::new((t * 0.37).sin() * 4.0 + 2.5, (t * 0.71).cos() * 4.0 + 2.5, (t * 0.13).sin() * 1.5);
+            let hit = bvh.closest(q).unwrap();
+            let brute = tris.iter().map(|t| (t.closest(q) - q).length_squared()).fold(f64::INFINITY, f64::min);
+            assert!((hit.dist2 - brute).abs() < 1e-12, "query {k}: {} vs {}", hit.dist2, brute);
+            assert!(((hit.point - q).length_squared() - hit.dist2).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn triangle_regions() {
+        let (a, b, c) = (DVec3::ZERO, DVec3::X, DVec3::Y);
+        assert!((closest_on_triangle(DVec3::new(0.2, 0.2, 1.0), a, b, c) - DVec3::new(0.2, 0.2, 0.0)).length() < 1e-12);
+        assert_eq!(closest_on_triangle(DVec3::new(-1.0, -1.0, 0.0), a, b, c), a);
+        assert!((closest_on_triangle(DVec3::new(0.5, -1.0, 0.0), a, b, c) - DVec3::new(0.5, 0.0, 0.0)).length() < 1e-12);
+        let q = closest_on_triangle(DVec3::new(1.0, 1.0, 0.0), a, b, c);
+        assert!((q - DVec3::new(0.5, 0.5, 0.0)).length() < 1e-12);
+        // Degenerate triangle behaves as a segment.
+        let q = closest_on_triangle(DVec3::new(0.5, 1.0, 0.0), a, b, b);
+        assert!((q - DVec3::new(0.5, 0.0, 0.0)).length() < 1e-12);
+    }
+}

@@ -1,0 +1,174 @@
+//! Isotropic remeshing with sharp-feature preservation: the "Discretization" step of paper
+//! section 6.4, which the published pipeline runs through pymeshlab (target edge length 0.2 % of
+//! the bounding-box diagonal, feature angle 10°) before querying fields at triangle centres.
+//!
+//! Botsch–Kobbelt iterations: split edges longer than 4/3 L, collapse edges shorter than 4/5 L
+//! (when the result keeps the link condition, no triangle flips and no new edge exceeds 4/3 L),
+//! flip edges towards valence 6 (4 on the boundary), tangential relaxation, and projection back
+//! onto the input surface through an AABB tree ([`bvh`]). Feature edges (dihedral angle above the
+//! feature angle, and boundary edges) are never flipped; they are split into feature edges and
+//! collapsed only along their own line; vertices on feature lines relax along the line and are
+//! projected onto the input's feature segments; feature corners (feature degree ≠ 2, or a turn
+//! sharper than [`RemeshOptions::corner_angle_deg`]) never move.
+
+pub mod bvh;
+mod work;
+#[cfg(test)]
+mod tests;
+
+use crate::mesh::TriMesh;
+use glam::DVec3;
+
+/// Remeshing parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RemeshOptions {
+    /// Target edge length in mesh units; `None`: `target_fraction` of the bounding-box diagonal.
+    pub target_edge: Option<f64>,
+    /// Target edge length as a fraction of the bounding-box diagonal (published: 0.002).
+    pub target_fraction: f64,
+    /// Edges whose face normals differ by more than this many degrees are features (published: 10).
+    pub feature_angle_deg: f64,
+    /// A feature-line vertex whose two feature edges turn by more than this is a fixed corner.
+    pub corner_angle_deg: f64,
+    /// Split–collapse–flip–relax–project rounds.
+    pub iterations: usize,
+    /// Refuse targets that would give more triangles than this (estimated from the area).
+    pub max_triangles: usize,
+}
+
+impl Default for RemeshOptions {
+    fn default() -> Self {
+        Self {
+            target_edge: None,
+            target_fraction: 0.002,
+            feature_angle_deg: 10.0,
+            corner_angle_deg: 45.0,
+            iterations: 8,
+            max_triangles: 8_000_000,
+        }
+    }
+}
+
+/// Why a mesh could not be remeshed.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum RemeshError {
+    /// The input has no triangle.
+    #[error("the mesh has no triangles")]
+    Empty,
+    /// A triangle refers to a vertex that does not exist.
+    #[error("triangle {triangle} refers to vertex {vertex}, but there are only {count} vertices")]
+    BadIndex { triangle: usize, vertex: u32, count: usize },
+    /// A position is NaN or infinite.
+    #[error("vertex {0} has a non-finite position")]
+    NonFinite(usize),
+    /// Degenerate triangle (repeated vertex).
+    #[error("triangle {0} repeats a vertex")]
+    DegenerateTriangle(usize),
+    /// An edge is used more than twice or twice in the same direction.
+    #[error("edge ({0}, {1}) is non-manifold or inconsistently oriented")]
+    NonManifoldEdge(u32, u32),
+    /// A parameter is out of range.
+    #[error("invalid remeshing option: {0}")]
+    BadOption(&'static str),
+    /// The target edge length would produce too many triangles.
+    #[error("target edge length {target} would give about {estimate} triangles (limit {limit})")]
+    TooFine { target: f64, estimate: f64, limit: usize },
+}
+
+/// A remeshed surface with its feature edges.
+#[derive(Clone, Debug)]
+pub struct Remeshed {
+    /// The new triangle mesh.
+    pub mesh: TriMesh,
+    /// Feature (sharp or boundary) edges as vertex pairs, smaller index first, sorted.
+    pub feature_edges: Vec<[u32; 2]>,
+    /// The target edge length used.
+    pub target_edge: f64,
+}
+
+/// Remeshes `mesh` isotropically, keeping its sharp features.
+pub fn remesh(mesh: &TriMesh, options: &RemeshOptions) -> Result<Remeshed, RemeshError> {
+    if mesh.triangles.is_empty() {
+        return Err(RemeshError::Empty);
+    }
+    if !(options.feature_angle_deg >= 0.0 && options.feature_angle_deg < 180.0) {
+        return Err(RemeshError::BadOption("feature angle must be in [0, 180)"));
+    }
+    if !(options.corner_angle_deg >= 0.0 && options.corner_angle_deg <= 180.0) {
+        return Err(RemeshError::BadOption("corner angle must be in [0, 180]"));
+    }
+    for (i, p) in mesh.positions.iter().enumerate() {
+        if !p.is_finite() {
+            return Err(RemeshError::NonFinite(i));
+        }
+    }
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        for &v in tri {
+            if v as usize >= mesh.positions.len() {
+                return Err(RemeshError::BadIndex { triangle: t, vertex: v, count: mesh.positions.len() });
+            }
+        }
+        if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
+            return Err(RemeshError::DegenerateTriangle(t));
+        }
+    }
+    let target = match options.target_edge {
+        Some(l) => l,
+        None => {
+            let (lo, hi) = mesh.bounding_box().ok_or(RemeshError::Empty)?;
+            options.target_fraction * (hi - lo).length()
+        }
+    };
+    if !(target > 0.0) || !target.is_finite() {
+        return Err(RemeshError::BadOption("target edge length must be positive and finite"));
+    }
+    let area: f64 = (0..mesh.num_triangles())
+        .map(|t| {
+            let [a, b, c] = mesh.triangle_positions(t);
+            0.5 * (b - a).cross(c - a).length()
+        })
+        .sum();
+    let estimate = area / (0.25 * 3f64.sqrt() * target * target);
+    if estimate > options.max_triangles as f64 {
+        return Err(RemeshError::TooFine { target, estimate, limit: options.max_triangles });
+    }
+    let mut w = work::Work::new(mesh, options.feature_angle_deg, options.corner_angle_deg)?;
+    let (lo, hi) = (0.8 * target, 4.0 / 3.0 * target);
+    for _ in 0..options.iterations {
+        w.split_long(hi);
+        w.collapse_short(lo, hi);
+        w.flip_to_valence();
+        w.relax_and_project();
+    }
+    let (mesh, feature_edges) = w.finish();
+    Ok(Remeshed { mesh, feature_edges, target_edge: target })
+}
+
+/// Sharp edges of a triangle mesh: interior edges whose face normals differ by more than
+/// `feature_angle_deg`, and boundary edges (smaller vertex index first, sorted).
+pub fn feature_edges(mesh: &TriMesh, feature_angle_deg: f64) -> Vec<[u32; 2]> {
+    let cos_max = feature_angle_deg.to_radians().cos();
+    let normal = |t: usize| {
+        let [a, b, c] = mesh.triangle_positions(t);
+        (b - a).cross(c - a).normalize_or_zero()
+    };
+    let mut map: std::collections::HashMap<[u32; 2], Vec<usize>> = std::collections::HashMap::new();
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        for i in 0..3 {
+            let (a, b) = (tri[i], tri[(i + 1) % 3]);
+            map.entry([a.min(b), a.max(b)]).or_default().push(t);
+        }
+    }
+    let mut out: Vec<[u32; 2]> = map
+        .into_iter()
+        .filter(|(_, ts)| ts.len() != 2 || normal(ts[0]).dot(normal(ts[1])) < cos_max)
+        .map(|(e, _)| e)
+        .collect();
+    out.sort_unstable();
+    out
+}
+
+/// Unit normal of triangle (a, b, c), zero when degenerate.
+pub(crate) fn tri_normal(a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    (b - a).cross(c - a).normalize_or_zero()
+}

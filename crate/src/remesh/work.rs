@@ -1,0 +1,595 @@
+//! The mutable triangle mesh the remesher edits in place (paper section 6.4, "Discretization"):
+//! corner-indexed half-edges (half-edge 3t + i runs from corner i to corner i + 1 of triangle t),
+//! their opposites, per-half-edge feature flags and per-vertex kinds, with split, collapse and flip
+//! kept local so a pass over half a million triangles costs a pass, not a rebuild.
+
+use super::bvh::Bvh;
+use super::{tri_normal, RemeshError};
+use crate::mesh::TriMesh;
+use glam::DVec3;
+use std::collections::HashMap;
+
+const NONE: u32 = u32::MAX;
+
+/// What may move a vertex.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    /// Interior of a smooth region: relaxes tangentially, projects onto the surface.
+    Free,
+    /// On a feature line (two feature edges): relaxes along it, projects onto feature segments.
+    Line,
+    /// Feature corner: never moves, never removed.
+    Corner,
+}
+
+pub(super) struct Work {
+    pos: Vec<DVec3>,
+    kind: Vec<Kind>,
+    vout: Vec<u32>,
+    tri: Vec<[u32; 3]>,
+    alive: Vec<bool>,
+    opp: Vec<u32>,
+    feat: Vec<bool>,
+    surface: Bvh<[DVec3; 3]>,
+    lines: Bvh<[DVec3; 2]>,
+}
+
+#[inline]
+fn next(h: u32) -> u32 {
+    if h % 3 == 2 { h - 2 } else { h + 1 }
+}
+#[inline]
+fn prev(h: u32) -> u32 {
+    if h % 3 == 0 { h + 2 } else { h - 1 }
+}
+
+impl Work {
+    pub(super) fn new(mesh: &TriMesh, feature_angle_deg: f64, corner_angle_deg: f64) -> Result<Self, RemeshError> {
+        let nt = mesh.triangles.len();
+        let mut opp = vec![NONE; 3 * nt];
+        let mut directed: HashMap<(u32, u32), u32> = HashMap::with_capacity(3 * nt);
+        for (t, tri) in mesh.triangles.iter().enumerate() {
+            for i in 0..3 {
+                let (a, b) = (tri[i], tri[(i + 1) % 3]);
+                if directed.insert((a, b), (3 * t + i) as u32).is_some() {
+                    return Err(RemeshError::NonManifoldEdge(a.min(b), a.max(b)));
+                }
+            }
+        }
+        for (&(a, b), &h) in &directed {
+            if let Some(&g) = directed.get(&(b, a)) {
+                opp[h as usize] = g;
+            }
+        }
+        let cos_max = feature_angle_deg.to_radians().cos();
+        let normals: Vec<DVec3> = (0..nt).map(|t| {
+            let [a, b, c] = mesh.triangle_positions(t);
+            tri_normal(a, b, c)
+        }).collect();
+        let mut feat = vec![false; 3 * nt];
+        for h in 0..3 * nt {
+            let g = opp[h];
+            feat[h] = g == NONE || normals[h / 3].dot(normals[g as usize / 3]) < cos_max;
+        }
+        let nv = mesh.positions.len();
+        let mut vout = vec![NONE; nv];
+        let mut fdeg = vec![0u32; nv];
+        let mut fnb: Vec<[u32; 2]> = vec![[NONE; 2]; nv];
+        let mut segments = Vec::new();
+        for (t, tri) in mesh.triangles.iter().enumerate() {
+            for i in 0..3 {
+                let h = 3 * t + i;
+                let (a, b) = (tri[i], tri[(i + 1) % 3]);
+                vout[a as usize] = h as u32;
+                // Count each feature edge once: boundary half-edges, or the smaller-index side.
+                if feat[h] && (opp[h] == NONE || (h as u32) < opp[h]) {
+                    segments.push([mesh.positions[a as usize], mesh.positions[b as usize]]);
+                    for (v, o) in [(a, b), (b, a)] {
+                        let k = fdeg[v as usize] as usize;
+                        if k < 2 {
+                            fnb[v as usize][k] = o;
+                        }
+                        fdeg[v as usize] += 1;
+                    }
+                }
+            }
+        }
+        let cos_corner = corner_angle_deg.to_radians().cos();
+        let kind = (0..nv)
+            .map(|v| match fdeg[v] {
+                0 => Kind::Free,
+                2 => {
+                    let p = mesh.positions[v];
+                    let d0 = (p - mesh.positions[fnb[v][0] as usize]).normalize_or_zero();
+                    let d1 = (mesh.positions[fnb[v][1] as usize] - p).normalize_or_zero();
+                    if d0.dot(d1) < cos_corner { Kind::Corner } else { Kind::Line }
+                }
+                _ => Kind::Corner,
+            })
+            .collect();
+        let surface = Bvh::new((0..nt).map(|t| mesh.triangle_positions(t)).collect());
+        let lines = Bvh::new(segments);
+        Ok(Self {
+            pos: mesh.positions.clone(),
+            kind,
+            vout,
+            tri: mesh.triangles.clone(),
+            alive: vec![true; nt],
+            opp,
+            feat,
+            surface,
+            lines,
+        })
+    }
+
+    /// Connectivity invariants (tests): opposites pair up reversed, outgoing half-edges live.
+    #[cfg(test)]
+    pub(super) fn check(&self) -> Result<(), String> {
+        for h in 0..self.opp.len() as u32 {
+            if !self.alive[h as usize / 3] {
+                continue;
+            }
+            let o = self.opp[h as usize];
+            if o != NONE {
+                if !self.alive[o as usize / 3] {
+                    return Err(format!("{h}: opposite {o} dead"));
+                }
+                if self.opp[o as usize] != h || self.tail(o) != self.head(h) || self.head(o) != self.tail(h) {
+                    return Err(format!("{h}: bad opposite {o}"));
+                }
+                if self.feat[o as usize] != self.feat[h as usize] {
+                    return Err(format!("{h}: feature flag differs from {o}"));
+                }
+            }
+        }
+        for (v, &h) in self.vout.iter().enumerate() {
+            if h != NONE && (!self.alive[h as usize / 3] || self.tail(h) != v as u32) {
+                return Err(format!("vertex {v}: bad outgoing {h}"));
+            }
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn tail(&self, h: u32) -> u32 {
+        self.tri[h as usize / 3][h as usize % 3]
+    }
+    #[inline]
+    fn head(&self, h: u32) -> u32 {
+        self.tail(next(h))
+    }
+    #[inline]
+    fn link(&mut self, a: u32, b: u32) {
+        self.opp[a as usize] = b;
+        if b != NONE {
+            self.opp[b as usize] = a;
+        }
+    }
+    fn len(&self, h: u32) -> f64 {
+        (self.pos[self.tail(h) as usize] - self.pos[self.head(h) as usize]).length()
+    }
+
+    /// Outgoing half-edges of `v` in rotation order, and whether `v` is on the boundary.
+    fn ring(&self, v: u32, out: &mut Vec<u32>) -> bool {
+        out.clear();
+        let h0 = self.vout[v as usize];
+        if h0 == NONE {
+            return false;
+        }
+        let mut h = h0;
+        loop {
+            out.push(h);
+            let g = self.opp[prev(h) as usize];
+            if g == NONE {
+                break;
+            }
+            if g == h0 {
+                return false;
+            }
+            h = g;
+            if out.len() > 4096 {
+                return false; // corrupted fan; callers treat it as a large closed ring
+            }
+        }
+        // Hit the boundary: walk the other way from h0.
+        let mut h = h0;
+        loop {
+            let g = self.opp[h as usize];
+            if g == NONE {
+                break;
+            }
+            h = next(g);
+            out.insert(0, h);
+            if out.len() > 4096 {
+                break;
+            }
+        }
+        true
+    }
+
+    fn neighbours(&self, v: u32, scratch: &mut Vec<u32>) -> (Vec<u32>, bool) {
+        let boundary = self.ring(v, scratch);
+        let mut n: Vec<u32> = scratch.iter().map(|&h| self.head(h)).collect();
+        if boundary {
+            if let Some(&last) = scratch.last() {
+                n.push(self.tail(prev(last)));
+            }
+        }
+        (n, boundary)
+    }
+
+    fn push_tri(&mut self, t: [u32; 3]) -> u32 {
+        let id = self.tri.len() as u32;
+        self.tri.push(t);
+        self.alive.push(true);
+        self.opp.extend_from_slice(&[NONE; 3]);
+        self.feat.extend_from_slice(&[false; 3]);
+        id
+    }
+
+    /// Splits the edge of half-edge `h` at its midpoint.
+    fn split(&mut self, h: u32) {
+        let (a, b) = (self.tail(h), self.head(h));
+        let c = self.head(next(h));
+        let hp = self.opp[h as usize];
+        let f = self.feat[h as usize];
+        let m = self.pos.len() as u32;
+        self.pos.push(0.5 * (self.pos[a as usize] + self.pos[b as usize]));
+        self.kind.push(if f { Kind::Line } else { Kind::Free });
+        self.vout.push(NONE);
+        let t0 = h / 3;
+        let nh = next(h);
+        let (x, xf) = (self.opp[nh as usize], self.feat[nh as usize]);
+        self.tri[t0 as usize][(h % 3 + 1) as usize % 3] = m;
+        let t2 = self.push_tri([m, b, c]);
+        // t2: m→b (3t2), b→c (3t2+1), c→m (3t2+2).
+        self.link(3 * t2 + 1, x);
+        self.feat[3 * t2 as usize + 1] = xf;
+        self.feat[nh as usize] = false;
+        self.link(nh, 3 * t2 + 2);
+        self.feat[3 * t2 as usize] = f;
+        self.vout[b as usize] = 3 * t2 + 1;
+        self.vout[m as usize] = 3 * t2;
+        if hp == NONE {
+            self.opp[3 * t2 as usize] = NONE;
+            return;
+        }
+        let d = self.head(next(hp));
+        let t1 = hp / 3;
+        let php = prev(hp);
+        let (y, yf) = (self.opp[php as usize], self.feat[php as usize]);
+        self.tri[t1 as usize][(hp % 3) as usize] = m;
+        let t3 = self.push_tri([b, m, d]);
+        // t3: b→m (3t3), m→d (3t3+1), d→b (3t3+2).
+        self.link(3 * t3 + 2, y);
+        self.feat[3 * t3 as usize + 2] = yf;
+        self.feat[php as usize] = false;
+        self.link(php, 3 * t3 + 1);
+        self.link(3 * t3, 3 * t2);
+        self.feat[3 * t3 as usize] = f;
+        // h (a→m) and hp (m→a) stay opposite.
+        let _ = d;
+    }
+
+    /// Splits every edge longer than `hi`, longest first (longest-edge bisection keeps the
+    /// triangles well shaped, where splitting in index order builds long fans that never settle).
+    pub(super) fn split_long(&mut self, hi: f64) {
+        use std::collections::BinaryHeap;
+        // Lengths are positive, so their bit patterns order like the values.
+        let mut heap: BinaryHeap<(u64, u32, u32, u32)> = BinaryHeap::new();
+        for h in 0..self.opp.len() as u32 {
+            let o = self.opp[h as usize];
+            if self.alive[h as usize / 3] && (o == NONE || h < o) {
+                let l = self.len(h);
+                if l > hi {
+                    heap.push((l.to_bits(), h, self.tail(h), self.head(h)));
+                }
+            }
+        }
+        while let Some((_, h, a, b)) = heap.pop() {
+            if !self.alive[h as usize / 3] || self.tail(h) != a || self.head(h) != b {
+                continue;
+            }
+            let first_new = self.tri.len() as u32;
+            let hp = self.opp[h as usize];
+            self.split(h);
+            let mut touched = vec![h, next(h)];
+            if hp != NONE {
+                touched.push(prev(hp));
+                touched.push(hp);
+            }
+            touched.extend(3 * first_new..3 * self.tri.len() as u32);
+            for g in touched {
+                let l = self.len(g);
+                if l > hi {
+                    heap.push((l.to_bits(), g, self.tail(g), self.head(g)));
+                }
+            }
+        }
+    }
+
+    /// Whether collapsing `h` (tail into head) is allowed; the checks of the module docs.
+    fn can_collapse(&self, h: u32, hi: f64, scratch: &mut Vec<u32>) -> bool {
+        let (a, b) = (self.tail(h), self.head(h));
+        let feature = self.feat[h as usize];
+        match self.kind[a as usize] {
+            Kind::Corner => return false,
+            Kind::Line if !feature => return false,
+            Kind::Free if feature => return false,
+            _ => {}
+        }
+        let hp = self.opp[h as usize];
+        let c = self.head(next(h));
+        let d = if hp == NONE { NONE } else { self.head(next(hp)) };
+        let (na, _) = self.neighbours(a, scratch);
+        let (nb, _) = self.neighbours(b, scratch);
+        // Link condition: the common neighbours are exactly the opposite vertices.
+        let common = na.iter().filter(|v| nb.contains(v)).count();
+        let expected = if d == NONE { 1 } else { 2 };
+        if common != expected {
+            return false;
+        }
+        for v in [c, d] {
+            if v != NONE && self.neighbours(v, scratch).0.len() <= 3 {
+                return false;
+            }
+        }
+        if na.len() + nb.len() < 7 {
+            return false; // would leave a vertex of degree < 3
+        }
+        let pb = self.pos[b as usize];
+        let (t0, t1) = (h / 3, if hp == NONE { NONE } else { hp / 3 });
+        self.ring(a, scratch);
+        for &g in scratch.iter() {
+            let t = g / 3;
+            if t == t0 || t == t1 {
+                continue;
+            }
+            let [x, y, z] = self.tri[t as usize];
+            let p = |v: u32| if v == a { pb } else { self.pos[v as usize] };
+            let n_old = tri_normal(self.pos[x as usize], self.pos[y as usize], self.pos[z as usize]);
+            let n_new = tri_normal(p(x), p(y), p(z));
+            if n_old.dot(n_new) < 0.2 || n_new == DVec3::ZERO {
+                return false;
+            }
+            let other = self.head(g);
+            if (self.pos[other as usize] - pb).length() > hi {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// Collapses `h`, removing its tail vertex into its head (head keeps its position).
+    fn collapse(&mut self, h: u32, scratch: &mut Vec<u32>) {
+        let (a, b) = (self.tail(h), self.head(h));
+        let hp = self.opp[h as usize];
+        self.ring(a, scratch);
+        let around: Vec<u32> = scratch.clone();
+        let mut candidates = Vec::with_capacity(8);
+        for (half, tri_dead) in [(h, h / 3), (hp, hp / 3)] {
+            if half == NONE {
+                continue;
+            }
+            let (n, p) = (next(half), prev(half));
+            let (x, y) = (self.opp[n as usize], self.opp[p as usize]);
+            let f = self.feat[n as usize] || self.feat[p as usize];
+            if x != NONE {
+                self.opp[x as usize] = y;
+                self.feat[x as usize] = f;
+                candidates.push(x);
+            }
+            if y != NONE {
+                self.opp[y as usize] = x;
+                self.feat[y as usize] = f;
+                candidates.push(y);
+            }
+            self.alive[tri_dead as usize] = false;
+        }
+        for &g in &around {
+            let t = g as usize / 3;
+            if self.alive[t] {
+                self.tri[t][g as usize % 3] = b;
+            }
+        }
+        self.vout[a as usize] = NONE;
+        // Repair the outgoing half-edges of the vertices that lost a triangle.
+        let c = self.head(next(h));
+        let d = if hp == NONE { NONE } else { self.head(next(hp)) };
+        for v in [b, c, d] {
+            if v == NONE {
+                continue;
+            }
+            let cur = self.vout[v as usize];
+            if cur != NONE && self.alive[cur as usize / 3] && self.tail(cur) == v {
+                continue;
+            }
+            let found = candidates
+                .iter()
+                .flat_map(|&g| [g, next(g), prev(g)])
+                .find(|&g| self.alive[g as usize / 3] && self.tail(g) == v);
+            self.vout[v as usize] = found.unwrap_or(NONE);
+        }
+    }
+
+    pub(super) fn collapse_short(&mut self, lo: f64, hi: f64) {
+        let mut scratch = Vec::new();
+        for h in 0..self.opp.len() as u32 {
+            let t = h as usize / 3;
+            if !self.alive[t] {
+                continue;
+            }
+            let o = self.opp[h as usize];
+            if !(o == NONE || h < o) || self.len(h) >= lo {
+                continue;
+            }
+            if self.can_collapse(h, hi, &mut scratch) {
+                self.collapse(h, &mut scratch);
+            } else if o != NONE && self.can_collapse(o, hi, &mut scratch) {
+                self.collapse(o, &mut scratch);
+            }
+        }
+    }
+
+    fn valence(&self, v: u32, scratch: &mut Vec<u32>) -> (i64, i64) {
+        let (n, boundary) = self.neighbours(v, scratch);
+        (n.len() as i64, if boundary { 4 } else { 6 })
+    }
+
+    pub(super) fn flip_to_valence(&mut self) {
+        let mut scratch = Vec::new();
+        for h in 0..self.opp.len() as u32 {
+            let o = self.opp[h as usize];
+            if o == NONE || h > o || !self.alive[h as usize / 3] || self.feat[h as usize] {
+                continue;
+            }
+            let (a, b) = (self.tail(h), self.head(h));
+            let (c, d) = (self.head(next(h)), self.head(next(o)));
+            if c == d {
+                continue;
+            }
+            let (nc, _) = self.neighbours(c, &mut scratch);
+            if nc.contains(&d) {
+                continue;
+            }
+            let vals: Vec<(i64, i64)> = [a, b, c, d].iter().map(|&v| self.valence(v, &mut scratch)).collect();
+            if vals[0].0 <= 3 || vals[1].0 <= 3 {
+                continue;
+            }
+            let dev = |x: &[(i64, i64)], delta: [i64; 4]| -> i64 {
+                x.iter().zip(delta).map(|(&(n, t), dd)| (n + dd - t).abs()).sum()
+            };
+            if dev(&vals, [-1, -1, 1, 1]) >= dev(&vals, [0; 4]) {
+                continue;
+            }
+            let p = |v: u32| self.pos[v as usize];
+            let n0 = tri_normal(p(a), p(b), p(c));
+            let n1 = tri_normal(p(b), p(a), p(d));
+            let m0 = tri_normal(p(c), p(a), p(d));
+            let m1 = tri_normal(p(d), p(b), p(c));
+            let avg = (n0 + n1).normalize_or_zero();
+            if m0.dot(avg) < 0.5 || m1.dot(avg) < 0.5 || m0.dot(m1) < 0.5 {
+                continue;
+            }
+            self.flip(h);
+        }
+    }
+
+    fn flip(&mut self, h: u32) {
+        let o = self.opp[h as usize];
+        let (a, b) = (self.tail(h), self.head(h));
+        let (c, d) = (self.head(next(h)), self.head(next(o)));
+        let (t0, t1) = (h / 3, o / 3);
+        let grab = |w: &Self, g: u32| (w.opp[g as usize], w.feat[g as usize]);
+        let (ca, cf) = grab(self, prev(h));
+        let (ad, af) = grab(self, next(o));
+        let (db, df) = grab(self, prev(o));
+        let (bc, bf) = grab(self, next(h));
+        self.tri[t0 as usize] = [c, a, d];
+        self.tri[t1 as usize] = [d, b, c];
+        let (e0, e1) = (3 * t0, 3 * t1);
+        for (g, (x, f)) in [(e0, (ca, cf)), (e0 + 1, (ad, af)), (e1, (db, df)), (e1 + 1, (bc, bf))] {
+            self.link(g, x);
+            self.feat[g as usize] = f;
+        }
+        self.link(e0 + 2, e1 + 2);
+        self.feat[e0 as usize + 2] = false;
+        self.feat[e1 as usize + 2] = false;
+        self.vout[c as usize] = e0;
+        self.vout[a as usize] = e0 + 1;
+        self.vout[d as usize] = e1;
+        self.vout[b as usize] = e1 + 1;
+    }
+
+    pub(super) fn relax_and_project(&mut self) {
+        // Area-weighted vertex normals.
+        let mut normal = vec![DVec3::ZERO; self.pos.len()];
+        for (t, tri) in self.tri.iter().enumerate() {
+            if !self.alive[t] {
+                continue;
+            }
+            let [a, b, c] = tri.map(|v| self.pos[v as usize]);
+            let n = (b - a).cross(c - a);
+            for &v in tri {
+                normal[v as usize] += n;
+            }
+        }
+        let mut scratch = Vec::new();
+        let mut new_pos = self.pos.clone();
+        for v in 0..self.pos.len() as u32 {
+            if self.vout[v as usize] == NONE {
+                continue;
+            }
+            let p = self.pos[v as usize];
+            match self.kind[v as usize] {
+                Kind::Corner => {}
+                Kind::Free => {
+                    let (nb, _) = self.neighbours(v, &mut scratch);
+                    if nb.is_empty() {
+                        continue;
+                    }
+                    let centroid = nb.iter().map(|&u| self.pos[u as usize]).sum::<DVec3>() / nb.len() as f64;
+                    let n = normal[v as usize].normalize_or_zero();
+                    let d = centroid - p;
+                    let q = p + (d - n * n.dot(d));
+                    new_pos[v as usize] = self.surface.closest(q).map_or(q, |hit| hit.point);
+                }
+                Kind::Line => {
+                    self.ring(v, &mut scratch);
+                    let mut ends = Vec::with_capacity(2);
+                    for &g in scratch.iter() {
+                        if self.feat[g as usize] {
+                            ends.push(self.head(g));
+                        }
+                        // The incoming boundary half-edge is not in the ring's outgoing list.
+                        let pv = prev(g);
+                        if self.opp[pv as usize] == NONE && self.feat[pv as usize] {
+                            ends.push(self.tail(pv));
+                        }
+                    }
+                    ends.sort_unstable();
+                    ends.dedup();
+                    if ends.len() != 2 {
+                        continue;
+                    }
+                    let q = 0.5 * (self.pos[ends[0] as usize] + self.pos[ends[1] as usize]);
+                    let q = p + 0.5 * (q - p);
+                    new_pos[v as usize] = self.lines.closest(q).map_or(q, |hit| hit.point);
+                }
+            }
+        }
+        self.pos = new_pos;
+    }
+
+    /// The live triangles with compacted vertices, and the feature edges in the new indices.
+    pub(super) fn finish(self) -> (TriMesh, Vec<[u32; 2]>) {
+        let mut remap = vec![NONE; self.pos.len()];
+        let mut positions = Vec::new();
+        let mut triangles = Vec::new();
+        let mut features = Vec::new();
+        for (t, tri) in self.tri.iter().enumerate() {
+            if !self.alive[t] {
+                continue;
+            }
+            let mut out = [0u32; 3];
+            for (k, &v) in tri.iter().enumerate() {
+                if remap[v as usize] == NONE {
+                    remap[v as usize] = positions.len() as u32;
+                    positions.push(self.pos[v as usize]);
+                }
+                out[k] = remap[v as usize];
+            }
+            triangles.push(out);
+        }
+        for h in 0..self.opp.len() {
+            let o = self.opp[h];
+            if self.alive[h / 3] && self.feat[h] && (o == NONE || (h as u32) < o) {
+                let (a, b) = (remap[self.tail(h as u32) as usize], remap[self.head(h as u32) as usize]);
+                features.push([a.min(b), a.max(b)]);
+            }
+        }
+        features.sort_unstable();
+        features.dedup();
+        (TriMesh { positions, triangles }, features)
+    }
+}
