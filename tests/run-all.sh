@@ -29,6 +29,9 @@ cargo test --locked -p squadgen
 stage "wasm32: the core library compiles for the browser"
 cargo check --locked --target wasm32-unknown-unknown -p squadgen --lib
 
+stage "browser: wasm build, page, headless chromium tests"
+bash web/test.sh
+
 stage "fuzz targets build"
 if [ -f crate/fuzz/Cargo.toml ]; then
   CARGO_TARGET_DIR="$FUZZ_TARGET_DIR" cargo build --manifest-path crate/fuzz/Cargo.toml --bins
