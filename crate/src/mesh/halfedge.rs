@@ -104,17 +104,28 @@ impl HalfEdgeMesh {
             face_start.push(dir_tail.len() as u32);
         }
         let nd = dir_tail.len();
-        // (packed undirected key, directed index): sorting plain pairs keeps the data contiguous,
-        // several times faster than sorting indices by a looked-up key on large meshes.
-        let mut sorted: Vec<(u64, u32)> = (0..nd)
-            .map(|d| {
-                let (a, b) = (dir_tail[d], dir_head[d]);
-                (((a.min(b) as u64) << 32) | a.max(b) as u64, d as u32)
-            })
-            .collect();
-        rayon::slice::ParallelSliceMut::par_sort_unstable(&mut sorted[..]);
-        let order: Vec<u32> = sorted.iter().map(|&(_, d)| d).collect();
-        let keys: Vec<u64> = sorted.into_iter().map(|(k, _)| k).collect();
+        // Directed half-edges ordered by (smaller vertex, larger vertex, index): a counting sort
+        // on the smaller vertex, then a sort of each small bucket; linear, unlike a full sort.
+        let lo = |d: usize| dir_tail[d].min(dir_head[d]);
+        let hi = |d: usize| dir_tail[d].max(dir_head[d]);
+        let mut bucket = vec![0u32; num_vertices + 1];
+        for d in 0..nd {
+            bucket[lo(d) as usize + 1] += 1;
+        }
+        for v in 0..num_vertices {
+            bucket[v + 1] += bucket[v];
+        }
+        let mut fill = bucket.clone();
+        let mut order = vec![0u32; nd];
+        for d in 0..nd {
+            let b = &mut fill[lo(d) as usize];
+            order[*b as usize] = d as u32;
+            *b += 1;
+        }
+        for w in bucket.windows(2) {
+            order[w[0] as usize..w[1] as usize].sort_unstable_by_key(|&d| (hi(d as usize), d));
+        }
+        let keys: Vec<u64> = order.iter().map(|&d| ((lo(d as usize) as u64) << 32) | hi(d as usize) as u64).collect();
         let key = |i: usize| ((keys[i] >> 32) as u32, keys[i] as u32);
 
         // slot[d] = half-edge index of directed face half-edge d.
