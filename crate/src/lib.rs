@@ -6,3 +6,4 @@ pub mod cdf;
 pub mod wasm;
 pub mod recover;
 pub mod remesh;
+pub mod extract;

@@ -1,0 +1,61 @@
+//! Quad layout extraction from fields (paper section 6.4 and its implementation note; the
+//! published QuadExtraction tool where the paper is vague): field sources ([`source`]: the
+//! oracle of a known quad layout, and the published `extract_mesh.npz` or the same keys in
+//! safetensors) and face clustering ([`cluster`]) on the remeshed triangle mesh
+//! ([`crate::remesh`]).
+//!
+//! Not done yet: tracing cluster boundaries into the layout polygon mesh with the feature-aware
+//! edge collapse, refinement (`crate::refine`), the densified path of appendix A.2, and the CLI.
+
+pub mod cluster;
+pub mod source;
+#[cfg(test)]
+mod tests;
+
+pub use cluster::{cluster_faces, ClusterOptions, Clustering};
+pub use source::{FileFields, OracleSource};
+
+use glam::DVec3;
+
+/// The fields the extractor reads at one point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FieldValue {
+    /// Chart distance field (1 at chart centres, 0 on chart boundaries).
+    pub cdf: f64,
+    /// Dual chart distance field.
+    pub dcdf: f64,
+    /// Offset from the point to its chart centre (published `offsetc`).
+    pub to_centre: DVec3,
+    /// Offset from the point to its dual-chart centre, the nearest chart corner (published
+    /// `offset`, QuadExtraction's "offsetd").
+    pub to_dual_centre: DVec3,
+}
+
+/// Anything that gives field values at query points (oracle, file, later the nets).
+pub trait FieldSource {
+    /// Field values at `points`, one per point, in order.
+    fn fields(&self, points: &[DVec3]) -> Result<Vec<FieldValue>, ExtractError>;
+}
+
+/// Why extraction failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ExtractError {
+    /// The oracle's quad mesh has no chart structure.
+    #[error("oracle fields: {0}")]
+    Oracle(#[from] crate::cdf::CdfError),
+    /// A field file could not be read.
+    #[error("field file: {0}")]
+    File(String),
+    /// A field file does not match the mesh.
+    #[error("field file has {found} rows, the mesh needs {faces} (faces) or {faces} + {vertices} (faces then vertices)")]
+    RowCount { found: usize, faces: usize, vertices: usize },
+    /// A field file lacks a key the extractor reads.
+    #[error("field file lacks `{0}`")]
+    MissingKey(&'static str),
+    /// The triangle mesh cannot be clustered.
+    #[error("mesh: {0}")]
+    Mesh(String),
+    /// The number of field values differs from the number of faces.
+    #[error("{values} field values for {faces} faces")]
+    FieldCount { values: usize, faces: usize },
+}

@@ -1,0 +1,291 @@
+//! Field sources for extraction (paper section 6.4, "Discretization": fields queried at triangle
+//! centres): the oracle, which evaluates the exact fields of a known quad layout
+//! ([`crate::cdf::ChartSplit`]) at the closest point of that quad mesh, and [`FileFields`], the
+//! published pipeline's `extract_mesh.npz` (keys `cdf`, `dcdf`, `offset` to the dual-chart
+//! centre, `offsetc` to the chart centre, `invT`; rows per face, or faces then vertices) or the
+//! same keys in safetensors.
+
+use super::{ExtractError, FieldSource, FieldValue};
+use crate::cdf::fields::{OFFSET_CENTRE, OFFSET_DUAL};
+use crate::cdf::ChartSplit;
+use crate::mesh::{FaceId, PolyMesh};
+use crate::remesh::bvh::Bvh;
+use glam::DVec3;
+
+/// Exact fields of a pure-quad layout, transferred to query points by closest point.
+pub struct OracleSource {
+    split: ChartSplit,
+    bvh: Bvh<[DVec3; 3]>,
+    /// Quad face of each triangle in `bvh`.
+    origin: Vec<u32>,
+}
+
+impl OracleSource {
+    /// The oracle of a pure-quad manifold mesh, charts cut at edges sharper than
+    /// `sharp_angle_deg` (CDFGen: 130).
+    pub fn new(quad: &PolyMesh, sharp_angle_deg: f64) -> Result<Self, ExtractError> {
+        let split = ChartSplit::from_quad_mesh(quad, sharp_angle_deg)?;
+        let (tris, origin) = quad.triangulated();
+        let bvh = Bvh::new((0..tris.num_triangles()).map(|t| tris.triangle_positions(t)).collect());
+        Ok(Self { split, bvh, origin })
+    }
+
+    /// The chart split the fields come from.
+    pub fn split(&self) -> &ChartSplit {
+        &self.split
+    }
+
+    /// Fields at one point.
+    pub fn field_at(&self, p: DVec3) -> Option<FieldValue> {
+        let hit = self.bvh.closest(p)?;
+        let face = self.origin[hit.index as usize];
+        let t = self.split.locate(FaceId(face), hit.point)?;
+        let f = self.split.evaluate(t, hit.point, 0);
+        // Offsets are relative to the evaluated point; re-anchor them at the query.
+        let shift = hit.point - p;
+        Some(FieldValue {
+            cdf: f.cdf,
+            dcdf: f.dcdf,
+            to_centre: f.offsets[OFFSET_CENTRE] + shift,
+            to_dual_centre: f.offsets[OFFSET_DUAL] + shift,
+        })
+    }
+}
+
+impl FieldSource for OracleSource {
+    fn fields(&self, points: &[DVec3]) -> Result<Vec<FieldValue>, ExtractError> {
+        points
+            .iter()
+            .map(|&p| self.field_at(p).ok_or_else(|| ExtractError::Mesh("oracle mesh has no faces".into())))
+            .collect()
+    }
+}
+
+/// Fields read from a file, one row per face of the mesh they were computed for (vertex rows,
+/// when present, are dropped: extraction reads face values).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FileFields {
+    /// Per-face values, in face order.
+    pub values: Vec<FieldValue>,
+    /// The published `invT` (3 × 4: inverse rotation and centre) when the file has it.
+    pub inv_t: Option<[[f64; 4]; 3]>,
+}
+
+/// One array read from a file: shape and values as f64.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Array {
+    /// Dimensions.
+    pub shape: Vec<usize>,
+    /// Row-major values.
+    pub data: Vec<f64>,
+}
+
+impl FileFields {
+    /// Builds per-face fields from named arrays for a mesh of `faces` faces and `vertices`
+    /// vertices.
+    pub fn from_arrays(
+        get: impl Fn(&str) -> Option<Array>,
+        faces: usize,
+        vertices: usize,
+    ) -> Result<Self, ExtractError> {
+        let scalar = |name: &'static str| -> Result<Vec<f64>, ExtractError> {
+            let a = get(name).ok_or(ExtractError::MissingKey(name))?;
+            let rows = a.shape.first().copied().unwrap_or(0);
+            if rows != faces && rows != faces + vertices {
+                return Err(ExtractError::RowCount { found: rows, faces, vertices });
+            }
+            if a.data.len() != rows {
+                return Err(ExtractError::File(format!("`{name}` must have one value per row, shape {:?}", a.shape)));
+            }
+            // QuadExtraction clamps both fields to [0, 1].
+            Ok(a.data[..faces].iter().map(|v| v.clamp(0.0, 1.0)).collect())
+        };
+        let vector = |name: &'static str| -> Result<Vec<DVec3>, ExtractError> {
+            let a = get(name).ok_or(ExtractError::MissingKey(name))?;
+            let rows = a.shape.first().copied().unwrap_or(0);
+            if rows != faces && rows != faces + vertices {
+                return Err(ExtractError::RowCount { found: rows, faces, vertices });
+            }
+            if a.data.len() != 3 * rows {
+                return Err(ExtractError::File(format!("`{name}` must be [N, 3], shape {:?}", a.shape)));
+            }
+            Ok((0..faces).map(|i| DVec3::new(a.data[3 * i], a.data[3 * i + 1], a.data[3 * i + 2])).collect())
+        };
+        let (cdf, dcdf) = (scalar("cdf")?, scalar("dcdf")?);
+        let (dual, centre) = (vector("offset")?, vector("offsetc")?);
+        let inv_t = match get("invT") {
+            None => None,
+            Some(a) if a.data.len() == 12 => Some(std::array::from_fn(|r| std::array::from_fn(|c| a.data[4 * r + c]))),
+            Some(a) => return Err(ExtractError::File(format!("`invT` must be 3 × 4, shape {:?}", a.shape))),
+        };
+        if let Some(bad) = cdf.iter().chain(&dcdf).position(|v| !v.is_finite()) {
+            return Err(ExtractError::File(format!("non-finite field value at row {bad}")));
+        }
+        let values = (0..faces)
+            .map(|i| FieldValue { cdf: cdf[i], dcdf: dcdf[i], to_centre: centre[i], to_dual_centre: dual[i] })
+            .collect();
+        Ok(Self { values, inv_t })
+    }
+
+    /// Reads a numpy `.npz` (stored or deflated entries) for a mesh of the given size.
+    pub fn from_npz(bytes: &[u8], faces: usize, vertices: usize) -> Result<Self, ExtractError> {
+        let entries = zip_entries(bytes)?;
+        Self::from_arrays(
+            |name| {
+                let want = format!("{name}.npy");
+                entries.iter().find(|(n, _)| *n == want).and_then(|(_, data)| parse_npy(data).ok())
+            },
+            faces,
+            vertices,
+        )
+    }
+
+    /// Reads a safetensors file with the same keys for a mesh of the given size.
+    pub fn from_safetensors(bytes: &[u8], faces: usize, vertices: usize) -> Result<Self, ExtractError> {
+        let st = safetensors::SafeTensors::deserialize(bytes).map_err(|e| ExtractError::File(format!("safetensors: {e:?}")))?;
+        Self::from_arrays(
+            |name| {
+                let t = st.tensor(name).ok()?;
+                let data = decode(t.dtype(), t.data(), true)?;
+                Some(Array { shape: t.shape().to_vec(), data })
+            },
+            faces,
+            vertices,
+        )
+    }
+}
+
+impl FieldSource for FileFields {
+    /// Query points must be the face centres of the mesh the file was written for, in order.
+    fn fields(&self, points: &[DVec3]) -> Result<Vec<FieldValue>, ExtractError> {
+        if points.len() != self.values.len() {
+            return Err(ExtractError::FieldCount { values: self.values.len(), faces: points.len() });
+        }
+        Ok(self.values.clone())
+    }
+}
+
+fn decode(dtype: safetensors::Dtype, bytes: &[u8], little: bool) -> Option<Vec<f64>> {
+    use safetensors::Dtype;
+    let conv4 = |c: &[u8]| -> [u8; 4] { [c[0], c[1], c[2], c[3]] };
+    let conv8 = |c: &[u8]| -> [u8; 8] { std::array::from_fn(|i| c[i]) };
+    Some(match dtype {
+        Dtype::F32 => bytes
+            .chunks_exact(4)
+            .map(|c| if little { f32::from_le_bytes(conv4(c)) } else { f32::from_be_bytes(conv4(c)) } as f64)
+            .collect(),
+        Dtype::F64 => bytes
+            .chunks_exact(8)
+            .map(|c| if little { f64::from_le_bytes(conv8(c)) } else { f64::from_be_bytes(conv8(c)) })
+            .collect(),
+        _ => return None,
+    })
+}
+
+/// Parses a `.npy` array of float32 or float64 (C order).
+pub fn parse_npy(bytes: &[u8]) -> Result<Array, ExtractError> {
+    let bad = |m: &str| ExtractError::File(format!("npy: {m}"));
+    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+        return Err(bad("not an npy file"));
+    }
+    let (hlen, start) = match bytes[6] {
+        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
+        2 | 3 if bytes.len() >= 12 => (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12),
+        _ => return Err(bad("unsupported version")),
+    };
+    let header = bytes.get(start..start + hlen).ok_or_else(|| bad("truncated header"))?;
+    let header = std::str::from_utf8(header).map_err(|_| bad("header is not text"))?;
+    let field = |key: &str| -> Option<&str> {
+        let i = header.find(&format!("'{key}'"))? + key.len() + 2;
+        Some(header[i..].trim_start().trim_start_matches(':').trim_start())
+    };
+    let descr = field("descr").ok_or_else(|| bad("no descr"))?;
+    let descr = descr.trim_start_matches('\'');
+    let descr = &descr[..descr.find('\'').ok_or_else(|| bad("bad descr"))?];
+    if field("fortran_order").is_some_and(|v| v.starts_with("True")) {
+        return Err(bad("Fortran order is not supported"));
+    }
+    let shape_txt = field("shape").ok_or_else(|| bad("no shape"))?;
+    let shape_txt = &shape_txt[1..shape_txt.find(')').ok_or_else(|| bad("bad shape"))?];
+    let shape: Vec<usize> = shape_txt
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse().map_err(|_| bad("bad shape")))
+        .collect::<Result<_, _>>()?;
+    let (dtype, little) = match descr {
+        "<f4" | "=f4" => (safetensors::Dtype::F32, true),
+        ">f4" => (safetensors::Dtype::F32, false),
+        "<f8" | "=f8" => (safetensors::Dtype::F64, true),
+        ">f8" => (safetensors::Dtype::F64, false),
+        other => return Err(bad(&format!("dtype {other} is not supported"))),
+    };
+    let count: usize = shape.iter().product();
+    let size = if dtype == safetensors::Dtype::F32 { 4 } else { 8 };
+    let body = bytes.get(start + hlen..start + hlen + count * size).ok_or_else(|| bad("truncated data"))?;
+    let data = decode(dtype, body, little).ok_or_else(|| bad("dtype"))?;
+    Ok(Array { shape, data })
+}
+
+/// The entries of a zip archive (stored or deflated), by name, from its central directory.
+pub fn zip_entries(bytes: &[u8]) -> Result<Vec<(String, Vec<u8>)>, ExtractError> {
+    let bad = |m: &str| ExtractError::File(format!("zip: {m}"));
+    let u16_at = |i: usize| bytes.get(i..i + 2).map(|b| u16::from_le_bytes([b[0], b[1]]) as usize);
+    let u32_at = |i: usize| bytes.get(i..i + 4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+    // End of central directory: last occurrence of its signature.
+    let eocd = (0..bytes.len().saturating_sub(21))
+        .rev()
+        .find(|&i| bytes[i..i + 4] == [0x50, 0x4b, 0x05, 0x06])
+        .ok_or_else(|| bad("no end of central directory"))?;
+    let n = u16_at(eocd + 10).ok_or_else(|| bad("truncated"))?;
+    let mut at = u32_at(eocd + 16).ok_or_else(|| bad("truncated"))?;
+    let mut out = Vec::with_capacity(n);
+    for _ in 0..n {
+        if u32_at(at) != Some(0x0201_4b50) {
+            return Err(bad("bad central directory entry"));
+        }
+        let method = u16_at(at + 10).ok_or_else(|| bad("truncated"))?;
+        let mut csize = u32_at(at + 20).ok_or_else(|| bad("truncated"))?;
+        let mut usize_ = u32_at(at + 24).ok_or_else(|| bad("truncated"))?;
+        let (nlen, xlen, clen) = (u16_at(at + 28), u16_at(at + 30), u16_at(at + 32));
+        let (nlen, xlen, clen) = (nlen.ok_or_else(|| bad("truncated"))?, xlen.ok_or_else(|| bad("truncated"))?, clen.ok_or_else(|| bad("truncated"))?);
+        let mut local = u32_at(at + 42).ok_or_else(|| bad("truncated"))?;
+        let name = bytes.get(at + 46..at + 46 + nlen).ok_or_else(|| bad("truncated name"))?;
+        let name = String::from_utf8_lossy(name).into_owned();
+        // Zip64 (numpy writes it for large arrays): sizes and offset in the 0x0001 extra field.
+        let mut x = at + 46 + nlen;
+        let xend = x + xlen;
+        while x + 4 <= xend {
+            let (id, len) = (u16_at(x).unwrap_or(0), u16_at(x + 2).unwrap_or(0));
+            if id == 1 {
+                let mut p = x + 4;
+                let mut take = |cur: &mut usize| {
+                    if *cur == 0xFFFF_FFFF {
+                        if let Some(b) = bytes.get(p..p + 8) {
+                            *cur = u64::from_le_bytes(std::array::from_fn(|i| b[i])) as usize;
+                        }
+                        p += 8;
+                    }
+                };
+                take(&mut usize_);
+                take(&mut csize);
+                take(&mut local);
+            }
+            x += 4 + len;
+        }
+        at = xend + clen;
+        if u32_at(local) != Some(0x0403_4b50) {
+            return Err(bad("bad local header"));
+        }
+        let data_at = local + 30 + u16_at(local + 26).unwrap_or(0) + u16_at(local + 28).unwrap_or(0);
+        let raw = bytes.get(data_at..data_at + csize).ok_or_else(|| bad("truncated entry"))?;
+        let data = match method {
+            0 => raw.to_vec(),
+            8 => miniz_oxide::inflate::decompress_to_vec_with_limit(raw, usize_.max(1))
+                .map_err(|e| bad(&format!("inflate: {e:?}")))?,
+            m => return Err(bad(&format!("compression method {m} is not supported"))),
+        };
+        out.push((name, data));
+    }
+    Ok(out)
+}

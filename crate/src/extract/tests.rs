@@ -1,0 +1,160 @@
+//! Extraction tests: oracle fields, file formats, clustering recovers the charts.
+
+use super::*;
+use crate::mesh::primitives::cube;
+use crate::remesh::{remesh, RemeshOptions};
+
+fn centres(m: &crate::mesh::TriMesh) -> Vec<DVec3> {
+    (0..m.num_triangles()).map(|t| m.triangle_positions(t).iter().sum::<DVec3>() / 3.0).collect()
+}
+
+#[test]
+fn oracle_matches_the_cube_charts() {
+    let quad = cube(4);
+    let oracle = OracleSource::new(&quad, 130.0).unwrap();
+    // Centre of the +z side: CDF 1, chart centre right there.
+    let f = oracle.field_at(DVec3::new(0.0, 0.0, 1.0)).unwrap();
+    assert!((f.cdf - 1.0).abs() < 1e-9 && f.to_centre.length() < 1e-9, "{f:?}");
+    // Near a cube corner: CDF near 0, dual-chart centre is the corner.
+    let p = DVec3::new(0.95, 0.95, 1.0);
+    let f = oracle.field_at(p).unwrap();
+    assert!(f.cdf < 0.06, "{f:?}");
+    assert!((p + f.to_dual_centre - DVec3::ONE).length() < 1e-9, "{f:?}");
+    // A query off the surface gets offsets anchored at the query.
+    let q = DVec3::new(0.3, -0.2, 1.5);
+    let f = oracle.field_at(q).unwrap();
+    assert!((q + f.to_centre - DVec3::new(0.0, 0.0, 1.0)).length() < 1e-9);
+}
+
+#[test]
+fn cube_round_trip_clusters_six_charts() {
+    let quad = cube(4);
+    let (tris, _) = quad.triangulated();
+    let r = remesh(&tris, &RemeshOptions { target_edge: Some(0.08), ..Default::default() }).unwrap();
+    let oracle = OracleSource::new(&quad, 130.0).unwrap();
+    let fields = oracle.fields(&centres(&r.mesh)).unwrap();
+    let c = cluster_faces(&r.mesh, &fields, &r.feature_edges, &ClusterOptions::default()).unwrap();
+    assert_eq!(c.count, 6, "seeds {}", c.seeds.len());
+    // Every cluster is one cube side: all its faces share the dominant normal axis and sign.
+    let side = |t: usize| {
+        let [a, b, cc] = r.mesh.triangle_positions(t);
+        let n = (b - a).cross(cc - a).normalize();
+        let i = n.abs().max_position();
+        (i, n[i] > 0.0)
+    };
+    let mut of_cluster = vec![None; c.count];
+    for (t, &k) in c.face_cluster.iter().enumerate() {
+        let s = side(t);
+        assert_eq!(*of_cluster[k as usize].get_or_insert(s), s, "cluster {k} spans sides");
+    }
+}
+
+#[test]
+fn noisy_threshold_still_clusters_without_features() {
+    // No feature edges passed: growth must stop at the CDF walls and predicted centres alone.
+    let quad = cube(4);
+    let (tris, _) = quad.triangulated();
+    let r = remesh(&tris, &RemeshOptions { target_edge: Some(0.1), ..Default::default() }).unwrap();
+    let oracle = OracleSource::new(&quad, 130.0).unwrap();
+    let fields = oracle.fields(&centres(&r.mesh)).unwrap();
+    let c = cluster_faces(&r.mesh, &fields, &[], &ClusterOptions::default()).unwrap();
+    assert_eq!(c.count, 6);
+    let err = cluster_faces(&r.mesh, &fields[1..], &[], &ClusterOptions::default()).unwrap_err();
+    assert!(matches!(err, ExtractError::FieldCount { .. }));
+}
+
+fn npy(shape: &[usize], data: &[f32]) -> Vec<u8> {
+    let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
+    let shape_txt = if dims.len() == 1 { format!("({},)", dims[0]) } else { format!("({})", dims.join(", ")) };
+    let mut header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {shape_txt}, }}");
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(' ');
+    }
+    header.push('\n');
+    let mut out = b"\x93NUMPY\x01\x00".to_vec();
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    for v in data {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out
+}
+
+/// A stored (uncompressed) zip, as `numpy.savez` writes.
+fn zip_stored(entries: &[(&str, Vec<u8>)]) -> Vec<u8> {
+    let mut out = Vec::new();
+    let mut central = Vec::new();
+    for (name, data) in entries {
+        let off = out.len() as u32;
+        let mut local = vec![0x50, 0x4b, 0x03, 0x04, 20, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0];
+        local.extend_from_slice(&(data.len() as u32).to_le_bytes());
+        local.extend_from_slice(&(data.len() as u32).to_le_bytes());
+        local.extend_from_slice(&(name.len() as u16).to_le_bytes());
+        local.extend_from_slice(&0u16.to_le_bytes());
+        out.extend_from_slice(&local);
+        out.extend_from_slice(name.as_bytes());
+        out.extend_from_slice(data);
+        let mut c = vec![0x50, 0x4b, 0x01, 0x02, 20, 0, 20, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0];
+        c.extend_from_slice(&(data.len() as u32).to_le_bytes());
+        c.extend_from_slice(&(data.len() as u32).to_le_bytes());
+        c.extend_from_slice(&(name.len() as u16).to_le_bytes());
+        c.extend_from_slice(&[0; 12]);
+        c.extend_from_slice(&off.to_le_bytes());
+        c.extend_from_slice(name.as_bytes());
+        central.extend_from_slice(&c);
+    }
+    let cd_off = out.len() as u32;
+    out.extend_from_slice(&central);
+    let mut e = vec![0x50, 0x4b, 0x05, 0x06, 0, 0, 0, 0];
+    e.extend_from_slice(&(entries.len() as u16).to_le_bytes());
+    e.extend_from_slice(&(entries.len() as u16).to_le_bytes());
+    e.extend_from_slice(&(central.len() as u32).to_le_bytes());
+    e.extend_from_slice(&cd_off.to_le_bytes());
+    e.extend_from_slice(&[0, 0]);
+    out.extend_from_slice(&e);
+    out
+}
+
+#[test]
+fn npz_faces_then_vertices() {
+    // Two faces, one vertex row appended (dropped), cdf clamped to [0, 1].
+    let cdf = npy(&[3, 1], &[0.25, 1.5, 0.0]);
+    let dcdf = npy(&[3, 1], &[0.5, 0.1, 0.0]);
+    let off = npy(&[3, 3], &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 0.0, 0.0, 0.0]);
+    let offc = npy(&[3, 3], &[-1.0, -2.0, -3.0, -4.0, -5.0, -6.0, 0.0, 0.0, 0.0]);
+    let inv = npy(&[3, 4], &[1.0, 0.0, 0.0, 9.0, 0.0, 1.0, 0.0, 8.0, 0.0, 0.0, 1.0, 7.0]);
+    let zip = zip_stored(&[("cdf.npy", cdf), ("dcdf.npy", dcdf), ("offset.npy", off), ("offsetc.npy", offc), ("invT.npy", inv)]);
+    let f = FileFields::from_npz(&zip, 2, 1).unwrap();
+    assert_eq!(f.values.len(), 2);
+    assert_eq!(f.values[1].cdf, 1.0);
+    assert_eq!(f.values[0].dcdf, 0.5);
+    assert_eq!(f.values[1].to_dual_centre, DVec3::new(4.0, 5.0, 6.0));
+    assert_eq!(f.values[0].to_centre, DVec3::new(-1.0, -2.0, -3.0));
+    assert_eq!(f.inv_t.unwrap()[1][3], 8.0);
+    // Wrong mesh size and missing keys are errors, not panics.
+    assert!(matches!(FileFields::from_npz(&zip, 5, 1), Err(ExtractError::RowCount { .. })));
+    let partial = zip_stored(&[("cdf.npy", npy(&[2], &[0.1, 0.2]))]);
+    assert!(matches!(FileFields::from_npz(&partial, 2, 0), Err(ExtractError::MissingKey("dcdf"))));
+    assert!(FileFields::from_npz(b"not a zip at all, clearly", 2, 0).is_err());
+}
+
+#[test]
+fn safetensors_same_keys() {
+    use safetensors::tensor::TensorView;
+    use safetensors::Dtype;
+    let bytes = |v: &[f32]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+    let (c, d, o, oc) = (bytes(&[0.7, 0.2]), bytes(&[0.1, 0.3]), bytes(&[1.0; 6]), bytes(&[2.0; 6]));
+    let views = vec![
+        ("cdf", TensorView::new(Dtype::F32, vec![2], &c).unwrap()),
+        ("dcdf", TensorView::new(Dtype::F32, vec![2], &d).unwrap()),
+        ("offset", TensorView::new(Dtype::F32, vec![2, 3], &o).unwrap()),
+        ("offsetc", TensorView::new(Dtype::F32, vec![2, 3], &oc).unwrap()),
+    ];
+    let file = safetensors::serialize(views, &None).unwrap();
+    let f = FileFields::from_safetensors(&file, 2, 4).unwrap();
+    assert!((f.values[0].cdf - 0.7).abs() < 1e-6);
+    assert_eq!(f.values[1].to_centre, DVec3::splat(2.0));
+    assert!(f.inv_t.is_none());
+    let pts = vec![DVec3::ZERO; 3];
+    assert!(f.fields(&pts).is_err());
+}
