@@ -2,7 +2,7 @@
 
 use super::{print_json, UserError};
 use squadgen::io::read_mesh_path;
-use squadgen::mesh::{summarize, MeshSummary};
+use squadgen::mesh::{summarize, MeshInfo, MeshSummary};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -16,27 +16,6 @@ pub struct InfoArgs {
     json: bool,
 }
 
-/// The JSON shape of `info --json`.
-#[derive(serde::Serialize)]
-struct InfoJson<'a> {
-    file: String,
-    vertices: usize,
-    unreferenced_vertices: usize,
-    faces: usize,
-    triangles: usize,
-    quads: usize,
-    polygons: usize,
-    edges: usize,
-    boundary_edges: usize,
-    boundary_loops: usize,
-    components: usize,
-    non_manifold_edges: usize,
-    /// One number when every component has the same genus, else one entry per component.
-    genus: serde_json::Value,
-    bbox: Option<[[f64; 3]; 2]>,
-    component_topology: &'a [squadgen::mesh::ComponentTopology],
-}
-
 /// Runs `info`.
 pub fn run(args: &InfoArgs) -> Result<ExitCode, UserError> {
     let mesh = read_mesh_path(&args.mesh)?;
@@ -46,36 +25,11 @@ pub fn run(args: &InfoArgs) -> Result<ExitCode, UserError> {
     }
     let s = summarize(&mesh);
     if args.json {
-        print_json(&InfoJson {
-            file: args.mesh.display().to_string(),
-            vertices: s.vertices,
-            unreferenced_vertices: s.unreferenced_vertices,
-            faces: s.faces,
-            triangles: s.triangles,
-            quads: s.quads,
-            polygons: s.polygons,
-            edges: s.edges,
-            boundary_edges: s.boundary_edges,
-            boundary_loops: s.boundary_loops,
-            components: s.components,
-            non_manifold_edges: s.non_manifold_edges,
-            genus: genus_json(&s),
-            bbox: s.bbox,
-            component_topology: &s.component_topology,
-        })?;
+        print_json(&MeshInfo::new(&args.mesh.display().to_string(), &s))?;
     } else {
         print_text(&args.mesh.display().to_string(), &s);
     }
     Ok(ExitCode::SUCCESS)
-}
-
-fn genus_json(s: &MeshSummary) -> serde_json::Value {
-    let distinct = s.distinct_genera();
-    if distinct.len() <= 1 {
-        serde_json::json!(distinct.first().copied().flatten())
-    } else {
-        serde_json::json!(s.component_topology.iter().map(|c| c.genus).collect::<Vec<_>>())
-    }
 }
 
 fn print_text(file: &str, s: &MeshSummary) {
@@ -85,7 +39,7 @@ fn print_text(file: &str, s: &MeshSummary) {
     println!("  edges               {} ({} boundary, {} non-manifold)", s.edges, s.boundary_edges, s.non_manifold_edges);
     println!("  boundary loops      {}", s.boundary_loops);
     println!("  components          {}", s.components);
-    let genus = match genus_json(s) {
+    let genus = match MeshInfo::new(file, s).genus {
         serde_json::Value::Array(per) => {
             let per: Vec<String> = per.iter().map(|g| if g.is_null() { "undefined".into() } else { g.to_string() }).collect();
             format!("per component {}", per.join(", "))

@@ -3,7 +3,7 @@
 
 use super::{print_json, UserError};
 use squadgen::io::{read_mesh_path, write_mesh_path, MeshAttributes};
-use squadgen::recover::{recover, RecoverOptions};
+use squadgen::recover::{recover, RecoverOptions, RecoverySummary};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -21,19 +21,11 @@ pub struct RecoverArgs {
     json: bool,
 }
 
-/// The JSON shape of `recover --json`.
+/// The JSON shape of `recover --json`: the library's summary plus the time taken.
 #[derive(serde::Serialize)]
 struct RecoverJson {
-    triangles_in: usize,
-    quads_out: usize,
-    triangles_left: usize,
-    components: usize,
-    components_all_quad: usize,
-    /// True when no triangle is left.
-    all_quad: bool,
-    dropped_components: usize,
-    invalid_faces: usize,
-    welded_vertices: usize,
+    #[serde(flatten)]
+    summary: RecoverySummary,
     seconds: f64,
 }
 
@@ -43,35 +35,17 @@ pub fn run(args: &RecoverArgs) -> Result<ExitCode, UserError> {
     let start = Instant::now();
     let r = recover(&mesh, &RecoverOptions::default()).map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;
     let seconds = start.elapsed().as_secs_f64();
-    if r.components.is_empty() {
-        return Err(UserError(format!(
-            "{}: no manifold component left to recover ({} submeshes dropped, {} invalid faces)",
-            args.mesh.display(),
-            r.preprocess.dropped.len(),
-            r.preprocess.invalid_faces
-        )));
-    }
+    r.ensure_recovered().map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;
     write_mesh_path(&args.output, &r.mesh(), &MeshAttributes::default())?;
-    let out = RecoverJson {
-        triangles_in: r.triangles_in,
-        quads_out: r.quads_out(),
-        triangles_left: r.triangles_left(),
-        components: r.components.len(),
-        components_all_quad: r.components.iter().filter(|c| c.all_quad()).count(),
-        all_quad: r.triangles_left() == 0,
-        dropped_components: r.preprocess.dropped.len(),
-        invalid_faces: r.preprocess.invalid_faces,
-        welded_vertices: r.preprocess.welded_vertices,
-        seconds,
-    };
+    let out = RecoverJson { summary: r.summary(), seconds };
     if args.json {
         print_json(&out)?;
     } else {
         println!("{} -> {}", args.mesh.display(), args.output.display());
-        println!("  triangles in        {}", out.triangles_in);
-        println!("  quads out           {}", out.quads_out);
-        println!("  triangles left      {}", out.triangles_left);
-        println!("  components          {} ({} all-quad)", out.components, out.components_all_quad);
+        println!("  triangles in        {}", out.summary.triangles_in);
+        println!("  quads out           {}", out.summary.quads_out);
+        println!("  triangles left      {}", out.summary.triangles_left);
+        println!("  components          {} ({} all-quad)", out.summary.components, out.summary.components_all_quad);
         for d in &r.preprocess.dropped {
             println!("  dropped submesh     {} faces: {}", d.faces, d.reason);
         }

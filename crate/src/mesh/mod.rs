@@ -17,5 +17,5 @@ mod normalize;
 pub use normalize::{Normalization, RADIUS_FACTOR};
 mod summary;
 
-pub use summary::{summarize, ComponentTopology, MeshSummary};
+pub use summary::{summarize, ComponentTopology, MeshInfo, MeshSummary};
 pub mod primitives;

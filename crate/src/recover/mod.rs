@@ -72,6 +72,40 @@ pub enum RecoverError {
     /// The input has no faces.
     #[error("mesh has no faces")]
     Empty,
+    /// Preprocessing dropped every component.
+    #[error("no manifold component left to recover ({dropped} submeshes dropped, {invalid_faces} invalid faces)")]
+    NothingToRecover {
+        /// Submeshes dropped as non-manifold.
+        dropped: usize,
+        /// Faces dropped as invalid.
+        invalid_faces: usize,
+    },
+}
+
+/// What recovery did: the report of `squadgen recover --json` and of the browser's
+/// `recoverQuads()` (timing is the caller's).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct RecoverySummary {
+    /// Triangles in the input.
+    pub triangles_in: usize,
+    /// Quads in the output.
+    pub quads_out: usize,
+    /// Triangles left over all components.
+    pub triangles_left: usize,
+    /// Components kept.
+    pub components: usize,
+    /// Components with no triangle left.
+    pub components_all_quad: usize,
+    /// True when no triangle is left.
+    pub all_quad: bool,
+    /// Submeshes dropped by preprocessing.
+    pub dropped_components: usize,
+    /// Faces dropped as invalid.
+    pub invalid_faces: usize,
+    /// Vertices welded at seams.
+    pub welded_vertices: usize,
+    /// The dropped submeshes and why.
+    pub dropped: Vec<DroppedComponent>,
 }
 
 /// Which step produced a component's final pairing.
@@ -136,6 +170,31 @@ impl Recovery {
     /// True when every kept component is all-quad (and at least one is kept).
     pub fn all_quad(&self) -> bool {
         !self.components.is_empty() && self.components.iter().all(|c| c.all_quad())
+    }
+    /// Fails when preprocessing left no component to recover.
+    pub fn ensure_recovered(&self) -> Result<(), RecoverError> {
+        if self.components.is_empty() {
+            return Err(RecoverError::NothingToRecover {
+                dropped: self.preprocess.dropped.len(),
+                invalid_faces: self.preprocess.invalid_faces,
+            });
+        }
+        Ok(())
+    }
+    /// The counts a caller reports.
+    pub fn summary(&self) -> RecoverySummary {
+        RecoverySummary {
+            triangles_in: self.triangles_in,
+            quads_out: self.quads_out(),
+            triangles_left: self.triangles_left(),
+            components: self.components.len(),
+            components_all_quad: self.components.iter().filter(|c| c.all_quad()).count(),
+            all_quad: self.triangles_left() == 0,
+            dropped_components: self.preprocess.dropped.len(),
+            invalid_faces: self.preprocess.invalid_faces,
+            welded_vertices: self.preprocess.welded_vertices,
+            dropped: self.preprocess.dropped.clone(),
+        }
     }
     /// All components in one mesh (each keeps its own vertices).
     pub fn mesh(&self) -> PolyMesh {

@@ -2,7 +2,7 @@
 
 use super::error::{argument_error, js_error, to_js, variant_name};
 use crate::io::{self, MeshAttributes, MeshFormat};
-use crate::mesh::{summarize, ComponentTopology, MeshError, MeshSummary, PolyMesh};
+use crate::mesh::{summarize, MeshError, MeshInfo, PolyMesh};
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
 
@@ -12,55 +12,6 @@ pub struct Mesh {
     name: String,
     mesh: PolyMesh,
     attributes: MeshAttributes,
-}
-
-/// The JSON shape of `squadgen info --json`, so the page and the CLI report the same keys.
-#[derive(Serialize)]
-struct Info<'a> {
-    file: &'a str,
-    vertices: usize,
-    unreferenced_vertices: usize,
-    faces: usize,
-    triangles: usize,
-    quads: usize,
-    polygons: usize,
-    edges: usize,
-    boundary_edges: usize,
-    boundary_loops: usize,
-    components: usize,
-    non_manifold_edges: usize,
-    /// One number when every component has the same genus, else one entry per component.
-    genus: serde_json::Value,
-    bbox: Option<[[f64; 3]; 2]>,
-    component_topology: &'a [ComponentTopology],
-}
-
-impl<'a> Info<'a> {
-    fn new(file: &'a str, s: &'a MeshSummary) -> Self {
-        let distinct = s.distinct_genera();
-        let genus = if distinct.len() <= 1 {
-            serde_json::json!(distinct.first().copied().flatten())
-        } else {
-            serde_json::json!(s.component_topology.iter().map(|c| c.genus).collect::<Vec<_>>())
-        };
-        Info {
-            file,
-            vertices: s.vertices,
-            unreferenced_vertices: s.unreferenced_vertices,
-            faces: s.faces,
-            triangles: s.triangles,
-            quads: s.quads,
-            polygons: s.polygons,
-            edges: s.edges,
-            boundary_edges: s.boundary_edges,
-            boundary_loops: s.boundary_loops,
-            components: s.components,
-            non_manifold_edges: s.non_manifold_edges,
-            genus,
-            bbox: s.bbox,
-            component_topology: &s.component_topology,
-        }
-    }
 }
 
 /// Serialises a result as a plain JS object (maps as objects, integers as numbers) so it can be
@@ -150,7 +101,7 @@ impl Mesh {
     /// Counts and topology, with the keys of `squadgen info --json`.
     pub fn info(&self) -> Result<JsValue, JsValue> {
         let summary = summarize(&self.mesh);
-        to_js_object(&Info::new(&self.name, &summary))
+        to_js_object(&MeshInfo::new(&self.name, &summary))
     }
 
     /// Vertex positions as `x, y, z` triples (f32, as WebGL wants them).
