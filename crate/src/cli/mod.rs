@@ -52,6 +52,13 @@ impl<E: std::error::Error> From<E> for UserError {
 
 /// Parses the command line, runs it, and maps the outcome to an exit code.
 pub fn main() -> ExitCode {
+    // `squadgen info x.obj | head` should end quietly like other Unix tools, not report a failed
+    // write to a closed pipe as a panic: restore the default SIGPIPE action Rust turns off.
+    #[cfg(unix)]
+    // SAFETY: called once at start-up, before any other thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
