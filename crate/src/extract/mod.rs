@@ -2,17 +2,20 @@
 //! published QuadExtraction tool where the paper is vague): field sources ([`source`]: the
 //! oracle of a known quad layout, and the published `extract_mesh.npz` or the same keys in
 //! safetensors) and face clustering ([`cluster`]) on the remeshed triangle mesh
-//! ([`crate::remesh`]).
+//! ([`crate::remesh`]), then tracing cluster boundaries into a polygon layout ([`layout`]).
 //!
-//! Not done yet: tracing cluster boundaries into the layout polygon mesh with the feature-aware
-//! edge collapse, refinement (`crate::refine`), the densified path of appendix A.2, and the CLI.
+//! Not done yet: the feature-aware edge collapse of non-quad polygons and feature tags on the
+//! layout, refinement (`crate::refine`), the densified path of appendix A.2, and the CLI
+//! (`squadgen extract`, `squadgen roundtrip`).
 
 pub mod cluster;
+pub mod layout;
 pub mod source;
 #[cfg(test)]
 mod tests;
 
 pub use cluster::{cluster_faces, ClusterOptions, Clustering};
+pub use layout::{trace_layout, Layout};
 pub use source::{FileFields, OracleSource};
 
 use glam::DVec3;

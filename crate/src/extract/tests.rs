@@ -47,6 +47,31 @@ fn cube_round_trip_clusters_six_charts() {
         let s = side(t);
         assert_eq!(*of_cluster[k as usize].get_or_insert(s), s, "cluster {k} spans sides");
     }
+    // The traced layout is the cube's: six quads on the eight corners, 6 charts, 8 irregular.
+    let layout = trace_layout(&r.mesh, &c).unwrap();
+    assert_eq!(layout.mesh.num_faces(), 6);
+    assert!(layout.mesh.is_all_quad());
+    assert_eq!(layout.mesh.num_vertices(), 8);
+    for p in &layout.mesh.positions {
+        assert!((p.abs() - DVec3::ONE).length() < 1e-9, "corner {p}");
+    }
+    let analysis = crate::layout::analyze(&layout.mesh, crate::layout::ComplexMode::Layout).unwrap();
+    let m = analysis.components[0].metrics();
+    assert_eq!((m.charts, m.irregular_vertices), (6, 8));
+    // Sides follow the cube edges: every traced vertex has two coordinates at ±1.
+    for side in layout.sides.iter().flatten() {
+        for &v in side {
+            let p = r.mesh.positions[v as usize];
+            assert!(p.to_array().iter().filter(|x| (x.abs() - 1.0).abs() < 1e-9).count() >= 2, "{p}");
+        }
+    }
+}
+
+#[test]
+fn trace_rejects_a_closed_single_cluster() {
+    let (tris, _) = cube(2).triangulated();
+    let one = Clustering { face_cluster: vec![0; tris.triangles.len()], count: 1, seeds: vec![0] };
+    assert!(matches!(trace_layout(&tris, &one), Err(ExtractError::Mesh(_))));
 }
 
 #[test]
