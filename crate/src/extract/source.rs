@@ -9,7 +9,7 @@ use super::{ExtractError, FieldSource, FieldValue};
 use crate::cdf::fields::{OFFSET_CENTRE, OFFSET_DUAL};
 use crate::cdf::ChartSplit;
 use crate::mesh::{FaceId, PolyMesh};
-use crate::remesh::bvh::Bvh;
+use crate::mesh::bvh::Bvh;
 use glam::DVec3;
 
 /// Exact fields of a pure-quad layout, transferred to query points by closest point.

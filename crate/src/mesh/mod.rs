@@ -3,6 +3,7 @@
 //! types; the element vocabulary (face-opposite and vertex-opposite edges) is the paper's
 //! section 4.1.
 
+pub mod bvh;
 mod poly;
 
 pub use poly::{bounding_box, polygon_vector_area, FaceKindCounts, PolyMesh, TriMesh};

@@ -11,7 +11,6 @@
 //! projected onto the input's feature segments; feature corners (feature degree ≠ 2, or a turn
 //! sharper than [`RemeshOptions::corner_angle_deg`]) never move.
 
-pub mod bvh;
 mod work;
 #[cfg(test)]
 mod tests;

@@ -3,7 +3,7 @@
 //! their opposites, per-half-edge feature flags and per-vertex kinds, with split, collapse and flip
 //! kept local so a pass over half a million triangles costs a pass, not a rebuild.
 
-use super::bvh::Bvh;
+use crate::mesh::bvh::Bvh;
 use super::{tri_normal, RemeshError};
 use crate::mesh::TriMesh;
 use glam::DVec3;

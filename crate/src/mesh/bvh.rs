@@ -1,5 +1,6 @@
-//! Axis-aligned bounding-box tree for closest-point queries on triangles and segments: the
-//! remesher (paper section 6.4, "Discretization") projects moved vertices back onto the input
+//! Axis-aligned bounding-box tree for closest-point queries on triangles and segments, shared by
+//! every stage that asks "where is the nearest point of that surface": the Hausdorff metric
+//! (paper section 8), the remesher (paper section 6.4, "Discretization") projects moved vertices back onto the input
 //! surface and its feature lines with it, refinement re-projects subdivided layouts, and the
 //! oracle field source transfers fields by closest point.
 
