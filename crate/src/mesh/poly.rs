@@ -8,7 +8,7 @@
 use glam::DVec3;
 
 /// A polygon mesh: triangles, quads and n-gons kept as they are.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct PolyMesh {
     /// Vertex positions.
     pub positions: Vec<DVec3>,
@@ -28,6 +28,12 @@ pub struct FaceKindCounts {
     pub polygons: usize,
     /// Faces with fewer than three sides (only in unvalidated input).
     pub degenerate: usize,
+}
+
+impl Default for PolyMesh {
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 impl PolyMesh {
@@ -205,6 +211,13 @@ pub fn polygon_vector_area(positions: &[DVec3], face: &[u32]) -> DVec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn default_is_the_empty_mesh() {
+        let m = PolyMesh::default();
+        assert_eq!((m.num_faces(), m.num_vertices()), (0, 0));
+        assert_eq!(m, PolyMesh::new());
+    }
 
     #[test]
     fn face_storage_and_counts() {
