@@ -70,68 +70,29 @@ impl MeshSummary {
 }
 
 /// The report of `squadgen info --json` and the browser's `info()`: one definition so both print
-/// the same keys.
+/// the same keys (the summary's fields, the file and the genus).
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct MeshInfo<'a> {
     /// The file the mesh came from.
     pub file: &'a str,
-    /// Vertices stored.
-    pub vertices: usize,
-    /// Stored vertices no face uses.
-    pub unreferenced_vertices: usize,
-    /// Faces.
-    pub faces: usize,
-    /// Faces with three sides.
-    pub triangles: usize,
-    /// Faces with four sides.
-    pub quads: usize,
-    /// Faces with more than four sides.
-    pub polygons: usize,
-    /// Undirected edges.
-    pub edges: usize,
-    /// Edges with one face.
-    pub boundary_edges: usize,
-    /// Boundary loops.
-    pub boundary_loops: usize,
-    /// Vertex-connected components.
-    pub components: usize,
-    /// Edges with more than two faces.
-    pub non_manifold_edges: usize,
+    /// Counts and topology.
+    #[serde(flatten)]
+    pub summary: &'a MeshSummary,
     /// One number when every component has the same genus, else one entry per component;
     /// `null` where a component is not an orientable manifold surface.
     pub genus: serde_json::Value,
-    /// Axis-aligned bounding box `[min, max]`.
-    pub bbox: Option<[[f64; 3]; 2]>,
-    /// Per component, largest first.
-    pub component_topology: &'a [ComponentTopology],
 }
 
 impl<'a> MeshInfo<'a> {
     /// The report for `summary` of the mesh read from `file`.
-    pub fn new(file: &'a str, s: &'a MeshSummary) -> Self {
-        let distinct = s.distinct_genera();
+    pub fn new(file: &'a str, summary: &'a MeshSummary) -> Self {
+        let distinct = summary.distinct_genera();
         let genus = if distinct.len() <= 1 {
             serde_json::json!(distinct.first().copied().flatten())
         } else {
-            serde_json::json!(s.component_topology.iter().map(|c| c.genus).collect::<Vec<_>>())
+            serde_json::json!(summary.component_topology.iter().map(|c| c.genus).collect::<Vec<_>>())
         };
-        Self {
-            file,
-            vertices: s.vertices,
-            unreferenced_vertices: s.unreferenced_vertices,
-            faces: s.faces,
-            triangles: s.triangles,
-            quads: s.quads,
-            polygons: s.polygons,
-            edges: s.edges,
-            boundary_edges: s.boundary_edges,
-            boundary_loops: s.boundary_loops,
-            components: s.components,
-            non_manifold_edges: s.non_manifold_edges,
-            genus,
-            bbox: s.bbox,
-            component_topology: &s.component_topology,
-        }
+        Self { file, summary, genus }
     }
 }
 
