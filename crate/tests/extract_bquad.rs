@@ -32,7 +32,7 @@ fn round_trip(path: &std::path::Path) -> Result<((usize, usize), (usize, usize))
     let fields = oracle.fields(&centres).map_err(|e| e.to_string())?;
     let features = squadgen::remesh::feature_edges(&r.mesh, 30.0);
     let c = cluster_faces(&r.mesh, &fields, &features, &ClusterOptions::default()).map_err(|e| e.to_string())?;
-    let layout = trace_layout(&r.mesh, &c).map_err(|e| e.to_string())?;
+    let layout = trace_layout(&r.mesh, &c, &features).map_err(|e| e.to_string())?;
     let output = counts(&layout.mesh).ok_or("layout not analysable")?;
     Ok((input, output))
 }

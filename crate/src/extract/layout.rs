@@ -21,10 +21,17 @@ pub struct Layout {
     /// Per layout face, per side (from its i-th to its (i+1)-th corner), the triangle-mesh vertex
     /// path, both corners included.
     pub sides: Vec<Vec<Vec<u32>>>,
+    /// Per layout face, its cluster id in the [`Clustering`].
+    pub face_cluster: Vec<u32>,
+    /// Layout edges (vertex pairs, smaller first, sorted) whose traced path follows sharp
+    /// feature edges.
+    pub feature_edges: Vec<[u32; 2]>,
+    /// Per layout vertex: a corner of the feature lines (its position must be kept).
+    pub feature_vertices: Vec<bool>,
 }
 
 /// Traces the clusters of `mesh` into a polygon layout.
-pub fn trace_layout(mesh: &TriMesh, clustering: &Clustering) -> Result<Layout, ExtractError> {
+pub fn trace_layout(mesh: &TriMesh, clustering: &Clustering, features: &[[u32; 2]]) -> Result<Layout, ExtractError> {
     let nf = mesh.triangles.len();
     if clustering.face_cluster.len() != nf {
         return Err(ExtractError::FieldCount { values: clustering.face_cluster.len(), faces: nf });
@@ -94,7 +101,7 @@ pub fn trace_layout(mesh: &TriMesh, clustering: &Clustering) -> Result<Layout, E
             return Err(ExtractError::Mesh(format!("cluster {k} has {} corners; at least 3 are needed", corners.len())));
         }
         let mut face = Vec::with_capacity(corners.len());
-        let mut face_sides = Vec::with_capacity(corners.len());
+        let mut face_sides: Vec<Vec<u32>> = Vec::with_capacity(corners.len());
         for (j, &ci) in corners.iter().enumerate() {
             let v = path[ci];
             let id = *index.entry(v).or_insert_with(|| {
@@ -110,5 +117,25 @@ pub fn trace_layout(mesh: &TriMesh, clustering: &Clustering) -> Result<Layout, E
         layout.push_face(&face);
         sides.push(face_sides);
     }
-    Ok(Layout { mesh: layout, corner_vertex, sides })
+    let face_cluster = (0..clustering.count as u32).collect();
+    let feature: std::collections::HashSet<[u32; 2]> = features.iter().map(|e| [e[0].min(e[1]), e[0].max(e[1])]).collect();
+    let mut feature_edges = Vec::new();
+    for (f, face_sides) in sides.iter().enumerate() {
+        let face = layout.face(f);
+        for (i, side) in face_sides.iter().enumerate() {
+            if side.windows(2).all(|w: &[u32]| feature.contains(&[w[0].min(w[1]), w[0].max(w[1])])) {
+                let (a, b) = (face[i], face[(i + 1) % face.len()]);
+                feature_edges.push([a.min(b), a.max(b)]);
+            }
+        }
+    }
+    feature_edges.sort_unstable();
+    feature_edges.dedup();
+    let mut feature_degree = vec![0usize; mesh.positions.len()];
+    for e in &feature {
+        feature_degree[e[0] as usize] += 1;
+        feature_degree[e[1] as usize] += 1;
+    }
+    let feature_vertices = corner_vertex.iter().map(|&v| feature_degree[v as usize] > 0 && feature_degree[v as usize] != 2).collect();
+    Ok(Layout { mesh: layout, corner_vertex, sides, face_cluster, feature_edges, feature_vertices })
 }

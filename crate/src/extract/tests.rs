@@ -48,7 +48,7 @@ fn cube_round_trip_clusters_six_charts() {
         assert_eq!(*of_cluster[k as usize].get_or_insert(s), s, "cluster {k} spans sides");
     }
     // The traced layout is the cube's: six quads on the eight corners, 6 charts, 8 irregular.
-    let layout = trace_layout(&r.mesh, &c).unwrap();
+    let layout = trace_layout(&r.mesh, &c, &r.feature_edges).unwrap();
     assert_eq!(layout.mesh.num_faces(), 6);
     assert!(layout.mesh.is_all_quad());
     assert_eq!(layout.mesh.num_vertices(), 8);
@@ -71,7 +71,7 @@ fn cube_round_trip_clusters_six_charts() {
 fn trace_rejects_a_closed_single_cluster() {
     let (tris, _) = cube(2).triangulated();
     let one = Clustering { face_cluster: vec![0; tris.triangles.len()], count: 1, seeds: vec![0] };
-    assert!(matches!(trace_layout(&tris, &one), Err(ExtractError::Mesh(_))));
+    assert!(matches!(trace_layout(&tris, &one, &[]), Err(ExtractError::Mesh(_))));
 }
 
 #[test]
