@@ -7,3 +7,4 @@ pub mod wasm;
 pub mod recover;
 pub mod remesh;
 pub mod extract;
+pub mod refine;

@@ -1,0 +1,148 @@
+//! Layout refinement: the optional last step of quad layout extraction (paper section "Quad
+//! Layout Extraction", paragraph "Layout Refinement"). The extracted polygon layout (mostly
+//! quads, one face per CDF cluster) is turned into a dense all-quad mesh on the input surface by
+//! repeating, up to `levels` times: midpoint subdivision that inherits the sharp-feature tags
+//! ([`subdivide`]), then smoothing ([`smooth`]: the published one-ring rule of `quad_smoothing`
+//! or a discrete Winslow scheme as the paper names) alternating with nearest-point projection
+//! onto the surface, feature vertices onto feature lines ([`project`], as `quad_projection`).
+//! The level loop stops before the face count would pass `max_faces` (20k, the paper's cap),
+//! but always performs the first level when the layout is not all-quad.
+//!
+//! Vertex roles: a layout corner stays where it is when it is `fixed` or touches a line edge
+//! (feature, layout boundary, or a side with a surface path), because that is where lines meet;
+//! vertices created on a line edge slide along it; all other vertices move on the surface.
+
+mod input;
+mod project;
+mod smooth;
+mod subdivide;
+#[cfg(test)]
+mod tests;
+
+use crate::mesh::{PolyMesh, TriMesh};
+use glam::DVec3;
+
+/// Refinement settings (published defaults: `-s 3 -r 15`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RefineOptions {
+    /// Maximum number of subdivision levels.
+    pub levels: u32,
+    /// Smoothing + projection rounds per level.
+    pub smoothing_iterations: u32,
+    /// No level is started whose result would have more faces than this (except the first level of a non-quad layout).
+    pub max_faces: usize,
+    /// Smoothing rule.
+    pub smoothing: Smoothing,
+}
+
+impl Default for RefineOptions {
+    fn default() -> Self {
+        Self { levels: 3, smoothing_iterations: 15, max_faces: 20_000, smoothing: Smoothing::OneRing }
+    }
+}
+
+/// Smoothing rule used between projections.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Smoothing {
+    /// The published `quad_smoothing` rule: odd valence → mean of neighbours; even valence →
+    /// midpoints of opposite neighbour pairs weighted by 1/(|p_j − p_opp|² + 1e-12).
+    #[default]
+    OneRing,
+    /// Discrete Winslow (Knupp 1999) at regular interior vertices, the one-ring rule elsewhere.
+    Winslow,
+}
+
+/// The surface the layout lies on.
+#[derive(Clone, Copy, Debug)]
+pub struct Target<'a> {
+    /// The input triangle surface.
+    pub surface: &'a TriMesh,
+    /// Sharp feature edges of the surface (surface vertex pairs); feature vertices of the result project onto these lines.
+    pub surface_features: &'a [[u32; 2]],
+    /// Optional: per surface triangle, the layout face (cluster) it belongs to; when given, a
+    /// refined vertex projects onto the triangles of its own layout face (avoids jumping across
+    /// thin parts), as the published quad_projection does.
+    pub triangle_face: Option<&'a [u32]>,
+}
+
+/// The layout to refine.
+#[derive(Clone, Copy, Debug)]
+pub struct LayoutInput<'a> {
+    /// The polygon layout (faces of any size ≥ 3).
+    pub mesh: &'a PolyMesh,
+    /// Layout edges (vertex pairs) that follow sharp features: their subdivided vertices stay on feature lines.
+    pub feature_edges: &'a [[u32; 2]],
+    /// Per layout vertex: fixed position (feature corner).
+    pub fixed: &'a [bool],
+    /// Optional per layout face, per side i→i+1, the surface polyline (positions) the side
+    /// follows; when given, vertices created on that side project onto it.
+    pub side_paths: Option<&'a [Vec<Vec<DVec3>>]>,
+}
+
+/// The refined all-quad mesh.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Refined {
+    /// The refined mesh (all quads once at least one level ran).
+    pub mesh: PolyMesh,
+    /// Refined edges that lie on layout feature edges (smaller index first, sorted).
+    pub feature_edges: Vec<[u32; 2]>,
+    /// Subdivision levels performed.
+    pub levels: u32,
+}
+
+/// Why the input cannot be refined.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum RefineError {
+    /// The layout has no face.
+    #[error("layout has no face")]
+    EmptyLayout,
+    /// The surface has no triangle.
+    #[error("surface has no triangle")]
+    EmptySurface,
+    /// A layout face has fewer than three vertices.
+    #[error("layout face {face} has {sides} vertices (at least 3 needed)")]
+    DegenerateFace { face: usize, sides: usize },
+    /// A layout face repeats a vertex.
+    #[error("layout face {face} repeats vertex {vertex}")]
+    RepeatedVertex { face: usize, vertex: u32 },
+    /// A vertex index is out of range.
+    #[error("{what}: vertex index {index} out of range (there are {count})")]
+    IndexOutOfRange { what: &'static str, index: u32, count: usize },
+    /// A per-element array has the wrong length.
+    #[error("{what}: {got} entries, expected {expected}")]
+    LengthMismatch { what: &'static str, got: usize, expected: usize },
+    /// A feature edge is not an edge of the layout.
+    #[error("feature edge {a}-{b} is not a layout edge")]
+    NotALayoutEdge { a: u32, b: u32 },
+    /// A side path has no point.
+    #[error("side path of face {face}, side {side} is empty")]
+    EmptySidePath { face: usize, side: usize },
+    /// A position is NaN or infinite.
+    #[error("{what}: non-finite position at {index}")]
+    NonFinite { what: &'static str, index: usize },
+}
+
+/// Refines `layout` into an all-quad mesh on `target.surface` (see the module docs).
+pub fn refine(layout: &LayoutInput, target: &Target, options: &RefineOptions) -> Result<Refined, RefineError> {
+    let checked = input::check(layout, target)?;
+    let projector = project::Projector::new(target, &checked);
+    let mut work = subdivide::Work::from_layout(layout, &checked);
+    let mut levels = 0;
+    while levels < options.levels {
+        let next_faces = work.mesh.num_corners();
+        let must = levels == 0 && !work.mesh.is_all_quad();
+        if next_faces > options.max_faces && !must {
+            break;
+        }
+        work = work.subdivide(&checked);
+        levels += 1;
+        let topo = smooth::Topology::new(&work);
+        projector.project_all(&mut work);
+        for _ in 0..options.smoothing_iterations {
+            smooth::smooth(&mut work, &topo, options.smoothing);
+            projector.project_all(&mut work);
+        }
+    }
+    let feature_edges = work.feature_edges(&checked);
+    Ok(Refined { mesh: work.mesh, feature_edges, levels })
+}
