@@ -1,5 +1,5 @@
-//! Procedural quad meshes with known layouts: planar grids, subdivided cubes, tori, open
-//! cylinder bands, a helical strip and a self-crossing ribbon.
+//! Procedural quad meshes with known layouts: planar grids, subdivided cubes, an L-shaped
+//! polycube, tori, open cylinder bands, a bent tube, a helical strip and a self-crossing ribbon.
 //!
 //! They are the known-answer inputs of the layout analysis (paper section 4: charts, irregular
 //! vertices, loop simplicity) and serve later stages (CDF, extraction) as test and benchmark
@@ -72,6 +72,55 @@ pub fn cube(k: u32) -> PolyMesh {
     PolyMesh::from_faces(positions, faces)
 }
 
+/// The surface of three unit cubes in an L (the cells (0,0), (1,0), (0,1) of the plane, one
+/// high), every unit square split into `k` × `k` quads: 14k² faces, 14k² + 2 vertices, ten
+/// convex corners of valence 3 and two reflex corners of valence 5.
+pub fn l_polycube(k: u32) -> PolyMesh {
+    let k = k.max(1);
+    let cells = [[0i32, 0, 0], [1, 0, 0], [0, 1, 0]];
+    let filled = |c: [i32; 3]| cells.contains(&c);
+    let mut positions: Vec<DVec3> = Vec::new();
+    let mut index = std::collections::HashMap::new();
+    // Lattice coordinates in units of 1/k, so vertices shared by cells weld exactly.
+    let mut vertex = |c: [i32; 3]| -> u32 {
+        *index.entry(c).or_insert_with(|| {
+            positions.push(DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) / k as f64);
+            (positions.len() - 1) as u32
+        })
+    };
+    let ki = k as i32;
+    let mut faces = Vec::with_capacity(14 * (k * k) as usize);
+    for cell in cells {
+        for axis in 0..3 {
+            for high in [false, true] {
+                let mut next = cell;
+                next[axis] += if high { 1 } else { -1 };
+                if filled(next) {
+                    continue;
+                }
+                // Same orientation rule as `cube`: u × v points out of the cell.
+                let (mut u, mut v) = ((axis + 1) % 3, (axis + 2) % 3);
+                if !high {
+                    std::mem::swap(&mut u, &mut v);
+                }
+                let at = |a: i32, b: i32| {
+                    let mut c = [cell[0] * ki, cell[1] * ki, cell[2] * ki];
+                    c[axis] += if high { ki } else { 0 };
+                    c[u] += a;
+                    c[v] += b;
+                    c
+                };
+                for b in 0..ki {
+                    for a in 0..ki {
+                        faces.push([vertex(at(a, b)), vertex(at(a + 1, b)), vertex(at(a + 1, b + 1)), vertex(at(a, b + 1))]);
+                    }
+                }
+            }
+        }
+    }
+    PolyMesh::from_faces(positions, faces)
+}
+
 /// A torus of `n_major` × `n_minor` quads (major radius `big_r`, tube radius `small_r`): no
 /// irregular vertex, no boundary.
 pub fn torus(n_major: u32, n_minor: u32, big_r: f64, small_r: f64) -> PolyMesh {
@@ -111,6 +160,32 @@ pub fn cylinder(n_around: u32, n_rows: u32, radius: f64, height: f64) -> PolyMes
     for j in 0..h {
         for i in 0..n {
             faces.push([id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    PolyMesh::from_faces(positions, faces)
+}
+
+/// An open tube of radius `radius` bent along a circular arc of radius `bend_radius` through
+/// `angle` radians in the xy-plane: `n_around` × `n_along` quads, two boundary circles, no
+/// irregular vertex. The tube's cross-section circles stay perpendicular to the arc.
+pub fn bent_tube(n_around: u32, n_along: u32, radius: f64, bend_radius: f64, angle: f64) -> PolyMesh {
+    let (n, m) = (n_around.max(3), n_along.max(1));
+    let mut positions = Vec::with_capacity((n * (m + 1)) as usize);
+    for j in 0..=m {
+        let a = angle * j as f64 / m as f64;
+        // Arc point and the cross-section frame: outward radial direction and +z.
+        let radial = DVec3::new(a.cos(), a.sin(), 0.0);
+        for i in 0..n {
+            let b = TAU * i as f64 / n as f64;
+            positions.push(radial * (bend_radius + radius * b.cos()) + DVec3::Z * (radius * b.sin()));
+        }
+    }
+    let id = |i: u32, j: u32| j * n + (i % n);
+    let mut faces = Vec::with_capacity((n * m) as usize);
+    for j in 0..m {
+        for i in 0..n {
+            // Outward: torus orientation (along the arc, then around the section).
+            faces.push([id(i, j), id(i, j + 1), id(i + 1, j + 1), id(i + 1, j)]);
         }
     }
     PolyMesh::from_faces(positions, faces)
@@ -202,6 +277,52 @@ mod tests {
         for f in r.faces() {
             assert!(crate::mesh::polygon_vector_area(&r.positions, f).z > 0.0);
         }
+    }
+
+    #[test]
+    fn l_polycube_counts_and_corners() {
+        for k in [1, 3] {
+            let m = l_polycube(k);
+            let he = HalfEdgeMesh::new(&m).unwrap();
+            assert_eq!(m.num_faces(), 14 * (k * k) as usize);
+            assert_eq!(m.num_vertices(), 14 * (k * k) as usize + 2);
+            assert_eq!((he.euler_characteristic(), he.boundary_loops().len()), (2, 0));
+            let mut valence = vec![0usize; m.num_vertices()];
+            for f in m.faces() {
+                for &v in f {
+                    valence[v as usize] += 1;
+                }
+            }
+            assert_eq!(valence.iter().filter(|&&d| d == 3).count(), 10);
+            assert_eq!(valence.iter().filter(|&&d| d == 5).count(), 2);
+            assert_eq!(valence.iter().filter(|&&d| d != 4).count(), 12);
+            // Outward: the signed volume of the closed surface is the three unit cubes.
+            let volume: f64 = m
+                .faces()
+                .map(|f| {
+                    let p = |i: usize| m.positions[f[i] as usize];
+                    (p(0).dot(p(1).cross(p(2))) + p(0).dot(p(2).cross(p(3)))) / 6.0
+                })
+                .sum();
+            assert!((volume - 3.0).abs() < 1e-9, "{volume}");
+        }
+    }
+
+    #[test]
+    fn bent_tube_counts_and_orientation() {
+        let t = bent_tube(12, 10, 0.5, 2.0, std::f64::consts::FRAC_PI_2);
+        let he = HalfEdgeMesh::new(&t).unwrap();
+        assert_eq!((t.num_faces(), t.num_vertices()), (120, 132));
+        assert_eq!((he.euler_characteristic(), he.boundary_loops().len()), (0, 2));
+        // Every face normal points away from the arc (the tube's axis).
+        for f in t.faces() {
+            let n = crate::mesh::polygon_vector_area(&t.positions, f);
+            let c = f.iter().map(|&v| t.positions[v as usize]).sum::<DVec3>() / 4.0;
+            let axis = DVec3::new(c.x, c.y, 0.0).normalize() * 2.0;
+            assert!(n.dot(c - axis) > 0.0);
+        }
+        // The last ring lies in the plane x = 0 (a quarter turn).
+        assert!(t.positions[120..].iter().all(|p| p.x.abs() < 1e-12));
     }
 
     #[test]
