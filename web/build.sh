@@ -1,18 +1,32 @@
 #!/usr/bin/env bash
-# Builds the browser tool: the core crate for wasm32 (profile wasm-release: opt-level s, lto),
-# the JS bindings (wasm-bindgen, --target web) into ../pkg, a size pass with wasm-opt from the
-# npm binaryen package, then the front-end (vite) into web/dist. Installs what is missing: the
-# wasm32 target, wasm-bindgen-cli pinned to the wasm-bindgen version in Cargo.lock (the two must
-# agree exactly), and the npm packages from package-lock.json.
+# Builds the browser tool in two forms from the same crate: the plain wasm32 module (stable
+# toolchain) and the threaded one (nightly, atomics + shared memory, std rebuilt with
+# -Z build-std, the crate's `threads` feature: rayon on Web Workers through wasm-bindgen-rayon).
+# Both use the profile wasm-release (opt-level s, fat LTO, one codegen unit), go through
+# wasm-bindgen (--target web) into ../pkg/single and ../pkg/threads and a size pass with wasm-opt
+# from the npm binaryen package; then the front-end (vite) into web/dist, with the threaded
+# module copied unbundled to web/dist/threads. The page's worker picks the threaded module when
+# the page is cross-origin isolated and has SharedArrayBuffer, else the plain one.
 #
-#   web/build.sh            build everything
-#   SQUADGEN_WASM_OPT=0     skip wasm-opt (faster local iterations)
-#   SQUADGEN_CRATE_ROOT=DIR build the crate from another checkout of the workspace (a snapshot)
+# Installs what is missing: the wasm32 target (stable and nightly), the nightly toolchain and
+# its rust-src component (build-std), wasm-bindgen-cli pinned to the wasm-bindgen version in
+# Cargo.lock (the two must agree exactly), and the npm packages from package-lock.json.
+#
+#   web/build.sh                 build everything
+#   SQUADGEN_WASM_OPT=0          skip wasm-opt (faster local iterations)
+#   SQUADGEN_CRATE_ROOT=DIR      build the crate from another checkout of the workspace (a snapshot)
+#   SQUADGEN_NIGHTLY=NAME        toolchain of the threaded build (default: nightly)
+#   SQUADGEN_THREADS_TARGET_DIR  its cargo target dir (default ~/.cache/squadgen/target-wasm-threads)
+#
+# The threaded build's flags live here, in the environment of its one cargo call, and not in a
+# .cargo/config: they must never reach the native or the plain wasm build.
 set -euo pipefail
 WEB="$(cd "$(dirname "$0")" && pwd)"
 ROOT="$(cd "$WEB/.." && pwd)"
 CRATE_ROOT="${SQUADGEN_CRATE_ROOT:-$ROOT}"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/squadgen/target}"
+THREADS_TARGET_DIR="${SQUADGEN_THREADS_TARGET_DIR:-$HOME/.cache/squadgen/target-wasm-threads}"
+NIGHTLY="${SQUADGEN_NIGHTLY:-nightly}"
 PKG="$ROOT/pkg"
 step() { printf '\n--- web/build: %s (%s)\n' "$1" "$(date -u +%H:%M:%S)"; }
 
@@ -23,6 +37,14 @@ if ! node -e 'const [a, b] = process.versions.node.split(".").map(Number); proce
   exit 1
 fi
 rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
+# The threaded build: a nightly toolchain (wasm threads and build-std are unstable), its std
+# sources (rust-src) and the wasm32 target.
+if ! rustup run "$NIGHTLY" rustc --version >/dev/null 2>&1; then
+  rustup toolchain install "$NIGHTLY" --profile minimal
+fi
+rustup +"$NIGHTLY" component list --installed | grep -q '^rust-src' || rustup component add rust-src --toolchain "$NIGHTLY"
+rustup +"$NIGHTLY" target list --installed | grep -qx wasm32-unknown-unknown ||
+  rustup target add wasm32-unknown-unknown --toolchain "$NIGHTLY"
 # The CLI must match the wasm-bindgen crate exactly, or the generated glue refuses the module.
 WB_VERSION="$(awk '/^name = "wasm-bindgen"$/ { getline; gsub(/version = |"/, ""); print; exit }' "$CRATE_ROOT/Cargo.lock")"
 if [ -z "$WB_VERSION" ]; then
@@ -35,18 +57,6 @@ if [ "$(wasm-bindgen --version 2>/dev/null | awk '{print $2}')" != "$WB_VERSION"
   cargo install wasm-bindgen-cli --version "$WB_VERSION"
 fi
 
-step "cargo build (wasm32, wasm-release)"
-(cd "$CRATE_ROOT" && cargo build --locked --target wasm32-unknown-unknown -p squadgen --lib \
-  --profile wasm-release --no-default-features)
-WASM="$CARGO_TARGET_DIR/wasm32-unknown-unknown/wasm-release/squadgen.wasm"
-
-step "wasm-bindgen"
-rm -rf "$PKG"
-# No default wasm path in the glue: the workers pass it explicitly, and the library build would
-# otherwise inline the wasm a second time through that path.
-wasm-bindgen --target web --omit-default-module-path --out-dir "$PKG" --out-name squadgen "$WASM"
-bindgen_size=$(stat -c %s "$PKG/squadgen_bg.wasm")
-
 step "npm ci"
 cd "$WEB"
 # npm ci is the reproducible install; npm writes node_modules/.package-lock.json last, so when
@@ -55,31 +65,82 @@ if [ ! node_modules/.package-lock.json -nt package-lock.json ]; then
   npm ci --no-audit --no-fund
 fi
 
-if [ "${SQUADGEN_WASM_OPT:-1}" != 0 ]; then
-  step "wasm-opt -Os"
-  # Size pass over the bindgen output; the features match what rustc emits by default for
-  # wasm32-unknown-unknown (bulk memory, sign-ext, non-trapping float-to-int, multivalue, ref types).
-  npx --no-install wasm-opt -Os --enable-bulk-memory --enable-sign-ext --enable-nontrapping-float-to-int \
-    --enable-mutable-globals --enable-multivalue --enable-reference-types \
-    "$PKG/squadgen_bg.wasm" -o "$PKG/squadgen_bg.opt.wasm"
-  mv "$PKG/squadgen_bg.opt.wasm" "$PKG/squadgen_bg.wasm"
-fi
+# wasm-opt must accept what rustc emits for wasm32-unknown-unknown (bulk memory, sign-ext,
+# non-trapping float-to-int, multivalue, reference types; and atomics in the threaded module).
+WASM_OPT_FEATURES=(--enable-bulk-memory --enable-sign-ext --enable-nontrapping-float-to-int
+  --enable-mutable-globals --enable-multivalue --enable-reference-types)
+declare -A SIZES
 
-# The library build inlines the wasm in its worker; base64 in a JS module is the one form
+# bindgen NAME CARGO_WASM [WASM_OPT_FLAG...]: wasm-bindgen into $PKG/NAME, then wasm-opt -Os.
+bindgen() {
+  local name="$1" wasm="$2" out="$PKG/$1"
+  shift 2
+  step "wasm-bindgen ($name)"
+  rm -rf "$out"
+  # No default wasm path in the glue: the workers pass it explicitly, and the library build would
+  # otherwise inline the wasm a second time through that path.
+  wasm-bindgen --target web --omit-default-module-path --out-dir "$out" --out-name squadgen "$wasm"
+  SIZES[$name.raw]=$(stat -c %s "$wasm")
+  SIZES[$name.bindgen]=$(stat -c %s "$out/squadgen_bg.wasm")
+  if [ "${SQUADGEN_WASM_OPT:-1}" != 0 ]; then
+    step "wasm-opt -Os ($name)"
+    npx --no-install wasm-opt -Os "${WASM_OPT_FEATURES[@]}" "$@" \
+      "$out/squadgen_bg.wasm" -o "$out/squadgen_bg.opt.wasm"
+    mv "$out/squadgen_bg.opt.wasm" "$out/squadgen_bg.wasm"
+  fi
+  SIZES[$name.out]=$(stat -c %s "$out/squadgen_bg.wasm")
+  SIZES[$name.gz]=$(gzip -9c "$out/squadgen_bg.wasm" | wc -c)
+}
+
+# pkg/ held the plain module's files directly before the threaded build existed.
+find "$PKG" -maxdepth 1 -type f -delete 2>/dev/null || true
+mkdir -p "$PKG"
+
+step "cargo build (wasm32, wasm-release, plain)"
+(cd "$CRATE_ROOT" && cargo build --locked --target wasm32-unknown-unknown -p squadgen --lib \
+  --profile wasm-release --no-default-features)
+bindgen single "$CARGO_TARGET_DIR/wasm32-unknown-unknown/wasm-release/squadgen.wasm"
+
+step "cargo build (wasm32, wasm-release, threads: $NIGHTLY, build-std)"
+# Shared memory needs all of these: +atomics alone no longer makes rustc's linker emit a shared,
+# imported memory. --max-memory is required for a shared memory (4 GiB, what wasm32 addresses);
+# the TLS exports are what wasm-bindgen's thread transform uses to set up each new thread.
+threads_rustflags="-C target-feature=+atomics,+bulk-memory,+mutable-globals
+  -C link-arg=--shared-memory -C link-arg=--import-memory -C link-arg=--max-memory=4294967296
+  -C link-arg=--export=__wasm_init_tls -C link-arg=--export=__tls_size
+  -C link-arg=--export=__tls_align -C link-arg=--export=__tls_base"
+(cd "$CRATE_ROOT" && CARGO_TARGET_DIR="$THREADS_TARGET_DIR" RUSTFLAGS="$(echo $threads_rustflags)" \
+  cargo +"$NIGHTLY" build --locked --target wasm32-unknown-unknown -p squadgen --lib \
+  --profile wasm-release --no-default-features --features threads -Z build-std=panic_abort,std)
+bindgen threads "$THREADS_TARGET_DIR/wasm32-unknown-unknown/wasm-release/squadgen.wasm" --enable-threads
+# wasm-bindgen-rayon's pool workers import the glue as `../../..` (the folder, which bundlers
+# resolve through a package.json); the page loads this build unbundled, so name the file.
+helpers=("$PKG"/threads/snippets/wasm-bindgen-rayon-*/src/workerHelpers.js)
+if [ ! -f "${helpers[0]}" ] || ! grep -q "import('../../..')" "${helpers[0]}"; then
+  echo "web/build: no import('../../..') in ${helpers[0]} to point at squadgen.js (wasm-bindgen-rayon changed?)" >&2
+  exit 1
+fi
+sed -i "s#import('../../..')#import('../../../squadgen.js')#" "${helpers[0]}"
+
+# The library build inlines the plain wasm in its worker; base64 in a JS module is the one form
 # every bundler inlines without asset plugins.
 node -e 'const fs = require("fs"); const [src, out] = process.argv.slice(1);
   fs.writeFileSync(out, `export default "${fs.readFileSync(src).toString("base64")}";\n`);' \
-  "$PKG/squadgen_bg.wasm" "$PKG/squadgen_bg.wasm.base64.js"
+  "$PKG/single/squadgen_bg.wasm" "$PKG/single/squadgen_bg.wasm.base64.js"
 
 step "vite build (page, then the self-contained library)"
 npx --no-install vite build
 npx --no-install vite build --config vite.lib.config.js
 cp src/squadgen.d.ts dist/lib/squadgen.d.ts
+# The threaded build, unbundled beside the page's assets (src/worker.js imports it at run time).
+mkdir -p dist/threads
+cp "$PKG/threads/squadgen.js" "$PKG/threads/squadgen_bg.wasm" dist/threads/
+cp -r "$PKG/threads/snippets" dist/threads/
 
 step "sizes"
-raw=$(stat -c %s "$WASM")
-out=$(stat -c %s "$PKG/squadgen_bg.wasm")
-gz=$(gzip -9c "$PKG/squadgen_bg.wasm" | wc -c)
-printf 'squadgen.wasm: %d bytes from cargo, %d after wasm-bindgen, %d shipped (%d gzipped)\n' "$raw" "$bindgen_size" "$out" "$gz"
-printf 'dist/lib/squadgen.js (worker and wasm inlined): %d bytes (%d gzipped)\n' \
+for name in single threads; do
+  printf 'squadgen.wasm (%s): %d bytes from cargo, %d after wasm-bindgen, %d shipped (%d gzipped)\n' "$name" \
+    "${SIZES[$name.raw]}" "${SIZES[$name.bindgen]}" "${SIZES[$name.out]}" "${SIZES[$name.gz]}"
+done
+printf 'dist/lib/squadgen.js (worker and plain wasm inlined): %d bytes (%d gzipped)\n' \
   "$(stat -c %s dist/lib/squadgen.js)" "$(gzip -9c dist/lib/squadgen.js | wc -c)"

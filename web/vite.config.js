@@ -15,10 +15,12 @@ export default defineConfig({
   base: './',
   publicDir: fileURLToPath(new URL('../www-assets', import.meta.url)),
   resolve: {
-    alias: { 'squadgen-wasm': fileURLToPath(new URL('../pkg', import.meta.url)) },
+    alias: { 'squadgen-wasm': fileURLToPath(new URL('../pkg/single', import.meta.url)) },
   },
   build: { target: 'es2022', outDir: 'dist', emptyOutDir: true, chunkSizeWarningLimit: 1024 },
   worker: { format: 'es' },
+  // dist/threads (the threaded build, unbundled) is only in the built page: the dev server
+  // runs the plain build (src/worker.js falls back to it).
   server: { host: '127.0.0.1', port: 8080, headers: isolation, fs: { allow: ['..'] } },
   preview: { host: '127.0.0.1', port: 8080, headers: isolation },
 });

@@ -65,7 +65,8 @@ export function createClient(createWorker) {
     ready = new Promise((resolve, reject) => {
       worker.onmessage = ({ data }) => {
         if (data.type === 'ready') {
-          info = { version: data.version, formats: data.formats };
+          const { type, ...rest } = data;
+          info = rest;
           resolve(info);
           return;
         }
@@ -104,11 +105,14 @@ export function createClient(createWorker) {
 
   return {
     supported,
-    /** Resolves with `{ version, formats }` once the wasm module is ready. */
+    /**
+     * Resolves with `{ version, formats, build, threads, crossOriginIsolated, fallback }` once
+     * the wasm module is ready: `build` is `threads` (rayon on `threads` workers) or `single`.
+     */
     get ready() {
       return ready ?? start();
     },
-    /** The version and formats once ready, else null. */
+    /** What `ready` resolved with, once ready; else null. */
     get info() {
       return info;
     },

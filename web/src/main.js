@@ -35,6 +35,7 @@ const ui = {
   metricsPanel: $('metrics-panel'),
   resultJson: $('result-json'),
   version: $('version'),
+  threads: $('threads'),
   downloads: { obj: $('download-obj'), ply: $('download-ply'), glb: $('download-glb') },
 };
 
@@ -294,6 +295,7 @@ async function download(format, event) {
 
 // Controls.
 ui.fileInput.addEventListener('change', () => {
+  ui.sample.value = ''; // the list names the sample shown, and this is not one
   if (ui.fileInput.files.length) loadFiles(ui.fileInput.files);
   ui.fileInput.value = ''; // so choosing the same file again fires change
 });
@@ -346,6 +348,7 @@ document.addEventListener('drop', async (e) => {
   overlay.hidden = true;
   const entries = [...e.dataTransfer.items].map((i) => i.webkitGetAsEntry?.()).filter(Boolean);
   const files = entries.length ? (await Promise.all(entries.map(filesOfEntry))).flat() : [...e.dataTransfer.files];
+  ui.sample.value = '';
   if (files.length) loadFiles(files);
 });
 
@@ -369,7 +372,12 @@ async function filesOfEntry(entry) {
 
 // Start the worker at once so the first file loads without waiting for wasm.
 squadgen.ready.then(
-  ({ version, formats }) => {
+  ({ version, formats, build, threads, crossOriginIsolated: isolated, fallback }) => {
+    Object.assign(ui.threads.dataset, { build, threads: String(threads), isolated: String(isolated) });
+    ui.threads.textContent =
+      build === 'threads'
+        ? `Compute: ${threads} threads (wasm threads, rayon)`
+        : `Compute: 1 thread (${fallback ? `threaded build failed: ${fallback}` : isolated ? 'plain build' : 'not cross-origin isolated, so no SharedArrayBuffer'})`;
     ui.version.textContent = `squadgen ${version} · formats ${formats.join(', ')} · ${crossOriginIsolated ? 'cross-origin isolated' : 'not cross-origin isolated'}`;
     if (ui.status.dataset.state === 'starting') setStatus('Ready: drop a mesh, open one, or pick a sample', 'ready');
   },

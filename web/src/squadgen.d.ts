@@ -132,9 +132,25 @@ export class SquadGenError extends Error {
   kind: string | null;
 }
 
+/** What `ready` resolves with. */
+export interface ReadyInfo {
+  version: string;
+  formats: string[];
+  /** `threads`: the threaded wasm build (rayon on a pool of workers); `single`: the plain one. */
+  build: 'threads' | 'single';
+  /** rayon's pool size (1 in the plain build). */
+  threads: number;
+  /** Whether the worker is cross-origin isolated (the threaded build needs it). */
+  crossOriginIsolated: boolean;
+  /** Why a build tried first did not start, or null. */
+  fallback: string | null;
+}
+
 export interface SquadGenClient {
   readonly supported: boolean;
-  readonly ready: Promise<{ version: string; formats: string[] }>;
+  readonly ready: Promise<ReadyInfo>;
+  /** What `ready` resolved with, once ready; else null. */
+  readonly info: ReadyInfo | null;
   loadMesh(input: FileList | File[] | File | MeshSource, options?: { onProgress?: (p: Progress) => void }): Promise<LoadResult>;
   metrics(meshId: number, options?: { mode?: 'evaluation' | 'layout'; onProgress?: (p: Progress) => void }): Promise<MetricsResult>;
   recover(meshId: number, options?: { onProgress?: (p: Progress) => void }): Promise<RecoverResult>;
@@ -151,7 +167,7 @@ export const supported: boolean;
 export function createSquadGen(options?: { workerUrl?: string | URL }): SquadGenClient;
 export function readFiles(files: FileList | File[]): Promise<Required<MeshSource>>;
 export const SquadGen: Omit<SquadGenClient, 'info'>;
-export function init(): Promise<{ version: string; formats: string[] }>;
+export function init(): Promise<ReadyInfo>;
 export const loadMesh: SquadGenClient['loadMesh'];
 export const metrics: SquadGenClient['metrics'];
 export const recover: SquadGenClient['recover'];

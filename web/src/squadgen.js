@@ -20,7 +20,7 @@ const api = apiFor(() => new Worker(new URL('./worker.js', import.meta.url), { t
 export const SquadGen = api.SquadGen;
 /** A client with its own worker. */
 export const createSquadGen = api.createSquadGen;
-/** Starts the shared client's worker; resolves with `{ version, formats }` when ready. */
+/** Starts the shared client's worker; resolves with `{ version, formats, build, threads, ... }` when ready. */
 export const init = api.init;
 export const { loadMesh, metrics, recover, cdf, exportMesh, freeMesh, cancel } = SquadGen;
 export default SquadGen;

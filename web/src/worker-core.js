@@ -1,6 +1,9 @@
-// The compute worker's body, started by worker.js or worker-inline.js with the wasm: owns the
-// wasm module and the meshes loaded into it, so parsing, analysis and export never block the
-// page. It speaks the small protocol of burn's mnist-inference-web worker, with request ids so
+// The compute worker's body, started by worker.js or worker-inline.js with the wasm builds to
+// try: owns the wasm module and the meshes loaded into it, so parsing, analysis and export never
+// block the page. With the threaded build, the module starts rayon's pool (`initThreadPool`:
+// that many more workers on the same shared memory) before the first request; the layout
+// stages' rayon calls then block this worker (Atomics.wait, allowed off the main thread) while
+// the pool works. It speaks the small protocol of burn's mnist-inference-web worker, with request ids so
 // several requests can be in flight:
 //
 //   page -> worker  { id, op: 'load', name, bytes, extraFiles }      bytes: ArrayBuffer (transferred)
@@ -9,15 +12,17 @@
 //                   { id, op: 'cdf', meshId, repair, densify, color }  result: a new mesh
 //                   { id, op: 'export', meshId, format }
 //                   { id, op: 'free', meshId }
-//   worker -> page  { type: 'ready', version, formats }              once, after wasm init
+//   worker -> page  { type: 'ready', version, formats, build, threads, crossOriginIsolated, fallback }
+//                                                                    once, after wasm init
 //                   { type: 'progress', id, stage, fraction }        at each stage boundary
 //                   { type: 'result', id, result }
 //                   { type: 'error', id, error: { name, kind, message } }  id null: init failed
 //
 // Cancellation is the page terminating this worker (wasm cannot be interrupted mid-call); the
 // page then starts a fresh one.
-import init, * as wasm from 'squadgen-wasm/squadgen.js';
 
+/** The wasm-bindgen module in use (the threaded or the plain build), set once it is ready. */
+let wasm = null;
 /** Meshes (and their last layout) by id; wasm objects must be freed explicitly. */
 const meshes = new Map();
 let nextMeshId = 1;
@@ -150,10 +155,39 @@ const ops = {
   },
 };
 
-/** Instantiates the wasm (a URL or its bytes) and serves requests; those that arrive first wait. */
-export function startWorker(wasmSource) {
-  const ready = init({ module_or_path: wasmSource }).then(
-    () => postMessage({ type: 'ready', version: wasm.version(), formats: wasm.supportedFormats() }),
+/**
+ * Instantiates the first wasm build that starts and serves requests; those that arrive first
+ * wait. `builds` are tried in order: `{ name, load }`, where `load()` resolves with
+ * `{ module, source, threads }`: the wasm-bindgen module, the wasm (URL, bytes or
+ * WebAssembly.Module) and, for the threaded build, the pool size. A build that fails to start
+ * (a browser without nested workers, say) falls through to the next, and `fallback` in the
+ * ready message says why.
+ */
+export function startWorker(builds) {
+  const ready = (async () => {
+    const failures = [];
+    for (const { name, load } of builds) {
+      try {
+        const { module, source, threads } = await load();
+        await module.default({ module_or_path: source });
+        if (threads) await module.initThreadPool(threads);
+        wasm = module;
+        return {
+          version: wasm.version(),
+          formats: wasm.supportedFormats(),
+          build: name,
+          threads: wasm.numThreads(),
+          crossOriginIsolated: self.crossOriginIsolated === true,
+          fallback: failures.length ? failures.join('; ') : null,
+        };
+      } catch (e) {
+        failures.push(`${name}: ${e?.message ?? e}`);
+        if (failures.length === builds.length) throw e;
+      }
+    }
+    throw new Error('no wasm build to start');
+  })().then(
+    (info) => postMessage({ type: 'ready', ...info }),
     (e) => {
       postMessage({ type: 'error', id: null, error: errorInfo(e) });
       throw e;

@@ -1,5 +1,34 @@
-// The compute worker as the page and bundled embedders load it: the wasm is a separate asset.
+// The compute worker as the page and bundled embedders load it. It prefers the threaded wasm
+// build (rayon on a pool of Web Workers over shared memory), which needs a cross-origin
+// isolated page (COOP/COEP headers) for SharedArrayBuffer, and else takes the plain one.
+//
+// The threaded build is not bundled: wasm-bindgen-rayon's pool workers load themselves and the
+// wasm-bindgen glue by relative URL, which bundlers mangle, so build.sh copies pkg/threads to
+// dist/threads as plain ES modules and the worker imports it from there at run time. Where
+// that folder is missing (the vite dev server, a bundler of an embedding editor) the plain
+// build, bundled here with its wasm as an asset, runs instead.
 import { startWorker } from './worker-core.js';
-import wasmUrl from 'squadgen-wasm/squadgen_bg.wasm?url';
+import * as single from 'squadgen-wasm/squadgen.js';
+import singleWasmUrl from 'squadgen-wasm/squadgen_bg.wasm?url';
 
-startWorker(wasmUrl);
+/** Where build.sh puts the threaded build, relative to this worker's chunk in dist/assets/. */
+const THREADS_DIR = '../threads/';
+
+/** Pool size: every core, at least 2 (so a 1-core machine still exercises the pool), at most 16. */
+const poolSize = () => Math.max(2, Math.min(navigator.hardwareConcurrency || 2, 16));
+
+const threadsAvailable = self.crossOriginIsolated === true && typeof SharedArrayBuffer === 'function';
+
+startWorker([
+  ...(threadsAvailable
+    ? [{
+        name: 'threads',
+        load: async () => {
+          const base = new URL(THREADS_DIR, import.meta.url);
+          const module = await import(/* @vite-ignore */ new URL('squadgen.js', base).href);
+          return { module, source: new URL('squadgen_bg.wasm', base).href, threads: poolSize() };
+        },
+      }]
+    : []),
+  { name: 'single', load: async () => ({ module: single, source: singleWasmUrl }) },
+]);

@@ -1,8 +1,10 @@
 // End-to-end test of the built page in Debian's chromium, driven by playwright-core (no browser
 // download): serves web/dist cross-origin isolated on 127.0.0.1, loads sample meshes through
 // the file input, checks the info panel against `squadgen info --json` of the native CLI for
-// the same file, checks metrics and downloads, shows an invalid file's typed error, and saves
-// screenshots to web/tests/out/.
+// the same file, checks metrics and downloads, shows an invalid file's typed error, checks that
+// the isolated page runs the threaded build on more than one thread and that the plain build (the
+// same page served without COOP/COEP) gives the same results, and saves screenshots to
+// web/tests/out/.
 //
 //   SQUADGEN_BIN=path/to/squadgen node --test tests/
 // SQUADGEN_BIN defaults to $CARGO_TARGET_DIR/debug/squadgen (what web/test.sh builds).
@@ -64,9 +66,9 @@ function nativeInfo(dir, file) {
 }
 
 /** Waits until the status line reaches `state` (or fails fast on an error state). */
-async function waitForState(state, timeout = 60_000) {
-  const status = page.getByTestId('status');
-  await page.waitForFunction(
+async function waitForState(state, timeout = 60_000, p = page) {
+  const status = p.getByTestId('status');
+  await p.waitForFunction(
     (s) => ['error', s].includes(document.querySelector('[data-testid=status]').dataset.state),
     state,
     { timeout },
@@ -75,13 +77,24 @@ async function waitForState(state, timeout = 60_000) {
   assert.equal(got, state, `status: ${await status.textContent()}`);
 }
 
-async function resultJson() {
-  return JSON.parse(await page.getByTestId('result-json').textContent());
+async function resultJson(p = page) {
+  return JSON.parse(await p.getByTestId('result-json').textContent());
 }
 
-test('the page is cross-origin isolated and its worker has the wasm module', async () => {
-  assert.equal(await page.evaluate(() => crossOriginIsolated), true);
+/** The compute line's data: which wasm build runs and on how many rayon threads. */
+async function compute(p = page) {
+  const el = p.getByTestId('threads');
+  return { build: await el.getAttribute('data-build'), threads: Number(await el.getAttribute('data-threads')), isolated: await el.getAttribute('data-isolated') };
+}
+
+test('the page is cross-origin isolated and its worker runs the threaded build on more than one thread', async () => {
+  assert.equal(await page.evaluate(() => crossOriginIsolated && typeof SharedArrayBuffer === 'function'), true);
   assert.match(await page.locator('#version').textContent(), /^squadgen \d+\.\d+\.\d+ · formats obj, ply, stl, off, gltf, glb/);
+  const c = await compute();
+  assert.equal(c.build, 'threads', await page.getByTestId('threads').textContent());
+  assert.equal(c.isolated, 'true');
+  assert.ok(c.threads > 1, `rayon threads: ${c.threads}`);
+  assert.match(await page.getByTestId('threads').textContent(), new RegExp(`^Compute: ${c.threads} threads`));
 });
 
 for (const file of ['spot_control_mesh.obj', 'spot.obj']) {
@@ -303,6 +316,43 @@ test('the self-contained library (dist/lib/squadgen.js) loads, measures, exports
   assert.ok(r.charts >= 1);
   assert.equal(r.glbMagic, 'glTF');
   assert.deepEqual(r.error, { name: 'MeshIoError', kind: 'IndexOutOfRange', message: 'x.obj:2: face index 2 out of range (mesh has 1 vertices)', typed: true });
+});
+
+test('served without cross-origin isolation, the page runs the plain build, with the same metrics and recovery', async () => {
+  const plainServer = await serve(DIST, 0, { isolated: false });
+  const plain = await context.newPage();
+  const plainErrors = [];
+  plain.on('console', (m) => m.type() === 'error' && plainErrors.push(m.text()));
+  plain.on('pageerror', (e) => plainErrors.push(String(e)));
+  try {
+    await plain.goto(plainServer.url);
+    await plain.getByTestId('status').and(plain.locator('[data-state=ready]')).waitFor({ timeout: 30_000 });
+    assert.equal(await plain.evaluate(() => crossOriginIsolated), false);
+    assert.deepEqual(await compute(plain), { build: 'single', threads: 1, isolated: 'false' });
+    assert.equal((await compute()).build, 'threads');
+    const runs = [
+      ['spot_control_mesh.obj', 'run-metrics', 'metrics'],
+      ['spot.obj', 'run-metrics', 'metrics'],
+      ['spot.obj', 'run-recover', 'recovered'],
+    ];
+    for (const [file, button, state] of runs) {
+      const results = [];
+      for (const p of [page, plain]) {
+        await p.getByTestId('file-input').setInputFiles(join(SAMPLES, file));
+        await waitForState('loaded', 60_000, p);
+        await p.getByTestId(button).click();
+        await waitForState(state, 120_000, p);
+        const r = await resultJson(p);
+        delete r.seconds; // recovery reports its own wall time
+        results.push(r);
+      }
+      assert.deepEqual(results[0], results[1], `${file} ${button}: threaded and plain builds differ`);
+    }
+  } finally {
+    await plain.close();
+    await plainServer.close();
+  }
+  assert.deepEqual(plainErrors, []);
 });
 
 test('no uncaught errors in the page', () => {

@@ -1,8 +1,10 @@
 // A small static server for the built page: 127.0.0.1 only, the right MIME types (wasm
 // streaming compilation needs application/wasm), and the COOP/COEP headers that make the page
-// cross-origin isolated. Used by the browser tests and by `npm run serve` (port 8080).
+// cross-origin isolated (which the threaded wasm build needs for SharedArrayBuffer). Used by the
+// browser tests and by `npm run serve` (port 8080). `--no-isolation` leaves the headers out, so
+// the page falls back to the plain build (the tests compare the two).
 //
-//   node tests/server.mjs [DIR=dist] [PORT=8080]
+//   node tests/server.mjs [DIR=dist] [PORT=8080] [--no-isolation]
 import { createServer } from 'node:http';
 import { readFile, stat } from 'node:fs/promises';
 import { extname, join, normalize, resolve, sep } from 'node:path';
@@ -35,8 +37,12 @@ const ISOLATION = {
   'Cross-Origin-Resource-Policy': 'same-origin',
 };
 
-/** Serves `dir` on 127.0.0.1:`port` (0 picks a free port); resolves with `{ url, close }`. */
-export function serve(dir, port = 0) {
+/**
+ * Serves `dir` on 127.0.0.1:`port` (0 picks a free port), cross-origin isolated unless
+ * `isolated` is false; resolves with `{ url, close }`.
+ */
+export function serve(dir, port = 0, { isolated = true } = {}) {
+  const headers = isolated ? ISOLATION : {};
   const root = resolve(dir);
   const server = createServer(async (req, res) => {
     try {
@@ -51,11 +57,11 @@ export function serve(dir, port = 0) {
       res.writeHead(200, {
         'Content-Type': TYPES[extname(file).toLowerCase()] ?? 'application/octet-stream',
         'Cache-Control': 'no-cache',
-        ...ISOLATION,
+        ...headers,
       });
       res.end(req.method === 'HEAD' ? undefined : body);
     } catch {
-      res.writeHead(404, { 'Content-Type': 'text/plain', ...ISOLATION }).end('not found');
+      res.writeHead(404, { 'Content-Type': 'text/plain', ...headers }).end('not found');
     }
   });
   return new Promise((ok, fail) => {
@@ -68,7 +74,9 @@ export function serve(dir, port = 0) {
 }
 
 if (process.argv[1] && resolve(process.argv[1]) === fileURLToPath(import.meta.url)) {
-  const [dir = 'dist', port = '8080'] = process.argv.slice(2);
-  const { url } = await serve(dir, Number(port));
-  console.log(`serving ${resolve(dir)} at ${url} (cross-origin isolated); Ctrl-C stops`);
+  const args = process.argv.slice(2);
+  const isolated = !args.includes('--no-isolation');
+  const [dir = 'dist', port = '8080'] = args.filter((a) => !a.startsWith('--'));
+  const { url } = await serve(dir, Number(port), { isolated });
+  console.log(`serving ${resolve(dir)} at ${url} (${isolated ? 'cross-origin isolated' : 'not isolated: plain build'}); Ctrl-C stops`);
 }

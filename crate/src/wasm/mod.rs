@@ -20,6 +20,14 @@ pub use self::layout::Layout;
 pub use self::mesh::{load_mesh, Mesh};
 pub use self::recover::Recovered;
 
+/// The threaded build (`threads` feature, atomics + shared memory) exports `initThreadPool(n)`,
+/// which starts `n` Web Workers on the same module and memory and makes them rayon's global
+/// pool; the worker awaits it once before the first request. The plain build has no pool:
+/// rayon then runs every `join` and parallel iterator on the calling thread, with the same
+/// results.
+#[cfg(feature = "threads")]
+pub use wasm_bindgen_rayon::init_thread_pool;
+
 use wasm_bindgen::prelude::*;
 
 /// Installs the panic hook once, when the module is instantiated, so a bug shows its Rust
@@ -39,4 +47,18 @@ pub fn version() -> String {
 #[wasm_bindgen(js_name = supportedFormats)]
 pub fn supported_formats() -> Vec<String> {
     crate::io::MeshFormat::ALL.iter().map(|f| f.extension().to_owned()).collect()
+}
+
+/// Threads rayon runs on: the pool size after `initThreadPool` in the threaded build, 1 in the
+/// plain build. In the threaded build, call it only after `initThreadPool`: asking rayon first
+/// makes it set up a one-thread global pool, and the real pool can then no longer start.
+#[wasm_bindgen(js_name = numThreads)]
+pub fn num_threads() -> usize {
+    rayon::current_num_threads()
+}
+
+/// Whether this module was built with threads (shared memory, `initThreadPool`).
+#[wasm_bindgen]
+pub fn threaded() -> bool {
+    cfg!(feature = "threads")
 }
