@@ -1,16 +1,27 @@
 //! Face clustering (paper section 6.4, "Face Clustering"; QuadExtraction's
-//! `identify_seed_faces`, `process_uncluster_faces` and its merge rule): seeds at local CDF
-//! maxima over an r-ring of faces, walls below the threshold, priority-queue region growing by
-//! the distance between predicted chart centres (face centre + offset to the chart centre),
-//! manifold clusters, no growth across sharp feature edges while any other growth is possible,
-//! walls absorbed afterwards, adjacent clusters merged when more than half of their shared
-//! boundary has CDF above 0.5 on both sides.
+//! `identify_seed_faces`, `process_uncluster_faces` and its merge rule), the step between the
+//! fields at triangle centres ([`super::source`]) and layout tracing ([`super::layout`]): seeds
+//! at local CDF maxima over an r-ring of faces, walls below the threshold, priority-queue region
+//! growing by the distance between predicted chart centres (face centre + offset to the chart
+//! centre), manifold clusters, no growth across sharp feature edges while any other growth is
+//! possible, walls absorbed afterwards, adjacent clusters merged when more than half of their
+//! shared boundary has CDF above 0.5 on both sides.
+//!
+//! Two additions to the published recipe, both resolution-independent: (1) maxima whose
+//! topographic persistence (peak CDF minus the highest saddle to a higher peak) reaches
+//! `min_persistence` are seeds too, so a chart only a few triangles wide is not suppressed by a
+//! neighbour's maximum inside the r-ring (the published ring size presumes charts many rings
+//! wide); (2) growth prefers, in this order, plain faces, crossing a feature edge, entering a
+//! wall, so a chart cut by a feature line its CDF does not see is still grown by its own seed
+//! before neighbours tunnel through the walls.
 
+use super::adjacency::{prev, TriAdjacency, NONE};
 use super::{ExtractError, FieldValue};
 use crate::mesh::TriMesh;
 use glam::DVec3;
+use rayon::prelude::*;
 use std::cmp::Reverse;
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::BinaryHeap;
 
 /// Clustering parameters (published defaults).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -21,11 +32,16 @@ pub struct ClusterOptions {
     pub threshold: f64,
     /// Boundary faces count as "confused" above this CDF (0.5).
     pub merge_cdf: f64,
+    /// Maxima at least this persistent are seeds whatever the r-ring says (≥ 1 disables).
+    pub min_persistence: f64,
+    /// Region-growing priority adds the distance of predicted dual-chart centres (the paper's
+    /// densified path: ‖c_f,c − c_s,c‖ + ‖c_f,dc − c_s,dc‖).
+    pub dual_priority: bool,
 }
 
 impl Default for ClusterOptions {
     fn default() -> Self {
-        Self { ring_size: 8, threshold: 0.1, merge_cdf: 0.5 }
+        Self { ring_size: 8, threshold: 0.1, merge_cdf: 0.5, min_persistence: 0.3, dual_priority: false }
     }
 }
 
@@ -39,8 +55,6 @@ pub struct Clustering {
     /// Seed faces found (before merging).
     pub seeds: Vec<u32>,
 }
-
-const NONE: u32 = u32::MAX;
 
 /// Clusters the faces of `mesh` from per-face fields; `features` are sharp edges as vertex pairs.
 pub fn cluster_faces(
@@ -56,132 +70,54 @@ pub fn cluster_faces(
     if nf == 0 {
         return Err(ExtractError::Mesh("no faces".into()));
     }
+    if nf >= (u32::MAX / 3) as usize {
+        return Err(ExtractError::Mesh(format!("{nf} faces are more than clustering indexes")));
+    }
     let nv = mesh.positions.len();
     if let Some(t) = mesh.triangles.iter().position(|t| t.iter().any(|&v| v as usize >= nv)) {
         return Err(ExtractError::Mesh(format!("triangle {t} has a vertex index out of range")));
     }
-    let feature: std::collections::HashSet<[u32; 2]> = features.iter().map(|e| [e[0].min(e[1]), e[0].max(e[1])]).collect();
-    // Face adjacency across edges: (neighbour, crosses a feature).
-    let mut edge_faces: HashMap<[u32; 2], Vec<u32>> = HashMap::with_capacity(3 * nf / 2);
-    for (f, t) in mesh.triangles.iter().enumerate() {
-        for i in 0..3 {
-            let (a, b) = (t[i], t[(i + 1) % 3]);
-            edge_faces.entry([a.min(b), a.max(b)]).or_default().push(f as u32);
-        }
-    }
-    let mut adj: Vec<Vec<(u32, bool)>> = vec![Vec::with_capacity(3); nf];
-    for (e, fs) in &edge_faces {
-        if fs.len() == 2 {
-            let sharp = feature.contains(e);
-            adj[fs[0] as usize].push((fs[1], sharp));
-            adj[fs[1] as usize].push((fs[0], sharp));
-        }
-    }
-    let mut vertex_faces: Vec<Vec<u32>> = vec![Vec::new(); nv];
-    for (f, t) in mesh.triangles.iter().enumerate() {
-        for &v in t {
-            vertex_faces[v as usize].push(f as u32);
-        }
-    }
-    let centre: Vec<DVec3> = (0..nf).map(|t| mesh.triangle_positions(t).iter().sum::<DVec3>() / 3.0).collect();
-    let predicted: Vec<DVec3> = (0..nf).map(|f| centre[f] + fields[f].to_centre).collect();
+    let tris = &mesh.triangles;
+    let adj = TriAdjacency::new(mesh);
+    let sharp = adj.mark_edges(tris, features);
+    // Non-finite values (a broken field source) count as walls, not as panics.
+    let cdf: Vec<f64> = fields.par_iter().map(|v| if v.cdf.is_finite() { v.cdf } else { 0.0 }).collect();
+    let finite = |p: DVec3| if p.is_finite() { p } else { DVec3::ZERO };
+    let predicted: Vec<[DVec3; 2]> = (0..nf)
+        .into_par_iter()
+        .map(|f| {
+            let [a, b, c] = mesh.triangle_positions(f);
+            let centre = (a + b + c) / 3.0;
+            [centre + finite(fields[f].to_centre), centre + finite(fields[f].to_dual_centre)]
+        })
+        .collect();
 
-    // Seeds: jittered CDF (QuadExtraction jitters by 1e-8 to break ties) equal to its r-ring
-    // maximum, computed as r rounds of a face → vertex → face max filter.
-    let jitter = |f: usize| ((f as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 40) as f64 / (1u64 << 24) as f64 * 1e-8;
-    let value: Vec<f64> = (0..nf).map(|f| fields[f].cdf + jitter(f)).collect();
-    let mut ring_max = value.clone();
-    let mut vmax = vec![f64::NEG_INFINITY; nv];
-    for _ in 0..options.ring_size.max(1) {
-        vmax.iter_mut().for_each(|m| *m = f64::NEG_INFINITY);
-        for (f, t) in mesh.triangles.iter().enumerate() {
-            for &v in t {
-                vmax[v as usize] = vmax[v as usize].max(ring_max[f]);
-            }
-        }
-        for (f, t) in mesh.triangles.iter().enumerate() {
-            ring_max[f] = t.iter().map(|&v| vmax[v as usize]).fold(ring_max[f], f64::max);
-        }
+    let seeds = find_seeds(tris, &adj, &cdf, options);
+    if seeds.is_empty() {
+        return Err(ExtractError::Mesh("no CDF maximum above the threshold: no chart seeds".into()));
     }
-    let seeds: Vec<u32> =
-        (0..nf).filter(|&f| value[f] >= ring_max[f] && fields[f].cdf >= options.threshold).map(|f| f as u32).collect();
-
     let mut cluster = vec![NONE; nf];
-    let mut seed_centre: Vec<DVec3> = Vec::with_capacity(seeds.len());
+    let mut seed_centre: Vec<[DVec3; 2]> = Vec::with_capacity(seeds.len());
     for (k, &s) in seeds.iter().enumerate() {
         cluster[s as usize] = k as u32;
         seed_centre.push(predicted[s as usize]);
     }
-    let wall: Vec<bool> = fields.iter().map(|v| v.cdf < options.threshold).collect();
+    let wall: Vec<bool> = cdf.iter().map(|&v| v < options.threshold).collect();
+    grow(tris, &adj, &sharp, &wall, &predicted, &seed_centre, options.dual_priority, &mut cluster);
 
-    // Adding face g to cluster k keeps k manifold at g's vertices when, at every vertex of g that
-    // k already touches, g shares an edge with a face of k (no pinch at a lone vertex).
-    let manifold_ok = |cluster: &[u32], g: usize, k: u32| -> bool {
-        let t = mesh.triangles[g];
-        for i in 0..3 {
-            let w = t[i];
-            if !vertex_faces[w as usize].iter().any(|&h| cluster[h as usize] == k) {
-                continue;
-            }
-            let (u, x) = (t[(i + 1) % 3], t[(i + 2) % 3]);
-            let via = |a: u32, b: u32| {
-                edge_faces.get(&[a.min(b), a.max(b)]).is_some_and(|fs| fs.iter().any(|&h| h as usize != g && cluster[h as usize] == k))
-            };
-            if !via(w, u) && !via(w, x) {
-                return false;
-            }
-        }
-        true
-    };
-
-    // Growth phases: (walls allowed, features crossable, manifold enforced).
-    let phases = [(false, false, true), (true, false, true), (true, true, true), (true, true, false)];
-    for &(walls, cross, manifold) in &phases {
-        let mut heap: BinaryHeap<(Reverse<u64>, u32, u32)> = BinaryHeap::new();
-        let push = |heap: &mut BinaryHeap<(Reverse<u64>, u32, u32)>, cluster: &[u32], f: usize| {
-            let k = cluster[f];
-            for &(g, sharp) in &adj[f] {
-                let gi = g as usize;
-                if cluster[gi] != NONE || (sharp && !cross) || (wall[gi] && !walls) {
-                    continue;
-                }
-                let d = (predicted[gi] - seed_centre[k as usize]).length();
-                heap.push((Reverse(d.to_bits()), g, k));
-            }
-        };
-        for f in 0..nf {
-            if cluster[f] != NONE {
-                push(&mut heap, &cluster, f);
-            }
-        }
-        while let Some((_, g, k)) = heap.pop() {
-            let gi = g as usize;
-            if cluster[gi] != NONE || (manifold && !manifold_ok(&cluster, gi, k)) {
-                continue;
-            }
-            cluster[gi] = k;
-            push(&mut heap, &cluster, gi);
-        }
-        if cluster.iter().all(|&c| c != NONE) {
-            break;
-        }
-    }
-    if seeds.is_empty() {
-        // No face reaches the threshold: one cluster per connected component is all we can say.
-        return Err(ExtractError::Mesh("no CDF maximum above the threshold: no chart seeds".into()));
-    }
     // Faces in components without a seed stay unclustered; give them their own clusters.
     let mut extra = seeds.len() as u32;
+    let mut stack = Vec::new();
     for f in 0..nf {
         if cluster[f] == NONE {
-            let mut stack = vec![f];
             cluster[f] = extra;
-            seed_centre.push(predicted[f]);
+            stack.push(f as u32);
             while let Some(x) = stack.pop() {
-                for &(g, _) in &adj[x] {
-                    if cluster[g as usize] == NONE {
-                        cluster[g as usize] = extra;
-                        stack.push(g as usize);
+                for i in 0..3 {
+                    let t = adj.twin[(3 * x + i) as usize];
+                    if t != NONE && cluster[(t / 3) as usize] == NONE {
+                        cluster[(t / 3) as usize] = extra;
+                        stack.push(t / 3);
                     }
                 }
             }
@@ -190,21 +126,21 @@ pub fn cluster_faces(
     }
 
     // Merge rule: per adjacent cluster pair, shared edges and those with both faces confused.
-    let mut shared: HashMap<(u32, u32), (usize, usize)> = HashMap::new();
-    for fs in edge_faces.values() {
-        if fs.len() != 2 {
-            continue;
-        }
-        let (a, b) = (cluster[fs[0] as usize], cluster[fs[1] as usize]);
-        if a == b {
-            continue;
-        }
-        let e = shared.entry((a.min(b), a.max(b))).or_default();
-        e.0 += 1;
-        if fields[fs[0] as usize].cdf > options.merge_cdf && fields[fs[1] as usize].cdf > options.merge_cdf {
-            e.1 += 1;
-        }
-    }
+    let mut shared: Vec<(u64, bool)> = (0..3 * nf as u32)
+        .into_par_iter()
+        .filter_map(|h| {
+            let t = adj.twin[h as usize];
+            if t == NONE || t < h {
+                return None;
+            }
+            let (f, g) = ((h / 3) as usize, (t / 3) as usize);
+            let (a, b) = (cluster[f], cluster[g]);
+            (a != b).then(|| {
+                (((a.min(b) as u64) << 32) | a.max(b) as u64, cdf[f] > options.merge_cdf && cdf[g] > options.merge_cdf)
+            })
+        })
+        .collect();
+    shared.par_sort_unstable();
     let mut parent: Vec<u32> = (0..extra).collect();
     fn find(p: &mut [u32], mut x: u32) -> u32 {
         while p[x as usize] != x {
@@ -213,26 +149,184 @@ pub fn cluster_faces(
         }
         x
     }
-    let mut pairs: Vec<_> = shared.into_iter().collect();
-    pairs.sort_unstable();
-    for ((a, b), (total, confused)) in pairs {
+    let mut i = 0;
+    while i < shared.len() {
+        let key = shared[i].0;
+        let (mut total, mut confused) = (0usize, 0usize);
+        while i < shared.len() && shared[i].0 == key {
+            total += 1;
+            confused += shared[i].1 as usize;
+            i += 1;
+        }
         if 2 * confused > total {
+            let (a, b) = ((key >> 32) as u32, key as u32);
             let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
             parent[ra.max(rb) as usize] = ra.min(rb);
         }
     }
     let mut label = vec![NONE; extra as usize];
     let mut count = 0u32;
-    let face_cluster = cluster
-        .iter()
-        .map(|&c| {
-            let r = find(&mut parent, c) as usize;
-            if label[r] == NONE {
-                label[r] = count;
-                count += 1;
-            }
-            label[r]
-        })
-        .collect();
+    for k in 0..extra {
+        let r = find(&mut parent, k) as usize;
+        if label[r] == NONE {
+            label[r] = count;
+            count += 1;
+        }
+        label[k as usize] = label[r];
+    }
+    let face_cluster = cluster.par_iter().map(|&c| label[c as usize]).collect();
     Ok(Clustering { face_cluster, count: count as usize, seeds })
+}
+
+/// Jitter that breaks CDF ties deterministically (QuadExtraction jitters by ±0.5e-8).
+#[inline]
+fn jitter(f: usize) -> f64 {
+    ((f as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 40) as f64 / (1u64 << 24) as f64 * 1e-8
+}
+
+/// Seeds: faces whose jittered CDF is the maximum over `ring_size` vertex rings, plus maxima of
+/// persistence ≥ `min_persistence`; all with CDF at least the wall threshold. Sorted.
+fn find_seeds(tris: &[[u32; 3]], adj: &TriAdjacency, cdf: &[f64], options: &ClusterOptions) -> Vec<u32> {
+    let nf = tris.len();
+    let nv = adj.star_start.len() - 1;
+    let value: Vec<f64> = (0..nf).into_par_iter().map(|f| cdf[f] + jitter(f)).collect();
+    // r rounds of a face → vertex → face max filter.
+    let mut ring_max = value.clone();
+    let mut vmax = vec![f64::NEG_INFINITY; nv];
+    for _ in 0..options.ring_size.max(1) {
+        vmax.par_iter_mut().enumerate().for_each(|(v, m)| {
+            *m = adj.out(v as u32).iter().map(|&h| ring_max[(h / 3) as usize]).fold(f64::NEG_INFINITY, f64::max);
+        });
+        ring_max.par_iter_mut().enumerate().for_each(|(f, m)| {
+            *m = tris[f].iter().map(|&v| vmax[v as usize]).fold(*m, f64::max);
+        });
+    }
+    let mut seed = vec![false; nf];
+    seed.par_iter_mut().enumerate().for_each(|(f, s)| *s = value[f] >= ring_max[f]);
+
+    // Persistence (0-dimensional, superlevel sets over edge adjacency): visit faces from the
+    // highest value down; where components meet, the lower peak dies unless it stands at least
+    // `min_persistence` above the meeting face.
+    if options.min_persistence < 1.0 {
+        let mut order: Vec<u64> = (0..nf as u64).collect();
+        // Values are ≥ 0, so their bit patterns sort like the values.
+        order.par_sort_unstable_by_key(|&f| Reverse((value[f as usize].max(0.0).to_bits(), f)));
+        let mut parent = vec![NONE; nf];
+        fn find(p: &mut [u32], mut x: u32) -> u32 {
+            while p[x as usize] != x {
+                p[x as usize] = p[p[x as usize] as usize];
+                x = p[x as usize];
+            }
+            x
+        }
+        for &f in &order {
+            let f = f as u32;
+            parent[f as usize] = f;
+            for i in 0..3 {
+                let t = adj.twin[(3 * f + i) as usize];
+                if t == NONE || parent[(t / 3) as usize] == NONE {
+                    continue;
+                }
+                let (a, b) = (find(&mut parent, f), find(&mut parent, t / 3));
+                if a == b {
+                    continue;
+                }
+                // Roots are their components' peaks: keep the higher as root.
+                let (hi, lo) = if value[a as usize] >= value[b as usize] { (a, b) } else { (b, a) };
+                if value[lo as usize] - value[f as usize] >= options.min_persistence {
+                    seed[lo as usize] = true;
+                }
+                parent[lo as usize] = hi;
+                parent[f as usize] = hi;
+            }
+        }
+        // The peak of every component survives.
+        for f in 0..nf {
+            if parent[f] == f as u32 {
+                seed[f] = true;
+            }
+        }
+    }
+    (0..nf as u32).filter(|&f| seed[f as usize] && cdf[f as usize] >= options.threshold).collect()
+}
+
+/// Priority-queue region growing from the seeded `cluster` labels; leaves unreachable faces
+/// [`NONE`].
+#[allow(clippy::too_many_arguments)]
+fn grow(
+    tris: &[[u32; 3]],
+    adj: &TriAdjacency,
+    sharp: &[bool],
+    wall: &[bool],
+    predicted: &[[DVec3; 2]],
+    seed_centre: &[[DVec3; 2]],
+    dual: bool,
+    cluster: &mut [u32],
+) {
+    // Key: growth level (0 plain, 1 across a feature, 2 into a wall, 3 both) above the f32
+    // distance bits, so every cheaper growth anywhere happens first.
+    type Entry = Reverse<(u64, u32, u32)>;
+    let key = |g: usize, k: u32, level: u64| -> u64 {
+        let s = &seed_centre[k as usize];
+        let mut d = (predicted[g][0] - s[0]).length();
+        if dual {
+            d += (predicted[g][1] - s[1]).length();
+        }
+        let d = if d.is_finite() { d as f32 } else { f32::MAX };
+        (level << 32) | d.to_bits() as u64
+    };
+    let push = |heap: &mut BinaryHeap<Entry>, cluster: &[u32], f: u32| {
+        let k = cluster[f as usize];
+        for i in 0..3 {
+            let h = 3 * f + i;
+            let t = adj.twin[h as usize];
+            if t == NONE {
+                continue;
+            }
+            let g = t / 3;
+            if cluster[g as usize] != NONE {
+                continue;
+            }
+            let level = sharp[h as usize] as u64 + 2 * wall[g as usize] as u64;
+            heap.push(Reverse((key(g as usize, k, level), g, k)));
+        }
+    };
+    // Adding face g to cluster k keeps k manifold at g's vertices when, at every vertex of g that
+    // k already touches, g shares an edge with a face of k (no pinch at a lone vertex).
+    let manifold_ok = |cluster: &[u32], g: u32, k: u32| -> bool {
+        for i in 0..3u32 {
+            let h = 3 * g + i;
+            let w = tris[g as usize][i as usize];
+            let touches = adj.out(w).iter().any(|&o| cluster[(o / 3) as usize] == k);
+            if !touches {
+                continue;
+            }
+            let across = |e: u32| {
+                let t = adj.twin[e as usize];
+                t != NONE && cluster[(t / 3) as usize] == k
+            };
+            if !across(h) && !across(prev(h)) {
+                return false;
+            }
+        }
+        true
+    };
+    for manifold in [true, false] {
+        let mut heap: BinaryHeap<Entry> = BinaryHeap::new();
+        for f in 0..cluster.len() as u32 {
+            if cluster[f as usize] != NONE {
+                push(&mut heap, cluster, f);
+            }
+        }
+        while let Some(Reverse((_, g, k))) = heap.pop() {
+            if cluster[g as usize] != NONE || (manifold && !manifold_ok(cluster, g, k)) {
+                continue;
+            }
+            cluster[g as usize] = k;
+            push(&mut heap, cluster, g);
+        }
+        if cluster.iter().all(|&c| c != NONE) {
+            break;
+        }
+    }
 }

@@ -1,15 +1,24 @@
-//! Layout tracing (paper section 6.4, "Layout Extraction"): cluster boundaries become the
-//! edges of a polygon mesh whose vertices are the patch corners (mesh vertices where three or
-//! more clusters meet, or two clusters meet on the mesh boundary). Each cluster must be a disk
-//! (one boundary loop) with at least three corners; each polygon keeps, per side, the traced
-//! vertex path of the triangle mesh so refinement can follow it.
+//! Layout tracing (paper section 6.4, "Layout Extraction"), the step after face clustering
+//! ([`super::cluster`]) and before refinement (`crate::refine`): cluster boundaries become the
+//! edges of a polygon mesh whose vertices are the patch corners ([`super::boundary`]: mesh
+//! vertices where three or more clusters meet, where two meet on the mesh boundary, or where the
+//! mesh boundary turns sharply). Each polygon keeps, per side, the traced vertex path of the
+//! triangle mesh so refinement can follow it; edges whose paths follow sharp feature edges and
+//! feature-line corners are tagged; then the feature-aware edge collapse ([`super::collapse`])
+//! turns non-quad polygons into quads where it can.
 //!
-//! Not done yet: the feature-aware edge collapse that turns non-quad polygons into quads, and
-//! tagging of feature edges and vertices on the layout.
+//! What a polygon mesh cannot hold is an error ([`ExtractError::Layout`]), not a guess: a
+//! cluster that is not a disk (a one-chart torus or cylinder band), fewer than three corners, or
+//! two different boundary arcs joining the same two corners (an open cylinder in two patches:
+//! both quads on the same four corners). The paper's answer, densified fields (appendix A.2),
+//! splits every chart in four; the caller retries with them.
 
+use super::adjacency::{head, tail, TriAdjacency, NONE};
+use super::boundary::Boundaries;
+use super::collapse::Work;
 use super::{Clustering, ExtractError};
-use crate::mesh::{PolyMesh, TriMesh};
-use std::collections::HashMap;
+use crate::mesh::{HalfEdgeMesh, PolyMesh, TriMesh};
+use rayon::prelude::*;
 
 /// A traced layout.
 #[derive(Clone, Debug)]
@@ -30,112 +39,248 @@ pub struct Layout {
     pub feature_vertices: Vec<bool>,
 }
 
-/// Traces the clusters of `mesh` into a polygon layout.
+/// Feature lines turning by more than this (degrees) at a vertex make it a feature corner.
+const FEATURE_CORNER_DEG: f64 = 45.0;
+
+/// Traces the clusters of `mesh` into a polygon layout and collapses it towards quads;
+/// `features` are the sharp edges (vertex pairs) of `mesh`.
 pub fn trace_layout(mesh: &TriMesh, clustering: &Clustering, features: &[[u32; 2]]) -> Result<Layout, ExtractError> {
     let nf = mesh.triangles.len();
-    if clustering.face_cluster.len() != nf {
-        return Err(ExtractError::FieldCount { values: clustering.face_cluster.len(), faces: nf });
+    let nv = mesh.positions.len();
+    let label = &clustering.face_cluster;
+    if label.len() != nf {
+        return Err(ExtractError::FieldCount { values: label.len(), faces: nf });
     }
-    let owner: HashMap<(u32, u32), u32> = mesh
-        .triangles
-        .iter()
-        .enumerate()
-        .flat_map(|(f, t)| (0..3).map(move |i| ((t[i], t[(i + 1) % 3]), f as u32)))
-        .collect();
-    let k_of = |f: u32| clustering.face_cluster[f as usize];
-    // Boundary half-edges of each cluster: (cluster, tail) → head; the twin is outside it.
-    let mut succ: HashMap<(u32, u32), u32> = HashMap::new();
-    let mut clusters_at: Vec<Vec<u32>> = vec![Vec::new(); mesh.positions.len()];
-    let mut on_mesh_boundary = vec![false; mesh.positions.len()];
-    for (f, t) in mesh.triangles.iter().enumerate() {
-        let k = k_of(f as u32);
+    if nf == 0 {
+        return Err(ExtractError::Mesh("no faces".into()));
+    }
+    if let Some(f) = label.iter().position(|&k| k as usize >= clustering.count) {
+        return Err(ExtractError::Mesh(format!("face {f} has cluster {} of {}", label[f], clustering.count)));
+    }
+    if let Some(t) = mesh.triangles.iter().position(|t| t.iter().any(|&v| v as usize >= nv)) {
+        return Err(ExtractError::Mesh(format!("triangle {t} has a vertex index out of range")));
+    }
+    let tris = &mesh.triangles;
+    let adj = TriAdjacency::new(mesh);
+    let b = Boundaries::new(tris, &mesh.positions, &adj, label, clustering.count);
+    let count = clustering.count;
+
+    // Euler characteristic per cluster: a disk has χ = 1 (and one boundary loop).
+    let mut faces_of = vec![0i64; count];
+    let mut half_of = vec![0i64; count]; // interior half-edges count 1/2 each, boundary 1
+    let mut bnd_of = vec![0i64; count];
+    for (f, &k) in label.iter().enumerate() {
+        faces_of[k as usize] += 1;
         for i in 0..3 {
-            let (a, b) = (t[i], t[(i + 1) % 3]);
-            let twin = owner.get(&(b, a)).copied();
-            if twin.is_none() {
-                on_mesh_boundary[a as usize] = true;
-                on_mesh_boundary[b as usize] = true;
-            }
-            if twin.map_or(true, |g| k_of(g) != k) && succ.insert((k, a), b).is_some() {
-                return Err(ExtractError::Mesh(format!("cluster {k} touches vertex {a} twice (non-manifold)")));
-            }
-            if !clusters_at[a as usize].contains(&k) {
-                clusters_at[a as usize].push(k);
+            let h = 3 * f + i;
+            if b.succ[h] == NONE {
+                half_of[k as usize] += 1;
+            } else {
+                bnd_of[k as usize] += 1;
             }
         }
     }
-    let is_corner =
-        |v: u32| clusters_at[v as usize].len() >= 3 || (on_mesh_boundary[v as usize] && clusters_at[v as usize].len() >= 2);
-    // One boundary loop per cluster.
-    let mut start_of: Vec<Option<u32>> = vec![None; clustering.count];
-    let mut edges_of = vec![0usize; clustering.count];
-    for &(k, a) in succ.keys() {
-        edges_of[k as usize] += 1;
-        if start_of[k as usize].map_or(true, |s| is_corner(a) && !is_corner(s) || (is_corner(a) == is_corner(s) && a < s)) {
-            start_of[k as usize] = Some(a);
+    let verts_of = vertices_per_cluster(&adj, label, count);
+    for k in 0..count {
+        if faces_of[k] == 0 {
+            continue;
+        }
+        let loops = &b.cluster_loops[k];
+        if loops.len() != 1 {
+            return Err(ExtractError::Layout(format!(
+                "cluster {k} has {} boundary loops, a polygon needs one (densify the fields)",
+                loops.len()
+            )));
+        }
+        let edges = half_of[k] / 2 + bnd_of[k];
+        let chi = verts_of[k] - edges + faces_of[k];
+        if chi != 1 {
+            return Err(ExtractError::Layout(format!("cluster {k} is not a disk (Euler characteristic {chi})")));
+        }
+        let corners = b.loops[loops[0] as usize].corners;
+        if corners < 3 {
+            return Err(ExtractError::Layout(format!("cluster {k} has {corners} corners; a polygon needs 3")));
         }
     }
-    let mut layout = PolyMesh::new();
-    let mut index: HashMap<u32, u32> = HashMap::new();
-    let mut corner_vertex = Vec::new();
-    let mut sides = Vec::with_capacity(clustering.count);
-    for k in 0..clustering.count as u32 {
-        let start = start_of[k as usize].ok_or_else(|| ExtractError::Mesh(format!("cluster {k} has no boundary (closed surface in one chart)")))?;
-        let mut path = vec![start];
-        let mut v = start;
-        loop {
-            v = *succ.get(&(k, v)).ok_or_else(|| ExtractError::Mesh(format!("cluster {k}: open boundary at vertex {v}")))?;
-            if v == start {
-                break;
+
+    // Arcs: each loop cut at its corners. Layout vertices in order of first use.
+    let mut index = vec![NONE; nv];
+    let mut corner_vertex: Vec<u32> = Vec::new();
+    let mut faces: Vec<Vec<u32>> = Vec::new();
+    let mut sides: Vec<Vec<Vec<u32>>> = Vec::new();
+    let mut face_cluster = Vec::new();
+    // (first half-edge, last half-edge, start corner, end corner) per directed arc.
+    let mut arcs: Vec<(u32, u32, u32, u32)> = Vec::new();
+    for k in 0..count {
+        if faces_of[k] == 0 {
+            continue;
+        }
+        let l = b.cluster_loops[k][0];
+        let mut face = Vec::new();
+        let mut face_sides: Vec<Vec<u32>> = Vec::new();
+        let mut path: Vec<u32> = Vec::new();
+        let mut first_he = NONE;
+        for h in b.loop_halfedges(l) {
+            let v = tail(tris, h);
+            if b.is_corner[v as usize] {
+                if !path.is_empty() {
+                    path.push(v);
+                    face_sides.push(std::mem::take(&mut path));
+                }
+                if index[v as usize] == NONE {
+                    index[v as usize] = corner_vertex.len() as u32;
+                    corner_vertex.push(v);
+                }
+                face.push(index[v as usize]);
+                first_he = h;
             }
             path.push(v);
-            if path.len() > edges_of[k as usize] {
-                return Err(ExtractError::Mesh(format!("cluster {k}: boundary does not close")));
+            let w = head(tris, h);
+            if b.is_corner[w as usize] {
+                arcs.push((first_he, h, tail(tris, first_he), w));
             }
         }
-        if path.len() != edges_of[k as usize] {
-            return Err(ExtractError::Mesh(format!("cluster {k} is not a disk ({} boundary edges, loop of {})", edges_of[k as usize], path.len())));
+        path.push(tail(tris, b.loops[l as usize].first));
+        face_sides.push(path);
+        if (0..face.len()).any(|i| face[i + 1..].contains(&face[i])) {
+            return Err(ExtractError::Layout(format!("cluster {k} meets a corner twice")));
         }
-        let corners: Vec<usize> = (0..path.len()).filter(|&i| is_corner(path[i])).collect();
-        if corners.len() < 3 {
-            return Err(ExtractError::Mesh(format!("cluster {k} has {} corners; at least 3 are needed", corners.len())));
-        }
-        let mut face = Vec::with_capacity(corners.len());
-        let mut face_sides: Vec<Vec<u32>> = Vec::with_capacity(corners.len());
-        for (j, &ci) in corners.iter().enumerate() {
-            let v = path[ci];
-            let id = *index.entry(v).or_insert_with(|| {
-                corner_vertex.push(v);
-                layout.positions.push(mesh.positions[v as usize]);
-                (corner_vertex.len() - 1) as u32
-            });
-            face.push(id);
-            let cj = corners[(j + 1) % corners.len()];
-            let end = if cj > ci { cj } else { cj + path.len() };
-            face_sides.push((ci..=end).map(|i| path[i % path.len()]).collect());
-        }
-        layout.push_face(&face);
+        faces.push(face);
         sides.push(face_sides);
+        face_cluster.push(k as u32);
     }
-    let face_cluster = (0..clustering.count as u32).collect();
-    let feature: std::collections::HashSet<[u32; 2]> = features.iter().map(|e| [e[0].min(e[1]), e[0].max(e[1])]).collect();
+    // Two arcs on the same corner pair must be one arc seen from its two sides.
+    arcs.par_sort_unstable_by_key(|a| a.0);
+    let arc_at = |h: u32| arcs.binary_search_by_key(&h, |a| a.0).ok();
+    let mut by_pair: Vec<(u64, usize)> = (0..arcs.len())
+        .map(|i| {
+            let (_, last, a, z) = arcs[i];
+            let t = adj.twin[last as usize];
+            let id = if t == NONE { i } else { arc_at(t).map_or(i, |j| j.min(i)) };
+            (((a.min(z) as u64) << 32) | a.max(z) as u64, id)
+        })
+        .collect();
+    by_pair.sort_unstable();
+    by_pair.dedup();
+    if let Some(w) = by_pair.windows(2).find(|w| w[0].0 == w[1].0) {
+        let (a, z) = ((w[0].0 >> 32) as u32, w[0].0 as u32);
+        return Err(ExtractError::Layout(format!(
+            "two boundary arcs join corners {a} and {z}: the polygons would share both (densify the fields)"
+        )));
+    }
+    if arcs.iter().any(|a| a.2 == a.3) {
+        return Err(ExtractError::Layout("a boundary arc closes on one corner (densify the fields)".into()));
+    }
+    let positions: Vec<_> = corner_vertex.iter().map(|&v| mesh.positions[v as usize]).collect();
+    if let Err(e) = HalfEdgeMesh::new(&PolyMesh::from_faces(positions, faces.iter())) {
+        return Err(ExtractError::Layout(format!("traced polygons are not a manifold mesh: {e}")));
+    }
+
+    // Feature lines on the triangle mesh: degree and turn per vertex.
+    let mut fdeg = vec![0u8; nv];
+    let mut fnb = vec![[NONE; 2]; nv];
+    let mut fset: Vec<u64> = Vec::with_capacity(features.len());
+    for &[a, c] in features {
+        if a as usize >= nv || c as usize >= nv || a == c {
+            continue;
+        }
+        fset.push(((a.min(c) as u64) << 32) | a.max(c) as u64);
+    }
+    fset.sort_unstable();
+    fset.dedup();
+    for &e in &fset {
+        let (a, c) = ((e >> 32) as u32, e as u32);
+        for (x, y) in [(a, c), (c, a)] {
+            let d = &mut fdeg[x as usize];
+            if (*d as usize) < 2 {
+                fnb[x as usize][*d as usize] = y;
+            }
+            *d = d.saturating_add(1);
+        }
+    }
+    let cos_corner = FEATURE_CORNER_DEG.to_radians().cos();
+    let feature_corner_vertex = |v: u32| -> bool {
+        match fdeg[v as usize] {
+            0 => false,
+            2 => {
+                let [p, q] = fnb[v as usize];
+                let x = mesh.positions[v as usize];
+                let d0 = (x - mesh.positions[p as usize]).normalize_or_zero();
+                let d1 = (mesh.positions[q as usize] - x).normalize_or_zero();
+                d0.dot(d1) < cos_corner
+            }
+            _ => true,
+        }
+    };
+    let is_feature_edge = |a: u32, c: u32| fset.binary_search(&(((a.min(c) as u64) << 32) | a.max(c) as u64)).is_ok();
+    let mut work = Work {
+        positions: &mesh.positions,
+        faces,
+        sides,
+        on_feature: corner_vertex.iter().map(|&v| fdeg[v as usize] > 0).collect(),
+        feature_corner: corner_vertex.iter().map(|&v| feature_corner_vertex(v)).collect(),
+        corner_vertex,
+        is_feature_edge: &is_feature_edge,
+    };
+    work.run();
+
+    // Compact: drop dissolved faces and unused vertices.
+    let mut used = vec![NONE; work.corner_vertex.len()];
+    let mut out = PolyMesh::new();
+    let mut corner_vertex = Vec::new();
+    let mut out_sides = Vec::new();
+    let mut out_cluster = Vec::new();
     let mut feature_edges = Vec::new();
-    for (f, face_sides) in sides.iter().enumerate() {
-        let face = layout.face(f);
-        for (i, side) in face_sides.iter().enumerate() {
-            if side.windows(2).all(|w: &[u32]| feature.contains(&[w[0].min(w[1]), w[0].max(w[1])])) {
-                let (a, b) = (face[i], face[(i + 1) % face.len()]);
-                feature_edges.push([a.min(b), a.max(b)]);
+    for (f, face) in work.faces.iter().enumerate() {
+        if face.is_empty() {
+            continue;
+        }
+        let ids: Vec<u32> = face
+            .iter()
+            .map(|&v| {
+                if used[v as usize] == NONE {
+                    used[v as usize] = corner_vertex.len() as u32;
+                    corner_vertex.push(work.corner_vertex[v as usize]);
+                    out.positions.push(mesh.positions[work.corner_vertex[v as usize] as usize]);
+                }
+                used[v as usize]
+            })
+            .collect();
+        for (i, side) in work.sides[f].iter().enumerate() {
+            if work.follows_features(side) {
+                let (a, c) = (ids[i], ids[(i + 1) % ids.len()]);
+                feature_edges.push([a.min(c), a.max(c)]);
             }
         }
+        out.push_face(&ids);
+        out_sides.push(work.sides[f].clone());
+        out_cluster.push(face_cluster[f]);
     }
     feature_edges.sort_unstable();
     feature_edges.dedup();
-    let mut feature_degree = vec![0usize; mesh.positions.len()];
-    for e in &feature {
-        feature_degree[e[0] as usize] += 1;
-        feature_degree[e[1] as usize] += 1;
+    let mut line_degree = vec![0usize; corner_vertex.len()];
+    for e in &feature_edges {
+        line_degree[e[0] as usize] += 1;
+        line_degree[e[1] as usize] += 1;
     }
-    let feature_vertices = corner_vertex.iter().map(|&v| feature_degree[v as usize] > 0 && feature_degree[v as usize] != 2).collect();
-    Ok(Layout { mesh: layout, corner_vertex, sides, face_cluster, feature_edges, feature_vertices })
+    let feature_vertices = (0..corner_vertex.len())
+        .map(|i| feature_corner_vertex(corner_vertex[i]) || (line_degree[i] > 0 && line_degree[i] != 2))
+        .collect();
+    Ok(Layout { mesh: out, corner_vertex, sides: out_sides, face_cluster: out_cluster, feature_edges, feature_vertices })
+}
+
+/// Number of distinct vertices each cluster touches.
+fn vertices_per_cluster(adj: &TriAdjacency, label: &[u32], count: usize) -> Vec<i64> {
+    let nv = adj.star_start.len() - 1;
+    let mut out = vec![0i64; count];
+    for v in 0..nv as u32 {
+        let star = adj.out(v);
+        for (i, &h) in star.iter().enumerate() {
+            let k = label[(h / 3) as usize];
+            if !star[..i].iter().any(|&g| label[(g / 3) as usize] == k) {
+                out[k as usize] += 1;
+            }
+        }
+    }
+    out
 }

@@ -8,11 +8,16 @@
 //! layout, refinement (`crate::refine`), the densified path of appendix A.2, and the CLI
 //! (`squadgen extract`, `squadgen roundtrip`).
 
+mod adjacency;
+mod boundary;
 pub mod cluster;
+mod collapse;
 pub mod layout;
 pub mod source;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_trace;
 
 pub use cluster::{cluster_faces, ClusterOptions, Clustering};
 pub use layout::{trace_layout, Layout};
@@ -61,4 +66,8 @@ pub enum ExtractError {
     /// The number of field values differs from the number of faces.
     #[error("{values} field values for {faces} faces")]
     FieldCount { values: usize, faces: usize },
+    /// The clusters do not form a polygon mesh (a non-disk cluster, fewer than three corners,
+    /// two polygons on the same corner pair); densified fields split them.
+    #[error("layout: {0}")]
+    Layout(String),
 }

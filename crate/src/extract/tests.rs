@@ -71,7 +71,7 @@ fn cube_round_trip_clusters_six_charts() {
 fn trace_rejects_a_closed_single_cluster() {
     let (tris, _) = cube(2).triangulated();
     let one = Clustering { face_cluster: vec![0; tris.triangles.len()], count: 1, seeds: vec![0] };
-    assert!(matches!(trace_layout(&tris, &one, &[]), Err(ExtractError::Mesh(_))));
+    assert!(matches!(trace_layout(&tris, &one, &[]), Err(ExtractError::Layout(_))));
 }
 
 #[test]

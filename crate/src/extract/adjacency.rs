@@ -1,0 +1,128 @@
+//! Flat-array triangle adjacency for the extraction hot loops (face clustering and layout
+//! tracing, paper section 6.4, run on the ~500k-triangle remeshed surface): half-edge `3f + i`
+//! runs from corner `i` to corner `i + 1` of triangle `f`; `twin` pairs half-edges of
+//! manifold edges; vertex stars are a CSR list of outgoing half-edges. No hashing, so building
+//! it is a counting sort plus a parallel twin search.
+
+use crate::mesh::TriMesh;
+use rayon::prelude::*;
+
+/// Marks a missing twin (mesh boundary or an edge with more than two faces) or a missing id.
+pub const NONE: u32 = u32::MAX;
+
+/// Twins and vertex stars of a triangle mesh.
+#[derive(Clone, Debug)]
+pub struct TriAdjacency {
+    /// Per half-edge, its opposite half-edge, or [`NONE`] on boundary and non-manifold edges.
+    pub twin: Vec<u32>,
+    /// `star[star_start[v]..star_start[v + 1]]` are the half-edges leaving vertex `v`.
+    pub star_start: Vec<u32>,
+    /// Outgoing half-edges grouped by tail vertex.
+    pub star: Vec<u32>,
+}
+
+/// Tail vertex of half-edge `h`.
+#[inline]
+pub fn tail(tris: &[[u32; 3]], h: u32) -> u32 {
+    tris[(h / 3) as usize][(h % 3) as usize]
+}
+
+/// Head vertex of half-edge `h`.
+#[inline]
+pub fn head(tris: &[[u32; 3]], h: u32) -> u32 {
+    tris[(h / 3) as usize][((h % 3 + 1) % 3) as usize]
+}
+
+/// The next half-edge of the same triangle.
+#[inline]
+pub fn next(h: u32) -> u32 {
+    if h % 3 == 2 {
+        h - 2
+    } else {
+        h + 1
+    }
+}
+
+/// The previous half-edge of the same triangle.
+#[inline]
+pub fn prev(h: u32) -> u32 {
+    if h % 3 == 0 {
+        h + 2
+    } else {
+        h - 1
+    }
+}
+
+impl TriAdjacency {
+    /// Builds the adjacency; vertex indices must be in range (callers check).
+    pub fn new(mesh: &TriMesh) -> Self {
+        let tris = &mesh.triangles;
+        let nv = mesh.positions.len();
+        let nh = 3 * tris.len();
+        let mut star_start = vec![0u32; nv + 1];
+        for t in tris {
+            for &v in t {
+                star_start[v as usize + 1] += 1;
+            }
+        }
+        for v in 0..nv {
+            star_start[v + 1] += star_start[v];
+        }
+        let mut fill = star_start.clone();
+        let mut star = vec![0u32; nh];
+        for h in 0..nh as u32 {
+            let v = tail(tris, h) as usize;
+            star[fill[v] as usize] = h;
+            fill[v] += 1;
+        }
+        let twin: Vec<u32> = (0..nh as u32)
+            .into_par_iter()
+            .map(|h| {
+                let (a, b) = (tail(tris, h), head(tris, h));
+                // Exactly one a→b and one b→a: a manifold, consistently oriented edge.
+                let out_a = &star[star_start[a as usize] as usize..star_start[a as usize + 1] as usize];
+                if out_a.iter().filter(|&&g| head(tris, g) == b).count() != 1 {
+                    return NONE;
+                }
+                let out_b = &star[star_start[b as usize] as usize..star_start[b as usize + 1] as usize];
+                let mut found = NONE;
+                for &g in out_b {
+                    if head(tris, g) == a {
+                        if found != NONE {
+                            return NONE;
+                        }
+                        found = g;
+                    }
+                }
+                found
+            })
+            .collect();
+        Self { twin, star_start, star }
+    }
+
+    /// Half-edges leaving `v`.
+    #[inline]
+    pub fn out(&self, v: u32) -> &[u32] {
+        &self.star[self.star_start[v as usize] as usize..self.star_start[v as usize + 1] as usize]
+    }
+
+    /// Per half-edge: the edge is one of `features` (vertex pairs, either order; pairs that are
+    /// not mesh edges or out of range are ignored).
+    pub fn mark_edges(&self, tris: &[[u32; 3]], features: &[[u32; 2]]) -> Vec<bool> {
+        let nv = self.star_start.len() - 1;
+        let mut mark = vec![false; self.twin.len()];
+        for &[a, b] in features {
+            if a as usize >= nv || b as usize >= nv {
+                continue;
+            }
+            for (x, y) in [(a, b), (b, a)] {
+                for &g in self.out(x) {
+                    if head(tris, g) == y {
+                        mark[g as usize] = true;
+                    }
+                }
+            }
+        }
+        mark
+    }
+}

@@ -1,0 +1,189 @@
+//! Feature-aware edge collapse of the traced layout (paper section 6.4, "Layout Extraction",
+//! steps 1–2), the last step of [`super::layout::trace_layout`]: edges are collapsed shortest
+//! first (traced length) while both adjacent faces are non-quads, the edge does not join two
+//! different feature lines, both ends are not feature corners, and the result is still a
+//! manifold polygon mesh; feature vertices keep their positions. A face left with two corners
+//! is dissolved into its neighbours (the published tool repairs such polygons in
+//! `improve_mesh_topology`). Sides (traced vertex paths) are re-joined so that faces sharing an
+//! edge keep mirrored paths.
+
+use crate::mesh::{HalfEdgeMesh, PolyMesh};
+use glam::DVec3;
+use std::collections::HashMap;
+
+/// A layout under collapse: faces as corner lists with one traced path per side.
+pub(super) struct Work<'a> {
+    /// Triangle-mesh positions (for path lengths).
+    pub positions: &'a [DVec3],
+    /// Per layout face, its corners (layout vertex ids); empty once dissolved.
+    pub faces: Vec<Vec<u32>>,
+    /// Per face and side i (corner i → i + 1), the triangle-mesh vertex path.
+    pub sides: Vec<Vec<Vec<u32>>>,
+    /// Per layout vertex: on a feature line.
+    pub on_feature: Vec<bool>,
+    /// Per layout vertex: a feature corner (position kept).
+    pub feature_corner: Vec<bool>,
+    /// Per layout vertex: its triangle-mesh vertex.
+    pub corner_vertex: Vec<u32>,
+    /// Is a triangle-mesh edge (smaller vertex first) a feature edge.
+    pub is_feature_edge: &'a dyn Fn(u32, u32) -> bool,
+}
+
+fn path_length(positions: &[DVec3], path: &[u32]) -> f64 {
+    path.windows(2).map(|w| (positions[w[0] as usize] - positions[w[1] as usize]).length()).sum()
+}
+
+impl Work<'_> {
+    /// Whether the side path mostly follows feature edges.
+    pub fn follows_features(&self, path: &[u32]) -> bool {
+        let n = path.len().saturating_sub(1);
+        n > 0 && 2 * path.windows(2).filter(|w| (self.is_feature_edge)(w[0], w[1])).count() > n
+    }
+
+    fn poly(&self, faces: &[Vec<u32>]) -> PolyMesh {
+        let positions = self.corner_vertex.iter().map(|&v| self.positions[v as usize]).collect();
+        PolyMesh::from_faces(positions, faces.iter().filter(|f| !f.is_empty()))
+    }
+
+    /// Collapses until no edge qualifies; returns the number of collapses.
+    pub fn run(&mut self) -> usize {
+        let mut done = 0;
+        let mut rejected: std::collections::HashSet<(u32, u32)> = Default::default();
+        loop {
+            // Undirected edges → (face, side) uses.
+            let mut uses: HashMap<(u32, u32), Vec<(usize, usize)>> = HashMap::new();
+            for (f, face) in self.faces.iter().enumerate() {
+                for i in 0..face.len() {
+                    let (a, b) = (face[i], face[(i + 1) % face.len()]);
+                    uses.entry((a.min(b), a.max(b))).or_default().push((f, i));
+                }
+            }
+            let mut cands: Vec<(f64, (u32, u32))> = uses
+                .iter()
+                .filter(|(e, u)| !rejected.contains(e) && u.iter().all(|&(f, _)| self.faces[f].len() != 4))
+                .map(|(&e, u)| (path_length(self.positions, &self.sides[u[0].0][u[0].1]), e))
+                .collect();
+            cands.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+            let mut any = false;
+            for (_, e) in cands {
+                if self.try_collapse(e, &uses[&e]) {
+                    done += 1;
+                    any = true;
+                    rejected.clear();
+                    break;
+                }
+                rejected.insert(e);
+            }
+            if !any {
+                return done;
+            }
+        }
+    }
+
+    fn try_collapse(&mut self, (a, b): (u32, u32), uses: &[(usize, usize)]) -> bool {
+        let (fa, fb) = (self.on_feature[a as usize], self.on_feature[b as usize]);
+        let edge_path = &self.sides[uses[0].0][uses[0].1];
+        if fa && fb && !self.follows_features(edge_path) {
+            return false; // would join two feature lines (or cut across one)
+        }
+        if self.feature_corner[a as usize] && self.feature_corner[b as usize] {
+            return false;
+        }
+        // Keep the constrained end: feature corner, then feature line, else the first.
+        let rank = |v: u32| 2 * self.feature_corner[v as usize] as u8 + self.on_feature[v as usize] as u8;
+        let (keep, gone) = if rank(b) > rank(a) { (b, a) } else { (a, b) };
+        // Path keep → gone.
+        let (f0, i0) = uses[0];
+        let mut e_kg = self.sides[f0][i0].clone();
+        if self.faces[f0][i0] != keep {
+            e_kg.reverse();
+        }
+        let touched: Vec<usize> = (0..self.faces.len()).filter(|&f| self.faces[f].contains(&gone)).collect();
+        let mut new_faces: Vec<(usize, Vec<u32>, Vec<Vec<u32>>)> = Vec::with_capacity(touched.len());
+        for &f in &touched {
+            let (face, sides) = (&self.faces[f], &self.sides[f]);
+            let n = face.len();
+            let edge_side = (0..n).find(|&i| {
+                let (u, w) = (face[i], face[(i + 1) % n]);
+                (u == keep && w == gone) || (u == gone && w == keep)
+            });
+            let mut nf = Vec::with_capacity(n);
+            let mut ns = Vec::with_capacity(n);
+            match edge_side {
+                Some(_) => {
+                    // Drop corner `gone`, join the two sides around it.
+                    let j = face.iter().position(|&v| v == gone).unwrap_or(0);
+                    for k in 1..n {
+                        let i = (j + k) % n;
+                        nf.push(face[i]);
+                        if (i + 1) % n == j {
+                            let mut joined = sides[i].clone();
+                            joined.extend_from_slice(&sides[j][1..]);
+                            ns.push(joined);
+                        } else {
+                            ns.push(sides[i].clone());
+                        }
+                    }
+                }
+                None => {
+                    for i in 0..n {
+                        let (u, w) = (face[i], face[(i + 1) % n]);
+                        nf.push(if u == gone { keep } else { u });
+                        let mut p = sides[i].clone();
+                        if u == gone {
+                            let mut q = e_kg[..e_kg.len() - 1].to_vec();
+                            q.extend_from_slice(&p);
+                            p = q;
+                        }
+                        if w == gone {
+                            p.extend(e_kg.iter().rev().skip(1));
+                        }
+                        ns.push(p);
+                    }
+                }
+            }
+            new_faces.push((f, nf, ns));
+        }
+        // Faces left with two corners dissolve: the neighbour across their second side takes
+        // the path of the first, so the two edges become one.
+        let mut dissolved: Vec<(usize, Vec<u32>, Vec<u32>)> = Vec::new();
+        for (f, nf, ns) in &new_faces {
+            if nf.len() < 2 {
+                return false;
+            }
+            if nf.len() == 2 {
+                dissolved.push((*f, ns[0].clone(), ns[1].clone()));
+            }
+        }
+        let mut faces = self.faces.clone();
+        for (f, nf, _) in &new_faces {
+            faces[*f] = if nf.len() == 2 { Vec::new() } else { nf.clone() };
+        }
+        // A face may not hold a corner twice.
+        if new_faces.iter().any(|(_, nf, _)| (0..nf.len()).any(|i| nf[i + 1..].contains(&nf[i]))) {
+            return false;
+        }
+        if faces.iter().filter(|f| !f.is_empty()).count() == 0 || HalfEdgeMesh::new(&self.poly(&faces)).is_err() {
+            return false;
+        }
+        for (f, nf, ns) in new_faces {
+            if nf.len() == 2 {
+                self.faces[f].clear();
+                self.sides[f].clear();
+            } else {
+                self.faces[f] = nf;
+                self.sides[f] = ns;
+            }
+        }
+        for (_, p, q) in dissolved {
+            // p: x → y, q: y → x. The face holding side x → y (the mirror of q) now gets p.
+            let mirror: Vec<u32> = q.iter().rev().copied().collect();
+            for side in self.sides.iter_mut().flatten() {
+                if *side == mirror {
+                    *side = p.clone();
+                }
+            }
+        }
+        true
+    }
+}
