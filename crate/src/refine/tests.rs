@@ -1,15 +1,333 @@
 use super::*;
+use crate::layout::hausdorff::hausdorff_distance;
+use crate::mesh::bvh::{closest_on_segment, Bvh};
 use crate::mesh::primitives;
+use glam::{DMat3, DQuat};
+use std::collections::{HashMap, HashSet};
+
+fn edges(mesh: &PolyMesh) -> HashSet<[u32; 2]> {
+    let mut out = HashSet::new();
+    for f in mesh.faces() {
+        for i in 0..f.len() {
+            let (a, b) = (f[i], f[(i + 1) % f.len()]);
+            out.insert([a.min(b), a.max(b)]);
+        }
+    }
+    out
+}
+
+fn valences(mesh: &PolyMesh) -> Vec<usize> {
+    let mut val = vec![0; mesh.num_vertices()];
+    for e in edges(mesh) {
+        val[e[0] as usize] += 1;
+        val[e[1] as usize] += 1;
+    }
+    val
+}
+
+fn tris(mesh: &PolyMesh) -> Vec<[DVec3; 3]> {
+    let (t, _) = mesh.triangulated();
+    (0..t.num_triangles()).map(|i| t.triangle_positions(i)).collect()
+}
+
+/// Distance of each point to the surface.
+fn surface_distances(surface: &TriMesh, points: &[DVec3]) -> Vec<f64> {
+    let bvh = Bvh::new((0..surface.num_triangles()).map(|t| surface.triangle_positions(t)).collect());
+    points.iter().map(|&q| bvh.closest(q).unwrap().dist2.sqrt()).collect()
+}
+
+/// The 6-quad cube layout (corners of [-1,1]³, all 12 edges sharp) and a k×k-per-side cube surface.
+struct Cube {
+    layout: PolyMesh,
+    layout_features: Vec<[u32; 2]>,
+    fixed: Vec<bool>,
+    surface: TriMesh,
+    surface_features: Vec<[u32; 2]>,
+    triangle_face: Vec<u32>,
+}
+
+fn cube(k: u32) -> Cube {
+    let layout = primitives::cube(1);
+    let layout_features: Vec<[u32; 2]> = edges(&layout).into_iter().collect();
+    let (surface, origin) = primitives::cube(k).triangulated();
+    let surface_features = crate::remesh::feature_edges(&surface, 30.0);
+    // primitives::cube emits the sides in the same order for every k, k² faces each.
+    let triangle_face = origin.iter().map(|&f| f / (k * k)).collect();
+    Cube { layout, layout_features, fixed: vec![true; 8], surface, surface_features, triangle_face }
+}
+
+impl Cube {
+    fn run(&self, with_faces: bool, options: &RefineOptions) -> Refined {
+        let input = LayoutInput { mesh: &self.layout, feature_edges: &self.layout_features, fixed: &self.fixed, side_paths: None };
+        let target = Target {
+            surface: &self.surface,
+            surface_features: &self.surface_features,
+            triangle_face: with_faces.then_some(&self.triangle_face[..]),
+        };
+        refine(&input, &target, options).unwrap()
+    }
+}
 
 #[test]
-fn cube_smoke() {
-    let layout = primitives::cube(1);
-    let (surface, _) = primitives::cube(8).triangulated();
-    let feats = crate::remesh::feature_edges(&surface, 30.0);
-    let lf: Vec<[u32; 2]> = Vec::new();
-    let fixed = vec![true; 8];
-    let input = LayoutInput { mesh: &layout, feature_edges: &lf, fixed: &fixed, side_paths: None };
-    let target = Target { surface: &surface, surface_features: &feats, triangle_face: None };
-    let r = refine(&input, &target, &RefineOptions::default()).unwrap();
-    assert_eq!(r.mesh.num_faces(), 6 * 64);
+fn cube_layout_refines_onto_the_cube() {
+    let c = cube(8);
+    for smoothing in [Smoothing::OneRing, Smoothing::Winslow] {
+        for with_faces in [false, true] {
+            for levels in 1..=3u32 {
+                let opts = RefineOptions { levels, smoothing, ..RefineOptions::default() };
+                let r = c.run(with_faces, &opts);
+                assert_eq!(r.levels, levels);
+                assert_eq!(r.mesh.num_faces(), 6 * 4usize.pow(levels));
+                assert!(r.mesh.is_all_quad());
+                assert_eq!(r.feature_edges.len(), 12 << levels);
+                let val = valences(&r.mesh);
+                assert_eq!(val.iter().filter(|&&d| d != 4).count(), 8);
+                assert!(val.iter().all(|&d| d == 3 || d == 4));
+                // Every vertex on the cube; a regular grid per side (spacing 2 / 2^levels).
+                let h = 2.0 / (1u32 << levels) as f64;
+                assert!(surface_distances(&c.surface, &r.mesh.positions).iter().all(|&d| d < 1e-9));
+                for p in &r.mesh.positions {
+                    for x in p.to_array() {
+                        let t = (x + 1.0) / h;
+                        assert!((t - t.round()).abs() < 1e-9, "{p} not on the {h} lattice ({smoothing:?}, {levels})");
+                    }
+                }
+                // Feature vertices on cube edges: two coordinates at ±1.
+                for e in &r.feature_edges {
+                    for &v in e {
+                        let p = r.mesh.positions[v as usize];
+                        let on = p.to_array().iter().filter(|x| (x.abs() - 1.0).abs() < 1e-9).count();
+                        assert!(on >= 2, "feature vertex {p} off the cube edges");
+                    }
+                }
+                let reference: Vec<[DVec3; 3]> = (0..c.surface.num_triangles()).map(|t| c.surface.triangle_positions(t)).collect();
+                let d = hausdorff_distance(&tris(&r.mesh), &reference, 5_000).unwrap();
+                assert!(d < 1e-9, "hausdorff {d}");
+            }
+        }
+    }
 }
+
+/// A planar [0,2]² layout: a pentagon and two triangles; surface = triangulated 8×8 grid scaled to [0,2]².
+fn pentagon_layout() -> (PolyMesh, TriMesh) {
+    let p = |x: f64, y: f64| DVec3::new(x, y, 0.0);
+    let positions = vec![p(0.0, 0.0), p(2.0, 0.0), p(2.0, 1.0), p(1.0, 2.0), p(0.0, 1.0), p(0.0, 2.0), p(2.0, 2.0)];
+    let layout = PolyMesh::from_faces(positions, [vec![0u32, 1, 2, 3, 4], vec![4, 3, 5], vec![2, 6, 3]]);
+    let mut grid = primitives::grid(8, 8);
+    for q in &mut grid.positions {
+        *q *= 0.25;
+    }
+    (layout, grid.triangulated().0)
+}
+
+#[test]
+fn triangle_and_pentagon_become_all_quad() {
+    let (layout, surface) = pentagon_layout();
+    let feats = crate::remesh::feature_edges(&surface, 30.0);
+    let fixed = vec![false; layout.num_vertices()];
+    let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
+    let target = Target { surface: &surface, surface_features: &feats, triangle_face: None };
+    for smoothing in [Smoothing::OneRing, Smoothing::Winslow] {
+        let r = refine(&input, &target, &RefineOptions { levels: 2, smoothing, ..Default::default() }).unwrap();
+        assert_eq!(r.levels, 2);
+        assert!(r.mesh.is_all_quad());
+        assert_eq!(r.mesh.num_faces(), 11 * 4);
+        // Layout corners stay (all lie on the boundary); everything stays in the square, boundary on the boundary.
+        assert_eq!(&r.mesh.positions[..7], &layout.positions[..]);
+        let mut count: HashMap<[u32; 2], usize> = HashMap::new();
+        for f in r.mesh.faces() {
+            for i in 0..4 {
+                let (a, b) = (f[i], f[(i + 1) % 4]);
+                *count.entry([a.min(b), a.max(b)]).or_default() += 1;
+            }
+        }
+        for p in &r.mesh.positions {
+            assert!(p.z.abs() < 1e-12 && p.x > -1e-12 && p.x < 2.0 + 1e-12 && p.y > -1e-12 && p.y < 2.0 + 1e-12, "{p}");
+        }
+        for (e, n) in count {
+            if n == 1 {
+                for v in e {
+                    let p = r.mesh.positions[v as usize];
+                    let d = p.x.min(p.y).min(2.0 - p.x).min(2.0 - p.y);
+                    assert!(d.abs() < 1e-12, "boundary vertex {p} off the boundary");
+                }
+            }
+        }
+        // Faces keep their orientation (counter-clockwise seen from +z) and stay non-degenerate.
+        for f in r.mesh.faces() {
+            let a = crate::mesh::polygon_vector_area(&r.mesh.positions, f);
+            assert!(a.z > 1e-3, "{a}");
+        }
+    }
+}
+
+#[test]
+fn max_faces_caps_the_level() {
+    let c = cube(4);
+    let r = c.run(false, &RefineOptions { max_faces: 100, ..Default::default() });
+    assert_eq!((r.levels, r.mesh.num_faces()), (2, 96));
+    let r = c.run(false, &RefineOptions { max_faces: 10, ..Default::default() });
+    assert_eq!((r.levels, r.mesh.num_faces()), (0, 6));
+    assert_eq!(r.mesh, c.layout);
+    assert_eq!(r.feature_edges.len(), 12);
+    // A non-quad layout always gets the level that makes it all-quad.
+    let (layout, surface) = pentagon_layout();
+    let fixed = vec![false; layout.num_vertices()];
+    let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
+    let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
+    let r = refine(&input, &target, &RefineOptions { max_faces: 1, ..Default::default() }).unwrap();
+    assert_eq!((r.levels, r.mesh.num_faces()), (1, 11));
+    assert!(r.mesh.is_all_quad());
+}
+
+#[test]
+fn smoothing_keeps_a_planar_regular_grid() {
+    let layout = primitives::grid(4, 4);
+    let surface = primitives::grid(4, 4).triangulated().0;
+    let fixed = vec![false; layout.num_vertices()];
+    let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
+    let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
+    for smoothing in [Smoothing::OneRing, Smoothing::Winslow] {
+        let r = refine(&input, &target, &RefineOptions { levels: 2, smoothing, ..Default::default() }).unwrap();
+        assert_eq!(r.mesh.num_faces(), 16 * 16);
+        let mut seen = HashSet::new();
+        for p in &r.mesh.positions {
+            let (i, j) = ((p.x * 4.0).round(), (p.y * 4.0).round());
+            assert!((p.x * 4.0 - i).abs() < 1e-12 && (p.y * 4.0 - j).abs() < 1e-12 && p.z == 0.0, "{p}");
+            assert!(seen.insert((i as i64, j as i64)));
+        }
+        assert_eq!(seen.len(), 17 * 17);
+    }
+}
+
+#[test]
+fn smoothing_evens_out_a_perturbed_grid() {
+    // Interior layout corners pushed off the lattice come back towards it (one-ring and Winslow).
+    let mut layout = primitives::grid(4, 4);
+    for (v, p) in layout.positions.iter_mut().enumerate() {
+        if p.x > 0.0 && p.x < 4.0 && p.y > 0.0 && p.y < 4.0 {
+            p.x += 0.2 * ((v * 7 % 5) as f64 / 4.0 - 0.5);
+            p.y += 0.2 * ((v * 3 % 5) as f64 / 4.0 - 0.5);
+        }
+    }
+    let surface = primitives::grid(4, 4).triangulated().0;
+    let fixed = vec![false; layout.num_vertices()];
+    let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
+    let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
+    for smoothing in [Smoothing::OneRing, Smoothing::Winslow] {
+        let opts = RefineOptions { levels: 2, smoothing_iterations: 200, smoothing, ..Default::default() };
+        let r = refine(&input, &target, &opts).unwrap();
+        let worst = r.mesh.positions.iter().map(|p| (p.x * 4.0 - (p.x * 4.0).round()).abs().max((p.y * 4.0 - (p.y * 4.0).round()).abs())).fold(0.0, f64::max);
+        assert!(worst < 0.02, "{smoothing:?}: worst lattice offset {worst} (×1/4)");
+    }
+}
+
+#[test]
+fn invariant_under_rigid_motion() {
+    let torus_layout = primitives::torus(6, 4, 2.0, 0.7);
+    // The surface's vertex rings are turned off the layout's so no layout point sits on a mirror
+    // plane of the triangulation (where the nearest point is a genuine tie, either answer right).
+    let mut torus_surface = primitives::torus(48, 24, 2.0, 0.7).triangulated().0;
+    for p in &mut torus_surface.positions {
+        let (theta, rho) = (p.y.atan2(p.x) + 0.011, (p.x * p.x + p.y * p.y).sqrt() - 2.0);
+        let phi = p.z.atan2(rho) + 0.093;
+        *p = DVec3::new((2.0 + 0.7 * phi.cos()) * theta.cos(), (2.0 + 0.7 * phi.cos()) * theta.sin(), 0.7 * phi.sin());
+    }
+    let rot = DMat3::from_quat(DQuat::from_euler(glam::EulerRot::XYZ, 0.3, -1.1, 2.0));
+    let shift = DVec3::new(3.0, -7.5, 0.25);
+    let mv = |p: DVec3| rot * p + shift;
+    let fixed = vec![false; torus_layout.num_vertices()];
+    for smoothing in [Smoothing::OneRing, Smoothing::Winslow] {
+        let opts = RefineOptions { levels: 2, smoothing, ..Default::default() };
+        let run = |layout: &PolyMesh, surface: &TriMesh| {
+            let input = LayoutInput { mesh: layout, feature_edges: &[], fixed: &fixed, side_paths: None };
+            refine(&input, &Target { surface, surface_features: &[], triangle_face: None }, &opts).unwrap()
+        };
+        let a = run(&torus_layout, &torus_surface);
+        let mut l2 = torus_layout.clone();
+        l2.positions.iter_mut().for_each(|p| *p = mv(*p));
+        let mut s2 = torus_surface.clone();
+        s2.positions.iter_mut().for_each(|p| *p = mv(*p));
+        let b = run(&l2, &s2);
+        assert_eq!(a.mesh.num_faces(), 6 * 4 * 16);
+        for (p, q) in a.mesh.positions.iter().zip(&b.mesh.positions) {
+            assert!((mv(*p) - *q).length() < 1e-9, "{smoothing:?}: {} vs {q}", mv(*p));
+        }
+        assert!(surface_distances(&torus_surface, &a.mesh.positions).iter().all(|&d| d < 1e-9));
+        // Regular torus layout: refined vertices stay valence 4.
+        assert!(valences(&a.mesh).iter().all(|&d| d == 4));
+    }
+}
+
+#[test]
+fn side_paths_are_followed() {
+    // One quad whose bottom side follows a bent polyline on a larger plane.
+    let p = |x: f64, y: f64| DVec3::new(x, y, 0.0);
+    let layout = PolyMesh::from_faces(vec![p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)], [[0u32, 1, 2, 3]]);
+    let mut big = primitives::grid(4, 4);
+    big.positions.iter_mut().for_each(|q| *q = *q - DVec3::new(1.5, 1.5, 0.0));
+    let surface = big.triangulated().0;
+    let bent = vec![p(0.0, 0.0), p(0.5, 0.25), p(1.0, 0.0)];
+    let paths = vec![vec![bent.clone(), vec![p(1.0, 0.0), p(1.0, 1.0)], vec![p(1.0, 1.0), p(0.0, 1.0)], vec![p(0.0, 1.0), p(0.0, 0.0)]]];
+    let fixed = vec![false; 4];
+    let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: Some(&paths) };
+    let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
+    let r = refine(&input, &target, &RefineOptions { levels: 3, ..Default::default() }).unwrap();
+    assert_eq!(r.mesh.num_faces(), 64);
+    // The bottom chain (2 corners + 7 new vertices) lies on the bent path; nothing else does.
+    let on_bent = r
+        .mesh
+        .positions
+        .iter()
+        .filter(|&&q| closest_on_segment(q, bent[0], bent[1]).distance(q).min(closest_on_segment(q, bent[1], bent[2]).distance(q)) < 1e-12)
+        .count();
+    assert_eq!(on_bent, 9);
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    let c = cube(2);
+    let ok = LayoutInput { mesh: &c.layout, feature_edges: &c.layout_features, fixed: &c.fixed, side_paths: None };
+    let tgt = Target { surface: &c.surface, surface_features: &c.surface_features, triangle_face: None };
+    let o = RefineOptions::default();
+    let empty = PolyMesh::new();
+    assert_eq!(refine(&LayoutInput { mesh: &empty, fixed: &[], feature_edges: &[], ..ok }, &tgt, &o), Err(RefineError::EmptyLayout));
+    assert!(matches!(refine(&LayoutInput { fixed: &[true; 3], ..ok }, &tgt, &o), Err(RefineError::LengthMismatch { .. })));
+    let oob = PolyMesh::from_faces(c.layout.positions.clone(), [[0u32, 1, 9]]);
+    assert!(matches!(refine(&LayoutInput { mesh: &oob, feature_edges: &[], ..ok }, &tgt, &o), Err(RefineError::IndexOutOfRange { index: 9, .. })));
+    let two = PolyMesh::from_faces(c.layout.positions.clone(), [[0u32, 1]]);
+    assert!(matches!(refine(&LayoutInput { mesh: &two, feature_edges: &[], ..ok }, &tgt, &o), Err(RefineError::DegenerateFace { .. })));
+    let rep = PolyMesh::from_faces(c.layout.positions.clone(), [[0u32, 1, 0, 2]]);
+    assert!(matches!(refine(&LayoutInput { mesh: &rep, feature_edges: &[], ..ok }, &tgt, &o), Err(RefineError::RepeatedVertex { .. })));
+    let diag = [[0u32, 7]];
+    assert!(matches!(refine(&LayoutInput { feature_edges: &diag, ..ok }, &tgt, &o), Err(RefineError::NotALayoutEdge { .. })));
+    let far = [[0u32, 70]];
+    assert!(matches!(refine(&LayoutInput { feature_edges: &far, ..ok }, &tgt, &o), Err(RefineError::IndexOutOfRange { .. })));
+    let paths: Vec<Vec<Vec<DVec3>>> = vec![vec![]; 2];
+    assert!(matches!(refine(&LayoutInput { side_paths: Some(&paths), ..ok }, &tgt, &o), Err(RefineError::LengthMismatch { .. })));
+    let paths: Vec<Vec<Vec<DVec3>>> = vec![vec![vec![]; 4]; 6];
+    assert!(matches!(refine(&LayoutInput { side_paths: Some(&paths), ..ok }, &tgt, &o), Err(RefineError::EmptySidePath { .. })));
+    assert!(matches!(refine(&ok, &Target { triangle_face: Some(&[0, 1]), ..tgt }, &o), Err(RefineError::LengthMismatch { .. })));
+    let no_tris = TriMesh::default();
+    assert_eq!(refine(&ok, &Target { surface: &no_tris, ..tgt }, &o), Err(RefineError::EmptySurface));
+    let bad_feat = [[0u32, 100_000]];
+    assert!(matches!(refine(&ok, &Target { surface_features: &bad_feat, ..tgt }, &o), Err(RefineError::IndexOutOfRange { .. })));
+    let mut nan = c.layout.clone();
+    nan.positions[3].y = f64::NAN;
+    assert!(matches!(refine(&LayoutInput { mesh: &nan, ..ok }, &tgt, &o), Err(RefineError::NonFinite { .. })));
+}
+
+/// Timing at the default cap: 64-quad torus layout, 4 levels (16k quads) on a 115k-triangle torus.
+#[test]
+#[ignore]
+fn timing_at_the_face_cap() {
+    let layout = primitives::torus(16, 4, 2.0, 0.7);
+    let surface = primitives::torus(400, 144, 2.0, 0.7).triangulated().0;
+    let fixed = vec![false; layout.num_vertices()];
+    let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
+    let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
+    let t = std::time::Instant::now();
+    let r = refine(&input, &target, &RefineOptions { levels: 4, ..Default::default() }).unwrap();
+    eprintln!("{} faces in {:.3} s", r.mesh.num_faces(), t.elapsed().as_secs_f64());
+}
+
