@@ -6,9 +6,11 @@
 
 mod cdf;
 mod curate;
+mod extract;
 mod info;
 mod metrics;
 mod recover;
+mod roundtrip;
 #[cfg(feature = "nets")]
 mod nets;
 
@@ -35,6 +37,10 @@ enum Command {
     Curate(curate::CurateArgs),
     /// Chart distance fields of a quad mesh: PLY for viewing, CSV or safetensors samples (paper §5).
     Cdf(cdf::CdfArgs),
+    /// Extract a quad mesh from per-face fields of a triangle mesh (paper §6.4, QuadExtraction).
+    Extract(extract::ExtractArgs),
+    /// Oracle round trip of a quad mesh: remesh, exact fields (+ noise), extract, compare.
+    Roundtrip(roundtrip::RoundTripArgs),
     /// Inspect the networks and check them against parity fixtures.
     #[cfg(feature = "nets")]
     Nets(nets::NetsArgs),
@@ -88,6 +94,8 @@ fn run(command: Command) -> Result<ExitCode, UserError> {
         Command::Recover(args) => recover::run(&args),
         Command::Curate(args) => curate::run(&args),
         Command::Cdf(args) => cdf::run(&args),
+        Command::Extract(args) => extract::run(&args),
+        Command::Roundtrip(args) => roundtrip::run(&args),
         #[cfg(feature = "nets")]
         Command::Nets(args) => nets::run(&args).map_err(UserError),
     }

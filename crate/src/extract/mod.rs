@@ -2,17 +2,19 @@
 //! published QuadExtraction tool where the paper is vague): field sources ([`source`]: the
 //! oracle of a known quad layout, and the published `extract_mesh.npz` or the same keys in
 //! safetensors) and face clustering ([`cluster`]) on the remeshed triangle mesh
-//! ([`crate::remesh`]), then tracing cluster boundaries into a polygon layout ([`layout`]).
+//! ([`crate::remesh`]), then tracing cluster boundaries into a polygon layout ([`layout`]) and
+//! refining it into a dense quad mesh ([`crate::refine`]). [`pipeline`] runs all stages with the
+//! published defaults and the oracle round trip that checks them (`squadgen extract`,
+//! `squadgen roundtrip`).
 //!
-//! Not done yet: the feature-aware edge collapse of non-quad polygons and feature tags on the
-//! layout, refinement (`crate::refine`), the densified path of appendix A.2, and the CLI
-//! (`squadgen extract`, `squadgen roundtrip`).
+//! Not done yet: the densified path of appendix A.2 (cylinders cut into two patches).
 
 mod adjacency;
 mod boundary;
 pub mod cluster;
 mod collapse;
 pub mod layout;
+pub mod pipeline;
 pub mod source;
 #[cfg(test)]
 mod tests;
@@ -21,6 +23,7 @@ mod tests_trace;
 
 pub use cluster::{cluster_faces, ClusterOptions, Clustering};
 pub use layout::{trace_layout, Layout};
+pub use pipeline::{extract_quad_mesh, roundtrip, ExtractOptions, Extraction, NoisySource, RoundTrip, RoundTripOptions};
 pub use source::{FileFields, OracleSource};
 
 use glam::DVec3;
@@ -70,4 +73,10 @@ pub enum ExtractError {
     /// two polygons on the same corner pair); densified fields split them.
     #[error("layout: {0}")]
     Layout(String),
+    /// Remeshing (discretisation) failed.
+    #[error("remeshing: {0}")]
+    Remesh(#[from] crate::remesh::RemeshError),
+    /// Refinement failed.
+    #[error("refinement: {0}")]
+    Refine(#[from] crate::refine::RefineError),
 }

@@ -18,6 +18,8 @@ pub struct OracleSource {
     bvh: Bvh<[DVec3; 3]>,
     /// Quad face of each triangle in `bvh`.
     origin: Vec<u32>,
+    /// Densification factor of appendix A.2 (0: the plain fields).
+    densify: u32,
 }
 
 impl OracleSource {
@@ -27,7 +29,19 @@ impl OracleSource {
         let split = ChartSplit::from_quad_mesh(quad, sharp_angle_deg)?;
         let (tris, origin) = quad.triangulated();
         let bvh = Bvh::new((0..tris.num_triangles()).map(|t| tris.triangle_positions(t)).collect());
-        Ok(Self { split, bvh, origin })
+        Ok(Self { split, bvh, origin, densify: 0 })
+    }
+
+    /// The same oracle giving the densified fields of appendix A.2 (each chart split into
+    /// (2n)² charts; 0: plain), the paper's fix for layouts whose charts share all corners.
+    pub fn with_densify(mut self, n: u32) -> Self {
+        self.densify = n.min(crate::cdf::densify::MAX_DENSIFY);
+        self
+    }
+
+    /// The densification factor in use.
+    pub fn densify(&self) -> u32 {
+        self.densify
     }
 
     /// The chart split the fields come from.
@@ -40,7 +54,7 @@ impl OracleSource {
         let hit = self.bvh.closest(p)?;
         let face = self.origin[hit.index as usize];
         let t = self.split.locate(FaceId(face), hit.point)?;
-        let f = self.split.evaluate(t, hit.point, 0);
+        let f = self.split.evaluate(t, hit.point, self.densify);
         // Offsets are relative to the evaluated point; re-anchor them at the query.
         let shift = hit.point - p;
         Some(FieldValue {
@@ -54,8 +68,10 @@ impl OracleSource {
 
 impl FieldSource for OracleSource {
     fn fields(&self, points: &[DVec3]) -> Result<Vec<FieldValue>, ExtractError> {
+        use rayon::prelude::*;
+        // Closest-point queries are independent; half a million of them are worth the threads.
         points
-            .iter()
+            .par_iter()
             .map(|&p| self.field_at(p).ok_or_else(|| ExtractError::Mesh("oracle mesh has no faces".into())))
             .collect()
     }

@@ -183,3 +183,190 @@ fn safetensors_same_keys() {
     let pts = vec![DVec3::ZERO; 3];
     assert!(f.fields(&pts).is_err());
 }
+
+/// The pipeline and its round trip ([`super::pipeline`]) on small primitives.
+mod pipeline_tests {
+    use super::super::pipeline::*;
+    use super::super::{ExtractError, FieldSource, FieldValue, OracleSource};
+    use crate::mesh::primitives::*;
+    use crate::mesh::{PolyMesh, TriMesh};
+    use glam::DVec3;
+
+    /// Coarse discretisation (1/40 of the median chart extent) so debug tests stay quick.
+    fn quick(noise: f64) -> RoundTripOptions {
+        RoundTripOptions { target: RemeshTarget::ChartSide(1.0 / 40.0), noise, hausdorff_samples: 20_000, ..Default::default() }
+    }
+
+    #[test]
+    fn cube_round_trip_is_exact() {
+        let r = roundtrip(&cube(4), &quick(0.0)).unwrap();
+        assert_eq!((r.input.charts, r.input.irregular_vertices), (6, 8));
+        assert_eq!((r.output.charts, r.output.irregular_vertices), (6, 8));
+        assert_eq!(r.densify, 0, "the cube's six charts need no densification");
+        assert_eq!(r.extraction.layout.mesh.num_faces(), 6);
+        // Three midpoint levels of six quads: 6 · 4³, all quads.
+        assert_eq!((r.output.quads, r.output.non_quads), (384, 0));
+        assert_eq!(r.extraction.levels, 3);
+        assert!(r.output.s_l >= r.input.s_l - 0.02);
+        // Planar sides and exact corners: the refined cube lies on the input surface.
+        assert!(r.output.hausdorff < 1e-6, "{}", r.output.hausdorff);
+        assert!(r.accepted());
+        // Published target 0.2 % of the diagonal is finer than 1/40 of a side; the coarser wins.
+        assert!((r.target_edge - 2.0 / 40.0).abs() < 1e-12);
+        let s = r.extraction.seconds;
+        assert!(s.remesh > 0.0 && s.cluster > 0.0 && s.refine > 0.0, "{s:?}");
+    }
+
+    #[test]
+    fn cylinder_round_trip_needs_densified_fields() {
+        // One annular chart: plain fields give one cluster that is no disk; densified fields
+        // split it into patches that form a proper layout.
+        let r = roundtrip(&cylinder(32, 8, 1.0, 2.0), &quick(0.0)).unwrap();
+        assert!(r.densify >= 1, "densify {}", r.densify);
+        assert_eq!((r.input.charts, r.input.irregular_vertices), (1, 0));
+        assert_eq!((r.output.charts, r.output.irregular_vertices), (1, 0));
+        assert_eq!(r.output.non_quads, 0);
+        assert!(r.output.hausdorff < 0.01, "{}", r.output.hausdorff);
+        assert!(r.accepted());
+    }
+
+    #[test]
+    fn grid_round_trip_keeps_the_corners() {
+        let r = roundtrip(&grid(6, 4), &quick(0.0)).unwrap();
+        assert_eq!((r.input.charts, r.input.irregular_vertices), (1, 4));
+        assert_eq!((r.output.charts, r.output.irregular_vertices), (1, 4));
+        assert_eq!(r.output.non_quads, 0);
+        // The four grid corners are layout corners and stay exactly where they were.
+        for c in [DVec3::ZERO, DVec3::new(6.0, 0.0, 0.0), DVec3::new(6.0, 4.0, 0.0), DVec3::new(0.0, 4.0, 0.0)] {
+            assert!(r.extraction.mesh.positions.iter().any(|p| (*p - c).length() < 1e-9), "corner {c}");
+        }
+        assert!(r.accepted());
+    }
+
+    #[test]
+    fn noisy_round_trip_does_not_panic_and_is_seeded() {
+        let m = cube(4);
+        let a = roundtrip(&m, &RoundTripOptions { seed: 7, ..quick(0.1) });
+        let b = roundtrip(&m, &RoundTripOptions { seed: 7, ..quick(0.1) });
+        match (&a, &b) {
+            (Ok(a), Ok(b)) => {
+                assert_eq!(a.output, b.output, "same seed, same result");
+                assert_eq!(a.output.non_quads, 0);
+            }
+            (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+            _ => panic!("same seed gave different outcomes"),
+        }
+    }
+
+    /// A source with the same value everywhere, to look at the noise alone.
+    struct Constant(f64);
+
+    impl FieldSource for Constant {
+        fn fields(&self, points: &[DVec3]) -> Result<Vec<FieldValue>, ExtractError> {
+            Ok(vec![FieldValue { cdf: self.0, dcdf: self.0, to_centre: DVec3::X, to_dual_centre: DVec3::Y }; points.len()])
+        }
+    }
+
+    #[test]
+    fn noise_is_gaussian_seeded_and_clamped() {
+        let pts = vec![DVec3::ZERO; 20_000];
+        let mid = Constant(0.5);
+        let v = NoisySource { inner: &mid, sigma: 0.1, seed: 3 }.fields(&pts).unwrap();
+        let (mean, var) = {
+            let xs: Vec<f64> = v.iter().map(|f| f.cdf).collect();
+            let m = xs.iter().sum::<f64>() / xs.len() as f64;
+            (m, xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / xs.len() as f64)
+        };
+        assert!((mean - 0.5).abs() < 0.003, "{mean}");
+        assert!((var.sqrt() - 0.1).abs() < 0.003, "{}", var.sqrt());
+        // CDF and DCDF get independent noise; offsets pass through.
+        assert!(v.iter().filter(|f| f.cdf != f.dcdf).count() > 19_000);
+        assert!(v.iter().all(|f| f.to_centre == DVec3::X && f.to_dual_centre == DVec3::Y));
+        let again = NoisySource { inner: &mid, sigma: 0.1, seed: 3 }.fields(&pts).unwrap();
+        assert_eq!(v, again);
+        let other = NoisySource { inner: &mid, sigma: 0.1, seed: 4 }.fields(&pts).unwrap();
+        assert_ne!(v, other);
+        // Near 1, about half the values clamp to exactly 1; nothing leaves [0, 1].
+        let top = NoisySource { inner: &Constant(1.0), sigma: 0.1, seed: 3 }.fields(&pts).unwrap();
+        let at_one = top.iter().filter(|f| f.cdf == 1.0).count();
+        assert!((9_500..10_500).contains(&at_one), "{at_one}");
+        assert!(top.iter().all(|f| (0.0..=1.0).contains(&f.cdf) && (0.0..=1.0).contains(&f.dcdf)));
+        let zero = NoisySource { inner: &mid, sigma: 0.0, seed: 3 }.fields(&pts).unwrap();
+        assert!(zero.iter().all(|f| f.cdf == 0.5));
+    }
+
+    #[test]
+    fn dropped_clusters_take_the_nearest_layout_face() {
+        // A strip of four triangles in clusters 0, 0, 1, 2; cluster 1 has no layout face.
+        let mesh = TriMesh {
+            positions: (0..6).map(|i| DVec3::new((i / 2) as f64, (i % 2) as f64, 0.0)).collect(),
+            triangles: vec![[0, 2, 1], [1, 2, 3], [2, 4, 3], [3, 4, 5]],
+        };
+        let c = super::super::Clustering { face_cluster: vec![0, 0, 1, 2], count: 3, seeds: vec![0, 2, 3] };
+        // Layout face 0 is cluster 2, face 1 is cluster 0.
+        let tf = triangle_layout_faces(&mesh, &c, &[2, 0]);
+        assert_eq!(tf[0], 1);
+        assert_eq!(tf[1], 1);
+        assert_eq!(tf[3], 0);
+        // Triangle 2 touches triangles 1 (face 1) and 3 (face 0) across edges: either is nearest.
+        assert!(tf[2] == 0 || tf[2] == 1);
+    }
+
+    #[test]
+    fn extraction_without_refinement_returns_the_layout() {
+        let quad = cube(4);
+        let (tris, _) = quad.triangulated();
+        let oracle = OracleSource::new(&quad, 130.0).unwrap();
+        let mut o = ExtractOptions { refine: None, ..Default::default() };
+        o.remesh.as_mut().unwrap().target_edge = Some(0.08);
+        let x = extract_quad_mesh(&tris, &oracle, &o).unwrap();
+        assert_eq!(x.mesh, x.layout.mesh);
+        assert_eq!((x.mesh.num_faces(), x.levels), (6, 0));
+        assert_eq!(x.seconds.refine, 0.0);
+        // The cube's 12 edges are sharp at 150°: the layout tags all of them.
+        assert_eq!(x.mesh_features.len(), 12);
+        // Without remeshing the input is used as is, and must be a real mesh.
+        let none = ExtractOptions { remesh: None, ..o.clone() };
+        let empty = TriMesh { positions: vec![], triangles: vec![] };
+        assert!(matches!(extract_quad_mesh(&empty, &oracle, &none), Err(ExtractError::Mesh(_))));
+        let bad = ExtractOptions { sharp_angle_deg: 0.0, ..o };
+        assert!(extract_quad_mesh(&tris, &oracle, &bad).is_err());
+    }
+
+    #[test]
+    fn median_chart_extent_of_primitives() {
+        assert_eq!(median_chart_side(&cube(4)), Some(2.0));
+        // One 6 × 4 chart: the shorter extent.
+        assert_eq!(median_chart_side(&grid(6, 4)), Some(4.0));
+        assert_eq!(median_chart_side(&PolyMesh::new()), None);
+    }
+
+    #[test]
+    #[ignore]
+    fn explore_primitives() {
+        let noise: f64 = std::env::var("NOISE").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
+        let prims = [
+            ("grid", grid(6, 4)),
+            ("cube", cube(4)),
+            ("cylinder", cylinder(32, 8, 1.0, 2.0)),
+            ("torus", torus(32, 16, 3.0, 1.0)),
+            ("l_polycube", l_polycube(3)),
+            ("bent_tube", bent_tube(24, 16, 0.5, 2.0, std::f64::consts::FRAC_PI_2)),
+        ];
+        for (name, m) in prims {
+            match roundtrip(&m, &quick(noise)) {
+                Ok(r) => eprintln!(
+                    "{name}: densify {} in {:?} out {:?} layout faces {} clusters {} tris {} accepted {}",
+                    r.densify,
+                    r.input,
+                    r.output,
+                    r.extraction.layout.mesh.num_faces(),
+                    r.extraction.clustering.count,
+                    r.extraction.surface.num_triangles(),
+                    r.accepted()
+                ),
+                Err(e) => eprintln!("{name}: error {e}"),
+            }
+        }
+    }
+}

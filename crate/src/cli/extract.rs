@@ -1,0 +1,170 @@
+//! `squadgen extract TRI_MESH --fields FILE(.npz|.safetensors) -o OUT [--json]`: quad layout
+//! extraction (paper section 6.4) from fields given per face of TRI_MESH, as the published
+//! QuadExtraction reads them (`extract_mesh.npz`: cdf, dcdf, offset, offsetc; or the same keys in
+//! safetensors). TRI_MESH is used as the discretisation as is (the fields belong to its faces);
+//! the work is in `squadgen::extract::pipeline`.
+
+use super::{print_json, UserError};
+use squadgen::extract::pipeline::StageSeconds;
+use squadgen::extract::{extract_quad_mesh, ExtractOptions, FileFields};
+use squadgen::io::{read_mesh_path, write_mesh_path, MeshAttributes};
+use squadgen::layout::{analyze, ComplexMode};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Settings shared by `extract` and `roundtrip` (published QuadExtraction defaults).
+#[derive(clap::Args, Debug, Clone)]
+pub struct StageArgs {
+    /// Vertex rings of the local-maximum seed test (QuadExtraction's --ringsize).
+    #[arg(long, default_value_t = 8)]
+    pub ring_size: usize,
+    /// Faces with CDF below this are walls (QuadExtraction's -t).
+    #[arg(long, default_value_t = 0.1)]
+    pub threshold: f64,
+    /// Dihedral angle in degrees (180 = flat) at or below which edges are sharp features (-a).
+    #[arg(long, default_value_t = 150.0)]
+    pub sharp_angle: f64,
+    /// Subdivision levels of the refinement (-s; 0 writes the layout itself).
+    #[arg(long, default_value_t = 3)]
+    pub levels: u32,
+    /// Smoothing rounds per refinement level (-r).
+    #[arg(long, default_value_t = 15)]
+    pub smooth: u32,
+    /// No refinement level is started that would give more faces than this.
+    #[arg(long, default_value_t = 20_000)]
+    pub max_faces: usize,
+}
+
+impl StageArgs {
+    /// The extraction options these arguments describe (remeshing left to the caller).
+    pub fn options(&self) -> Result<ExtractOptions, UserError> {
+        if !(self.threshold >= 0.0 && self.threshold < 1.0) {
+            return Err(UserError(format!("--threshold {} must be in [0, 1)", self.threshold)));
+        }
+        if !(self.sharp_angle > 0.0 && self.sharp_angle <= 180.0) {
+            return Err(UserError(format!("--sharp-angle {} must be in (0, 180]", self.sharp_angle)));
+        }
+        if self.ring_size == 0 {
+            return Err(UserError("--ring-size must be at least 1".into()));
+        }
+        let mut o = ExtractOptions::default();
+        o.cluster.ring_size = self.ring_size;
+        o.cluster.threshold = self.threshold;
+        o.sharp_angle_deg = self.sharp_angle;
+        o.refine = (self.levels > 0).then(|| squadgen::refine::RefineOptions {
+            levels: self.levels,
+            smoothing_iterations: self.smooth,
+            max_faces: self.max_faces,
+            ..Default::default()
+        });
+        Ok(o)
+    }
+}
+
+/// Arguments of `squadgen extract`.
+#[derive(clap::Args, Debug)]
+pub struct ExtractArgs {
+    /// Triangle mesh the fields were computed on (.obj, .ply, .stl, .off, .gltf, .glb).
+    mesh: PathBuf,
+    /// Per-face fields: .npz (the published extract_mesh.npz) or .safetensors with the same keys.
+    #[arg(long)]
+    fields: PathBuf,
+    /// Output quad mesh (.obj or .ply; format from the extension).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    stages: StageArgs,
+}
+
+/// The JSON shape of `extract --json`.
+#[derive(serde::Serialize)]
+struct ExtractJson {
+    triangles: usize,
+    clusters: usize,
+    layout_faces: usize,
+    levels: u32,
+    output: Output,
+    seconds: StageSeconds,
+}
+
+#[derive(serde::Serialize)]
+struct Output {
+    charts: usize,
+    irregular_vertices: usize,
+    s_l: f64,
+    faces: usize,
+    quads: usize,
+    non_quads: usize,
+    hausdorff: f64,
+}
+
+/// Runs `extract`.
+pub fn run(args: &ExtractArgs) -> Result<ExitCode, UserError> {
+    let options = args.stages.options()?;
+    let poly = read_mesh_path(&args.mesh)?;
+    let at = |e: &dyn std::fmt::Display| UserError(format!("{}: {e}", args.mesh.display()));
+    if poly.num_faces() == 0 {
+        return Err(at(&"the mesh has no faces"));
+    }
+    if !poly.is_all_triangle() {
+        return Err(at(&"not a triangle mesh (the fields are read per triangle)"));
+    }
+    let (tri, _) = poly.triangulated();
+    let bytes = std::fs::read(&args.fields).map_err(|e| UserError(format!("{}: {e}", args.fields.display())))?;
+    let fat = |e: squadgen::extract::ExtractError| UserError(format!("{}: {e}", args.fields.display()));
+    let (faces, vertices) = (tri.num_triangles(), tri.num_vertices());
+    let ext = args.fields.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let fields = match ext.as_deref() {
+        Some("npz") => FileFields::from_npz(&bytes, faces, vertices).map_err(fat)?,
+        Some("safetensors") => FileFields::from_safetensors(&bytes, faces, vertices).map_err(fat)?,
+        _ => return Err(UserError(format!("{}: fields must be .npz or .safetensors", args.fields.display()))),
+    };
+    let options = ExtractOptions { remesh: None, ..options };
+    let x = extract_quad_mesh(&tri, &fields, &options).map_err(|e| at(&e))?;
+    write_mesh_path(&args.output, &x.mesh, &MeshAttributes::default())?;
+    let metrics = analyze(&x.mesh, ComplexMode::Evaluation).and_then(|a| a.metrics(Some(&tri), 100_000)).map_err(|e| at(&e))?;
+    let t = metrics.totals;
+    let out = ExtractJson {
+        triangles: faces,
+        clusters: x.clustering.count,
+        layout_faces: x.layout.mesh.num_faces(),
+        levels: x.levels,
+        output: Output {
+            charts: t.charts,
+            irregular_vertices: t.irregular_vertices,
+            s_l: t.s_l,
+            faces: t.faces,
+            quads: t.quads,
+            non_quads: t.non_quads,
+            hausdorff: metrics.hausdorff.unwrap_or(f64::INFINITY),
+        },
+        seconds: x.seconds,
+    };
+    if args.json {
+        print_json(&out)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!("{} + {} -> {}", args.mesh.display(), args.fields.display(), args.output.display());
+    println!("  triangles           {}", out.triangles);
+    println!("  clusters            {} (layout faces {})", out.clusters, out.layout_faces);
+    println!("  refinement levels   {}", out.levels);
+    let o = &out.output;
+    println!("  faces               {} (quads {}, non-quads {})", o.faces, o.quads, o.non_quads);
+    println!("  charts (N_c)        {}", o.charts);
+    println!("  irregular (N_I)     {}", o.irregular_vertices);
+    println!("  S_l                 {:.4}", o.s_l);
+    println!("  hausdorff           {:.6} (input bbox diagonals)", o.hausdorff);
+    print_seconds(&out.seconds);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Prints the per-stage times.
+pub fn print_seconds(s: &StageSeconds) {
+    println!(
+        "  seconds             remesh {:.3}  fields {:.3}  cluster {:.3}  layout {:.3}  refine {:.3}",
+        s.remesh, s.fields, s.cluster, s.layout, s.refine
+    );
+}

@@ -1,0 +1,96 @@
+//! `squadgen roundtrip QUAD_MESH -o OUT.obj [--noise SIGMA] [--seed N] [--json]`: the
+//! extractor's oracle round trip (paper section 6.4 checked against a known layout): remesh the
+//! quad mesh's surface to triangles, evaluate its exact CDF/DCDF and offsets there (plus seeded
+//! Gaussian noise), extract and refine, and compare charts, irregular vertices, S_l and the
+//! Hausdorff distance with the input. The work is in `squadgen::extract::pipeline::roundtrip`.
+
+use super::extract::{print_seconds, StageArgs};
+use super::{print_json, UserError};
+use squadgen::extract::pipeline::{InputSummary, OutputSummary, RemeshTarget, StageSeconds};
+use squadgen::extract::{roundtrip, RoundTripOptions};
+use squadgen::io::{read_mesh_path, write_mesh_path, MeshAttributes};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `squadgen roundtrip`.
+#[derive(clap::Args, Debug)]
+pub struct RoundTripArgs {
+    /// Pure-quad manifold mesh (.obj, .ply, .off, .gltf, .glb).
+    mesh: PathBuf,
+    /// Output quad mesh (.obj or .ply; format from the extension).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Standard deviation of Gaussian noise added to CDF and DCDF (then clamped to [0, 1]).
+    #[arg(long, default_value_t = 0.0)]
+    noise: f64,
+    /// Seed of the noise.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Remeshing target edge as a fraction of the bounding-box diagonal (published 0.002).
+    #[arg(long, default_value_t = 0.002, conflicts_with = "chart_side")]
+    target_fraction: f64,
+    /// Remeshing target edge as a fraction of the median layout chart side instead (coarser,
+    /// quicker; never finer than 0.2 % of the diagonal).
+    #[arg(long)]
+    chart_side: Option<f64>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    stages: StageArgs,
+}
+
+/// The JSON shape of `roundtrip --json`.
+#[derive(serde::Serialize)]
+struct RoundTripJson {
+    input: InputSummary,
+    output: OutputSummary,
+    accepted: bool,
+    target_edge: f64,
+    densify: u32,
+    triangles: usize,
+    seconds: StageSeconds,
+}
+
+/// Runs `roundtrip`.
+pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
+    if !(args.noise >= 0.0 && args.noise.is_finite()) {
+        return Err(UserError(format!("--noise {} must be a finite number ≥ 0", args.noise)));
+    }
+    let target = match args.chart_side {
+        Some(f) if f > 0.0 && f.is_finite() => RemeshTarget::ChartSide(f),
+        Some(f) => return Err(UserError(format!("--chart-side {f} must be positive"))),
+        None if args.target_fraction > 0.0 && args.target_fraction.is_finite() => RemeshTarget::BboxFraction(args.target_fraction),
+        None => return Err(UserError(format!("--target-fraction {} must be positive", args.target_fraction))),
+    };
+    let extract = args.stages.options()?;
+    let quad = read_mesh_path(&args.mesh)?;
+    let options = RoundTripOptions { extract, target, noise: args.noise, seed: args.seed, ..RoundTripOptions::default() };
+    let r = roundtrip(&quad, &options).map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;
+    write_mesh_path(&args.output, &r.extraction.mesh, &MeshAttributes::default())?;
+    let out = RoundTripJson {
+        input: r.input,
+        output: r.output,
+        accepted: r.accepted(),
+        target_edge: r.target_edge,
+        densify: r.densify,
+        triangles: r.extraction.surface.num_triangles(),
+        seconds: r.extraction.seconds,
+    };
+    if args.json {
+        print_json(&out)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    let (i, o) = (&out.input, &out.output);
+    println!("{} -> {}", args.mesh.display(), args.output.display());
+    println!("  remeshed triangles  {} (target edge {:.5}, densify {})", out.triangles, out.target_edge, out.densify);
+    println!("                      input   output");
+    println!("  charts (N_c)        {:<7} {}", i.charts, o.charts);
+    println!("  irregular (N_I)     {:<7} {}", i.irregular_vertices, o.irregular_vertices);
+    println!("  S_l                 {:<7.4} {:.4}", i.s_l, o.s_l);
+    println!("  faces                       {} quads, {} non-quads", o.quads, o.non_quads);
+    println!("  hausdorff                   {:.6} (input bbox diagonals)", o.hausdorff);
+    println!("  accepted            {}", out.accepted);
+    print_seconds(&out.seconds);
+    Ok(ExitCode::SUCCESS)
+}

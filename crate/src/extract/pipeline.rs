@@ -1,0 +1,443 @@
+//! The whole extraction pipeline of paper section 6.4 ("Quad Layout Extraction") in one call,
+//! with the published QuadExtraction defaults (`--ringsize=8 -a 150 -t 0.1 -s 3 -r 15`):
+//! discretisation ([`crate::remesh`], 0.2 % of the bounding-box diagonal, 10° features), fields
+//! at triangle centres from any [`FieldSource`], face clustering ([`cluster_faces`]), layout
+//! tracing ([`trace_layout`]) and refinement ([`crate::refine`], at most 20k faces).
+//!
+//! [`roundtrip`] is the acceptance check of the extractor: the surface of a known quad layout is
+//! remeshed to triangles, the oracle evaluates that layout's exact fields there (optionally with
+//! seeded Gaussian noise on CDF and DCDF), and the extracted quad mesh is compared with the input
+//! by the section 8 metrics (charts counted as `squadgen metrics` does by default, QuadQuality's
+//! evaluation mode) and the Hausdorff distance. Everything here also runs in the browser: no file
+//! system, and the clock is `Date.now()` on wasm32.
+
+use super::{cluster_faces, trace_layout, ClusterOptions, Clustering, ExtractError, FieldSource, FieldValue, Layout, OracleSource};
+use crate::layout::{analyze, ComplexMode};
+use crate::mesh::{PolyMesh, TriMesh};
+use crate::refine::{refine, LayoutInput, RefineOptions, Target};
+use crate::remesh::{feature_edges, remesh, RemeshOptions};
+use glam::DVec3;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use serde::Serialize;
+use std::collections::VecDeque;
+
+/// Settings of [`extract_quad_mesh`] (published defaults).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExtractOptions {
+    /// Discretisation; `None` when the input already is the dense mesh the fields belong to
+    /// (a field file has one row per face of it).
+    pub remesh: Option<RemeshOptions>,
+    /// Face clustering (ring size 8, threshold 0.1).
+    pub cluster: ClusterOptions,
+    /// QuadExtraction's sharp angle in degrees (dihedral, 180 = flat; published 150): edges at
+    /// or below it are features that clustering avoids crossing and refinement follows.
+    pub sharp_angle_deg: f64,
+    /// Refinement (3 levels, 15 smoothing rounds, at most 20k faces); `None` returns the layout.
+    pub refine: Option<RefineOptions>,
+}
+
+impl Default for ExtractOptions {
+    fn default() -> Self {
+        Self {
+            remesh: Some(RemeshOptions::default()),
+            cluster: ClusterOptions::default(),
+            sharp_angle_deg: 150.0,
+            refine: Some(RefineOptions::default()),
+        }
+    }
+}
+
+/// Wall-clock seconds per stage.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct StageSeconds {
+    /// Isotropic remeshing (0 when skipped).
+    pub remesh: f64,
+    /// Field queries at the triangle centres (oracle or file).
+    pub fields: f64,
+    /// Face clustering, including the sharp-edge detection it uses.
+    pub cluster: f64,
+    /// Layout tracing.
+    pub layout: f64,
+    /// Refinement (0 when skipped).
+    pub refine: f64,
+}
+
+/// Everything [`extract_quad_mesh`] produced.
+#[derive(Clone, Debug)]
+pub struct Extraction {
+    /// The result: the refined all-quad mesh, or the layout itself without refinement.
+    pub mesh: PolyMesh,
+    /// Edges of `mesh` on sharp features (vertex pairs, smaller first).
+    pub mesh_features: Vec<[u32; 2]>,
+    /// Subdivision levels refinement performed.
+    pub levels: u32,
+    /// The traced layout (one polygon per cluster).
+    pub layout: Layout,
+    /// The discretised surface the fields were queried on.
+    pub surface: TriMesh,
+    /// Its sharp edges at `sharp_angle_deg` (vertex pairs, smaller first, sorted).
+    pub surface_features: Vec<[u32; 2]>,
+    /// The face clustering of `surface`.
+    pub clustering: Clustering,
+    /// Time per stage.
+    pub seconds: StageSeconds,
+}
+
+/// Seconds since an arbitrary origin: std's monotonic clock natively, `Date.now()` in the
+/// browser (std's `Instant` panics on wasm32-unknown-unknown).
+fn now() -> f64 {
+    #[cfg(target_arch = "wasm32")]
+    {
+        js_sys::Date::now() / 1000.0
+    }
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        static ORIGIN: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+        ORIGIN.get_or_init(std::time::Instant::now).elapsed().as_secs_f64()
+    }
+}
+
+fn timed<T>(seconds: &mut f64, f: impl FnOnce() -> T) -> T {
+    let start = now();
+    let out = f();
+    *seconds = now() - start;
+    out
+}
+
+/// Centres of the triangles of `mesh`, where the fields are queried.
+pub fn triangle_centres(mesh: &TriMesh) -> Vec<DVec3> {
+    (0..mesh.num_triangles()).map(|t| mesh.triangle_positions(t).iter().sum::<DVec3>() / 3.0).collect()
+}
+
+/// Extracts a quad mesh from `tri` and the fields `source` gives at its (remeshed) triangle
+/// centres.
+pub fn extract_quad_mesh(tri: &TriMesh, source: &dyn FieldSource, options: &ExtractOptions) -> Result<Extraction, ExtractError> {
+    if !(options.sharp_angle_deg > 0.0 && options.sharp_angle_deg <= 180.0) {
+        return Err(ExtractError::Mesh(format!("sharp angle {} must be in (0, 180]", options.sharp_angle_deg)));
+    }
+    let mut seconds = StageSeconds::default();
+    let surface = match &options.remesh {
+        Some(o) => timed(&mut seconds.remesh, || remesh(tri, o))?.mesh,
+        None => {
+            check_triangles(tri)?;
+            tri.clone()
+        }
+    };
+    let fields = timed(&mut seconds.fields, || source.fields(&triangle_centres(&surface)))?;
+    let (surface_features, clustering) = timed(&mut seconds.cluster, || {
+        // QuadExtraction's dihedral angle ≤ sharp angle is a normal deviation ≥ 180 − sharp.
+        let features = feature_edges(&surface, 180.0 - options.sharp_angle_deg);
+        let c = cluster_faces(&surface, &fields, &features, &options.cluster);
+        (features, c)
+    });
+    let clustering = clustering?;
+    let layout = timed(&mut seconds.layout, || trace_layout(&surface, &clustering, &surface_features))?;
+    let (mesh, mesh_features, levels) = match &options.refine {
+        None => (layout.mesh.clone(), layout.feature_edges.clone(), 0),
+        Some(o) => {
+            let r = timed(&mut seconds.refine, || refine_layout(&layout, &surface, &surface_features, &clustering, o))?;
+            (r.mesh, r.feature_edges, r.levels)
+        }
+    };
+    Ok(Extraction { mesh, mesh_features, levels, layout, surface, surface_features, clustering, seconds })
+}
+
+fn check_triangles(tri: &TriMesh) -> Result<(), ExtractError> {
+    if tri.triangles.is_empty() {
+        return Err(ExtractError::Mesh("the mesh has no triangles".into()));
+    }
+    let n = tri.positions.len();
+    if let Some(t) = tri.triangles.iter().position(|t| t.iter().any(|&v| v as usize >= n)) {
+        return Err(ExtractError::Mesh(format!("triangle {t} refers to a vertex that does not exist")));
+    }
+    if let Some(v) = tri.positions.iter().position(|p| !p.is_finite()) {
+        return Err(ExtractError::Mesh(format!("vertex {v} has a non-finite position")));
+    }
+    Ok(())
+}
+
+fn refine_layout(
+    layout: &Layout,
+    surface: &TriMesh,
+    features: &[[u32; 2]],
+    clustering: &Clustering,
+    options: &RefineOptions,
+) -> Result<crate::refine::Refined, ExtractError> {
+    let side_paths: Vec<Vec<Vec<DVec3>>> = layout
+        .sides
+        .iter()
+        .map(|face| face.iter().map(|side| side.iter().map(|&v| surface.positions[v as usize]).collect()).collect())
+        .collect();
+    let side_paths = (side_paths.len() == layout.mesh.num_faces()).then_some(side_paths);
+    let triangle_face = triangle_layout_faces(surface, clustering, &layout.face_cluster);
+    let input = LayoutInput {
+        mesh: &layout.mesh,
+        feature_edges: &layout.feature_edges,
+        fixed: &layout.feature_vertices,
+        side_paths: side_paths.as_deref(),
+    };
+    let target = Target { surface, surface_features: features, triangle_face: Some(&triangle_face) };
+    Ok(refine(&input, &target, options)?)
+}
+
+/// Per surface triangle, the layout face of its cluster; triangles whose cluster has no layout
+/// face (dropped while tracing) take the face of the nearest triangle across edges, so that
+/// refinement projects them somewhere sensible rather than nowhere.
+pub fn triangle_layout_faces(surface: &TriMesh, clustering: &Clustering, face_cluster: &[u32]) -> Vec<u32> {
+    const NONE: u32 = u32::MAX;
+    let mut of_cluster = vec![NONE; clustering.count];
+    for (f, &k) in face_cluster.iter().enumerate() {
+        if let Some(slot) = of_cluster.get_mut(k as usize) {
+            *slot = f as u32;
+        }
+    }
+    let mut out: Vec<u32> =
+        clustering.face_cluster.iter().map(|&k| of_cluster.get(k as usize).copied().unwrap_or(NONE)).collect();
+    if out.iter().all(|&f| f != NONE) {
+        return out;
+    }
+    // Breadth-first from every assigned triangle across shared edges.
+    let mut edge_owner: std::collections::HashMap<[u32; 2], u32> = std::collections::HashMap::new();
+    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); surface.triangles.len()];
+    for (t, tri) in surface.triangles.iter().enumerate() {
+        for i in 0..3 {
+            let (a, b) = (tri[i], tri[(i + 1) % 3]);
+            match edge_owner.entry([a.min(b), a.max(b)]) {
+                std::collections::hash_map::Entry::Occupied(e) => {
+                    adj[t].push(*e.get());
+                    adj[*e.get() as usize].push(t as u32);
+                }
+                std::collections::hash_map::Entry::Vacant(e) => {
+                    e.insert(t as u32);
+                }
+            }
+        }
+    }
+    let mut queue: VecDeque<u32> = (0..out.len() as u32).filter(|&t| out[t as usize] != NONE).collect();
+    while let Some(t) = queue.pop_front() {
+        for &u in &adj[t as usize] {
+            if out[u as usize] == NONE {
+                out[u as usize] = out[t as usize];
+                queue.push_back(u);
+            }
+        }
+    }
+    out
+}
+
+/// A field source with seeded Gaussian noise of standard deviation `sigma` added to CDF and
+/// DCDF, clamped to [0, 1] as QuadExtraction clamps file values; offsets are passed through.
+pub struct NoisySource<'a> {
+    /// The exact fields.
+    pub inner: &'a dyn FieldSource,
+    /// Standard deviation of the noise.
+    pub sigma: f64,
+    /// Seed of the generator (the same seed and queries give the same values).
+    pub seed: u64,
+}
+
+impl FieldSource for NoisySource<'_> {
+    fn fields(&self, points: &[DVec3]) -> Result<Vec<FieldValue>, ExtractError> {
+        let mut values = self.inner.fields(points)?;
+        if self.sigma > 0.0 {
+            let mut rng = StdRng::seed_from_u64(self.seed);
+            for v in &mut values {
+                let (a, b) = gaussian_pair(&mut rng);
+                v.cdf = (v.cdf + self.sigma * a).clamp(0.0, 1.0);
+                v.dcdf = (v.dcdf + self.sigma * b).clamp(0.0, 1.0);
+            }
+        }
+        Ok(values)
+    }
+}
+
+/// Two independent standard normal numbers (Box–Muller; rand_distr is not a dependency here).
+fn gaussian_pair(rng: &mut StdRng) -> (f64, f64) {
+    // 1 − U lies in (0, 1], so the logarithm is finite.
+    let u = 1.0 - rng.gen::<f64>();
+    let v = rng.gen::<f64>();
+    let r = (-2.0 * u.ln()).sqrt();
+    let a = std::f64::consts::TAU * v;
+    (r * a.cos(), r * a.sin())
+}
+
+/// Layout figures of the round trip's input (section 8 metrics, QuadQuality's evaluation mode).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct InputSummary {
+    /// Charts of the base complex (N_c).
+    pub charts: usize,
+    /// Irregular vertices (N_I).
+    pub irregular_vertices: usize,
+    /// Loop simplicity S_l.
+    pub s_l: f64,
+}
+
+/// Layout figures of the extracted mesh.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct OutputSummary {
+    /// Charts of the base complex (N_c), counted as for the input.
+    pub charts: usize,
+    /// Irregular vertices (N_I).
+    pub irregular_vertices: usize,
+    /// Loop simplicity S_l.
+    pub s_l: f64,
+    /// Quad faces.
+    pub quads: usize,
+    /// Faces that are not quads.
+    pub non_quads: usize,
+    /// Symmetric Hausdorff distance to the input surface, in input bounding-box diagonals.
+    pub hausdorff: f64,
+}
+
+/// How [`roundtrip`] picks the remeshing target edge.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RemeshTarget {
+    /// The published rule: this fraction of the bounding-box diagonal (0.002).
+    BboxFraction(f64),
+    /// This fraction of the median chart extent ([`median_chart_side`]) of the input's layout
+    /// (a coarser discretisation for quick checks that keeps every chart many rings wide),
+    /// never finer than 0.2 % of the diagonal.
+    ChartSide(f64),
+}
+
+/// Settings of [`roundtrip`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoundTripOptions {
+    /// The extraction settings; its remeshing target edge is replaced by `target`.
+    pub extract: ExtractOptions,
+    /// Remeshing target edge rule.
+    pub target: RemeshTarget,
+    /// Standard deviation of the Gaussian noise on CDF and DCDF (0: exact fields).
+    pub noise: f64,
+    /// Seed of the noise.
+    pub seed: u64,
+    /// Sharp angle (dihedral degrees) at which the oracle cuts charts (CDFGen: 130).
+    pub oracle_sharp_angle_deg: f64,
+    /// Surface samples per mesh for the Hausdorff distance.
+    pub hausdorff_samples: usize,
+    /// Densification factors of the oracle fields (appendix A.2) tried in order.
+    pub densify: Vec<u32>,
+}
+
+impl Default for RoundTripOptions {
+    fn default() -> Self {
+        Self {
+            extract: ExtractOptions::default(),
+            target: RemeshTarget::BboxFraction(0.002),
+            noise: 0.0,
+            seed: 0,
+            oracle_sharp_angle_deg: crate::layout::SHARP_DIHEDRAL_DEG,
+            hausdorff_samples: 100_000,
+            densify: vec![0, 1, 2],
+        }
+    }
+}
+
+/// The outcome of [`roundtrip`].
+#[derive(Clone, Debug)]
+pub struct RoundTrip {
+    /// The input layout's figures.
+    pub input: InputSummary,
+    /// The extracted mesh's figures.
+    pub output: OutputSummary,
+    /// The extraction itself.
+    pub extraction: Extraction,
+    /// The remeshing target edge used (mesh units).
+    pub target_edge: f64,
+    /// The densification factor of the oracle fields that worked.
+    pub densify: u32,
+}
+
+impl RoundTrip {
+    /// Same chart count and irregular vertex count as the input, all quads, S_l at most 0.02
+    /// below the input's and Hausdorff distance under 1 % of the diagonal (the acceptance rule).
+    pub fn accepted(&self) -> bool {
+        self.output.charts == self.input.charts
+            && self.output.irregular_vertices == self.input.irregular_vertices
+            && self.output.non_quads == 0
+            && self.output.s_l >= self.input.s_l - 0.02
+            && self.output.hausdorff < 0.01
+    }
+}
+
+/// Median over the layout-mode charts of `quad` (its 4-sided grid charts) of the chart's
+/// shorter extent (mean length of its two shorter opposite sides).
+pub fn median_chart_side(quad: &PolyMesh) -> Option<f64> {
+    let analysis = analyze(quad, ComplexMode::Layout).ok()?;
+    let mut extents: Vec<f64> = Vec::new();
+    for c in &analysis.components {
+        let he = &c.halfedges;
+        let pos = &c.mesh.positions;
+        for chart in &c.complex.charts {
+            if let Some(grid) = &chart.grid {
+                let len = |i: usize| -> f64 { grid.sides[i].iter().map(|&h| (pos[he.head(h).idx()] - pos[he.tail(h).idx()]).length()).sum() };
+                extents.push((0.5 * (len(0) + len(2))).min(0.5 * (len(1) + len(3))));
+            }
+        }
+    }
+    extents.retain(|s| *s > 0.0 && s.is_finite());
+    if extents.is_empty() {
+        return None;
+    }
+    extents.sort_by(f64::total_cmp);
+    Some(extents[extents.len() / 2])
+}
+
+/// Round trip of a pure-quad layout: remesh its surface, evaluate its fields by the oracle (plus
+/// noise), extract and refine, and measure input and output the same way. The densification
+/// factors of `options.densify` are tried in order until one gives a layout that traces, refines
+/// and can be measured (plain fields cannot represent a one-chart cylinder or torus, paper
+/// section 6.4's implementation note).
+pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTrip, ExtractError> {
+    let layout_err = |what: &str, e: crate::layout::LayoutError| ExtractError::Mesh(format!("{what}: {e}"));
+    let input_metrics = analyze(quad, ComplexMode::Evaluation)
+        .and_then(|a| a.metrics(None, 0))
+        .map_err(|e| layout_err("input layout", e))?
+        .totals;
+    let input = InputSummary { charts: input_metrics.charts, irregular_vertices: input_metrics.irregular_vertices, s_l: input_metrics.s_l };
+    let (tris, _) = quad.triangulated();
+    let (lo, hi) = tris.bounding_box().ok_or_else(|| ExtractError::Mesh("the mesh has no vertices".into()))?;
+    let diagonal = (hi - lo).length();
+    let published = 0.002 * diagonal;
+    let target_edge = match options.target {
+        RemeshTarget::BboxFraction(f) => f * diagonal,
+        RemeshTarget::ChartSide(f) => median_chart_side(quad).map_or(published, |s| (f * s).max(published)),
+    };
+    // Remesh once; every densification attempt reuses the surface.
+    let mut remesh_seconds = 0.0;
+    let surface = match &options.extract.remesh {
+        Some(r) => timed(&mut remesh_seconds, || remesh(&tris, &RemeshOptions { target_edge: Some(target_edge), ..*r }))?.mesh,
+        None => tris.clone(),
+    };
+    let extract = ExtractOptions { remesh: None, ..options.extract.clone() };
+    let factors: &[u32] = if options.densify.is_empty() { &[0] } else { &options.densify };
+    let mut last_error = None;
+    for &n in factors {
+        let oracle = OracleSource::new(quad, options.oracle_sharp_angle_deg)?.with_densify(n);
+        let noisy = NoisySource { inner: &oracle, sigma: options.noise, seed: options.seed };
+        let attempt = extract_quad_mesh(&surface, &noisy, &extract).and_then(|mut extraction| {
+            extraction.seconds.remesh = remesh_seconds;
+            let out = analyze(&extraction.mesh, ComplexMode::Evaluation)
+                .and_then(|a| a.metrics(Some(&tris), options.hausdorff_samples))
+                .map_err(|e| layout_err("extracted mesh", e))?;
+            Ok((extraction, out))
+        });
+        match attempt {
+            Ok((extraction, out)) => {
+                let t = out.totals;
+                let output = OutputSummary {
+                    charts: t.charts,
+                    irregular_vertices: t.irregular_vertices,
+                    s_l: t.s_l,
+                    quads: t.quads,
+                    non_quads: t.non_quads,
+                    hausdorff: out.hausdorff.unwrap_or(f64::INFINITY),
+                };
+                return Ok(RoundTrip { input, output, extraction, target_edge, densify: n });
+            }
+            Err(e) => last_error = Some(e),
+        }
+    }
+    Err(last_error.unwrap_or_else(|| ExtractError::Mesh("no densification factor to try".into())))
+}
