@@ -31,6 +31,8 @@ pub(super) struct Checked {
     pub root_of: HashMap<[u32; 2], u32>,
     /// Per layout vertex: keeps its position.
     pub pinned: Vec<bool>,
+    /// Per layout vertex: the layout faces around it.
+    pub vertex_faces: Vec<Vec<u32>>,
     /// Side paths as segment lists (a one-point path is a zero-length segment).
     pub paths: Vec<Vec<[DVec3; 2]>>,
 }
@@ -94,6 +96,7 @@ pub(super) fn check(layout: &LayoutInput, target: &Target) -> Result<Checked, Re
     let mut roots: Vec<RootEdge> = Vec::new();
     let mut root_of: HashMap<[u32; 2], u32> = HashMap::new();
     let mut paths: Vec<Vec<[DVec3; 2]>> = Vec::new();
+    let mut vertex_faces = vec![Vec::new(); nv];
     for (f, face) in mesh.faces().enumerate() {
         if face.len() < 3 {
             return Err(RefineError::DegenerateFace { face: f, sides: face.len() });
@@ -103,6 +106,7 @@ pub(super) fn check(layout: &LayoutInput, target: &Target) -> Result<Checked, Re
             if face[..i].contains(&v) {
                 return Err(RefineError::RepeatedVertex { face: f, vertex: v });
             }
+            vertex_faces[v as usize].push(f as u32);
         }
         let side_paths = match layout.side_paths {
             Some(p) => {
@@ -151,5 +155,5 @@ pub(super) fn check(layout: &LayoutInput, target: &Target) -> Result<Checked, Re
             pinned[k[1] as usize] = true;
         }
     }
-    Ok(Checked { roots, root_of, pinned, paths })
+    Ok(Checked { roots, root_of, pinned, vertex_faces, paths })
 }

@@ -1,8 +1,11 @@
 //! Nearest-point projection of refined vertices (the published `quad_projection`): surface
-//! vertices onto the surface triangles, restricted to their own layout face when the
-//! triangle → face map is known (so a vertex cannot jump across a thin part); line vertices onto
-//! their curve: the traced side path when given, else the surface boundary for layout boundary
-//! edges, else the surface feature lines; a curve that is missing falls back to the surface.
+//! vertices onto the surface triangles, line vertices onto their curve: the traced side path
+//! when given, else the surface boundary for layout boundary edges, else the surface feature
+//! lines; a curve that is missing falls back to the surface. When the triangle → layout face map
+//! is known, triangles and feature/boundary segments are restricted to those of the vertex's own
+//! layout faces, so a vertex cannot jump across a thin part (the top and bottom rims of a thin
+//! plate are both feature lines, a plate thickness apart); a restriction that leaves nothing
+//! falls back to the whole surface.
 
 use super::input::Checked;
 use super::subdivide::{Owner, Role, Work};
@@ -11,6 +14,8 @@ use crate::mesh::bvh::Bvh;
 use glam::DVec3;
 use rayon::prelude::*;
 use std::collections::HashMap;
+
+const NONE: u32 = u32::MAX;
 
 #[derive(Clone, Debug)]
 enum Curve {
@@ -26,7 +31,11 @@ pub(super) struct Projector<'a> {
     triangles: Bvh<[DVec3; 3]>,
     triangle_face: Option<&'a [u32]>,
     features: Bvh<[DVec3; 2]>,
+    /// Per feature segment: layout faces of its (up to two) triangles, NONE where missing.
+    feature_faces: Vec<[u32; 2]>,
     boundary: Bvh<[DVec3; 2]>,
+    boundary_faces: Vec<[u32; 2]>,
+    vertex_faces: Vec<Vec<u32>>,
     paths: Vec<Bvh<[DVec3; 2]>>,
     /// Per layout edge: its faces and the curve its vertices follow.
     roots: Vec<(Vec<u32>, Curve)>,
@@ -39,17 +48,30 @@ impl<'a> Projector<'a> {
         let p = |v: u32| s.positions[v as usize];
         let triangles = Bvh::new(s.triangles.iter().map(|t| t.map(p)).collect());
         let features = Bvh::new(target.surface_features.iter().map(|e| [p(e[0]), p(e[1])]).collect());
-        let mut count: HashMap<[u32; 2], u32> = HashMap::with_capacity(3 * s.triangles.len());
-        for t in &s.triangles {
+        // Surface edge → its first two triangles, and how many use it.
+        let mut edge_tris: HashMap<[u32; 2], ([u32; 2], u32)> = HashMap::with_capacity(3 * s.triangles.len());
+        for (ti, t) in s.triangles.iter().enumerate() {
             for i in 0..3 {
                 let (a, b) = (t[i], t[(i + 1) % 3]);
-                *count.entry([a.min(b), a.max(b)]).or_insert(0) += 1;
+                let e = edge_tris.entry([a.min(b), a.max(b)]).or_insert(([NONE; 2], 0));
+                if e.1 < 2 {
+                    e.0[e.1 as usize] = ti as u32;
+                }
+                e.1 += 1;
             }
         }
-        let mut bnd: Vec<[u32; 2]> = count.into_iter().filter(|&(_, c)| c == 1).map(|(e, _)| e).collect();
+        let faces_of = |e: &[u32; 2]| -> [u32; 2] {
+            match (target.triangle_face, edge_tris.get(&[e[0].min(e[1]), e[0].max(e[1])])) {
+                (Some(tf), Some((ts, _))) => ts.map(|t| if t == NONE { NONE } else { tf[t as usize] }),
+                _ => [NONE; 2],
+            }
+        };
+        let feature_faces = target.surface_features.iter().map(faces_of).collect();
+        let mut bnd: Vec<[u32; 2]> = edge_tris.iter().filter(|(_, (_, c))| *c == 1).map(|(e, _)| *e).collect();
         // Sorted so the tree (and so any tie between equidistant segments) does not depend on hashing.
         bnd.sort_unstable();
         let boundary = Bvh::new(bnd.iter().map(|e| [p(e[0]), p(e[1])]).collect());
+        let boundary_faces = bnd.iter().map(faces_of).collect();
         let paths = checked.paths.iter().map(|segs| Bvh::new(segs.clone())).collect();
         let roots = checked
             .roots
@@ -67,7 +89,28 @@ impl<'a> Projector<'a> {
                 (r.faces.clone(), curve)
             })
             .collect();
-        Self { triangles, triangle_face: target.triangle_face, features, boundary, paths, roots }
+        Self {
+            triangles,
+            triangle_face: target.triangle_face,
+            features,
+            feature_faces,
+            boundary,
+            boundary_faces,
+            vertex_faces: checked.vertex_faces.clone(),
+            paths,
+            roots,
+        }
+    }
+
+    /// Closest point on a segment tree, preferring segments next to one of `faces`.
+    fn on_curve(&self, q: DVec3, tree: &Bvh<[DVec3; 2]>, seg_faces: &[[u32; 2]], faces: &[u32]) -> DVec3 {
+        if self.triangle_face.is_some() {
+            let near = |s: u32| seg_faces[s as usize].iter().any(|f| faces.contains(f));
+            if let Some(hit) = tree.closest_filtered(q, near) {
+                return hit.point;
+            }
+        }
+        tree.closest(q).map_or(q, |h| h.point)
     }
 
     fn on_surface(&self, q: DVec3, faces: &[u32]) -> DVec3 {
@@ -82,18 +125,17 @@ impl<'a> Projector<'a> {
     fn project(&self, q: DVec3, role: Role) -> DVec3 {
         match role {
             Role::Fixed => q,
-            Role::Surface(Owner::Any) => self.on_surface(q, &[]),
+            Role::Surface(Owner::Corner(v)) => self.on_surface(q, &self.vertex_faces[v as usize]),
             Role::Surface(Owner::Face(f)) => self.on_surface(q, &[f]),
             Role::Surface(Owner::Edge(r)) => self.on_surface(q, &self.roots[r as usize].0),
             Role::Line(r) => {
                 let (faces, curve) = &self.roots[r as usize];
-                let tree = match curve {
-                    Curve::Path(i) => &self.paths[*i as usize],
-                    Curve::Boundary => &self.boundary,
-                    Curve::Feature => &self.features,
-                    Curve::Surface => return self.on_surface(q, faces),
-                };
-                tree.closest(q).map_or(q, |h| h.point)
+                match curve {
+                    Curve::Path(i) => self.paths[*i as usize].closest(q).map_or(q, |h| h.point),
+                    Curve::Boundary => self.on_curve(q, &self.boundary, &self.boundary_faces, faces),
+                    Curve::Feature => self.on_curve(q, &self.features, &self.feature_faces, faces),
+                    Curve::Surface => self.on_surface(q, faces),
+                }
             }
         }
     }

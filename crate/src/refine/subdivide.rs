@@ -15,8 +15,8 @@ pub(super) enum Owner {
     Face(u32),
     /// On this (interior, untagged) layout edge: either of its faces.
     Edge(u32),
-    /// Anywhere (a free layout corner).
-    Any,
+    /// At this free layout corner: any of the faces around it.
+    Corner(u32),
 }
 
 /// How a refined vertex moves.
@@ -46,7 +46,9 @@ pub(super) struct Work {
 impl Work {
     /// The unrefined layout.
     pub fn from_layout(layout: &LayoutInput, checked: &Checked) -> Self {
-        let role = checked.pinned.iter().map(|&p| if p { Role::Fixed } else { Role::Surface(Owner::Any) }).collect();
+        let role = (0..checked.pinned.len() as u32)
+            .map(|v| if checked.pinned[v as usize] { Role::Fixed } else { Role::Surface(Owner::Corner(v)) })
+            .collect();
         Self {
             mesh: layout.mesh.clone(),
             role,

@@ -331,3 +331,25 @@ fn timing_at_the_face_cap() {
     eprintln!("{} faces in {:.3} s", r.mesh.num_faces(), t.elapsed().as_secs_f64());
 }
 
+
+#[test]
+fn triangle_face_restricts_the_projection() {
+    let c = cube(4);
+    let opts = RefineOptions { levels: 2, ..Default::default() };
+    let plain = c.run(false, &opts);
+    // A face without triangles of its own falls back to the whole surface: same result.
+    let mut all_zero = cube(4);
+    all_zero.triangle_face.iter_mut().for_each(|f| *f = 0);
+    assert_eq!(all_zero.run(true, &opts).mesh, plain.mesh);
+    // Labels of sides 0 and 1 swapped: the face points of layout face 0 go to side 1.
+    let mut swapped = cube(4);
+    swapped.triangle_face.iter_mut().for_each(|f| *f = if *f < 2 { 1 - *f } else { *f });
+    let r = swapped.run(true, &opts);
+    let (side0, side1) = (c.layout.face(0).to_vec(), c.layout.face(1).to_vec());
+    let centre = |m: &PolyMesh, f: &[u32]| f.iter().map(|&v| m.positions[v as usize]).sum::<DVec3>() / 4.0;
+    let (c0, c1) = (centre(&c.layout, &side0), centre(&c.layout, &side1));
+    // Level-1 face point of layout face 0 is vertex 8 (corners first, then each face's point).
+    let p = r.mesh.positions[8];
+    assert!((plain.mesh.positions[8] - c0).length() < 1e-9);
+    assert!((p - c1).dot(c1.normalize()).abs() < 1e-9, "{p} not on side 1 ({c1})");
+}
