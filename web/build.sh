@@ -17,6 +17,8 @@
 #   SQUADGEN_CRATE_ROOT=DIR      build the crate from another checkout of the workspace (a snapshot)
 #   SQUADGEN_NIGHTLY=NAME        toolchain of the threaded build (default: nightly)
 #   SQUADGEN_THREADS_TARGET_DIR  its cargo target dir (default ~/.cache/squadgen/target-wasm-threads)
+#   SQUADGEN_WEB_THREADS=0       plain build only (no nightly needed; the page then always runs it,
+#                                and the browser tests skip the threaded checks, saying so)
 #
 # The threaded build's flags live here, in the environment of its one cargo call, and not in a
 # .cargo/config: they must never reach the native or the plain wasm build.
@@ -25,6 +27,7 @@ WEB="$(cd "$(dirname "$0")" && pwd)"
 ROOT="$(cd "$WEB/.." && pwd)"
 CRATE_ROOT="${SQUADGEN_CRATE_ROOT:-$ROOT}"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/squadgen/target}"
+THREADS="${SQUADGEN_WEB_THREADS:-1}"
 THREADS_TARGET_DIR="${SQUADGEN_THREADS_TARGET_DIR:-$HOME/.cache/squadgen/target-wasm-threads}"
 NIGHTLY="${SQUADGEN_NIGHTLY:-nightly}"
 PKG="$ROOT/pkg"
@@ -39,12 +42,17 @@ fi
 rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
 # The threaded build: a nightly toolchain (wasm threads and build-std are unstable), its std
 # sources (rust-src) and the wasm32 target.
-if ! rustup run "$NIGHTLY" rustc --version >/dev/null 2>&1; then
-  rustup toolchain install "$NIGHTLY" --profile minimal
+if [ "$THREADS" != 0 ]; then
+  if ! rustup run "$NIGHTLY" rustc --version >/dev/null 2>&1; then
+    rustup toolchain install "$NIGHTLY" --profile minimal || {
+      echo "web/build: cannot install the $NIGHTLY toolchain for the threaded build (SQUADGEN_WEB_THREADS=0 builds the plain one only)" >&2
+      exit 1
+    }
+  fi
+  rustup +"$NIGHTLY" component list --installed | grep -q '^rust-src' || rustup component add rust-src --toolchain "$NIGHTLY"
+  rustup +"$NIGHTLY" target list --installed | grep -qx wasm32-unknown-unknown ||
+    rustup target add wasm32-unknown-unknown --toolchain "$NIGHTLY"
 fi
-rustup +"$NIGHTLY" component list --installed | grep -q '^rust-src' || rustup component add rust-src --toolchain "$NIGHTLY"
-rustup +"$NIGHTLY" target list --installed | grep -qx wasm32-unknown-unknown ||
-  rustup target add wasm32-unknown-unknown --toolchain "$NIGHTLY"
 # The CLI must match the wasm-bindgen crate exactly, or the generated glue refuses the module.
 WB_VERSION="$(awk '/^name = "wasm-bindgen"$/ { getline; gsub(/version = |"/, ""); print; exit }' "$CRATE_ROOT/Cargo.lock")"
 if [ -z "$WB_VERSION" ]; then
@@ -101,26 +109,29 @@ step "cargo build (wasm32, wasm-release, plain)"
   --profile wasm-release --no-default-features)
 bindgen single "$CARGO_TARGET_DIR/wasm32-unknown-unknown/wasm-release/squadgen.wasm"
 
-step "cargo build (wasm32, wasm-release, threads: $NIGHTLY, build-std)"
-# Shared memory needs all of these: +atomics alone no longer makes rustc's linker emit a shared,
-# imported memory. --max-memory is required for a shared memory (4 GiB, what wasm32 addresses);
-# the TLS exports are what wasm-bindgen's thread transform uses to set up each new thread.
-threads_rustflags="-C target-feature=+atomics,+bulk-memory,+mutable-globals
-  -C link-arg=--shared-memory -C link-arg=--import-memory -C link-arg=--max-memory=4294967296
-  -C link-arg=--export=__wasm_init_tls -C link-arg=--export=__tls_size
-  -C link-arg=--export=__tls_align -C link-arg=--export=__tls_base"
-(cd "$CRATE_ROOT" && CARGO_TARGET_DIR="$THREADS_TARGET_DIR" RUSTFLAGS="$(echo $threads_rustflags)" \
-  cargo +"$NIGHTLY" build --locked --target wasm32-unknown-unknown -p squadgen --lib \
-  --profile wasm-release --no-default-features --features threads -Z build-std=panic_abort,std)
-bindgen threads "$THREADS_TARGET_DIR/wasm32-unknown-unknown/wasm-release/squadgen.wasm" --enable-threads
-# wasm-bindgen-rayon's pool workers import the glue as `../../..` (the folder, which bundlers
-# resolve through a package.json); the page loads this build unbundled, so name the file.
-helpers=("$PKG"/threads/snippets/wasm-bindgen-rayon-*/src/workerHelpers.js)
-if [ ! -f "${helpers[0]}" ] || ! grep -q "import('../../..')" "${helpers[0]}"; then
-  echo "web/build: no import('../../..') in ${helpers[0]} to point at squadgen.js (wasm-bindgen-rayon changed?)" >&2
-  exit 1
+rm -rf "$PKG/threads"
+if [ "$THREADS" != 0 ]; then
+  step "cargo build (wasm32, wasm-release, threads: $NIGHTLY, build-std)"
+  # Shared memory needs all of these: +atomics alone no longer makes rustc's linker emit a shared,
+  # imported memory. --max-memory is required for a shared memory (4 GiB, what wasm32 addresses);
+  # the TLS exports are what wasm-bindgen's thread transform uses to set up each new thread.
+  threads_rustflags="-C target-feature=+atomics,+bulk-memory,+mutable-globals
+    -C link-arg=--shared-memory -C link-arg=--import-memory -C link-arg=--max-memory=4294967296
+    -C link-arg=--export=__wasm_init_tls -C link-arg=--export=__tls_size
+    -C link-arg=--export=__tls_align -C link-arg=--export=__tls_base"
+  (cd "$CRATE_ROOT" && CARGO_TARGET_DIR="$THREADS_TARGET_DIR" RUSTFLAGS="$(echo $threads_rustflags)" \
+    cargo +"$NIGHTLY" build --locked --target wasm32-unknown-unknown -p squadgen --lib \
+    --profile wasm-release --no-default-features --features threads -Z build-std=panic_abort,std)
+  bindgen threads "$THREADS_TARGET_DIR/wasm32-unknown-unknown/wasm-release/squadgen.wasm" --enable-threads
+  # wasm-bindgen-rayon's pool workers import the glue as `../../..` (the folder, which bundlers
+  # resolve through a package.json); the page loads this build unbundled, so name the file.
+  helpers=("$PKG"/threads/snippets/wasm-bindgen-rayon-*/src/workerHelpers.js)
+  if [ ! -f "${helpers[0]}" ] || ! grep -q "import('../../..')" "${helpers[0]}"; then
+    echo "web/build: no import('../../..') in ${helpers[0]} to point at squadgen.js (wasm-bindgen-rayon changed?)" >&2
+    exit 1
+  fi
+  sed -i "s#import('../../..')#import('../../../squadgen.js')#" "${helpers[0]}"
 fi
-sed -i "s#import('../../..')#import('../../../squadgen.js')#" "${helpers[0]}"
 
 # The library build inlines the plain wasm in its worker; base64 in a JS module is the one form
 # every bundler inlines without asset plugins.
@@ -129,16 +140,20 @@ node -e 'const fs = require("fs"); const [src, out] = process.argv.slice(1);
   "$PKG/single/squadgen_bg.wasm" "$PKG/single/squadgen_bg.wasm.base64.js"
 
 step "vite build (page, then the self-contained library)"
+# Tells src/worker.js whether dist/threads exists (import.meta.env.VITE_SQUADGEN_THREADS).
+export VITE_SQUADGEN_THREADS="$([ "$THREADS" = 0 ] && echo 0 || echo 1)"
 npx --no-install vite build
 npx --no-install vite build --config vite.lib.config.js
 cp src/squadgen.d.ts dist/lib/squadgen.d.ts
 # The threaded build, unbundled beside the page's assets (src/worker.js imports it at run time).
-mkdir -p dist/threads
-cp "$PKG/threads/squadgen.js" "$PKG/threads/squadgen_bg.wasm" dist/threads/
-cp -r "$PKG/threads/snippets" dist/threads/
+if [ "$THREADS" != 0 ]; then
+  mkdir -p dist/threads
+  cp "$PKG/threads/squadgen.js" "$PKG/threads/squadgen_bg.wasm" dist/threads/
+  cp -r "$PKG/threads/snippets" dist/threads/
+fi
 
 step "sizes"
-for name in single threads; do
+for name in single $([ "$THREADS" = 0 ] || echo threads); do
   printf 'squadgen.wasm (%s): %d bytes from cargo, %d after wasm-bindgen, %d shipped (%d gzipped)\n' "$name" \
     "${SIZES[$name.raw]}" "${SIZES[$name.bindgen]}" "${SIZES[$name.out]}" "${SIZES[$name.gz]}"
 done

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The browser tool's tests, as CI runs them: installs what is missing (Debian's chromium, the
-# npm packages, wasm-bindgen-cli through build.sh), builds the page (web/build.sh), builds the
+# npm packages, wasm-bindgen-cli, the nightly rust-src and wasm32 target through build.sh),
+# builds the page with its plain and threaded wasm modules (web/build.sh), builds the
 # native CLI the page is compared with, and runs the headless browser tests (web/tests/).
 # Screenshots and the downloaded OBJ land in web/tests/out/.
 set -euo pipefail

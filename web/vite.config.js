@@ -19,8 +19,8 @@ export default defineConfig({
   },
   build: { target: 'es2022', outDir: 'dist', emptyOutDir: true, chunkSizeWarningLimit: 1024 },
   worker: { format: 'es' },
-  // dist/threads (the threaded build, unbundled) is only in the built page: the dev server
-  // runs the plain build (src/worker.js falls back to it).
+  // dist/threads (the threaded build, unbundled) is only in the built page (build.sh sets
+  // VITE_SQUADGEN_THREADS=1 for it): the dev server runs the plain build.
   server: { host: '127.0.0.1', port: 8080, headers: isolation, fs: { allow: ['..'] } },
   preview: { host: '127.0.0.1', port: 8080, headers: isolation },
 });

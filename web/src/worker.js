@@ -5,8 +5,8 @@
 // The threaded build is not bundled: wasm-bindgen-rayon's pool workers load themselves and the
 // wasm-bindgen glue by relative URL, which bundlers mangle, so build.sh copies pkg/threads to
 // dist/threads as plain ES modules and the worker imports it from there at run time. Where
-// that folder is missing (the vite dev server, a bundler of an embedding editor) the plain
-// build, bundled here with its wasm as an asset, runs instead.
+// there is no such folder (the vite dev server, an embedding editor's own bundler) or the
+// threaded build fails to start, the plain build, bundled here with its wasm as an asset, runs.
 import { startWorker } from './worker-core.js';
 import * as single from 'squadgen-wasm/squadgen.js';
 import singleWasmUrl from 'squadgen-wasm/squadgen_bg.wasm?url';
@@ -17,7 +17,13 @@ const THREADS_DIR = '../threads/';
 /** Pool size: every core, at least 2 (so a 1-core machine still exercises the pool), at most 16. */
 const poolSize = () => Math.max(2, Math.min(navigator.hardwareConcurrency || 2, 16));
 
-const threadsAvailable = self.crossOriginIsolated === true && typeof SharedArrayBuffer === 'function';
+/**
+ * Whether this bundle was built with dist/threads beside it: build.sh sets VITE_SQUADGEN_THREADS
+ * for vite; the dev server and other bundlers leave it unset, and so never ask for a missing file.
+ */
+const threadsBuilt = import.meta.env?.VITE_SQUADGEN_THREADS === '1';
+
+const threadsAvailable = threadsBuilt && self.crossOriginIsolated === true && typeof SharedArrayBuffer === 'function';
 
 startWorker([
   ...(threadsAvailable

@@ -25,6 +25,9 @@ const DIST = process.env.SQUADGEN_WEB_DIST ?? join(WEB, 'dist');
 const TARGET = process.env.CARGO_TARGET_DIR ?? join(homedir(), '.cache/squadgen/target');
 const BIN = process.env.SQUADGEN_BIN ?? join(TARGET, 'debug/squadgen');
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
+// build.sh with SQUADGEN_WEB_THREADS=0 builds the plain module only: the threaded checks skip.
+const THREADED = existsSync(join(DIST, 'threads/squadgen_bg.wasm'));
+const NO_THREADS = THREADED ? false : 'no threaded build in dist (built with SQUADGEN_WEB_THREADS=0)';
 
 let server, context, page, profile;
 const consoleErrors = [];
@@ -87,9 +90,12 @@ async function compute(p = page) {
   return { build: await el.getAttribute('data-build'), threads: Number(await el.getAttribute('data-threads')), isolated: await el.getAttribute('data-isolated') };
 }
 
-test('the page is cross-origin isolated and its worker runs the threaded build on more than one thread', async () => {
+test('the page is cross-origin isolated and its worker has the wasm module', async () => {
   assert.equal(await page.evaluate(() => crossOriginIsolated && typeof SharedArrayBuffer === 'function'), true);
   assert.match(await page.locator('#version').textContent(), /^squadgen \d+\.\d+\.\d+ · formats obj, ply, stl, off, gltf, glb/);
+});
+
+test('the isolated page runs the threaded build on more than one thread', { skip: NO_THREADS }, async () => {
   const c = await compute();
   assert.equal(c.build, 'threads', await page.getByTestId('threads').textContent());
   assert.equal(c.isolated, 'true');
@@ -318,7 +324,7 @@ test('the self-contained library (dist/lib/squadgen.js) loads, measures, exports
   assert.deepEqual(r.error, { name: 'MeshIoError', kind: 'IndexOutOfRange', message: 'x.obj:2: face index 2 out of range (mesh has 1 vertices)', typed: true });
 });
 
-test('served without cross-origin isolation, the page runs the plain build, with the same metrics and recovery', async () => {
+test('served without cross-origin isolation, the page runs the plain build, with the same metrics and recovery', { skip: NO_THREADS }, async () => {
   const plainServer = await serve(DIST, 0, { isolated: false });
   const plain = await context.newPage();
   const plainErrors = [];
