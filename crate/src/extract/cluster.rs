@@ -13,9 +13,12 @@
 //! neighbour's maximum inside the r-ring (the published ring size presumes charts many rings
 //! wide); (2) growth prefers, in this order, plain faces, crossing a feature edge, entering a
 //! wall, so a chart cut by a feature line its CDF does not see is still grown by its own seed
-//! before neighbours tunnel through the walls.
+//! before neighbours tunnel through the walls; (3) adjacent clusters whose mean predicted chart
+//! centres coincide are merged (one chart whose peak was sampled twice). Last, clusters no polygon can represent are merged
+//! into a neighbour: islands inside one other cluster, and disks with fewer than three corners.
 
 use super::adjacency::{prev, TriAdjacency, NONE};
+use super::boundary::Boundaries;
 use super::{ExtractError, FieldValue};
 use crate::mesh::TriMesh;
 use glam::DVec3;
@@ -55,6 +58,10 @@ pub struct Clustering {
     /// Seed faces found (before merging).
     pub seeds: Vec<u32>,
 }
+
+/// Adjacent clusters whose mean predicted chart centres are closer than this fraction of the
+/// smaller one's radius (√(area/π)) are merged.
+const CENTRE_MERGE: f64 = 0.3;
 
 /// Clusters the faces of `mesh` from per-face fields; `features` are sharp edges as vertex pairs.
 pub fn cluster_faces(
@@ -164,6 +171,40 @@ pub fn cluster_faces(
             parent[ra.max(rb) as usize] = ra.min(rb);
         }
     }
+    // Clusters that predict the same chart centre are one chart cut by a second seed (a small
+    // chart's peak sampled twice): merge adjacent pairs whose mean predicted centres are closer
+    // than a fraction of the smaller cluster's radius.
+    let mut sum = vec![[DVec3::ZERO; 2]; extra as usize];
+    let mut area = vec![0.0f64; extra as usize];
+    for f in 0..nf {
+        let k = cluster[f] as usize;
+        let [a, b, c] = mesh.triangle_positions(f);
+        let w = 0.5 * (b - a).cross(c - a).length();
+        sum[k][0] += predicted[f][0] * w;
+        sum[k][1] += predicted[f][1] * w;
+        area[k] += w;
+    }
+    let mut j = 0;
+    while j < shared.len() {
+        let key = shared[j].0;
+        while j < shared.len() && shared[j].0 == key {
+            j += 1;
+        }
+        let (a, b) = ((key >> 32) as usize, (key & 0xffff_ffff) as usize);
+        if area[a] <= 0.0 || area[b] <= 0.0 {
+            continue;
+        }
+        let mean = |k: usize, i: usize| sum[k][i] / area[k];
+        let mut d = (mean(a, 0) - mean(b, 0)).length();
+        if options.dual_priority {
+            d += (mean(a, 1) - mean(b, 1)).length();
+        }
+        let radius = (area[a].min(area[b]) / std::f64::consts::PI).sqrt();
+        if d < CENTRE_MERGE * radius {
+            let (ra, rb) = (find(&mut parent, a as u32), find(&mut parent, b as u32));
+            parent[ra.max(rb) as usize] = ra.min(rb);
+        }
+    }
     let mut label = vec![NONE; extra as usize];
     let mut count = 0u32;
     for k in 0..extra {
@@ -174,8 +215,76 @@ pub fn cluster_faces(
         }
         label[k as usize] = label[r];
     }
-    let face_cluster = cluster.par_iter().map(|&c| label[c as usize]).collect();
-    Ok(Clustering { face_cluster, count: count as usize, seeds })
+    let mut face_cluster: Vec<u32> = cluster.par_iter().map(|&c| label[c as usize]).collect();
+    let count = repair_topology(mesh, &adj, &mut face_cluster, count as usize);
+    Ok(Clustering { face_cluster, count, seeds })
+}
+
+/// Merges clusters no polygon can represent into a neighbour, until none is left: islands
+/// (a cluster whose whole boundary borders one other cluster) join that cluster, and disks with
+/// fewer than three corners join the neighbour they share most boundary with. Returns the new
+/// cluster count; labels are renumbered densely.
+fn repair_topology(mesh: &TriMesh, adj: &TriAdjacency, label: &mut [u32], mut count: usize) -> usize {
+    let tris = &mesh.triangles;
+    for _round in 0..16 {
+        let b = Boundaries::new(tris, &mesh.positions, adj, label, count);
+        let mut into = vec![NONE; count];
+        for k in 0..count {
+            let loops = &b.cluster_loops[k];
+            if loops.len() != 1 {
+                continue;
+            }
+            // Boundary length per neighbouring cluster (NONE: the mesh boundary).
+            let mut tally: Vec<(u32, u32)> = Vec::new();
+            for h in b.loop_halfedges(loops[0]) {
+                let t = adj.twin[h as usize];
+                let n = if t == NONE { NONE } else { label[(t / 3) as usize] };
+                match tally.iter_mut().find(|e| e.0 == n) {
+                    Some(e) => e.1 += 1,
+                    None => tally.push((n, 1)),
+                }
+            }
+            let island = tally.len() == 1 && tally[0].0 != NONE;
+            if island || b.loops[loops[0] as usize].corners < 3 {
+                if let Some(&(n, _)) = tally.iter().filter(|e| e.0 != NONE).max_by_key(|e| (e.1, Reverse(e.0))) {
+                    into[k] = n;
+                }
+            }
+        }
+        if into.iter().all(|&n| n == NONE) {
+            break;
+        }
+        // Resolve chains (a into b into c) and mutual pairs (keep the smaller id).
+        let mut parent: Vec<u32> = (0..count as u32).collect();
+        fn find(p: &mut [u32], mut x: u32) -> u32 {
+            while p[x as usize] != x {
+                p[x as usize] = p[p[x as usize] as usize];
+                x = p[x as usize];
+            }
+            x
+        }
+        for k in 0..count as u32 {
+            if into[k as usize] != NONE {
+                let (a, c) = (find(&mut parent, k), find(&mut parent, into[k as usize]));
+                if a != c {
+                    parent[a.max(c) as usize] = a.min(c);
+                }
+            }
+        }
+        let mut relabel = vec![NONE; count];
+        let mut n = 0u32;
+        for k in 0..count as u32 {
+            let r = find(&mut parent, k) as usize;
+            if relabel[r] == NONE {
+                relabel[r] = n;
+                n += 1;
+            }
+            relabel[k as usize] = relabel[r];
+        }
+        label.par_iter_mut().for_each(|l| *l = relabel[*l as usize]);
+        count = n as usize;
+    }
+    count
 }
 
 /// Jitter that breaks CDF ties deterministically (QuadExtraction jitters by ±0.5e-8).
@@ -204,7 +313,7 @@ fn find_seeds(tris: &[[u32; 3]], adj: &TriAdjacency, cdf: &[f64], options: &Clus
     let mut seed = vec![false; nf];
     seed.par_iter_mut().enumerate().for_each(|(f, s)| *s = value[f] >= ring_max[f]);
 
-    // Persistence (0-dimensional, superlevel sets over edge adjacency): visit faces from the
+    // Persistence (0-dimensional, superlevel sets over vertex adjacency): visit faces from the
     // highest value down; where components meet, the lower peak dies unless it stands at least
     // `min_persistence` above the meeting face.
     if options.min_persistence < 1.0 {
@@ -222,22 +331,26 @@ fn find_seeds(tris: &[[u32; 3]], adj: &TriAdjacency, cdf: &[f64], options: &Clus
         for &f in &order {
             let f = f as u32;
             parent[f as usize] = f;
-            for i in 0..3 {
-                let t = adj.twin[(3 * f + i) as usize];
-                if t == NONE || parent[(t / 3) as usize] == NONE {
-                    continue;
+            // Faces sharing a vertex: sparse samples of a small chart's peak may touch only
+            // at a vertex.
+            for &v in &tris[f as usize] {
+                for &h in adj.out(v) {
+                    let g = h / 3;
+                    if g == f || parent[g as usize] == NONE {
+                        continue;
+                    }
+                    let (a, b) = (find(&mut parent, f), find(&mut parent, g));
+                    if a == b {
+                        continue;
+                    }
+                    // Roots are their components' peaks: keep the higher as root.
+                    let (hi, lo) = if value[a as usize] >= value[b as usize] { (a, b) } else { (b, a) };
+                    if value[lo as usize] - value[f as usize] >= options.min_persistence {
+                        seed[lo as usize] = true;
+                    }
+                    parent[lo as usize] = hi;
+                    parent[f as usize] = hi;
                 }
-                let (a, b) = (find(&mut parent, f), find(&mut parent, t / 3));
-                if a == b {
-                    continue;
-                }
-                // Roots are their components' peaks: keep the higher as root.
-                let (hi, lo) = if value[a as usize] >= value[b as usize] { (a, b) } else { (b, a) };
-                if value[lo as usize] - value[f as usize] >= options.min_persistence {
-                    seed[lo as usize] = true;
-                }
-                parent[lo as usize] = hi;
-                parent[f as usize] = hi;
             }
         }
         // The peak of every component survives.

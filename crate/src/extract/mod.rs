@@ -13,6 +13,7 @@ mod adjacency;
 mod boundary;
 pub mod cluster;
 mod collapse;
+pub mod densify;
 pub mod layout;
 pub mod pipeline;
 pub mod source;
