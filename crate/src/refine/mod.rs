@@ -11,6 +11,10 @@
 //! Vertex roles: a layout corner stays where it is when it is `fixed` or touches a line edge
 //! (feature, layout boundary, or a side with a surface path), because that is where lines meet;
 //! vertices created on a line edge slide along it; all other vertices move on the surface.
+//!
+//! Edges are identified by their vertex pair, so a layout in which two faces share a vertex pair
+//! through two different edges (the two-patch cylinder of the paper's implementation note) is
+//! refined as if those edges were one; extraction densifies such layouts first, as the paper does.
 
 mod input;
 mod project;

@@ -166,7 +166,7 @@ fn one_ring(p: &[DVec3], nbrs: &[u32]) -> Option<DVec3> {
 
 /// Discrete Winslow at a regular interior vertex (see the module docs).
 fn winslow(p: &[DVec3], ring: &Ring) -> Option<DVec3> {
-    if ring.nbrs.len() != 4 || ring.diag.iter().any(|&d| d == NONE) {
+    if ring.nbrs.len() != 4 || ring.diag.contains(&NONE) {
         return None;
     }
     let n = |i: usize| p[ring.nbrs[i] as usize];
@@ -174,7 +174,7 @@ fn winslow(p: &[DVec3], ring: &Ring) -> Option<DVec3> {
     let (xi, eta) = (0.5 * (n(0) - n(2)), 0.5 * (n(1) - n(3)));
     let (alpha, beta, gamma) = (eta.length_squared(), xi.dot(eta), xi.length_squared());
     let denom = 2.0 * (alpha + gamma);
-    if !(denom > 1e-300) {
+    if denom.is_nan() || denom <= 1e-300 {
         return None;
     }
     let cross = 0.25 * (d(0) - d(1) + d(2) - d(3));

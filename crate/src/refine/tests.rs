@@ -265,7 +265,7 @@ fn side_paths_are_followed() {
     let p = |x: f64, y: f64| DVec3::new(x, y, 0.0);
     let layout = PolyMesh::from_faces(vec![p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)], [[0u32, 1, 2, 3]]);
     let mut big = primitives::grid(4, 4);
-    big.positions.iter_mut().for_each(|q| *q = *q - DVec3::new(1.5, 1.5, 0.0));
+    big.positions.iter_mut().for_each(|q| *q -= DVec3::new(1.5, 1.5, 0.0));
     let surface = big.triangulated().0;
     let bent = vec![p(0.0, 0.0), p(0.5, 0.25), p(1.0, 0.0)];
     let paths = vec![vec![bent.clone(), vec![p(1.0, 0.0), p(1.0, 1.0)], vec![p(1.0, 1.0), p(0.0, 1.0)], vec![p(0.0, 1.0), p(0.0, 0.0)]]];
@@ -329,6 +329,30 @@ fn timing_at_the_face_cap() {
     let t = std::time::Instant::now();
     let r = refine(&input, &target, &RefineOptions { levels: 4, ..Default::default() }).unwrap();
     eprintln!("{} faces in {:.3} s", r.mesh.num_faces(), t.elapsed().as_secs_f64());
+    // Phase breakdown of the same work.
+    let mut times = [0.0f64; 5];
+    let mut lap = |i: usize, t: &mut std::time::Instant| {
+        times[i] += t.elapsed().as_secs_f64();
+        *t = std::time::Instant::now();
+    };
+    let mut t = std::time::Instant::now();
+    let checked = input::check(&input, &target).unwrap();
+    let projector = project::Projector::new(&target, &checked);
+    let mut work = subdivide::Work::from_layout(&input, &checked);
+    lap(0, &mut t);
+    for _ in 0..4 {
+        work = work.subdivide(&checked);
+        lap(1, &mut t);
+        let topo = smooth::Topology::new(&work);
+        lap(2, &mut t);
+        for _ in 0..16 {
+            projector.project_all(&mut work);
+            lap(3, &mut t);
+            smooth::smooth(&mut work, &topo, Smoothing::OneRing);
+            lap(4, &mut t);
+        }
+    }
+    eprintln!("setup {:.3} s, subdivide {:.3} s, topology {:.3} s, project {:.3} s, smooth {:.3} s", times[0], times[1], times[2], times[3], times[4]);
 }
 
 
