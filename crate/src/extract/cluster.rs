@@ -17,7 +17,7 @@
 //! centres coincide are merged (one chart whose peak was sampled twice). Last, clusters no polygon can represent are merged
 //! into a neighbour: islands inside one other cluster, and disks with fewer than three corners.
 
-use super::adjacency::{prev, TriAdjacency, NONE};
+use super::adjacency::{TriAdjacency, NONE};
 use super::boundary::Boundaries;
 use super::{ExtractError, FieldValue};
 use crate::mesh::TriMesh;
@@ -407,18 +407,18 @@ fn grow(
     // Adding face g to cluster k keeps k manifold at g's vertices when, at every vertex of g that
     // k already touches, g shares an edge with a face of k (no pinch at a lone vertex).
     let manifold_ok = |cluster: &[u32], g: u32, k: u32| -> bool {
-        for i in 0..3u32 {
-            let h = 3 * g + i;
-            let w = tris[g as usize][i as usize];
-            let touches = adj.out(w).iter().any(|&o| cluster[(o / 3) as usize] == k);
-            if !touches {
+        let across = |e: u32| {
+            let t = adj.twin[e as usize];
+            t != NONE && cluster[(t / 3) as usize] == k
+        };
+        let shared = [across(3 * g), across(3 * g + 1), across(3 * g + 2)];
+        for i in 0..3usize {
+            // Corner i lies on sides i and i − 1; sharing either with k is fine.
+            if shared[i] || shared[(i + 2) % 3] {
                 continue;
             }
-            let across = |e: u32| {
-                let t = adj.twin[e as usize];
-                t != NONE && cluster[(t / 3) as usize] == k
-            };
-            if !across(h) && !across(prev(h)) {
+            let w = tris[g as usize][i];
+            if adj.out(w).iter().any(|&o| cluster[(o / 3) as usize] == k) {
                 return false;
             }
         }

@@ -334,3 +334,46 @@ fn densified_cube_fields_give_24_quads() {
     assert_eq!(l.feature_vertices.iter().filter(|&&k| k).count(), 8);
     assert_sides_consistent(&l);
 }
+
+/// Clustering + tracing time on about half a million triangles (run in release:
+/// `cargo test --release -p squadgen --lib extract::tests_trace::timing -- --ignored --nocapture`).
+#[test]
+#[ignore = "timing: run in release"]
+fn timing_half_million() {
+    let path = shared().join("meshes/B_quad/hexbnd_plos2017_joint.obj");
+    let Ok(quad) = crate::io::read_mesh_path(&path) else {
+        eprintln!("no {}", path.display());
+        return;
+    };
+    let target: f64 = std::env::var("SQUADGEN_TIMING_TRIS").ok().and_then(|s| s.parse().ok()).unwrap_or(500_000.0);
+    let (tris, _) = quad.triangulated();
+    // Equilateral triangles of edge e have area √3/4 e².
+    let area: f64 = (0..tris.num_triangles())
+        .map(|t| {
+            let [a, b, c] = tris.triangle_positions(t);
+            0.5 * (b - a).cross(c - a).length()
+        })
+        .sum();
+    let edge = (area / target / 3f64.sqrt() * 4.0).sqrt();
+    let r = remesh(&tris, &RemeshOptions { target_edge: Some(edge), ..Default::default() }).unwrap();
+    let oracle = OracleSource::new(&quad, 130.0).unwrap();
+    let fields = oracle.fields(&centres(&r.mesh)).unwrap();
+    let features = crate::remesh::feature_edges(&r.mesh, 30.0);
+    for _ in 0..3 {
+        let t0 = Instant::now();
+        let c = cluster_faces(&r.mesh, &fields, &features, &ClusterOptions::default()).unwrap();
+        let t1 = Instant::now();
+        let l = trace_layout(&r.mesh, &c, &features).unwrap();
+        let t2 = Instant::now();
+        eprintln!(
+            "{} triangles: clustering {:.3} s, layout {:.3} s, total {:.3} s ({} clusters, {} faces, {} threads)",
+            r.mesh.num_triangles(),
+            (t1 - t0).as_secs_f64(),
+            (t2 - t1).as_secs_f64(),
+            (t2 - t0).as_secs_f64(),
+            c.count,
+            l.mesh.num_faces(),
+            rayon::current_num_threads()
+        );
+    }
+}
