@@ -75,28 +75,39 @@ impl TriAdjacency {
             star[fill[v] as usize] = h;
             fill[v] += 1;
         }
-        let twin: Vec<u32> = (0..nh as u32)
+        // Heads next to the star, so the twin search reads contiguous memory.
+        let star_head: Vec<u32> = star.par_iter().map(|&h| head(tris, h)).collect();
+        let out_of = |v: u32| star_start[v as usize] as usize..star_start[v as usize + 1] as usize;
+        // Each edge is settled once, from its smaller endpoint: exactly one a→b and one b→a
+        // make a manifold, consistently oriented edge.
+        let pairs: Vec<(u32, u32)> = (0..nv as u32)
             .into_par_iter()
-            .map(|h| {
-                let (a, b) = (tail(tris, h), head(tris, h));
-                // Exactly one a→b and one b→a: a manifold, consistently oriented edge.
-                let out_a = &star[star_start[a as usize] as usize..star_start[a as usize + 1] as usize];
-                if out_a.iter().filter(|&&g| head(tris, g) == b).count() != 1 {
-                    return NONE;
-                }
-                let out_b = &star[star_start[b as usize] as usize..star_start[b as usize + 1] as usize];
-                let mut found = NONE;
-                for &g in out_b {
-                    if head(tris, g) == a {
-                        if found != NONE {
-                            return NONE;
-                        }
-                        found = g;
+            .flat_map_iter(|a| {
+                let (star, star_head) = (&star, &star_head);
+                let range = out_of(a);
+                range.clone().filter_map(move |i| {
+                    let b = star_head[i];
+                    if b < a || range.clone().filter(|&j| star_head[j] == b).count() != 1 {
+                        return None;
                     }
-                }
-                found
+                    let mut found = None;
+                    for j in out_of(b) {
+                        if star_head[j] == a {
+                            if found.is_some() {
+                                return None;
+                            }
+                            found = Some(star[j]);
+                        }
+                    }
+                    found.map(|g| (star[i], g))
+                })
             })
             .collect();
+        let mut twin = vec![NONE; nh];
+        for (h, g) in pairs {
+            twin[h as usize] = g;
+            twin[g as usize] = h;
+        }
         Self { twin, star_start, star }
     }
 

@@ -66,10 +66,17 @@ impl Work<'_> {
             cands.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
             let mut any = false;
             for (_, e) in cands {
-                if self.try_collapse(e, &uses[&e]) {
+                if let Some(changed) = self.try_collapse(e, &uses[&e]) {
                     done += 1;
                     any = true;
-                    rejected.clear();
+                    // Only edges of the faces that changed may have become collapsible.
+                    for f in changed {
+                        let face = &self.faces[f];
+                        for i in 0..face.len() {
+                            let (a, b) = (face[i], face[(i + 1) % face.len()]);
+                            rejected.remove(&(a.min(b), a.max(b)));
+                        }
+                    }
                     break;
                 }
                 rejected.insert(e);
@@ -80,14 +87,14 @@ impl Work<'_> {
         }
     }
 
-    fn try_collapse(&mut self, (a, b): (u32, u32), uses: &[(usize, usize)]) -> bool {
+    fn try_collapse(&mut self, (a, b): (u32, u32), uses: &[(usize, usize)]) -> Option<Vec<usize>> {
         let (fa, fb) = (self.on_feature[a as usize], self.on_feature[b as usize]);
         let edge_path = &self.sides[uses[0].0][uses[0].1];
         if fa && fb && !self.follows_features(edge_path) {
-            return false; // would join two feature lines (or cut across one)
+            return None; // would join two feature lines (or cut across one)
         }
         if self.feature_corner[a as usize] && self.feature_corner[b as usize] {
-            return false;
+            return None;
         }
         // Keep the constrained end: feature corner, then feature line, else the first.
         let rank = |v: u32| 2 * self.feature_corner[v as usize] as u8 + self.on_feature[v as usize] as u8;
@@ -149,7 +156,7 @@ impl Work<'_> {
         let mut dissolved: Vec<(usize, Vec<u32>, Vec<u32>)> = Vec::new();
         for (f, nf, ns) in &new_faces {
             if nf.len() < 2 {
-                return false;
+                return None;
             }
             if nf.len() == 2 {
                 dissolved.push((*f, ns[0].clone(), ns[1].clone()));
@@ -161,10 +168,10 @@ impl Work<'_> {
         }
         // A face may not hold a corner twice.
         if new_faces.iter().any(|(_, nf, _)| (0..nf.len()).any(|i| nf[i + 1..].contains(&nf[i]))) {
-            return false;
+            return None;
         }
         if faces.iter().filter(|f| !f.is_empty()).count() == 0 || HalfEdgeMesh::new(&self.poly(&faces)).is_err() {
-            return false;
+            return None;
         }
         for (f, nf, ns) in new_faces {
             if nf.len() == 2 {
@@ -184,6 +191,13 @@ impl Work<'_> {
                 }
             }
         }
-        true
+        // Faces that changed, and the neighbours that took a dissolved face's edge.
+        let mut changed = touched;
+        for (f, face) in self.faces.iter().enumerate() {
+            if face.contains(&keep) && !changed.contains(&f) {
+                changed.push(f);
+            }
+        }
+        Some(changed)
     }
 }
