@@ -146,6 +146,19 @@ export function createClient(createWorker) {
     cdf(meshId, { repair = false, densify = 0, color = 'cdf', onProgress } = {}) {
       return request('cdf', { meshId, repair, densify, color }, { onProgress });
     },
+    /**
+     * Quad layout extraction (paper section 6.4) from per-triangle fields of a loaded triangle
+     * mesh: `fields` is a `File` or `{ name, bytes }` of an `.npz` (the published
+     * extract_mesh.npz) or `.safetensors` with the keys cdf, dcdf, offset, offsetc. Resolves
+     * with a new mesh `{ meshId, report, info, render, timings }`; `report` has the keys of
+     * `squadgen extract --json`.
+     */
+    async extract(meshId, fields, { onProgress } = {}) {
+      const name = fields.name;
+      // Copied, so the caller's bytes stay usable after the transfer.
+      const bytes = fields instanceof Blob ? await fields.arrayBuffer() : new Uint8Array(fields.bytes).slice().buffer;
+      return request('extract', { meshId, fieldsName: name, fields: bytes }, { onProgress, transfer: [bytes] });
+    },
     /** The mesh as file bytes (`obj`, `ply`, `stl`, `off`, `gltf`, `glb`). */
     async exportMesh(meshId, format) {
       return (await request('export', { meshId, format })).bytes;
@@ -187,6 +200,7 @@ export function apiFor(defaultWorker) {
     metrics: (meshId, options) => client().metrics(meshId, options),
     recover: (meshId, options) => client().recover(meshId, options),
     cdf: (meshId, options) => client().cdf(meshId, options),
+    extract: (meshId, fields, options) => client().extract(meshId, fields, options),
     exportMesh: (meshId, format) => client().exportMesh(meshId, format),
     freeMesh: (meshId) => client().freeMesh(meshId),
     cancel: () => client().cancel(),

@@ -18,6 +18,11 @@ const ui = {
   sample: $('sample-select'),
   recover: $('run-recover'),
   cdf: $('run-cdf'),
+  extract: $('run-extract'),
+  fieldsInput: $('fields-input'),
+  fieldsName: $('fields-name'),
+  extractSection: $('extract-section'),
+  extractPanel: $('extract-panel'),
   cdfRepair: $('cdf-repair'),
   cdfSection: $('cdf-section'),
   cdfPanel: $('cdf-panel'),
@@ -47,7 +52,7 @@ if (!viewer) $('no-webgl').hidden = false;
  * What is loaded: the source file (to reload after a cancel), the worker id of the mesh shown
  * (the file's, or the quads recovered from it), the name downloads get, and the last results.
  */
-const state = { source: null, meshId: null, stem: '', render: null, charts: null, busy: false, objectUrls: {} };
+const state = { source: null, meshId: null, stem: '', render: null, charts: null, fields: null, busy: false, objectUrls: {} };
 
 function setStatus(text, kind) {
   ui.status.textContent = text;
@@ -97,6 +102,7 @@ function updateControls() {
   ui.metrics.disabled = !loaded || state.busy;
   ui.recover.disabled = !loaded || state.busy;
   ui.cdf.disabled = !loaded || state.busy;
+  ui.extract.disabled = !loaded || !state.fields || state.busy;
   ui.cancel.disabled = !state.busy;
   ui.charts.disabled = !state.charts;
   for (const a of Object.values(ui.downloads)) a.classList.toggle('disabled', !loaded);
@@ -179,6 +185,7 @@ async function load(source) {
   showMesh(result);
   ui.recoverSection.hidden = true;
   ui.cdfSection.hidden = true;
+  ui.extractSection.hidden = true;
   ui.resultJson.textContent = JSON.stringify(result.info, null, 2);
   setStatus(`Loaded ${result.info.file}: ${result.info.vertices} vertices, ${result.info.faces} faces`, 'loaded');
   updateControls();
@@ -213,6 +220,36 @@ async function runCdf() {
   ui.cdfSection.hidden = false;
   ui.resultJson.textContent = JSON.stringify(r, null, 2);
   setStatus(`CDF of ${r.charts} charts (blue 0 → red 1); the PLY download carries cdf and dcdf`, 'cdf');
+  updateControls();
+}
+
+async function runExtract() {
+  const source = state.meshId;
+  const fields = state.fields;
+  const result = await busy(`Extracting with ${fields.name}`, () => squadgen.extract(source, fields, { onProgress }));
+  if (!result) return;
+  squadgen.freeMesh(source).catch(() => {});
+  state.stem = `${state.stem.replace(/_quads$/, '')}_quads`;
+  showMesh(result);
+  const r = result.report;
+  const o = r.output;
+  const s = r.seconds;
+  table(ui.extractPanel, [
+    ['fields', fields.name],
+    ['triangles', r.triangles],
+    ['clusters / layout faces', `${r.clusters} / ${r.layout_faces}`],
+    ['refinement levels', r.levels],
+    ['faces (quads / non-quads)', `${o.faces} (${o.quads} / ${o.non_quads})`],
+    ['N_c (charts)', o.charts],
+    ['N_I (irregular vertices)', o.irregular_vertices],
+    ['S_l', fmt(o.s_l)],
+    ['Hausdorff (bbox diagonals)', fmt(o.hausdorff, 6)],
+    ['stages (s)', `fields ${fmt(s.fields, 3)}, cluster ${fmt(s.cluster, 3)}, layout ${fmt(s.layout, 3)}, refine ${fmt(s.refine, 3)}`],
+    ['time', ms(result.timings.extract_ms)],
+  ]);
+  ui.extractSection.hidden = false;
+  ui.resultJson.textContent = JSON.stringify(r, null, 2);
+  setStatus(`Extracted ${o.faces} faces in ${o.charts} charts from ${r.clusters} clusters`, 'extracted');
   updateControls();
 }
 
@@ -306,6 +343,14 @@ ui.sample.addEventListener('change', () => {
 ui.metrics.addEventListener('click', runMetrics);
 ui.recover.addEventListener('click', runRecover);
 ui.cdf.addEventListener('click', runCdf);
+ui.extract.addEventListener('click', runExtract);
+ui.fieldsInput.addEventListener('change', () => {
+  // Kept as the File: each extraction reads it again, so the same file can run on another mesh.
+  state.fields = ui.fieldsInput.files[0] ?? state.fields;
+  ui.fieldsName.textContent = state.fields ? state.fields.name : 'none';
+  ui.fieldsInput.value = '';
+  updateControls();
+});
 ui.cancel.addEventListener('click', async () => {
   squadgen.cancel();
   // The worker and its meshes are gone: load the same file again, once the cancelled

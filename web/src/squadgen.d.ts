@@ -125,6 +125,33 @@ export interface CdfResult extends LoadResult {
   render: RenderBuffers & { vertexColors: Uint8Array };
 }
 
+/** `squadgen extract --json` of an extraction. */
+export interface ExtractReport {
+  triangles: number;
+  clusters: number;
+  layout_faces: number;
+  levels: number;
+  output: {
+    charts: number;
+    irregular_vertices: number;
+    s_l: number;
+    faces: number;
+    quads: number;
+    non_quads: number;
+    hausdorff: number;
+  };
+  seconds: { remesh: number; fields: number; cluster: number; layout: number; refine: number };
+}
+
+export interface ExtractResult {
+  meshId: number;
+  sourceMeshId: number;
+  report: ExtractReport;
+  info: MeshInfo;
+  render: RenderBuffers;
+  timings: { extract_ms: number; info_ms: number };
+}
+
 export type ExportFormat = 'obj' | 'ply' | 'stl' | 'off' | 'gltf' | 'glb';
 
 /** Thrown by every call: `name` is the Rust error type (MeshIoError, LayoutError, RecoverError, ...) or CancelledError. */
@@ -158,6 +185,12 @@ export interface SquadGenClient {
     meshId: number,
     options?: { repair?: boolean; densify?: number; color?: 'cdf' | 'dcdf'; onProgress?: (p: Progress) => void },
   ): Promise<CdfResult>;
+  /** Quad extraction from per-triangle fields (.npz or .safetensors: cdf, dcdf, offset, offsetc). */
+  extract(
+    meshId: number,
+    fields: File | { name: string; bytes: ArrayBuffer | Uint8Array },
+    options?: { onProgress?: (p: Progress) => void },
+  ): Promise<ExtractResult>;
   exportMesh(meshId: number, format: ExportFormat): Promise<Uint8Array>;
   freeMesh(meshId: number): Promise<{ meshId: number }>;
   cancel(): void;
@@ -172,6 +205,7 @@ export const loadMesh: SquadGenClient['loadMesh'];
 export const metrics: SquadGenClient['metrics'];
 export const recover: SquadGenClient['recover'];
 export const cdf: SquadGenClient['cdf'];
+export const extract: SquadGenClient['extract'];
 export const exportMesh: SquadGenClient['exportMesh'];
 export const freeMesh: SquadGenClient['freeMesh'];
 export const cancel: SquadGenClient['cancel'];

@@ -10,6 +10,7 @@
 //                   { id, op: 'metrics', meshId, mode }
 //                   { id, op: 'recover', meshId }                      result: a new mesh
 //                   { id, op: 'cdf', meshId, repair, densify, color }  result: a new mesh
+//                   { id, op: 'extract', meshId, fieldsName, fields }  result: a new mesh
 //                   { id, op: 'export', meshId, format }
 //                   { id, op: 'free', meshId }
 //   worker -> page  { type: 'ready', version, formats, build, threads, crossOriginIsolated, fallback }
@@ -136,6 +137,28 @@ const ops = {
     const newId = nextMeshId++;
     meshes.set(newId, { mesh, layout: null });
     const timings = { cdf_ms: t1 - t0, info_ms: performance.now() - t1 };
+    return [{ meshId: newId, sourceMeshId: meshId, report, info, render, timings }, transfer];
+  },
+
+  extract({ meshId, fieldsName, fields }, progress) {
+    const e = entry(meshId);
+    progress('extract', 0);
+    const t0 = performance.now();
+    const result = e.mesh.extract(fieldsName, new Uint8Array(fields));
+    let report, mesh;
+    try {
+      report = result.report();
+      mesh = result.takeMesh();
+    } finally {
+      result.free();
+    }
+    const t1 = performance.now();
+    progress('summary', 0.8);
+    const info = mesh.info();
+    const [render, transfer] = renderBuffers(mesh);
+    const newId = nextMeshId++;
+    meshes.set(newId, { mesh, layout: null });
+    const timings = { extract_ms: t1 - t0, info_ms: performance.now() - t1 };
     return [{ meshId: newId, sourceMeshId: meshId, report, info, render, timings }, transfer];
   },
 

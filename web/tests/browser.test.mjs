@@ -234,6 +234,39 @@ test('CDF: a typed refusal without repair, then the PLY equals `squadgen cdf --r
   await page.screenshot({ path: join(OUT, 'spot_control_mesh_cdf.png') });
 });
 
+test('extraction from a field file agrees with `squadgen extract --json`', async () => {
+  // A remeshed cube (web/tests/fixtures) and its layout's exact fields per triangle, as
+  // crate/tests/extract_roundtrip.rs builds them: the extractor must give back the cube.
+  const dir = join(WEB, 'tests/fixtures');
+  await page.getByTestId('file-input').setInputFiles(join(dir, 'cube_tri.obj'));
+  await waitForState('loaded');
+  assert.equal(await page.getByTestId('run-extract').isEnabled(), false); // no field file yet
+  await page.getByTestId('fields-input').setInputFiles(join(dir, 'cube_fields.safetensors'));
+  assert.equal(await page.getByTestId('fields-name').textContent(), 'cube_fields.safetensors');
+  await page.getByTestId('run-extract').click();
+  await waitForState('extracted', 180_000);
+  const report = await resultJson();
+  const native = spawnSync(BIN, ['extract', 'cube_tri.obj', '--fields', 'cube_fields.safetensors', '-o', join(OUT, 'extract_native.obj'), '--json'], { cwd: dir, encoding: 'utf8' });
+  assert.equal(native.status, 0, native.stderr);
+  const expected = JSON.parse(native.stdout);
+  delete expected.seconds;
+  delete report.seconds;
+  // Hausdorff samples the surfaces at random points: equal up to rounding, not bit for bit.
+  assert.ok(Math.abs(report.output.hausdorff - expected.output.hausdorff) < 1e-9, JSON.stringify([report.output, expected.output]));
+  delete expected.output.hausdorff;
+  delete report.output.hausdorff;
+  assert.deepEqual(report, expected);
+  assert.equal(report.output.charts, 6);
+  assert.equal(Number(await page.locator('[data-testid=info-panel] tr[data-key="quads"] td:last-child').textContent()), report.output.quads);
+  // A field file for another mesh is refused with the CLI's typed error.
+  await page.getByTestId('file-input').setInputFiles(join(SAMPLES, 'spot.obj'));
+  await waitForState('loaded');
+  await page.getByTestId('run-extract').click();
+  await waitForState('error');
+  assert.match(await page.getByTestId('error').locator('.kind').textContent(), /^ExtractError \(RowCount\)$/);
+  assert.match(await page.getByTestId('error').textContent(), /cube_fields\.safetensors: field file has \d+ rows/);
+});
+
 test('cancel stops a running computation and the page recovers', async () => {
   await page.getByTestId('file-input').setInputFiles(join(SAMPLES, 'spot.obj'));
   await waitForState('loaded');

@@ -1,0 +1,111 @@
+//! Quad layout extraction (paper section 6.4) from a field file given per face of a loaded
+//! triangle mesh, as `squadgen extract --json` does it: the file (`.npz`, the published
+//! `extract_mesh.npz`, or `.safetensors` with the keys cdf, dcdf, offset, offsetc) belongs to the
+//! mesh's own triangles, so the mesh is the discretisation as is; the work is in
+//! `crate::extract::pipeline`.
+
+use super::error::{argument_error, js_error, variant_name};
+use super::mesh::{to_js_object, Mesh};
+use crate::extract::pipeline::StageSeconds;
+use crate::extract::{extract_quad_mesh, ExtractError, ExtractOptions, FileFields};
+use crate::io::MeshAttributes;
+use crate::layout::{analyze, ComplexMode};
+use serde::Serialize;
+use wasm_bindgen::prelude::*;
+
+/// The report, with the keys of `squadgen extract --json`.
+#[derive(Serialize)]
+struct ExtractReport {
+    triangles: usize,
+    clusters: usize,
+    layout_faces: usize,
+    levels: u32,
+    output: Output,
+    seconds: StageSeconds,
+}
+
+#[derive(Serialize)]
+struct Output {
+    charts: usize,
+    irregular_vertices: usize,
+    s_l: f64,
+    faces: usize,
+    quads: usize,
+    non_quads: usize,
+    hausdorff: f64,
+}
+
+/// An extracted quad mesh and its report.
+#[wasm_bindgen]
+pub struct Extracted {
+    mesh: Option<Mesh>,
+    report: ExtractReport,
+}
+
+fn extract_error(prefix: &str, e: &ExtractError) -> JsValue {
+    js_error("ExtractError", &variant_name(e), &format!("{prefix}: {e}"))
+}
+
+#[wasm_bindgen]
+impl Mesh {
+    /// Extracts a quad mesh from this triangle mesh and the per-triangle fields in the file
+    /// `fields_name` (its extension, `.npz` or `.safetensors`, picks the reader) with the bytes
+    /// `fields`, with the published QuadExtraction defaults (ring size 8, threshold 0.1, sharp
+    /// angle 150°, 3 refinement levels, 15 smoothing rounds, at most 20k faces). Errors name the
+    /// mesh or the field file, as the CLI's do.
+    pub fn extract(&self, fields_name: &str, fields: &[u8]) -> Result<Extracted, JsValue> {
+        let name = self.name();
+        let poly = self.poly();
+        if !poly.is_all_triangle() {
+            let e = ExtractError::Mesh("not a triangle mesh (the fields are read per triangle)".into());
+            return Err(extract_error(&name, &e));
+        }
+        let (tri, _) = poly.triangulated();
+        let (faces, vertices) = (tri.num_triangles(), tri.num_vertices());
+        let ext = fields_name.rsplit_once('.').map(|(_, e)| e.to_ascii_lowercase());
+        let file = match ext.as_deref() {
+            Some("npz") => FileFields::from_npz(fields, faces, vertices),
+            Some("safetensors") => FileFields::from_safetensors(fields, faces, vertices),
+            _ => return Err(argument_error(&format!("{fields_name}: fields must be .npz or .safetensors"))),
+        }
+        .map_err(|e| extract_error(fields_name, &e))?;
+        let options = ExtractOptions { remesh: None, ..ExtractOptions::default() };
+        let x = extract_quad_mesh(&tri, &file, &options).map_err(|e| extract_error(&name, &e))?;
+        let metrics = analyze(&x.mesh, ComplexMode::Evaluation)
+            .and_then(|a| a.metrics(Some(&tri), 100_000))
+            .map_err(|e| js_error("LayoutError", &variant_name(&e), &format!("{name}: {e}")))?;
+        let t = metrics.totals;
+        let report = ExtractReport {
+            triangles: faces,
+            clusters: x.clustering.count,
+            layout_faces: x.layout.mesh.num_faces(),
+            levels: x.levels,
+            output: Output {
+                charts: t.charts,
+                irregular_vertices: t.irregular_vertices,
+                s_l: t.s_l,
+                faces: t.faces,
+                quads: t.quads,
+                non_quads: t.non_quads,
+                hausdorff: metrics.hausdorff.unwrap_or(f64::INFINITY),
+            },
+            seconds: x.seconds,
+        };
+        let mesh = Mesh::from_parts(name, x.mesh, MeshAttributes::default());
+        Ok(Extracted { mesh: Some(mesh), report })
+    }
+}
+
+#[wasm_bindgen]
+impl Extracted {
+    /// The report (`squadgen extract --json`'s keys), as a plain object.
+    pub fn report(&self) -> Result<JsValue, JsValue> {
+        to_js_object(&self.report)
+    }
+
+    /// Moves the extracted mesh out (once; later calls throw), so it lives on as its own handle.
+    #[wasm_bindgen(js_name = takeMesh)]
+    pub fn take_mesh(&mut self) -> Result<Mesh, JsValue> {
+        self.mesh.take().ok_or_else(|| argument_error("the extracted mesh was already taken"))
+    }
+}
