@@ -299,64 +299,65 @@ fn find_seeds(tris: &[[u32; 3]], adj: &TriAdjacency, cdf: &[f64], options: &Clus
     let nf = tris.len();
     let nv = adj.star_start.len() - 1;
     let value: Vec<f64> = (0..nf).into_par_iter().map(|f| cdf[f] + jitter(f)).collect();
-    // r rounds of a face → vertex → face max filter.
+    // r rounds of a face → vertex → face max filter; after the first, local maxima over the
+    // faces sharing a vertex are known.
     let mut ring_max = value.clone();
     let mut vmax = vec![f64::NEG_INFINITY; nv];
-    for _ in 0..options.ring_size.max(1) {
+    let mut local = Vec::new();
+    for round in 0..options.ring_size.max(1) {
         vmax.par_iter_mut().enumerate().for_each(|(v, m)| {
             *m = adj.out(v as u32).iter().map(|&h| ring_max[(h / 3) as usize]).fold(f64::NEG_INFINITY, f64::max);
         });
         ring_max.par_iter_mut().enumerate().for_each(|(f, m)| {
             *m = tris[f].iter().map(|&v| vmax[v as usize]).fold(*m, f64::max);
         });
+        if round == 0 {
+            local = (0..nf as u32)
+                .into_par_iter()
+                .filter(|&f| value[f as usize] >= ring_max[f as usize] && cdf[f as usize] >= options.threshold)
+                .collect();
+        }
     }
     let mut seed = vec![false; nf];
     seed.par_iter_mut().enumerate().for_each(|(f, s)| *s = value[f] >= ring_max[f]);
 
-    // Persistence (0-dimensional, superlevel sets over vertex adjacency): visit faces from the
-    // highest value down; where components meet, the lower peak dies unless it stands at least
-    // `min_persistence` above the meeting face.
+    // Persistence: a local maximum the r-ring suppressed is still a seed when no higher face
+    // can be reached without dropping `min_persistence` below it (its topographic prominence;
+    // the valley between two charts is deep, a noise bump on one chart's slope is not).
+    // Best-first search up the super-level set finds a higher face quickly when there is one.
     if options.min_persistence < 1.0 {
-        let mut order: Vec<u64> = (0..nf as u64).collect();
-        // Values are ≥ 0, so their bit patterns sort like the values.
-        order.par_sort_unstable_by_key(|&f| Reverse((value[f as usize].max(0.0).to_bits(), f)));
-        let mut parent = vec![NONE; nf];
-        fn find(p: &mut [u32], mut x: u32) -> u32 {
-            while p[x as usize] != x {
-                p[x as usize] = p[p[x as usize] as usize];
-                x = p[x as usize];
+        let mut stamp = vec![NONE; nf];
+        let mut heap: BinaryHeap<(u64, u32)> = BinaryHeap::new();
+        for (c, &f) in local.iter().enumerate() {
+            if seed[f as usize] {
+                continue;
             }
-            x
-        }
-        for &f in &order {
-            let f = f as u32;
-            parent[f as usize] = f;
-            // Faces sharing a vertex: sparse samples of a small chart's peak may touch only
-            // at a vertex.
-            for &v in &tris[f as usize] {
-                for &h in adj.out(v) {
-                    let g = h / 3;
-                    if g == f || parent[g as usize] == NONE {
-                        continue;
+            let (v, floor) = (value[f as usize], value[f as usize] - options.min_persistence);
+            heap.clear();
+            heap.push((v.max(0.0).to_bits(), f));
+            stamp[f as usize] = c as u32;
+            let mut higher = false;
+            'search: while let Some((_, x)) = heap.pop() {
+                for &vx in &tris[x as usize] {
+                    for &h in adj.out(vx) {
+                        let g = h / 3;
+                        if stamp[g as usize] == c as u32 {
+                            continue;
+                        }
+                        stamp[g as usize] = c as u32;
+                        let w = value[g as usize];
+                        if w > v {
+                            higher = true;
+                            break 'search;
+                        }
+                        if w >= floor {
+                            heap.push((w.max(0.0).to_bits(), g));
+                        }
                     }
-                    let (a, b) = (find(&mut parent, f), find(&mut parent, g));
-                    if a == b {
-                        continue;
-                    }
-                    // Roots are their components' peaks: keep the higher as root.
-                    let (hi, lo) = if value[a as usize] >= value[b as usize] { (a, b) } else { (b, a) };
-                    if value[lo as usize] - value[f as usize] >= options.min_persistence {
-                        seed[lo as usize] = true;
-                    }
-                    parent[lo as usize] = hi;
-                    parent[f as usize] = hi;
                 }
             }
-        }
-        // The peak of every component survives.
-        for f in 0..nf {
-            if parent[f] == f as u32 {
-                seed[f] = true;
+            if !higher {
+                seed[f as usize] = true;
             }
         }
     }
