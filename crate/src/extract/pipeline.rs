@@ -15,7 +15,8 @@ use super::{cluster_faces, trace_layout, ClusterOptions, Clustering, ExtractErro
 use crate::layout::{analyze, ComplexMode};
 use crate::mesh::{PolyMesh, TriMesh};
 use crate::refine::{refine, LayoutInput, RefineOptions, Target};
-use crate::remesh::{feature_edges, remesh, RemeshOptions};
+use crate::remesh::{remesh, RemeshOptions};
+use rayon::prelude::*;
 use glam::DVec3;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -127,7 +128,7 @@ pub fn extract_quad_mesh(tri: &TriMesh, source: &dyn FieldSource, options: &Extr
     let fields = timed(&mut seconds.fields, || source.fields(&triangle_centres(&surface)))?;
     let (surface_features, clustering) = timed(&mut seconds.cluster, || {
         // QuadExtraction's dihedral angle ≤ sharp angle is a normal deviation ≥ 180 − sharp.
-        let features = feature_edges(&surface, 180.0 - options.sharp_angle_deg);
+        let features = sharp_edges(&surface, 180.0 - options.sharp_angle_deg);
         let c = cluster_faces(&surface, &fields, &features, &options.cluster);
         (features, c)
     });
@@ -141,6 +142,47 @@ pub fn extract_quad_mesh(tri: &TriMesh, source: &dyn FieldSource, options: &Extr
         }
     };
     Ok(Extraction { mesh, mesh_features, levels, layout, surface, surface_features, clustering, seconds })
+}
+
+/// Sharp edges of `mesh`: interior edges whose face normals differ by more than
+/// `deviation_deg`, boundary edges and non-manifold edges (smaller vertex first, sorted). The
+/// same set as [`crate::remesh::feature_edges`], by sorting edge keys instead of hashing, which
+/// matters at half a million triangles.
+pub fn sharp_edges(mesh: &TriMesh, deviation_deg: f64) -> Vec<[u32; 2]> {
+    let cos_max = deviation_deg.to_radians().cos();
+    let normals: Vec<DVec3> = (0..mesh.num_triangles())
+        .into_par_iter()
+        .map(|t| {
+            let [a, b, c] = mesh.triangle_positions(t);
+            (b - a).cross(c - a).normalize_or_zero()
+        })
+        .collect();
+    let mut keys: Vec<(u64, u32)> = mesh
+        .triangles
+        .iter()
+        .enumerate()
+        .flat_map(|(t, tri)| {
+            (0..3).map(move |i| {
+                let (a, b) = (tri[i], tri[(i + 1) % 3]);
+                ((u64::from(a.min(b)) << 32) | u64::from(a.max(b)), t as u32)
+            })
+        })
+        .collect();
+    keys.par_sort_unstable();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < keys.len() {
+        let mut j = i + 1;
+        while j < keys.len() && keys[j].0 == keys[i].0 {
+            j += 1;
+        }
+        let sharp = j - i != 2 || normals[keys[i].1 as usize].dot(normals[keys[i + 1].1 as usize]) < cos_max;
+        if sharp {
+            out.push([(keys[i].0 >> 32) as u32, keys[i].0 as u32]);
+        }
+        i = j;
+    }
+    out
 }
 
 fn check_triangles(tri: &TriMesh) -> Result<(), ExtractError> {
@@ -384,18 +426,29 @@ pub fn median_chart_side(quad: &PolyMesh) -> Option<f64> {
     Some(extents[extents.len() / 2])
 }
 
-/// Round trip of a pure-quad layout: remesh its surface, evaluate its fields by the oracle (plus
+/// Round trip of a quad layout (quad-dominant inputs split into quads): remesh its surface, evaluate its fields by the oracle (plus
 /// noise), extract and refine, and measure input and output the same way. The densification
 /// factors of `options.densify` are tried in order until one gives a layout that traces, refines
 /// and can be measured (plain fields cannot represent a one-chart cylinder or torus, paper
 /// section 6.4's implementation note).
 pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTrip, ExtractError> {
+    // A quad-dominant input is split into quads first (edge midpoints and centroids), the mesh
+    // QuadQuality and `squadgen metrics` measure for it, so input figures are unchanged.
+    let split;
+    let quad = if quad.is_all_quad() {
+        quad
+    } else {
+        split = crate::cdf::prepare_quad_mesh(quad, true)?.mesh;
+        &split
+    };
     let layout_err = |what: &str, e: crate::layout::LayoutError| ExtractError::Mesh(format!("{what}: {e}"));
     let input_metrics = analyze(quad, ComplexMode::Evaluation)
         .and_then(|a| a.metrics(None, 0))
         .map_err(|e| layout_err("input layout", e))?
         .totals;
     let input = InputSummary { charts: input_metrics.charts, irregular_vertices: input_metrics.irregular_vertices, s_l: input_metrics.s_l };
+    // The oracle checks the input (pure quad, manifold, charts) before the costly remeshing.
+    let plain = OracleSource::new(quad, options.oracle_sharp_angle_deg)?;
     let (tris, _) = quad.triangulated();
     let (lo, hi) = tris.bounding_box().ok_or_else(|| ExtractError::Mesh("the mesh has no vertices".into()))?;
     let diagonal = (hi - lo).length();
@@ -413,8 +466,12 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
     let extract = ExtractOptions { remesh: None, ..options.extract.clone() };
     let factors: &[u32] = if options.densify.is_empty() { &[0] } else { &options.densify };
     let mut last_error = None;
+    let mut plain = Some(plain);
     for &n in factors {
-        let oracle = OracleSource::new(quad, options.oracle_sharp_angle_deg)?.with_densify(n);
+        let oracle = match plain.take() {
+            Some(o) => o.with_densify(n),
+            None => OracleSource::new(quad, options.oracle_sharp_angle_deg)?.with_densify(n),
+        };
         let noisy = NoisySource { inner: &oracle, sigma: options.noise, seed: options.seed };
         let attempt = extract_quad_mesh(&surface, &noisy, &extract).and_then(|mut extraction| {
             extraction.seconds.remesh = remesh_seconds;

@@ -334,6 +334,16 @@ mod pipeline_tests {
     }
 
     #[test]
+    fn sharp_edges_match_the_remesher_feature_edges() {
+        for (m, angle) in [(cube(3), 30.0), (l_polycube(2), 30.0), (cylinder(12, 3, 1.0, 1.0), 20.0), (grid(3, 2), 10.0), (torus(8, 6, 2.0, 0.5), 50.0)] {
+            let (tris, _) = m.triangulated();
+            assert_eq!(sharp_edges(&tris, angle), crate::remesh::feature_edges(&tris, angle));
+        }
+        // The cube's 12 edges of 3 segments each, and nothing on the sides.
+        assert_eq!(sharp_edges(&cube(3).triangulated().0, 30.0).len(), 36);
+    }
+
+    #[test]
     fn median_chart_extent_of_primitives() {
         assert_eq!(median_chart_side(&cube(4)), Some(2.0));
         // One 6 × 4 chart: the shorter extent.
