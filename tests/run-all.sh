@@ -37,14 +37,15 @@ if [ -f crate/fuzz/Cargo.toml ]; then
   CARGO_TARGET_DIR="$FUZZ_TARGET_DIR" cargo build --manifest-path crate/fuzz/Cargo.toml --bins
 fi
 
-stage "nets: unit tests, released keys and parity on ndarray"
-# The wgpu parity run (software Vulkan via mesa-vulkan-drivers) is
-#   CARGO_TARGET_DIR="$NETS_TARGET_DIR" SQUADGEN_WGPU=1 cargo test -p squadgen-nets --features wgpu
-# It joins this script once it has passed here end to end (its cold build did not fit the session
-# that wrote it); until then CI runs the verified ndarray path only.
-CARGO_TARGET_DIR="$NETS_TARGET_DIR" cargo test --locked -p squadgen-nets
+stage "nets: unit tests, released keys, parity on ndarray and on wgpu (software Vulkan)"
+# One feature set (ndarray + wgpu) for the tests and the CLI so burn builds once. lavapipe spends
+# about two minutes compiling shaders on the first wgpu forward.
+CARGO_TARGET_DIR="$NETS_TARGET_DIR" SQUADGEN_WGPU=1 cargo test --locked -p squadgen-nets --features wgpu
 
 stage "nets: the CLI check against ../shared/parity"
+# The CLI calls the same parity harness (squadgen_nets::run_parity) that the wgpu test above runs.
+# `--features wgpu` on the squadgen package changes shared dependency features and rebuilds the
+# whole burn/cubecl stack (about an hour on 2 cores), so CI checks the CLI on ndarray only.
 CARGO_TARGET_DIR="$NETS_TARGET_DIR" cargo build --locked -p squadgen --features nets
 SHARED="${SQUADGEN_SHARED:-../shared}"
 "$NETS_TARGET_DIR/debug/squadgen" nets check "$SHARED/parity" --backend ndarray
