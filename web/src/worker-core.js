@@ -53,6 +53,37 @@ function entry(meshId) {
   return e;
 }
 
+/**
+ * Runs a stage that makes a new mesh from `meshId` (recover, cdf, extract): `run(mesh)` returns
+ * the wasm result holding a report and the new mesh; the new mesh is registered and sent back
+ * with its info and render buffers (plus per-vertex colours when asked).
+ */
+function derived(meshId, stage, progress, run, { vertexColors = false } = {}) {
+  const e = entry(meshId);
+  progress(stage, 0);
+  const t0 = performance.now();
+  const result = run(e.mesh);
+  let report, mesh;
+  try {
+    report = result.report();
+    mesh = result.takeMesh();
+  } finally {
+    result.free();
+  }
+  const t1 = performance.now();
+  progress('summary', 0.8);
+  const info = mesh.info();
+  const [render, transfer] = renderBuffers(mesh);
+  if (vertexColors) {
+    render.vertexColors = mesh.vertexColors();
+    transfer.push(render.vertexColors.buffer);
+  }
+  const newId = nextMeshId++;
+  meshes.set(newId, { mesh, layout: null });
+  const timings = { [`${stage}_ms`]: t1 - t0, info_ms: performance.now() - t1 };
+  return [{ meshId: newId, sourceMeshId: meshId, report, info, render, timings }, transfer];
+}
+
 const ops = {
   load({ name, bytes, extraFiles }, progress) {
     progress('read', 0);
@@ -95,71 +126,17 @@ const ops = {
   },
 
   recover({ meshId }, progress) {
-    const e = entry(meshId);
-    progress('recover', 0);
-    const t0 = performance.now();
-    const recovered = e.mesh.recoverQuads();
-    let report, mesh;
-    try {
-      report = recovered.report();
-      mesh = recovered.takeMesh();
-    } finally {
-      recovered.free();
-    }
-    const t1 = performance.now();
-    progress('summary', 0.8);
-    const info = mesh.info();
-    const [render, transfer] = renderBuffers(mesh);
-    const newId = nextMeshId++;
-    meshes.set(newId, { mesh, layout: null });
-    const timings = { recover_ms: t1 - t0, info_ms: performance.now() - t1 };
-    return [{ meshId: newId, sourceMeshId: meshId, report, info, render, timings }, transfer];
+    return derived(meshId, 'recover', progress, (mesh) => mesh.recoverQuads());
   },
 
   cdf({ meshId, repair, densify, color }, progress) {
-    const e = entry(meshId);
-    progress('cdf', 0);
-    const t0 = performance.now();
-    const result = e.mesh.cdf(Boolean(repair), densify ?? 0, color ?? undefined);
-    let report, mesh;
-    try {
-      report = result.report();
-      mesh = result.takeMesh();
-    } finally {
-      result.free();
-    }
-    const t1 = performance.now();
-    progress('summary', 0.8);
-    const info = mesh.info();
-    const [render, transfer] = renderBuffers(mesh);
-    render.vertexColors = mesh.vertexColors();
-    transfer.push(render.vertexColors.buffer);
-    const newId = nextMeshId++;
-    meshes.set(newId, { mesh, layout: null });
-    const timings = { cdf_ms: t1 - t0, info_ms: performance.now() - t1 };
-    return [{ meshId: newId, sourceMeshId: meshId, report, info, render, timings }, transfer];
+    return derived(meshId, 'cdf', progress,
+      (mesh) => mesh.cdf(Boolean(repair), densify ?? 0, color ?? undefined), { vertexColors: true });
   },
 
   extract({ meshId, fieldsName, fields }, progress) {
-    const e = entry(meshId);
-    progress('extract', 0);
-    const t0 = performance.now();
-    const result = e.mesh.extract(fieldsName, new Uint8Array(fields));
-    let report, mesh;
-    try {
-      report = result.report();
-      mesh = result.takeMesh();
-    } finally {
-      result.free();
-    }
-    const t1 = performance.now();
-    progress('summary', 0.8);
-    const info = mesh.info();
-    const [render, transfer] = renderBuffers(mesh);
-    const newId = nextMeshId++;
-    meshes.set(newId, { mesh, layout: null });
-    const timings = { extract_ms: t1 - t0, info_ms: performance.now() - t1 };
-    return [{ meshId: newId, sourceMeshId: meshId, report, info, render, timings }, transfer];
+    return derived(meshId, 'extract', progress,
+      (mesh) => mesh.extract(fieldsName, new Uint8Array(fields)));
   },
 
   export({ meshId, format }) {
