@@ -84,7 +84,7 @@ fn roundtrip_table() {
                 }
                 accepted += r.accepted() as usize;
                 charts_in += i.charts;
-                charts_out += o.charts.min(i.charts);
+                charts_out += o.charts;
                 println!(
                     "| {name} | {} | {} | {} → {} | {} → {} | {:.3} → {:.3} | {} / {} | {:.5} | {} | {:.2}, {:.2}, {:.2}, {:.2}, {:.2} |",
                     r.extraction.surface.num_triangles(),
@@ -109,7 +109,7 @@ fn roundtrip_table() {
             Err(e) => println!("| {name} | error: {e} | | | | | | | no | |"),
         }
     }
-    println!("same charts and irregular vertices: {same} of {total}; accepted (all four criteria): {accepted} of {total}; input charts {charts_in}, matched-or-fewer output charts {charts_out}");
+    println!("same charts and irregular vertices: {same} of {total}; accepted (all four criteria): {accepted} of {total}; charts in {charts_in}, out {charts_out} (meshes that extracted)");
     if noise == 0.0 {
         assert!(10 * same >= 9 * total, "only {same} of {total} keep charts and irregular vertices");
     }
