@@ -1,4 +1,5 @@
-//! Extraction tests: oracle fields, file formats, clustering recovers the charts.
+//! Extraction tests: oracle fields, file formats, clustering recovers the charts, and the
+//! pipeline's round trip on small primitives.
 
 use super::*;
 use crate::mesh::primitives::cube;
@@ -349,34 +350,5 @@ mod pipeline_tests {
         // One 6 × 4 chart: the shorter extent.
         assert_eq!(median_chart_side(&grid(6, 4)), Some(4.0));
         assert_eq!(median_chart_side(&PolyMesh::new()), None);
-    }
-
-    #[test]
-    #[ignore]
-    fn explore_primitives() {
-        let noise: f64 = std::env::var("NOISE").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
-        let prims = [
-            ("grid", grid(6, 4)),
-            ("cube", cube(4)),
-            ("cylinder", cylinder(32, 8, 1.0, 2.0)),
-            ("torus", torus(32, 16, 3.0, 1.0)),
-            ("l_polycube", l_polycube(3)),
-            ("bent_tube", bent_tube(24, 16, 0.5, 2.0, std::f64::consts::FRAC_PI_2)),
-        ];
-        for (name, m) in prims {
-            match roundtrip(&m, &quick(noise)) {
-                Ok(r) => eprintln!(
-                    "{name}: densify {} in {:?} out {:?} layout faces {} clusters {} tris {} accepted {}",
-                    r.densify,
-                    r.input,
-                    r.output,
-                    r.extraction.layout.mesh.num_faces(),
-                    r.extraction.clustering.count,
-                    r.extraction.surface.num_triangles(),
-                    r.accepted()
-                ),
-                Err(e) => eprintln!("{name}: error {e}"),
-            }
-        }
     }
 }
