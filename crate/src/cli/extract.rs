@@ -6,9 +6,8 @@
 
 use super::{print_json, UserError};
 use squadgen::extract::pipeline::StageSeconds;
-use squadgen::extract::{extract_quad_mesh, ExtractOptions, FileFields};
+use squadgen::extract::{extract_quad_mesh, ExtractOptions, ExtractReport, FileFields};
 use squadgen::io::{read_mesh_path, write_mesh_path, MeshAttributes};
-use squadgen::layout::{analyze, ComplexMode};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -79,28 +78,6 @@ pub struct ExtractArgs {
     stages: StageArgs,
 }
 
-/// The JSON shape of `extract --json`.
-#[derive(serde::Serialize)]
-struct ExtractJson {
-    triangles: usize,
-    clusters: usize,
-    layout_faces: usize,
-    levels: u32,
-    output: Output,
-    seconds: StageSeconds,
-}
-
-#[derive(serde::Serialize)]
-struct Output {
-    charts: usize,
-    irregular_vertices: usize,
-    s_l: f64,
-    faces: usize,
-    quads: usize,
-    non_quads: usize,
-    hausdorff: f64,
-}
-
 /// Runs `extract`.
 pub fn run(args: &ExtractArgs) -> Result<ExitCode, UserError> {
     let options = args.stages.options()?;
@@ -115,34 +92,12 @@ pub fn run(args: &ExtractArgs) -> Result<ExitCode, UserError> {
     let (tri, _) = poly.triangulated();
     let bytes = std::fs::read(&args.fields).map_err(|e| UserError(format!("{}: {e}", args.fields.display())))?;
     let fat = |e: squadgen::extract::ExtractError| UserError(format!("{}: {e}", args.fields.display()));
-    let (faces, vertices) = (tri.num_triangles(), tri.num_vertices());
-    let ext = args.fields.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    let fields = match ext.as_deref() {
-        Some("npz") => FileFields::from_npz(&bytes, faces, vertices).map_err(fat)?,
-        Some("safetensors") => FileFields::from_safetensors(&bytes, faces, vertices).map_err(fat)?,
-        _ => return Err(UserError(format!("{}: fields must be .npz or .safetensors", args.fields.display()))),
-    };
+    let name = args.fields.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let fields = FileFields::from_named_bytes(&name, &bytes, tri.num_triangles(), tri.num_vertices()).map_err(fat)?;
     let options = ExtractOptions { remesh: None, ..options };
     let x = extract_quad_mesh(&tri, &fields, &options).map_err(|e| at(&e))?;
     write_mesh_path(&args.output, &x.mesh, &MeshAttributes::default())?;
-    let metrics = analyze(&x.mesh, ComplexMode::Evaluation).and_then(|a| a.metrics(Some(&tri), 100_000)).map_err(|e| at(&e))?;
-    let t = metrics.totals;
-    let out = ExtractJson {
-        triangles: faces,
-        clusters: x.clustering.count,
-        layout_faces: x.layout.mesh.num_faces(),
-        levels: x.levels,
-        output: Output {
-            charts: t.charts,
-            irregular_vertices: t.irregular_vertices,
-            s_l: t.s_l,
-            faces: t.faces,
-            quads: t.quads,
-            non_quads: t.non_quads,
-            hausdorff: metrics.hausdorff.unwrap_or(f64::INFINITY),
-        },
-        seconds: x.seconds,
-    };
+    let out = ExtractReport::new(&tri, &x).map_err(|e| at(&e))?;
     if args.json {
         print_json(&out)?;
         return Ok(ExitCode::SUCCESS);

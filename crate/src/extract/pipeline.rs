@@ -324,12 +324,64 @@ pub struct OutputSummary {
     pub irregular_vertices: usize,
     /// Loop simplicity S_l.
     pub s_l: f64,
+    /// Faces.
+    pub faces: usize,
     /// Quad faces.
     pub quads: usize,
     /// Faces that are not quads.
     pub non_quads: usize,
     /// Symmetric Hausdorff distance to the input surface, in input bounding-box diagonals.
     pub hausdorff: f64,
+}
+
+impl OutputSummary {
+    /// Measures an extracted `mesh` against the `reference` surface it was extracted from
+    /// (Hausdorff over `hausdorff_samples` samples).
+    pub fn measure(mesh: &PolyMesh, reference: &TriMesh, hausdorff_samples: usize) -> Result<Self, crate::layout::LayoutError> {
+        let m = analyze(mesh, ComplexMode::Evaluation)?.metrics(Some(reference), hausdorff_samples)?;
+        let t = m.totals;
+        Ok(Self {
+            charts: t.charts,
+            irregular_vertices: t.irregular_vertices,
+            s_l: t.s_l,
+            faces: t.faces,
+            quads: t.quads,
+            non_quads: t.non_quads,
+            hausdorff: m.hausdorff.unwrap_or(f64::INFINITY),
+        })
+    }
+}
+
+/// What one extraction from a field file reports (`squadgen extract --json`, the browser's
+/// `Mesh.extract`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ExtractReport {
+    /// Triangles of the discretisation the fields belong to.
+    pub triangles: usize,
+    /// Face clusters.
+    pub clusters: usize,
+    /// Polygons of the traced layout.
+    pub layout_faces: usize,
+    /// Refinement levels performed.
+    pub levels: u32,
+    /// Figures of the extracted mesh.
+    pub output: OutputSummary,
+    /// Time per stage.
+    pub seconds: StageSeconds,
+}
+
+impl ExtractReport {
+    /// Measures `extraction`, made from fields on `tri`.
+    pub fn new(tri: &TriMesh, extraction: &Extraction) -> Result<Self, crate::layout::LayoutError> {
+        Ok(Self {
+            triangles: tri.num_triangles(),
+            clusters: extraction.clustering.count,
+            layout_faces: extraction.layout.mesh.num_faces(),
+            levels: extraction.levels,
+            output: OutputSummary::measure(&extraction.mesh, tri, 100_000)?,
+            seconds: extraction.seconds,
+        })
+    }
 }
 
 /// How [`roundtrip`] picks the remeshing target edge.
@@ -475,22 +527,12 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
         let noisy = NoisySource { inner: &oracle, sigma: options.noise, seed: options.seed };
         let attempt = extract_quad_mesh(&surface, &noisy, &extract).and_then(|mut extraction| {
             extraction.seconds.remesh = remesh_seconds;
-            let out = analyze(&extraction.mesh, ComplexMode::Evaluation)
-                .and_then(|a| a.metrics(Some(&tris), options.hausdorff_samples))
+            let output = OutputSummary::measure(&extraction.mesh, &tris, options.hausdorff_samples)
                 .map_err(|e| layout_err("extracted mesh", e))?;
-            Ok((extraction, out))
+            Ok((extraction, output))
         });
         match attempt {
-            Ok((extraction, out)) => {
-                let t = out.totals;
-                let output = OutputSummary {
-                    charts: t.charts,
-                    irregular_vertices: t.irregular_vertices,
-                    s_l: t.s_l,
-                    quads: t.quads,
-                    non_quads: t.non_quads,
-                    hausdorff: out.hausdorff.unwrap_or(f64::INFINITY),
-                };
+            Ok((extraction, output)) => {
                 return Ok(RoundTrip { input, output, extraction, target_edge, densify: n });
             }
             Err(e) => last_error = Some(e),

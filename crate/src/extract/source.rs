@@ -143,6 +143,17 @@ impl FileFields {
         Ok(Self { values, inv_t })
     }
 
+    /// Reads a field file named `name`, its extension (`.npz` or `.safetensors`) picking the
+    /// reader, for a mesh of the given size.
+    pub fn from_named_bytes(name: &str, bytes: &[u8], faces: usize, vertices: usize) -> Result<Self, ExtractError> {
+        let ext = name.rsplit_once('.').map(|(_, e)| e.to_ascii_lowercase());
+        match ext.as_deref() {
+            Some("npz") => Self::from_npz(bytes, faces, vertices),
+            Some("safetensors") => Self::from_safetensors(bytes, faces, vertices),
+            _ => Err(ExtractError::File("fields must be .npz or .safetensors".into())),
+        }
+    }
+
     /// Reads a numpy `.npz` (stored or deflated entries) for a mesh of the given size.
     pub fn from_npz(bytes: &[u8], faces: usize, vertices: usize) -> Result<Self, ExtractError> {
         let entries = zip_entries(bytes)?;

@@ -6,34 +6,9 @@
 
 use super::error::{argument_error, js_error, variant_name};
 use super::mesh::{to_js_object, Mesh};
-use crate::extract::pipeline::StageSeconds;
-use crate::extract::{extract_quad_mesh, ExtractError, ExtractOptions, FileFields};
+use crate::extract::{extract_quad_mesh, ExtractError, ExtractOptions, ExtractReport, FileFields};
 use crate::io::MeshAttributes;
-use crate::layout::{analyze, ComplexMode};
-use serde::Serialize;
 use wasm_bindgen::prelude::*;
-
-/// The report, with the keys of `squadgen extract --json`.
-#[derive(Serialize)]
-struct ExtractReport {
-    triangles: usize,
-    clusters: usize,
-    layout_faces: usize,
-    levels: u32,
-    output: Output,
-    seconds: StageSeconds,
-}
-
-#[derive(Serialize)]
-struct Output {
-    charts: usize,
-    irregular_vertices: usize,
-    s_l: f64,
-    faces: usize,
-    quads: usize,
-    non_quads: usize,
-    hausdorff: f64,
-}
 
 /// An extracted quad mesh and its report.
 #[wasm_bindgen]
@@ -61,36 +36,12 @@ impl Mesh {
             return Err(extract_error(&name, &e));
         }
         let (tri, _) = poly.triangulated();
-        let (faces, vertices) = (tri.num_triangles(), tri.num_vertices());
-        let ext = fields_name.rsplit_once('.').map(|(_, e)| e.to_ascii_lowercase());
-        let file = match ext.as_deref() {
-            Some("npz") => FileFields::from_npz(fields, faces, vertices),
-            Some("safetensors") => FileFields::from_safetensors(fields, faces, vertices),
-            _ => return Err(argument_error(&format!("{fields_name}: fields must be .npz or .safetensors"))),
-        }
-        .map_err(|e| extract_error(fields_name, &e))?;
+        let file = FileFields::from_named_bytes(fields_name, fields, tri.num_triangles(), tri.num_vertices())
+            .map_err(|e| extract_error(fields_name, &e))?;
         let options = ExtractOptions { remesh: None, ..ExtractOptions::default() };
         let x = extract_quad_mesh(&tri, &file, &options).map_err(|e| extract_error(&name, &e))?;
-        let metrics = analyze(&x.mesh, ComplexMode::Evaluation)
-            .and_then(|a| a.metrics(Some(&tri), 100_000))
+        let report = ExtractReport::new(&tri, &x)
             .map_err(|e| js_error("LayoutError", &variant_name(&e), &format!("{name}: {e}")))?;
-        let t = metrics.totals;
-        let report = ExtractReport {
-            triangles: faces,
-            clusters: x.clustering.count,
-            layout_faces: x.layout.mesh.num_faces(),
-            levels: x.levels,
-            output: Output {
-                charts: t.charts,
-                irregular_vertices: t.irregular_vertices,
-                s_l: t.s_l,
-                faces: t.faces,
-                quads: t.quads,
-                non_quads: t.non_quads,
-                hausdorff: metrics.hausdorff.unwrap_or(f64::INFINITY),
-            },
-            seconds: x.seconds,
-        };
         let mesh = Mesh::from_parts(name, x.mesh, MeshAttributes::default());
         Ok(Extracted { mesh: Some(mesh), report })
     }
