@@ -6,6 +6,7 @@
 
 use crate::mesh::TriMesh;
 use rayon::prelude::*;
+use std::sync::{Arc, Mutex};
 
 /// Marks a missing twin (mesh boundary or an edge with more than two faces) or a missing id.
 pub const NONE: u32 = u32::MAX;
@@ -70,45 +71,63 @@ impl TriAdjacency {
         }
         let mut fill = star_start.clone();
         let mut star = vec![0u32; nh];
-        for h in 0..nh as u32 {
-            let v = tail(tris, h) as usize;
-            star[fill[v] as usize] = h;
-            fill[v] += 1;
+        for (f, t) in tris.iter().enumerate() {
+            for (i, &v) in t.iter().enumerate() {
+                let slot = &mut fill[v as usize];
+                star[*slot as usize] = 3 * f as u32 + i as u32;
+                *slot += 1;
+            }
         }
         // Heads next to the star, so the twin search reads contiguous memory.
         let star_head: Vec<u32> = star.par_iter().map(|&h| head(tris, h)).collect();
         let out_of = |v: u32| star_start[v as usize] as usize..star_start[v as usize + 1] as usize;
-        // Each edge is settled once, from its smaller endpoint: exactly one a→b and one b→a
-        // make a manifold, consistently oriented edge.
-        let pairs: Vec<(u32, u32)> = (0..nv as u32)
-            .into_par_iter()
-            .flat_map_iter(|a| {
-                let (star, star_head) = (&star, &star_head);
-                let range = out_of(a);
-                range.clone().filter_map(move |i| {
-                    let b = star_head[i];
-                    if b < a || range.clone().filter(|&j| star_head[j] == b).count() != 1 {
-                        return None;
-                    }
-                    let mut found = None;
-                    for j in out_of(b) {
-                        if star_head[j] == a {
-                            if found.is_some() {
-                                return None;
-                            }
-                            found = Some(star[j]);
-                        }
-                    }
-                    found.map(|g| (star[i], g))
-                })
-            })
-            .collect();
+        // Half-edge a→b is twinned when exactly one a→b and exactly one b→a exist (a manifold,
+        // consistently oriented edge); the rule is symmetric, so both sides agree.
         let mut twin = vec![NONE; nh];
-        for (h, g) in pairs {
-            twin[h as usize] = g;
-            twin[g as usize] = h;
-        }
+        twin.par_chunks_mut(3).enumerate().for_each(|(f, tw)| {
+            let t = tris[f];
+            for i in 0..3 {
+                let (a, b) = (t[i], t[(i + 1) % 3]);
+                if out_of(a).filter(|&j| star_head[j] == b).count() != 1 {
+                    continue;
+                }
+                let mut found = NONE;
+                for j in out_of(b) {
+                    if star_head[j] == a {
+                        if found != NONE {
+                            found = NONE;
+                            break;
+                        }
+                        found = star[j];
+                    }
+                }
+                tw[i] = found;
+            }
+        });
         Self { twin, star_start, star }
+    }
+
+    /// The adjacency of `mesh`, shared with the previous call when that was for the same
+    /// triangles and vertex count (clustering and layout tracing run on one surface in turn,
+    /// so the second build is a comparison). The adjacency is a function of exactly these, so
+    /// the answer is the same as [`TriAdjacency::new`]'s. Holds the last mesh's triangles and
+    /// adjacency until the next call with another mesh.
+    pub fn shared(mesh: &TriMesh) -> Arc<Self> {
+        type Last = Option<(Vec<[u32; 3]>, usize, Arc<TriAdjacency>)>;
+        static LAST: Mutex<Last> = Mutex::new(None);
+        let nv = mesh.positions.len();
+        if let Ok(last) = LAST.lock() {
+            if let Some((tris, n, adj)) = &*last {
+                if *n == nv && tris[..] == mesh.triangles[..] {
+                    return Arc::clone(adj);
+                }
+            }
+        }
+        let adj = Arc::new(Self::new(mesh));
+        if let Ok(mut last) = LAST.lock() {
+            *last = Some((mesh.triangles.clone(), nv, Arc::clone(&adj)));
+        }
+        adj
     }
 
     /// Half-edges leaving `v`.

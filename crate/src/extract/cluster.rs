@@ -85,7 +85,8 @@ pub fn cluster_faces(
         return Err(ExtractError::Mesh(format!("triangle {t} has a vertex index out of range")));
     }
     let tris = &mesh.triangles;
-    let adj = TriAdjacency::new(mesh);
+    let adj = TriAdjacency::shared(mesh);
+    let adj = &*adj;
     let sharp = adj.mark_edges(tris, features);
     // Non-finite values (a broken field source) count as walls, not as panics.
     let cdf: Vec<f64> = fields.par_iter().map(|v| if v.cdf.is_finite() { v.cdf } else { 0.0 }).collect();
@@ -99,7 +100,7 @@ pub fn cluster_faces(
         })
         .collect();
 
-    let seeds = find_seeds(tris, &adj, &cdf, options);
+    let seeds = find_seeds(tris, adj, &cdf, options);
     if seeds.is_empty() {
         return Err(ExtractError::Mesh("no CDF maximum above the threshold: no chart seeds".into()));
     }
@@ -110,7 +111,7 @@ pub fn cluster_faces(
         seed_centre.push(predicted[s as usize]);
     }
     let wall: Vec<bool> = cdf.iter().map(|&v| v < options.threshold).collect();
-    grow(tris, &adj, &sharp, &wall, &predicted, &seed_centre, options.dual_priority, &mut cluster);
+    grow(tris, adj, &sharp, &wall, &predicted, &seed_centre, options.dual_priority, &mut cluster);
 
     // Faces in components without a seed stay unclustered; give them their own clusters.
     let mut extra = seeds.len() as u32;
@@ -216,7 +217,7 @@ pub fn cluster_faces(
         label[k as usize] = label[r];
     }
     let mut face_cluster: Vec<u32> = cluster.par_iter().map(|&c| label[c as usize]).collect();
-    let count = repair_topology(mesh, &adj, &mut face_cluster, count as usize);
+    let count = repair_topology(mesh, adj, &mut face_cluster, count as usize);
     Ok(Clustering { face_cluster, count, seeds })
 }
 
@@ -379,7 +380,9 @@ fn grow(
 ) {
     // Key: growth level (0 plain, 1 across a feature, 2 into a wall, 3 both) above the f32
     // distance bits, so every cheaper growth anywhere happens first.
-    type Entry = Reverse<(u64, u32, u32)>;
+    // Entries are (key, face, cluster) packed into one u128 in that order of significance, so
+    // the min-heap order is the tuple order with one integer comparison.
+    type Entry = Reverse<u128>;
     let key = |g: usize, k: u32, level: u64| -> u64 {
         let s = &seed_centre[k as usize];
         let mut d = (predicted[g][0] - s[0]).length();
@@ -402,7 +405,7 @@ fn grow(
                 continue;
             }
             let level = sharp[h as usize] as u64 + 2 * wall[g as usize] as u64;
-            heap.push(Reverse((key(g as usize, k, level), g, k)));
+            heap.push(Reverse(((key(g as usize, k, level) as u128) << 64) | ((g as u128) << 32) | k as u128));
         }
     };
     // Adding face g to cluster k keeps k manifold at g's vertices when, at every vertex of g that
@@ -426,13 +429,14 @@ fn grow(
         true
     };
     for manifold in [true, false] {
-        let mut heap: BinaryHeap<Entry> = BinaryHeap::new();
+        let mut heap: BinaryHeap<Entry> = BinaryHeap::with_capacity(cluster.len());
         for f in 0..cluster.len() as u32 {
             if cluster[f as usize] != NONE {
                 push(&mut heap, cluster, f);
             }
         }
-        while let Some(Reverse((_, g, k))) = heap.pop() {
+        while let Some(Reverse(e)) = heap.pop() {
+            let (g, k) = ((e >> 32) as u32, e as u32);
             if cluster[g as usize] != NONE || (manifold && !manifold_ok(cluster, g, k)) {
                 continue;
             }

@@ -61,8 +61,9 @@ pub fn trace_layout(mesh: &TriMesh, clustering: &Clustering, features: &[[u32; 2
         return Err(ExtractError::Mesh(format!("triangle {t} has a vertex index out of range")));
     }
     let tris = &mesh.triangles;
-    let adj = TriAdjacency::new(mesh);
-    let b = Boundaries::new(tris, &mesh.positions, &adj, label, clustering.count);
+    let adj = TriAdjacency::shared(mesh);
+    let adj = &*adj;
+    let b = Boundaries::new(tris, &mesh.positions, adj, label, clustering.count);
     let count = clustering.count;
 
     // Euler characteristic per cluster: a disk has χ = 1 (and one boundary loop).
@@ -80,7 +81,7 @@ pub fn trace_layout(mesh: &TriMesh, clustering: &Clustering, features: &[[u32; 2
             }
         }
     }
-    let verts_of = vertices_per_cluster(&adj, label, count);
+    let verts_of = vertices_per_cluster(adj, label, count);
     for k in 0..count {
         if faces_of[k] == 0 {
             continue;
