@@ -300,27 +300,66 @@ fn find_seeds(tris: &[[u32; 3]], adj: &TriAdjacency, cdf: &[f64], options: &Clus
     let nf = tris.len();
     let nv = adj.star_start.len() - 1;
     let value: Vec<f64> = (0..nf).into_par_iter().map(|f| cdf[f] + jitter(f)).collect();
-    // r rounds of a face → vertex → face max filter; after the first, local maxima over the
-    // faces sharing a vertex are known.
-    let mut ring_max = value.clone();
-    let mut vmax = vec![f64::NEG_INFINITY; nv];
-    let mut local = Vec::new();
-    for round in 0..options.ring_size.max(1) {
-        vmax.par_iter_mut().enumerate().for_each(|(v, m)| {
-            *m = adj.out(v as u32).iter().map(|&h| ring_max[(h / 3) as usize]).fold(f64::NEG_INFINITY, f64::max);
-        });
-        ring_max.par_iter_mut().enumerate().for_each(|(f, m)| {
-            *m = tris[f].iter().map(|&v| vmax[v as usize]).fold(*m, f64::max);
-        });
-        if round == 0 {
-            local = (0..nf as u32)
-                .into_par_iter()
-                .filter(|&f| value[f as usize] >= ring_max[f as usize] && cdf[f as usize] >= options.threshold)
-                .collect();
-        }
-    }
+    // One face → vertex → face max filter gives the local maxima; an r-ring maximum is one of
+    // them (the ring grows with r), so the r-ring test runs only on those, as a breadth-first
+    // search over r vertex rings that stops at the first higher face. Many maxima (a noisy
+    // field) fall back to r rounds of the filter over all faces.
+    let rings = options.ring_size.max(1);
+    let vmax: Vec<f64> = (0..nv as u32)
+        .into_par_iter()
+        .map(|v| adj.out(v).iter().map(|&h| value[(h / 3) as usize]).fold(f64::NEG_INFINITY, f64::max))
+        .collect();
+    let one_ring: Vec<f64> =
+        (0..nf).into_par_iter().map(|f| tris[f].iter().map(|&v| vmax[v as usize]).fold(value[f], f64::max)).collect();
+    let local: Vec<u32> = (0..nf as u32)
+        .into_par_iter()
+        .filter(|&f| value[f as usize] >= one_ring[f as usize] && cdf[f as usize] >= options.threshold)
+        .collect();
     let mut seed = vec![false; nf];
-    seed.par_iter_mut().enumerate().for_each(|(f, s)| *s = value[f] >= ring_max[f]);
+    if local.len() <= nf / 256 {
+        let mut stamp = vec![NONE; nf];
+        let (mut frontier, mut next) = (Vec::new(), Vec::new());
+        for (c, &f) in local.iter().enumerate() {
+            let v = value[f as usize];
+            frontier.clear();
+            frontier.push(f);
+            stamp[f as usize] = c as u32;
+            let mut higher = false;
+            'rings: for _ in 0..rings {
+                next.clear();
+                for &x in &frontier {
+                    for &vx in &tris[x as usize] {
+                        for &h in adj.out(vx) {
+                            let g = h / 3;
+                            if stamp[g as usize] == c as u32 {
+                                continue;
+                            }
+                            stamp[g as usize] = c as u32;
+                            if value[g as usize] > v {
+                                higher = true;
+                                break 'rings;
+                            }
+                            next.push(g);
+                        }
+                    }
+                }
+                std::mem::swap(&mut frontier, &mut next);
+            }
+            seed[f as usize] = !higher;
+        }
+    } else {
+        let mut ring_max = one_ring;
+        let mut vmax = vmax;
+        for _ in 1..rings {
+            vmax.par_iter_mut().enumerate().for_each(|(v, m)| {
+                *m = adj.out(v as u32).iter().map(|&h| ring_max[(h / 3) as usize]).fold(f64::NEG_INFINITY, f64::max);
+            });
+            ring_max.par_iter_mut().enumerate().for_each(|(f, m)| {
+                *m = tris[f].iter().map(|&v| vmax[v as usize]).fold(*m, f64::max);
+            });
+        }
+        seed.par_iter_mut().enumerate().for_each(|(f, s)| *s = value[f] >= ring_max[f]);
+    }
 
     // Persistence: a local maximum the r-ring suppressed is still a seed when no higher face
     // can be reached without dropping `min_persistence` below it (its topographic prominence;
