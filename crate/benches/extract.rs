@@ -12,19 +12,8 @@ use squadgen::refine::RefineOptions;
 use squadgen::remesh::{remesh, RemeshOptions};
 use std::time::Instant;
 
-/// CPU seconds (user + system, all threads) of this process so far, from /proc on Linux.
-fn cpu_seconds() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-    let rest = stat.rsplit_once(')')?.1;
-    let fields: Vec<&str> = rest.split_whitespace().collect();
-    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
-    Some(ticks / 100.0)
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
+mod common;
+use common::{cpu_seconds, median};
 
 fn main() {
     let reps = std::env::var("SQUADGEN_BENCH_REPS").ok().and_then(|s| s.parse().ok()).unwrap_or(7);

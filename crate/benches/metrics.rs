@@ -6,20 +6,8 @@ use squadgen::layout::{analyze, loops::LoopSet, scores, BaseComplex, ComplexMode
 use squadgen::mesh::{primitives, HalfEdgeMesh, PolyMesh};
 use std::time::Instant;
 
-/// CPU seconds (user + system, all threads) of this process so far, from /proc on Linux; the
-/// machine is shared, so CPU time is reported beside wall time.
-fn cpu_seconds() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-    let rest = stat.rsplit_once(')')?.1;
-    let fields: Vec<&str> = rest.split_whitespace().collect();
-    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
-    Some(ticks / 100.0)
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
+mod common;
+use common::{cpu_seconds, median};
 
 fn time<T>(f: impl FnOnce() -> T) -> (T, f64) {
     let t = Instant::now();
