@@ -7,7 +7,9 @@
 //! published defaults and the oracle round trip that checks them (`squadgen extract`,
 //! `squadgen roundtrip`).
 //!
-//! Not done yet: the densified path of appendix A.2 (cylinders cut into two patches).
+//! Layouts plain fields cannot hold (a one-chart band or torus, two patches sharing all four
+//! corners) take the densified path of appendix A.2 ([`densify`]): the oracle round trip retries
+//! with densified fields. Not done yet: `squadgen extract` does not densify fields read from a file.
 
 mod adjacency;
 mod boundary;
