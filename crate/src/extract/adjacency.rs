@@ -6,7 +6,7 @@
 
 use crate::mesh::TriMesh;
 use rayon::prelude::*;
-use std::sync::{Arc, Mutex};
+use super::ExtractError;
 
 /// Marks a missing twin (mesh boundary or an edge with more than two faces) or a missing id.
 pub const NONE: u32 = u32::MAX;
@@ -107,27 +107,27 @@ impl TriAdjacency {
         Self { twin, star_start, star }
     }
 
-    /// The adjacency of `mesh`, shared with the previous call when that was for the same
-    /// triangles and vertex count (clustering and layout tracing run on one surface in turn,
-    /// so the second build is a comparison). The adjacency is a function of exactly these, so
-    /// the answer is the same as [`TriAdjacency::new`]'s. Holds the last mesh's triangles and
-    /// adjacency until the next call with another mesh.
-    pub fn shared(mesh: &TriMesh) -> Arc<Self> {
-        type Last = Option<(Vec<[u32; 3]>, usize, Arc<TriAdjacency>)>;
-        static LAST: Mutex<Last> = Mutex::new(None);
+    /// The adjacency of `mesh`, after checking that it can be built (faces exist, fit the
+    /// half-edge indexes, and name existing vertices).
+    pub fn checked(mesh: &TriMesh) -> Result<Self, ExtractError> {
+        let nf = mesh.triangles.len();
+        if nf == 0 {
+            return Err(ExtractError::Mesh("no faces".into()));
+        }
+        if nf >= (u32::MAX / 3) as usize {
+            return Err(ExtractError::Mesh(format!("{nf} faces are more than clustering indexes")));
+        }
         let nv = mesh.positions.len();
-        if let Ok(last) = LAST.lock() {
-            if let Some((tris, n, adj)) = &*last {
-                if *n == nv && tris[..] == mesh.triangles[..] {
-                    return Arc::clone(adj);
-                }
-            }
+        if let Some(t) = mesh.triangles.iter().position(|t| t.iter().any(|&v| v as usize >= nv)) {
+            return Err(ExtractError::Mesh(format!("triangle {t} has a vertex index out of range")));
         }
-        let adj = Arc::new(Self::new(mesh));
-        if let Ok(mut last) = LAST.lock() {
-            *last = Some((mesh.triangles.clone(), nv, Arc::clone(&adj)));
-        }
-        adj
+        Ok(Self::new(mesh))
+    }
+
+    /// Whether this adjacency was built for a mesh of `mesh`'s size (a cheap guard for
+    /// adjacencies handed in by the caller).
+    pub fn fits(&self, mesh: &TriMesh) -> bool {
+        self.twin.len() == 3 * mesh.triangles.len() && self.star_start.len() == mesh.positions.len() + 1
     }
 
     /// Half-edges leaving `v`.

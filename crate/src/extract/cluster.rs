@@ -70,23 +70,25 @@ pub fn cluster_faces(
     features: &[[u32; 2]],
     options: &ClusterOptions,
 ) -> Result<Clustering, ExtractError> {
+    cluster_faces_with(mesh, &TriAdjacency::checked(mesh)?, fields, features, options)
+}
+
+/// [`cluster_faces`] on the adjacency `adj` of `mesh`, built once by a caller that also traces.
+pub fn cluster_faces_with(
+    mesh: &TriMesh,
+    adj: &TriAdjacency,
+    fields: &[FieldValue],
+    features: &[[u32; 2]],
+    options: &ClusterOptions,
+) -> Result<Clustering, ExtractError> {
     let nf = mesh.triangles.len();
     if fields.len() != nf {
         return Err(ExtractError::FieldCount { values: fields.len(), faces: nf });
     }
-    if nf == 0 {
-        return Err(ExtractError::Mesh("no faces".into()));
-    }
-    if nf >= (u32::MAX / 3) as usize {
-        return Err(ExtractError::Mesh(format!("{nf} faces are more than clustering indexes")));
-    }
-    let nv = mesh.positions.len();
-    if let Some(t) = mesh.triangles.iter().position(|t| t.iter().any(|&v| v as usize >= nv)) {
-        return Err(ExtractError::Mesh(format!("triangle {t} has a vertex index out of range")));
+    if nf == 0 || !adj.fits(mesh) {
+        return Err(ExtractError::Mesh("the adjacency does not belong to this mesh".into()));
     }
     let tris = &mesh.triangles;
-    let adj = TriAdjacency::shared(mesh);
-    let adj = &*adj;
     let sharp = adj.mark_edges(tris, features);
     // Non-finite values (a broken field source) count as walls, not as panics.
     let cdf: Vec<f64> = fields.par_iter().map(|v| if v.cdf.is_finite() { v.cdf } else { 0.0 }).collect();

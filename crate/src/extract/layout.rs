@@ -45,24 +45,24 @@ const FEATURE_CORNER_DEG: f64 = 45.0;
 /// Traces the clusters of `mesh` into a polygon layout and collapses it towards quads;
 /// `features` are the sharp edges (vertex pairs) of `mesh`.
 pub fn trace_layout(mesh: &TriMesh, clustering: &Clustering, features: &[[u32; 2]]) -> Result<Layout, ExtractError> {
+    trace_layout_with(mesh, &TriAdjacency::checked(mesh)?, clustering, features)
+}
+
+/// [`trace_layout`] on the adjacency `adj` of `mesh`, built once by a caller that also clusters.
+pub fn trace_layout_with(mesh: &TriMesh, adj: &TriAdjacency, clustering: &Clustering, features: &[[u32; 2]]) -> Result<Layout, ExtractError> {
     let nf = mesh.triangles.len();
     let nv = mesh.positions.len();
     let label = &clustering.face_cluster;
     if label.len() != nf {
         return Err(ExtractError::FieldCount { values: label.len(), faces: nf });
     }
-    if nf == 0 {
-        return Err(ExtractError::Mesh("no faces".into()));
+    if nf == 0 || !adj.fits(mesh) {
+        return Err(ExtractError::Mesh("the adjacency does not belong to this mesh".into()));
     }
     if let Some(f) = label.iter().position(|&k| k as usize >= clustering.count) {
         return Err(ExtractError::Mesh(format!("face {f} has cluster {} of {}", label[f], clustering.count)));
     }
-    if let Some(t) = mesh.triangles.iter().position(|t| t.iter().any(|&v| v as usize >= nv)) {
-        return Err(ExtractError::Mesh(format!("triangle {t} has a vertex index out of range")));
-    }
     let tris = &mesh.triangles;
-    let adj = TriAdjacency::shared(mesh);
-    let adj = &*adj;
     let b = Boundaries::new(tris, &mesh.positions, adj, label, clustering.count);
     let count = clustering.count;
 

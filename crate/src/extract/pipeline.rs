@@ -11,7 +11,10 @@
 //! evaluation mode) and the Hausdorff distance. Everything here also runs in the browser: no file
 //! system, and the clock is `Date.now()` on wasm32.
 
-use super::{cluster_faces, trace_layout, ClusterOptions, Clustering, ExtractError, FieldSource, FieldValue, Layout, OracleSource};
+use super::adjacency::TriAdjacency;
+use super::cluster::cluster_faces_with;
+use super::layout::trace_layout_with;
+use super::{ClusterOptions, Clustering, ExtractError, FieldSource, FieldValue, Layout, OracleSource};
 use crate::layout::{analyze, ComplexMode};
 use crate::mesh::{PolyMesh, TriMesh};
 use crate::refine::{refine, LayoutInput, RefineOptions, Target};
@@ -129,11 +132,13 @@ pub fn extract_quad_mesh(tri: &TriMesh, source: &dyn FieldSource, options: &Extr
     let (surface_features, clustering) = timed(&mut seconds.cluster, || {
         // QuadExtraction's dihedral angle ≤ sharp angle is a normal deviation ≥ 180 − sharp.
         let features = sharp_edges(&surface, 180.0 - options.sharp_angle_deg);
-        let c = cluster_faces(&surface, &fields, &features, &options.cluster);
+        let c = TriAdjacency::checked(&surface)
+            .and_then(|adj| Ok((cluster_faces_with(&surface, &adj, &fields, &features, &options.cluster)?, adj)));
         (features, c)
     });
-    let clustering = clustering?;
-    let layout = timed(&mut seconds.layout, || trace_layout(&surface, &clustering, &surface_features))?;
+    let (clustering, adjacency) = clustering?;
+    let layout = timed(&mut seconds.layout, || trace_layout_with(&surface, &adjacency, &clustering, &surface_features))?;
+    drop(adjacency);
     let (mesh, mesh_features, levels) = match &options.refine {
         None => (layout.mesh.clone(), layout.feature_edges.clone(), 0),
         Some(o) => {
