@@ -156,13 +156,9 @@ fn glb(gltf_json: &[u8], bin: &[u8]) -> Vec<u8> {
     buffer.as_object_mut().expect("buffers[0]").remove("uri");
     buffer["byteLength"] = json!(bin.len());
     let mut json = serde_json::to_vec(&doc).expect("serialise");
-    while json.len() % 4 != 0 {
-        json.push(b' ');
-    }
+    json.resize(json.len().next_multiple_of(4), b' ');
     let mut bin = bin.to_vec();
-    while bin.len() % 4 != 0 {
-        bin.push(0);
-    }
+    bin.resize(bin.len().next_multiple_of(4), 0);
     let total = 12 + 8 + json.len() + 8 + bin.len();
     let mut out = Vec::with_capacity(total);
     out.extend_from_slice(b"glTF");
