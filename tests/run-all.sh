@@ -32,6 +32,9 @@ cargo check --locked --target wasm32-unknown-unknown -p squadgen --lib
 stage "browser: wasm build, page, headless chromium tests"
 bash web/test.sh
 
+stage "browser: wasm API tests in headless chromium (wasm-bindgen-test)"
+bash web/wasm-test.sh
+
 stage "fuzz targets build"
 if [ -f crate/fuzz/Cargo.toml ]; then
   CARGO_TARGET_DIR="$FUZZ_TARGET_DIR" cargo build --manifest-path crate/fuzz/Cargo.toml --bins
@@ -42,12 +45,13 @@ stage "nets: unit tests, released keys, parity on ndarray and on wgpu (software 
 # about two minutes compiling shaders on the first wgpu forward.
 CARGO_TARGET_DIR="$NETS_TARGET_DIR" SQUADGEN_WGPU=1 cargo test --locked -p squadgen-nets --features wgpu
 
-stage "nets: the CLI check against ../shared/parity"
-# The CLI calls the same parity harness (squadgen_nets::run_parity) that the wgpu test above runs.
-# `--features wgpu` on the squadgen package changes shared dependency features and rebuilds the
-# whole burn/cubecl stack (about an hour on 2 cores), so CI checks the CLI on ndarray only.
-CARGO_TARGET_DIR="$NETS_TARGET_DIR" cargo build --locked -p squadgen --features nets
+stage "nets: the CLI check against ../shared/parity, on ndarray and on wgpu (software Vulkan)"
+# The CLI with both backends. `--features wgpu` on the squadgen package unifies shared dependency
+# features differently from the nets crate's own test build above, so this is a second burn/cubecl
+# build in the same target dir (59 min cold on 2 cores under load; cached afterwards).
+CARGO_TARGET_DIR="$NETS_TARGET_DIR" cargo build --locked -p squadgen --features wgpu
 SHARED="${SQUADGEN_SHARED:-../shared}"
 "$NETS_TARGET_DIR/debug/squadgen" nets check "$SHARED/parity" --backend ndarray
+"$NETS_TARGET_DIR/debug/squadgen" nets check "$SHARED/parity" --backend wgpu
 
 stage "all stages passed"
