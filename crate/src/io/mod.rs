@@ -36,6 +36,13 @@ use crate::mesh::PolyMesh;
 /// Vertex, face and corner counts must fit the `u32` indices of [`PolyMesh`].
 pub(crate) const MAX_ELEMENTS: usize = u32::MAX as usize;
 
+/// Whether `count + added` elements would exceed [`MAX_ELEMENTS`]. Summed in `u64` because on
+/// wasm32 `usize` is 32 bits: there the sum itself could overflow and a plain `> MAX_ELEMENTS`
+/// comparison could never be true.
+pub(crate) fn exceeds_element_limit(count: usize, added: usize) -> bool {
+    count as u64 + added as u64 > MAX_ELEMENTS as u64
+}
+
 /// A supported mesh file format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum MeshFormat {

@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 
 use super::error::{Location, MeshIoError};
 use super::text::{self, fmt_f64, parse_f64, parse_i64, show};
-use super::{check_faces_for_write, MAX_ELEMENTS};
+use super::{check_faces_for_write, exceeds_element_limit, MAX_ELEMENTS};
 use crate::mesh::PolyMesh;
 use glam::DVec3;
 
@@ -56,7 +56,7 @@ pub fn read_obj(name: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
                         MeshIoError::syntax(name, at, format!("bad vertex coordinate {:?}", show(w)))
                     })?;
                 }
-                if mesh.positions.len() >= MAX_ELEMENTS {
+                if exceeds_element_limit(mesh.positions.len(), 1) {
                     return Err(MeshIoError::too_large(name, at, "more than 2^32-1 vertices"));
                 }
                 mesh.positions.push(DVec3::from_array(xyz));
@@ -93,7 +93,7 @@ pub fn read_obj(name: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
                 if face.is_empty() {
                     return Err(MeshIoError::syntax(name, at, "face without vertices"));
                 }
-                if mesh.num_corners() + face.len() > MAX_ELEMENTS {
+                if exceeds_element_limit(mesh.num_corners(), face.len()) {
                     return Err(MeshIoError::too_large(name, at, "more than 2^32-1 face corners"));
                 }
                 mesh.push_face(&face);

@@ -11,7 +11,7 @@ use std::fmt::Write as _;
 
 use super::error::{Location, MeshIoError};
 use super::text::{fmt_f64, parse_f64, parse_i64, show, Tokens};
-use super::{check_faces_for_write, MAX_ELEMENTS};
+use super::{check_faces_for_write, exceeds_element_limit, MAX_ELEMENTS};
 use crate::mesh::PolyMesh;
 use glam::DVec3;
 
@@ -116,7 +116,7 @@ pub fn read_off(name: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
             }
             face.push(i as u32);
         }
-        if mesh.num_corners() + face.len() > MAX_ELEMENTS {
+        if exceeds_element_limit(mesh.num_corners(), face.len()) {
             return Err(MeshIoError::too_large(name, Location::Line(line), "more than 2^32-1 face corners"));
         }
         // Face colours follow the indices.

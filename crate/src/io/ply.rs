@@ -11,7 +11,7 @@ use std::fmt::Write as _;
 use super::attributes::MeshAttributes;
 use super::error::{Location, MeshIoError};
 use super::text::{self, parse_f64, show, Tokens};
-use super::{check_faces_for_write, MAX_ELEMENTS};
+use super::{check_faces_for_write, exceeds_element_limit, MAX_ELEMENTS};
 use crate::mesh::PolyMesh;
 use glam::DVec3;
 
@@ -452,7 +452,7 @@ fn read(file: &str, bytes: &[u8], want_attributes: bool) -> Result<(PolyMesh, Me
                                 }
                                 face.push(value as u32);
                             }
-                            if mesh.num_corners() + face.len() > MAX_ELEMENTS {
+                            if exceeds_element_limit(mesh.num_corners(), face.len()) {
                                 return Err(MeshIoError::too_large(file, body.location(), "more than 2^32-1 face corners"));
                             }
                             mesh.push_face(&face);

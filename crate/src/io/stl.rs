@@ -9,7 +9,7 @@ use std::collections::HashMap;
 
 use super::error::{Location, MeshIoError};
 use super::text::{parse_f64, show, Tokens};
-use super::{check_faces_for_write, MAX_ELEMENTS};
+use super::{check_faces_for_write, exceeds_element_limit, MAX_ELEMENTS};
 use crate::mesh::PolyMesh;
 use glam::DVec3;
 
@@ -153,7 +153,7 @@ fn read_ascii(file: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
             match tokens.next_token() {
                 Some((t, _)) if kw(t, "vertex") => {
                     let p = numbers(&mut tokens)?;
-                    if w.mesh.positions.len() >= MAX_ELEMENTS || w.mesh.num_corners() + face.len() >= MAX_ELEMENTS {
+                    if exceeds_element_limit(w.mesh.positions.len(), 1) || exceeds_element_limit(w.mesh.num_corners(), face.len() + 1) {
                         return Err(MeshIoError::too_large(file, at, "more than 2^32-1 vertices"));
                     }
                     face.push(w.vertex(p));
