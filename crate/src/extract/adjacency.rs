@@ -136,6 +136,13 @@ impl TriAdjacency {
         &self.star[self.star_start[v as usize] as usize..self.star_start[v as usize + 1] as usize]
     }
 
+    /// Faces sharing a vertex with face `f` (with repetition, `f` itself included): the face
+    /// neighbourhood that vertex-ring searches step through.
+    #[inline]
+    pub fn vertex_neighbours<'a>(&'a self, tris: &'a [[u32; 3]], f: u32) -> impl Iterator<Item = u32> + 'a {
+        tris[f as usize].iter().flat_map(move |&v| self.out(v).iter().map(|&h| h / 3))
+    }
+
     /// Per half-edge: the edge is one of `features` (vertex pairs, either order; pairs that are
     /// not mesh edges or out of range are ignored).
     pub fn mark_edges(&self, tris: &[[u32; 3]], features: &[[u32; 2]]) -> Vec<bool> {

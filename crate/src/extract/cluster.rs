@@ -7,15 +7,19 @@
 //! possible, walls absorbed afterwards, adjacent clusters merged when more than half of their
 //! shared boundary has CDF above 0.5 on both sides.
 //!
-//! Two additions to the published recipe, both resolution-independent: (1) maxima whose
+//! Additions to the published recipe, all resolution-independent: (1) a higher face inside the
+//! r-ring suppresses a maximum only when it predicts the same chart centre, and maxima whose
 //! topographic persistence (peak CDF minus the highest saddle to a higher peak) reaches
 //! `min_persistence` are seeds too, so a chart only a few triangles wide is not suppressed by a
 //! neighbour's maximum inside the r-ring (the published ring size presumes charts many rings
-//! wide); (2) growth prefers, in this order, plain faces, crossing a feature edge, entering a
-//! wall, so a chart cut by a feature line its CDF does not see is still grown by its own seed
-//! before neighbours tunnel through the walls; (3) adjacent clusters whose mean predicted chart
-//! centres coincide are merged (one chart whose peak was sampled twice). Last, clusters no polygon can represent are merged
-//! into a neighbour: islands inside one other cluster, and disks with fewer than three corners.
+//! wide); (2) growth orders candidates by their centre distance in bands of a few edge lengths
+//! and, within a band, prefers plain faces, then crossing a feature edge, then entering a wall,
+//! so a chart cut by a feature line its CDF does not see is still grown by its own seed before
+//! neighbours tunnel through the walls, while a neighbour predicting a far centre never takes a
+//! chart's faces only because it reaches them without crossing a feature; (3) adjacent clusters
+//! whose mean predicted chart centres coincide are merged (one chart whose peak was sampled
+//! twice). Last, clusters no polygon can represent are merged into a neighbour: islands inside
+//! one other cluster, regions a cluster encloses, and disks with fewer than three corners.
 
 use super::adjacency::{TriAdjacency, NONE};
 use super::boundary::Boundaries;
@@ -102,7 +106,8 @@ pub fn cluster_faces_with(
         })
         .collect();
 
-    let seeds = find_seeds(tris, adj, &cdf, options);
+    let centres: Vec<DVec3> = (0..nf).into_par_iter().map(|f| mesh.triangle_positions(f).iter().sum::<DVec3>() / 3.0).collect();
+    let seeds = find_seeds(tris, adj, &cdf, &centres, &predicted, options);
     if seeds.is_empty() {
         return Err(ExtractError::Mesh("no CDF maximum above the threshold: no chart seeds".into()));
     }
@@ -112,8 +117,10 @@ pub fn cluster_faces_with(
         cluster[s as usize] = k as u32;
         seed_centre.push(predicted[s as usize]);
     }
+    let mean_edge = mean_edge_length(mesh);
     let wall: Vec<bool> = cdf.iter().map(|&v| v < options.threshold).collect();
-    grow(tris, adj, &sharp, &wall, &predicted, &seed_centre, options.dual_priority, &mut cluster);
+    let band = GROWTH_BAND_EDGES * mean_edge;
+    grow(tris, adj, &sharp, &wall, &predicted, &seed_centre, options.dual_priority, band, &mut cluster);
 
     // Faces in components without a seed stay unclustered; give them their own clusters.
     let mut extra = seeds.len() as u32;
@@ -223,6 +230,30 @@ pub fn cluster_faces_with(
     Ok(Clustering { face_cluster, count, seeds })
 }
 
+/// Mean edge length of `mesh` (each interior edge counted from both sides).
+fn mean_edge_length(mesh: &TriMesh) -> f64 {
+    let nf = mesh.triangles.len();
+    let total: f64 = (0..nf)
+        .into_par_iter()
+        .map(|f| {
+            let [a, b, c] = mesh.triangle_positions(f);
+            (b - a).length() + (c - b).length() + (a - c).length()
+        })
+        .sum();
+    total / (3 * nf).max(1) as f64
+}
+
+/// Region growing orders candidates first by their centre distance in bands of this many
+/// mean edge lengths, and only within a band prefers plain growth over crossing features and
+/// entering walls: a neighbour whose predicted centre is far away must not take a chart's
+/// faces because it reaches them without crossing a feature line the chart's own seed must
+/// cross (a chart that wraps a sharp edge at its end).
+const GROWTH_BAND_EDGES: f64 = 8.0;
+
+/// Two faces predicting chart centres closer than this fraction of their own distance lie on
+/// one chart (the seed test's notion of "the same chart").
+const SAME_CHART: f64 = 0.3;
+
 /// Merges clusters no polygon can represent into a neighbour, until none is left: islands
 /// (a cluster whose whole boundary borders one other cluster) join that cluster, and disks with
 /// fewer than three corners join the neighbour they share most boundary with. Returns the new
@@ -231,6 +262,10 @@ fn repair_topology(mesh: &TriMesh, adj: &TriAdjacency, label: &mut [u32], mut co
     let tris = &mesh.triangles;
     for _round in 0..16 {
         let b = Boundaries::new(tris, &mesh.positions, adj, label, count);
+        if absorb_enclosed(adj, &b, label, count) {
+            count = renumber(label);
+            continue;
+        }
         let mut into = vec![NONE; count];
         for k in 0..count {
             let loops = &b.cluster_loops[k];
@@ -290,15 +325,121 @@ fn repair_topology(mesh: &TriMesh, adj: &TriAdjacency, label: &mut [u32], mut co
     count
 }
 
+/// Clusters with several boundary loops (a cluster grown around others) take in the regions
+/// they enclose: from across each loop, the faces of other clusters reachable without crossing
+/// the cluster are one region of its complement; every such region that does not reach across
+/// another of its loops and is no larger than the cluster joins it (the island rule for an
+/// enclosed group of clusters). A band around a handle (its complement one region) is left to
+/// the densified path. Returns whether any label changed.
+fn absorb_enclosed(adj: &TriAdjacency, b: &Boundaries, label: &mut [u32], count: usize) -> bool {
+    let mut size = vec![0usize; count];
+    for &k in label.iter() {
+        size[k as usize] += 1;
+    }
+    let mut changed = false;
+    let mut stamp: Vec<u32> = Vec::new();
+    let mut region = Vec::new();
+    // Clusters changed this round; `b` no longer describes them.
+    let mut dirty = vec![false; count];
+    for k in 0..count as u32 {
+        let loops = &b.cluster_loops[k as usize];
+        if loops.len() < 2 || dirty[k as usize] {
+            continue;
+        }
+        if stamp.is_empty() {
+            stamp = vec![NONE; label.len()];
+        }
+        // Per loop, the faces across it (outside k).
+        let across: Vec<Vec<u32>> = loops
+            .iter()
+            .map(|&l| {
+                b.loop_halfedges(l)
+                    .filter_map(|h| {
+                        let t = adj.twin[h as usize];
+                        (t != NONE && label[(t / 3) as usize] != k).then_some(t / 3)
+                    })
+                    .collect()
+            })
+            .collect();
+        for (i, start) in across.iter().enumerate().take(64) {
+            let id = (k as usize * 64 + i) as u32;
+            if start.is_empty() || start.iter().any(|&f| stamp[f as usize] != NONE && stamp[f as usize] / 64 == k) {
+                continue;
+            }
+            region.clear();
+            let mut stack: Vec<u32> = Vec::new();
+            for &f in start {
+                if stamp[f as usize] != id {
+                    stamp[f as usize] = id;
+                    stack.push(f);
+                }
+            }
+            let mut bounded = true;
+            while let Some(f) = stack.pop() {
+                region.push(f);
+                if region.len() > size[k as usize] {
+                    bounded = false;
+                    break;
+                }
+                for j in 0..3 {
+                    let t = adj.twin[(3 * f + j) as usize];
+                    if t == NONE {
+                        continue;
+                    }
+                    let g = t / 3;
+                    if label[g as usize] != k && stamp[g as usize] != id {
+                        stamp[g as usize] = id;
+                        stack.push(g);
+                    }
+                }
+            }
+            let reaches_other = across.iter().enumerate().any(|(j, a)| j != i && a.iter().any(|&f| stamp[f as usize] == id));
+            if bounded && !reaches_other {
+                for &f in &region {
+                    dirty[label[f as usize] as usize] = true;
+                    label[f as usize] = k;
+                }
+                dirty[k as usize] = true;
+                size[k as usize] += region.len();
+                changed = true;
+            }
+        }
+    }
+    changed
+}
+
+/// Renumbers `label` densely in order of first use; returns the number of labels.
+fn renumber(label: &mut [u32]) -> usize {
+    let max = label.iter().copied().max().map_or(0, |m| m as usize + 1);
+    let mut map = vec![NONE; max];
+    let mut n = 0u32;
+    for l in label.iter_mut() {
+        if map[*l as usize] == NONE {
+            map[*l as usize] = n;
+            n += 1;
+        }
+        *l = map[*l as usize];
+    }
+    n as usize
+}
+
 /// Jitter that breaks CDF ties deterministically (QuadExtraction jitters by ±0.5e-8).
 #[inline]
 fn jitter(f: usize) -> f64 {
     ((f as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 40) as f64 / (1u64 << 24) as f64 * 1e-8
 }
 
-/// Seeds: faces whose jittered CDF is the maximum over `ring_size` vertex rings, plus maxima of
-/// persistence ≥ `min_persistence`; all with CDF at least the wall threshold. Sorted.
-fn find_seeds(tris: &[[u32; 3]], adj: &TriAdjacency, cdf: &[f64], options: &ClusterOptions) -> Vec<u32> {
+/// Seeds: faces whose jittered CDF is the maximum over `ring_size` vertex rings among the faces
+/// predicting the same chart centre, plus maxima of persistence ≥ `min_persistence`; all with
+/// CDF at least the wall threshold. Sorted.
+fn find_seeds(
+    tris: &[[u32; 3]],
+    adj: &TriAdjacency,
+    cdf: &[f64],
+    centres: &[DVec3],
+    predicted: &[[DVec3; 2]],
+    options: &ClusterOptions,
+) -> Vec<u32> {
     let nf = tris.len();
     let nv = adj.star_start.len() - 1;
     let value: Vec<f64> = (0..nf).into_par_iter().map(|f| cdf[f] + jitter(f)).collect();
@@ -317,8 +458,18 @@ fn find_seeds(tris: &[[u32; 3]], adj: &TriAdjacency, cdf: &[f64], options: &Clus
         .into_par_iter()
         .filter(|&f| value[f as usize] >= one_ring[f as usize] && cdf[f as usize] >= options.threshold)
         .collect();
+    // A higher face within the rings suppresses a maximum only when it predicts the same chart
+    // centre (closer than SAME_CHART times their distance): a chart only a
+    // few triangles wide keeps its peak next to a neighbour chart's higher one.
+    let same_chart = |f: usize, g: usize| {
+        let mut d = (predicted[f][0] - predicted[g][0]).length();
+        if options.dual_priority {
+            d += (predicted[f][1] - predicted[g][1]).length();
+        }
+        !(d >= SAME_CHART * (centres[f] - centres[g]).length())
+    };
     let mut seed = vec![false; nf];
-    if local.len() <= nf / 256 {
+    if local.len() <= nf / 32 {
         let mut stamp = vec![NONE; nf];
         let (mut frontier, mut next) = (Vec::new(), Vec::new());
         for (c, &f) in local.iter().enumerate() {
@@ -330,19 +481,16 @@ fn find_seeds(tris: &[[u32; 3]], adj: &TriAdjacency, cdf: &[f64], options: &Clus
             'rings: for _ in 0..rings {
                 next.clear();
                 for &x in &frontier {
-                    for &vx in &tris[x as usize] {
-                        for &h in adj.out(vx) {
-                            let g = h / 3;
-                            if stamp[g as usize] == c as u32 {
-                                continue;
-                            }
-                            stamp[g as usize] = c as u32;
-                            if value[g as usize] > v {
-                                higher = true;
-                                break 'rings;
-                            }
-                            next.push(g);
+                    for g in adj.vertex_neighbours(tris, x) {
+                        if stamp[g as usize] == c as u32 {
+                            continue;
                         }
+                        stamp[g as usize] = c as u32;
+                        if value[g as usize] > v && same_chart(f as usize, g as usize) {
+                            higher = true;
+                            break 'rings;
+                        }
+                        next.push(g);
                     }
                 }
                 std::mem::swap(&mut frontier, &mut next);
@@ -380,21 +528,18 @@ fn find_seeds(tris: &[[u32; 3]], adj: &TriAdjacency, cdf: &[f64], options: &Clus
             stamp[f as usize] = c as u32;
             let mut higher = false;
             'search: while let Some((_, x)) = heap.pop() {
-                for &vx in &tris[x as usize] {
-                    for &h in adj.out(vx) {
-                        let g = h / 3;
-                        if stamp[g as usize] == c as u32 {
-                            continue;
-                        }
-                        stamp[g as usize] = c as u32;
-                        let w = value[g as usize];
-                        if w > v {
-                            higher = true;
-                            break 'search;
-                        }
-                        if w >= floor {
-                            heap.push((w.max(0.0).to_bits(), g));
-                        }
+                for g in adj.vertex_neighbours(tris, x) {
+                    if stamp[g as usize] == c as u32 {
+                        continue;
+                    }
+                    stamp[g as usize] = c as u32;
+                    let w = value[g as usize];
+                    if w > v {
+                        higher = true;
+                        break 'search;
+                    }
+                    if w >= floor {
+                        heap.push((w.max(0.0).to_bits(), g));
                     }
                 }
             }
@@ -417,10 +562,12 @@ fn grow(
     predicted: &[[DVec3; 2]],
     seed_centre: &[[DVec3; 2]],
     dual: bool,
+    band: f64,
     cluster: &mut [u32],
 ) {
-    // Key: growth level (0 plain, 1 across a feature, 2 into a wall, 3 both) above the f32
-    // distance bits, so every cheaper growth anywhere happens first.
+    // Key: the distance band (distance / `band`, saturated), then the growth level (0 plain,
+    // 1 across a feature, 2 into a wall, 3 both), then the f32 distance bits: within a band,
+    // every cheaper growth anywhere happens first.
     // Entries are (key, face, cluster) packed into one u128 in that order of significance, so
     // the min-heap order is the tuple order with one integer comparison.
     type Entry = Reverse<u128>;
@@ -431,7 +578,8 @@ fn grow(
             d += (predicted[g][1] - s[1]).length();
         }
         let d = if d.is_finite() { d as f32 } else { f32::MAX };
-        (level << 32) | d.to_bits() as u64
+        let b = if band > 0.0 { (d as f64 / band).min((1u64 << 29) as f64) as u64 } else { 0 };
+        (b << 34) | (level << 32) | d.to_bits() as u64
     };
     let push = |heap: &mut BinaryHeap<Entry>, cluster: &[u32], f: u32| {
         let k = cluster[f as usize];

@@ -317,45 +317,6 @@ fn bad_input_is_an_error() {
     assert!(matches!(refine(&LayoutInput { mesh: &nan, ..ok }, &tgt, &o), Err(RefineError::NonFinite { .. })));
 }
 
-/// Timing at the default cap: 64-quad torus layout, 4 levels (16k quads) on a 115k-triangle torus.
-#[test]
-#[ignore]
-fn timing_at_the_face_cap() {
-    let layout = primitives::torus(16, 4, 2.0, 0.7);
-    let surface = primitives::torus(400, 144, 2.0, 0.7).triangulated().0;
-    let fixed = vec![false; layout.num_vertices()];
-    let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
-    let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
-    let t = std::time::Instant::now();
-    let r = refine(&input, &target, &RefineOptions { levels: 4, ..Default::default() }).unwrap();
-    eprintln!("{} faces in {:.3} s", r.mesh.num_faces(), t.elapsed().as_secs_f64());
-    // Phase breakdown of the same work.
-    let mut times = [0.0f64; 5];
-    let mut lap = |i: usize, t: &mut std::time::Instant| {
-        times[i] += t.elapsed().as_secs_f64();
-        *t = std::time::Instant::now();
-    };
-    let mut t = std::time::Instant::now();
-    let checked = input::check(&input, &target).unwrap();
-    let projector = project::Projector::new(&target, &checked);
-    let mut work = subdivide::Work::from_layout(&input, &checked);
-    lap(0, &mut t);
-    for _ in 0..4 {
-        work = work.subdivide(&checked);
-        lap(1, &mut t);
-        let topo = smooth::Topology::new(&work);
-        lap(2, &mut t);
-        for _ in 0..16 {
-            projector.project_all(&mut work);
-            lap(3, &mut t);
-            smooth::smooth(&mut work, &topo, Smoothing::OneRing);
-            lap(4, &mut t);
-        }
-    }
-    eprintln!("setup {:.3} s, subdivide {:.3} s, topology {:.3} s, project {:.3} s, smooth {:.3} s", times[0], times[1], times[2], times[3], times[4]);
-}
-
-
 #[test]
 fn triangle_face_restricts_the_projection() {
     let c = cube(4);
