@@ -7,4 +7,5 @@ pub mod wasm;
 pub mod recover;
 pub mod remesh;
 pub mod extract;
+pub mod synthesize;
 pub mod refine;

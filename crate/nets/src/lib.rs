@@ -34,5 +34,5 @@ pub use device::{device, BackendKind};
 pub use error::{KeyMismatch, NetsError, Result};
 pub use host::{Ctx, HostTensor};
 pub use info::{nets_info, NetsInfo};
-pub use load::{Precision, SpecList, Weights};
+pub use load::{Precision, SpecList, Weights, WeightsBuilder};
 pub use parity::{run_parity, Fixtures, ParityReport};

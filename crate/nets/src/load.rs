@@ -380,6 +380,108 @@ impl Weights {
     }
 }
 
+/// Tensor-by-tensor checkpoint loading for callers that hold only one tensor's bytes at a time
+/// (the browser: JavaScript reads the header, then hands over each tensor's slice of a `File` or
+/// a fetched response). The header is checked against the specs before any tensor is accepted,
+/// each tensor's bytes are decoded and uploaded at once and then dropped, and [`Self::finish`]
+/// errors unless every declared tensor arrived.
+#[derive(Debug)]
+pub struct WeightsBuilder {
+    header: Header,
+    ctx: Ctx,
+    map: HashMap<String, (Tensor<1>, Vec<usize>)>,
+}
+
+impl WeightsBuilder {
+    /// Parses a header (the file's first `8 + header_len` bytes, or more) and checks it against
+    /// `specs` strictly, as [`Weights::load`] does.
+    pub fn new(header_bytes: &[u8], specs: &SpecList, precision: Precision, ctx: &Ctx) -> Result<Self> {
+        let mut r = header_bytes;
+        let header = read_header(&mut r)?;
+        let mismatch = match_specs(&header, specs);
+        if !mismatch.is_empty() {
+            return Err(NetsError::KeyMismatch(mismatch));
+        }
+        Ok(Self {
+            header,
+            ctx: Ctx {
+                device: ctx.device.clone(),
+                dtype: precision.dtype(),
+            },
+            map: HashMap::with_capacity(specs.specs.len()),
+        })
+    }
+
+    /// The tensors still to be supplied, with their absolute byte ranges in the file, in file
+    /// order (so a reader can walk the file once).
+    pub fn pending(&self) -> Vec<(String, [usize; 2])> {
+        let base = 8 + self.header.header_len;
+        let mut v: Vec<(String, [usize; 2])> = self
+            .header
+            .tensors
+            .iter()
+            .filter(|(k, _)| !self.map.contains_key(*k))
+            .map(|(k, (_, _, off))| (k.clone(), [base + off[0], base + off[1]]))
+            .collect();
+        v.sort_by_key(|(_, off)| off[0]);
+        v
+    }
+
+    /// Accepts one tensor's bytes (exactly its range of the file) and uploads it.
+    pub fn put(&mut self, key: &str, bytes: &[u8]) -> Result<()> {
+        let (dtype, shape, off) = self.header.tensors.get(key).ok_or_else(|| {
+            NetsError::KeyMismatch(KeyMismatch {
+                unexpected: vec![key.to_string()],
+                ..Default::default()
+            })
+        })?;
+        if self.map.contains_key(key) {
+            return Err(NetsError::Format(format!("tensor `{key}` was supplied twice")));
+        }
+        if bytes.len() != off[1] - off[0] {
+            return Err(NetsError::Format(format!(
+                "tensor `{key}`: {} bytes given, the header says {}",
+                bytes.len(),
+                off[1] - off[0]
+            )));
+        }
+        let numel: usize = shape.iter().product();
+        if let Some(sz) = dtype_size(dtype) {
+            if numel * sz != bytes.len() {
+                return Err(NetsError::Format(format!(
+                    "tensor `{key}`: {} bytes for shape {shape:?} of {dtype}",
+                    bytes.len()
+                )));
+            }
+        }
+        let data = decode_f32(key, dtype, bytes)?;
+        let n = data.len();
+        self.map.insert(
+            key.to_string(),
+            (self.ctx.tensor::<1>(data, vec![n]), shape.clone()),
+        );
+        Ok(())
+    }
+
+    /// The loaded weights; errors naming the tensors never supplied.
+    pub fn finish(self) -> Result<Weights> {
+        let missing: Vec<String> = self
+            .header
+            .tensors
+            .keys()
+            .filter(|k| !self.map.contains_key(*k))
+            .cloned()
+            .collect();
+        if !missing.is_empty() {
+            return Err(NetsError::KeyMismatch(KeyMismatch {
+                missing,
+                ..Default::default()
+            }));
+        }
+        Ok(Weights { map: self.map })
+    }
+}
+
 /// Standard normal sample (Box–Muller), so seeded noise needs no extra crate.
 pub fn gauss(rng: &mut StdRng) -> f32 {
     let u1: f64 = rng.gen_range(f64::MIN_POSITIVE..1.0);
@@ -499,6 +601,43 @@ mod tests {
             Err(NetsError::KeyMismatch(m)) => assert_eq!(m.missing, vec!["missing".to_string()]),
             other => panic!("expected a key mismatch, got {other:?}"),
         }
+    }
+
+    #[test]
+    fn builder_takes_tensors_one_by_one() {
+        let ctx = crate::test_util::cpu_ctx();
+        let bytes = st_bytes(&[
+            ("l.weight", vec![2, 3], (0..6).map(|i| i as f32).collect()),
+            ("l.bias", vec![2], vec![0.5, -0.5]),
+        ]);
+        let mut specs = SpecList::default();
+        crate::layers::Linear::spec(&mut specs, "l", 3, 2, true);
+        let mut b = WeightsBuilder::new(&bytes, &specs, Precision::F32, &ctx).unwrap();
+        let pending = b.pending();
+        assert_eq!(pending.len(), 2);
+        assert_eq!(pending[0].0, "l.weight");
+        assert_eq!(pending[1].1[1], bytes.len());
+        // Wrong length, unknown key: typed errors, nothing accepted.
+        assert!(b.put("l.bias", &bytes[..3]).is_err());
+        assert!(b.put("nope", &[]).is_err());
+        let (k, [lo, hi]) = pending[0].clone();
+        b.put(&k, &bytes[lo..hi]).unwrap();
+        assert!(b.put(&k, &bytes[lo..hi]).is_err());
+        match WeightsBuilder::new(&bytes, &specs, Precision::F32, &ctx)
+            .unwrap()
+            .finish()
+        {
+            Err(NetsError::KeyMismatch(m)) => assert_eq!(m.missing.len(), 2),
+            other => panic!("expected missing tensors, got {other:?}"),
+        }
+        let (k, [lo, hi]) = pending[1].clone();
+        b.put(&k, &bytes[lo..hi]).unwrap();
+        let mut w = b.finish().unwrap();
+        let lin = crate::layers::Linear::take(&mut w, "l", true).unwrap();
+        let x = ctx.tensor::<3>(vec![1.0, 0.0, 2.0], vec![1, 1, 3]);
+        assert_eq!(HostTensor::from_tensor(lin.forward(x)).unwrap().data, vec![4.5, 12.5]);
+        specs.push("missing".into(), vec![1]);
+        assert!(WeightsBuilder::new(&bytes, &specs, Precision::F32, &ctx).is_err());
     }
 
     #[test]

@@ -60,6 +60,42 @@ fn gather(ctx: &Ctx, rows: &[[f32; 3]], idx: &[usize]) -> Tensor<3> {
     ctx.tensor(data, vec![1, idx.len(), 3])
 }
 
+/// The generation still on the device: per query chunk, output name → [1, Q_chunk, dim]. The
+/// browser reads these back asynchronously (WebGPU has no blocking read); [`generate`] reads
+/// them back at once.
+pub struct DeviceGeneration {
+    /// Decoded heads, one map per query chunk, in query order.
+    pub chunks: Vec<BTreeMap<String, Tensor<3>>>,
+    /// The denormalised latent [1, n, C].
+    pub latent: Tensor<3>,
+    /// ODE statistics.
+    pub stats: SolveStats,
+}
+
+impl DeviceGeneration {
+    /// Concatenates host copies of the chunks (each head [1, Q_chunk, dim]) into [Q, dim] fields.
+    pub fn assemble(
+        chunks: Vec<BTreeMap<String, HostTensor>>,
+    ) -> Result<BTreeMap<String, HostTensor>> {
+        let mut fields: BTreeMap<String, Vec<f32>> = BTreeMap::new();
+        let mut dims: BTreeMap<String, usize> = BTreeMap::new();
+        for chunk in chunks {
+            for (k, h) in chunk {
+                dims.insert(k.clone(), *h.shape.last().unwrap_or(&1));
+                fields.entry(k).or_default().extend(h.data);
+            }
+        }
+        fields
+            .into_iter()
+            .map(|(k, data)| {
+                let d = dims[&k];
+                let h = HostTensor::new(vec![data.len() / d.max(1), d], data)?;
+                Ok((k, h))
+            })
+            .collect()
+    }
+}
+
 /// Runs the pipeline on surface samples (points and unit normals in the network's normalised
 /// frame) and decodes the SQ-VAE outputs at `queries`.
 pub fn generate(
@@ -71,6 +107,34 @@ pub fn generate(
     queries: &[[f32; 3]],
     opt: &GenerateOptions,
 ) -> Result<Generation> {
+    let g = generate_on_device(ctx, vae, sit, points, normals, queries, opt)?;
+    let chunks = g
+        .chunks
+        .into_iter()
+        .map(|c| {
+            c.into_iter()
+                .map(|(k, t)| Ok((k, HostTensor::from_tensor(t)?)))
+                .collect::<Result<BTreeMap<_, _>>>()
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(Generation {
+        fields: DeviceGeneration::assemble(chunks)?,
+        latent: HostTensor::from_tensor(g.latent)?,
+        stats: g.stats,
+    })
+}
+
+/// [`generate`] up to the decoded heads, left on the device (no read-back except what the
+/// adaptive sampler needs for its step control).
+pub fn generate_on_device(
+    ctx: &Ctx,
+    vae: &JointVae,
+    sit: &Sit,
+    points: &[[f32; 3]],
+    normals: &[[f32; 3]],
+    queries: &[[f32; 3]],
+    opt: &GenerateOptions,
+) -> Result<DeviceGeneration> {
     if points.len() != normals.len() || points.is_empty() {
         return Err(NetsError::Shape {
             name: "normals".into(),
@@ -119,27 +183,16 @@ pub fn generate(
     let (x1, stats) = integrate(&mut v, ctx.upload("noise", &noise)?, 0.0, 1.0, &opt.sampler)?;
     let z = sit.denormalize(x1);
     let last = dec.last_features(z.clone());
-    let mut fields: BTreeMap<String, Vec<f32>> = BTreeMap::new();
-    let mut dims: BTreeMap<String, usize> = BTreeMap::new();
-    for chunk in queries.chunks(opt.query_chunk.max(1)) {
-        let q = gather(ctx, chunk, &(0..chunk.len()).collect::<Vec<_>>());
-        for (k, t) in dec.query_heads(last.clone(), q) {
-            let h = HostTensor::from_tensor(t)?;
-            dims.insert(k.clone(), *h.shape.last().unwrap_or(&1));
-            fields.entry(k).or_default().extend(h.data);
-        }
-    }
-    let fields = fields
-        .into_iter()
-        .map(|(k, data)| {
-            let d = dims[&k];
-            let h = HostTensor::new(vec![data.len() / d.max(1), d], data)?;
-            Ok((k, h))
+    let chunks = queries
+        .chunks(opt.query_chunk.max(1))
+        .map(|chunk| {
+            let q = gather(ctx, chunk, &(0..chunk.len()).collect::<Vec<_>>());
+            dec.query_heads(last.clone(), q)
         })
-        .collect::<Result<_>>()?;
-    Ok(Generation {
-        fields,
-        latent: HostTensor::from_tensor(z)?,
+        .collect();
+    Ok(DeviceGeneration {
+        chunks,
+        latent: z,
         stats,
     })
 }
