@@ -65,6 +65,13 @@ fn roundtrip_table() {
         None => RemeshTarget::BboxFraction(0.002),
     };
     let mut options = RoundTripOptions { target, noise, ..RoundTripOptions::default() };
+    // SQUADGEN_RT_LEVELS=N: at most N refinement levels (default 3, the published -s 3), still
+    // capped at 20k faces.
+    if let Some(levels) = std::env::var("SQUADGEN_RT_LEVELS").ok().and_then(|s| s.parse().ok()) {
+        if let Some(r) = options.extract.refine.as_mut() {
+            r.levels = levels;
+        }
+    }
     // SQUADGEN_RT_DENSIFY=0,1: the densification factors to try (default 0, 1, 2).
     if let Ok(s) = std::env::var("SQUADGEN_RT_DENSIFY") {
         options.densify = s.split(',').filter_map(|x| x.parse().ok()).collect();
@@ -388,18 +395,15 @@ fn roundtrip_cli_json_and_errors() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-#[test]
-fn extract_cli_reads_safetensors_fields() {
+/// Remeshes `quad` at `edge` and writes the surface (`tri.obj`) and the oracle's plain fields
+/// per triangle (`fields.safetensors`) into `dir`.
+fn write_field_file(dir: &Path, quad: &PolyMesh, edge: f64) -> (PathBuf, PathBuf) {
     use safetensors::tensor::TensorView;
     use safetensors::Dtype;
     use squadgen::extract::{FieldSource, OracleSource};
-    let dir = std::env::temp_dir().join(format!("squadgen-ex-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    // A remeshed cube and the oracle's fields per triangle, as a field file.
-    let quad = cube(4);
-    let r = squadgen::remesh::remesh(&quad.triangulated().0, &squadgen::remesh::RemeshOptions { target_edge: Some(0.08), ..Default::default() }).unwrap();
+    let r = squadgen::remesh::remesh(&quad.triangulated().0, &squadgen::remesh::RemeshOptions { target_edge: Some(edge), ..Default::default() }).unwrap();
     let centres = squadgen::extract::pipeline::triangle_centres(&r.mesh);
-    let f = OracleSource::new(&quad, 130.0).unwrap().fields(&centres).unwrap();
+    let f = OracleSource::new(quad, 130.0).unwrap().fields(&centres).unwrap();
     let bytes = |v: Vec<f32>| v.into_iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
     let n = f.len();
     let cdf = bytes(f.iter().map(|v| v.cdf as f32).collect());
@@ -416,6 +420,34 @@ fn extract_cli_reads_safetensors_fields() {
     std::fs::write(&fields, safetensors::serialize(views, &None).unwrap()).unwrap();
     let mesh = dir.join("tri.obj");
     write_obj(&mesh, &r.mesh.to_poly());
+    (mesh, fields)
+}
+
+/// Plain fields of a one-chart open cylinder close no polygon layout. `squadgen extract` retries
+/// with the file's fields densified (factors 1 and 2); pointwise densification keeps the chart
+/// centre offsets for factor 2, which do not separate the band's subcharts, so this input still
+/// ends in exit 2 with the mesh named: a typed error, no panic (the oracle round trip densifies
+/// exactly and extracts it).
+#[test]
+fn extract_cli_one_chart_band_is_a_clean_error() {
+    let dir = std::env::temp_dir().join(format!("squadgen-exd-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (mesh, fields) = write_field_file(&dir, &cylinder(32, 8, 1.0, 2.0), 0.06);
+    let out = dir.join("quads.obj");
+    let o = squadgen(&["extract", mesh.to_str().unwrap(), "--fields", fields.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("tri.obj") && err.contains("layout"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn extract_cli_reads_safetensors_fields() {
+    let dir = std::env::temp_dir().join(format!("squadgen-ex-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A remeshed cube and the oracle's fields per triangle, as a field file.
+    let quad = cube(4);
+    let (mesh, fields) = write_field_file(&dir, &quad, 0.08);
     let out = dir.join("quads.ply");
     let o = squadgen(&["extract", mesh.to_str().unwrap(), "--fields", fields.to_str().unwrap(), "-o", out.to_str().unwrap(), "--json"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

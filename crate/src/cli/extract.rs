@@ -95,7 +95,7 @@ pub fn run(args: &ExtractArgs) -> Result<ExitCode, UserError> {
     let name = args.fields.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let fields = FileFields::from_named_bytes(&name, &bytes, tri.num_triangles(), tri.num_vertices()).map_err(fat)?;
     let options = ExtractOptions { remesh: None, ..options };
-    let x = extract_quad_mesh(&tri, &fields, &options).map_err(|e| at(&e))?;
+    let (x, densify) = extract_with_retries(&tri, &fields, &options).map_err(|e| at(&e))?;
     write_mesh_path(&args.output, &x.mesh, &MeshAttributes::default())?;
     let out = ExtractReport::new(&tri, &x).map_err(|e| at(&e))?;
     if args.json {
@@ -106,6 +106,9 @@ pub fn run(args: &ExtractArgs) -> Result<ExitCode, UserError> {
     println!("  triangles           {}", out.triangles);
     println!("  clusters            {} (layout faces {})", out.clusters, out.layout_faces);
     println!("  refinement levels   {}", out.levels);
+    if densify > 0 {
+        println!("  densified fields    factor {densify} (the plain fields' clusters form no polygon layout)");
+    }
     let o = &out.output;
     println!("  faces               {} (quads {}, non-quads {})", o.faces, o.quads, o.non_quads);
     println!("  charts (N_c)        {}", o.charts);
@@ -114,6 +117,31 @@ pub fn run(args: &ExtractArgs) -> Result<ExitCode, UserError> {
     println!("  hausdorff           {:.6} (input bbox diagonals)", o.hausdorff);
     print_seconds(&out.seconds);
     Ok(ExitCode::SUCCESS)
+}
+
+/// Extraction from file fields, retried with the fields densified by factors 1 and 2 (appendix
+/// A.2, with the combined priority) when the plain clusters form no polygon layout (a closed
+/// cluster, two polygons on the same corners). Returns the extraction and the factor used; when
+/// every attempt fails, the plain attempt's error.
+fn extract_with_retries(
+    tri: &squadgen::mesh::TriMesh,
+    fields: &FileFields,
+    options: &ExtractOptions,
+) -> Result<(squadgen::extract::Extraction, u32), squadgen::extract::ExtractError> {
+    use squadgen::extract::densify::{densified_options, densify_fields};
+    use squadgen::extract::ExtractError;
+    let first = match extract_quad_mesh(tri, fields, options) {
+        Err(e @ ExtractError::Layout(_)) => e,
+        other => return other.map(|x| (x, 0)),
+    };
+    let dense_options = ExtractOptions { cluster: densified_options(&options.cluster), ..options.clone() };
+    for n in [1, 2] {
+        let dense = FileFields { values: densify_fields(&fields.values, n), inv_t: fields.inv_t };
+        if let Ok(x) = extract_quad_mesh(tri, &dense, &dense_options) {
+            return Ok((x, n));
+        }
+    }
+    Err(first)
 }
 
 /// Prints the per-stage times.

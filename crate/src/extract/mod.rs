@@ -9,7 +9,7 @@
 //!
 //! Layouts plain fields cannot hold (a one-chart band or torus, two patches sharing all four
 //! corners) take the densified path of appendix A.2 ([`densify`]): the oracle round trip retries
-//! with densified fields. Not done yet: `squadgen extract` does not densify fields read from a file.
+//! with densified oracle fields, `squadgen extract` with the file's fields densified pointwise.
 
 mod adjacency;
 mod boundary;
