@@ -13,6 +13,8 @@ mod recover;
 mod roundtrip;
 #[cfg(feature = "nets")]
 mod nets;
+#[cfg(feature = "nets")]
+mod remesh;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -44,6 +46,9 @@ enum Command {
     /// Inspect the networks and check them against parity fixtures.
     #[cfg(feature = "nets")]
     Nets(nets::NetsArgs),
+    /// Remesh a triangle mesh into quads with the networks (paper §6, the published inference).
+    #[cfg(feature = "nets")]
+    Remesh(remesh::RemeshArgs),
 }
 
 /// A failure the user can act on: bad input or a bad argument (exit code 2).
@@ -98,6 +103,8 @@ fn run(command: Command) -> Result<ExitCode, UserError> {
         Command::Roundtrip(args) => roundtrip::run(&args),
         #[cfg(feature = "nets")]
         Command::Nets(args) => nets::run(&args).map_err(UserError),
+        #[cfg(feature = "nets")]
+        Command::Remesh(args) => remesh::run(&args),
     }
 }
 

@@ -1,0 +1,205 @@
+//! `squadgen remesh MESH --vae sqvae_geomae.safetensors --sit sqdiffuse.safetensors -o OUT`:
+//! the published inference (paper §6, official-architecture.md §5) from a triangle mesh to a quad
+//! mesh: preprocessing (crate::synthesize), generation by the networks (squadgen_nets), the fields
+//! mapped back and written as `extract_mesh.safetensors` when asked, then extraction
+//! (crate::extract) on the remeshed surface. Argument parsing and printing only.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use serde::Serialize;
+use squadgen::extract::{extract_quad_mesh, ExtractOptions, ExtractReport};
+use squadgen::io::{read_mesh_path, write_mesh_path, MeshAttributes};
+use squadgen::synthesize::generate::{generate, Models};
+use squadgen::synthesize::{field_safetensors, field_source, prepare, summarize_fields, FieldSummary, Frame, PrepareOptions};
+use squadgen_nets::pipeline::GenerateOptions;
+use squadgen_nets::sampler::Sampler;
+use squadgen_nets::taubin::TaubinParams;
+use squadgen_nets::{BackendKind, Ctx, NetsConfig};
+
+use super::extract::StageArgs;
+use super::{print_json, UserError};
+
+/// Arguments of `squadgen remesh`.
+#[derive(clap::Args, Debug)]
+pub struct RemeshArgs {
+    /// Triangle mesh (.obj, .ply, .stl, .off, .gltf, .glb).
+    mesh: PathBuf,
+    /// The joint VAE checkpoint (Geom-AE + SQ-VAE; released: sqvae_geomae.safetensors).
+    #[arg(long)]
+    vae: PathBuf,
+    /// The SiT checkpoint (released: sqdiffuse.safetensors).
+    #[arg(long)]
+    sit: PathBuf,
+    /// `released`, `small`, `reduced` (shared/parity), or a reduced_config.json / its folder.
+    #[arg(long, default_value = "released")]
+    config: String,
+    /// Backend of the networks.
+    #[arg(long, default_value = "ndarray", value_parser = ["ndarray", "wgpu"])]
+    backend: String,
+    /// Latent tokens n (context 4n; the published inference uses 4096 or 8192).
+    #[arg(long, default_value_t = 4096)]
+    latents: usize,
+    /// ODE sampler.
+    #[arg(long, default_value = "dopri5", value_parser = ["dopri5", "euler", "heun"])]
+    sampler: String,
+    /// Steps of euler or heun.
+    #[arg(long, default_value_t = 25)]
+    steps: usize,
+    /// Noise seed (the published code uses the generation index).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Turn off the Taubin smoothing of the initial noise (`--use_latent_smoothing 0`).
+    #[arg(long)]
+    no_taubin: bool,
+    /// Surface samples (published 50000).
+    #[arg(long, default_value_t = 50_000)]
+    samples: usize,
+    /// Edge length of the remesh whose triangle centres are queried, as a fraction of the
+    /// bounding-box diagonal (published 0.002).
+    #[arg(long, default_value_t = 0.002)]
+    target_fraction: f64,
+    /// Output quad mesh (.obj or .ply).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Also write the fields (extract_mesh keys: cdf, dcdf, offset, offsetc, invT) here.
+    #[arg(long)]
+    fields_out: Option<PathBuf>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    stages: StageArgs,
+}
+
+#[derive(Serialize)]
+struct Seconds {
+    prepare: f64,
+    load: f64,
+    generate: f64,
+    extract: f64,
+}
+
+#[derive(Serialize)]
+struct Report {
+    input: String,
+    config: String,
+    backend: String,
+    samples: usize,
+    queries: usize,
+    remeshed_vertices: usize,
+    frame: Frame,
+    sampler: String,
+    evaluations: usize,
+    /// Per generated field, in the network frame.
+    fields: std::collections::BTreeMap<String, FieldSummary>,
+    /// The extraction's report, or `None` when it failed (then `extract_error` says why).
+    extraction: Option<ExtractReport>,
+    extract_error: Option<String>,
+    seconds: Seconds,
+}
+
+/// Runs `remesh`.
+pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
+    let stage_options = args.stages.options()?;
+    if !(args.target_fraction > 0.0 && args.target_fraction < 1.0) {
+        return Err(UserError(format!("--target-fraction {} must be in (0, 1)", args.target_fraction)));
+    }
+    if args.latents == 0 || args.steps == 0 || args.samples == 0 {
+        return Err(UserError("--latents, --steps and --samples must be at least 1".into()));
+    }
+    let sampler = match args.sampler.as_str() {
+        "euler" => Sampler::Euler { steps: args.steps },
+        "heun" => Sampler::Heun { steps: args.steps },
+        _ => Sampler::default(),
+    };
+    let at = |e: &dyn std::fmt::Display| UserError(format!("{}: {e}", args.mesh.display()));
+    let poly = read_mesh_path(&args.mesh)?;
+    if poly.num_faces() == 0 {
+        return Err(at(&"the mesh has no faces"));
+    }
+    let (tri, _) = poly.triangulated();
+
+    let t = Instant::now();
+    let mut prep = PrepareOptions { samples: args.samples, ..PrepareOptions::default() };
+    prep.remesh.target_fraction = args.target_fraction;
+    let inputs = prepare(&tri, &prep).map_err(|e| at(&e))?;
+    let prepare_s = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let cfg = NetsConfig::resolve(&args.config).map_err(|e| UserError(format!("--config: {e}")))?;
+    let kind: BackendKind = args.backend.parse().map_err(|e: squadgen_nets::NetsError| UserError(e.to_string()))?;
+    let ctx = Ctx::new(squadgen_nets::device(kind).map_err(|e| UserError(e.to_string()))?);
+    let models = Models::load(&cfg, &args.vae, &args.sit, &ctx)?;
+    let load_s = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let options = GenerateOptions {
+        num_latents: args.latents,
+        seed: args.seed,
+        sampler,
+        taubin: (!args.no_taubin).then(TaubinParams::default),
+        ..GenerateOptions::default()
+    };
+    let (fields, stats) = generate(&ctx, &models, &inputs, &options)?;
+    let generate_s = t.elapsed().as_secs_f64();
+    if let Some(path) = &args.fields_out {
+        let bytes = field_safetensors(&inputs.frame, &fields, inputs.queries.len()).map_err(|e| at(&e))?;
+        std::fs::write(path, bytes).map_err(|e| UserError(format!("{}: {e}", path.display())))?;
+    }
+
+    let t = Instant::now();
+    let source = field_source(&inputs.frame, &fields, &inputs.surface).map_err(|e| at(&e))?;
+    let options = ExtractOptions { remesh: None, ..stage_options };
+    let extracted = extract_quad_mesh(&inputs.surface, &source, &options);
+    let (extraction, extract_error) = match extracted {
+        Ok(x) => {
+            write_mesh_path(&args.output, &x.mesh, &MeshAttributes::default())?;
+            (Some(ExtractReport::new(&inputs.surface, &x).map_err(|e| at(&e))?), None)
+        }
+        Err(e) => (None, Some(e.to_string())),
+    };
+    let extract_s = t.elapsed().as_secs_f64();
+
+    let report = Report {
+        input: args.mesh.display().to_string(),
+        config: cfg.name.clone(),
+        backend: kind.to_string(),
+        samples: inputs.points.len(),
+        queries: inputs.queries.len(),
+        remeshed_vertices: inputs.surface.num_vertices(),
+        frame: inputs.frame,
+        sampler: args.sampler.clone(),
+        evaluations: stats.evaluations,
+        fields: summarize_fields(&fields),
+        extraction,
+        extract_error,
+        seconds: Seconds { prepare: prepare_s, load: load_s, generate: generate_s, extract: extract_s },
+    };
+    if args.json {
+        print_json(&report)?;
+    } else {
+        println!("{} -> {}", report.input, args.output.display());
+        println!("  config / backend    {} / {}", report.config, report.backend);
+        println!("  samples, queries    {}, {} (remesh: {} vertices)", report.samples, report.queries, report.remeshed_vertices);
+        println!("  sampler             {} ({} velocity evaluations)", report.sampler, report.evaluations);
+        for (k, s) in &report.fields {
+            println!("  field {k:<13} mean {:>10.5}  min {:>10.5}  max {:>10.5}", s.mean, s.min, s.max);
+        }
+        if let Some(x) = &report.extraction {
+            let o = &x.output;
+            println!("  faces               {} (quads {}, non-quads {})", o.faces, o.quads, o.non_quads);
+            println!("  charts (N_c)        {}", o.charts);
+            println!("  irregular (N_I)     {}", o.irregular_vertices);
+        }
+        let s = &report.seconds;
+        println!("  seconds             prepare {:.3}  load {:.3}  generate {:.3}  extract {:.3}", s.prepare, s.load, s.generate, s.extract);
+    }
+    match &report.extract_error {
+        // The fields came out (and were written with --fields-out), but no layout could be
+        // extracted from them: the user's weights or settings, not a bug.
+        Some(e) => Err(UserError(format!("{}: extraction from the generated fields: {e}", args.mesh.display()))),
+        None => Ok(ExitCode::SUCCESS),
+    }
+}
