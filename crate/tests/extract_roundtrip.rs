@@ -7,7 +7,9 @@
 //! `cargo test --release -p squadgen --test extract_roundtrip -- --ignored --nocapture`
 //! (`SQUADGEN_RT_NOISE=0.1` adds noise, `SQUADGEN_RT_CHART_SIDE=F` remeshes at F × the median
 //! chart extent, never finer than the published target, `SQUADGEN_RT_ONLY=a,b` keeps the
-//! meshes whose name contains a or b).
+//! meshes whose name contains a or b, `SQUADGEN_RT_LEVELS=N` allows N refinement levels under
+//! the 20k-face cap; `SQUADGEN_RT_VERBOSE`, `_CLUSTERS`, `_DIST` print diagnostics,
+//! `SQUADGEN_RT_DENSIFY=0,1` sets the densification factors tried).
 
 use squadgen::extract::pipeline::RemeshTarget;
 use squadgen::extract::{roundtrip, RoundTripOptions};
