@@ -466,7 +466,7 @@ fn find_seeds(
         if options.dual_priority {
             d += (predicted[f][1] - predicted[g][1]).length();
         }
-        !(d >= SAME_CHART * (centres[f] - centres[g]).length())
+        d < SAME_CHART * (centres[f] - centres[g]).length() || d.is_nan()
     };
     let mut seed = vec![false; nf];
     if local.len() <= nf / 32 {
