@@ -19,6 +19,15 @@
 #   SQUADGEN_THREADS_TARGET_DIR  its cargo target dir (default ~/.cache/squadgen/target-wasm-threads)
 #   SQUADGEN_WEB_THREADS=0       plain build only (no nightly needed; the page then always runs it,
 #                                and the browser tests skip the threaded checks, saying so)
+#   SQUADGEN_WEB_NETS=0          no nets module (Remesh then reports that it is not built, and the
+#                                browser tests skip the Remesh checks, saying so)
+#   SQUADGEN_NETS_TARGET_DIR     the nets module's cargo target dir (default
+#                                ~/.cache/squadgen/target-wasm-nets)
+#
+# The nets module (crate/nets-wasm: burn on WebGPU, ndarray fallback, no threads) is a wasm of its
+# own, built with the profile wasm-nets (opt-level s, no fat LTO, 16 codegen units: a cold burn +
+# wgpu build stays bounded on a small machine), copied unbundled to web/dist/nets and imported by
+# the worker only when a Remesh is asked for.
 #
 # The threaded build's flags live here, in the environment of its one cargo call, and not in a
 # .cargo/config: they must never reach the native or the plain wasm build.
@@ -29,6 +38,8 @@ CRATE_ROOT="${SQUADGEN_CRATE_ROOT:-$ROOT}"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/squadgen/target}"
 THREADS="${SQUADGEN_WEB_THREADS:-1}"
 THREADS_TARGET_DIR="${SQUADGEN_THREADS_TARGET_DIR:-$HOME/.cache/squadgen/target-wasm-threads}"
+NETS="${SQUADGEN_WEB_NETS:-1}"
+NETS_TARGET_DIR="${SQUADGEN_NETS_TARGET_DIR:-$HOME/.cache/squadgen/target-wasm-nets}"
 NIGHTLY="${SQUADGEN_NIGHTLY:-nightly}"
 PKG="$ROOT/pkg"
 step() { printf '\n--- web/build: %s (%s)\n' "$1" "$(date -u +%H:%M:%S)"; }
@@ -80,24 +91,25 @@ WASM_OPT_FEATURES=(--enable-bulk-memory --enable-sign-ext --enable-nontrapping-f
 declare -A SIZES
 
 # bindgen NAME CARGO_WASM [WASM_OPT_FLAG...]: wasm-bindgen into $PKG/NAME, then wasm-opt -Os.
+# The glue is named $OUT_NAME.js (default squadgen).
 bindgen() {
-  local name="$1" wasm="$2" out="$PKG/$1"
+  local name="$1" wasm="$2" out="$PKG/$1" stem="${OUT_NAME:-squadgen}"
   shift 2
   step "wasm-bindgen ($name)"
   rm -rf "$out"
   # No default wasm path in the glue: the workers pass it explicitly, and the library build would
   # otherwise inline the wasm a second time through that path.
-  wasm-bindgen --target web --omit-default-module-path --out-dir "$out" --out-name squadgen "$wasm"
+  wasm-bindgen --target web --omit-default-module-path --out-dir "$out" --out-name "$stem" "$wasm"
   SIZES[$name.raw]=$(stat -c %s "$wasm")
-  SIZES[$name.bindgen]=$(stat -c %s "$out/squadgen_bg.wasm")
+  SIZES[$name.bindgen]=$(stat -c %s "$out/${stem}_bg.wasm")
   if [ "${SQUADGEN_WASM_OPT:-1}" != 0 ]; then
     step "wasm-opt -Os ($name)"
     npx --no-install wasm-opt -Os "${WASM_OPT_FEATURES[@]}" "$@" \
-      "$out/squadgen_bg.wasm" -o "$out/squadgen_bg.opt.wasm"
-    mv "$out/squadgen_bg.opt.wasm" "$out/squadgen_bg.wasm"
+      "$out/${stem}_bg.wasm" -o "$out/${stem}_bg.opt.wasm"
+    mv "$out/${stem}_bg.opt.wasm" "$out/${stem}_bg.wasm"
   fi
-  SIZES[$name.out]=$(stat -c %s "$out/squadgen_bg.wasm")
-  SIZES[$name.gz]=$(gzip -9c "$out/squadgen_bg.wasm" | wc -c)
+  SIZES[$name.out]=$(stat -c %s "$out/${stem}_bg.wasm")
+  SIZES[$name.gz]=$(gzip -9c "$out/${stem}_bg.wasm" | wc -c)
 }
 
 # pkg/ held the plain module's files directly before the threaded build existed.
@@ -133,6 +145,16 @@ if [ "$THREADS" != 0 ]; then
   sed -i "s#import('../../..')#import('../../../squadgen.js')#" "${helpers[0]}"
 fi
 
+rm -rf "$PKG/nets"
+if [ "$NETS" != 0 ]; then
+  step "cargo build (wasm32, wasm-nets: the nets module, burn wgpu + ndarray)"
+  nets_t0=$(date +%s)
+  (cd "$CRATE_ROOT" && CARGO_TARGET_DIR="$NETS_TARGET_DIR" cargo build --locked --target wasm32-unknown-unknown \
+    -p squadgen-nets-wasm --lib --profile wasm-nets)
+  echo "nets module cargo build: $(( $(date +%s) - nets_t0 )) s"
+  OUT_NAME=squadgen_nets bindgen nets "$NETS_TARGET_DIR/wasm32-unknown-unknown/wasm-nets/squadgen_nets_wasm.wasm"
+fi
+
 # The library build inlines the plain wasm in its worker; base64 in a JS module is the one form
 # every bundler inlines without asset plugins.
 node -e 'const fs = require("fs"); const [src, out] = process.argv.slice(1);
@@ -142,6 +164,7 @@ node -e 'const fs = require("fs"); const [src, out] = process.argv.slice(1);
 step "vite build (page, then the self-contained library)"
 # Tells src/worker.js whether dist/threads exists (import.meta.env.VITE_SQUADGEN_THREADS).
 export VITE_SQUADGEN_THREADS="$([ "$THREADS" = 0 ] && echo 0 || echo 1)"
+export VITE_SQUADGEN_NETS="$([ "$NETS" = 0 ] && echo 0 || echo 1)"
 npx --no-install vite build
 npx --no-install vite build --config vite.lib.config.js
 cp src/squadgen.d.ts dist/lib/squadgen.d.ts
@@ -152,9 +175,16 @@ if [ "$THREADS" != 0 ]; then
   cp -r "$PKG/threads/snippets" dist/threads/
 fi
 
+# The nets module, unbundled beside the page's assets (src/nets.js imports it on the first Remesh).
+if [ "$NETS" != 0 ]; then
+  mkdir -p dist/nets
+  cp "$PKG/nets/squadgen_nets.js" "$PKG/nets/squadgen_nets_bg.wasm" dist/nets/
+  if [ -d "$PKG/nets/snippets" ]; then cp -r "$PKG/nets/snippets" dist/nets/; fi
+fi
+
 step "sizes"
-for name in single $([ "$THREADS" = 0 ] || echo threads); do
-  printf 'squadgen.wasm (%s): %d bytes from cargo, %d after wasm-bindgen, %d shipped (%d gzipped)\n' "$name" \
+for name in single $([ "$THREADS" = 0 ] || echo threads) $([ "$NETS" = 0 ] || echo nets); do
+  printf '%s wasm: %d bytes from cargo, %d after wasm-bindgen, %d shipped (%d gzipped)\n' "$name" \
     "${SIZES[$name.raw]}" "${SIZES[$name.bindgen]}" "${SIZES[$name.out]}" "${SIZES[$name.gz]}"
 done
 printf 'dist/lib/squadgen.js (worker and plain wasm inlined): %d bytes (%d gzipped)\n' \

@@ -159,6 +159,20 @@ export function createClient(createWorker) {
       const bytes = fields instanceof Blob ? await fields.arrayBuffer() : new Uint8Array(fields.bytes).slice().buffer;
       return request('extract', { meshId, fieldsName: name, fields: bytes }, { onProgress, transfer: [bytes] });
     },
+    /**
+     * Remeshing with the networks (paper §6, `squadgen remesh`): `vae` and `sit` are the
+     * checkpoints (sqvae_geomae.safetensors, sqdiffuse.safetensors) as `File`s or `{ url }`
+     * (fetched once, then kept in the Cache API); `backend` is `auto` (WebGPU, else the CPU with
+     * `report.notice` saying so), `wgpu` or `ndarray`; `config` is `released` or the text of a
+     * reduced_config.json; `prepare` `{ samples, targetFraction }` and `options` `{ numLatents,
+     * seed, sampler, steps, taubin }` override the published settings. Resolves with a new mesh
+     * `{ meshId, report, info, render, timings, fields }` (`fields`: the extract_mesh.safetensors
+     * bytes); when no layout comes out of the fields, the mesh is the remeshed surface and
+     * `report.extract_error` says why.
+     */
+    remesh(meshId, { vae, sit, backend = 'auto', config = 'released', prepare = {}, options = {}, onProgress } = {}) {
+      return request('remesh', { meshId, vae, sit, backend, config, prepare, options }, { onProgress });
+    },
     /** The mesh as file bytes (`obj`, `ply`, `stl`, `off`, `gltf`, `glb`). */
     async exportMesh(meshId, format) {
       return (await request('export', { meshId, format })).bytes;
@@ -201,6 +215,7 @@ export function apiFor(defaultWorker) {
     recover: (meshId, options) => client().recover(meshId, options),
     cdf: (meshId, options) => client().cdf(meshId, options),
     extract: (meshId, fields, options) => client().extract(meshId, fields, options),
+    remesh: (meshId, options) => client().remesh(meshId, options),
     exportMesh: (meshId, format) => client().exportMesh(meshId, format),
     freeMesh: (meshId) => client().freeMesh(meshId),
     cancel: () => client().cancel(),

@@ -1,6 +1,7 @@
 // The page: drop zone and file picker, sample meshes, the 3D view, the info and metrics panels,
-// downloads, status and progress. All computation goes through the same worker client that
-// editors embed (squadgen.js); this file only moves data between it and the DOM.
+// downloads, status and progress, and the networks' Remesh (checkpoint pickers or URLs, the
+// WebGPU/CPU notice). All computation goes through the same worker client that editors embed
+// (squadgen.js); this file only moves data between it and the DOM.
 import { createSquadGen, readFiles } from './squadgen.js';
 import { createViewer } from './viewer.js';
 
@@ -27,6 +28,26 @@ const ui = {
   cdfSection: $('cdf-section'),
   cdfPanel: $('cdf-panel'),
   metrics: $('run-metrics'),
+  remesh: $('run-remesh'),
+  vaeInput: $('vae-input'),
+  sitInput: $('sit-input'),
+  vaeName: $('vae-name'),
+  sitName: $('sit-name'),
+  vaeUrl: $('vae-url'),
+  sitUrl: $('sit-url'),
+  configInput: $('config-input'),
+  configName: $('config-name'),
+  netsBackend: $('nets-backend'),
+  netsLatents: $('nets-latents'),
+  netsSampler: $('nets-sampler'),
+  netsSteps: $('nets-steps'),
+  netsSeed: $('nets-seed'),
+  netsSamples: $('nets-samples'),
+  netsEdge: $('nets-edge'),
+  netsNotice: $('nets-notice'),
+  downloadFields: $('download-fields'),
+  remeshSection: $('remesh-section'),
+  remeshPanel: $('remesh-panel'),
   cancel: $('cancel'),
   wireframe: $('wireframe-toggle'),
   charts: $('charts-toggle'),
@@ -52,7 +73,11 @@ if (!viewer) $('no-webgl').hidden = false;
  * What is loaded: the source file (to reload after a cancel), the worker id of the mesh shown
  * (the file's, or the quads recovered from it), the name downloads get, and the last results.
  */
-const state = { source: null, meshId: null, stem: '', render: null, charts: null, fields: null, busy: false, objectUrls: {} };
+const state = {
+  source: null, meshId: null, stem: '', render: null, charts: null, fields: null, busy: false, objectUrls: {},
+  // Remesh: the picked checkpoints (Files) and config text (null: the released config).
+  vae: null, sit: null, config: null, fieldsUrl: null,
+};
 
 function setStatus(text, kind) {
   ui.status.textContent = text;
@@ -103,6 +128,8 @@ function updateControls() {
   ui.recover.disabled = !loaded || state.busy;
   ui.cdf.disabled = !loaded || state.busy;
   ui.extract.disabled = !loaded || !state.fields || state.busy;
+  const checkpoints = (state.vae || ui.vaeUrl.value.trim()) && (state.sit || ui.sitUrl.value.trim());
+  ui.remesh.disabled = !loaded || !checkpoints || state.busy;
   ui.cancel.disabled = !state.busy;
   ui.charts.disabled = !state.charts;
   for (const a of Object.values(ui.downloads)) a.classList.toggle('disabled', !loaded);
@@ -186,6 +213,7 @@ async function load(source) {
   ui.recoverSection.hidden = true;
   ui.cdfSection.hidden = true;
   ui.extractSection.hidden = true;
+  ui.remeshSection.hidden = true;
   ui.resultJson.textContent = JSON.stringify(result.info, null, 2);
   setStatus(`Loaded ${result.info.file}: ${result.info.vertices} vertices, ${result.info.faces} faces`, 'loaded');
   updateControls();
@@ -250,6 +278,63 @@ async function runExtract() {
   ui.extractSection.hidden = false;
   ui.resultJson.textContent = JSON.stringify(r, null, 2);
   setStatus(`Extracted ${o.faces} faces in ${o.charts} charts from ${r.clusters} clusters`, 'extracted');
+  updateControls();
+}
+
+/** A number input's value, or undefined when empty or not a number. */
+function num(input) {
+  const v = Number(input.value);
+  return input.value.trim() === '' || !Number.isFinite(v) ? undefined : v;
+}
+
+async function runRemesh() {
+  const source = state.meshId;
+  // URLs relative to the page, not to the worker's script.
+  const url = (input) => ({ url: new URL(input.value.trim(), document.baseURI).href });
+  const vae = state.vae ?? url(ui.vaeUrl);
+  const sit = state.sit ?? url(ui.sitUrl);
+  const edge = num(ui.netsEdge);
+  const request = {
+    vae,
+    sit,
+    backend: ui.netsBackend.value,
+    config: state.config ?? 'released',
+    prepare: { samples: num(ui.netsSamples), targetFraction: edge === undefined ? undefined : edge / 100 },
+    options: { numLatents: num(ui.netsLatents), seed: num(ui.netsSeed), steps: num(ui.netsSteps), sampler: ui.netsSampler.value || undefined },
+    onProgress,
+  };
+  const result = await busy('Remeshing', () => squadgen.remesh(source, request));
+  if (!result) return;
+  squadgen.freeMesh(source).catch(() => {});
+  const r = result.report;
+  ui.netsNotice.hidden = !r.notice;
+  ui.netsNotice.textContent = r.notice ?? '';
+  state.stem = `${state.stem.replace(/_remeshed$/, '')}_remeshed`;
+  showMesh(result);
+  if (state.fieldsUrl) URL.revokeObjectURL(state.fieldsUrl);
+  state.fieldsUrl = URL.createObjectURL(new Blob([result.fields], { type: 'application/octet-stream' }));
+  ui.downloadFields.href = state.fieldsUrl;
+  ui.downloadFields.download = `${state.stem}_extract_mesh.safetensors`;
+  ui.downloadFields.classList.remove('disabled');
+  const o = r.extraction?.output;
+  const t = result.timings;
+  table(ui.remeshPanel, [
+    ['backend', r.backend === 'wgpu' ? 'WebGPU' : 'CPU (ndarray)'],
+    ['queries (remeshed triangles)', r.queries],
+    ['velocity evaluations', r.stats.evaluations],
+    ['checkpoints', `vae ${r.checkpoints.vae.from}, sit ${r.checkpoints.sit.from}`],
+    ...(o
+      ? [['faces (quads / non-quads)', `${o.faces} (${o.quads} / ${o.non_quads})`], ['N_c (charts)', o.charts], ['N_I (irregular vertices)', o.irregular_vertices], ['S_l', fmt(o.s_l)]]
+      : [['extraction', r.extract_error?.message ?? 'failed']]),
+    ['time', `prepare ${ms(t.prepare_ms)}, nets ${ms(t.nets_ms)}, extract ${ms(t.extract_ms)}`],
+  ]);
+  ui.remeshSection.hidden = false;
+  ui.resultJson.textContent = JSON.stringify(r, null, 2);
+  setStatus(
+    o ? `Remeshed: ${o.faces} faces in ${o.charts} charts (${r.backend})`
+      : `Remeshed fields on ${r.queries} triangles; no layout came out of them (${r.extract_error?.message ?? 'extraction failed'})`,
+    'remeshed',
+  );
   updateControls();
 }
 
@@ -344,6 +429,24 @@ ui.metrics.addEventListener('click', runMetrics);
 ui.recover.addEventListener('click', runRecover);
 ui.cdf.addEventListener('click', runCdf);
 ui.extract.addEventListener('click', runExtract);
+ui.remesh.addEventListener('click', runRemesh);
+for (const [input, key, label, name] of [[ui.vaeInput, 'vae', ui.vaeName, 'sqvae_geomae.safetensors'], [ui.sitInput, 'sit', ui.sitName, 'sqdiffuse.safetensors']]) {
+  input.addEventListener('change', () => {
+    // Kept as the File: the worker reads it tensor by tensor through Blob slices.
+    state[key] = input.files[0] ?? state[key];
+    label.textContent = `${name}: ${state[key] ? state[key].name : 'none'}`;
+    input.value = '';
+    updateControls();
+  });
+}
+for (const input of [ui.vaeUrl, ui.sitUrl]) input.addEventListener('input', updateControls);
+ui.configInput.addEventListener('change', async () => {
+  const file = ui.configInput.files[0];
+  ui.configInput.value = '';
+  if (!file) return;
+  state.config = await file.text();
+  ui.configName.textContent = file.name;
+});
 ui.fieldsInput.addEventListener('change', () => {
   // Kept as the File: each extraction reads it again, so the same file can run on another mesh.
   state.fields = ui.fieldsInput.files[0] ?? state.fields;

@@ -152,6 +152,54 @@ export interface ExtractResult {
   timings: { extract_ms: number; info_ms: number };
 }
 
+/** Per generated field (network frame): the numbers `squadgen remesh --json` prints. */
+export interface FieldSummary {
+  count: number;
+  mean: number;
+  mean_abs: number;
+  min: number;
+  max: number;
+  weighted: number;
+}
+
+/** A checkpoint: a picked file, or a URL fetched once and kept in the Cache API. */
+export type Checkpoint = File | Blob | { url: string };
+
+export interface RemeshOptions {
+  vae: Checkpoint;
+  sit: Checkpoint;
+  /** `auto` (default): WebGPU when the browser gives an adapter, else the CPU (ndarray). */
+  backend?: 'auto' | 'wgpu' | 'ndarray';
+  /** `released` (default) or the text of a reduced_config.json. */
+  config?: string;
+  prepare?: { samples?: number; targetFraction?: number };
+  options?: { numLatents?: number; seed?: number; sampler?: 'euler' | 'heun' | 'dopri5'; steps?: number; taubin?: boolean; queryChunk?: number };
+  onProgress?: (p: Progress) => void;
+}
+
+export interface RemeshResult {
+  meshId: number;
+  sourceMeshId: number;
+  report: {
+    backend: 'wgpu' | 'ndarray';
+    /** Set when WebGPU was wanted but is unavailable (the CPU is slower). */
+    notice: string | null;
+    checkpoints: Record<'vae' | 'sit', { from: 'file' | 'network' | 'cache' | 'session'; bytes: number; tensors: number | null }>;
+    queries: number;
+    stats: { evaluations: number; accepted: number; rejected: number };
+    frame: { centre: number[]; scale: number };
+    fields: Record<string, FieldSummary>;
+    /** The extraction's report, or null when no layout came out of the fields. */
+    extraction: ExtractReport | null;
+    extract_error: { name: string; kind: string | null; message: string } | null;
+  };
+  info: MeshInfo;
+  render: RenderBuffers;
+  timings: { prepare_ms: number; nets_ms: number; extract_ms: number };
+  /** The fields as extract_mesh.safetensors (cdf, dcdf, offset, offsetc, invT). */
+  fields: Uint8Array;
+}
+
 export type ExportFormat = 'obj' | 'ply' | 'stl' | 'off' | 'gltf' | 'glb';
 
 /** Thrown by every call: `name` is the Rust error type (MeshIoError, LayoutError, RecoverError, ...) or CancelledError. */
@@ -191,6 +239,8 @@ export interface SquadGenClient {
     fields: File | { name: string; bytes: ArrayBuffer | Uint8Array },
     options?: { onProgress?: (p: Progress) => void },
   ): Promise<ExtractResult>;
+  /** Remeshing with the networks (geometry module + nets module, WebGPU or CPU). */
+  remesh(meshId: number, options: RemeshOptions): Promise<RemeshResult>;
   exportMesh(meshId: number, format: ExportFormat): Promise<Uint8Array>;
   freeMesh(meshId: number): Promise<{ meshId: number }>;
   cancel(): void;
@@ -206,6 +256,7 @@ export const metrics: SquadGenClient['metrics'];
 export const recover: SquadGenClient['recover'];
 export const cdf: SquadGenClient['cdf'];
 export const extract: SquadGenClient['extract'];
+export const remesh: SquadGenClient['remesh'];
 export const exportMesh: SquadGenClient['exportMesh'];
 export const freeMesh: SquadGenClient['freeMesh'];
 export const cancel: SquadGenClient['cancel'];

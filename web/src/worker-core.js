@@ -11,6 +11,9 @@
 //                   { id, op: 'recover', meshId }                      result: a new mesh
 //                   { id, op: 'cdf', meshId, repair, densify, color }  result: a new mesh
 //                   { id, op: 'extract', meshId, fieldsName, fields }  result: a new mesh
+//                   { id, op: 'remesh', meshId, vae, sit, backend, config, prepare, options }
+//                                       result: a new mesh (the quads, or the remeshed surface
+//                                       when extraction refuses the fields) and the fields file
 //                   { id, op: 'export', meshId, format }
 //                   { id, op: 'free', meshId }
 //   worker -> page  { type: 'ready', version, formats, build, threads, crossOriginIsolated, fallback }
@@ -22,8 +25,12 @@
 // Cancellation is the page terminating this worker (wasm cannot be interrupted mid-call); the
 // page then starts a fresh one.
 
+import { generateFields } from './nets.js';
+
 /** The wasm-bindgen module in use (the threaded or the plain build), set once it is ready. */
 let wasm = null;
+/** URL of the nets module's glue (dist/nets/squadgen_nets.js), or null where it is not built. */
+let netsUrl = null;
 /** Meshes (and their last layout) by id; wasm objects must be freed explicitly. */
 const meshes = new Map();
 let nextMeshId = 1;
@@ -139,6 +146,69 @@ const ops = {
       (mesh) => mesh.extract(fieldsName, new Uint8Array(fields)));
   },
 
+  /**
+   * The networks' remeshing (paper §6): the geometry module prepares the inputs (surface samples,
+   * normalisation, PCA, the isotropic remesh whose triangle centres are the queries), the nets
+   * module generates the fields, the geometry module maps them back into a field file and
+   * extracts the quad mesh from it. Random or untrained weights can give fields no layout comes
+   * out of: then the remeshed surface is the new mesh and `report.extract_error` says why.
+   */
+  async remesh({ meshId, vae, sit, backend, config, prepare = {}, options = {} }, progress) {
+    const e = entry(meshId);
+    progress('prepare', 0);
+    const t0 = performance.now();
+    const inputs = e.mesh.netInputs(prepare.samples ?? undefined, prepare.targetFraction ?? undefined);
+    let fieldsBytes, summary, gen, surface, frame;
+    const t1 = performance.now();
+    try {
+      const arrays = { points: inputs.points, normals: inputs.normals, queries: inputs.queries };
+      gen = await generateFields(netsUrl, { backend, config, vae, sit, options }, arrays, progress);
+      progress('fields', 0.8);
+      fieldsBytes = inputs.fieldFile(gen.generated);
+      summary = inputs.summarizeFields(gen.generated);
+      frame = inputs.frame();
+      surface = inputs.surface();
+    } finally {
+      inputs.free();
+    }
+    const t2 = performance.now();
+    progress('extract', 0.85);
+    let mesh = surface;
+    let extraction = null;
+    let extractError = null;
+    try {
+      const x = surface.extract('extract_mesh.safetensors', fieldsBytes);
+      try {
+        extraction = x.report();
+        mesh = x.takeMesh();
+        surface.free();
+      } finally {
+        x.free();
+      }
+    } catch (err) {
+      extractError = errorInfo(err);
+    }
+    const t3 = performance.now();
+    const info = mesh.info();
+    const [render, transfer] = renderBuffers(mesh);
+    const newId = nextMeshId++;
+    meshes.set(newId, { mesh, layout: null });
+    const report = {
+      backend: gen.backend,
+      notice: gen.notice,
+      checkpoints: gen.checkpoints,
+      queries: gen.generated.count,
+      stats: gen.generated.stats,
+      frame: { centre: frame.centre, scale: frame.scale },
+      fields: summary,
+      extraction,
+      extract_error: extractError,
+    };
+    const timings = { prepare_ms: t1 - t0, nets_ms: t2 - t1, extract_ms: t3 - t2 };
+    transfer.push(fieldsBytes.buffer);
+    return [{ meshId: newId, sourceMeshId: meshId, report, info, render, timings, fields: fieldsBytes }, transfer];
+  },
+
   export({ meshId, format }) {
     const bytes = entry(meshId).mesh.exportMesh(format);
     return [{ meshId, format, bytes }, [bytes.buffer]];
@@ -161,9 +231,11 @@ const ops = {
  * `{ module, source, threads }`: the wasm-bindgen module, the wasm (URL, bytes or
  * WebAssembly.Module) and, for the threaded build, the pool size. A build that fails to start
  * (a browser without nested workers, say) falls through to the next, and `fallback` in the
- * ready message says why.
+ * ready message says why. `nets` is the URL of the nets module's glue, or null where it is not
+ * built (Remesh then fails with a NetsError saying so).
  */
-export function startWorker(builds) {
+export function startWorker(builds, { nets = null } = {}) {
+  netsUrl = nets;
   const ready = (async () => {
     const failures = [];
     for (const { name, load } of builds) {
@@ -204,7 +276,7 @@ async function serve(ready, data) {
     await ready;
     const run = ops[op];
     if (!run) throw Object.assign(new Error(`unknown operation ${JSON.stringify(op)}`), { name: 'ArgumentError', kind: 'UnknownOperation' });
-    const [result, transfer] = run(data, progress);
+    const [result, transfer] = await run(data, progress);
     postMessage({ type: 'result', id, result }, transfer);
   } catch (e) {
     postMessage({ type: 'error', id, error: errorInfo(e) });

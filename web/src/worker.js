@@ -25,6 +25,12 @@ const threadsBuilt = import.meta.env?.VITE_SQUADGEN_THREADS === '1';
 
 const threadsAvailable = threadsBuilt && self.crossOriginIsolated === true && typeof SharedArrayBuffer === 'function';
 
+/**
+ * The nets module (crate/nets-wasm), unbundled in dist/nets like the threaded build; imported only
+ * when a Remesh is asked for. build.sh sets VITE_SQUADGEN_NETS=1 when it built it.
+ */
+const netsUrl = import.meta.env?.VITE_SQUADGEN_NETS === '1' ? new URL('../nets/squadgen_nets.js', import.meta.url).href : null;
+
 startWorker([
   ...(threadsAvailable
     ? [{
@@ -37,4 +43,4 @@ startWorker([
       }]
     : []),
   { name: 'single', load: async () => ({ module: single, source: singleWasmUrl }) },
-]);
+], { nets: netsUrl });

@@ -56,7 +56,7 @@ async fn read_back(t: squadgen_nets::Tensor<3>) -> Result<Vec<f32>, JsError> {
 /// input on burn's wgpu and ndarray backends. Resolves to `{maxAbs, maxRel, count, adapter}`;
 /// rejects when WebGPU gives no adapter.
 #[wasm_bindgen(js_name = checkLayerWebgpu)]
-pub async fn check_layer_webgpu(dim: usize, tokens: usize, seed: u64) -> Result<JsValue, JsError> {
+pub async fn check_layer_webgpu(dim: usize, tokens: usize, seed: u32) -> Result<JsValue, JsError> {
     use squadgen_nets::layers::{gelu, LayerNorm, Linear};
     use squadgen_nets::load::SpecList;
     if dim == 0 || tokens == 0 {
@@ -66,6 +66,7 @@ pub async fn check_layer_webgpu(dim: usize, tokens: usize, seed: u64) -> Result<
     LayerNorm::spec(&mut specs, "norm", dim);
     Linear::spec(&mut specs, "fc1", dim, 4 * dim, true);
     Linear::spec(&mut specs, "fc2", 4 * dim, dim, true);
+    let seed = seed as u64;
     let x = squadgen_nets::noise::gaussian(&[1, tokens, dim], seed);
     let mut outs = Vec::new();
     for device in [squadgen_nets::device(BackendKind::Ndarray).map_err(err("ndarray"))?, wgpu_device().await?] {

@@ -116,8 +116,11 @@ impl Frame {
             return Err(SynthesizeError::NoArea);
         }
         let mut rng = StdRng::seed_from_u64(pca_seed);
+        // Indices drawn as u64, not usize: a usize range draws 32-bit numbers on wasm32 and
+        // 64-bit ones natively, and the browser must pick the same subset as the CLI.
+        let n = points.len() as u64;
         let subset: Vec<DVec3> =
-            (0..pca_points.max(1)).map(|_| (points[rng.gen_range(0..points.len())] - centre) / scale).collect();
+            (0..pca_points.max(1)).map(|_| (points[rng.gen_range(0..n) as usize] - centre) / scale).collect();
         Ok(Self { centre, scale, pca: pca_matrix(&subset) })
     }
 

@@ -1,0 +1,230 @@
+// End-to-end test of the page's Remesh (the networks in the browser) with the fixture-size
+// weights of shared/parity (reduced config, seeded random weights): one Remesh of spot.obj with
+// the checkpoints picked as files on burn's ndarray backend, compared number for number with the
+// native `squadgen remesh --json` on the same inputs and seed (Euler, 2 steps, 64 latents); then
+// the same checkpoints from URLs on the `auto` backend (WebGPU where headless chromium gives an
+// adapter: SwiftShader with --enable-unsafe-webgpu; else the CPU with the notice shown), and once
+// more after a reload, when they must come from the Cache API.
+//
+//   SQUADGEN_NETS_BIN=path/to/squadgen (built with --features nets) node --test tests/remesh.test.mjs
+// SQUADGEN_NETS_BIN defaults to ~/.cache/squadgen/target-nets/debug/squadgen (what web/test.sh
+// builds); SQUADGEN_SHARED (default ../../shared from web/) holds parity/.
+import { after, before, test } from 'node:test';
+import assert from 'node:assert/strict';
+import { spawnSync } from 'node:child_process';
+import { copyFileSync, existsSync, mkdirSync, mkdtempSync, rmSync } from 'node:fs';
+import { homedir, tmpdir } from 'node:os';
+import { join, resolve } from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+import { serve } from './server.mjs';
+
+const WEB = resolve(fileURLToPath(new URL('..', import.meta.url)));
+const SAMPLES = resolve(WEB, '../www-assets/samples');
+const OUT = join(WEB, 'tests/out');
+const DIST = process.env.SQUADGEN_WEB_DIST ?? join(WEB, 'dist');
+const NETS_BIN = process.env.SQUADGEN_NETS_BIN ?? join(homedir(), '.cache/squadgen/target-nets/debug/squadgen');
+const PARITY = join(process.env.SQUADGEN_SHARED ?? resolve(WEB, '../../shared'), 'parity');
+const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
+const NO_NETS = existsSync(join(DIST, 'nets/squadgen_nets_bg.wasm')) ? false : 'no nets module in dist (built with SQUADGEN_WEB_NETS=0)';
+
+const MESH = 'spot.obj';
+const VAE = 'sqvae_weights.safetensors';
+const SIT = 'sqdiffuse_weights.safetensors';
+/** The run both sides make: fixture-size networks, few samples, a coarse remesh, Euler. */
+const RUN = { latents: 64, sampler: 'euler', steps: 2, seed: 3, samples: 4000, edgePercent: 5 };
+
+let server, context, profile, native;
+const consoleErrors = [];
+
+before(async () => {
+  if (NO_NETS) return;
+  assert.ok(existsSync(join(PARITY, VAE)), `no fixture weights at ${PARITY}: set SQUADGEN_SHARED`);
+  assert.ok(existsSync(NETS_BIN), `no native squadgen with the nets feature at ${NETS_BIN}: set SQUADGEN_NETS_BIN or run web/test.sh`);
+  mkdirSync(OUT, { recursive: true });
+  const dir = mkdtempSync(join(tmpdir(), 'squadgen-remesh-'));
+  const r = spawnSync(NETS_BIN, [
+    'remesh', join(SAMPLES, MESH), '--vae', join(PARITY, VAE), '--sit', join(PARITY, SIT), '--config', PARITY,
+    '--backend', 'ndarray', '--latents', String(RUN.latents), '--sampler', RUN.sampler, '--steps', String(RUN.steps),
+    '--seed', String(RUN.seed), '--samples', String(RUN.samples), '--target-fraction', String(RUN.edgePercent / 100),
+    '-o', join(dir, 'out.obj'), '--fields-out', join(dir, 'extract_mesh.safetensors'), '--json',
+  ], { encoding: 'utf8' });
+  rmSync(dir, { recursive: true, force: true });
+  // Exit 2 with the report printed: the fields came out but no layout (random weights).
+  assert.ok(r.status === 0 || (r.status === 2 && r.stdout.trim()), `squadgen remesh: ${r.status}\n${r.stderr}`);
+  native = JSON.parse(r.stdout);
+  // The URL runs fetch the checkpoints from the page's own server.
+  mkdirSync(join(DIST, 'test-ckpt'), { recursive: true });
+  for (const f of [VAE, SIT]) copyFileSync(join(PARITY, f), join(DIST, 'test-ckpt', f));
+  server = await serve(DIST);
+  profile = mkdtempSync(join(tmpdir(), 'squadgen-chromium-'));
+  context = await chromium.launchPersistentContext(profile, {
+    executablePath: CHROMIUM,
+    headless: true,
+    viewport: { width: 1280, height: 800 },
+    args: [
+      '--headless', '--no-sandbox', '--disable-quic', '--no-first-run',
+      '--disable-background-networking', '--disable-component-update', '--disable-sync',
+      '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
+      // A WebGPU adapter without a GPU (SwiftShader); see /tmp/briefs/webgpu-flags.txt's findings.
+      '--enable-unsafe-webgpu',
+    ],
+  });
+});
+
+after(async () => {
+  await context?.close();
+  await server?.close();
+  if (profile) rmSync(profile, { recursive: true, force: true });
+  rmSync(join(DIST, 'test-ckpt'), { recursive: true, force: true });
+});
+
+async function openPage() {
+  const page = await context.newPage();
+  page.on('console', (m) => m.type() === 'error' && consoleErrors.push(m.text()));
+  page.on('pageerror', (e) => consoleErrors.push(String(e)));
+  await page.goto(server.url);
+  await page.getByTestId('status').and(page.locator('[data-state=ready]')).waitFor({ timeout: 30_000 });
+  return page;
+}
+
+async function waitForState(page, state, timeout) {
+  await page.waitForFunction(
+    (s) => ['error', s].includes(document.querySelector('[data-testid=status]').dataset.state),
+    state,
+    { timeout },
+  );
+  const status = page.getByTestId('status');
+  assert.equal(await status.getAttribute('data-state'), state, `status: ${await status.textContent()}`);
+}
+
+/** Loads the mesh, sets the run's settings, and runs one Remesh; resolves with the report. */
+async function remesh(page, { backend, files }) {
+  await page.getByTestId('file-input').setInputFiles(join(SAMPLES, MESH));
+  await waitForState(page, 'loaded', 60_000);
+  if (files) {
+    await page.getByTestId('vae-input').setInputFiles(join(PARITY, VAE));
+    await page.getByTestId('sit-input').setInputFiles(join(PARITY, SIT));
+  } else {
+    await page.getByTestId('vae-url').fill(`test-ckpt/${VAE}`);
+    await page.getByTestId('sit-url').fill(`test-ckpt/${SIT}`);
+  }
+  await page.getByTestId('config-input').setInputFiles(join(PARITY, 'reduced_config.json'));
+  await page.waitForFunction(() => document.querySelector('[data-testid=config-name]').textContent === 'reduced_config.json');
+  await page.getByTestId('nets-backend').selectOption(backend);
+  await page.getByTestId('nets-latents').fill(String(RUN.latents));
+  await page.getByTestId('nets-sampler').selectOption(RUN.sampler);
+  await page.getByTestId('nets-steps').fill(String(RUN.steps));
+  await page.getByTestId('nets-seed').fill(String(RUN.seed));
+  await page.getByTestId('nets-samples').fill(String(RUN.samples));
+  await page.getByTestId('nets-edge').fill(String(RUN.edgePercent));
+  const t0 = Date.now();
+  await page.getByTestId('run-remesh').click();
+  await waitForState(page, 'remeshed', 600_000);
+  const report = JSON.parse(await page.getByTestId('result-json').textContent());
+  report.wall_s = (Date.now() - t0) / 1000;
+  return report;
+}
+
+/**
+ * Every field summary agrees with the native one within `tol` (relative to max(1, |value|));
+ * logs the worst error. Both sides run the same f32 arithmetic in different orders (native
+ * ndarray's matrix products use SIMD, wasm's do not; WebGPU is another order again): measured
+ * 3.5e-6 for ndarray in the browser, 4.5e-4 for WebGPU on SwiftShader.
+ */
+function assertFieldsMatch(got, want, tol, label) {
+  assert.deepEqual(Object.keys(got).sort(), Object.keys(want).sort(), `${label}: field names`);
+  let worst = [0, ''];
+  for (const [name, w] of Object.entries(want)) {
+    const g = got[name];
+    assert.equal(g.count, w.count, `${label}: ${name}.count`);
+    for (const k of ['mean', 'mean_abs', 'min', 'max', 'weighted']) {
+      const err = Math.abs(g[k] - w[k]) / Math.max(1, Math.abs(w[k]));
+      if (err > worst[0]) worst = [err, `${name}.${k}`];
+      assert.ok(err <= tol, `${label}: ${name}.${k} = ${g[k]}, native ${w[k]} (error ${err.toExponential(2)} > ${tol})`);
+    }
+  }
+  console.log(`# ${label}: worst field-summary difference ${worst[0].toExponential(2)} (${worst[1]})`);
+}
+
+test('one Remesh with the fixture weights (files, ndarray) gives the native fields', { skip: NO_NETS }, async () => {
+  const page = await openPage();
+  try {
+    const r = await remesh(page, { backend: 'ndarray', files: true });
+    console.log(`# browser ndarray remesh: ${r.wall_s.toFixed(1)} s, ${r.queries} queries, native generate ${native.seconds.generate.toFixed(2)} s`);
+    assert.equal(r.backend, 'ndarray');
+    assert.equal(r.notice, null);
+    assert.equal(await page.getByTestId('nets-notice').isVisible(), false);
+    assert.deepEqual(r.checkpoints.vae, { from: 'file', bytes: 4270984, tensors: 198 });
+    assert.equal(r.checkpoints.sit.tensors, 50);
+    assert.equal(r.queries, native.queries);
+    assert.equal(r.stats.evaluations, native.evaluations);
+    assert.ok(Math.abs(r.frame.scale - native.frame.scale) < 1e-9 * native.frame.scale, `${r.frame.scale} vs ${native.frame.scale}`);
+    assertFieldsMatch(r.fields, native.fields, 1e-4, 'ndarray');
+    // Random weights: extraction may refuse the fields, but the page and the CLI agree on that.
+    assert.equal(r.extraction === null, native.extraction === null, `browser: ${JSON.stringify(r.extract_error)}, native: ${native.extract_error}`);
+    if (r.extraction) assert.equal(r.extraction.output.faces, native.extraction.output.faces);
+    else assert.ok(r.extract_error.message.length > 0);
+    assert.equal(await page.getByTestId('download-fields').getAttribute('class'), '');
+    await page.screenshot({ path: join(OUT, 'remesh_ndarray.png') });
+  } finally {
+    await page.close();
+  }
+});
+
+test('Remesh from URLs on the auto backend, then again from the Cache API', { skip: NO_NETS }, async () => {
+  let page = await openPage();
+  try {
+    const hasAdapter = await page.evaluate(async () => Boolean(await navigator.gpu?.requestAdapter()));
+    const r = await remesh(page, { backend: 'auto', files: false });
+    console.log(`# browser auto remesh: backend ${r.backend} (adapter: ${hasAdapter}), ${r.wall_s.toFixed(1)} s`);
+    assert.equal(r.backend, hasAdapter ? 'wgpu' : 'ndarray');
+    // The notice shows exactly when the networks fell back to the CPU.
+    assert.equal(await page.getByTestId('nets-notice').isVisible(), r.backend === 'ndarray');
+    if (r.backend === 'ndarray') assert.match(r.notice, /No WebGPU adapter/);
+    assert.equal(r.checkpoints.vae.from, 'network');
+    assert.equal(r.checkpoints.sit.from, 'network');
+    // WebGPU (SwiftShader) computes in f32 in another order than ndarray.
+    assertFieldsMatch(r.fields, native.fields, r.backend === 'wgpu' ? 5e-3 : 1e-4, r.backend);
+    await page.screenshot({ path: join(OUT, `remesh_${r.backend}.png`) });
+    await page.close();
+    page = await openPage();
+    const again = await remesh(page, { backend: 'auto', files: false });
+    assert.equal(again.checkpoints.vae.from, 'cache');
+    assert.equal(again.checkpoints.sit.from, 'cache');
+    assertFieldsMatch(again.fields, r.fields, 1e-6, 'cached');
+  } finally {
+    await page.close();
+  }
+});
+
+test('one network layer (the transformer MLP) on WebGPU agrees with ndarray', { skip: NO_NETS }, async () => {
+  const page = await openPage();
+  try {
+    const hasAdapter = await page.evaluate(async () => Boolean(await navigator.gpu?.requestAdapter()));
+    const r = await page.evaluate(async () => {
+      const m = await import('./nets/squadgen_nets.js');
+      await m.default({ module_or_path: new URL('./nets/squadgen_nets_bg.wasm', location.href).href });
+      try {
+        return await m.checkLayerWebgpu(64, 256, 7);
+      } catch (e) {
+        return { error: String(e?.message ?? e) };
+      }
+    });
+    console.log(`# layer on WebGPU vs ndarray: ${JSON.stringify(r)}`);
+    if (!hasAdapter) {
+      assert.match(r.error, /WebGPU/);
+      return;
+    }
+    assert.equal(r.error, undefined, r.error);
+    assert.equal(r.count, 256 * 64);
+    assert.equal(r.finite, true);
+    assert.ok(r.maxRel < 1e-4, `max relative difference ${r.maxRel}`);
+  } finally {
+    await page.close();
+  }
+});
+
+test('no uncaught errors in the Remesh pages', { skip: NO_NETS }, () => {
+  assert.deepEqual(consoleErrors, []);
+});
