@@ -16,6 +16,7 @@ pub use validate::{MeshError, ValidatedMesh, Validation, ValidationMode, Validat
 mod normalize;
 
 pub use normalize::{Normalization, RADIUS_FACTOR};
+pub(crate) use normalize::symmetric_eigen;
 mod summary;
 
 pub use summary::{summarize, ComponentTopology, MeshInfo, MeshSummary};

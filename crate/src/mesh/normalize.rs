@@ -141,13 +141,17 @@ fn pca_basis(m: DMat3) -> DMat3 {
 }
 
 /// Cyclic Jacobi eigen-decomposition of a symmetric 3×3 matrix: (eigenvalues, eigenvectors as
-/// columns).
-fn symmetric_eigen(m: DMat3) -> ([f64; 3], DMat3) {
+/// columns, unit length, in no particular order). Shared by the mesh frame here and the
+/// published inference's PCA frame (`synthesize`).
+pub(crate) fn symmetric_eigen(m: DMat3) -> ([f64; 3], DMat3) {
     let mut a = m.to_cols_array_2d(); // a[col][row], symmetric so the same
     let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-    for _sweep in 0..50 {
+    for _sweep in 0..64 {
         let off = a[0][1].powi(2) + a[0][2].powi(2) + a[1][2].powi(2);
-        if off < 1e-30 {
+        // Relative to the diagonal, so covariances of many points (large entries) and of tiny
+        // meshes (small entries) stop at the same precision.
+        let diag = a[0][0].powi(2) + a[1][1].powi(2) + a[2][2].powi(2);
+        if off <= 1e-30 * diag.max(1e-300) {
             break;
         }
         for (p, q) in [(0, 1), (0, 2), (1, 2)] {

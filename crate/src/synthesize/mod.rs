@@ -39,7 +39,7 @@ use serde::Serialize;
 
 use crate::extract::source::Array;
 use crate::extract::{ExtractError, FileFields};
-use crate::mesh::TriMesh;
+use crate::mesh::{symmetric_eigen, TriMesh};
 use crate::remesh::{remesh, RemeshError, RemeshOptions};
 
 /// Why a mesh could not be turned into network inputs or fields back into a field file.
@@ -156,14 +156,10 @@ impl Frame {
 pub fn pca_matrix(points: &[DVec3]) -> DMat3 {
     let n = points.len().max(1) as f64;
     let mean = points.iter().copied().sum::<DVec3>() / n;
-    let mut c = [[0.0f64; 3]; 3];
+    let mut c = DMat3::ZERO;
     for p in points {
         let d = *p - mean;
-        for (i, row) in c.iter_mut().enumerate() {
-            for (j, v) in row.iter_mut().enumerate() {
-                *v += d[i] * d[j];
-            }
-        }
+        c += DMat3::from_cols(d * d.x, d * d.y, d * d.z);
     }
     let (values, vectors) = symmetric_eigen(c);
     let mut order = [0usize, 1, 2];
@@ -171,7 +167,7 @@ pub fn pca_matrix(points: &[DVec3]) -> DMat3 {
     let cols: Vec<DVec3> = order
         .iter()
         .map(|&k| {
-            let v = DVec3::new(vectors[0][k], vectors[1][k], vectors[2][k]).normalize_or_zero();
+            let v = vectors.col(k).normalize_or_zero();
             let big = (0..3).max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs())).unwrap_or(0);
             if v[big] < 0.0 {
                 -v
@@ -181,43 +177,6 @@ pub fn pca_matrix(points: &[DVec3]) -> DMat3 {
         })
         .collect();
     DMat3::from_cols(cols[0], cols[1], cols[2])
-}
-
-/// Eigenvalues and eigenvectors (columns) of a symmetric 3 × 3 matrix by cyclic Jacobi rotations.
-fn symmetric_eigen(mut a: [[f64; 3]; 3]) -> ([f64; 3], [[f64; 3]; 3]) {
-    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-    for _ in 0..64 {
-        let off = a[0][1].powi(2) + a[0][2].powi(2) + a[1][2].powi(2);
-        let scale = a[0][0].powi(2) + a[1][1].powi(2) + a[2][2].powi(2);
-        if off <= 1e-30 * scale.max(1e-300) {
-            break;
-        }
-        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
-            if a[p][q].abs() < 1e-300 {
-                continue;
-            }
-            let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
-            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-            let t = if theta == 0.0 { 1.0 } else { t };
-            let (cs, sn) = (1.0 / (t * t + 1.0).sqrt(), t / (t * t + 1.0).sqrt());
-            for k in 0..3 {
-                let (akp, akq) = (a[k][p], a[k][q]);
-                a[k][p] = cs * akp - sn * akq;
-                a[k][q] = sn * akp + cs * akq;
-            }
-            for k in 0..3 {
-                let (apk, aqk) = (a[p][k], a[q][k]);
-                a[p][k] = cs * apk - sn * aqk;
-                a[q][k] = sn * apk + cs * aqk;
-            }
-            for row in v.iter_mut() {
-                let (vp, vq) = (row[p], row[q]);
-                row[p] = cs * vp - sn * vq;
-                row[q] = sn * vp + cs * vq;
-            }
-        }
-    }
-    ([a[0][0], a[1][1], a[2][2]], v)
 }
 
 /// `n` surface points drawn with probability proportional to triangle area, uniform inside each
