@@ -7,7 +7,8 @@
 //! edges scored by rectangularity ([`candidates`]), direction-aligned loop growing ([`grow`]),
 //! loop shifting ([`shift`]), and, when triangles are left, a maximum-weight maximum-cardinality
 //! matching ([`blossom`], [`fallback`]) whose result is kept if it leaves fewer triangles.
-//! Everything is deterministic: ties are broken by element ids.
+//! Everything is deterministic: ties are broken by element ids, and components, which run in
+//! parallel on rayon, come back in input order.
 
 pub mod blossom;
 mod candidates;
@@ -24,6 +25,7 @@ pub use preprocess::{Component, DroppedComponent, PreprocessReport};
 
 use crate::mesh::{HalfEdgeMesh, PolyMesh};
 use candidates::{Candidates, Pairing};
+use rayon::prelude::*;
 use thiserror::Error;
 
 /// Settings of [`recover`]; the defaults follow the paper.
@@ -218,7 +220,10 @@ pub fn recover(mesh: &PolyMesh, opts: &RecoverOptions) -> Result<Recovery, Recov
     let triangles_in = mesh.faces().filter(|f| f.len() == 3).count();
     let tol = if opts.weld_tolerance < 0.0 { -1.0 } else { opts.weld_tolerance * preprocess::diagonal(mesh) };
     let (components, report, vertex_representative) = preprocess::preprocess(mesh, tol);
-    let components = components.into_iter().map(|c| recover_component(c, opts)).collect();
+    // Components are independent: rayon spreads them over the threads (native, or the browser's
+    // threaded build), and the indexed collect keeps them in input order, so the output does not
+    // depend on the thread count.
+    let components = components.into_par_iter().map(|c| recover_component(c, opts)).collect();
     Ok(Recovery { triangles_in, components, preprocess: report, vertex_representative })
 }
 

@@ -166,3 +166,29 @@ fn existing_quads_are_kept() {
     assert_eq!(r.quads_out(), 9);
     assert!(same_faces(&quads, &r));
 }
+
+/// Components run in parallel; the result must not depend on how many threads there are.
+#[test]
+fn components_in_parallel_give_the_same_result_on_any_thread_count() {
+    // Six separate shapes, each split along random diagonals, in one mesh.
+    let mut quads = PolyMesh::new();
+    let parts = [primitives::cube(3), primitives::torus(12, 6, 2.0, 0.5), primitives::grid(5, 4), primitives::cylinder(10, 3, 1.0, 2.0), primitives::l_polycube(1), primitives::cube(1)];
+    for (i, part) in parts.iter().enumerate() {
+        let base = quads.positions.len() as u32;
+        let offset = DVec3::new(10.0 * i as f64, 0.0, 0.0);
+        quads.positions.extend(part.positions.iter().map(|&p| p + offset));
+        for f in part.faces() {
+            quads.push_face(&f.iter().map(|&v| v + base).collect::<Vec<_>>());
+        }
+    }
+    let tris = split(&quads, 7);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| recover(&tris, &RecoverOptions::default()).unwrap())
+    };
+    let (one, four) = (run(1), run(4));
+    assert_eq!(one.components.len(), parts.len());
+    assert!(one.all_quad() && same_faces(&quads, &one));
+    let faces = |r: &Recovery| r.components.iter().map(|c| (c.vertex_map.clone(), c.mesh.faces().map(|f| f.to_vec()).collect::<Vec<_>>())).collect::<Vec<_>>();
+    assert_eq!(faces(&one), faces(&four));
+}
