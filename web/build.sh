@@ -64,17 +64,9 @@ if [ "$THREADS" != 0 ]; then
   rustup +"$NIGHTLY" target list --installed | grep -qx wasm32-unknown-unknown ||
     rustup target add wasm32-unknown-unknown --toolchain "$NIGHTLY"
 fi
-# The CLI must match the wasm-bindgen crate exactly, or the generated glue refuses the module.
-WB_VERSION="$(awk '/^name = "wasm-bindgen"$/ { getline; gsub(/version = |"/, ""); print; exit }' "$CRATE_ROOT/Cargo.lock")"
-if [ -z "$WB_VERSION" ]; then
-  echo "web/build: no wasm-bindgen in $CRATE_ROOT/Cargo.lock" >&2
-  exit 1
-fi
-if [ "$(wasm-bindgen --version 2>/dev/null | awk '{print $2}')" != "$WB_VERSION" ]; then
-  echo "installing wasm-bindgen-cli $WB_VERSION (takes minutes once)"
-  # Not --locked: the CLI's own lockfile can name crates newer than the registry mirror has.
-  cargo install wasm-bindgen-cli --version "$WB_VERSION"
-fi
+# shellcheck source=web/wasm-bindgen-cli.sh
+source "$WEB/wasm-bindgen-cli.sh"
+ensure_wasm_bindgen_cli "$CRATE_ROOT/Cargo.lock"
 
 step "npm ci"
 cd "$WEB"

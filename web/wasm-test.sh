@@ -34,16 +34,9 @@ if [ ${#missing[@]} -gt 0 ]; then
   fi
 fi
 rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
-WB_VERSION="$(awk '/^name = "wasm-bindgen"$/ { getline; gsub(/version = |"/, ""); print; exit }' "$ROOT/Cargo.lock")"
-if [ -z "$WB_VERSION" ]; then
-  echo "web/wasm-test: no wasm-bindgen in $ROOT/Cargo.lock" >&2
-  exit 1
-fi
-if [ "$(wasm-bindgen-test-runner --version 2>/dev/null | awk '{print $2}')" != "$WB_VERSION" ]; then
-  echo "installing wasm-bindgen-cli $WB_VERSION (takes minutes once)"
-  # Not --locked: the CLI's own lockfile can name crates newer than the registry mirror has.
-  cargo install wasm-bindgen-cli --version "$WB_VERSION"
-fi
+# shellcheck source=web/wasm-bindgen-cli.sh
+source "$WEB/wasm-bindgen-cli.sh"
+ensure_wasm_bindgen_cli "$ROOT/Cargo.lock"
 echo "$(chromium --version 2>/dev/null | head -1); $(chromedriver --version | head -1); wasm-bindgen-test-runner $WB_VERSION"
 
 step "cargo test (wasm32, headless chromium)"

@@ -15,8 +15,8 @@ import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync
 import { tmpdir, homedir } from 'node:os';
 import { join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { chromium } from 'playwright-core';
 import { serve } from './server.mjs';
+import { launchChromium } from './chromium.mjs';
 
 const WEB = resolve(fileURLToPath(new URL('..', import.meta.url)));
 const SAMPLES = resolve(WEB, '../www-assets/samples');
@@ -24,12 +24,11 @@ const OUT = join(WEB, 'tests/out');
 const DIST = process.env.SQUADGEN_WEB_DIST ?? join(WEB, 'dist');
 const TARGET = process.env.CARGO_TARGET_DIR ?? join(homedir(), '.cache/squadgen/target');
 const BIN = process.env.SQUADGEN_BIN ?? join(TARGET, 'debug/squadgen');
-const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 // build.sh with SQUADGEN_WEB_THREADS=0 builds the plain module only: the threaded checks skip.
 const THREADED = existsSync(join(DIST, 'threads/squadgen_bg.wasm'));
 const NO_THREADS = THREADED ? false : 'no threaded build in dist (built with SQUADGEN_WEB_THREADS=0)';
 
-let server, context, page, profile;
+let server, context, page, closeBrowser;
 const consoleErrors = [];
 
 before(async () => {
@@ -37,19 +36,7 @@ before(async () => {
   assert.ok(existsSync(BIN), `no native squadgen at ${BIN}: set SQUADGEN_BIN or run web/test.sh`);
   mkdirSync(OUT, { recursive: true });
   server = await serve(DIST);
-  profile = mkdtempSync(join(tmpdir(), 'squadgen-chromium-'));
-  context = await chromium.launchPersistentContext(profile, {
-    executablePath: CHROMIUM,
-    headless: true,
-    viewport: { width: 1280, height: 800 },
-    acceptDownloads: true,
-    args: [
-      '--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-      '--disable-background-networking', '--disable-component-update', '--disable-sync',
-      // WebGL without a GPU: SwiftShader, which chromium only enables when asked to.
-      '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
-    ],
-  });
+  ({ context, close: closeBrowser } = await launchChromium());
   page = context.pages()[0] ?? (await context.newPage());
   page.on('console', (m) => m.type() === 'error' && consoleErrors.push(m.text()));
   page.on('pageerror', (e) => consoleErrors.push(String(e)));
@@ -58,9 +45,8 @@ before(async () => {
 });
 
 after(async () => {
-  await context?.close();
+  await closeBrowser?.();
   await server?.close();
-  if (profile) rmSync(profile, { recursive: true, force: true });
 });
 
 /** `squadgen info --json FILE` run natively, from FILE's folder so `file` names match. */

@@ -16,8 +16,8 @@ import { copyFileSync, existsSync, mkdirSync, mkdtempSync, rmSync } from 'node:f
 import { homedir, tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { chromium } from 'playwright-core';
 import { serve } from './server.mjs';
+import { launchChromium } from './chromium.mjs';
 
 const WEB = resolve(fileURLToPath(new URL('..', import.meta.url)));
 const SAMPLES = resolve(WEB, '../www-assets/samples');
@@ -25,7 +25,6 @@ const OUT = join(WEB, 'tests/out');
 const DIST = process.env.SQUADGEN_WEB_DIST ?? join(WEB, 'dist');
 const NETS_BIN = process.env.SQUADGEN_NETS_BIN ?? join(homedir(), '.cache/squadgen/target-nets/debug/squadgen');
 const PARITY = join(process.env.SQUADGEN_SHARED ?? resolve(WEB, '../../shared'), 'parity');
-const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const NO_NETS = existsSync(join(DIST, 'nets/squadgen_nets_bg.wasm')) ? false : 'no nets module in dist (built with SQUADGEN_WEB_NETS=0)';
 
 const MESH = 'spot.obj';
@@ -34,7 +33,7 @@ const SIT = 'sqdiffuse_weights.safetensors';
 /** The run both sides make: fixture-size networks, few samples, a coarse remesh, Euler. */
 const RUN = { latents: 64, sampler: 'euler', steps: 2, seed: 3, samples: 4000, edgePercent: 5 };
 
-let server, context, profile, native;
+let server, context, closeBrowser, native;
 const consoleErrors = [];
 
 before(async () => {
@@ -57,25 +56,12 @@ before(async () => {
   mkdirSync(join(DIST, 'test-ckpt'), { recursive: true });
   for (const f of [VAE, SIT]) copyFileSync(join(PARITY, f), join(DIST, 'test-ckpt', f));
   server = await serve(DIST);
-  profile = mkdtempSync(join(tmpdir(), 'squadgen-chromium-'));
-  context = await chromium.launchPersistentContext(profile, {
-    executablePath: CHROMIUM,
-    headless: true,
-    viewport: { width: 1280, height: 800 },
-    args: [
-      '--headless', '--no-sandbox', '--disable-quic', '--no-first-run',
-      '--disable-background-networking', '--disable-component-update', '--disable-sync',
-      '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
-      // A WebGPU adapter without a GPU (SwiftShader); see /tmp/briefs/webgpu-flags.txt's findings.
-      '--enable-unsafe-webgpu',
-    ],
-  });
+  ({ context, close: closeBrowser } = await launchChromium({ webgpu: true }));
 });
 
 after(async () => {
-  await context?.close();
+  await closeBrowser?.();
   await server?.close();
-  if (profile) rmSync(profile, { recursive: true, force: true });
   rmSync(join(DIST, 'test-ckpt'), { recursive: true, force: true });
 });
 

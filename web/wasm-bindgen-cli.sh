@@ -1,0 +1,17 @@
+# Sourced by web/build.sh and web/wasm-test.sh: `ensure_wasm_bindgen_cli LOCKFILE` installs
+# wasm-bindgen-cli (wasm-bindgen and wasm-bindgen-test-runner) at exactly the version of the
+# wasm-bindgen crate in LOCKFILE, unless both binaries already have it, and sets WB_VERSION.
+# The CLI must match the crate exactly, or the generated glue refuses the module.
+ensure_wasm_bindgen_cli() {
+  WB_VERSION="$(awk '/^name = "wasm-bindgen"$/ { getline; gsub(/version = |"/, ""); print; exit }' "$1")"
+  if [ -z "$WB_VERSION" ]; then
+    echo "no wasm-bindgen in $1" >&2
+    return 1
+  fi
+  if [ "$(wasm-bindgen --version 2>/dev/null | awk '{print $2}')" != "$WB_VERSION" ] ||
+    [ "$(wasm-bindgen-test-runner --version 2>/dev/null | awk '{print $2}')" != "$WB_VERSION" ]; then
+    echo "installing wasm-bindgen-cli $WB_VERSION (takes minutes once)"
+    # Not --locked: the CLI's own lockfile can name crates newer than the registry mirror has.
+    cargo install wasm-bindgen-cli --version "$WB_VERSION"
+  fi
+}
