@@ -13,6 +13,8 @@ pub(super) struct RootEdge {
     pub feature: bool,
     /// Index into [`Checked::paths`] when a side path was given for it.
     pub path: Option<u32>,
+    /// Its layout vertices in the direction of its side path (the side of the first face using it).
+    pub ends: [u32; 2],
 }
 
 impl RootEdge {
@@ -35,6 +37,21 @@ pub(super) struct Checked {
     pub vertex_faces: Vec<Vec<u32>>,
     /// Side paths as segment lists (a one-point path is a zero-length segment).
     pub paths: Vec<Vec<[DVec3; 2]>>,
+}
+
+impl Checked {
+    /// Arc-length parameter of layout vertex `v` on root edge `r`'s path: 0 at its first end,
+    /// the path length at its second, `None` for any other vertex.
+    pub fn end_param(&self, r: u32, v: u32, length: f64) -> Option<f64> {
+        let ends = self.roots[r as usize].ends;
+        if v == ends[0] {
+            Some(0.0)
+        } else if v == ends[1] {
+            Some(length)
+        } else {
+            None
+        }
+    }
 }
 
 pub(super) fn key(a: u32, b: u32) -> [u32; 2] {
@@ -118,9 +135,10 @@ pub(super) fn check(layout: &LayoutInput, target: &Target) -> Result<Checked, Re
             None => None,
         };
         for i in 0..face.len() {
-            let k = key(face[i], face[(i + 1) % face.len()]);
+            let (a, b) = (face[i], face[(i + 1) % face.len()]);
+            let k = key(a, b);
             let r = *root_of.entry(k).or_insert_with(|| {
-                roots.push(RootEdge { faces: Vec::new(), feature: false, path: None });
+                roots.push(RootEdge { faces: Vec::new(), feature: false, path: None, ends: [a, b] });
                 (roots.len() - 1) as u32
             });
             let root = &mut roots[r as usize];

@@ -6,11 +6,15 @@
 //! or a discrete Winslow scheme as the paper names) alternating with nearest-point projection
 //! onto the surface, feature vertices onto feature lines ([`project`], as `quad_projection`).
 //! The level loop stops before the face count would pass `max_faces` (20k, the paper's cap),
-//! but always performs the first level when the layout is not all-quad.
+//! but always performs the first level when the layout is not all-quad. When the cap (not
+//! `levels`) stopped it, the faces left under the cap go to single sheets ([`sheets`]), those
+//! whose edge midpoints lie farthest from the surface first: a full level quadruples tiny
+//! charts too, and large charts can stay coarser than the surface they cover.
 //!
 //! Vertex roles: a layout corner stays where it is when it is `fixed` or touches a line edge
 //! (feature, layout boundary, or a side with a surface path), because that is where lines meet;
-//! vertices created on a line edge slide along it; all other vertices move on the surface.
+//! vertices created on a line edge slide along it (on a traced side path they sit at even arc
+//! length, see `subdivide::Work::param`); all other vertices move on the surface.
 //!
 //! Edges are identified by their vertex pair, so a layout in which two faces share a vertex pair
 //! through two different edges (the two-patch cylinder of the paper's implementation note) is
@@ -18,6 +22,7 @@
 
 mod input;
 mod project;
+mod sheets;
 mod smooth;
 mod subdivide;
 #[cfg(test)]
@@ -25,6 +30,10 @@ mod tests;
 
 use crate::mesh::{PolyMesh, TriMesh};
 use glam::DVec3;
+
+/// Rounds of sheet splits at most after the last full level (each round halves the edges of the
+/// sheets it splits; a few rounds use the budget a level leaves).
+const MAX_SHEET_ROUNDS: u32 = 8;
 
 /// Refinement settings (published defaults: `-s 3 -r 15`).
 #[derive(Clone, Debug, PartialEq)]
@@ -92,6 +101,8 @@ pub struct Refined {
     pub feature_edges: Vec<[u32; 2]>,
     /// Subdivision levels performed.
     pub levels: u32,
+    /// Rounds of sheet splits after the last level (when the face cap stopped the next one).
+    pub sheet_rounds: u32,
 }
 
 /// Why the input cannot be refined.
@@ -131,22 +142,38 @@ pub fn refine(layout: &LayoutInput, target: &Target, options: &RefineOptions) ->
     let checked = input::check(layout, target)?;
     let projector = project::Projector::new(target, &checked);
     let mut work = subdivide::Work::from_layout(layout, &checked);
+    let relax = |work: &mut subdivide::Work| {
+        let topo = smooth::Topology::new(work);
+        projector.project_all(work);
+        for _ in 0..options.smoothing_iterations {
+            smooth::smooth(work, &topo, options.smoothing);
+            projector.project_all(work);
+        }
+    };
     let mut levels = 0;
+    let mut capped = false;
     while levels < options.levels {
         let next_faces = work.mesh.num_corners();
         let must = levels == 0 && !work.mesh.is_all_quad();
         if next_faces > options.max_faces && !must {
+            capped = true;
             break;
         }
-        work = work.subdivide(&checked);
+        work = work.subdivide(&checked, &|r| projector.path_length(r));
         levels += 1;
-        let topo = smooth::Topology::new(&work);
-        projector.project_all(&mut work);
-        for _ in 0..options.smoothing_iterations {
-            smooth::smooth(&mut work, &topo, options.smoothing);
-            projector.project_all(&mut work);
+        relax(&mut work);
+    }
+    // The cap stopped a level: the faces it leaves go to the sheets farthest from the surface
+    // (see [`sheets`]). Not on the bare layout, which stays as traced.
+    let mut rounds = 0;
+    if capped && levels > 0 {
+        for _ in 0..MAX_SHEET_ROUNDS {
+            let Some(next) = sheets::split(&work, &checked, &projector, options.max_faces) else { break };
+            work = next;
+            rounds += 1;
+            relax(&mut work);
         }
     }
     let feature_edges = work.feature_edges(&checked);
-    Ok(Refined { mesh: work.mesh, feature_edges, levels })
+    Ok(Refined { mesh: work.mesh, feature_edges, levels, sheet_rounds: rounds })
 }

@@ -1,6 +1,8 @@
 //! Nearest-point projection of refined vertices (the published `quad_projection`): surface
 //! vertices onto the surface triangles, line vertices onto their curve: the traced side path
-//! when given, else the surface boundary for layout boundary edges, else the surface feature
+//! when given (by arc length, not nearest point: a side that bends by more than a half turn,
+//! round a hole of a genus-2 part, has its chord midpoints nearest to its ends, and the refined
+//! face then collapsed there and left most of its chart uncovered), else the surface boundary for layout boundary edges, else the surface feature
 //! lines; a curve that is missing falls back to the surface. When the triangle → layout face map
 //! is known, triangles and feature/boundary segments are restricted to those of the vertex's own
 //! layout faces, so a vertex cannot jump across a thin part (the top and bottom rims of a thin
@@ -37,6 +39,8 @@ pub(super) struct Projector<'a> {
     boundary_faces: Vec<[u32; 2]>,
     vertex_faces: Vec<Vec<u32>>,
     paths: Vec<Bvh<[DVec3; 2]>>,
+    /// Per side path: its segments and the arc length at the start of each, then the total.
+    arcs: Vec<(Vec<[DVec3; 2]>, Vec<f64>)>,
     /// Per layout edge: its faces and the curve its vertices follow.
     roots: Vec<(Vec<u32>, Curve)>,
 }
@@ -73,6 +77,20 @@ impl<'a> Projector<'a> {
         let boundary = Bvh::new(bnd.iter().map(|e| [p(e[0]), p(e[1])]).collect());
         let boundary_faces = bnd.iter().map(faces_of).collect();
         let paths = checked.paths.iter().map(|segs| Bvh::new(segs.clone())).collect();
+        let arcs = checked
+            .paths
+            .iter()
+            .map(|segs| {
+                let mut cum = Vec::with_capacity(segs.len() + 1);
+                let mut t = 0.0;
+                cum.push(t);
+                for s in segs {
+                    t += (s[1] - s[0]).length();
+                    cum.push(t);
+                }
+                (segs.clone(), cum)
+            })
+            .collect();
         let roots = checked
             .roots
             .iter()
@@ -98,8 +116,28 @@ impl<'a> Projector<'a> {
             boundary_faces,
             vertex_faces: checked.vertex_faces.clone(),
             paths,
+            arcs,
             roots,
         }
+    }
+
+    /// Length of the side path of layout edge `r`, when it has one.
+    pub fn path_length(&self, r: u32) -> Option<f64> {
+        match self.roots[r as usize].1 {
+            Curve::Path(i) => self.arcs[i as usize].1.last().copied(),
+            _ => None,
+        }
+    }
+
+    /// The point at arc length `t` along the side path of layout edge `r` (clamped to its ends).
+    pub fn path_point(&self, r: u32, t: f64) -> Option<DVec3> {
+        let Curve::Path(i) = self.roots[r as usize].1 else { return None };
+        let (segs, cum) = &self.arcs[i as usize];
+        // cum[j] is the length before segment j; find the segment holding t.
+        let j = cum.partition_point(|&c| c <= t).saturating_sub(1).min(segs.len() - 1);
+        let len = cum[j + 1] - cum[j];
+        let s = if len > 0.0 { ((t - cum[j]) / len).clamp(0.0, 1.0) } else { 0.0 };
+        Some(segs[j][0].lerp(segs[j][1], s))
     }
 
     /// Closest point on a segment tree, preferring segments next to one of `faces`.
@@ -140,9 +178,21 @@ impl<'a> Projector<'a> {
         }
     }
 
-    /// Projects every vertex of `work` according to its role.
+    /// The point `q` projects to in `role` (closest point on its curve or its faces' surface).
+    pub fn closest(&self, q: DVec3, role: Role) -> DVec3 {
+        self.project(q, role)
+    }
+
+    /// Projects every vertex of `work` according to its role; a vertex with an arc-length
+    /// parameter on a side path goes to that point of the path (the closest point of a path that
+    /// bends by more than a half turn can be far along it, or at one of its ends).
     pub fn project_all(&self, work: &mut Work) {
-        let role = &work.role;
-        work.mesh.positions.par_iter_mut().enumerate().for_each(|(v, q)| *q = self.project(*q, role[v]));
+        let (role, param) = (&work.role, &work.param);
+        work.mesh.positions.par_iter_mut().enumerate().for_each(|(v, q)| {
+            *q = match (role[v], param[v]) {
+                (Role::Line(r), t) if t.is_finite() => self.path_point(r, t).unwrap_or_else(|| self.project(*q, role[v])),
+                (rv, _) => self.project(*q, rv),
+            }
+        });
     }
 }

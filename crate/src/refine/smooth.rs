@@ -1,9 +1,10 @@
 //! One smoothing sweep (Jacobi: every vertex reads the previous positions, so the result does
 //! not depend on vertex order and the sweep runs in parallel).
 //!
-//! Rules, as the published `quad_smoothing`: fixed vertices stay; vertices on a layout line
-//! (feature, boundary, traced side) take the mean of their neighbours on that same line, so
-//! they move only along it (projection puts them back on the curve); other boundary vertices use
+//! Rules, as the published `quad_smoothing`: fixed vertices stay; vertices on a traced side
+//! path stay at their even arc-length spacing (what the along-the-line mean converges to);
+//! vertices on another layout line (feature, boundary) take the mean of their neighbours on
+//! that same line, so they move only along it (projection puts them back on the curve); other boundary vertices use
 //! only boundary neighbours; interior vertices use the one-ring rule (odd valence: plain mean;
 //! even valence: midpoints of opposite neighbour pairs weighted by 1/(|p_j − p_opp|² + 1e-12)).
 //!
@@ -184,13 +185,15 @@ fn winslow(p: &[DVec3], ring: &Ring) -> Option<DVec3> {
 /// One Jacobi sweep of the chosen rule over all movable vertices.
 pub(super) fn smooth(work: &mut Work, topo: &Topology, rule: Smoothing) {
     let p = &work.mesh.positions;
-    let role = &work.role;
+    let (role, param) = (&work.role, &work.param);
     let next: Vec<DVec3> = (0..p.len())
         .into_par_iter()
         .map(|v| {
             let ring = &topo.rings[v];
             let moved = match role[v] {
                 Role::Fixed => None,
+                // Evenly spaced by arc length on its path already (see `Work::param`).
+                Role::Line(_) if param[v].is_finite() => None,
                 Role::Line(_) => mean(p, &ring.line),
                 Role::Surface(_) => match ring.kind {
                     RingKind::Closed => match rule {

@@ -41,6 +41,10 @@ pub(super) struct Work {
     pub face_root: Vec<u32>,
     /// Edges lying on a layout edge (sorted pair → layout edge).
     pub edge_root: HashMap<[u32; 2], u32>,
+    /// Per vertex: its arc-length parameter along the side path of its layout edge (`Role::Line`
+    /// vertices of edges with a path), NaN elsewhere. Subdivision halves it, so line vertices
+    /// are spaced evenly by arc length, the fixed point of the published along-the-line smoothing.
+    pub param: Vec<f64>,
 }
 
 impl Work {
@@ -54,14 +58,35 @@ impl Work {
             role,
             face_root: (0..layout.mesh.num_faces() as u32).collect(),
             edge_root: checked.root_of.clone(),
+            param: vec![f64::NAN; layout.mesh.num_vertices()],
         }
     }
 
-    /// One level of midpoint subdivision; old vertices keep their indices.
-    pub fn subdivide(&self, checked: &Checked) -> Self {
+    /// Arc-length parameter of vertex `v` on layout edge `r` whose path is `length` long.
+    fn param_on(&self, checked: &Checked, r: u32, v: u32, length: f64) -> Option<f64> {
+        match self.role[v as usize] {
+            Role::Line(s) if s == r && self.param[v as usize].is_finite() => Some(self.param[v as usize]),
+            _ => checked.end_param(r, v, length),
+        }
+    }
+
+    /// Arc-length parameter of the midpoint of edge `a`–`b` on layout edge `r`: the mean of its
+    /// ends' parameters when `r` is a line with a side path, else NaN.
+    pub fn midpoint_param(&self, checked: &Checked, r: u32, a: u32, b: u32, path_length: &dyn Fn(u32) -> Option<f64>) -> f64 {
+        let t = (|| {
+            let len = path_length(r).filter(|_| checked.roots[r as usize].is_line())?;
+            Some(0.5 * (self.param_on(checked, r, a, len)? + self.param_on(checked, r, b, len)?))
+        })();
+        t.unwrap_or(f64::NAN)
+    }
+
+    /// One level of midpoint subdivision; old vertices keep their indices. `path_length` gives
+    /// the side path length of a layout edge that has one.
+    pub fn subdivide(&self, checked: &Checked, path_length: &dyn Fn(u32) -> Option<f64>) -> Self {
         let mesh = &self.mesh;
         let mut positions = mesh.positions.clone();
         let mut role = self.role.clone();
+        let mut param = self.param.clone();
         let mut edge_point: HashMap<[u32; 2], u32> = HashMap::with_capacity(mesh.num_corners());
         let mut edge_root = HashMap::with_capacity(2 * self.edge_root.len());
         let mut faces: Vec<[u32; 4]> = Vec::with_capacity(mesh.num_corners());
@@ -74,6 +99,7 @@ impl Work {
             let c = positions.len() as u32;
             positions.push(centroid);
             role.push(Role::Surface(Owner::Face(froot)));
+            param.push(f64::NAN);
             mids.clear();
             for i in 0..n {
                 let (a, b) = (face[i], face[(i + 1) % n]);
@@ -86,6 +112,7 @@ impl Work {
                         Some(&r) => Role::Surface(Owner::Edge(r)),
                         None => Role::Surface(Owner::Face(froot)),
                     });
+                    param.push(self.edge_root.get(&k).map_or(f64::NAN, |&r| self.midpoint_param(checked, r, a, b, path_length)));
                     if let Some(&r) = self.edge_root.get(&k) {
                         edge_root.insert(key(a, m), r);
                         edge_root.insert(key(m, b), r);
@@ -99,7 +126,7 @@ impl Work {
                 face_root.push(froot);
             }
         }
-        Self { mesh: PolyMesh::from_faces(positions, faces), role, face_root, edge_root }
+        Self { mesh: PolyMesh::from_faces(positions, faces), role, face_root, edge_root, param }
     }
 
     /// Edges on layout feature edges, smaller index first, sorted.

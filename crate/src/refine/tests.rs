@@ -338,3 +338,64 @@ fn triangle_face_restricts_the_projection() {
     assert!((plain.mesh.positions[8] - c0).length() < 1e-9);
     assert!((p - c1).dot(c1.normalize()).abs() < 1e-9, "{p} not on side 1 ({c1})");
 }
+
+#[test]
+fn a_side_bent_past_a_half_turn_is_spread_by_arc_length() {
+    // The bottom side follows three quarters of a circle below the quad: its chord midpoint is
+    // nearest to the path's ends, where nearest-point projection piled the side's vertices.
+    let p = |x: f64, y: f64| DVec3::new(x, y, 0.0);
+    let layout = PolyMesh::from_faces(vec![p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)], [[0u32, 1, 2, 3]]);
+    let mut big = primitives::grid(8, 8);
+    big.positions.iter_mut().for_each(|q| *q = 0.5 * *q - DVec3::new(1.5, 2.0, 0.0));
+    let surface = big.triangulated().0;
+    let (c, r0) = (p(0.5, -0.5), 0.5f64.sqrt());
+    // From angle 135° (the point (0, 0)) anticlockwise through 270° (the bottom) to 405° (1, 0).
+    let arc: Vec<DVec3> = (0..=64).map(|i| {
+        let a = (135.0 + 270.0 * i as f64 / 64.0).to_radians();
+        c + r0 * DVec3::new(a.cos(), a.sin(), 0.0)
+    }).collect();
+    let arc = { let mut a = arc; a[0] = p(0.0, 0.0); *a.last_mut().unwrap() = p(1.0, 0.0); a };
+    let paths = vec![vec![arc.clone(), vec![p(1.0, 0.0), p(1.0, 1.0)], vec![p(1.0, 1.0), p(0.0, 1.0)], vec![p(0.0, 1.0), p(0.0, 0.0)]]];
+    let fixed = vec![false; 4];
+    let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: Some(&paths) };
+    let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
+    let r = refine(&input, &target, &RefineOptions { levels: 3, ..Default::default() }).unwrap();
+    // Arc length of every refined vertex on the path: 9 of them, at k/8 of its length.
+    let cum: Vec<f64> = std::iter::once(0.0).chain(arc.windows(2).scan(0.0, |t, w| { *t += (w[1] - w[0]).length(); Some(*t) })).collect();
+    let total = *cum.last().unwrap();
+    let mut ts: Vec<f64> = r.mesh.positions.iter().filter_map(|&q| {
+        (0..arc.len() - 1).find(|&j| closest_on_segment(q, arc[j], arc[j + 1]).distance(q) < 1e-12).map(|j| cum[j] + (q - arc[j]).length())
+    }).collect();
+    ts.sort_by(f64::total_cmp);
+    assert_eq!(ts.len(), 9);
+    for (k, t) in ts.iter().enumerate() {
+        assert!((t / total - k as f64 / 8.0).abs() < 1e-9, "vertex {k} at {} of the path", t / total);
+    }
+}
+
+#[test]
+fn the_cap_leaves_its_faces_to_the_curved_sheets() {
+    // One quad on a 60° strip of a cylinder (axis x): curved across, straight along the axis.
+    let on = |x: f64, a: f64| DVec3::new(x, a.to_radians().cos(), a.to_radians().sin());
+    let layout = PolyMesh::from_faces(vec![on(0.0, 60.0), on(1.0, 60.0), on(1.0, 120.0), on(0.0, 120.0)], [[0u32, 1, 2, 3]]);
+    let n = 64;
+    let positions: Vec<DVec3> = (0..=n).flat_map(|j| (0..=n).map(move |i| on(i as f64 / n as f64, 60.0 + 60.0 * j as f64 / n as f64))).collect();
+    let quads: Vec<[u32; 4]> = (0..n).flat_map(|j| (0..n).map(move |i| {
+        let v = |i: u32, j: u32| j * (n + 1) + i;
+        [v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)]
+    })).collect();
+    let surface = PolyMesh::from_faces(positions, quads).triangulated().0;
+    let fixed = vec![true; 4];
+    let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
+    let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
+    // Level 3 (64 faces) passes the cap of 40: level 2's 16 faces plus sheet splits.
+    let r = refine(&input, &target, &RefineOptions { levels: 8, max_faces: 40, ..Default::default() }).unwrap();
+    assert_eq!(r.levels, 2);
+    assert!(r.sheet_rounds > 0 && r.mesh.is_all_quad());
+    assert!(r.mesh.num_faces() > 16 && r.mesh.num_faces() <= 40, "{}", r.mesh.num_faces());
+    // Only the curved direction was split: along the axis the vertices stay at quarters.
+    for q in &r.mesh.positions {
+        assert!((q.x * 4.0 - (q.x * 4.0).round()).abs() < 1e-9, "{q}");
+    }
+    assert!(surface_distances(&surface, &r.mesh.positions).iter().all(|&d| d < 1e-9));
+}

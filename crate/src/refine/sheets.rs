@@ -1,0 +1,198 @@
+//! Sheet splits: how refinement spends the face budget that the 20k cap leaves after the last
+//! full level. A full level quadruples every face, also on tiny charts, so on a layout with a
+//! few large charts the cap stops it while those charts are still too coarse for the surface
+//! (their edges cut across bumps). A sheet (the quads met by walking across opposite edges) can
+//! be split on its own: every edge it crosses gets its midpoint and every quad of it becomes two,
+//! so the mesh stays all-quad and conforming and no irregular vertex appears. Sheets are chosen
+//! by how far their edges' midpoints lie from the surface, largest first, while the faces fit.
+
+use super::input::{key, Checked};
+use super::project::Projector;
+use super::subdivide::{Owner, Role, Work};
+use crate::mesh::PolyMesh;
+use glam::DVec3;
+use std::collections::HashMap;
+
+/// Sheets whose deviation is below this share of the largest are left for a later round, so
+/// that the budget goes where the splits of earlier rounds did not help.
+const ROUND_SHARE: f64 = 0.5;
+
+fn find(parent: &mut [u32], mut x: u32) -> u32 {
+    while parent[x as usize] != x {
+        parent[x as usize] = parent[parent[x as usize] as usize];
+        x = parent[x as usize];
+    }
+    x
+}
+
+/// Splits the sheets of the all-quad `work` with the largest edge deviation from the surface
+/// whose faces fit under `max_faces`; `None` when no sheet fits or every sheet lies flat.
+pub(super) fn split(work: &Work, checked: &Checked, projector: &Projector, max_faces: usize) -> Option<Work> {
+    let mesh = &work.mesh;
+    let nf = mesh.num_faces();
+    if !mesh.is_all_quad() || nf >= max_faces {
+        return None;
+    }
+    // Edges, and per quad its four edge ids (side i from corner i to i + 1).
+    let mut edge_id: HashMap<[u32; 2], u32> = HashMap::with_capacity(2 * nf);
+    let mut edges: Vec<[u32; 2]> = Vec::new();
+    let quad_edges: Vec<[u32; 4]> = mesh
+        .faces()
+        .map(|f| {
+            let mut e = [0u32; 4];
+            for i in 0..4 {
+                let k = key(f[i], f[(i + 1) % 4]);
+                e[i] = *edge_id.entry(k).or_insert_with(|| {
+                    edges.push(k);
+                    (edges.len() - 1) as u32
+                });
+            }
+            e
+        })
+        .collect();
+    let mut parent: Vec<u32> = (0..edges.len() as u32).collect();
+    for e in &quad_edges {
+        for (a, b) in [(e[0], e[2]), (e[1], e[3])] {
+            let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+            if ra != rb {
+                parent[ra as usize] = rb;
+            }
+        }
+    }
+    let sheet_of: Vec<u32> = (0..edges.len() as u32).map(|e| find(&mut parent, e)).collect();
+    // Deviation of an edge: distance of its midpoint from the surface of its layout faces.
+    let p = &mesh.positions;
+    let mut edge_face = vec![0u32; edges.len()];
+    for (f, e) in quad_edges.iter().enumerate() {
+        for &x in e {
+            edge_face[x as usize] = work.face_root[f];
+        }
+    }
+    let deviation: Vec<f64> = {
+        use rayon::prelude::*;
+        (0..edges.len())
+            .into_par_iter()
+            .map(|e| {
+                let [a, b] = edges[e];
+                let m = 0.5 * (p[a as usize] + p[b as usize]);
+                let role = match work.edge_root.get(&edges[e]) {
+                    Some(&r) if checked.roots[r as usize].is_line() => Role::Line(r),
+                    Some(&r) => Role::Surface(Owner::Edge(r)),
+                    None => Role::Surface(Owner::Face(edge_face[e])),
+                };
+                (projector.closest(m, role) - m).length()
+            })
+            .collect()
+    };
+    let mut score: HashMap<u32, f64> = HashMap::new();
+    for (e, &s) in sheet_of.iter().enumerate() {
+        let v = score.entry(s).or_insert(0.0);
+        *v = v.max(deviation[e]);
+    }
+    let mut order: Vec<(f64, u32)> = score.into_iter().map(|(s, d)| (d, s)).collect();
+    order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    let top = order.first()?.0;
+    if top.is_nan() || top <= 0.0 {
+        return None;
+    }
+    // Quads of each sheet.
+    let mut sheet_quads: HashMap<u32, Vec<u32>> = HashMap::new();
+    for (f, e) in quad_edges.iter().enumerate() {
+        sheet_quads.entry(sheet_of[e[0] as usize]).or_default().push(f as u32);
+        if sheet_of[e[1] as usize] != sheet_of[e[0] as usize] {
+            sheet_quads.entry(sheet_of[e[1] as usize]).or_default().push(f as u32);
+        }
+    }
+    // Greedy: per quad, whether its 0–2 and its 1–3 edges are split; a quad becomes
+    // (1 + a)(1 + b) quads.
+    let mut cut = vec![[false; 2]; nf];
+    let mut picked = std::collections::HashSet::new();
+    let mut faces = nf;
+    for &(d, s) in &order {
+        if d < ROUND_SHARE * top {
+            break;
+        }
+        let quads = &sheet_quads[&s];
+        let added: usize = quads
+            .iter()
+            .map(|&f| {
+                let e = quad_edges[f as usize];
+                let c = cut[f as usize];
+                let n = [c[0] || sheet_of[e[0] as usize] == s, c[1] || sheet_of[e[1] as usize] == s];
+                (1 + n[0] as usize) * (1 + n[1] as usize) - (1 + c[0] as usize) * (1 + c[1] as usize)
+            })
+            .sum();
+        if faces + added > max_faces {
+            continue;
+        }
+        faces += added;
+        picked.insert(s);
+        for &f in quads {
+            let e = quad_edges[f as usize];
+            let c = &mut cut[f as usize];
+            c[0] |= sheet_of[e[0] as usize] == s;
+            c[1] |= sheet_of[e[1] as usize] == s;
+        }
+    }
+    if picked.is_empty() {
+        return None;
+    }
+    // New vertices: split edges get their midpoint (arc-length midpoint on a side path), quads
+    // cut both ways their centroid, with the roles subdivision gives them.
+    let mut positions = p.clone();
+    let mut role = work.role.clone();
+    let mut param = work.param.clone();
+    let mut edge_root = work.edge_root.clone();
+    let mut mid = vec![u32::MAX; edges.len()];
+    for (e, &[a, b]) in edges.iter().enumerate() {
+        if !picked.contains(&sheet_of[e]) {
+            continue;
+        }
+        let k = [a, b];
+        mid[e] = positions.len() as u32;
+        positions.push(0.5 * (p[a as usize] + p[b as usize]));
+        let root = work.edge_root.get(&k).copied();
+        role.push(match root {
+            Some(r) if checked.roots[r as usize].is_line() => Role::Line(r),
+            Some(r) => Role::Surface(Owner::Edge(r)),
+            None => Role::Surface(Owner::Face(edge_face[e])),
+        });
+        param.push(root.map_or(f64::NAN, |r| work.midpoint_param(checked, r, a, b, &|r| projector.path_length(r))));
+        if let Some(r) = root {
+            edge_root.remove(&k);
+            edge_root.insert(key(a, mid[e]), r);
+            edge_root.insert(key(mid[e], b), r);
+        }
+    }
+    let mut out_faces: Vec<[u32; 4]> = Vec::with_capacity(faces);
+    let mut face_root = Vec::with_capacity(faces);
+    for (f, q) in mesh.faces().enumerate() {
+        let e = quad_edges[f];
+        let froot = work.face_root[f];
+        let m = |i: usize| mid[e[i] as usize];
+        match cut[f] {
+            [false, false] => out_faces.push([q[0], q[1], q[2], q[3]]),
+            [true, false] => {
+                out_faces.push([q[0], m(0), m(2), q[3]]);
+                out_faces.push([m(0), q[1], q[2], m(2)]);
+            }
+            [false, true] => {
+                out_faces.push([q[0], q[1], m(1), m(3)]);
+                out_faces.push([m(3), m(1), q[2], q[3]]);
+            }
+            [true, true] => {
+                let c = positions.len() as u32;
+                positions.push(q.iter().map(|&v| p[v as usize]).sum::<DVec3>() / 4.0);
+                role.push(Role::Surface(Owner::Face(froot)));
+                param.push(f64::NAN);
+                out_faces.push([q[0], m(0), c, m(3)]);
+                out_faces.push([m(0), q[1], m(1), c]);
+                out_faces.push([c, m(1), q[2], m(2)]);
+                out_faces.push([m(3), c, m(2), q[3]]);
+            }
+        }
+        let n = (1 + cut[f][0] as usize) * (1 + cut[f][1] as usize);
+        face_root.extend(std::iter::repeat(froot).take(n));
+    }
+    Some(Work { mesh: PolyMesh::from_faces(positions, out_faces), role, face_root, edge_root, param })
+}

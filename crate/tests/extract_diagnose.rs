@@ -1,0 +1,211 @@
+//! Where a round trip's refined mesh deviates from its input, per layout face (an ignored,
+//! env-driven diagnostic, not an acceptance test): `SQUADGEN_DIAG_MESH=path.obj cargo test
+//! --release -p squadgen --test extract_diagnose -- --ignored --nocapture`. Uses the table's
+//! settings (chart-side target 0.025, at most 8 levels under the 20k cap); prints the layout faces
+//! whose refined vertices lie farthest from the surface, the clusters whose surface the output
+//! misses, and writes the layout and refined meshes as OBJ to `SQUADGEN_DIAG_OUT` (default /tmp).
+
+use glam::DVec3;
+use squadgen::extract::pipeline::RemeshTarget;
+use squadgen::extract::{roundtrip, RoundTripOptions};
+use squadgen::mesh::bvh::Bvh;
+use squadgen::mesh::{PolyMesh, TriMesh};
+use std::io::Write;
+
+fn write_obj(path: &str, positions: &[DVec3], faces: impl Iterator<Item = Vec<u32>>) {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    for p in positions {
+        writeln!(f, "v {} {} {}", p.x, p.y, p.z).unwrap();
+    }
+    for face in faces {
+        let s: Vec<String> = face.iter().map(|v| (v + 1).to_string()).collect();
+        writeln!(f, "f {}", s.join(" ")).unwrap();
+    }
+}
+
+fn tri_bvh(m: &TriMesh) -> Bvh<[DVec3; 3]> {
+    Bvh::new(m.triangles.iter().map(|t| t.map(|v| m.positions[v as usize])).collect())
+}
+
+#[test]
+#[ignore]
+fn diagnose_mesh() {
+    let Some(path) = std::env::var_os("SQUADGEN_DIAG_MESH") else {
+        eprintln!("SQUADGEN_DIAG_MESH not set");
+        return;
+    };
+    let out_dir = std::env::var("SQUADGEN_DIAG_OUT").unwrap_or_else(|_| "/tmp".into());
+    let mesh: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
+    let mut options = RoundTripOptions { target: RemeshTarget::ChartSide(0.025), ..RoundTripOptions::default() };
+    let levels = std::env::var("SQUADGEN_RT_LEVELS").ok().and_then(|s| s.parse().ok()).unwrap_or(8);
+    options.extract.refine.as_mut().unwrap().levels = levels;
+    if let Some(m) = std::env::var("SQUADGEN_DIAG_MAX_FACES").ok().and_then(|s| s.parse().ok()) {
+        options.extract.refine.as_mut().unwrap().max_faces = m;
+    }
+    let r = roundtrip(&mesh, &options).unwrap();
+    let x = &r.extraction;
+    println!(
+        "charts {} → {}, irregular {} → {}, S_l {:.3} → {:.3}, Hausdorff {:.5}, levels {}",
+        r.input.charts, r.output.charts, r.input.irregular_vertices, r.output.irregular_vertices, r.input.s_l, r.output.s_l, r.output.hausdorff, x.levels
+    );
+    // Loop scores of input and output: self-intersections are topological, the rotation index
+    // (≤ 1.1 for a simple loop) is geometric.
+    for (what, m) in [("input", &mesh), ("output", &x.mesh)] {
+        let a = squadgen::layout::analyze(m, squadgen::layout::ComplexMode::Evaluation).unwrap();
+        let t = a.metrics(None, 0).unwrap().totals;
+        println!(
+            "  {what}: s_fl {:.3} s_el {:.3} s_fl_si {:.3} s_el_si {:.3} f_spiral {:.3} e_spiral {:.3}",
+            t.s_fl, t.s_el, t.s_fl_si, t.s_el_si, t.f_spiral, t.e_spiral
+        );
+    }
+    let (lo, hi) = x.surface.bounding_box().unwrap();
+    let diag = (hi - lo).length();
+    let lm = &x.layout.mesh;
+    write_obj(&format!("{out_dir}/diag_layout.obj"), &lm.positions, lm.faces().map(|f| f.to_vec()));
+    write_obj(&format!("{out_dir}/diag_refined.obj"), &x.mesh.positions, x.mesh.faces().map(|f| f.to_vec()));
+    // Refined face → layout face: level 1 turns an n-gon into n quads, later levels a quad into 4.
+    let per = 4usize.pow(x.levels.saturating_sub(1));
+    let mut root = Vec::with_capacity(x.mesh.num_faces());
+    for f in 0..lm.num_faces() {
+        let n = if x.levels == 0 { 1 } else { lm.face(f).len() * per };
+        root.extend(std::iter::repeat(f).take(n));
+    }
+    // Sheet splits after the last level break this order; the per-face part is skipped then.
+    if root.len() != x.mesh.num_faces() {
+        println!("  (sheet splits after level {}: per layout face figures skipped)", x.levels);
+        root = vec![0; x.mesh.num_faces()];
+    }
+    // Per layout face: refined area against its cluster's area (a fold or a face spread over
+    // its neighbours shows here).
+    let mut out_area = vec![0.0f64; lm.num_faces()];
+    for (f, face) in x.mesh.faces().enumerate() {
+        let p: Vec<DVec3> = face.iter().map(|&v| x.mesh.positions[v as usize]).collect();
+        let mut a = DVec3::ZERO;
+        for i in 1..p.len() - 1 {
+            a += 0.5 * (p[i] - p[0]).cross(p[i + 1] - p[0]);
+        }
+        out_area[root[f]] += a.length();
+    }
+    let mut cl_area = vec![0.0f64; x.clustering.count];
+    for (t, &k) in x.clustering.face_cluster.iter().enumerate() {
+        let [a, b, c] = x.surface.triangle_positions(t);
+        cl_area[k as usize] += 0.5 * (b - a).cross(c - a).length();
+    }
+    let (ta, tc): (f64, f64) = (out_area.iter().sum(), cl_area.iter().sum());
+    println!("  area out {ta:.5} vs surface {tc:.5}");
+    let mut ratio: Vec<(f64, usize)> = (0..lm.num_faces()).map(|f| (out_area[f] / cl_area[x.layout.face_cluster[f] as usize], f)).collect();
+    ratio.sort_by(|a, b| (a.0 - 1.0).abs().total_cmp(&(b.0 - 1.0).abs()).reverse());
+    println!("  area ratios farthest from 1: {:?}", &ratio[..ratio.len().min(12)].iter().map(|(r, f)| format!("{f}:{r:.3}")).collect::<Vec<_>>());
+    let surf = tri_bvh(&x.surface);
+    let vd: Vec<f64> = x.mesh.positions.iter().map(|&p| surf.closest(p).map_or(f64::INFINITY, |h| h.dist2.sqrt()) / diag).collect();
+    let mut face_max = vec![(0.0f64, 0u32); lm.num_faces()];
+    for (f, face) in x.mesh.faces().enumerate() {
+        for &v in face {
+            if vd[v as usize] > face_max[root[f]].0 {
+                face_max[root[f]] = (vd[v as usize], v);
+            }
+        }
+    }
+    let mut order: Vec<usize> = (0..lm.num_faces()).collect();
+    order.sort_by(|&a, &b| face_max[b].0.total_cmp(&face_max[a].0));
+    let mut cluster_tris = vec![0usize; x.clustering.count];
+    for &k in &x.clustering.face_cluster {
+        cluster_tris[k as usize] += 1;
+    }
+    let sp = |v: u32| x.surface.positions[v as usize];
+    println!("layout faces farthest out→in:");
+    for &f in order.iter().take(8) {
+        let face = lm.face(f);
+        let k = x.layout.face_cluster[f];
+        let sides: Vec<String> = x.layout.sides[f]
+            .iter()
+            .map(|s| {
+                let len: f64 = s.windows(2).map(|w| (sp(w[0]) - sp(w[1])).length()).sum();
+                let chord = (sp(s[0]) - sp(*s.last().unwrap())).length();
+                format!("{:.4}/{:.4} ({} pts)", len / diag, chord / diag, s.len())
+            })
+            .collect();
+        let (d, v) = face_max[f];
+        println!(
+            "  face {f} ({} corners, cluster {k}, {} triangles): max {:.4} at vertex {v} {:.4?}; corners {:?}; sides len/chord {:?}",
+            face.len(),
+            cluster_tris[k as usize],
+            d,
+            x.mesh.positions[v as usize],
+            face,
+            sides
+        );
+    }
+    // Surface → output: the clusters whose surface the output misses by more than 1 %.
+    let (out_tris, _) = x.mesh.triangulated();
+    let outb = tri_bvh(&out_tris);
+    let mut miss = vec![(0usize, 0.0f64, DVec3::ZERO); x.clustering.count];
+    for (t, tri) in x.surface.triangles.iter().enumerate() {
+        let c = tri.iter().map(|&v| sp(v)).sum::<DVec3>() / 3.0;
+        let d = outb.closest(c).map_or(f64::INFINITY, |h| h.dist2.sqrt()) / diag;
+        let k = x.clustering.face_cluster[t] as usize;
+        if d > 0.01 {
+            miss[k].0 += 1;
+        }
+        if d > miss[k].1 {
+            miss[k] = (miss[k].0, d, c);
+        }
+    }
+    let mut ks: Vec<usize> = (0..x.clustering.count).filter(|&k| miss[k].0 > 0).collect();
+    ks.sort_by(|&a, &b| miss[b].1.total_cmp(&miss[a].1));
+    let has_face: std::collections::HashSet<u32> = x.layout.face_cluster.iter().copied().collect();
+    println!("clusters missed in→out (> 0.01):");
+    for &k in ks.iter().take(10) {
+        println!(
+            "  cluster {k} ({} triangles, layout face {}): {} missed, max {:.4} at {:.4?}",
+            cluster_tris[k],
+            if has_face.contains(&(k as u32)) { "yes" } else { "dissolved" },
+            miss[k].0,
+            miss[k].1,
+            miss[k].2
+        );
+    }
+}
+
+/// Midpoint subdivision of an all-quad mesh (topology only matters here).
+fn subdivide_quads(m: &PolyMesh) -> PolyMesh {
+    let mut pos = m.positions.clone();
+    let mut mid = std::collections::HashMap::new();
+    let mut faces = Vec::new();
+    for face in m.faces() {
+        let c = pos.len() as u32;
+        pos.push(face.iter().map(|&v| m.positions[v as usize]).sum::<DVec3>() / face.len() as f64);
+        let n = face.len();
+        let ms: Vec<u32> = (0..n)
+            .map(|i| {
+                let (a, b) = (face[i], face[(i + 1) % n]);
+                *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                    pos.push(0.5 * (m.positions[a as usize] + m.positions[b as usize]));
+                    (pos.len() - 1) as u32
+                })
+            })
+            .collect();
+        for i in 0..n {
+            faces.push(vec![face[i], ms[i], c, ms[(i + n - 1) % n]]);
+        }
+    }
+    PolyMesh::from_faces(pos, faces.iter())
+}
+
+/// Loop scores of an input quad mesh under midpoint subdivision (`SQUADGEN_DIAG_MESH`): whether
+/// S_l of the same layout depends on the resolution it is measured at.
+#[test]
+#[ignore]
+fn subdivided_input_scores() {
+    let Some(path) = std::env::var_os("SQUADGEN_DIAG_MESH") else { return };
+    let mut m: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
+    for level in 0..4 {
+        let a = squadgen::layout::analyze(&m, squadgen::layout::ComplexMode::Evaluation).unwrap();
+        let t = a.metrics(None, 0).unwrap().totals;
+        println!(
+            "level {level}: {} faces, charts {}, irregular {}, s_l {:.3} s_fl {:.3} s_el {:.3} s_fl_si {:.3} s_el_si {:.3}",
+            t.faces, t.charts, t.irregular_vertices, t.s_l, t.s_fl, t.s_el, t.s_fl_si, t.s_el_si
+        );
+        m = subdivide_quads(&m);
+    }
+}
