@@ -1,6 +1,8 @@
 //! Extraction acceptance (paper section 6.4 against known layouts): the oracle round trip of
 //! `squadgen::extract::roundtrip` on the generated primitives and the pure-quad meshes of
-//! `shared/meshes/B_quad`, and `squadgen extract` / `squadgen roundtrip` end to end.
+//! `shared/meshes/B_quad`, and `squadgen extract` / `squadgen roundtrip` end to end. The
+//! quad-dominant ("mixed") meshes of B_quad run too, split into quads, and are reported in their
+//! own summary line: the acceptance rule names the pure-quad meshes.
 //!
 //! The full table is `#[ignore]` (published discretisation, 0.2 % of the diagonal: about a
 //! million triangles per mesh); run it in release:
@@ -78,10 +80,16 @@ fn roundtrip_table() {
     if let Ok(s) = std::env::var("SQUADGEN_RT_DENSIFY") {
         options.densify = s.split(',').filter_map(|x| x.parse().ok()).collect();
     }
+    // SQUADGEN_RT_BBOX=F: remesh at F × the bounding-box diagonal (overrides _CHART_SIDE).
+    if let Some(f) = std::env::var("SQUADGEN_RT_BBOX").ok().and_then(|s| s.parse().ok()) {
+        options.target = RemeshTarget::BboxFraction(f);
+    }
+    let target = options.target;
     println!("noise {noise}, target {target:?}");
     println!("| mesh | triangles | densify | charts in → out | irregular in → out | S_l in → out | quads / non-quads | Hausdorff | accepted | seconds (remesh, fields, cluster, layout, refine) |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
-    let (mut total, mut same, mut accepted, mut charts_in, mut charts_out) = (0, 0, 0, 0usize, 0usize);
+    // Tallies per group: [pure quad (the acceptance set: primitives and pure-quad B_quad), mixed].
+    let mut tally = [Tally::default(); 2];
     // SQUADGEN_RT_ONLY=a,b: only the meshes whose name contains one of these.
     let only: Vec<String> = std::env::var("SQUADGEN_RT_ONLY").map(|s| s.split(',').map(str::to_owned).collect()).unwrap_or_default();
     let verbose = std::env::var_os("SQUADGEN_RT_VERBOSE").is_some();
@@ -89,20 +97,25 @@ fn roundtrip_table() {
         if !only.is_empty() && !only.iter().any(|o| name.contains(o.as_str())) {
             continue;
         }
-        total += 1;
+        let group = usize::from(!mesh.is_all_quad());
+        let t = &mut tally[group];
+        t.total += 1;
+        let name = if group == 1 { format!("{name} (mixed)") } else { name };
         match roundtrip(&mesh, &options) {
             Ok(r) => {
                 let (i, o, s) = (r.input, r.output, r.extraction.seconds);
-                if (i.charts, i.irregular_vertices) == (o.charts, o.irregular_vertices) {
-                    same += 1;
-                }
-                accepted += r.accepted() as usize;
-                charts_in += i.charts;
-                charts_out += o.charts;
+                let same = (i.charts, i.irregular_vertices) == (o.charts, o.irregular_vertices);
+                t.same += same as usize;
+                t.all_quad += (o.non_quads == 0) as usize;
+                t.s_l += (o.s_l >= i.s_l - 0.02) as usize;
+                t.hausdorff += (o.hausdorff < 0.01) as usize;
+                t.accepted += r.accepted() as usize;
+                t.charts_in += i.charts;
+                t.charts_out += o.charts;
                 println!(
                     "| {name} | {} | {} | {} → {} | {} → {} | {:.3} → {:.3} | {} / {} | {:.5} | {} | {:.2}, {:.2}, {:.2}, {:.2}, {:.2} |",
                     r.extraction.surface.num_triangles(),
-                    r.densify,
+                    densify_label(&r),
                     i.charts,
                     o.charts,
                     i.irregular_vertices,
@@ -131,10 +144,44 @@ fn roundtrip_table() {
             }
         }
     }
-    println!("same charts and irregular vertices: {same} of {total}; accepted (all four criteria): {accepted} of {total}; charts in {charts_in}, out {charts_out} (meshes that extracted)");
-    if noise == 0.0 {
-        assert!(10 * same >= 9 * total, "only {same} of {total} keep charts and irregular vertices");
+    for (label, t) in ["pure quad (acceptance set)", "mixed (split into quads)"].iter().zip(&tally) {
+        if t.total > 0 {
+            println!(
+                "{label}: same charts and irregular vertices {} of {}; all-quad {}; S_l kept {}; Hausdorff < 0.01 {}; accepted (all four criteria) {}; charts in {}, out {} (meshes that extracted)",
+                t.same, t.total, t.all_quad, t.s_l, t.hausdorff, t.accepted, t.charts_in, t.charts_out
+            );
+        }
     }
+    let t = tally[0];
+    if noise == 0.0 {
+        assert!(10 * t.same >= 9 * t.total, "only {} of {} pure-quad meshes keep charts and irregular vertices", t.same, t.total);
+    }
+}
+
+/// The densify column: one factor, or "per part" with the factors and how many parts had each.
+fn densify_label(r: &squadgen::extract::RoundTrip) -> String {
+    if r.component_densify.is_empty() {
+        return r.densify.to_string();
+    }
+    let mut count = std::collections::BTreeMap::new();
+    for &n in &r.component_densify {
+        *count.entry(n).or_insert(0usize) += 1;
+    }
+    let parts: Vec<String> = count.iter().map(|(n, k)| format!("{n}×{k}")).collect();
+    format!("per part {}", parts.join(" "))
+}
+
+/// Counts of one group of round-trip rows.
+#[derive(Clone, Copy, Default)]
+struct Tally {
+    total: usize,
+    same: usize,
+    all_quad: usize,
+    s_l: usize,
+    hausdorff: usize,
+    accepted: usize,
+    charts_in: usize,
+    charts_out: usize,
 }
 
 /// One line on where a round trip's charts come from (`SQUADGEN_RT_VERBOSE`): the oracle's

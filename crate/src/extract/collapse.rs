@@ -1,7 +1,8 @@
 //! Feature-aware edge collapse of the traced layout (paper section 6.4, "Layout Extraction",
 //! steps 1–2), the last step of [`super::layout::trace_layout`]: edges are collapsed shortest
 //! first (traced length) while both adjacent faces are non-quads, the edge does not join two
-//! different feature lines, both ends are not feature corners, and the result is still a
+//! different feature lines, both ends are not feature corners (unless the edge is one or two
+//! triangle edges long: a corner the discretisation split), and the result is still a
 //! manifold polygon mesh; feature vertices keep their positions. A face left with two corners
 //! is dissolved into its neighbours (the published tool repairs such polygons in
 //! `improve_mesh_topology`). Sides (traced vertex paths) are re-joined so that faces sharing an
@@ -28,6 +29,9 @@ pub(super) struct Work<'a> {
     /// Is a triangle-mesh edge (smaller vertex first) a feature edge.
     pub is_feature_edge: &'a dyn Fn(u32, u32) -> bool,
 }
+
+/// Sides of at most this many triangle-mesh edges between two non-quads are split corners.
+const SPLIT_CORNER_EDGES: usize = 2;
 
 fn path_length(positions: &[DVec3], path: &[u32]) -> f64 {
     path.windows(2).map(|w| (positions[w[0] as usize] - positions[w[1] as usize]).length()).sum()
@@ -90,11 +94,17 @@ impl Work<'_> {
     fn try_collapse(&mut self, (a, b): (u32, u32), uses: &[(usize, usize)]) -> Option<Vec<usize>> {
         let (fa, fb) = (self.on_feature[a as usize], self.on_feature[b as usize]);
         let edge_path = &self.sides[uses[0].0][uses[0].1];
-        if fa && fb && !self.follows_features(edge_path) {
-            return None; // would join two feature lines (or cut across one)
-        }
-        if self.feature_corner[a as usize] && self.feature_corner[b as usize] {
-            return None;
+        // A side of one or two triangle edges between two non-quads is a corner the
+        // discretisation split in two (four clusters meeting at a point, resolved as two triple
+        // points): it goes even between feature vertices, which then move by that much.
+        let split_corner = edge_path.len() <= SPLIT_CORNER_EDGES + 1;
+        if !split_corner {
+            if fa && fb && !self.follows_features(edge_path) {
+                return None; // would join two feature lines (or cut across one)
+            }
+            if self.feature_corner[a as usize] && self.feature_corner[b as usize] {
+                return None;
+            }
         }
         // Keep the constrained end: feature corner, then feature line, else the first.
         let rank = |v: u32| 2 * self.feature_corner[v as usize] as u8 + self.on_feature[v as usize] as u8;

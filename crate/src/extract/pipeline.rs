@@ -444,8 +444,12 @@ pub struct RoundTrip {
     pub extraction: Extraction,
     /// The remeshing target edge used (mesh units).
     pub target_edge: f64,
-    /// The densification factor of the oracle fields that worked.
+    /// The densification factor of the oracle fields that worked (the largest one when the
+    /// components have their own, `component_densify`).
     pub densify: u32,
+    /// Per quad-mesh component its densification factor, when they were chosen per component
+    /// (empty: `densify` everywhere).
+    pub component_densify: Vec<u32>,
 }
 
 impl RoundTrip {
@@ -522,6 +526,25 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
     };
     let extract = ExtractOptions { remesh: None, ..options.extract.clone() };
     let factors: &[u32] = if options.densify.is_empty() { &[0] } else { &options.densify };
+    let measured = |extraction: Result<Extraction, ExtractError>| {
+        extraction.and_then(|mut extraction| {
+            extraction.seconds.remesh = remesh_seconds;
+            let output = OutputSummary::measure(&extraction.mesh, &tris, options.hausdorff_samples)
+                .map_err(|e| layout_err("extracted mesh", e))?;
+            Ok((extraction, output))
+        })
+    };
+    // Several parts (a car body and its wheels): each part gets the first factor that traces it,
+    // so that a one-chart wheel is densified and the body keeps its plain, larger charts.
+    if factors.len() > 1 && plain.num_components() > 1 {
+        let per_component = component_densify_factors(&surface, quad, &plain, factors, &extract, options)?;
+        let oracle = OracleSource::new(quad, options.oracle_sharp_angle_deg)?.with_component_densify(per_component.clone());
+        let noisy = NoisySource { inner: &oracle, sigma: options.noise, seed: options.seed };
+        if let Ok((extraction, output)) = measured(extract_quad_mesh(&surface, &noisy, &extract)) {
+            let densify = per_component.iter().copied().max().unwrap_or(0);
+            return Ok(RoundTrip { input, output, extraction, target_edge, densify, component_densify: per_component });
+        }
+    }
     let mut last_error = None;
     let mut plain = Some(plain);
     for &n in factors {
@@ -530,18 +553,69 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
             None => OracleSource::new(quad, options.oracle_sharp_angle_deg)?.with_densify(n),
         };
         let noisy = NoisySource { inner: &oracle, sigma: options.noise, seed: options.seed };
-        let attempt = extract_quad_mesh(&surface, &noisy, &extract).and_then(|mut extraction| {
-            extraction.seconds.remesh = remesh_seconds;
-            let output = OutputSummary::measure(&extraction.mesh, &tris, options.hausdorff_samples)
-                .map_err(|e| layout_err("extracted mesh", e))?;
-            Ok((extraction, output))
-        });
-        match attempt {
+        match measured(extract_quad_mesh(&surface, &noisy, &extract)) {
             Ok((extraction, output)) => {
-                return Ok(RoundTrip { input, output, extraction, target_edge, densify: n });
+                return Ok(RoundTrip { input, output, extraction, target_edge, densify: n, component_densify: Vec::new() });
             }
             Err(e) => last_error = Some(e),
         }
     }
     Err(last_error.unwrap_or_else(|| ExtractError::Mesh("no densification factor to try".into())))
+}
+
+/// Per component of the quad mesh, the first of `factors` whose oracle fields trace a layout on
+/// that component's part of `surface` alone (clustering and tracing, no refinement; 0 when none
+/// does).
+fn component_densify_factors(
+    surface: &TriMesh,
+    quad: &PolyMesh,
+    plain: &OracleSource,
+    factors: &[u32],
+    extract: &ExtractOptions,
+    options: &RoundTripOptions,
+) -> Result<Vec<u32>, ExtractError> {
+    let oracles: Vec<OracleSource> = factors
+        .iter()
+        .map(|&n| OracleSource::new(quad, options.oracle_sharp_angle_deg).map(|o| o.with_densify(n)))
+        .collect::<Result<_, _>>()?;
+    let trial = ExtractOptions { refine: None, ..extract.clone() };
+    let (part_of, parts) = crate::mesh::face_components(surface.num_vertices(), surface.triangles.iter());
+    let mut per_component = vec![0u32; plain.num_components()];
+    for part in 0..parts as u32 {
+        let sub = sub_mesh(surface, |t| part_of[t] == part);
+        let Some(component) = sub.triangles.first().and_then(|_| plain.component_at(triangle_centres(&sub)[0])) else {
+            continue;
+        };
+        let traced = oracles.iter().zip(factors).find(|(oracle, _)| {
+            let noisy = NoisySource { inner: *oracle, sigma: options.noise, seed: options.seed };
+            extract_quad_mesh(&sub, &noisy, &trial).is_ok_and(|x| analyze(&x.layout.mesh, ComplexMode::Evaluation).is_ok())
+        });
+        // A part no factor traces alone keeps the plain fields; the whole surface decides.
+        let Some((_, &n)) = traced else {
+            continue;
+        };
+        let slot = &mut per_component[component as usize];
+        *slot = (*slot).max(n);
+    }
+    Ok(per_component)
+}
+
+/// The triangles of `mesh` that `keep` selects (by index), with only the vertices they use.
+fn sub_mesh(mesh: &TriMesh, keep: impl Fn(usize) -> bool) -> TriMesh {
+    let mut index = vec![u32::MAX; mesh.num_vertices()];
+    let mut positions = Vec::new();
+    let mut triangles = Vec::new();
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        if !keep(t) {
+            continue;
+        }
+        triangles.push(tri.map(|v| {
+            if index[v as usize] == u32::MAX {
+                index[v as usize] = positions.len() as u32;
+                positions.push(mesh.positions[v as usize]);
+            }
+            index[v as usize]
+        }));
+    }
+    TriMesh { positions, triangles }
 }

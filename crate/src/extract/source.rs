@@ -20,6 +20,12 @@ pub struct OracleSource {
     origin: Vec<u32>,
     /// Densification factor of appendix A.2 (0: the plain fields).
     densify: u32,
+    /// Connected component of each quad face.
+    face_component: Vec<u32>,
+    /// Number of components.
+    components: usize,
+    /// Per component, a densification factor replacing `densify` (empty: `densify` everywhere).
+    component_densify: Vec<u32>,
 }
 
 impl OracleSource {
@@ -29,7 +35,28 @@ impl OracleSource {
         let split = ChartSplit::from_quad_mesh(quad, sharp_angle_deg)?;
         let (tris, origin) = quad.triangulated();
         let bvh = Bvh::new((0..tris.num_triangles()).map(|t| tris.triangle_positions(t)).collect());
-        Ok(Self { split, bvh, origin, densify: 0 })
+        let (face_component, components) = crate::mesh::face_components(quad.num_vertices(), (0..quad.num_faces()).map(|f| quad.face(f)));
+        Ok(Self { split, bvh, origin, densify: 0, face_component, components, component_densify: Vec::new() })
+    }
+
+    /// Number of connected components of the quad mesh.
+    pub fn num_components(&self) -> usize {
+        self.components
+    }
+
+    /// The quad-mesh component whose surface is closest to `p`.
+    pub fn component_at(&self, p: DVec3) -> Option<u32> {
+        let hit = self.bvh.closest(p)?;
+        Some(self.face_component[self.origin[hit.index as usize] as usize])
+    }
+
+    /// The same oracle with one densification factor per quad-mesh component (indexed as
+    /// [`Self::component_at`]; missing entries are plain). Appendix A.2's fix is needed by the
+    /// components whose charts share all corners (a wheel that is one torus chart) and costs the
+    /// others accuracy: more, smaller charts.
+    pub fn with_component_densify(mut self, factors: Vec<u32>) -> Self {
+        self.component_densify = factors.into_iter().map(|n| n.min(crate::cdf::densify::MAX_DENSIFY)).collect();
+        self
     }
 
     /// The same oracle giving the densified fields of appendix A.2 (each chart split into
@@ -54,7 +81,12 @@ impl OracleSource {
         let hit = self.bvh.closest(p)?;
         let face = self.origin[hit.index as usize];
         let t = self.split.locate(FaceId(face), hit.point)?;
-        let f = self.split.evaluate(t, hit.point, self.densify);
+        let densify = if self.component_densify.is_empty() {
+            self.densify
+        } else {
+            self.component_densify.get(self.face_component[face as usize] as usize).copied().unwrap_or(0)
+        };
+        let f = self.split.evaluate(t, hit.point, densify);
         // Offsets are relative to the evaluated point; re-anchor them at the query.
         let shift = hit.point - p;
         Some(FieldValue {

@@ -6,7 +6,7 @@
 pub mod bvh;
 mod poly;
 
-pub use poly::{bounding_box, polygon_vector_area, FaceKindCounts, PolyMesh, TriMesh};
+pub use poly::{bounding_box, face_components, polygon_vector_area, FaceKindCounts, PolyMesh, TriMesh};
 mod halfedge;
 
 pub use halfedge::{EdgeId, FaceId, HalfEdgeMesh, HalfedgeId, OutgoingIter, TopologyError, VertexId};
