@@ -50,8 +50,12 @@ fn main() {
         _ => "n/a".into(),
     };
     let x = last.expect("one run");
+    // FNV-1a of the labels: a speed-up of clustering must leave this unchanged.
+    let labels_hash = x.clustering.face_cluster.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &k| {
+        k.to_le_bytes().iter().fold(h, |h, &b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+    });
     println!(
-        "clustering + layout: median {:.3}s (min {:.3}s, {reps} runs; cluster {:.3}s, layout {:.3}s), CPU {cpu} per run (includes the untimed copy of the surface); {} clusters, {} layout faces, all quad: {}",
+        "clustering + layout: median {:.3}s (min {:.3}s, {reps} runs; cluster {:.3}s, layout {:.3}s), CPU {cpu} per run (includes the untimed copy of the surface); {} clusters (labels hash {labels_hash:016x}), {} layout faces, all quad: {}",
         median(both.clone()),
         both.iter().copied().fold(f64::INFINITY, f64::min),
         median(cluster),

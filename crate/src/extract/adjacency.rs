@@ -2,7 +2,7 @@
 //! tracing, paper section 6.4, run on the ~500k-triangle remeshed surface): half-edge `3f + i`
 //! runs from corner `i` to corner `i + 1` of triangle `f`; `twin` pairs half-edges of
 //! manifold edges; vertex stars are a CSR list of outgoing half-edges. No hashing, so building
-//! it is a counting sort plus a parallel twin search.
+//! it is a counting sort plus a parallel twin search within each vertex star.
 
 use crate::mesh::TriMesh;
 use rayon::prelude::*;
@@ -71,39 +71,53 @@ impl TriAdjacency {
         }
         let mut fill = star_start.clone();
         let mut star = vec![0u32; nh];
+        // Star slot of each half-edge; written in half-edge order, so it costs no extra misses.
+        let mut slot_of = vec![0u32; nh];
         for (f, t) in tris.iter().enumerate() {
             for (i, &v) in t.iter().enumerate() {
                 let slot = &mut fill[v as usize];
                 star[*slot as usize] = 3 * f as u32 + i as u32;
+                slot_of[3 * f + i] = *slot;
                 *slot += 1;
             }
         }
-        // Heads next to the star, so the twin search reads contiguous memory.
-        let star_head: Vec<u32> = star.par_iter().map(|&h| head(tris, h)).collect();
-        let out_of = |v: u32| star_start[v as usize] as usize..star_start[v as usize + 1] as usize;
+        // Per star slot of half-edge a→b: b, and the tail of its face's half-edge into a. The
+        // half-edges into a are exactly the predecessors of those leaving a, so both sides of
+        // every edge at a are in a's star: the twin search reads one contiguous slice per vertex.
+        let ends: Vec<[u32; 2]> = star
+            .par_iter()
+            .map(|&h| {
+                let t = tris[(h / 3) as usize];
+                let i = (h % 3) as usize;
+                [t[(i + 1) % 3], t[(i + 2) % 3]]
+            })
+            .collect();
         // Half-edge a→b is twinned when exactly one a→b and exactly one b→a exist (a manifold,
         // consistently oriented edge); the rule is symmetric, so both sides agree.
-        let mut twin = vec![NONE; nh];
-        twin.par_chunks_mut(3).enumerate().for_each(|(f, tw)| {
-            let t = tris[f];
-            for i in 0..3 {
-                let (a, b) = (t[i], t[(i + 1) % 3]);
-                if out_of(a).filter(|&j| star_head[j] == b).count() != 1 {
-                    continue;
-                }
-                let mut found = NONE;
-                for j in out_of(b) {
-                    if star_head[j] == a {
-                        if found != NONE {
-                            found = NONE;
-                            break;
-                        }
-                        found = star[j];
+        let slot_twin: Vec<u32> = (0..nv)
+            .into_par_iter()
+            .flat_map_iter(|v| {
+                let range = star_start[v] as usize..star_start[v + 1] as usize;
+                let ends = &ends[range.clone()];
+                let star = &star[range];
+                ends.iter().map(move |&[b, _]| {
+                    if ends.iter().filter(|e| e[0] == b).count() != 1 {
+                        return NONE;
                     }
-                }
-                tw[i] = found;
-            }
-        });
+                    let mut found = NONE;
+                    for (j, e) in ends.iter().enumerate() {
+                        if e[1] == b {
+                            if found != NONE {
+                                return NONE;
+                            }
+                            found = prev(star[j]);
+                        }
+                    }
+                    found
+                })
+            })
+            .collect();
+        let twin: Vec<u32> = slot_of.par_iter().map(|&j| slot_twin[j as usize]).collect();
         Self { twin, star_start, star }
     }
 
@@ -161,5 +175,54 @@ impl TriAdjacency {
             }
         }
         mark
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+
+    /// The twin rule by brute force over all half-edge pairs.
+    fn reference_twins(tris: &[[u32; 3]]) -> Vec<u32> {
+        let nh = 3 * tris.len() as u32;
+        let ends = |h: u32| (tail(tris, h), head(tris, h));
+        (0..nh)
+            .map(|h| {
+                let (a, b) = ends(h);
+                let same = (0..nh).filter(|&g| ends(g) == (a, b)).count();
+                let opposite: Vec<u32> = (0..nh).filter(|&g| ends(g) == (b, a)).collect();
+                if same == 1 && opposite.len() == 1 {
+                    opposite[0]
+                } else {
+                    NONE
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn twins_match_the_rule_on_boundary_nonmanifold_and_flipped_edges() {
+        // A fan with a boundary, a fin on edge 0–1 (three faces), a face flipped against its
+        // neighbour, a repeated vertex and an unused vertex.
+        let tris = vec![
+            [0, 1, 2],
+            [1, 0, 3],
+            [0, 1, 4],
+            [2, 1, 5],
+            [5, 6, 2],
+            [2, 6, 7],
+            [7, 6, 2],
+            [8, 8, 9],
+            [9, 8, 2],
+        ];
+        let mesh = TriMesh { positions: vec![DVec3::ZERO; 11], triangles: tris.clone() };
+        let adj = TriAdjacency::new(&mesh);
+        assert_eq!(adj.twin, reference_twins(&tris));
+        for v in 0..11u32 {
+            let mut expected: Vec<u32> = (0..3 * tris.len() as u32).filter(|&h| tail(&tris, h) == v).collect();
+            expected.sort();
+            assert_eq!(adj.out(v), &expected[..]);
+        }
     }
 }

@@ -97,16 +97,17 @@ pub fn cluster_faces_with(
     // Non-finite values (a broken field source) count as walls, not as panics.
     let cdf: Vec<f64> = fields.par_iter().map(|v| if v.cdf.is_finite() { v.cdf } else { 0.0 }).collect();
     let finite = |p: DVec3| if p.is_finite() { p } else { DVec3::ZERO };
-    let predicted: Vec<[DVec3; 2]> = (0..nf)
+    // One pass over the corners gives centres, predicted centres and areas: the vertex reads
+    // are scattered, so each extra pass costs cache misses, not arithmetic.
+    let (centres, (predicted, areas)): (Vec<DVec3>, (Vec<[DVec3; 2]>, Vec<f64>)) = (0..nf)
         .into_par_iter()
         .map(|f| {
             let [a, b, c] = mesh.triangle_positions(f);
             let centre = (a + b + c) / 3.0;
-            [centre + finite(fields[f].to_centre), centre + finite(fields[f].to_dual_centre)]
+            let predicted = [centre + finite(fields[f].to_centre), centre + finite(fields[f].to_dual_centre)];
+            (centre, (predicted, 0.5 * (b - a).cross(c - a).length()))
         })
-        .collect();
-
-    let centres: Vec<DVec3> = (0..nf).into_par_iter().map(|f| mesh.triangle_positions(f).iter().sum::<DVec3>() / 3.0).collect();
+        .unzip();
     let seeds = find_seeds(tris, adj, &cdf, &centres, &predicted, options);
     if seeds.is_empty() {
         return Err(ExtractError::Mesh("no CDF maximum above the threshold: no chart seeds".into()));
@@ -186,10 +187,8 @@ pub fn cluster_faces_with(
     // than a fraction of the smaller cluster's radius.
     let mut sum = vec![[DVec3::ZERO; 2]; extra as usize];
     let mut area = vec![0.0f64; extra as usize];
-    for f in 0..nf {
+    for (f, &w) in areas.iter().enumerate() {
         let k = cluster[f] as usize;
-        let [a, b, c] = mesh.triangle_positions(f);
-        let w = 0.5 * (b - a).cross(c - a).length();
         sum[k][0] += predicted[f][0] * w;
         sum[k][1] += predicted[f][1] * w;
         area[k] += w;
