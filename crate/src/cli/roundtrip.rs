@@ -48,6 +48,8 @@ struct RoundTripJson {
     accepted: bool,
     target_edge: f64,
     densify: u32,
+    /// Per connected part its factor, when chosen per part (empty otherwise).
+    component_densify: Vec<u32>,
     triangles: usize,
     seconds: StageSeconds,
 }
@@ -74,6 +76,7 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
         accepted: r.accepted(),
         target_edge: r.target_edge,
         densify: r.densify,
+        component_densify: r.component_densify.clone(),
         triangles: r.extraction.surface.num_triangles(),
         seconds: r.extraction.seconds,
     };
@@ -83,7 +86,8 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
     }
     let (i, o) = (&out.input, &out.output);
     println!("{} -> {}", args.mesh.display(), args.output.display());
-    println!("  remeshed triangles  {} (target edge {:.5}, densify {})", out.triangles, out.target_edge, out.densify);
+    let densify = if out.component_densify.is_empty() { out.densify.to_string() } else { format!("{:?} per part", out.component_densify) };
+    println!("  remeshed triangles  {} (target edge {:.5}, densify {densify})", out.triangles, out.target_edge);
     println!("                      input   output");
     println!("  charts (N_c)        {:<7} {}", i.charts, o.charts);
     println!("  irregular (N_I)     {:<7} {}", i.irregular_vertices, o.irregular_vertices);

@@ -232,6 +232,25 @@ mod pipeline_tests {
     }
 
     #[test]
+    fn densification_is_chosen_per_part() {
+        // A cube (six charts, plain fields) beside a one-chart torus (densified fields only):
+        // each part gets its own factor, and the cube's charts stay plain.
+        let (c, t) = (cube(4), torus(32, 16, 3.0, 1.0));
+        let shift = DVec3::new(10.0, 0.0, 0.0);
+        let positions: Vec<DVec3> = c.positions.iter().copied().chain(t.positions.iter().map(|&p| p + shift)).collect();
+        let base = c.num_vertices() as u32;
+        let faces: Vec<Vec<u32>> =
+            c.faces().map(<[u32]>::to_vec).chain(t.faces().map(|f| f.iter().map(|&v| v + base).collect())).collect();
+        let both = PolyMesh::from_faces(positions, faces);
+        let r = roundtrip(&both, &quick(0.0)).unwrap();
+        assert_eq!(r.component_densify.len(), 2, "{:?}", r.component_densify);
+        assert_eq!(r.component_densify[0], 0, "the cube needs no densification");
+        assert!(r.component_densify[1] >= 1, "the torus needs densification: {:?}", r.component_densify);
+        assert_eq!((r.input.charts, r.input.irregular_vertices), (r.output.charts, r.output.irregular_vertices));
+        assert_eq!(r.output.non_quads, 0);
+    }
+
+    #[test]
     fn grid_round_trip_keeps_the_corners() {
         let r = roundtrip(&grid(6, 4), &quick(0.0)).unwrap();
         assert_eq!((r.input.charts, r.input.irregular_vertices), (1, 4));
