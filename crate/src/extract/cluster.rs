@@ -99,7 +99,7 @@ pub fn cluster_faces_with(
     let finite = |p: DVec3| if p.is_finite() { p } else { DVec3::ZERO };
     // One pass over the corners gives centres, predicted centres and areas: the vertex reads
     // are scattered, so each extra pass costs cache misses, not arithmetic.
-    let (centres, (predicted, areas)): (Vec<DVec3>, (Vec<[DVec3; 2]>, Vec<f64>)) = (0..nf)
+    let (centres, (predicted, areas)): (Vec<_>, (Vec<_>, Vec<_>)) = (0..nf)
         .into_par_iter()
         .map(|f| {
             let [a, b, c] = mesh.triangle_positions(f);
