@@ -18,8 +18,11 @@
 //! neighbours tunnel through the walls, while a neighbour predicting a far centre never takes a
 //! chart's faces only because it reaches them without crossing a feature; (3) adjacent clusters
 //! whose mean predicted chart centres coincide are merged (one chart whose peak was sampled
-//! twice). Last, clusters no polygon can represent are merged into a neighbour: islands inside
-//! one other cluster, regions a cluster encloses, and disks with fewer than three corners.
+//! twice: closer than 0.3 × the distance between the clusters); (4) each seed's distance band
+//! is at most half the distance to the nearest other seed's predicted centre, so neighbouring
+//! small charts are told apart by distance before growth level. Last, clusters no polygon can
+//! represent are merged into a neighbour: islands inside one other cluster, regions a cluster
+//! encloses, and disks with fewer than three corners.
 
 use super::adjacency::{TriAdjacency, NONE};
 use super::boundary::Boundaries;
@@ -63,9 +66,6 @@ pub struct Clustering {
     pub seeds: Vec<u32>,
 }
 
-/// Adjacent clusters whose mean predicted chart centres are closer than this fraction of the
-/// smaller one's radius (√(area/π)) are merged.
-const CENTRE_MERGE: f64 = 0.3;
 
 /// Clusters the faces of `mesh` from per-face fields; `features` are sharp edges as vertex pairs.
 pub fn cluster_faces(
@@ -120,8 +120,8 @@ pub fn cluster_faces_with(
     }
     let mean_edge = mean_edge_length(mesh);
     let wall: Vec<bool> = cdf.iter().map(|&v| v < options.threshold).collect();
-    let band = GROWTH_BAND_EDGES * mean_edge;
-    grow(tris, adj, &sharp, &wall, &predicted, &seed_centre, options.dual_priority, band, &mut cluster);
+    let band = growth_bands(&seed_centre, GROWTH_BAND_EDGES * mean_edge);
+    grow(tris, adj, &sharp, &wall, &predicted, &seed_centre, options.dual_priority, &band, &mut cluster);
 
     // Faces in components without a seed stay unclustered; give them their own clusters.
     let mut extra = seeds.len() as u32;
@@ -184,13 +184,16 @@ pub fn cluster_faces_with(
     }
     // Clusters that predict the same chart centre are one chart cut by a second seed (a small
     // chart's peak sampled twice): merge adjacent pairs whose mean predicted centres are closer
-    // than a fraction of the smaller cluster's radius.
+    // than a fraction of the distance between the clusters' own centroids. (A radius-based
+    // scale, √(area/π), exceeds the distance between neighbouring centres on long thin charts.)
     let mut sum = vec![[DVec3::ZERO; 2]; extra as usize];
     let mut area = vec![0.0f64; extra as usize];
+    let mut place = vec![DVec3::ZERO; extra as usize];
     for (f, &w) in areas.iter().enumerate() {
         let k = cluster[f] as usize;
         sum[k][0] += predicted[f][0] * w;
         sum[k][1] += predicted[f][1] * w;
+        place[k] += centres[f] * w;
         area[k] += w;
     }
     let mut j = 0;
@@ -208,8 +211,8 @@ pub fn cluster_faces_with(
         if options.dual_priority {
             d += (mean(a, 1) - mean(b, 1)).length();
         }
-        let radius = (area[a].min(area[b]) / std::f64::consts::PI).sqrt();
-        if d < CENTRE_MERGE * radius {
+        let apart = (place[a] / area[a] - place[b] / area[b]).length();
+        if d < SAME_CHART * apart {
             let (ra, rb) = (find(&mut parent, a as u32), find(&mut parent, b as u32));
             parent[ra.max(rb) as usize] = ra.min(rb);
         }
@@ -227,6 +230,52 @@ pub fn cluster_faces_with(
     let mut face_cluster: Vec<u32> = cluster.par_iter().map(|&c| label[c as usize]).collect();
     let count = repair_topology(mesh, adj, &mut face_cluster, count as usize);
     Ok(Clustering { face_cluster, count, seeds })
+}
+
+/// Growth band width of each seed: `band`, or half the distance from its predicted chart
+/// centre to the nearest other seed's when that is smaller. Charts whose centres lie within one
+/// band would otherwise be told apart by growth level alone, and a neighbour that reaches a
+/// small chart's faces without crossing a wall would take them.
+fn growth_bands(seed_centre: &[[DVec3; 2]], band: f64) -> Vec<f64> {
+    if !(band > 0.0) {
+        return vec![band; seed_centre.len()];
+    }
+    // Only neighbours closer than 2 × band can narrow a band: a hash grid of that cell size.
+    let cell = 2.0 * band;
+    let key = |p: DVec3| {
+        let q = (p / cell).floor();
+        (q.x as i64, q.y as i64, q.z as i64)
+    };
+    let mut grid: std::collections::HashMap<(i64, i64, i64), Vec<u32>> = std::collections::HashMap::new();
+    for (k, c) in seed_centre.iter().enumerate() {
+        if c[0].is_finite() {
+            grid.entry(key(c[0])).or_default().push(k as u32);
+        }
+    }
+    seed_centre
+        .par_iter()
+        .enumerate()
+        .map(|(k, c)| {
+            if !c[0].is_finite() {
+                return band;
+            }
+            let (x, y, z) = key(c[0]);
+            let mut nearest = f64::INFINITY;
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        for &j in grid.get(&(x + dx, y + dy, z + dz)).map_or(&[][..], Vec::as_slice) {
+                            let d = (seed_centre[j as usize][0] - c[0]).length();
+                            if j as usize != k && d > 0.0 {
+                                nearest = nearest.min(d);
+                            }
+                        }
+                    }
+                }
+            }
+            band.min(0.5 * nearest)
+        })
+        .collect()
 }
 
 /// Mean edge length of `mesh` (each interior edge counted from both sides).
@@ -561,7 +610,7 @@ fn grow(
     predicted: &[[DVec3; 2]],
     seed_centre: &[[DVec3; 2]],
     dual: bool,
-    band: f64,
+    band: &[f64],
     cluster: &mut [u32],
 ) {
     // Key: the distance band (distance / `band`, saturated), then the growth level (0 plain,
@@ -577,6 +626,7 @@ fn grow(
             d += (predicted[g][1] - s[1]).length();
         }
         let d = if d.is_finite() { d as f32 } else { f32::MAX };
+        let band = band[k as usize];
         let b = if band > 0.0 { (d as f64 / band).min((1u64 << 29) as f64) as u64 } else { 0 };
         (b << 34) | (level << 32) | d.to_bits() as u64
     };
