@@ -18,8 +18,8 @@
 //! neighbours tunnel through the walls, while a neighbour predicting a far centre never takes a
 //! chart's faces only because it reaches them without crossing a feature; (3) adjacent clusters
 //! whose mean predicted chart centres coincide are merged (one chart whose peak was sampled
-//! twice: closer than 0.3 × the distance between the clusters); (4) each seed's distance band
-//! is at most half the distance to the nearest other seed's predicted centre, so neighbouring
+//! twice: closer than 0.3 × the distance between the clusters and their radius); (4) each seed's distance band
+//! is at most half the distance to the nearest other chart's seed centre, so neighbouring
 //! small charts are told apart by distance before growth level. Last, clusters no polygon can
 //! represent are merged into a neighbour: islands inside one other cluster, regions a cluster
 //! encloses, and disks with fewer than three corners.
@@ -120,7 +120,8 @@ pub fn cluster_faces_with(
     }
     let mean_edge = mean_edge_length(mesh);
     let wall: Vec<bool> = cdf.iter().map(|&v| v < options.threshold).collect();
-    let band = growth_bands(&seed_centre, GROWTH_BAND_EDGES * mean_edge);
+    let seed_position: Vec<DVec3> = seeds.iter().map(|&s| centres[s as usize]).collect();
+    let band = growth_bands(&seed_centre, &seed_position, GROWTH_BAND_EDGES * mean_edge);
     grow(tris, adj, &sharp, &wall, &predicted, &seed_centre, options.dual_priority, &band, &mut cluster);
 
     // Faces in components without a seed stay unclustered; give them their own clusters.
@@ -184,8 +185,10 @@ pub fn cluster_faces_with(
     }
     // Clusters that predict the same chart centre are one chart cut by a second seed (a small
     // chart's peak sampled twice): merge adjacent pairs whose mean predicted centres are closer
-    // than a fraction of the distance between the clusters' own centroids. (A radius-based
-    // scale, √(area/π), exceeds the distance between neighbouring centres on long thin charts.)
+    // than a fraction of both the distance between the clusters' own centroids and the smaller
+    // one's radius √(area/π). The radius alone exceeds the distance between neighbouring
+    // centres on long thin charts; the distance alone merges small noisy fragments into
+    // whichever neighbour lies beyond them.
     let mut sum = vec![[DVec3::ZERO; 2]; extra as usize];
     let mut area = vec![0.0f64; extra as usize];
     let mut place = vec![DVec3::ZERO; extra as usize];
@@ -212,7 +215,8 @@ pub fn cluster_faces_with(
             d += (mean(a, 1) - mean(b, 1)).length();
         }
         let apart = (place[a] / area[a] - place[b] / area[b]).length();
-        if d < SAME_CHART * apart {
+        let radius = (area[a].min(area[b]) / std::f64::consts::PI).sqrt();
+        if d < SAME_CHART * apart.min(radius) {
             let (ra, rb) = (find(&mut parent, a as u32), find(&mut parent, b as u32));
             parent[ra.max(rb) as usize] = ra.min(rb);
         }
@@ -233,10 +237,12 @@ pub fn cluster_faces_with(
 }
 
 /// Growth band width of each seed: `band`, or half the distance from its predicted chart
-/// centre to the nearest other seed's when that is smaller. Charts whose centres lie within one
-/// band would otherwise be told apart by growth level alone, and a neighbour that reaches a
-/// small chart's faces without crossing a wall would take them.
-fn growth_bands(seed_centre: &[[DVec3; 2]], band: f64) -> Vec<f64> {
+/// centre to the nearest one of another chart's seed when that is smaller. Charts whose centres
+/// lie within one band would otherwise be told apart by growth level alone, and a neighbour
+/// that reaches a small chart's faces without crossing a wall would take them. A second seed of
+/// the same chart (predicted centres closer than [`SAME_CHART`] × the seeds' distance, a noisy
+/// peak) does not count: it is merged later, and would shrink the band to nothing.
+fn growth_bands(seed_centre: &[[DVec3; 2]], seed_position: &[DVec3], band: f64) -> Vec<f64> {
     if !(band > 0.0) {
         return vec![band; seed_centre.len()];
     }
@@ -266,7 +272,8 @@ fn growth_bands(seed_centre: &[[DVec3; 2]], band: f64) -> Vec<f64> {
                     for dz in -1..=1 {
                         for &j in grid.get(&(x + dx, y + dy, z + dz)).map_or(&[][..], Vec::as_slice) {
                             let d = (seed_centre[j as usize][0] - c[0]).length();
-                            if j as usize != k && d > 0.0 {
+                            let apart = (seed_position[j as usize] - seed_position[k]).length();
+                            if j as usize != k && d >= SAME_CHART * apart {
                                 nearest = nearest.min(d);
                             }
                         }
