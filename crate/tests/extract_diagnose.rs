@@ -3,7 +3,8 @@
 //! --release -p squadgen --test extract_diagnose -- --ignored --nocapture`. Uses the table's
 //! settings (chart-side target 0.025, at most 8 levels under the 20k cap); prints the layout faces
 //! whose refined vertices lie farthest from the surface, the clusters whose surface the output
-//! misses, and writes the layout and refined meshes as OBJ to `SQUADGEN_DIAG_OUT` (default /tmp).
+//! misses, and writes the layout and refined meshes as OBJ to `SQUADGEN_DIAG_OUT` (default: the
+//! system's temporary directory).
 
 use glam::DVec3;
 use squadgen::extract::pipeline::RemeshTarget;
@@ -34,7 +35,7 @@ fn diagnose_mesh() {
         eprintln!("SQUADGEN_DIAG_MESH not set");
         return;
     };
-    let out_dir = std::env::var("SQUADGEN_DIAG_OUT").unwrap_or_else(|_| "/tmp".into());
+    let out_dir = std::env::var("SQUADGEN_DIAG_OUT").unwrap_or_else(|_| std::env::temp_dir().display().to_string());
     let mesh: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
     let mut options = RoundTripOptions { target: RemeshTarget::ChartSide(0.025), ..RoundTripOptions::default() };
     let levels = std::env::var("SQUADGEN_RT_LEVELS").ok().and_then(|s| s.parse().ok()).unwrap_or(8);
