@@ -210,3 +210,62 @@ fn subdivided_input_scores() {
         m = subdivide_quads(&m);
     }
 }
+
+/// Round trip of each connected part of `SQUADGEN_DIAG_MESH` alone, at the whole mesh's
+/// remeshing target (the table's rule) and with `SQUADGEN_RT_ACROSS` grading: which parts lose
+/// charts, and with which densification factor.
+#[test]
+#[ignore]
+fn diagnose_parts() {
+    let Some(path) = std::env::var_os("SQUADGEN_DIAG_MESH") else { return };
+    let mesh: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
+    let (lo, hi) = mesh.bounding_box().unwrap();
+    let whole = squadgen::extract::pipeline::median_chart_side(&mesh).map_or(0.0, |s| 0.025 * s).max(0.002 * (hi - lo).length());
+    let all_faces: Vec<&[u32]> = mesh.faces().collect();
+    let (part_of, parts) = squadgen::mesh::face_components(mesh.num_vertices(), all_faces.iter());
+    let grading = std::env::var("SQUADGEN_RT_ACROSS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .map(|n| squadgen::extract::pipeline::ChartGrading { edges_across: n, ..Default::default() });
+    // SQUADGEN_DIAG_PARTS=a,b: only these parts; SQUADGEN_RT_DENSIFY=0,1: the factors to try.
+    let only: Vec<u32> = std::env::var("SQUADGEN_DIAG_PARTS").map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect()).unwrap_or_default();
+    let densify: Vec<u32> = std::env::var("SQUADGEN_RT_DENSIFY").map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect()).unwrap_or(vec![0, 1, 2]);
+    for part in (0..parts as u32).filter(|p| only.is_empty() || only.contains(p)) {
+        let mut index = vec![u32::MAX; mesh.num_vertices()];
+        let mut positions = Vec::new();
+        let faces: Vec<Vec<u32>> = mesh
+            .faces()
+            .enumerate()
+            .filter(|(f, _)| part_of[*f] == part)
+            .map(|(_, f)| {
+                f.iter()
+                    .map(|&v| {
+                        if index[v as usize] == u32::MAX {
+                            index[v as usize] = positions.len() as u32;
+                            positions.push(mesh.positions[v as usize]);
+                        }
+                        index[v as usize]
+                    })
+                    .collect()
+            })
+            .collect();
+        let sub = PolyMesh::from_faces(positions, faces.iter());
+        let (lo, hi) = sub.bounding_box().unwrap();
+        let options = RoundTripOptions { target: RemeshTarget::BboxFraction(whole / (hi - lo).length()), grading, hausdorff_samples: 20_000, densify: densify.clone(), ..RoundTripOptions::default() };
+        match roundtrip(&sub, &options) {
+            Ok(r) => println!(
+                "part {part}: {} faces, charts {} → {}, irregular {} → {}, densify {}, layout faces {} ({} non-quad), triangles {}",
+                sub.num_faces(),
+                r.input.charts,
+                r.output.charts,
+                r.input.irregular_vertices,
+                r.output.irregular_vertices,
+                r.densify,
+                r.extraction.layout.mesh.num_faces(),
+                r.extraction.layout.mesh.faces().filter(|f| f.len() != 4).count(),
+                r.extraction.surface.num_triangles()
+            ),
+            Err(e) => println!("part {part}: {} faces, failed: {e}", sub.num_faces()),
+        }
+    }
+}

@@ -13,7 +13,7 @@
 //! the 20k-face cap; `SQUADGEN_RT_VERBOSE`, `_CLUSTERS`, `_DIST` print diagnostics,
 //! `SQUADGEN_RT_DENSIFY=0,1` sets the densification factors tried).
 
-use squadgen::extract::pipeline::RemeshTarget;
+use squadgen::extract::pipeline::{ChartGrading, RemeshTarget};
 use squadgen::extract::{roundtrip, RoundTripOptions};
 use squadgen::mesh::primitives::{bent_tube, cube, cylinder, grid, l_polycube, torus};
 use squadgen::mesh::PolyMesh;
@@ -84,8 +84,14 @@ fn roundtrip_table() {
     if let Some(f) = std::env::var("SQUADGEN_RT_BBOX").ok().and_then(|s| s.parse().ok()) {
         options.target = RemeshTarget::BboxFraction(f);
     }
+    // SQUADGEN_RT_ACROSS=N: grade the discretisation so every chart is at least N target edges
+    // across (SQUADGEN_RT_FINEST: the smallest target as a fraction of the uniform one).
+    if let Some(n) = std::env::var("SQUADGEN_RT_ACROSS").ok().and_then(|s| s.parse().ok()) {
+        let finest = std::env::var("SQUADGEN_RT_FINEST").ok().and_then(|s| s.parse().ok()).unwrap_or(ChartGrading::default().finest);
+        options.grading = Some(ChartGrading { edges_across: n, finest });
+    }
     let target = options.target;
-    println!("noise {noise}, target {target:?}");
+    println!("noise {noise}, target {target:?}, grading {:?}", options.grading);
     println!("| mesh | triangles | densify | charts in → out | irregular in → out | S_l in → out | quads / non-quads | Hausdorff | accepted | seconds (remesh, fields, cluster, layout, refine) |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
     // Tallies per group: [pure quad (the acceptance set: primitives and pure-quad B_quad), mixed].

@@ -6,7 +6,7 @@
 
 use super::extract::{print_seconds, StageArgs};
 use super::{print_json, UserError};
-use squadgen::extract::pipeline::{InputSummary, OutputSummary, RemeshTarget, StageSeconds};
+use squadgen::extract::pipeline::{ChartGrading, InputSummary, OutputSummary, RemeshTarget, StageSeconds};
 use squadgen::extract::{roundtrip, RoundTripOptions};
 use squadgen::io::{read_mesh_path, write_mesh_path, MeshAttributes};
 use std::path::PathBuf;
@@ -33,6 +33,10 @@ pub struct RoundTripArgs {
     /// quicker; never finer than 0.2 % of the diagonal).
     #[arg(long)]
     chart_side: Option<f64>,
+    /// Grade the remeshing so that every layout chart is at least this many target edges across
+    /// (finer triangles on narrow charts only, down to 1/8 of the target; default: uniform).
+    #[arg(long)]
+    edges_across: Option<f64>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -65,9 +69,14 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
         None if args.target_fraction > 0.0 && args.target_fraction.is_finite() => RemeshTarget::BboxFraction(args.target_fraction),
         None => return Err(UserError(format!("--target-fraction {} must be positive", args.target_fraction))),
     };
+    let grading = match args.edges_across {
+        Some(n) if n > 0.0 && n.is_finite() => Some(ChartGrading { edges_across: n, ..ChartGrading::default() }),
+        Some(n) => return Err(UserError(format!("--edges-across {n} must be positive"))),
+        None => None,
+    };
     let extract = args.stages.options()?;
     let quad = read_mesh_path(&args.mesh)?;
-    let options = RoundTripOptions { extract, target, noise: args.noise, seed: args.seed, ..RoundTripOptions::default() };
+    let options = RoundTripOptions { extract, target, grading, noise: args.noise, seed: args.seed, ..RoundTripOptions::default() };
     let r = roundtrip(&quad, &options).map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;
     write_mesh_path(&args.output, &r.extraction.mesh, &MeshAttributes::default())?;
     let out = RoundTripJson {

@@ -118,10 +118,15 @@ pub fn cluster_faces_with(
         cluster[s as usize] = k as u32;
         seed_centre.push(predicted[s as usize]);
     }
-    let mean_edge = mean_edge_length(mesh);
+    // Connected parts of the surface are clustered independently: their own mean edge sets the
+    // band, and seeds on another part (a tyre inside its wheel arch) do not narrow it.
+    let (part, parts) = crate::mesh::face_components(mesh.num_vertices(), tris.iter());
+    let part_edge = mean_edge_lengths(mesh, &part, parts);
     let wall: Vec<bool> = cdf.iter().map(|&v| v < options.threshold).collect();
     let seed_position: Vec<DVec3> = seeds.iter().map(|&s| centres[s as usize]).collect();
-    let band = growth_bands(&seed_centre, &seed_position, GROWTH_BAND_EDGES * mean_edge);
+    let seed_part: Vec<u32> = seeds.iter().map(|&s| part[s as usize]).collect();
+    let widths: Vec<f64> = seed_part.iter().map(|&p| GROWTH_BAND_EDGES * part_edge[p as usize]).collect();
+    let band = growth_bands(&seed_centre, &seed_position, &seed_part, &widths);
     grow(tris, adj, &sharp, &wall, &predicted, &seed_centre, options.dual_priority, &band, &mut cluster);
 
     // Faces in components without a seed stay unclustered; give them their own clusters.
@@ -236,18 +241,20 @@ pub fn cluster_faces_with(
     Ok(Clustering { face_cluster, count, seeds })
 }
 
-/// Growth band width of each seed: `band`, or half the distance from its predicted chart
+/// Growth band width of each seed: its `width`, or half the distance from its predicted chart
 /// centre to the nearest one of another chart's seed when that is smaller. Charts whose centres
 /// lie within one band would otherwise be told apart by growth level alone, and a neighbour
 /// that reaches a small chart's faces without crossing a wall would take them. A second seed of
 /// the same chart (predicted centres closer than [`SAME_CHART`] × the seeds' distance, a noisy
-/// peak) does not count: it is merged later, and would shrink the band to nothing.
-fn growth_bands(seed_centre: &[[DVec3; 2]], seed_position: &[DVec3], band: f64) -> Vec<f64> {
-    if !(band > 0.0) {
-        return vec![band; seed_centre.len()];
+/// peak) does not count: it is merged later, and would shrink the band to nothing. Nor do seeds
+/// on another connected part (`seed_part`).
+fn growth_bands(seed_centre: &[[DVec3; 2]], seed_position: &[DVec3], seed_part: &[u32], width: &[f64]) -> Vec<f64> {
+    let widest = width.iter().copied().fold(0.0, f64::max);
+    if !(widest > 0.0) || !widest.is_finite() {
+        return width.to_vec();
     }
     // Only neighbours closer than 2 × band can narrow a band: a hash grid of that cell size.
-    let cell = 2.0 * band;
+    let cell = 2.0 * widest;
     let key = |p: DVec3| {
         let q = (p / cell).floor();
         (q.x as i64, q.y as i64, q.z as i64)
@@ -262,6 +269,7 @@ fn growth_bands(seed_centre: &[[DVec3; 2]], seed_position: &[DVec3], band: f64) 
         .par_iter()
         .enumerate()
         .map(|(k, c)| {
+            let band = width[k];
             if !c[0].is_finite() {
                 return band;
             }
@@ -273,7 +281,7 @@ fn growth_bands(seed_centre: &[[DVec3; 2]], seed_position: &[DVec3], band: f64) 
                         for &j in grid.get(&(x + dx, y + dy, z + dz)).map_or(&[][..], Vec::as_slice) {
                             let d = (seed_centre[j as usize][0] - c[0]).length();
                             let apart = (seed_position[j as usize] - seed_position[k]).length();
-                            if j as usize != k && d >= SAME_CHART * apart {
+                            if j as usize != k && seed_part[j as usize] == seed_part[k] && d >= SAME_CHART * apart {
                                 nearest = nearest.min(d);
                             }
                         }
@@ -285,17 +293,23 @@ fn growth_bands(seed_centre: &[[DVec3; 2]], seed_position: &[DVec3], band: f64) 
         .collect()
 }
 
-/// Mean edge length of `mesh` (each interior edge counted from both sides).
-fn mean_edge_length(mesh: &TriMesh) -> f64 {
-    let nf = mesh.triangles.len();
-    let total: f64 = (0..nf)
+/// Mean edge length of each of the `parts` of `mesh` (`part` per face; each interior edge
+/// counted from both sides).
+fn mean_edge_lengths(mesh: &TriMesh, part: &[u32], parts: usize) -> Vec<f64> {
+    let perimeter: Vec<f64> = (0..mesh.triangles.len())
         .into_par_iter()
         .map(|f| {
             let [a, b, c] = mesh.triangle_positions(f);
             (b - a).length() + (c - b).length() + (a - c).length()
         })
-        .sum();
-    total / (3 * nf).max(1) as f64
+        .collect();
+    let mut total = vec![0.0; parts];
+    let mut count = vec![0usize; parts];
+    for (&p, &l) in part.iter().zip(&perimeter) {
+        total[p as usize] += l;
+        count[p as usize] += 3;
+    }
+    total.iter().zip(&count).map(|(t, &n)| t / n.max(1) as f64).collect()
 }
 
 /// Region growing orders candidates first by their centre distance in bands of this many

@@ -13,6 +13,7 @@
 
 mod adjacency;
 mod boundary;
+pub mod chart_size;
 pub mod cluster;
 mod collapse;
 pub mod densify;

@@ -18,7 +18,8 @@ use super::{ClusterOptions, Clustering, ExtractError, FieldSource, FieldValue, L
 use crate::layout::{analyze, ComplexMode};
 use crate::mesh::{PolyMesh, TriMesh};
 use crate::refine::{refine, LayoutInput, RefineOptions, Target};
-use crate::remesh::{remesh, RemeshOptions};
+use crate::remesh::{remesh, remesh_graded, RemeshOptions};
+pub use super::chart_size::{median_chart_side, ChartGrading};
 use rayon::prelude::*;
 use glam::DVec3;
 use rand::rngs::StdRng;
@@ -407,6 +408,8 @@ pub struct RoundTripOptions {
     pub extract: ExtractOptions,
     /// Remeshing target edge rule.
     pub target: RemeshTarget,
+    /// Finer triangles on narrow charts of the input layout (None: the uniform target).
+    pub grading: Option<ChartGrading>,
     /// Standard deviation of the Gaussian noise on CDF and DCDF (0: exact fields).
     pub noise: f64,
     /// Seed of the noise.
@@ -424,6 +427,7 @@ impl Default for RoundTripOptions {
         Self {
             extract: ExtractOptions::default(),
             target: RemeshTarget::BboxFraction(0.002),
+            grading: None,
             noise: 0.0,
             seed: 0,
             oracle_sharp_angle_deg: crate::layout::SHARP_DIHEDRAL_DEG,
@@ -464,29 +468,6 @@ impl RoundTrip {
     }
 }
 
-/// Median over the layout-mode charts of `quad` (its 4-sided grid charts) of the chart's
-/// shorter extent (mean length of its two shorter opposite sides).
-pub fn median_chart_side(quad: &PolyMesh) -> Option<f64> {
-    let analysis = analyze(quad, ComplexMode::Layout).ok()?;
-    let mut extents: Vec<f64> = Vec::new();
-    for c in &analysis.components {
-        let he = &c.halfedges;
-        let pos = &c.mesh.positions;
-        for chart in &c.complex.charts {
-            if let Some(grid) = &chart.grid {
-                let len = |i: usize| -> f64 { grid.sides[i].iter().map(|&h| (pos[he.head(h).idx()] - pos[he.tail(h).idx()]).length()).sum() };
-                extents.push((0.5 * (len(0) + len(2))).min(0.5 * (len(1) + len(3))));
-            }
-        }
-    }
-    extents.retain(|s| *s > 0.0 && s.is_finite());
-    if extents.is_empty() {
-        return None;
-    }
-    extents.sort_by(f64::total_cmp);
-    Some(extents[extents.len() / 2])
-}
-
 /// Round trip of a quad layout (quad-dominant inputs split into quads): remesh its surface, evaluate its fields by the oracle (plus
 /// noise), extract and refine, and measure input and output the same way. The densification
 /// factors of `options.densify` are tried in order until one gives a layout that traces, refines
@@ -521,7 +502,13 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
     // Remesh once; every densification attempt reuses the surface.
     let mut remesh_seconds = 0.0;
     let surface = match &options.extract.remesh {
-        Some(r) => timed(&mut remesh_seconds, || remesh(&tris, &RemeshOptions { target_edge: Some(target_edge), ..*r }))?.mesh,
+        Some(r) => {
+            let r = RemeshOptions { target_edge: Some(target_edge), ..*r };
+            match &options.grading {
+                Some(g) => timed(&mut remesh_seconds, || remesh_graded(&tris, &r, &super::chart_size::chart_sizing(quad, target_edge, g)))?.mesh,
+                None => timed(&mut remesh_seconds, || remesh(&tris, &r))?.mesh,
+            }
+        }
         None => tris.clone(),
     };
     let extract = ExtractOptions { remesh: None, ..options.extract.clone() };
@@ -586,18 +573,56 @@ fn component_densify_factors(
         let Some(component) = sub.triangles.first().and_then(|_| plain.component_at(triangle_centres(&sub)[0])) else {
             continue;
         };
-        let traced = oracles.iter().zip(factors).find(|(oracle, _)| {
-            let noisy = NoisySource { inner: *oracle, sigma: options.noise, seed: options.seed };
-            extract_quad_mesh(&sub, &noisy, &trial).is_ok_and(|x| analyze(&x.layout.mesh, ComplexMode::Evaluation).is_ok())
-        });
+        // The first factor whose layout is a clean quad layout, else the first that traces: finer
+        // triangles let plain fields trace a one-chart tube, but into pentagons and valence-2
+        // corners, where the densified fields give its quads.
+        let mut traced = None;
+        for (oracle, &n) in oracles.iter().zip(factors) {
+            let noisy = NoisySource { inner: oracle, sigma: options.noise, seed: options.seed };
+            let Ok(x) = extract_quad_mesh(&sub, &noisy, &trial) else { continue };
+            if analyze(&x.layout.mesh, ComplexMode::Evaluation).is_err() {
+                continue;
+            }
+            if is_clean_quad_layout(&x.layout.mesh) {
+                traced = Some(n);
+                break;
+            }
+            traced.get_or_insert(n);
+        }
         // A part no factor traces alone keeps the plain fields; the whole surface decides.
-        let Some((_, &n)) = traced else {
+        let Some(n) = traced else {
             continue;
         };
         let slot = &mut per_component[component as usize];
         *slot = (*slot).max(n);
     }
     Ok(per_component)
+}
+
+/// Whether every face of `layout` has four corners and no vertex inside the surface joins only
+/// two faces (a degenerate corner, which refinement turns into a spurious singularity).
+fn is_clean_quad_layout(layout: &PolyMesh) -> bool {
+    if !layout.is_all_quad() {
+        return false;
+    }
+    let mut faces = vec![0u32; layout.num_vertices()];
+    let mut edges: std::collections::HashMap<[u32; 2], u32> = std::collections::HashMap::new();
+    for face in layout.faces() {
+        for (i, &v) in face.iter().enumerate() {
+            faces[v as usize] += 1;
+            let w = face[(i + 1) % face.len()];
+            *edges.entry([v.min(w), v.max(w)]).or_default() += 1;
+        }
+    }
+    // Vertices on the boundary, where two faces (or one) are a legitimate corner.
+    let mut boundary = vec![false; layout.num_vertices()];
+    for (e, n) in &edges {
+        if *n == 1 {
+            boundary[e[0] as usize] = true;
+            boundary[e[1] as usize] = true;
+        }
+    }
+    faces.iter().zip(&boundary).all(|(&n, &b)| b || n == 0 || n >= 3)
 }
 
 /// The triangles of `mesh` that `keep` selects (by index), with only the vertices they use.

@@ -11,6 +11,7 @@
 //! projected onto the input's feature segments; feature corners (feature degree ≠ 2, or a turn
 //! sharper than [`RemeshOptions::corner_angle_deg`]) never move.
 
+pub mod sizing;
 mod work;
 #[cfg(test)]
 mod tests;
@@ -33,6 +34,9 @@ pub struct RemeshOptions {
     pub iterations: usize,
     /// Refuse targets that would give more triangles than this (estimated from the area).
     pub max_triangles: usize,
+    /// How fast a graded target ([`remesh_graded`]) may grow: at most this much edge length per
+    /// unit of distance.
+    pub grading_rate: f64,
 }
 
 impl Default for RemeshOptions {
@@ -44,6 +48,7 @@ impl Default for RemeshOptions {
             corner_angle_deg: 45.0,
             iterations: 8,
             max_triangles: 8_000_000,
+            grading_rate: 0.3,
         }
     }
 }
@@ -81,12 +86,45 @@ pub struct Remeshed {
     pub mesh: TriMesh,
     /// Feature (sharp or boundary) edges as vertex pairs, smaller index first, sorted.
     pub feature_edges: Vec<[u32; 2]>,
-    /// The target edge length used.
+    /// The target edge length used (graded: the largest target).
     pub target_edge: f64,
 }
 
 /// Remeshes `mesh` isotropically, keeping its sharp features.
 pub fn remesh(mesh: &TriMesh, options: &RemeshOptions) -> Result<Remeshed, RemeshError> {
+    check_input(mesh, options)?;
+    let target = match options.target_edge {
+        Some(l) => l,
+        None => {
+            let (lo, hi) = mesh.bounding_box().ok_or(RemeshError::Empty)?;
+            options.target_fraction * (hi - lo).length()
+        }
+    };
+    if !(target > 0.0) || !target.is_finite() {
+        return Err(RemeshError::BadOption("target edge length must be positive and finite"));
+    }
+    run(mesh, options, vec![target; mesh.num_vertices()])
+}
+
+/// Remeshes `mesh` with a target edge length per input vertex (`sizing`, interpolated over the
+/// triangles and graded by `options.grading_rate`), keeping its sharp features. The options'
+/// own target is not used.
+pub fn remesh_graded(mesh: &TriMesh, options: &RemeshOptions, sizing: &[f64]) -> Result<Remeshed, RemeshError> {
+    check_input(mesh, options)?;
+    if sizing.len() != mesh.num_vertices() {
+        return Err(RemeshError::BadOption("the sizing field needs one target per vertex"));
+    }
+    if !sizing.iter().all(|s| *s > 0.0 && s.is_finite()) {
+        return Err(RemeshError::BadOption("target edge length must be positive and finite"));
+    }
+    if !(options.grading_rate > 0.0) || !options.grading_rate.is_finite() {
+        return Err(RemeshError::BadOption("grading rate must be positive and finite"));
+    }
+    run(mesh, options, sizing::graded(mesh, sizing, options.grading_rate))
+}
+
+/// Input checks shared by both entry points.
+fn check_input(mesh: &TriMesh, options: &RemeshOptions) -> Result<(), RemeshError> {
     if mesh.triangles.is_empty() {
         return Err(RemeshError::Empty);
     }
@@ -111,28 +149,20 @@ pub fn remesh(mesh: &TriMesh, options: &RemeshOptions) -> Result<Remeshed, Remes
             return Err(RemeshError::DegenerateTriangle(t));
         }
     }
-    let target = match options.target_edge {
-        Some(l) => l,
-        None => {
-            let (lo, hi) = mesh.bounding_box().ok_or(RemeshError::Empty)?;
-            options.target_fraction * (hi - lo).length()
-        }
-    };
-    if !(target > 0.0) || !target.is_finite() {
-        return Err(RemeshError::BadOption("target edge length must be positive and finite"));
-    }
-    let area: f64 = (0..mesh.num_triangles())
-        .map(|t| {
-            let [a, b, c] = mesh.triangle_positions(t);
-            0.5 * (b - a).cross(c - a).length()
-        })
-        .sum();
-    let estimate = area / (0.25 * 3f64.sqrt() * target * target);
+    Ok(())
+}
+
+/// The remeshing rounds at a checked per-vertex target.
+fn run(mesh: &TriMesh, options: &RemeshOptions, size: Vec<f64>) -> Result<Remeshed, RemeshError> {
+    let finest = size.iter().copied().fold(f64::INFINITY, f64::min);
+    let coarsest = size.iter().copied().fold(0.0, f64::max);
+    let estimate = sizing::estimated_triangles(mesh, &size);
     if estimate > options.max_triangles as f64 {
-        return Err(RemeshError::TooFine { target, estimate, limit: options.max_triangles });
+        return Err(RemeshError::TooFine { target: finest, estimate, limit: options.max_triangles });
     }
-    let mut w = work::Work::new(mesh, options.feature_angle_deg, options.corner_angle_deg)?;
-    let (lo, hi) = (0.8 * target, 4.0 / 3.0 * target);
+    let mut w = work::Work::new(mesh, size, options.feature_angle_deg, options.corner_angle_deg)?;
+    // Botsch–Kobbelt bounds, relative to the local target.
+    let (lo, hi) = (0.8, 4.0 / 3.0);
     for _ in 0..options.iterations {
         w.split_long(hi);
         w.collapse_short(lo, hi);
@@ -140,7 +170,7 @@ pub fn remesh(mesh: &TriMesh, options: &RemeshOptions) -> Result<Remeshed, Remes
         w.relax_and_project();
     }
     let (mesh, feature_edges) = w.finish();
-    Ok(Remeshed { mesh, feature_edges, target_edge: target })
+    Ok(Remeshed { mesh, feature_edges, target_edge: coarsest })
 }
 
 /// Sharp edges of a triangle mesh: interior edges whose face normals differ by more than

@@ -103,12 +103,86 @@ fn coarsening_and_errors() {
 #[test]
 fn connectivity_stays_consistent() {
     let (input, _) = cube(1).triangulated();
-    let mut w = work::Work::new(&input, 10.0, 45.0).unwrap();
+    let target = vec![0.3; input.num_vertices()];
+    let mut w = work::Work::new(&input, target, 10.0, 45.0).unwrap();
     w.check().unwrap();
-    w.split_long(0.4);
+    w.split_long(4.0 / 3.0);
     w.check().expect("after split");
-    w.collapse_short(0.24, 0.4);
+    w.collapse_short(0.8, 4.0 / 3.0);
     w.check().expect("after collapse");
     w.flip_to_valence();
     w.check().expect("after flip");
+}
+
+#[test]
+fn graded_sizing_grows_at_most_at_the_rate() {
+    let (input, _) = cube(4).triangulated();
+    let mut size = vec![0.4; input.num_vertices()];
+    size[7] = 0.01;
+    let g = sizing::graded(&input, &size, 0.3);
+    assert_eq!(g[7], 0.01);
+    for (a, b) in g.iter().zip(&size) {
+        assert!(a <= b);
+    }
+    for tri in &input.triangles {
+        for i in 0..3 {
+            let (u, v) = (tri[i] as usize, tri[(i + 1) % 3] as usize);
+            let d = (input.positions[u] - input.positions[v]).length();
+            assert!((g[u] - g[v]).abs() <= 0.3 * d + 1e-12, "edge {u}-{v}: {} vs {}", g[u], g[v]);
+        }
+    }
+    // Somewhere the limit bites: a neighbour of the small target is lowered below 0.4.
+    assert!(g.iter().filter(|s| **s < 0.4).count() > 1);
+}
+
+#[test]
+fn graded_remeshing_follows_the_sizing_and_keeps_features() {
+    let (input, _) = cube(4).triangulated();
+    // Fine (0.05) on the +x face, coarse (0.2) elsewhere.
+    let size: Vec<f64> = input.positions.iter().map(|p| if p.x > 0.99 { 0.05 } else { 0.2 }).collect();
+    let r = remesh_graded(&input, &RemeshOptions::default(), &size).unwrap();
+    assert_eq!(euler(&r.mesh), 2);
+    assert_eq!(r.target_edge, 0.2);
+    let mean_edge = |keep: &dyn Fn(DVec3) -> bool| {
+        let m = &r.mesh;
+        let mut l = Vec::new();
+        for tri in &m.triangles {
+            for i in 0..3 {
+                let (a, b) = (m.positions[tri[i] as usize], m.positions[tri[(i + 1) % 3] as usize]);
+                if keep(a) && keep(b) {
+                    l.push((a - b).length());
+                }
+            }
+        }
+        assert!(!l.is_empty());
+        l.iter().sum::<f64>() / l.len() as f64
+    };
+    let fine = mean_edge(&|p| p.x > 0.99 && p.y.abs() < 0.5 && p.z.abs() < 0.5);
+    let coarse = mean_edge(&|p| p.x < -0.99);
+    assert!(fine > 0.04 && fine < 0.065, "fine face mean edge {fine}");
+    assert!(coarse > 0.16 && coarse < 0.24, "coarse face mean edge {coarse}");
+    for s in 0..8 {
+        let c = DVec3::new(if s & 1 == 0 { -1.0 } else { 1.0 }, if s & 2 == 0 { -1.0 } else { 1.0 }, if s & 4 == 0 { -1.0 } else { 1.0 });
+        assert!(r.mesh.positions.iter().any(|p| (*p - c).length() < 1e-12), "corner {c} lost");
+    }
+    for p in &r.mesh.positions {
+        assert!((p.abs().max_element() - 1.0).abs() < 1e-9, "vertex {p} off the surface");
+    }
+    // Between the uniform counts at the two targets.
+    let at = |t: f64| remesh(&input, &RemeshOptions { target_edge: Some(t), ..Default::default() }).unwrap().mesh.num_triangles();
+    let n = r.mesh.num_triangles();
+    assert!(n > at(0.2) && n < at(0.05), "{n} triangles");
+}
+
+#[test]
+fn graded_remeshing_rejects_a_bad_sizing_field() {
+    let (input, _) = cube(1).triangulated();
+    let o = RemeshOptions::default();
+    assert!(matches!(remesh_graded(&input, &o, &[0.1; 3]), Err(RemeshError::BadOption(_))));
+    let mut s = vec![0.1; input.num_vertices()];
+    s[0] = f64::NAN;
+    assert!(matches!(remesh_graded(&input, &o, &s), Err(RemeshError::BadOption(_))));
+    s[0] = 0.0;
+    assert!(matches!(remesh_graded(&input, &o, &s), Err(RemeshError::BadOption(_))));
+    assert!(matches!(remesh_graded(&input, &o, &vec![1e-6; input.num_vertices()]), Err(RemeshError::TooFine { .. })));
 }

@@ -1,9 +1,11 @@
 //! The mutable triangle mesh the remesher edits in place (paper section 6.4, "Discretization"):
 //! corner-indexed half-edges (half-edge 3t + i runs from corner i to corner i + 1 of triangle t),
 //! their opposites, per-half-edge feature flags and per-vertex kinds, with split, collapse and flip
-//! kept local so a pass over half a million triangles costs a pass, not a rebuild.
+//! kept local so a pass over half a million triangles costs a pass, not a rebuild. Each vertex
+//! carries its target edge length, resampled from the input's sizing field where it is projected.
 
 use crate::mesh::bvh::Bvh;
+use super::sizing::{barycentric, segment_parameter};
 use super::{tri_normal, RemeshError};
 use crate::mesh::TriMesh;
 use glam::DVec3;
@@ -32,6 +34,12 @@ pub(super) struct Work {
     feat: Vec<bool>,
     surface: Bvh<[DVec3; 3]>,
     lines: Bvh<[DVec3; 2]>,
+    /// Target edge length per vertex.
+    size: Vec<f64>,
+    /// The sizing field at the corners of each input triangle (indexed like `surface`).
+    surface_size: Vec<[f64; 3]>,
+    /// The sizing field at the ends of each input feature segment (indexed like `lines`).
+    line_size: Vec<[f64; 2]>,
 }
 
 #[inline]
@@ -44,7 +52,8 @@ fn prev(h: u32) -> u32 {
 }
 
 impl Work {
-    pub(super) fn new(mesh: &TriMesh, feature_angle_deg: f64, corner_angle_deg: f64) -> Result<Self, RemeshError> {
+    /// The editable copy of `mesh`, with `size` (one target edge length per vertex).
+    pub(super) fn new(mesh: &TriMesh, size: Vec<f64>, feature_angle_deg: f64, corner_angle_deg: f64) -> Result<Self, RemeshError> {
         let nt = mesh.triangles.len();
         let mut opp = vec![NONE; 3 * nt];
         let mut directed: HashMap<(u32, u32), u32> = HashMap::with_capacity(3 * nt);
@@ -76,6 +85,7 @@ impl Work {
         let mut fdeg = vec![0u32; nv];
         let mut fnb: Vec<[u32; 2]> = vec![[NONE; 2]; nv];
         let mut segments = Vec::new();
+        let mut line_size = Vec::new();
         for (t, tri) in mesh.triangles.iter().enumerate() {
             for i in 0..3 {
                 let h = 3 * t + i;
@@ -84,6 +94,7 @@ impl Work {
                 // Count each feature edge once: boundary half-edges, or the smaller-index side.
                 if feat[h] && (opp[h] == NONE || (h as u32) < opp[h]) {
                     segments.push([mesh.positions[a as usize], mesh.positions[b as usize]]);
+                    line_size.push([size[a as usize], size[b as usize]]);
                     for (v, o) in [(a, b), (b, a)] {
                         let k = fdeg[v as usize] as usize;
                         if k < 2 {
@@ -108,6 +119,7 @@ impl Work {
             })
             .collect();
         let surface = Bvh::new((0..nt).map(|t| mesh.triangle_positions(t)).collect());
+        let surface_size = mesh.triangles.iter().map(|tri| tri.map(|v| size[v as usize])).collect();
         let lines = Bvh::new(segments);
         Ok(Self {
             pos: mesh.positions.clone(),
@@ -119,6 +131,9 @@ impl Work {
             feat,
             surface,
             lines,
+            size,
+            surface_size,
+            line_size,
         })
     }
 
@@ -167,6 +182,14 @@ impl Work {
     }
     fn len(&self, h: u32) -> f64 {
         (self.pos[self.tail(h) as usize] - self.pos[self.head(h) as usize]).length()
+    }
+    /// The target length of the edge of `h`: the mean of its ends' targets.
+    fn target(&self, h: u32) -> f64 {
+        0.5 * (self.size[self.tail(h) as usize] + self.size[self.head(h) as usize])
+    }
+    /// Length of the edge of `h` relative to its target.
+    fn ratio(&self, h: u32) -> f64 {
+        self.len(h) / self.target(h)
     }
 
     /// Outgoing half-edges of `v` in rotation order, and whether `v` is on the boundary.
@@ -235,6 +258,7 @@ impl Work {
         let f = self.feat[h as usize];
         let m = self.pos.len() as u32;
         self.pos.push(0.5 * (self.pos[a as usize] + self.pos[b as usize]));
+        self.size.push(0.5 * (self.size[a as usize] + self.size[b as usize]));
         self.kind.push(if f { Kind::Line } else { Kind::Free });
         self.vout.push(NONE);
         let t0 = h / 3;
@@ -271,16 +295,17 @@ impl Work {
         let _ = d;
     }
 
-    /// Splits every edge longer than `hi`, longest first (longest-edge bisection keeps the
-    /// triangles well shaped, where splitting in index order builds long fans that never settle).
+    /// Splits every edge longer than `hi` times its target, longest (relative to the target) first:
+    /// longest-edge bisection keeps the triangles well shaped, where splitting in index order
+    /// builds long fans that never settle.
     pub(super) fn split_long(&mut self, hi: f64) {
         use std::collections::BinaryHeap;
-        // Lengths are positive, so their bit patterns order like the values.
+        // Ratios are positive, so their bit patterns order like the values.
         let mut heap: BinaryHeap<(u64, u32, u32, u32)> = BinaryHeap::new();
         for h in 0..self.opp.len() as u32 {
             let o = self.opp[h as usize];
             if self.alive[h as usize / 3] && (o == NONE || h < o) {
-                let l = self.len(h);
+                let l = self.ratio(h);
                 if l > hi {
                     heap.push((l.to_bits(), h, self.tail(h), self.head(h)));
                 }
@@ -300,7 +325,7 @@ impl Work {
             }
             touched.extend(3 * first_new..3 * self.tri.len() as u32);
             for g in touched {
-                let l = self.len(g);
+                let l = self.ratio(g);
                 if l > hi {
                     heap.push((l.to_bits(), g, self.tail(g), self.head(g)));
                 }
@@ -308,7 +333,8 @@ impl Work {
         }
     }
 
-    /// Whether collapsing `h` (tail into head) is allowed; the checks of the module docs.
+    /// Whether collapsing `h` (tail into head) is allowed; the checks of the module docs (no new
+    /// edge longer than `hi` times its target).
     fn can_collapse(&self, h: u32, hi: f64, scratch: &mut Vec<u32>) -> bool {
         let (a, b) = (self.tail(h), self.head(h));
         let feature = self.feat[h as usize];
@@ -353,7 +379,8 @@ impl Work {
                 return false;
             }
             let other = self.head(g);
-            if (self.pos[other as usize] - pb).length() > hi {
+            let target = 0.5 * (self.size[other as usize] + self.size[b as usize]);
+            if (self.pos[other as usize] - pb).length() > hi * target {
                 return false;
             }
         }
@@ -420,7 +447,7 @@ impl Work {
                 continue;
             }
             let o = self.opp[h as usize];
-            if !(o == NONE || h < o) || self.len(h) >= lo {
+            if !(o == NONE || h < o) || self.ratio(h) >= lo {
                 continue;
             }
             if self.can_collapse(h, hi, &mut scratch) {
@@ -516,6 +543,7 @@ impl Work {
         }
         let mut scratch = Vec::new();
         let mut new_pos = self.pos.clone();
+        let mut new_size = self.size.clone();
         for v in 0..self.pos.len() as u32 {
             if self.vout[v as usize] == NONE {
                 continue;
@@ -532,7 +560,14 @@ impl Work {
                     let n = normal[v as usize].normalize_or_zero();
                     let d = centroid - p;
                     let q = p + (d - n * n.dot(d));
-                    new_pos[v as usize] = self.surface.closest(q).map_or(q, |hit| hit.point);
+                    if let Some(hit) = self.surface.closest(q) {
+                        let w = barycentric(hit.point, self.surface.primitives()[hit.index as usize]);
+                        let s = self.surface_size[hit.index as usize];
+                        new_pos[v as usize] = hit.point;
+                        new_size[v as usize] = w[0] * s[0] + w[1] * s[1] + w[2] * s[2];
+                    } else {
+                        new_pos[v as usize] = q;
+                    }
                 }
                 Kind::Line => {
                     self.ring(v, &mut scratch);
@@ -554,11 +589,19 @@ impl Work {
                     }
                     let q = 0.5 * (self.pos[ends[0] as usize] + self.pos[ends[1] as usize]);
                     let q = p + 0.5 * (q - p);
-                    new_pos[v as usize] = self.lines.closest(q).map_or(q, |hit| hit.point);
+                    if let Some(hit) = self.lines.closest(q) {
+                        let t = segment_parameter(hit.point, self.lines.primitives()[hit.index as usize]);
+                        let s = self.line_size[hit.index as usize];
+                        new_pos[v as usize] = hit.point;
+                        new_size[v as usize] = (1.0 - t) * s[0] + t * s[1];
+                    } else {
+                        new_pos[v as usize] = q;
+                    }
                 }
             }
         }
         self.pos = new_pos;
+        self.size = new_size;
     }
 
     /// The live triangles with compacted vertices, and the feature edges in the new indices.
