@@ -38,6 +38,10 @@ fn diagnose_mesh() {
     let out_dir = std::env::var("SQUADGEN_DIAG_OUT").unwrap_or_else(|_| std::env::temp_dir().display().to_string());
     let mesh: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
     let mut options = RoundTripOptions { target: RemeshTarget::ChartSide(0.025), ..RoundTripOptions::default() };
+    options.grading = std::env::var("SQUADGEN_RT_ACROSS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .map(|n| squadgen::extract::pipeline::ChartGrading { edges_across: n, ..Default::default() });
     let levels = std::env::var("SQUADGEN_RT_LEVELS").ok().and_then(|s| s.parse().ok()).unwrap_or(8);
     options.extract.refine.as_mut().unwrap().levels = levels;
     if let Some(m) = std::env::var("SQUADGEN_DIAG_MAX_FACES").ok().and_then(|s| s.parse().ok()) {

@@ -85,10 +85,11 @@ fn roundtrip_table() {
         options.target = RemeshTarget::BboxFraction(f);
     }
     // SQUADGEN_RT_ACROSS=N: grade the discretisation so every chart is at least N target edges
-    // across (SQUADGEN_RT_FINEST: the smallest target as a fraction of the uniform one).
-    if let Some(n) = std::env::var("SQUADGEN_RT_ACROSS").ok().and_then(|s| s.parse().ok()) {
+    // across (default 8; 0: uniform); SQUADGEN_RT_FINEST: the smallest target as a fraction of
+    // the uniform one (default 1/8).
+    if let Some(n) = std::env::var("SQUADGEN_RT_ACROSS").ok().and_then(|s| s.parse::<f64>().ok()) {
         let finest = std::env::var("SQUADGEN_RT_FINEST").ok().and_then(|s| s.parse().ok()).unwrap_or(ChartGrading::default().finest);
-        options.grading = Some(ChartGrading { edges_across: n, finest });
+        options.grading = (n > 0.0).then_some(ChartGrading { edges_across: n, finest });
     }
     let target = options.target;
     println!("noise {noise}, target {target:?}, grading {:?}", options.grading);

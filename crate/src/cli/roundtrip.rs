@@ -34,9 +34,9 @@ pub struct RoundTripArgs {
     #[arg(long)]
     chart_side: Option<f64>,
     /// Grade the remeshing so that every layout chart is at least this many target edges across
-    /// (finer triangles on narrow charts only, down to 1/8 of the target; default: uniform).
-    #[arg(long)]
-    edges_across: Option<f64>,
+    /// (finer triangles on narrow charts only, down to 1/8 of the target); 0: uniform.
+    #[arg(long, default_value_t = 8.0)]
+    edges_across: f64,
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -70,9 +70,9 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
         None => return Err(UserError(format!("--target-fraction {} must be positive", args.target_fraction))),
     };
     let grading = match args.edges_across {
-        Some(n) if n > 0.0 && n.is_finite() => Some(ChartGrading { edges_across: n, ..ChartGrading::default() }),
-        Some(n) => return Err(UserError(format!("--edges-across {n} must be positive"))),
-        None => None,
+        0.0 => None,
+        n if n > 0.0 && n.is_finite() => Some(ChartGrading { edges_across: n, ..ChartGrading::default() }),
+        n => return Err(UserError(format!("--edges-across {n} must be a finite number ≥ 0"))),
     };
     let extract = args.stages.options()?;
     let quad = read_mesh_path(&args.mesh)?;

@@ -408,7 +408,8 @@ pub struct RoundTripOptions {
     pub extract: ExtractOptions,
     /// Remeshing target edge rule.
     pub target: RemeshTarget,
-    /// Finer triangles on narrow charts of the input layout (None: the uniform target).
+    /// Finer triangles on narrow charts of the input layout (default: at least 8 target edges
+    /// across every chart, down to 1/8 of the target; None: the uniform target).
     pub grading: Option<ChartGrading>,
     /// Standard deviation of the Gaussian noise on CDF and DCDF (0: exact fields).
     pub noise: f64,
@@ -427,7 +428,7 @@ impl Default for RoundTripOptions {
         Self {
             extract: ExtractOptions::default(),
             target: RemeshTarget::BboxFraction(0.002),
-            grading: None,
+            grading: Some(ChartGrading::default()),
             noise: 0.0,
             seed: 0,
             oracle_sharp_angle_deg: crate::layout::SHARP_DIHEDRAL_DEG,
@@ -601,7 +602,7 @@ fn component_densify_factors(
 
 /// Whether every face of `layout` has four corners and no vertex inside the surface joins only
 /// two faces (a degenerate corner, which refinement turns into a spurious singularity).
-fn is_clean_quad_layout(layout: &PolyMesh) -> bool {
+pub(crate) fn is_clean_quad_layout(layout: &PolyMesh) -> bool {
     if !layout.is_all_quad() {
         return false;
     }

@@ -363,6 +363,60 @@ mod pipeline_tests {
         assert_eq!(sharp_edges(&cube(3).triangulated().0, 30.0).len(), 36);
     }
 
+    /// A 2 × 2 × 0.1 slab: two square charts and four narrow side charts.
+    fn slab() -> PolyMesh {
+        let mut m = cube(4);
+        for p in &mut m.positions {
+            p.z *= 0.05;
+        }
+        m
+    }
+
+    #[test]
+    fn chart_sizing_refines_only_narrow_charts() {
+        use super::super::chart_size::chart_sizing;
+        let m = slab();
+        let grading = ChartGrading { edges_across: 8.0, finest: 0.125 };
+        let size = chart_sizing(&m, 0.5, &grading);
+        for (p, s) in m.positions.iter().zip(&size) {
+            // Rim vertices belong to a side chart 0.1 wide: 0.1 / 8 is below the floor 0.5 / 8.
+            // Inner vertices of the square faces: 2 / 8.
+            let expected = if p.z.abs() < 0.05 - 1e-12 || p.x.abs() > 1.0 - 1e-12 || p.y.abs() > 1.0 - 1e-12 { 0.0625 } else { 0.25 };
+            assert!((s - expected).abs() < 1e-12, "vertex {p}: {s}, expected {expected}");
+        }
+        // Charts wider than eight targets keep the uniform target.
+        assert!(chart_sizing(&m, 0.01, &grading).iter().all(|&s| s == 0.01));
+    }
+
+    #[test]
+    fn graded_round_trip_keeps_narrow_charts() {
+        // At 2 % of the diagonal the slab's sides are under two triangles wide; graded, they get
+        // at least 8 target edges (down to 1/8 of the target) and all six charts come back.
+        let coarse = RoundTripOptions { target: RemeshTarget::BboxFraction(0.02), hausdorff_samples: 20_000, ..Default::default() };
+        let graded = roundtrip(&slab(), &coarse).unwrap();
+        assert_eq!((graded.output.charts, graded.output.irregular_vertices), (6, 8));
+        assert_eq!(graded.output.non_quads, 0);
+        let uniform = roundtrip(&slab(), &RoundTripOptions { grading: None, densify: vec![0], ..coarse });
+        let n = |r: &RoundTrip| r.extraction.surface.num_triangles();
+        if let Ok(u) = &uniform {
+            assert!(n(&graded) > 2 * n(u), "graded {} vs uniform {} triangles", n(&graded), n(u));
+        }
+    }
+
+    #[test]
+    fn clean_quad_layouts() {
+        let quad = cube(2);
+        assert!(is_clean_quad_layout(&quad));
+        // Two quads folded onto each other share two edges at a vertex of two faces.
+        let doublet = PolyMesh::from_faces(vec![DVec3::ZERO; 4], [[0u32, 1, 2, 3], [0, 3, 2, 1]]);
+        assert!(!is_clean_quad_layout(&doublet));
+        // An open grid's corners join one face: legitimate.
+        assert!(is_clean_quad_layout(&grid(3, 2)));
+        let mut tri = grid(2, 2);
+        tri.push_face(&[0, 1, 4]);
+        assert!(!is_clean_quad_layout(&tri));
+    }
+
     #[test]
     fn median_chart_extent_of_primitives() {
         assert_eq!(median_chart_side(&cube(4)), Some(2.0));
