@@ -258,7 +258,7 @@ fn diagnose_parts() {
         let options = RoundTripOptions { target: RemeshTarget::BboxFraction(whole / (hi - lo).length()), grading, hausdorff_samples: 20_000, densify: densify.clone(), ..RoundTripOptions::default() };
         match roundtrip(&sub, &options) {
             Ok(r) => println!(
-                "part {part}: {} faces, charts {} → {}, irregular {} → {}, densify {}, layout faces {} ({} non-quad), triangles {}",
+                "part {part}: {} faces, charts {} → {}, irregular {} → {}, densify {}, layout faces {} ({} non-quad), triangles {}, Hausdorff {:.5}",
                 sub.num_faces(),
                 r.input.charts,
                 r.output.charts,
@@ -267,7 +267,8 @@ fn diagnose_parts() {
                 r.densify,
                 r.extraction.layout.mesh.num_faces(),
                 r.extraction.layout.mesh.faces().filter(|f| f.len() != 4).count(),
-                r.extraction.surface.num_triangles()
+                r.extraction.surface.num_triangles(),
+                r.output.hausdorff
             ),
             Err(e) => println!("part {part}: {} faces, failed: {e}", sub.num_faces()),
         }
