@@ -10,6 +10,10 @@
 //! collapsed only along their own line; vertices on feature lines relax along the line and are
 //! projected onto the input's feature segments; feature corners (feature degree ≠ 2, or a turn
 //! sharper than [`RemeshOptions::corner_angle_deg`]) never move.
+//!
+//! [`remesh`] uses one target edge length; [`remesh_graded`] a target per input vertex
+//! ([`sizing`]), against which each edge's split and collapse thresholds are taken. The round
+//! trip grades it by the input layout's chart sizes, so that narrow charts get enough triangles.
 
 pub mod sizing;
 mod work;
