@@ -569,9 +569,8 @@ fn component_densify_factors(
     let trial = ExtractOptions { refine: None, ..extract.clone() };
     let (part_of, parts) = crate::mesh::face_components(surface.num_vertices(), surface.triangles.iter());
     let mut per_component = vec![0u32; plain.num_components()];
-    for part in 0..parts as u32 {
-        let sub = sub_mesh(surface, |t| part_of[t] == part);
-        let Some(component) = sub.triangles.first().and_then(|_| plain.component_at(triangle_centres(&sub)[0])) else {
+    for sub in part_meshes(surface, &part_of, parts) {
+        let Some(component) = sub.triangles.first().and_then(|_| plain.component_at(sub.triangle_positions(0).iter().sum::<DVec3>() / 3.0)) else {
             continue;
         };
         // The first factor whose layout is a clean quad layout, else the first that traces: finer
@@ -626,22 +625,21 @@ pub(crate) fn is_clean_quad_layout(layout: &PolyMesh) -> bool {
     faces.iter().zip(&boundary).all(|(&n, &b)| b || n == 0 || n >= 3)
 }
 
-/// The triangles of `mesh` that `keep` selects (by index), with only the vertices they use.
-fn sub_mesh(mesh: &TriMesh, keep: impl Fn(usize) -> bool) -> TriMesh {
+/// The connected parts of `mesh` as meshes of their own (`part_of` per triangle, `parts` of
+/// them), with only the vertices each uses, in one pass.
+fn part_meshes(mesh: &TriMesh, part_of: &[u32], parts: usize) -> Vec<TriMesh> {
+    // A vertex belongs to one vertex-connected part, so one index map serves all of them.
     let mut index = vec![u32::MAX; mesh.num_vertices()];
-    let mut positions = Vec::new();
-    let mut triangles = Vec::new();
-    for (t, tri) in mesh.triangles.iter().enumerate() {
-        if !keep(t) {
-            continue;
-        }
-        triangles.push(tri.map(|v| {
+    let mut out = vec![TriMesh::default(); parts];
+    for (tri, &part) in mesh.triangles.iter().zip(part_of) {
+        let sub = &mut out[part as usize];
+        sub.triangles.push(tri.map(|v| {
             if index[v as usize] == u32::MAX {
-                index[v as usize] = positions.len() as u32;
-                positions.push(mesh.positions[v as usize]);
+                index[v as usize] = sub.positions.len() as u32;
+                sub.positions.push(mesh.positions[v as usize]);
             }
             index[v as usize]
         }));
     }
-    TriMesh { positions, triangles }
+    out
 }
