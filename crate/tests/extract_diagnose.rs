@@ -38,10 +38,10 @@ fn diagnose_mesh() {
     let out_dir = std::env::var("SQUADGEN_DIAG_OUT").unwrap_or_else(|_| std::env::temp_dir().display().to_string());
     let mesh: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
     let mut options = RoundTripOptions { target: RemeshTarget::ChartSide(0.025), ..RoundTripOptions::default() };
-    options.grading = std::env::var("SQUADGEN_RT_ACROSS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .map(|n| squadgen::extract::pipeline::ChartGrading { edges_across: n, ..Default::default() });
+    // SQUADGEN_RT_ACROSS=N: N target edges across each chart (default 8; 0: uniform).
+    if let Some(n) = std::env::var("SQUADGEN_RT_ACROSS").ok().and_then(|s| s.parse::<f64>().ok()) {
+        options.grading = (n > 0.0).then_some(squadgen::extract::pipeline::ChartGrading { edges_across: n, ..Default::default() });
+    }
     let levels = std::env::var("SQUADGEN_RT_LEVELS").ok().and_then(|s| s.parse().ok()).unwrap_or(8);
     options.extract.refine.as_mut().unwrap().levels = levels;
     if let Some(m) = std::env::var("SQUADGEN_DIAG_MAX_FACES").ok().and_then(|s| s.parse().ok()) {
@@ -227,10 +227,10 @@ fn diagnose_parts() {
     let whole = squadgen::extract::pipeline::median_chart_side(&mesh).map_or(0.0, |s| 0.025 * s).max(0.002 * (hi - lo).length());
     let all_faces: Vec<&[u32]> = mesh.faces().collect();
     let (part_of, parts) = squadgen::mesh::face_components(mesh.num_vertices(), all_faces.iter());
-    let grading = std::env::var("SQUADGEN_RT_ACROSS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .map(|n| squadgen::extract::pipeline::ChartGrading { edges_across: n, ..Default::default() });
+    let grading = match std::env::var("SQUADGEN_RT_ACROSS").ok().and_then(|s| s.parse::<f64>().ok()) {
+        Some(n) => (n > 0.0).then_some(squadgen::extract::pipeline::ChartGrading { edges_across: n, ..Default::default() }),
+        None => Some(Default::default()),
+    };
     // SQUADGEN_DIAG_PARTS=a,b: only these parts; SQUADGEN_RT_DENSIFY=0,1: the factors to try.
     let only: Vec<u32> = std::env::var("SQUADGEN_DIAG_PARTS").map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect()).unwrap_or_default();
     let densify: Vec<u32> = std::env::var("SQUADGEN_RT_DENSIFY").map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect()).unwrap_or(vec![0, 1, 2]);
