@@ -491,7 +491,7 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
         .totals;
     let input = InputSummary { charts: input_metrics.charts, irregular_vertices: input_metrics.irregular_vertices, s_l: input_metrics.s_l };
     // The oracle checks the input (pure quad, manifold, charts) before the costly remeshing.
-    let plain = OracleSource::new(quad, options.oracle_sharp_angle_deg)?;
+    let mut oracle = OracleSource::new(quad, options.oracle_sharp_angle_deg)?;
     let (tris, _) = quad.triangulated();
     let (lo, hi) = tris.bounding_box().ok_or_else(|| ExtractError::Mesh("the mesh has no vertices".into()))?;
     let diagonal = (hi - lo).length();
@@ -524,22 +524,19 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
     };
     // Several parts (a car body and its wheels): each part gets the first factor that traces it,
     // so that a one-chart wheel is densified and the body keeps its plain, larger charts.
-    if factors.len() > 1 && plain.num_components() > 1 {
-        let per_component = component_densify_factors(&surface, quad, &plain, factors, &extract, options)?;
-        let oracle = OracleSource::new(quad, options.oracle_sharp_angle_deg)?.with_component_densify(per_component.clone());
+    if factors.len() > 1 && oracle.num_components() > 1 {
+        let per_component = component_densify_factors(&surface, &mut oracle, factors, &extract, options);
+        oracle.set_component_densify(per_component.clone());
         let noisy = NoisySource { inner: &oracle, sigma: options.noise, seed: options.seed };
         if let Ok((extraction, output)) = measured(extract_quad_mesh(&surface, &noisy, &extract)) {
             let densify = per_component.iter().copied().max().unwrap_or(0);
             return Ok(RoundTrip { input, output, extraction, target_edge, densify, component_densify: per_component });
         }
+        oracle.set_component_densify(Vec::new());
     }
     let mut last_error = None;
-    let mut plain = Some(plain);
     for &n in factors {
-        let oracle = match plain.take() {
-            Some(o) => o.with_densify(n),
-            None => OracleSource::new(quad, options.oracle_sharp_angle_deg)?.with_densify(n),
-        };
+        oracle.set_densify(n);
         let noisy = NoisySource { inner: &oracle, sigma: options.noise, seed: options.seed };
         match measured(extract_quad_mesh(&surface, &noisy, &extract)) {
             Ok((extraction, output)) => {
@@ -553,32 +550,28 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
 
 /// Per component of the quad mesh, the first of `factors` whose oracle fields trace a layout on
 /// that component's part of `surface` alone (clustering and tracing, no refinement; 0 when none
-/// does).
+/// does). Leaves `oracle` plain.
 fn component_densify_factors(
     surface: &TriMesh,
-    quad: &PolyMesh,
-    plain: &OracleSource,
+    oracle: &mut OracleSource,
     factors: &[u32],
     extract: &ExtractOptions,
     options: &RoundTripOptions,
-) -> Result<Vec<u32>, ExtractError> {
-    let oracles: Vec<OracleSource> = factors
-        .iter()
-        .map(|&n| OracleSource::new(quad, options.oracle_sharp_angle_deg).map(|o| o.with_densify(n)))
-        .collect::<Result<_, _>>()?;
+) -> Vec<u32> {
     let trial = ExtractOptions { refine: None, ..extract.clone() };
     let (part_of, parts) = crate::mesh::face_components(surface.num_vertices(), surface.triangles.iter());
-    let mut per_component = vec![0u32; plain.num_components()];
+    let mut per_component = vec![0u32; oracle.num_components()];
     for sub in part_meshes(surface, &part_of, parts) {
-        let Some(component) = sub.triangles.first().and_then(|_| plain.component_at(sub.triangle_positions(0).iter().sum::<DVec3>() / 3.0)) else {
+        let Some(component) = sub.triangles.first().and_then(|_| oracle.component_at(sub.triangle_positions(0).iter().sum::<DVec3>() / 3.0)) else {
             continue;
         };
         // The first factor whose layout is a clean quad layout, else the first that traces: finer
         // triangles let plain fields trace a one-chart tube, but into pentagons and valence-2
         // corners, where the densified fields give its quads.
         let mut traced = None;
-        for (oracle, &n) in oracles.iter().zip(factors) {
-            let noisy = NoisySource { inner: oracle, sigma: options.noise, seed: options.seed };
+        for &n in factors {
+            oracle.set_densify(n);
+            let noisy = NoisySource { inner: &*oracle, sigma: options.noise, seed: options.seed };
             let Ok(x) = extract_quad_mesh(&sub, &noisy, &trial) else { continue };
             if analyze(&x.layout.mesh, ComplexMode::Evaluation).is_err() {
                 continue;
@@ -596,7 +589,8 @@ fn component_densify_factors(
         let slot = &mut per_component[component as usize];
         *slot = (*slot).max(n);
     }
-    Ok(per_component)
+    oracle.set_densify(0);
+    per_component
 }
 
 /// Whether every face of `layout` has four corners and no vertex inside the surface joins only

@@ -55,15 +55,26 @@ impl OracleSource {
     /// components whose charts share all corners (a wheel that is one torus chart) and costs the
     /// others accuracy: more, smaller charts.
     pub fn with_component_densify(mut self, factors: Vec<u32>) -> Self {
-        self.component_densify = factors.into_iter().map(|n| n.min(crate::cdf::densify::MAX_DENSIFY)).collect();
+        self.set_component_densify(factors);
         self
+    }
+
+    /// Sets the per-component factors in place ([`Self::with_component_densify`]; empty: the one
+    /// factor everywhere), so that trying several costs no rebuild of the chart split and tree.
+    pub fn set_component_densify(&mut self, factors: Vec<u32>) {
+        self.component_densify = factors.into_iter().map(|n| n.min(crate::cdf::densify::MAX_DENSIFY)).collect();
     }
 
     /// The same oracle giving the densified fields of appendix A.2 (each chart split into
     /// (2n)² charts; 0: plain), the paper's fix for layouts whose charts share all corners.
     pub fn with_densify(mut self, n: u32) -> Self {
-        self.densify = n.min(crate::cdf::densify::MAX_DENSIFY);
+        self.set_densify(n);
         self
+    }
+
+    /// Sets the densification factor in place ([`Self::with_densify`]).
+    pub fn set_densify(&mut self, n: u32) {
+        self.densify = n.min(crate::cdf::densify::MAX_DENSIFY);
     }
 
     /// The densification factor in use.
