@@ -441,6 +441,9 @@ fn roundtrip_cli_json_and_errors() {
     }
     let bad = squadgen(&["roundtrip", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--noise=-1"]);
     assert_eq!(bad.status.code(), Some(2));
+    let bad_grading = squadgen(&["roundtrip", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--edges-across=-1"]);
+    assert_eq!(bad_grading.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad_grading.stderr).contains("--edges-across"));
     let broken = dir.join("broken.obj");
     std::fs::write(&broken, b"v 0 0 0\nf 1 2 3 4\n").unwrap();
     let bad_file = squadgen(&["roundtrip", broken.to_str().unwrap(), "-o", out.to_str().unwrap()]);
