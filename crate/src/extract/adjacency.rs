@@ -157,6 +157,41 @@ impl TriAdjacency {
         tris[f as usize].iter().flat_map(move |&v| self.out(v).iter().map(|&h| h / 3))
     }
 
+    /// Sharp edges of `mesh` (built this adjacency): edges without a twin (boundary,
+    /// non-manifold, inconsistently oriented) and twinned edges whose face normals differ by more
+    /// than `deviation_deg`, as vertex pairs, smaller first, sorted. Reads the twins, so it needs
+    /// no sort of all edge keys.
+    pub fn sharp_edges(&self, mesh: &TriMesh, deviation_deg: f64) -> Vec<[u32; 2]> {
+        let cos_max = deviation_deg.to_radians().cos();
+        let tris = &mesh.triangles;
+        let normals: Vec<glam::DVec3> = (0..tris.len())
+            .into_par_iter()
+            .map(|t| {
+                let [a, b, c] = mesh.triangle_positions(t);
+                (b - a).cross(c - a).normalize_or_zero()
+            })
+            .collect();
+        let mut out: Vec<[u32; 2]> = (0..self.twin.len() as u32)
+            .into_par_iter()
+            .filter_map(|h| {
+                let t = self.twin[h as usize];
+                // A twinned edge is read from its smaller half-edge.
+                if t != NONE && t < h {
+                    return None;
+                }
+                let sharp = t == NONE || normals[(h / 3) as usize].dot(normals[(t / 3) as usize]) < cos_max;
+                sharp.then(|| {
+                    let (a, b) = (tail(tris, h), head(tris, h));
+                    [a.min(b), a.max(b)]
+                })
+            })
+            .collect();
+        // Several half-edges of one non-manifold edge each report it.
+        out.par_sort_unstable();
+        out.dedup();
+        out
+    }
+
     /// Per half-edge: the edge is one of `features` (vertex pairs, either order; pairs that are
     /// not mesh edges or out of range are ignored).
     pub fn mark_edges(&self, tris: &[[u32; 3]], features: &[[u32; 2]]) -> Vec<bool> {

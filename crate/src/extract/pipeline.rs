@@ -20,7 +20,6 @@ use crate::mesh::{PolyMesh, TriMesh};
 use crate::refine::{refine, LayoutInput, RefineOptions, Target};
 use crate::remesh::{remesh, remesh_graded, RemeshOptions};
 pub use super::chart_size::{median_chart_side, ChartGrading};
-use rayon::prelude::*;
 use glam::DVec3;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -130,14 +129,14 @@ pub fn extract_quad_mesh(tri: &TriMesh, source: &dyn FieldSource, options: &Extr
         }
     };
     let fields = timed(&mut seconds.fields, || source.fields(&triangle_centres(&surface)))?;
-    let (surface_features, clustering) = timed(&mut seconds.cluster, || {
+    let clustering = timed(&mut seconds.cluster, || {
+        let adj = TriAdjacency::checked(&surface)?;
         // QuadExtraction's dihedral angle ≤ sharp angle is a normal deviation ≥ 180 − sharp.
-        let features = sharp_edges(&surface, 180.0 - options.sharp_angle_deg);
-        let c = TriAdjacency::checked(&surface)
-            .and_then(|adj| Ok((cluster_faces_with(&surface, &adj, &fields, &features, &options.cluster)?, adj)));
-        (features, c)
+        let features = adj.sharp_edges(&surface, 180.0 - options.sharp_angle_deg);
+        let c = cluster_faces_with(&surface, &adj, &fields, &features, &options.cluster)?;
+        Ok::<_, ExtractError>((features, c, adj))
     });
-    let (clustering, adjacency) = clustering?;
+    let (surface_features, clustering, adjacency) = clustering?;
     let layout = timed(&mut seconds.layout, || trace_layout_with(&surface, &adjacency, &clustering, &surface_features))?;
     drop(adjacency);
     let (mesh, mesh_features, levels) = match &options.refine {
@@ -151,44 +150,12 @@ pub fn extract_quad_mesh(tri: &TriMesh, source: &dyn FieldSource, options: &Extr
 }
 
 /// Sharp edges of `mesh`: interior edges whose face normals differ by more than
-/// `deviation_deg`, boundary edges and non-manifold edges (smaller vertex first, sorted). The
-/// same set as [`crate::remesh::feature_edges`], by sorting edge keys instead of hashing, which
-/// matters at half a million triangles.
+/// `deviation_deg`, boundary and non-manifold edges (smaller vertex first, sorted); the same set
+/// as [`crate::remesh::feature_edges`] on a consistently oriented mesh, read from the twins of
+/// [`TriAdjacency`] (no hashing or sorting of every edge, which matters at half a million
+/// triangles). Empty when the mesh has no faces or an index out of range.
 pub fn sharp_edges(mesh: &TriMesh, deviation_deg: f64) -> Vec<[u32; 2]> {
-    let cos_max = deviation_deg.to_radians().cos();
-    let normals: Vec<DVec3> = (0..mesh.num_triangles())
-        .into_par_iter()
-        .map(|t| {
-            let [a, b, c] = mesh.triangle_positions(t);
-            (b - a).cross(c - a).normalize_or_zero()
-        })
-        .collect();
-    let mut keys: Vec<(u64, u32)> = mesh
-        .triangles
-        .iter()
-        .enumerate()
-        .flat_map(|(t, tri)| {
-            (0..3).map(move |i| {
-                let (a, b) = (tri[i], tri[(i + 1) % 3]);
-                ((u64::from(a.min(b)) << 32) | u64::from(a.max(b)), t as u32)
-            })
-        })
-        .collect();
-    keys.par_sort_unstable();
-    let mut out = Vec::new();
-    let mut i = 0;
-    while i < keys.len() {
-        let mut j = i + 1;
-        while j < keys.len() && keys[j].0 == keys[i].0 {
-            j += 1;
-        }
-        let sharp = j - i != 2 || normals[keys[i].1 as usize].dot(normals[keys[i + 1].1 as usize]) < cos_max;
-        if sharp {
-            out.push([(keys[i].0 >> 32) as u32, keys[i].0 as u32]);
-        }
-        i = j;
-    }
-    out
+    TriAdjacency::checked(mesh).map_or_else(|_| Vec::new(), |adj| adj.sharp_edges(mesh, deviation_deg))
 }
 
 fn check_triangles(tri: &TriMesh) -> Result<(), ExtractError> {

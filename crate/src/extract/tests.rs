@@ -361,6 +361,14 @@ mod pipeline_tests {
         }
         // The cube's 12 edges of 3 segments each, and nothing on the sides.
         assert_eq!(sharp_edges(&cube(3).triangulated().0, 30.0).len(), 36);
+        // Three triangles on one edge (non-manifold): that edge once, and every boundary edge.
+        let fan = TriMesh {
+            positions: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z, DVec3::new(0.5, -1.0, 0.0)],
+            triangles: vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]],
+        };
+        assert_eq!(sharp_edges(&fan, 10.0), crate::remesh::feature_edges(&fan, 10.0));
+        assert_eq!(sharp_edges(&fan, 10.0).iter().filter(|e| **e == [0, 1]).count(), 1);
+        assert!(sharp_edges(&TriMesh::default(), 10.0).is_empty());
     }
 
     /// A 2 × 2 × 0.1 slab: two square charts and four narrow side charts.
