@@ -5,7 +5,8 @@
 //! ([`crate::remesh`]), then tracing cluster boundaries into a polygon layout ([`layout`]) and
 //! refining it into a dense quad mesh ([`crate::refine`]). [`pipeline`] runs all stages with the
 //! published defaults and the oracle round trip that checks them (`squadgen extract`,
-//! `squadgen roundtrip`).
+//! `squadgen roundtrip`); the round trip grades its discretisation by the input layout's chart
+//! sizes ([`chart_size`]).
 //!
 //! Layouts plain fields cannot hold (a one-chart band or torus, two patches sharing all four
 //! corners) take the densified path of appendix A.2 ([`densify`]): the oracle round trip retries
