@@ -17,6 +17,9 @@ pub struct ChartGrading {
 }
 
 impl Default for ChartGrading {
+    /// Eight edges across, the ring size of the seed test: a chart narrower than its rings
+    /// shares its CDF peak's neighbourhood with its neighbours' walls. The floor bounds the cost
+    /// on slivers.
     fn default() -> Self {
         Self { edges_across: 8.0, finest: 0.125 }
     }
