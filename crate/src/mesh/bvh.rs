@@ -153,11 +153,18 @@ impl<P: Primitive> Bvh<P> {
                 let ext = chi - clo;
                 let axis = if ext.x >= ext.y && ext.x >= ext.z { 0 } else if ext.y >= ext.z { 1 } else { 2 };
                 let mid = (s + e) / 2;
+                // Ties on the split axis (a flat face meeting a wall along it: every triangle of
+                // the face has the same coordinate) go by the other axes, then the index, so each
+                // child holds a coherent piece of the face, not an arbitrary scattered half.
                 let key = |i: &u32| {
                     let (a, b) = bounds[*i as usize];
-                    (a[axis] + b[axis]) * 0.5
+                    let c = (a + b) * 0.5;
+                    (c[axis], c[(axis + 1) % 3], c[(axis + 2) % 3], *i)
                 };
-                order[s..e].select_nth_unstable_by(mid - s, |x, y| key(x).total_cmp(&key(y)));
+                order[s..e].select_nth_unstable_by(mid - s, |x, y| {
+                    let (kx, ky) = (key(x), key(y));
+                    kx.0.total_cmp(&ky.0).then(kx.1.total_cmp(&ky.1)).then(kx.2.total_cmp(&ky.2)).then(kx.3.cmp(&ky.3))
+                });
                 let left = nodes.len();
                 nodes.push(Node { lo: DVec3::ZERO, hi: DVec3::ZERO, start: 0, count: 0 });
                 nodes.push(Node { lo: DVec3::ZERO, hi: DVec3::ZERO, start: 0, count: 0 });

@@ -21,3 +21,6 @@ mod summary;
 
 pub use summary::{summarize, ComponentTopology, MeshInfo, MeshSummary};
 pub mod primitives;
+mod spatial_order;
+
+pub use spatial_order::morton_order;

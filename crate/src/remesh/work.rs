@@ -7,7 +7,7 @@
 use crate::mesh::bvh::Bvh;
 use super::sizing::{barycentric, segment_parameter};
 use super::{tri_normal, RemeshError};
-use crate::mesh::TriMesh;
+use crate::mesh::{morton_order, TriMesh};
 use glam::DVec3;
 use std::collections::HashMap;
 
@@ -610,10 +610,15 @@ impl Work {
         let mut positions = Vec::new();
         let mut triangles = Vec::new();
         let mut features = Vec::new();
-        for (t, tri) in self.tri.iter().enumerate() {
-            if !self.alive[t] {
-                continue;
-            }
+        // Triangles in Z-order of their centres, vertices in order of first use: every later
+        // stage walks neighbourhoods, and split order would scatter them through memory.
+        let live: Vec<u32> = (0..self.tri.len() as u32).filter(|&t| self.alive[t as usize]).collect();
+        let centres: Vec<DVec3> = live
+            .iter()
+            .map(|&t| self.tri[t as usize].iter().map(|&v| self.pos[v as usize]).sum::<DVec3>() / 3.0)
+            .collect();
+        for k in morton_order(&centres) {
+            let tri = &self.tri[live[k as usize] as usize];
             let mut out = [0u32; 3];
             for (k, &v) in tri.iter().enumerate() {
                 if remap[v as usize] == NONE {
