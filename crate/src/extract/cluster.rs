@@ -25,6 +25,7 @@
 //! encloses, and disks with fewer than three corners.
 
 use super::adjacency::{TriAdjacency, NONE};
+use super::min_queue::MinQueue;
 use super::boundary::Boundaries;
 use super::{ExtractError, FieldValue};
 use crate::mesh::TriMesh;
@@ -97,18 +98,39 @@ pub fn cluster_faces_with(
     // Non-finite values (a broken field source) count as walls, not as panics.
     let cdf: Vec<f64> = fields.par_iter().map(|v| if v.cdf.is_finite() { v.cdf } else { 0.0 }).collect();
     let finite = |p: DVec3| if p.is_finite() { p } else { DVec3::ZERO };
-    // One pass over the corners gives centres, predicted centres and areas: the vertex reads
-    // are scattered, so each extra pass costs cache misses, not arithmetic.
-    let (centres, (predicted, areas)): (Vec<_>, (Vec<_>, Vec<_>)) = (0..nf)
-        .into_par_iter()
-        .map(|f| {
-            let [a, b, c] = mesh.triangle_positions(f);
-            let centre = (a + b + c) / 3.0;
-            let predicted = [centre + finite(fields[f].to_centre), centre + finite(fields[f].to_dual_centre)];
-            (centre, (predicted, 0.5 * (b - a).cross(c - a).length()))
-        })
-        .unzip();
-    let seeds = find_seeds(tris, adj, &cdf, &centres, &predicted, options);
+    // Connected parts of the surface are clustered independently: their own mean edge sets the
+    // growth band, and seeds on another part (a tyre inside its wheel arch) do not narrow it.
+    // Labelling the parts is a sequential union-find, so it runs beside the seed search.
+    let ((part, part_edge), (centres, areas, predicted_centre, predicted_dual, seeds)) = rayon::join(
+        || {
+            let (part, parts) = crate::mesh::face_components(mesh.num_vertices(), tris.iter());
+            let part_edge = mean_edge_lengths(mesh, &part, parts);
+            (part, part_edge)
+        },
+        || {
+            // One pass over the corners gives centres, predicted centres and areas: the vertex
+            // reads are scattered, so each extra pass costs cache misses, not arithmetic.
+            let (centres, (areas, predicted_centre)): (Vec<_>, (Vec<_>, Vec<_>)) = (0..nf)
+                .into_par_iter()
+                .map(|f| {
+                    let [a, b, c] = mesh.triangle_positions(f);
+                    let centre = (a + b + c) / 3.0;
+                    (centre, (0.5 * (b - a).cross(c - a).length(), centre + finite(fields[f].to_centre)))
+                })
+                .unzip();
+            // Dual centres apart: region growing reads only the chart centres unless the
+            // priority is the densified one, and half the bytes per face is half the cache
+            // misses there.
+            let predicted_dual: Vec<DVec3> = match options.dual_priority {
+                true => centres.par_iter().zip(fields).map(|(&c, v)| c + finite(v.to_dual_centre)).collect(),
+                false => Vec::new(),
+            };
+            let predicted = Predicted { centre: &predicted_centre, dual: &predicted_dual, use_dual: options.dual_priority };
+            let seeds = find_seeds(tris, adj, &cdf, &centres, &predicted, options);
+            (centres, areas, predicted_centre, predicted_dual, seeds)
+        },
+    );
+    let predicted = Predicted { centre: &predicted_centre, dual: &predicted_dual, use_dual: options.dual_priority };
     if seeds.is_empty() {
         return Err(ExtractError::Mesh("no CDF maximum above the threshold: no chart seeds".into()));
     }
@@ -116,18 +138,14 @@ pub fn cluster_faces_with(
     let mut seed_centre: Vec<[DVec3; 2]> = Vec::with_capacity(seeds.len());
     for (k, &s) in seeds.iter().enumerate() {
         cluster[s as usize] = k as u32;
-        seed_centre.push(predicted[s as usize]);
+        seed_centre.push(predicted.both(s as usize));
     }
-    // Connected parts of the surface are clustered independently: their own mean edge sets the
-    // band, and seeds on another part (a tyre inside its wheel arch) do not narrow it.
-    let (part, parts) = crate::mesh::face_components(mesh.num_vertices(), tris.iter());
-    let part_edge = mean_edge_lengths(mesh, &part, parts);
-    let wall: Vec<bool> = cdf.iter().map(|&v| v < options.threshold).collect();
+    let wall: Vec<bool> = cdf.par_iter().map(|&v| v < options.threshold).collect();
     let seed_position: Vec<DVec3> = seeds.iter().map(|&s| centres[s as usize]).collect();
     let seed_part: Vec<u32> = seeds.iter().map(|&s| part[s as usize]).collect();
     let widths: Vec<f64> = seed_part.iter().map(|&p| GROWTH_BAND_EDGES * part_edge[p as usize]).collect();
     let band = growth_bands(&seed_centre, &seed_position, &seed_part, &widths);
-    grow(tris, adj, &sharp, &wall, &predicted, &seed_centre, options.dual_priority, &band, &mut cluster);
+    grow(tris, adj, &sharp, &wall, &predicted, &seed_centre, &band, &mut cluster);
 
     // Faces in components without a seed stay unclustered; give them their own clusters.
     let mut extra = seeds.len() as u32;
@@ -199,8 +217,9 @@ pub fn cluster_faces_with(
     let mut place = vec![DVec3::ZERO; extra as usize];
     for (f, &w) in areas.iter().enumerate() {
         let k = cluster[f] as usize;
-        sum[k][0] += predicted[f][0] * w;
-        sum[k][1] += predicted[f][1] * w;
+        let [c, d] = predicted.both(f);
+        sum[k][0] += c * w;
+        sum[k][1] += d * w;
         place[k] += centres[f] * w;
         area[k] += w;
     }
@@ -498,6 +517,34 @@ fn jitter(f: usize) -> f64 {
     ((f as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 40) as f64 / (1u64 << 24) as f64 * 1e-8
 }
 
+/// Per face, the chart centre and dual-chart centre its fields predict (face centre + offset),
+/// and whether distances between predictions add the dual part (the densified priority).
+struct Predicted<'a> {
+    centre: &'a [DVec3],
+    /// Empty unless `use_dual`.
+    dual: &'a [DVec3],
+    use_dual: bool,
+}
+
+impl Predicted<'_> {
+    /// Both predictions of face `f` (the dual one zero when distances leave it out).
+    #[inline]
+    fn both(&self, f: usize) -> [DVec3; 2] {
+        [self.centre[f], if self.use_dual { self.dual[f] } else { DVec3::ZERO }]
+    }
+
+    /// Distance from face `f`'s prediction to the centres `to` (chart, then dual chart).
+    #[inline]
+    fn distance(&self, f: usize, to: [DVec3; 2]) -> f64 {
+        let d = (self.centre[f] - to[0]).length();
+        if self.use_dual {
+            d + (self.dual[f] - to[1]).length()
+        } else {
+            d
+        }
+    }
+}
+
 /// Seeds: faces whose jittered CDF is the maximum over `ring_size` vertex rings among the faces
 /// predicting the same chart centre, plus maxima of persistence ≥ `min_persistence`; all with
 /// CDF at least the wall threshold. Sorted.
@@ -506,7 +553,7 @@ fn find_seeds(
     adj: &TriAdjacency,
     cdf: &[f64],
     centres: &[DVec3],
-    predicted: &[[DVec3; 2]],
+    predicted: &Predicted,
     options: &ClusterOptions,
 ) -> Vec<u32> {
     let nf = tris.len();
@@ -531,10 +578,7 @@ fn find_seeds(
     // centre (closer than SAME_CHART times their distance): a chart only a
     // few triangles wide keeps its peak next to a neighbour chart's higher one.
     let same_chart = |f: usize, g: usize| {
-        let mut d = (predicted[f][0] - predicted[g][0]).length();
-        if options.dual_priority {
-            d += (predicted[f][1] - predicted[g][1]).length();
-        }
+        let d = predicted.distance(f, predicted.both(g));
         d < SAME_CHART * (centres[f] - centres[g]).length() || d.is_nan()
     };
     let mut seed = vec![false; nf];
@@ -628,9 +672,8 @@ fn grow(
     adj: &TriAdjacency,
     sharp: &[bool],
     wall: &[bool],
-    predicted: &[[DVec3; 2]],
+    predicted: &Predicted,
     seed_centre: &[[DVec3; 2]],
-    dual: bool,
     band: &[f64],
     cluster: &mut [u32],
 ) {
@@ -638,20 +681,15 @@ fn grow(
     // 1 across a feature, 2 into a wall, 3 both), then the f32 distance bits: within a band,
     // every cheaper growth anywhere happens first.
     // Entries are (key, face, cluster) packed into one u128 in that order of significance, so
-    // the min-heap order is the tuple order with one integer comparison.
-    type Entry = Reverse<u128>;
+    // the queue order is the tuple order with one integer comparison.
     let key = |g: usize, k: u32, level: u64| -> u64 {
-        let s = &seed_centre[k as usize];
-        let mut d = (predicted[g][0] - s[0]).length();
-        if dual {
-            d += (predicted[g][1] - s[1]).length();
-        }
+        let d = predicted.distance(g, seed_centre[k as usize]);
         let d = if d.is_finite() { d as f32 } else { f32::MAX };
         let band = band[k as usize];
         let b = if band > 0.0 { (d as f64 / band).min((1u64 << 29) as f64) as u64 } else { 0 };
         (b << 34) | (level << 32) | d.to_bits() as u64
     };
-    let push = |heap: &mut BinaryHeap<Entry>, cluster: &[u32], f: u32| {
+    let push = |heap: &mut MinQueue, cluster: &[u32], f: u32| {
         let k = cluster[f as usize];
         for i in 0..3 {
             let h = 3 * f + i;
@@ -664,7 +702,7 @@ fn grow(
                 continue;
             }
             let level = sharp[h as usize] as u64 + 2 * wall[g as usize] as u64;
-            heap.push(Reverse(((key(g as usize, k, level) as u128) << 64) | ((g as u128) << 32) | k as u128));
+            heap.push(((key(g as usize, k, level) as u128) << 64) | ((g as u128) << 32) | k as u128);
         }
     };
     // Adding face g to cluster k keeps k manifold at g's vertices when, at every vertex of g that
@@ -688,13 +726,13 @@ fn grow(
         true
     };
     for manifold in [true, false] {
-        let mut heap: BinaryHeap<Entry> = BinaryHeap::with_capacity(cluster.len());
+        let mut heap = MinQueue::new();
         for f in 0..cluster.len() as u32 {
             if cluster[f as usize] != NONE {
                 push(&mut heap, cluster, f);
             }
         }
-        while let Some(Reverse(e)) = heap.pop() {
+        while let Some(e) = heap.pop() {
             let (g, k) = ((e >> 32) as u32, e as u32);
             if cluster[g as usize] != NONE || (manifold && !manifold_ok(cluster, g, k)) {
                 continue;

@@ -19,6 +19,7 @@ pub mod cluster;
 mod collapse;
 pub mod densify;
 pub mod layout;
+mod min_queue;
 pub mod pipeline;
 pub mod source;
 #[cfg(test)]
