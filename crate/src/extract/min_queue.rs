@@ -2,8 +2,9 @@
 //! over `u128` keys with a binary heap beside it for keys below the last one popped. Growth keys
 //! are nearly monotone (a chart's frontier moves away from its predicted centre), which a radix
 //! heap serves with appends and linear bucket scans instead of a binary heap's sift through a
-//! queue larger than the cache; the rare smaller key (plain growth again after crossing a wall)
-//! goes to the side heap, so the pop order is exactly that of a binary min-heap.
+//! queue larger than the cache. A smaller key (plain growth again after crossing a wall: a third
+//! of all keys on the benchmark's polycube) goes to the side heap, so the pop order is exactly
+//! that of a binary min-heap.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
