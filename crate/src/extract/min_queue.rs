@@ -79,12 +79,10 @@ impl MinQueue {
             for &k in &keys {
                 self.put(k);
             }
-            // Keep the emptied bucket's allocation for later rounds.
+            // Every key went lower, so bucket `b` is empty: give it back its allocation.
             let mut keys = keys;
             keys.clear();
-            if self.buckets[b].is_empty() {
-                self.buckets[b] = keys;
-            }
+            self.buckets[b] = keys;
         }
         self.buckets[0].pop()
     }

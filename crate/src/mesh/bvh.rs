@@ -189,11 +189,23 @@ impl<P: Primitive> Bvh<P> {
 
     /// The closest primitive point to `p`, or `None` for an empty tree.
     pub fn closest(&self, p: DVec3) -> Option<Hit> {
-        self.closest_filtered(p, |_| true)
+        self.search(p, |_| true)
     }
 
     /// The closest point to `p` among primitives for which `keep(index)` holds.
     pub fn closest_filtered(&self, p: DVec3, keep: impl Fn(u32) -> bool) -> Option<Hit> {
+        // The closest primitive overall, when kept, is the answer, and the unfiltered search is
+        // the cheap one: a filtered search cannot prune until it meets a kept primitive, so a
+        // point among rejected ones can make it read tens of thousands of them.
+        match self.search(p, |_| true) {
+            Some(hit) if keep(hit.index) => Some(hit),
+            Some(_) => self.search(p, keep),
+            None => None,
+        }
+    }
+
+    /// Best-first search for the closest kept primitive.
+    fn search(&self, p: DVec3, keep: impl Fn(u32) -> bool) -> Option<Hit> {
         if self.nodes.is_empty() {
             return None;
         }

@@ -152,21 +152,12 @@ impl<'a> Projector<'a> {
     }
 
     fn on_surface(&self, q: DVec3, faces: &[u32]) -> DVec3 {
-        let nearest = self.triangles.closest(q);
         if let (Some(tf), false) = (self.triangle_face, faces.is_empty()) {
-            // The closest triangle overall, when it belongs to `faces`, is the answer, and the
-            // unfiltered search is the cheap one: the filtered search cannot prune until it
-            // meets an accepted triangle, so a point among other faces' triangles can make it
-            // read tens of thousands of them.
-            let accepted = |t: u32| faces.contains(&tf[t as usize]);
-            if nearest.as_ref().is_some_and(|h| accepted(h.index)) {
-                return nearest.map_or(q, |h| h.point);
-            }
-            if let Some(hit) = self.triangles.closest_filtered(q, accepted) {
+            if let Some(hit) = self.triangles.closest_filtered(q, |t| faces.contains(&tf[t as usize])) {
                 return hit.point;
             }
         }
-        nearest.map_or(q, |h| h.point)
+        self.triangles.closest(q).map_or(q, |h| h.point)
     }
 
     fn project(&self, q: DVec3, role: Role) -> DVec3 {
