@@ -274,3 +274,35 @@ fn diagnose_parts() {
         }
     }
 }
+
+/// The spiral edge loops (rotation index ≥ 1.1) of a quad mesh (`SQUADGEN_DIAG_LOOPS`, an OBJ
+/// such as the refined mesh `diagnose_mesh` writes): where S_el loses area.
+#[test]
+#[ignore]
+fn spiral_loops() {
+    use squadgen::layout::rotation::rotation_index;
+    let Some(path) = std::env::var_os("SQUADGEN_DIAG_LOOPS") else { return };
+    let m: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
+    let he = squadgen::mesh::HalfEdgeMesh::new(&m).unwrap();
+    let loops = squadgen::layout::LoopSet::trace(&he);
+    let pos = &m.positions;
+    for (i, l) in loops.edge_loops.iter().enumerate() {
+        let mut pts: Vec<DVec3> = l.halfedges.iter().map(|&h| pos[he.tail(h).idx()]).collect();
+        if !l.closed {
+            pts.push(pos[he.head(*l.halfedges.last().unwrap()).idx()]);
+        }
+        let r = if pts.len() >= 3 { rotation_index(&pts, l.closed) } else { 0.0 };
+        let min_index: f64 = std::env::var("SQUADGEN_DIAG_MIN_INDEX").ok().and_then(|s| s.parse().ok()).unwrap_or(1.1);
+        if r >= min_index {
+            let (lo, hi) = pts.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), p| (a.min(*p), b.max(*p)));
+            if let Ok(dir) = std::env::var("SQUADGEN_DIAG_LOOP_POINTS") {
+                let body: String = pts.iter().map(|p| format!("{} {} {}\n", p.x, p.y, p.z)).collect();
+                std::fs::write(format!("{dir}/loop_{i}.xyz"), body).unwrap();
+            }
+            println!(
+                "loop {i}: {} edges, closed {}, separatrix {}, index {r:.3}, from {:.4?} to {:.4?}, box {:.4?}..{:.4?}",
+                l.halfedges.len(), l.closed, l.separatrix, pts[0], pts[pts.len() - 1], lo, hi
+            );
+        }
+    }
+}

@@ -7,7 +7,8 @@
 //! is known, triangles and feature/boundary segments are restricted to those of the vertex's own
 //! layout faces, so a vertex cannot jump across a thin part (the top and bottom rims of a thin
 //! plate are both feature lines, a plate thickness apart); a restriction that leaves nothing
-//! falls back to the whole surface.
+//! falls back to the whole surface. The side paths of interior layout edges are smoothed on
+//! the surface first (they follow triangle edges); feature and boundary sides stay exact.
 
 use super::input::Checked;
 use super::subdivide::{Owner, Role, Work};
@@ -26,6 +27,31 @@ enum Curve {
     Feature,
     /// No curve: the surface, within these layout faces.
     Surface,
+}
+
+/// Smoothing rounds for a traced side path (see [`smoothed_path`]).
+const PATH_SMOOTHING_ROUNDS: usize = 6;
+
+/// A traced side path follows the cluster boundary along surface edges: a staircase at the
+/// triangle scale, which the vertices sliding along it would copy into every edge loop that
+/// crosses the side (a wobble of up to half a triangle, enough to make a loop spiral in
+/// QuadQuality's projected-turning test). A few rounds of halfway-to-the-neighbours-mean,
+/// each followed by `project` back onto the surface, remove the staircase (a 2-point period at
+/// once, a 6-point one to a fifth) and barely move a smooth curve (its ends are kept).
+pub(super) fn smoothed_path(segs: &[[DVec3; 2]], project: impl Fn(DVec3) -> DVec3) -> Vec<[DVec3; 2]> {
+    let mut points: Vec<DVec3> = segs.iter().map(|s| s[0]).collect();
+    points.extend(segs.last().map(|s| s[1]));
+    if points.len() < 3 {
+        return segs.to_vec();
+    }
+    let mut next = points.clone();
+    for _ in 0..PATH_SMOOTHING_ROUNDS {
+        for i in 1..points.len() - 1 {
+            next[i] = project(0.5 * points[i] + 0.25 * (points[i - 1] + points[i + 1]));
+        }
+        std::mem::swap(&mut points, &mut next);
+    }
+    points.windows(2).map(|w| [w[0], w[1]]).collect()
 }
 
 /// Closest-point structures for one refinement run.
@@ -76,9 +102,29 @@ impl<'a> Projector<'a> {
         bnd.sort_unstable();
         let boundary = Bvh::new(bnd.iter().map(|e| [p(e[0]), p(e[1])]).collect());
         let boundary_faces = bnd.iter().map(faces_of).collect();
-        let paths = checked.paths.iter().map(|segs| Bvh::new(segs.clone())).collect();
-        let arcs = checked
+        // Per path, the faces of the interior layout edge it traces (None: feature or boundary
+        // side, which follows an exact line of the surface and stays as given).
+        let mut free_path_faces: Vec<Option<&[u32]>> = vec![None; checked.paths.len()];
+        for r in &checked.roots {
+            if let (Some(i), false, 2) = (r.path, r.feature, r.faces.len()) {
+                free_path_faces[i as usize] = Some(&r.faces);
+            }
+        }
+        let smoothed: Vec<Vec<[DVec3; 2]>> = checked
             .paths
+            .par_iter()
+            .zip(free_path_faces.par_iter())
+            .map(|(segs, faces)| match faces {
+                Some(faces) => smoothed_path(segs, |q| match target.triangle_face {
+                    Some(tf) => triangles.closest_filtered(q, |t| faces.contains(&tf[t as usize])),
+                    None => triangles.closest(q),
+                }
+                .map_or(q, |h| h.point)),
+                None => segs.clone(),
+            })
+            .collect();
+        let paths = smoothed.iter().map(|segs| Bvh::new(segs.clone())).collect();
+        let arcs = smoothed
             .iter()
             .map(|segs| {
                 let mut cum = Vec::with_capacity(segs.len() + 1);

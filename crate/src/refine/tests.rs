@@ -399,3 +399,37 @@ fn the_cap_leaves_its_faces_to_the_curved_sheets() {
     }
     assert!(surface_distances(&surface, &r.mesh.positions).iter().all(|&d| d < 1e-9));
 }
+
+#[test]
+fn side_path_staircase_is_smoothed_on_the_surface() {
+    // A staircase along x on the cylinder y² + z² = 1 (x the axis), as a cluster boundary
+    // traced along triangle edges would be: the angle alternates by ±0.05 rad.
+    let on_cylinder = |q: DVec3| DVec3::new(q.x, 0.0, 0.0) + DVec3::new(0.0, q.y, q.z).normalize();
+    let point = |i: usize, wobble: f64| {
+        let a = 0.3 + wobble;
+        DVec3::new(0.1 * i as f64, a.cos(), a.sin())
+    };
+    let pts: Vec<DVec3> = (0..=40).map(|i| point(i, if i % 2 == 0 { 0.05 } else { -0.05 })).collect();
+    let segs: Vec<[DVec3; 2]> = pts.windows(2).map(|w| [w[0], w[1]]).collect();
+    let out = project::smoothed_path(&segs, on_cylinder);
+    assert_eq!(out.len(), segs.len());
+    assert_eq!((out[0][0], out[out.len() - 1][1]), (pts[0], pts[40]), "ends kept");
+    for (i, s) in out.iter().enumerate().skip(1) {
+        let p = s[0];
+        assert!((p.y.hypot(p.z) - 1.0).abs() < 1e-12, "point {i} left the surface");
+        assert!((p.x - 0.1 * i as f64).abs() < 1e-12);
+        // The staircase's mean line is the angle 0.3: away from the kept ends (which sit on a
+        // step) what is left of the ±0.05 wobble is tiny, and nowhere is it larger than before.
+        let off = (p.z.atan2(p.y) - 0.3).abs();
+        assert!(off < 0.05, "point {i} off by {off}");
+        if (8..=32).contains(&i) {
+            assert!(off < 1e-3, "point {i} off by {off}");
+        }
+    }
+    // A smooth path (a helix-free straight generator) stays where it is.
+    let straight: Vec<[DVec3; 2]> = (0..20).map(|i| [point(i, 0.0), point(i + 1, 0.0)]).collect();
+    let kept = project::smoothed_path(&straight, on_cylinder);
+    for (a, b) in kept.iter().zip(&straight) {
+        assert!((a[0] - b[0]).length() < 1e-12 && (a[1] - b[1]).length() < 1e-12);
+    }
+}
