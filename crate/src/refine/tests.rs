@@ -433,3 +433,41 @@ fn side_path_staircase_is_smoothed_on_the_surface() {
         assert!((a[0] - b[0]).length() < 1e-12 && (a[1] - b[1]).length() < 1e-12);
     }
 }
+
+#[test]
+fn interior_side_paths_are_smoothed_and_feature_sides_kept() {
+    // Two quads side by side; the shared side x = 1 follows a staircase (x alternating 1 ± 0.02,
+    // a cluster boundary along triangle edges).
+    let p = |x: f64, y: f64| DVec3::new(x, y, 0.0);
+    let layout = PolyMesh::from_faces(vec![p(0.0, 0.0), p(1.0, 0.0), p(2.0, 0.0), p(0.0, 1.0), p(1.0, 1.0), p(2.0, 1.0)], [[0u32, 1, 4, 3], [1, 2, 5, 4]]);
+    let mut big = primitives::grid(4, 4);
+    big.positions.iter_mut().for_each(|q| *q = DVec3::new(q.x * 1.5 - 1.0, q.y * 1.5 - 1.0, 0.0));
+    let surface = big.triangulated().0;
+    let stair: Vec<DVec3> = (0..=20).map(|i| p(if i == 0 || i == 20 { 1.0 } else if i % 2 == 0 { 1.02 } else { 0.98 }, i as f64 / 20.0)).collect();
+    let back: Vec<DVec3> = stair.iter().rev().copied().collect();
+    let line = |a: DVec3, b: DVec3| vec![a, b];
+    let paths = vec![
+        vec![line(p(0.0, 0.0), p(1.0, 0.0)), stair.clone(), line(p(1.0, 1.0), p(0.0, 1.0)), line(p(0.0, 1.0), p(0.0, 0.0))],
+        vec![line(p(1.0, 0.0), p(2.0, 0.0)), line(p(2.0, 0.0), p(2.0, 1.0)), line(p(2.0, 1.0), p(1.0, 1.0)), back],
+    ];
+    let fixed = vec![false; 6];
+    let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
+    let on_stair = |q: DVec3| stair.windows(2).map(|w| closest_on_segment(q, w[0], w[1]).distance(q)).fold(f64::INFINITY, f64::min);
+    let side_vertices = |features: &[[u32; 2]]| {
+        let input = LayoutInput { mesh: &layout, feature_edges: features, fixed: &fixed, side_paths: Some(&paths) };
+        let r = refine(&input, &target, &RefineOptions { levels: 3, ..Default::default() }).unwrap();
+        // The refined vertices of the shared side: x near 1, strictly between its ends.
+        r.mesh.positions.iter().copied().filter(|q| (q.x - 1.0).abs() < 0.03 && q.y > 1e-9 && q.y < 1.0 - 1e-9).collect::<Vec<_>>()
+    };
+    let smooth = side_vertices(&[]);
+    assert_eq!(smooth.len(), 7);
+    for q in &smooth {
+        assert!((q.x - 1.0).abs() < 0.004, "interior side vertex {q} keeps the staircase");
+    }
+    let kept = side_vertices(&[[1, 4]]);
+    assert_eq!(kept.len(), 7);
+    for q in &kept {
+        assert!(on_stair(*q) < 1e-12, "feature side vertex {q} left its path");
+    }
+    assert!(kept.iter().any(|q| (q.x - 1.0).abs() > 0.005), "the feature side follows the staircase");
+}
