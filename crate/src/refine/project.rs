@@ -16,7 +16,7 @@ use super::Target;
 use crate::mesh::bvh::Bvh;
 use glam::DVec3;
 use rayon::prelude::*;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 const NONE: u32 = u32::MAX;
 
@@ -37,16 +37,19 @@ const PATH_SMOOTHING_ROUNDS: usize = 6;
 /// crosses the side (a wobble of up to half a triangle, enough to make a loop spiral in
 /// QuadQuality's projected-turning test). A few rounds of halfway-to-the-neighbours-mean,
 /// each followed by `project` back onto the surface, remove the staircase (a 2-point period at
-/// once, a 6-point one to a fifth) and barely move a smooth curve (its ends are kept).
-pub(super) fn smoothed_path(segs: &[[DVec3; 2]], project: impl Fn(DVec3) -> DVec3) -> Vec<[DVec3; 2]> {
+/// once, a 6-point one to a fifth) and barely move a smooth curve. Its ends are kept, and so
+/// are the points for which `pinned` holds (on a sharp feature: a side that crosses a crease or
+/// runs along one for a while must not round it off).
+pub(super) fn smoothed_path(segs: &[[DVec3; 2]], pinned: impl Fn(DVec3) -> bool, project: impl Fn(DVec3) -> DVec3) -> Vec<[DVec3; 2]> {
     let mut points: Vec<DVec3> = segs.iter().map(|s| s[0]).collect();
     points.extend(segs.last().map(|s| s[1]));
     if points.len() < 3 {
         return segs.to_vec();
     }
+    let free: Vec<bool> = points.iter().enumerate().map(|(i, &q)| i > 0 && i + 1 < points.len() && !pinned(q)).collect();
     let mut next = points.clone();
     for _ in 0..PATH_SMOOTHING_ROUNDS {
-        for i in 1..points.len() - 1 {
+        for i in (1..points.len() - 1).filter(|&i| free[i]) {
             next[i] = project(0.5 * points[i] + 0.25 * (points[i - 1] + points[i + 1]));
         }
         std::mem::swap(&mut points, &mut next);
@@ -110,12 +113,15 @@ impl<'a> Projector<'a> {
                 free_path_faces[i as usize] = Some(&r.faces);
             }
         }
+        // Side paths are copies of surface positions, so a feature vertex is found by its bits.
+        let key_of = |q: DVec3| q.to_array().map(f64::to_bits);
+        let feature_points: HashSet<[u64; 3]> = target.surface_features.iter().flatten().map(|&v| key_of(p(v))).collect();
         let smoothed: Vec<Vec<[DVec3; 2]>> = checked
             .paths
             .par_iter()
             .zip(free_path_faces.par_iter())
             .map(|(segs, faces)| match faces {
-                Some(faces) => smoothed_path(segs, |q| match target.triangle_face {
+                Some(faces) => smoothed_path(segs, |q| feature_points.contains(&key_of(q)), |q| match target.triangle_face {
                     Some(tf) => triangles.closest_filtered(q, |t| faces.contains(&tf[t as usize])),
                     None => triangles.closest(q),
                 }

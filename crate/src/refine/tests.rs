@@ -411,7 +411,7 @@ fn side_path_staircase_is_smoothed_on_the_surface() {
     };
     let pts: Vec<DVec3> = (0..=40).map(|i| point(i, if i % 2 == 0 { 0.05 } else { -0.05 })).collect();
     let segs: Vec<[DVec3; 2]> = pts.windows(2).map(|w| [w[0], w[1]]).collect();
-    let out = project::smoothed_path(&segs, on_cylinder);
+    let out = project::smoothed_path(&segs, |_| false, on_cylinder);
     assert_eq!(out.len(), segs.len());
     assert_eq!((out[0][0], out[out.len() - 1][1]), (pts[0], pts[40]), "ends kept");
     for (i, s) in out.iter().enumerate().skip(1) {
@@ -426,9 +426,13 @@ fn side_path_staircase_is_smoothed_on_the_surface() {
             assert!(off < 1e-3, "point {i} off by {off}");
         }
     }
+    // A point on a sharp feature (pinned) stays, its neighbours still move.
+    let pinned = project::smoothed_path(&segs, |q| q == pts[10], on_cylinder);
+    assert_eq!(pinned[10][0], pts[10]);
+    assert_ne!(pinned[11][0], pts[11]);
     // A smooth path (a helix-free straight generator) stays where it is.
     let straight: Vec<[DVec3; 2]> = (0..20).map(|i| [point(i, 0.0), point(i + 1, 0.0)]).collect();
-    let kept = project::smoothed_path(&straight, on_cylinder);
+    let kept = project::smoothed_path(&straight, |_| false, on_cylinder);
     for (a, b) in kept.iter().zip(&straight) {
         assert!((a[0] - b[0]).length() < 1e-12 && (a[1] - b[1]).length() < 1e-12);
     }
