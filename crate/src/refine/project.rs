@@ -105,44 +105,6 @@ impl<'a> Projector<'a> {
         bnd.sort_unstable();
         let boundary = Bvh::new(bnd.iter().map(|e| [p(e[0]), p(e[1])]).collect());
         let boundary_faces = bnd.iter().map(faces_of).collect();
-        // Per path, the faces of the interior layout edge it traces (None: feature or boundary
-        // side, which follows an exact line of the surface and stays as given).
-        let mut free_path_faces: Vec<Option<&[u32]>> = vec![None; checked.paths.len()];
-        for r in &checked.roots {
-            if let (Some(i), false, 2) = (r.path, r.feature, r.faces.len()) {
-                free_path_faces[i as usize] = Some(&r.faces);
-            }
-        }
-        // Side paths are copies of surface positions, so a feature vertex is found by its bits.
-        let key_of = |q: DVec3| q.to_array().map(f64::to_bits);
-        let feature_points: HashSet<[u64; 3]> = target.surface_features.iter().flatten().map(|&v| key_of(p(v))).collect();
-        let smoothed: Vec<Vec<[DVec3; 2]>> = checked
-            .paths
-            .par_iter()
-            .zip(free_path_faces.par_iter())
-            .map(|(segs, faces)| match faces {
-                Some(faces) => smoothed_path(segs, |q| feature_points.contains(&key_of(q)), |q| match target.triangle_face {
-                    Some(tf) => triangles.closest_filtered(q, |t| faces.contains(&tf[t as usize])),
-                    None => triangles.closest(q),
-                }
-                .map_or(q, |h| h.point)),
-                None => segs.clone(),
-            })
-            .collect();
-        let paths = smoothed.iter().map(|segs| Bvh::new(segs.clone())).collect();
-        let arcs = smoothed
-            .iter()
-            .map(|segs| {
-                let mut cum = Vec::with_capacity(segs.len() + 1);
-                let mut t = 0.0;
-                cum.push(t);
-                for s in segs {
-                    t += (s[1] - s[0]).length();
-                    cum.push(t);
-                }
-                (segs.clone(), cum)
-            })
-            .collect();
         let roots = checked
             .roots
             .iter()
@@ -159,7 +121,7 @@ impl<'a> Projector<'a> {
                 (r.faces.clone(), curve)
             })
             .collect();
-        Self {
+        let mut projector = Self {
             triangles,
             triangle_face: target.triangle_face,
             features,
@@ -167,10 +129,45 @@ impl<'a> Projector<'a> {
             boundary,
             boundary_faces,
             vertex_faces: checked.vertex_faces.clone(),
-            paths,
-            arcs,
+            paths: Vec::new(),
+            arcs: Vec::new(),
             roots,
+        };
+        // Per path, the faces of the interior layout edge it traces (None: feature or boundary
+        // side, which follows an exact line of the surface and stays as given).
+        let mut free_path_faces: Vec<Option<&[u32]>> = vec![None; checked.paths.len()];
+        for r in &checked.roots {
+            if let (Some(i), false, 2) = (r.path, r.feature, r.faces.len()) {
+                free_path_faces[i as usize] = Some(&r.faces);
+            }
         }
+        // Side paths are copies of surface positions, so a feature vertex is found by its bits.
+        let key_of = |q: DVec3| q.to_array().map(f64::to_bits);
+        let feature_points: HashSet<[u64; 3]> = target.surface_features.iter().flatten().map(|&v| key_of(p(v))).collect();
+        let smoothed: Vec<Vec<[DVec3; 2]>> = checked
+            .paths
+            .par_iter()
+            .zip(free_path_faces.par_iter())
+            .map(|(segs, faces)| match faces {
+                Some(faces) => smoothed_path(segs, |q| feature_points.contains(&key_of(q)), |q| projector.on_surface(q, faces)),
+                None => segs.clone(),
+            })
+            .collect();
+        projector.paths = smoothed.iter().map(|segs| Bvh::new(segs.clone())).collect();
+        projector.arcs = smoothed
+            .into_iter()
+            .map(|segs| {
+                let mut cum = Vec::with_capacity(segs.len() + 1);
+                let mut t = 0.0;
+                cum.push(t);
+                for s in &segs {
+                    t += (s[1] - s[0]).length();
+                    cum.push(t);
+                }
+                (segs, cum)
+            })
+            .collect();
+        projector
     }
 
     /// Length of the side path of layout edge `r`, when it has one.
