@@ -9,7 +9,8 @@
 //! but always performs the first level when the layout is not all-quad. When the cap (not
 //! `levels`) stopped it, the faces left under the cap go to single sheets ([`sheets`]), those
 //! whose edge midpoints lie farthest from the surface first: a full level quadruples tiny
-//! charts too, and large charts can stay coarser than the surface they cover.
+//! charts too, and large charts can stay coarser than the surface they cover. What those rounds
+//! leave (their next sheets too big for the budget) goes to the smaller sheets that still fit.
 //!
 //! Vertex roles: a layout corner stays where it is when it is `fixed` or touches a line edge
 //! (feature, layout boundary, or a side with a surface path), because that is where lines meet;
@@ -31,8 +32,8 @@ mod tests;
 use crate::mesh::{PolyMesh, TriMesh};
 use glam::DVec3;
 
-/// Rounds of sheet splits at most after the last full level (each round halves the edges of the
-/// sheets it splits; a few rounds use the budget a level leaves).
+/// Rounds of sheet splits at most per [`sheets::Phase`] after the last full level (each round
+/// halves the edges of the sheets it splits; a few rounds use the budget a level leaves).
 const MAX_SHEET_ROUNDS: u32 = 8;
 
 /// Refinement settings (published defaults: `-s 3 -r 15`).
@@ -167,11 +168,13 @@ pub fn refine(layout: &LayoutInput, target: &Target, options: &RefineOptions) ->
     // (see [`sheets`]). Not on the bare layout, which stays as traced.
     let mut rounds = 0;
     if capped && levels > 0 {
-        for _ in 0..MAX_SHEET_ROUNDS {
-            let Some(next) = sheets::split(&work, &checked, &projector, options.max_faces) else { break };
-            work = next;
-            rounds += 1;
-            relax(&mut work);
+        for phase in [sheets::Phase::Rounds, sheets::Phase::Leftover] {
+            for _ in 0..MAX_SHEET_ROUNDS {
+                let Some(next) = sheets::split(&work, &checked, &projector, options.max_faces, phase) else { break };
+                work = next;
+                rounds += 1;
+                relax(&mut work);
+            }
         }
     }
     let feature_edges = work.feature_edges(&checked);

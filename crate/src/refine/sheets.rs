@@ -13,9 +13,21 @@ use crate::mesh::PolyMesh;
 use glam::DVec3;
 use std::collections::HashMap;
 
-/// Sheets whose deviation is below this share of the largest are left for a later round, so
-/// that the budget goes where the splits of earlier rounds did not help.
+/// In a [`Phase::Rounds`] round, sheets whose deviation is below this share of the largest are
+/// left for a later round, so that the budget goes where the splits of earlier rounds did not help.
 const ROUND_SHARE: f64 = 0.5;
+
+/// How a round picks its sheets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Phase {
+    /// Largest deviation first, down to [`ROUND_SHARE`] of the largest.
+    Rounds,
+    /// Largest deviation first among all sheets that still fit: what the rounds leave when the
+    /// sheets they would split next are too big for the budget (a sheet round a whole closed
+    /// surface), spent on the smaller ones (a small part cut across its creases; on the car
+    /// of the round trip the rounds stop at 16.5k of 20k faces).
+    Leftover,
+}
 
 fn find(parent: &mut [u32], mut x: u32) -> u32 {
     while parent[x as usize] != x {
@@ -26,8 +38,9 @@ fn find(parent: &mut [u32], mut x: u32) -> u32 {
 }
 
 /// Splits the sheets of the all-quad `work` with the largest edge deviation from the surface
-/// whose faces fit under `max_faces`; `None` when no sheet fits or every sheet lies flat.
-pub(super) fn split(work: &Work, checked: &Checked, projector: &Projector, max_faces: usize) -> Option<Work> {
+/// whose faces fit under `max_faces`, as `phase` picks them; `None` when no sheet fits or every
+/// sheet lies flat.
+pub(super) fn split(work: &Work, checked: &Checked, projector: &Projector, max_faces: usize, phase: Phase) -> Option<Work> {
     let mesh = &work.mesh;
     let nf = mesh.num_faces();
     if !mesh.is_all_quad() || nf >= max_faces {
@@ -109,7 +122,7 @@ pub(super) fn split(work: &Work, checked: &Checked, projector: &Projector, max_f
     let mut picked = std::collections::HashSet::new();
     let mut faces = nf;
     for &(d, s) in &order {
-        if d < ROUND_SHARE * top {
+        if phase == Phase::Rounds && d < ROUND_SHARE * top {
             break;
         }
         let quads = &sheet_quads[&s];

@@ -401,6 +401,45 @@ fn the_cap_leaves_its_faces_to_the_curved_sheets() {
 }
 
 #[test]
+fn the_budget_the_rounds_leave_goes_to_smaller_sheets() {
+    // Two parts, both strips curved across: A (radius 1, four layout quads along the axis)
+    // and B (radius 0.2, one quad). At level 2 they have 64 + 16 faces; a split of one of A's
+    // curved sheets adds 16 and does not fit under the cap of 90, and B's sheets (4 faces
+    // each) deviate less than half as much, so the deviation rounds stop at 80 faces. The
+    // leftover phase gives the rest to B.
+    let on = |r: f64, x: f64, a: f64, y0: f64| DVec3::new(x, y0 + r * a.to_radians().cos(), r * a.to_radians().sin());
+    let strip = |r: f64, len: f64, y0: f64, n: u32| -> TriMesh {
+        let positions: Vec<DVec3> = (0..=n).flat_map(|j| (0..=n).map(move |i| on(r, len * i as f64 / n as f64, 60.0 + 60.0 * j as f64 / n as f64, y0))).collect();
+        let quads: Vec<[u32; 4]> = (0..n).flat_map(|j| (0..n).map(move |i| {
+            let v = |i: u32, j: u32| j * (n + 1) + i;
+            [v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)]
+        })).collect();
+        PolyMesh::from_faces(positions, quads).triangulated().0
+    };
+    let (a, b) = (strip(1.0, 4.0, 0.0, 64), strip(0.2, 1.0, 5.0, 64));
+    let offset = a.positions.len() as u32;
+    let surface = TriMesh {
+        positions: a.positions.iter().chain(&b.positions).copied().collect(),
+        triangles: a.triangles.iter().copied().chain(b.triangles.iter().map(|t| t.map(|v| v + offset))).collect(),
+    };
+    let mut corners: Vec<DVec3> = (0..=4).flat_map(|i| [on(1.0, i as f64, 60.0, 0.0), on(1.0, i as f64, 120.0, 0.0)]).collect();
+    corners.extend([on(0.2, 0.0, 60.0, 5.0), on(0.2, 1.0, 60.0, 5.0), on(0.2, 1.0, 120.0, 5.0), on(0.2, 0.0, 120.0, 5.0)]);
+    let mut faces: Vec<[u32; 4]> = (0..4).map(|i| [2 * i, 2 * i + 2, 2 * i + 3, 2 * i + 1]).collect();
+    faces.push([10, 11, 12, 13]);
+    let layout = PolyMesh::from_faces(corners, faces);
+    let fixed = vec![true; layout.num_vertices()];
+    let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
+    let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
+    let r = refine(&input, &target, &RefineOptions { levels: 8, max_faces: 90, ..Default::default() }).unwrap();
+    assert_eq!(r.levels, 2);
+    assert!(r.mesh.is_all_quad());
+    assert!(r.mesh.num_faces() > 80 && r.mesh.num_faces() <= 90, "{} faces", r.mesh.num_faces());
+    // A kept its level-2 grid: 17 × 5 vertices; the splits are all on B.
+    assert_eq!(r.mesh.positions.iter().filter(|q| q.y < 2.5).count(), 85);
+    assert!(surface_distances(&surface, &r.mesh.positions).iter().all(|&d| d < 1e-9));
+}
+
+#[test]
 fn side_path_staircase_is_smoothed_on_the_surface() {
     // A staircase along x on the cylinder y² + z² = 1 (x the axis), as a cluster boundary
     // traced along triangle edges would be: the angle alternates by ±0.05 rad.
