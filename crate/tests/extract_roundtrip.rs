@@ -162,6 +162,7 @@ fn roundtrip_table() {
     let t = tally[0];
     if noise == 0.0 {
         assert!(10 * t.same >= 9 * t.total, "only {} of {} pure-quad meshes keep charts and irregular vertices", t.same, t.total);
+        assert_eq!(t.all_quad, t.total, "pure-quad meshes whose output is all-quad");
     }
 }
 
