@@ -287,12 +287,10 @@ fn spiral_loops() {
     let loops = squadgen::layout::LoopSet::trace(&he);
     let pos = &m.positions;
     let min_index: f64 = std::env::var("SQUADGEN_DIAG_MIN_INDEX").ok().and_then(|s| s.parse().ok()).unwrap_or(1.1);
+    let mut pts = Vec::new();
     for (i, l) in loops.edge_loops.iter().enumerate() {
-        let mut pts: Vec<DVec3> = l.halfedges.iter().map(|&h| pos[he.tail(h).idx()]).collect();
-        if !l.closed {
-            pts.push(pos[he.head(*l.halfedges.last().unwrap()).idx()]);
-        }
-        let r = if pts.len() >= 3 { rotation_index(&pts, l.closed) } else { 0.0 };
+        l.points_into(&he, pos, &mut pts);
+        let r = rotation_index(&pts, l.closed);
         if r >= min_index {
             let (lo, hi) = pts.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), p| (a.min(*p), b.max(*p)));
             if let Ok(dir) = std::env::var("SQUADGEN_DIAG_LOOP_POINTS") {

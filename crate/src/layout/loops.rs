@@ -10,6 +10,7 @@
 
 use super::singularity::irregular_vertices;
 use crate::mesh::{FaceId, HalfEdgeMesh, HalfedgeId};
+use glam::DVec3;
 
 /// An edge loop: a polyline of half-edges, each starting where the previous one ends.
 #[derive(Clone, Debug, PartialEq)]
@@ -48,6 +49,18 @@ pub struct LoopSet {
     pub separatrix_edge: Vec<bool>,
     /// Per vertex, true when it is irregular (where separatrices start).
     pub irregular: Vec<bool>,
+}
+
+impl EdgeLoop {
+    /// Writes the loop's polyline into `out` (cleared first), as QuadQuality measures it: the
+    /// start of every half-edge, and for an open loop the end of the last one.
+    pub fn points_into(&self, mesh: &HalfEdgeMesh, positions: &[DVec3], out: &mut Vec<DVec3>) {
+        out.clear();
+        out.extend(self.halfedges.iter().map(|&h| positions[mesh.tail(h).idx()]));
+        if let (false, Some(&last)) = (self.closed, self.halfedges.last()) {
+            out.push(positions[mesh.head(last).idx()]);
+        }
+    }
 }
 
 impl FaceLoop {

@@ -171,11 +171,7 @@ fn edge_loop_stats(mesh: &HalfEdgeMesh, positions: &[DVec3], loops: &LoopSet, ar
             let side = |h| mesh.face(h).map_or(0.0, |f: FaceId| areas[f.idx()]);
             let weight: f64 = l.halfedges.iter().map(|&h| side(h) + side(mesh.twin(h))).sum();
             let rotation_index = if l.halfedges.len() >= 2 {
-                points.clear();
-                points.extend(l.halfedges.iter().map(|&h| positions[mesh.tail(h).idx()]));
-                if !l.closed {
-                    points.push(positions[mesh.head(l.halfedges[l.halfedges.len() - 1]).idx()]);
-                }
+                l.points_into(mesh, positions, &mut points);
                 rotation_index(&points, l.closed)
             } else {
                 0.0
