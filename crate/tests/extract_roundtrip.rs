@@ -11,7 +11,8 @@
 //! chart extent, never finer than the published target, `SQUADGEN_RT_ONLY=a,b` keeps the
 //! meshes whose name contains a or b, `SQUADGEN_RT_LEVELS=N` allows N refinement levels under
 //! the 20k-face cap; `SQUADGEN_RT_VERBOSE`, `_CLUSTERS`, `_DIST` print diagnostics,
-//! `SQUADGEN_RT_DENSIFY=0,1` sets the densification factors tried).
+//! `SQUADGEN_RT_DENSIFY=0,1` sets the densification factors tried, `SQUADGEN_RT_MAX_FACES=N` or
+//! `input` sets the refinement cap).
 
 use squadgen::extract::pipeline::{ChartGrading, RemeshTarget};
 use squadgen::extract::{roundtrip, RoundTripOptions};
@@ -103,6 +104,14 @@ fn roundtrip_table() {
     for (name, mesh) in primitives().into_iter().chain(b_quad()) {
         if !only.is_empty() && !only.iter().any(|o| name.contains(o.as_str())) {
             continue;
+        }
+        // SQUADGEN_RT_MAX_FACES=N caps refinement at N faces; `input`: at the input's own face
+        // count, so S_l (which depends on faces per chart) is compared at the input's resolution.
+        if let Ok(s) = std::env::var("SQUADGEN_RT_MAX_FACES") {
+            let cap = if s == "input" { Some(mesh.num_faces()) } else { s.parse().ok() };
+            if let (Some(cap), Some(r)) = (cap, options.extract.refine.as_mut()) {
+                r.max_faces = cap;
+            }
         }
         let group = usize::from(!mesh.is_all_quad());
         let t = &mut tally[group];
