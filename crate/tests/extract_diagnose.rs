@@ -258,12 +258,14 @@ fn diagnose_parts() {
         let options = RoundTripOptions { target: RemeshTarget::BboxFraction(whole / (hi - lo).length()), grading, hausdorff_samples: 20_000, densify: densify.clone(), ..RoundTripOptions::default() };
         match roundtrip(&sub, &options) {
             Ok(r) => println!(
-                "part {part}: {} faces, charts {} → {}, irregular {} → {}, densify {}, layout faces {} ({} non-quad), triangles {}, Hausdorff {:.5}",
+                "part {part}: {} faces, charts {} → {}, irregular {} → {}, S_l {:.3} → {:.3}, densify {}, layout faces {} ({} non-quad), triangles {}, Hausdorff {:.5}",
                 sub.num_faces(),
                 r.input.charts,
                 r.output.charts,
                 r.input.irregular_vertices,
                 r.output.irregular_vertices,
+                r.input.s_l,
+                r.output.s_l,
                 r.densify,
                 r.extraction.layout.mesh.num_faces(),
                 r.extraction.layout.mesh.faces().filter(|f| f.len() != 4).count(),
