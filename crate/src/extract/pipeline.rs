@@ -436,11 +436,12 @@ impl RoundTrip {
     }
 }
 
-/// Round trip of a quad layout (quad-dominant inputs split into quads): remesh its surface, evaluate its fields by the oracle (plus
-/// noise), extract and refine, and measure input and output the same way. The densification
-/// factors of `options.densify` are tried in order until one gives a layout that traces, refines
-/// and can be measured (plain fields cannot represent a one-chart cylinder or torus, paper
-/// section 6.4's implementation note).
+/// Round trip of a quad layout (quad-dominant inputs split into quads): remesh its surface,
+/// evaluate its fields by the oracle (plus noise), extract and refine, and measure input and
+/// output the same way. The densification factors of `options.densify` are tried until one gives
+/// a layout that traces, refines and can be measured, first the one whose unrefined layout is
+/// closest to a clean quad layout (plain fields cannot represent a one-chart cylinder or torus,
+/// paper section 6.4's implementation note).
 pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTrip, ExtractError> {
     // A quad-dominant input is split into quads first (edge midpoints and centroids), the mesh
     // QuadQuality and `squadgen metrics` measure for it, so input figures are unchanged.
@@ -501,8 +502,18 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
         }
         oracle.set_component_densify(Vec::new());
     }
+    // One part: the factor whose trial layout is cleanest goes first, the rest keep their order as
+    // fallbacks. Plain fields can trace a one-chart torus into a twisted five-face layout that
+    // refines into a valid mesh whose loops all spiral; the densified fields give its quads.
+    let mut order = factors.to_vec();
+    if factors.len() > 1 && oracle.num_components() == 1 {
+        if let Some(&best) = component_densify_factors(&surface, &mut oracle, factors, &extract, options).first() {
+            order.retain(|&n| n != best);
+            order.insert(0, best);
+        }
+    }
     let mut last_error = None;
-    for &n in factors {
+    for n in order {
         oracle.set_densify(n);
         let noisy = NoisySource { inner: &oracle, sigma: options.noise, seed: options.seed };
         match measured(extract_quad_mesh(&surface, &noisy, &extract)) {
@@ -515,9 +526,9 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
     Err(last_error.unwrap_or_else(|| ExtractError::Mesh("no densification factor to try".into())))
 }
 
-/// Per component of the quad mesh, the first of `factors` whose oracle fields trace a layout on
-/// that component's part of `surface` alone (clustering and tracing, no refinement; 0 when none
-/// does). Leaves `oracle` plain.
+/// Per component of the quad mesh, the first of `factors` whose oracle fields trace a clean quad
+/// layout on that component's part of `surface` alone, else the one with the fewest defects
+/// (clustering and tracing, no refinement; 0 when none traces). Leaves `oracle` plain.
 fn component_densify_factors(
     surface: &TriMesh,
     oracle: &mut OracleSource,
@@ -532,10 +543,12 @@ fn component_densify_factors(
         let Some(component) = sub.triangles.first().and_then(|_| oracle.component_at(sub.triangle_positions(0).iter().sum::<DVec3>() / 3.0)) else {
             continue;
         };
-        // The first factor whose layout is a clean quad layout, else the first that traces: finer
-        // triangles let plain fields trace a one-chart tube, but into pentagons and valence-2
-        // corners, where the densified fields give its quads.
-        let mut traced = None;
+        // The first factor whose layout is a clean quad layout, else the one with the fewest
+        // defects (the first of those): finer triangles let plain fields trace a one-chart tube,
+        // but into pentagons and valence-2 corners, where the densified fields give its quads.
+        // A one-chart torus traced from plain fields into five faces, two of them non-quads,
+        // refines into one twisted grid whose loops all spiral; the first traced factor took it.
+        let mut traced: Option<(usize, u32)> = None;
         for &n in factors {
             oracle.set_densify(n);
             let noisy = NoisySource { inner: &*oracle, sigma: options.noise, seed: options.seed };
@@ -543,14 +556,16 @@ fn component_densify_factors(
             if analyze(&x.layout.mesh, ComplexMode::Evaluation).is_err() {
                 continue;
             }
-            if is_clean_quad_layout(&x.layout.mesh) {
-                traced = Some(n);
+            let defects = quad_layout_defects(&x.layout.mesh);
+            if traced.map_or(true, |(best, _)| defects < best) {
+                traced = Some((defects, n));
+            }
+            if defects == 0 {
                 break;
             }
-            traced.get_or_insert(n);
         }
         // A part no factor traces alone keeps the plain fields; the whole surface decides.
-        let Some(n) = traced else {
+        let Some((_, n)) = traced else {
             continue;
         };
         let slot = &mut per_component[component as usize];
@@ -560,12 +575,10 @@ fn component_densify_factors(
     per_component
 }
 
-/// Whether every face of `layout` has four corners and no vertex inside the surface joins only
-/// two faces (a degenerate corner, which refinement turns into a spurious singularity).
-pub(crate) fn is_clean_quad_layout(layout: &PolyMesh) -> bool {
-    if !layout.is_all_quad() {
-        return false;
-    }
+/// How far `layout` is from a clean quad layout: its faces that are not quads plus its vertices
+/// inside the surface that join fewer than three faces (degenerate corners, which refinement
+/// turns into spurious singularities). 0 for a clean quad layout.
+pub(crate) fn quad_layout_defects(layout: &PolyMesh) -> usize {
     let mut faces = vec![0u32; layout.num_vertices()];
     let mut edges: std::collections::HashMap<[u32; 2], u32> = std::collections::HashMap::new();
     for face in layout.faces() {
@@ -583,7 +596,8 @@ pub(crate) fn is_clean_quad_layout(layout: &PolyMesh) -> bool {
             boundary[e[1] as usize] = true;
         }
     }
-    faces.iter().zip(&boundary).all(|(&n, &b)| b || n == 0 || n >= 3)
+    let non_quads = layout.faces().filter(|f| f.len() != 4).count();
+    non_quads + faces.iter().zip(&boundary).filter(|&(&n, &b)| !b && n != 0 && n < 3).count()
 }
 
 /// The connected parts of `mesh` as meshes of their own (`part_of` per triangle, `parts` of

@@ -413,16 +413,17 @@ mod pipeline_tests {
 
     #[test]
     fn clean_quad_layouts() {
-        let quad = cube(2);
-        assert!(is_clean_quad_layout(&quad));
-        // Two quads folded onto each other share two edges at a vertex of two faces.
+        assert_eq!(quad_layout_defects(&cube(2)), 0);
+        // Two quads folded onto each other share two edges; each of the four vertices joins
+        // those two faces and nothing else.
         let doublet = PolyMesh::from_faces(vec![DVec3::ZERO; 4], [[0u32, 1, 2, 3], [0, 3, 2, 1]]);
-        assert!(!is_clean_quad_layout(&doublet));
+        assert_eq!(quad_layout_defects(&doublet), 4);
         // An open grid's corners join one face: legitimate.
-        assert!(is_clean_quad_layout(&grid(3, 2)));
+        assert_eq!(quad_layout_defects(&grid(3, 2)), 0);
         let mut tri = grid(2, 2);
         tri.push_face(&[0, 1, 4]);
-        assert!(!is_clean_quad_layout(&tri));
+        assert_eq!(quad_layout_defects(&tri), 1);
+        assert_eq!(quad_layout_defects(&cube(3)), 0);
     }
 
     #[test]
