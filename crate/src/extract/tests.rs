@@ -219,6 +219,20 @@ mod pipeline_tests {
     }
 
     #[test]
+    fn thin_torus_round_trip_prefers_the_clean_layout() {
+        // A one-chart torus: the plain fields trace a defective layout (faces that are no quads,
+        // corners joining two faces) that refines into an all-quad mesh whose loops spiral (S_l 0
+        // with `densify: vec![0]` at this resolution); the densified fields trace a clean quad
+        // layout, and the round trip takes them although the plain ones trace first.
+        let options = RoundTripOptions { target: RemeshTarget::BboxFraction(0.005), ..quick(0.0) };
+        let r = roundtrip(&torus(12, 5, 1.0, 0.2), &options).unwrap();
+        assert!(r.densify >= 1, "densify {}", r.densify);
+        assert_eq!((r.output.charts, r.output.irregular_vertices), (1, 0));
+        assert_eq!(super::super::pipeline::quad_layout_defects(&r.extraction.layout.mesh), 0);
+        assert!(r.output.s_l >= r.input.s_l - 0.02, "S_l {} → {}", r.input.s_l, r.output.s_l);
+    }
+
+    #[test]
     fn cylinder_round_trip_needs_densified_fields() {
         // One annular chart: plain fields give one cluster that is no disk; densified fields
         // split it into patches that form a proper layout.
