@@ -228,7 +228,7 @@ mod pipeline_tests {
         let r = roundtrip(&torus(12, 5, 1.0, 0.2), &options).unwrap();
         assert!(r.densify >= 1, "densify {}", r.densify);
         assert_eq!((r.output.charts, r.output.irregular_vertices), (1, 0));
-        assert_eq!(super::super::pipeline::quad_layout_defects(&r.extraction.layout.mesh), 0);
+        assert_eq!(quad_layout_defects(&r.extraction.layout.mesh), 0);
         assert!(r.output.s_l >= r.input.s_l - 0.02, "S_l {} → {}", r.input.s_l, r.output.s_l);
     }
 
