@@ -53,6 +53,9 @@ fn diagnose_mesh() {
         "charts {} → {}, irregular {} → {}, S_l {:.3} → {:.3}, Hausdorff {:.5}, levels {}",
         r.input.charts, r.output.charts, r.input.irregular_vertices, r.output.irregular_vertices, r.input.s_l, r.output.s_l, r.output.hausdorff, x.levels
     );
+    if !r.component_densify.is_empty() {
+        println!("  densification factor per input component: {:?}", r.component_densify);
+    }
     // Loop scores of input and output: self-intersections are topological, the rotation index
     // (≤ 1.1 for a simple loop) is geometric.
     for (what, m) in [("input", &mesh), ("output", &x.mesh)] {

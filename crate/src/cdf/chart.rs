@@ -85,6 +85,29 @@ impl ChartDesc {
     }
 }
 
+/// Per chart, true when a layout extracted from the plain fields could not hold it as one quad
+/// (paper section 6.4, implementation note): its four corners are not distinct (a one-chart
+/// cylinder band or torus), or another chart has the same four corners (an open cylinder in two
+/// patches). These are the charts the densified fields of appendix A.2 exist for.
+pub fn charts_sharing_corners(charts: &[ChartDesc]) -> Vec<bool> {
+    let key = |c: &ChartDesc| {
+        let mut k = c.corners().map(|v| v.0);
+        k.sort_unstable();
+        k
+    };
+    let mut count: std::collections::HashMap<[u32; 4], u32> = std::collections::HashMap::new();
+    for c in charts {
+        *count.entry(key(c)).or_default() += 1;
+    }
+    charts
+        .iter()
+        .map(|c| {
+            let k = key(c);
+            k.windows(2).any(|w| w[0] == w[1]) || count[&k] > 1
+        })
+        .collect()
+}
+
 /// Descriptions of every chart of a base complex; fails on a chart that is not a grid.
 pub fn charts_from_complex(mesh: &HalfEdgeMesh, complex: &BaseComplex) -> Result<Vec<ChartDesc>, CdfError> {
     complex

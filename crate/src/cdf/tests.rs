@@ -313,3 +313,19 @@ fn dual_complex_of_grid_and_cube() {
         assert_eq!(d.centre, cube.positions[d.vertex.idx()]);
     }
 }
+
+#[test]
+fn charts_sharing_corners_are_the_ones_plain_fields_cannot_describe() {
+    use super::chart::charts_sharing_corners;
+    // Distinct corner sets: a grid, a cube, an L-shaped polycube.
+    for mesh in [square(3), primitives::cube(2), primitives::l_polycube(2)] {
+        let split = ChartSplit::from_quad_mesh(&mesh, DEFAULT_SHARP_ANGLE_DEG).unwrap();
+        assert!(charts_sharing_corners(&split.charts).iter().all(|&s| !s), "{} charts", split.charts.len());
+    }
+    // A one-chart band and a one-chart torus repeat their own corners.
+    for mesh in [primitives::cylinder(16, 4, 1.0, 2.0), primitives::torus(16, 8, 1.0, 0.3)] {
+        let split = ChartSplit::from_quad_mesh(&mesh, DEFAULT_SHARP_ANGLE_DEG).unwrap();
+        let shares = charts_sharing_corners(&split.charts);
+        assert!(!shares.is_empty() && shares.iter().all(|&s| s), "{} charts: {shares:?}", split.charts.len());
+    }
+}

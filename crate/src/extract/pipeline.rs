@@ -528,7 +528,9 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
 
 /// Per component of the quad mesh, the first of `factors` whose oracle fields trace a clean quad
 /// layout on that component's part of `surface` alone, else the one with the fewest defects
-/// (clustering and tracing, no refinement; 0 when none traces). Leaves `oracle` plain.
+/// (clustering and tracing, no refinement; 0 when none traces). A component with a chart that
+/// shares all its corners is not tried plain when a densified factor is on offer. Leaves
+/// `oracle` plain.
 fn component_densify_factors(
     surface: &TriMesh,
     oracle: &mut OracleSource,
@@ -539,6 +541,7 @@ fn component_densify_factors(
     let trial = ExtractOptions { refine: None, ..extract.clone() };
     let (part_of, parts) = crate::mesh::face_components(surface.num_vertices(), surface.triangles.iter());
     let mut per_component = vec![0u32; oracle.num_components()];
+    let needs_densify = oracle.components_needing_densify();
     for sub in part_meshes(surface, &part_of, parts) {
         let Some(component) = sub.triangles.first().and_then(|_| oracle.component_at(sub.triangle_positions(0).iter().sum::<DVec3>() / 3.0)) else {
             continue;
@@ -548,8 +551,12 @@ fn component_densify_factors(
         // but into pentagons and valence-2 corners, where the densified fields give its quads.
         // A one-chart torus traced from plain fields into five faces, two of them non-quads,
         // refines into one twisted grid whose loops all spiral; the first traced factor took it.
+        // A part whose layout plain fields cannot describe (a chart sharing all its corners) may
+        // still trace plain by chance: the car's one-chart steering wheel traced into five quads
+        // with no defect, twisted into a helix (S_l 0.555). Such parts skip the plain fields.
+        let skip_plain = needs_densify[component as usize] && factors.iter().any(|&n| n > 0);
         let mut traced: Option<(usize, u32)> = None;
-        for &n in factors {
+        for &n in factors.iter().filter(|&&n| !(skip_plain && n == 0)) {
             oracle.set_densify(n);
             let noisy = NoisySource { inner: &*oracle, sigma: options.noise, seed: options.seed };
             let Ok(x) = extract_quad_mesh(&sub, &noisy, &trial) else { continue };

@@ -44,6 +44,20 @@ impl OracleSource {
         self.components
     }
 
+    /// Per connected component, true when one of its charts shares all its corners with itself
+    /// or another chart ([`crate::cdf::chart::charts_sharing_corners`]): the plain fields cannot
+    /// describe it, only the densified ones can.
+    pub fn components_needing_densify(&self) -> Vec<bool> {
+        let mut needs = vec![false; self.components];
+        let charts = &self.split.charts;
+        for (chart, shares) in charts.iter().zip(crate::cdf::chart::charts_sharing_corners(charts)) {
+            if let (true, Some(f)) = (shares, chart.faces.first()) {
+                needs[self.face_component[f.idx()] as usize] = true;
+            }
+        }
+        needs
+    }
+
     /// The quad-mesh component whose surface is closest to `p`.
     pub fn component_at(&self, p: DVec3) -> Option<u32> {
         let hit = self.bvh.closest(p)?;
