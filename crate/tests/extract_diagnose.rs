@@ -175,31 +175,6 @@ fn diagnose_mesh() {
     }
 }
 
-/// Midpoint subdivision of an all-quad mesh (topology only matters here).
-fn subdivide_quads(m: &PolyMesh) -> PolyMesh {
-    let mut pos = m.positions.clone();
-    let mut mid = std::collections::HashMap::new();
-    let mut faces = Vec::new();
-    for face in m.faces() {
-        let c = pos.len() as u32;
-        pos.push(face.iter().map(|&v| m.positions[v as usize]).sum::<DVec3>() / face.len() as f64);
-        let n = face.len();
-        let ms: Vec<u32> = (0..n)
-            .map(|i| {
-                let (a, b) = (face[i], face[(i + 1) % n]);
-                *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                    pos.push(0.5 * (m.positions[a as usize] + m.positions[b as usize]));
-                    (pos.len() - 1) as u32
-                })
-            })
-            .collect();
-        for i in 0..n {
-            faces.push(vec![face[i], ms[i], c, ms[(i + n - 1) % n]]);
-        }
-    }
-    PolyMesh::from_faces(pos, faces.iter())
-}
-
 /// Loop scores of an input quad mesh under midpoint subdivision (`SQUADGEN_DIAG_MESH`): whether
 /// S_l of the same layout depends on the resolution it is measured at.
 #[test]
@@ -214,7 +189,8 @@ fn subdivided_input_scores() {
             "level {level}: {} faces, charts {}, irregular {}, s_l {:.3} s_fl {:.3} s_el {:.3} s_fl_si {:.3} s_el_si {:.3}",
             t.faces, t.charts, t.irregular_vertices, t.s_l, t.s_fl, t.s_el, t.s_fl_si, t.s_el_si
         );
-        m = subdivide_quads(&m);
+        let he = squadgen::mesh::HalfEdgeMesh::new(&m).unwrap();
+        m = squadgen::layout::quadify::split_into_quads(&m, &he);
     }
 }
 

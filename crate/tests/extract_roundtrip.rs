@@ -94,8 +94,8 @@ fn roundtrip_table() {
     }
     let target = options.target;
     println!("noise {noise}, target {target:?}, grading {:?}", options.grading);
-    println!("| mesh | triangles | densify | charts in → out | irregular in → out | S_l in → out | quads / non-quads | Hausdorff | accepted | seconds (remesh, fields, cluster, layout, refine) |");
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("| mesh | triangles | densify | charts in → out | irregular in → out | S_l in → out | S_l in at out's faces | quads / non-quads | Hausdorff | accepted | seconds (remesh, fields, cluster, layout, refine) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     // Tallies per group: [pure quad (the acceptance set: primitives and pure-quad B_quad), mixed].
     let mut tally = [Tally::default(); 2];
     // SQUADGEN_RT_ONLY=a,b: only the meshes whose name contains one of these.
@@ -124,12 +124,14 @@ fn roundtrip_table() {
                 t.same += same as usize;
                 t.all_quad += (o.non_quads == 0) as usize;
                 t.s_l += (o.s_l >= i.s_l - 0.02) as usize;
+                let m = r.input_at_output_faces;
+                t.s_l_matched += (o.s_l >= m.s_l - 0.02) as usize;
                 t.hausdorff += (o.hausdorff < 0.01) as usize;
                 t.accepted += r.accepted() as usize;
                 t.charts_in += i.charts;
                 t.charts_out += o.charts;
                 println!(
-                    "| {name} | {} | {} | {} → {} | {} → {} | {:.3} → {:.3} | {} / {} | {:.5} | {} | {:.2}, {:.2}, {:.2}, {:.2}, {:.2} |",
+                    "| {name} | {} | {} | {} → {} | {} → {} | {:.3} → {:.3} | {:.3} ({} faces) | {} / {} | {:.5} | {} | {:.2}, {:.2}, {:.2}, {:.2}, {:.2} |",
                     r.extraction.surface.num_triangles(),
                     densify_label(&r),
                     i.charts,
@@ -138,6 +140,8 @@ fn roundtrip_table() {
                     o.irregular_vertices,
                     i.s_l,
                     o.s_l,
+                    m.s_l,
+                    m.faces,
                     o.quads,
                     o.non_quads,
                     o.hausdorff,
@@ -163,8 +167,8 @@ fn roundtrip_table() {
     for (label, t) in ["pure quad (acceptance set)", "mixed (split into quads)"].iter().zip(&tally) {
         if t.total > 0 {
             println!(
-                "{label}: same charts and irregular vertices {} of {}; all-quad {}; S_l kept {}; Hausdorff < 0.01 {}; accepted (all four criteria) {}; charts in {}, out {} (meshes that extracted)",
-                t.same, t.total, t.all_quad, t.s_l, t.hausdorff, t.accepted, t.charts_in, t.charts_out
+                "{label}: same charts and irregular vertices {} of {}; all-quad {}; S_l kept {}; Hausdorff < 0.01 {}; accepted (all four criteria) {}; charts in {}, out {} (meshes that extracted); report only: S_l kept against the input at the output's resolution {}",
+                t.same, t.total, t.all_quad, t.s_l, t.hausdorff, t.accepted, t.charts_in, t.charts_out, t.s_l_matched
             );
         }
     }
@@ -195,6 +199,8 @@ struct Tally {
     same: usize,
     all_quad: usize,
     s_l: usize,
+    /// S_l at most 0.02 below the input's at the output's resolution (report only).
+    s_l_matched: usize,
     hausdorff: usize,
     accepted: usize,
     charts_in: usize,
@@ -434,6 +440,10 @@ fn roundtrip_cli_json_and_errors() {
     assert_eq!(j["output"]["non_quads"], 0);
     assert!(j["output"]["hausdorff"].as_f64().unwrap() < 1e-6);
     assert!(j["output"]["s_l"].as_f64().unwrap() >= 0.98);
+    // The 96-quad input subdivided once has the output's 384 faces.
+    assert_eq!(j["input_at_output_faces"]["levels"], 1);
+    assert_eq!(j["input_at_output_faces"]["faces"], 384);
+    assert_eq!(j["input_at_output_faces"]["s_l"], 1.0);
     for k in ["remesh", "cluster", "layout", "refine"] {
         assert!(j["seconds"][k].as_f64().unwrap() >= 0.0, "seconds.{k}");
     }

@@ -6,7 +6,7 @@
 
 use super::extract::{print_seconds, StageArgs};
 use super::{print_json, UserError};
-use squadgen::extract::pipeline::{ChartGrading, InputSummary, OutputSummary, RemeshTarget, StageSeconds};
+use squadgen::extract::pipeline::{ChartGrading, InputAtOutputFaces, InputSummary, OutputSummary, RemeshTarget, StageSeconds};
 use squadgen::extract::{roundtrip, RoundTripOptions};
 use squadgen::io::{read_mesh_path, write_mesh_path, MeshAttributes};
 use std::path::PathBuf;
@@ -56,6 +56,8 @@ struct RoundTripJson {
     component_densify: Vec<u32>,
     triangles: usize,
     seconds: StageSeconds,
+    /// The input's S_l at the output's resolution (report only).
+    input_at_output_faces: InputAtOutputFaces,
 }
 
 /// Runs `roundtrip`.
@@ -88,6 +90,7 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
         component_densify: r.component_densify.clone(),
         triangles: r.extraction.surface.num_triangles(),
         seconds: r.extraction.seconds,
+        input_at_output_faces: r.input_at_output_faces,
     };
     if args.json {
         print_json(&out)?;
@@ -101,6 +104,8 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
     println!("  charts (N_c)        {:<7} {}", i.charts, o.charts);
     println!("  irregular (N_I)     {:<7} {}", i.irregular_vertices, o.irregular_vertices);
     println!("  S_l                 {:<7.4} {:.4}", i.s_l, o.s_l);
+    let m = &out.input_at_output_faces;
+    println!("  S_l of the input at the output's resolution: {:.4} ({} levels, {} faces; report only)", m.s_l, m.levels, m.faces);
     println!("  faces                       {} quads, {} non-quads", o.quads, o.non_quads);
     println!("  hausdorff                   {:.6} (input bbox diagonals)", o.hausdorff);
     println!("  accepted            {}", out.accepted);

@@ -288,6 +288,37 @@ pub struct InputSummary {
     pub s_l: f64,
 }
 
+/// The input's layout measured at the output's resolution: S_l depends on faces per chart (a
+/// face loop that crosses itself counts its crossing once at one face per chart and nearly
+/// twice at many), so the same layout scores differently at the input's and the output's face
+/// counts. A report figure beside the acceptance rule, which compares at the input's own.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct InputAtOutputFaces {
+    /// Midpoint subdivision levels applied to the input (each splits a quad into four).
+    pub levels: u32,
+    /// Faces of the subdivided input.
+    pub faces: usize,
+    /// Loop simplicity S_l of the subdivided input.
+    pub s_l: f64,
+}
+
+/// The most subdivision levels [`input_at_output_faces`] applies (4⁶ faces per input face).
+const MAX_MATCH_LEVELS: u32 = 6;
+
+/// S_l of the pure-quad `quad` subdivided by edge midpoints and face centroids (straight edges,
+/// no smoothing) to the level whose face count is nearest `faces` in ratio.
+pub fn input_at_output_faces(quad: &PolyMesh, faces: usize) -> Result<InputAtOutputFaces, crate::layout::LayoutError> {
+    let ratio = faces.max(1) as f64 / quad.num_faces().max(1) as f64;
+    let levels = (ratio.ln() / 4f64.ln()).round().clamp(0.0, MAX_MATCH_LEVELS as f64) as u32;
+    let mut mesh = quad.clone();
+    for _ in 0..levels {
+        let he = crate::mesh::HalfEdgeMesh::new(&mesh)?;
+        mesh = crate::layout::quadify::split_into_quads(&mesh, &he);
+    }
+    let s_l = analyze(&mesh, ComplexMode::Evaluation)?.metrics(None, 0)?.totals.s_l;
+    Ok(InputAtOutputFaces { levels, faces: mesh.num_faces(), s_l })
+}
+
 /// Layout figures of the extracted mesh.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct OutputSummary {
@@ -422,6 +453,8 @@ pub struct RoundTrip {
     /// Per quad-mesh component its densification factor, when they were chosen per component
     /// (empty: `densify` everywhere).
     pub component_densify: Vec<u32>,
+    /// The input's S_l at the output's resolution (report only; not part of [`Self::accepted`]).
+    pub input_at_output_faces: InputAtOutputFaces,
 }
 
 impl RoundTrip {
@@ -487,7 +520,8 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
             extraction.seconds.remesh = remesh_seconds;
             let output = OutputSummary::measure(&extraction.mesh, &tris, options.hausdorff_samples)
                 .map_err(|e| layout_err("extracted mesh", e))?;
-            Ok((extraction, output))
+            let matched = input_at_output_faces(quad, output.faces).map_err(|e| layout_err("input at the output's resolution", e))?;
+            Ok((extraction, output, matched))
         })
     };
     // Several parts (a car body and its wheels): each part gets the first factor that traces it,
@@ -496,9 +530,9 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
         let per_component = component_densify_factors(&surface, &mut oracle, factors, &extract, options);
         oracle.set_component_densify(per_component.clone());
         let noisy = NoisySource { inner: &oracle, sigma: options.noise, seed: options.seed };
-        if let Ok((extraction, output)) = measured(extract_quad_mesh(&surface, &noisy, &extract)) {
+        if let Ok((extraction, output, input_at_output_faces)) = measured(extract_quad_mesh(&surface, &noisy, &extract)) {
             let densify = per_component.iter().copied().max().unwrap_or(0);
-            return Ok(RoundTrip { input, output, extraction, target_edge, densify, component_densify: per_component });
+            return Ok(RoundTrip { input, output, extraction, target_edge, densify, component_densify: per_component, input_at_output_faces });
         }
         oracle.set_component_densify(Vec::new());
     }
@@ -517,8 +551,8 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
         oracle.set_densify(n);
         let noisy = NoisySource { inner: &oracle, sigma: options.noise, seed: options.seed };
         match measured(extract_quad_mesh(&surface, &noisy, &extract)) {
-            Ok((extraction, output)) => {
-                return Ok(RoundTrip { input, output, extraction, target_edge, densify: n, component_densify: Vec::new() });
+            Ok((extraction, output, input_at_output_faces)) => {
+                return Ok(RoundTrip { input, output, extraction, target_edge, densify: n, component_densify: Vec::new(), input_at_output_faces });
             }
             Err(e) => last_error = Some(e),
         }

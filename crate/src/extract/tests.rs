@@ -441,6 +441,20 @@ mod pipeline_tests {
     }
 
     #[test]
+    fn input_is_measured_at_the_subdivision_level_nearest_the_output() {
+        let c = cube(2); // 24 quads
+        let at = |faces| input_at_output_faces(&c, faces).unwrap();
+        assert_eq!((at(24).levels, at(24).faces), (0, 24));
+        // 400 / 24 = 4^2.03: two levels, 384 faces; 4^2.5 is the boundary between 2 and 3.
+        assert_eq!((at(400).levels, at(400).faces), (2, 384));
+        assert_eq!(at(24 * 32 - 1).levels, 2);
+        assert_eq!(at(24 * 32 + 1).levels, 3);
+        assert_eq!(at(usize::MAX).levels, 6);
+        assert_eq!(at(0).levels, 0);
+        assert_eq!(at(400).s_l, 1.0);
+    }
+
+    #[test]
     fn median_chart_extent_of_primitives() {
         assert_eq!(median_chart_side(&cube(4)), Some(2.0));
         // One 6 × 4 chart: the shorter extent.
