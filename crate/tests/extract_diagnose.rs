@@ -285,3 +285,82 @@ fn spiral_loops() {
         }
     }
 }
+
+/// Input charts without a cluster of their own (`SQUADGEN_DIAG_MESH`, table settings): per
+/// chart of the oracle's split, the clusters covering most of it, so that a chart whose seed was
+/// lost (its neighbours then trace into pentagons and hexagons) shows with where it lies.
+#[test]
+#[ignore]
+fn unclustered_charts() {
+    let Some(path) = std::env::var_os("SQUADGEN_DIAG_MESH") else { return };
+    let mesh: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
+    let quad = if mesh.is_all_quad() { mesh } else { squadgen::cdf::prepare_quad_mesh(&mesh, true).unwrap().mesh };
+    let options = RoundTripOptions { target: RemeshTarget::ChartSide(0.025), ..RoundTripOptions::default() };
+    let r = roundtrip(&quad, &options).unwrap();
+    let x = &r.extraction;
+    let split = squadgen::cdf::ChartSplit::from_quad_mesh(&quad, 130.0).unwrap();
+    let (tris, origin) = quad.triangulated();
+    let bvh = tri_bvh(&tris);
+    let n = split.charts.len();
+    // Per chart: cluster → covered area; and the chart's area.
+    let mut cover: Vec<std::collections::HashMap<u32, f64>> = vec![Default::default(); n];
+    let mut chart_area = vec![0.0f64; n];
+    for (t, &k) in x.clustering.face_cluster.iter().enumerate() {
+        let [a, b, c] = x.surface.triangle_positions(t);
+        let w = 0.5 * (b - a).cross(c - a).length();
+        let hit = bvh.closest((a + b + c) / 3.0).unwrap();
+        let chart = split.face_chart[origin[hit.index as usize] as usize] as usize;
+        *cover[chart].entry(k).or_default() += w;
+        chart_area[chart] += w;
+    }
+    // A cluster's home chart: the chart holding most of its area.
+    let mut home: std::collections::HashMap<u32, (usize, f64)> = Default::default();
+    for (chart, m) in cover.iter().enumerate() {
+        for (&k, &w) in m {
+            let e = home.entry(k).or_insert((chart, 0.0));
+            if w > e.1 {
+                *e = (chart, w);
+            }
+        }
+    }
+    let mut homed = vec![0usize; n];
+    for (_, &(chart, _)) in &home {
+        homed[chart] += 1;
+    }
+    println!("charts {n}, clusters {}, charts without a cluster of their own {}, with several {}", x.clustering.count, homed.iter().filter(|&&h| h == 0).count(), homed.iter().filter(|&&h| h > 1).count());
+    for chart in 0..n {
+        if homed[chart] != 1 {
+            let c = &split.charts[chart];
+            let centre = c.vertices.iter().map(|v| quad.positions[v.idx()]).sum::<DVec3>() / c.vertices.len() as f64;
+            let mut by: Vec<(u32, f64)> = cover[chart].iter().map(|(&k, &w)| (k, w / chart_area[chart])).collect();
+            by.sort_by(|a, b| b.1.total_cmp(&a.1));
+            println!(
+                "chart {chart}: {} clusters homed here, {}×{} faces, area {:.5}, centre {:.4?}, covered by {:.2?}",
+                homed[chart], c.size[0], c.size[1], chart_area[chart], centre, &by[..by.len().min(4)]
+            );
+            // Seeds that fell on this chart, and the charts beside it.
+            for &sd in &x.clustering.seeds {
+                let [a, b, cc] = x.surface.triangle_positions(sd as usize);
+                let hit = bvh.closest((a + b + cc) / 3.0).unwrap();
+                if split.face_chart[origin[hit.index as usize] as usize] as usize == chart {
+                    println!("  seed {sd} lies on it, now in cluster {}", x.clustering.face_cluster[sd as usize]);
+                }
+            }
+            let faces: std::collections::HashSet<u32> = c.faces.iter().map(|f| f.0).collect();
+            let verts: std::collections::HashSet<u32> = c.vertices.iter().map(|v| v.0).collect();
+            let mut beside = std::collections::BTreeMap::new();
+            for (f, face) in quad.faces().enumerate() {
+                if !faces.contains(&(f as u32)) && face.iter().filter(|v| verts.contains(v)).count() >= 2 {
+                    let ch = split.face_chart[f];
+                    let d = &split.charts[ch as usize];
+                    beside.insert(ch, (d.size, cover[ch as usize].len()));
+                }
+            }
+            println!("  charts beside it (size, clusters covering): {beside:?}");
+            for &(k, _) in by.iter().take(4) {
+                let (h, w) = home[&k];
+                println!("  cluster {k} is homed on chart {h} ({}×{} faces), {:.0} % of the cluster's area there", split.charts[h].size[0], split.charts[h].size[1], 100.0 * w / cover.iter().map(|m| m.get(&k).copied().unwrap_or(0.0)).sum::<f64>());
+            }
+        }
+    }
+}
