@@ -356,7 +356,18 @@ fn unclustered_charts() {
                     beside.insert(ch, (d.size, cover[ch as usize].len()));
                 }
             }
-            println!("  charts beside it (size, clusters covering): {beside:?}");
+            let seeds_on = |ch: usize| {
+                x.clustering
+                    .seeds
+                    .iter()
+                    .filter(|&&sd| {
+                        let [a, b, cc] = x.surface.triangle_positions(sd as usize);
+                        split.face_chart[origin[bvh.closest((a + b + cc) / 3.0).unwrap().index as usize] as usize] as usize == ch
+                    })
+                    .count()
+            };
+            let beside: std::collections::BTreeMap<u32, ([usize; 2], usize, usize)> = beside.into_iter().map(|(ch, (size, n))| (ch, (size, n, seeds_on(ch as usize)))).collect();
+            println!("  charts beside it (size, clusters covering, seeds): {beside:?}");
             for &(k, _) in by.iter().take(4) {
                 let (h, w) = home[&k];
                 println!("  cluster {k} is homed on chart {h} ({}×{} faces), {:.0} % of the cluster's area there", split.charts[h].size[0], split.charts[h].size[1], 100.0 * w / cover.iter().map(|m| m.get(&k).copied().unwrap_or(0.0)).sum::<f64>());
