@@ -301,6 +301,12 @@ fn unclustered_charts() {
     let split = squadgen::cdf::ChartSplit::from_quad_mesh(&quad, 130.0).unwrap();
     let (tris, origin) = quad.triangulated();
     let bvh = tri_bvh(&tris);
+    // The input chart under a surface triangle (closest input face).
+    let chart_under = |t: usize| {
+        let [a, b, c] = x.surface.triangle_positions(t);
+        split.face_chart[origin[bvh.closest((a + b + c) / 3.0).unwrap().index as usize] as usize] as usize
+    };
+    let seed_chart: Vec<usize> = x.clustering.seeds.iter().map(|&sd| chart_under(sd as usize)).collect();
     let n = split.charts.len();
     // Per chart: cluster → covered area; and the chart's area.
     let mut cover: Vec<std::collections::HashMap<u32, f64>> = vec![Default::default(); n];
@@ -308,8 +314,7 @@ fn unclustered_charts() {
     for (t, &k) in x.clustering.face_cluster.iter().enumerate() {
         let [a, b, c] = x.surface.triangle_positions(t);
         let w = 0.5 * (b - a).cross(c - a).length();
-        let hit = bvh.closest((a + b + c) / 3.0).unwrap();
-        let chart = split.face_chart[origin[hit.index as usize] as usize] as usize;
+        let chart = chart_under(t);
         *cover[chart].entry(k).or_default() += w;
         chart_area[chart] += w;
     }
@@ -339,12 +344,8 @@ fn unclustered_charts() {
                 homed[chart], c.size[0], c.size[1], chart_area[chart], centre, &by[..by.len().min(4)]
             );
             // Seeds that fell on this chart, and the charts beside it.
-            for &sd in &x.clustering.seeds {
-                let [a, b, cc] = x.surface.triangle_positions(sd as usize);
-                let hit = bvh.closest((a + b + cc) / 3.0).unwrap();
-                if split.face_chart[origin[hit.index as usize] as usize] as usize == chart {
-                    println!("  seed {sd} lies on it, now in cluster {}", x.clustering.face_cluster[sd as usize]);
-                }
+            for (&sd, _) in x.clustering.seeds.iter().zip(&seed_chart).filter(|(_, &ch)| ch == chart) {
+                println!("  seed {sd} lies on it, now in cluster {}", x.clustering.face_cluster[sd as usize]);
             }
             let faces: std::collections::HashSet<u32> = c.faces.iter().map(|f| f.0).collect();
             let verts: std::collections::HashSet<u32> = c.vertices.iter().map(|v| v.0).collect();
@@ -356,16 +357,7 @@ fn unclustered_charts() {
                     beside.insert(ch, (d.size, cover[ch as usize].len()));
                 }
             }
-            let seeds_on = |ch: usize| {
-                x.clustering
-                    .seeds
-                    .iter()
-                    .filter(|&&sd| {
-                        let [a, b, cc] = x.surface.triangle_positions(sd as usize);
-                        split.face_chart[origin[bvh.closest((a + b + cc) / 3.0).unwrap().index as usize] as usize] as usize == ch
-                    })
-                    .count()
-            };
+            let seeds_on = |ch: usize| seed_chart.iter().filter(|&&s| s == ch).count();
             let beside: std::collections::BTreeMap<u32, ([usize; 2], usize, usize)> = beside.into_iter().map(|(ch, (size, n))| (ch, (size, n, seeds_on(ch as usize)))).collect();
             println!("  charts beside it (size, clusters covering, seeds): {beside:?}");
             for &(k, _) in by.iter().take(4) {

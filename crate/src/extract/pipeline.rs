@@ -520,9 +520,14 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
             extraction.seconds.remesh = remesh_seconds;
             let output = OutputSummary::measure(&extraction.mesh, &tris, options.hausdorff_samples)
                 .map_err(|e| layout_err("extracted mesh", e))?;
-            let matched = input_at_output_faces(quad, output.faces).map_err(|e| layout_err("input at the output's resolution", e))?;
-            Ok((extraction, output, matched))
+            Ok((extraction, output))
         })
+    };
+    // The report figure is computed once, for the extraction returned, and never decides which
+    // attempt succeeds.
+    let finished = |extraction: Extraction, output: OutputSummary, densify: u32, component_densify: Vec<u32>| {
+        let matched = input_at_output_faces(quad, output.faces).map_err(|e| layout_err("input at the output's resolution", e))?;
+        Ok(RoundTrip { input, output, extraction, target_edge, densify, component_densify, input_at_output_faces: matched })
     };
     // Several parts (a car body and its wheels): each part gets the first factor that traces it,
     // so that a one-chart wheel is densified and the body keeps its plain, larger charts.
@@ -530,9 +535,9 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
         let per_component = component_densify_factors(&surface, &mut oracle, factors, &extract, options);
         oracle.set_component_densify(per_component.clone());
         let noisy = NoisySource { inner: &oracle, sigma: options.noise, seed: options.seed };
-        if let Ok((extraction, output, input_at_output_faces)) = measured(extract_quad_mesh(&surface, &noisy, &extract)) {
+        if let Ok((extraction, output)) = measured(extract_quad_mesh(&surface, &noisy, &extract)) {
             let densify = per_component.iter().copied().max().unwrap_or(0);
-            return Ok(RoundTrip { input, output, extraction, target_edge, densify, component_densify: per_component, input_at_output_faces });
+            return finished(extraction, output, densify, per_component);
         }
         oracle.set_component_densify(Vec::new());
     }
@@ -551,9 +556,7 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
         oracle.set_densify(n);
         let noisy = NoisySource { inner: &oracle, sigma: options.noise, seed: options.seed };
         match measured(extract_quad_mesh(&surface, &noisy, &extract)) {
-            Ok((extraction, output, input_at_output_faces)) => {
-                return Ok(RoundTrip { input, output, extraction, target_edge, densify: n, component_densify: Vec::new(), input_at_output_faces });
-            }
+            Ok((extraction, output)) => return finished(extraction, output, n, Vec::new()),
             Err(e) => last_error = Some(e),
         }
     }
