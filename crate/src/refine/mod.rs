@@ -11,6 +11,9 @@
 //! whose edge midpoints lie farthest from the surface first: a full level quadruples tiny
 //! charts too, and large charts can stay coarser than the surface they cover. What those rounds
 //! leave (their next sheets too big for the budget) goes to the smaller sheets that still fit.
+//! Last, a chart whose refined faces cover too little of its surface (projection folded it
+//! onto a strip, as round a thin fin) has its interior re-placed through a map onto a polygon
+//! ([`unfold`]).
 //!
 //! Vertex roles: a layout corner stays where it is when it is `fixed` or touches a line edge
 //! (feature, layout boundary, or a side with a surface path), because that is where lines meet;
@@ -26,6 +29,7 @@ mod project;
 mod sheets;
 mod smooth;
 mod subdivide;
+mod unfold;
 #[cfg(test)]
 mod tests;
 
@@ -104,6 +108,8 @@ pub struct Refined {
     pub levels: u32,
     /// Rounds of sheet splits after the last level (when the face cap stopped the next one).
     pub sheet_rounds: u32,
+    /// Charts whose interior was re-placed because projection had folded them (see [`unfold`]).
+    pub unfolded_charts: usize,
 }
 
 /// Why the input cannot be refined.
@@ -177,6 +183,7 @@ pub fn refine(layout: &LayoutInput, target: &Target, options: &RefineOptions) ->
             }
         }
     }
+    let unfolded_charts = if levels > 0 { unfold::unfold_folded_charts(&mut work, target, layout.mesh) } else { 0 };
     let feature_edges = work.feature_edges(&checked);
-    Ok(Refined { mesh: work.mesh, feature_edges, levels, sheet_rounds: rounds })
+    Ok(Refined { mesh: work.mesh, feature_edges, levels, sheet_rounds: rounds, unfolded_charts })
 }

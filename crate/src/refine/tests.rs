@@ -514,3 +514,91 @@ fn interior_side_paths_are_smoothed_and_feature_sides_kept() {
     }
     assert!(kept.iter().any(|q| (q.x - 1.0).abs() > 0.005), "the feature side follows the staircase");
 }
+
+/// A thin plate over [0, 1] × [−1, 1], open along x = 0, thickness 2·c·(1 − x)(1 − y²): its two
+/// faces meet at the rim (x = 1 and y = ±1). `n` cells per unit length. Returns the surface and
+/// its vertex index at (x index i, y index j) on the top (`true`) or bottom face.
+fn thin_plate(n: usize, c: f64) -> (TriMesh, impl Fn(usize, usize, bool) -> u32) {
+    let (nx, ny) = (n, 2 * n);
+    let rim = move |i: usize, j: usize| i == nx || j == 0 || j == ny;
+    let mut positions = Vec::new();
+    let mut top = vec![0u32; (nx + 1) * (ny + 1)];
+    let mut bottom = top.clone();
+    for j in 0..=ny {
+        for i in 0..=nx {
+            let (x, y) = (i as f64 / n as f64, -1.0 + j as f64 / n as f64);
+            let h = c * (1.0 - x) * (1.0 - y * y);
+            top[j * (nx + 1) + i] = positions.len() as u32;
+            positions.push(DVec3::new(x, y, h));
+            bottom[j * (nx + 1) + i] = if rim(i, j) {
+                top[j * (nx + 1) + i]
+            } else {
+                positions.push(DVec3::new(x, y, -h));
+                positions.len() as u32 - 1
+            };
+        }
+    }
+    let mut triangles = Vec::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            let q = |ids: &[u32], di: usize, dj: usize| ids[(j + dj) * (nx + 1) + i + di];
+            // A diagonal between two rim vertices would give a triangle shared by both faces.
+            let split: [[(usize, usize); 3]; 2] = if rim(i, j) && rim(i + 1, j + 1) {
+                [[(0, 0), (1, 0), (0, 1)], [(1, 0), (1, 1), (0, 1)]]
+            } else {
+                [[(0, 0), (1, 0), (1, 1)], [(0, 0), (1, 1), (0, 1)]]
+            };
+            for t in split {
+                triangles.push(t.map(|(di, dj)| q(&top, di, dj)));
+                triangles.push([t[0], t[2], t[1]].map(|(di, dj)| q(&bottom, di, dj)));
+            }
+        }
+    }
+    let at = move |i: usize, j: usize, on_top: bool| if on_top { top[j * (nx + 1) + i] } else { bottom[j * (nx + 1) + i] };
+    (TriMesh { positions, triangles }, at)
+}
+
+#[test]
+fn a_chart_wrapping_a_thin_plate_is_spread_over_all_of_it() {
+    // One chart, its corners on the open edge at y = ±0.5 on both faces: its two sides that cross
+    // the rim run round the plate's ends, and the rim bulges a whole plate length beyond the
+    // chord between them. Projection alone leaves the grid on a strip by the open edge.
+    let n = 8;
+    let (surface, at) = thin_plate(n, 0.05);
+    let corners = [(n / 2, true), (3 * n / 2, true), (3 * n / 2, false), (n / 2, false)];
+    let corner_ids: Vec<u32> = corners.iter().map(|&(j, t)| at(0, j, t)).collect();
+    let layout = PolyMesh::from_faces(corner_ids.iter().map(|&v| surface.positions[v as usize]).collect(), [[0u32, 1, 2, 3]]);
+    // Side paths along the open edge, round the ends through the rim points (0, ±1, 0).
+    let edge_path = |from: (usize, bool), to: (usize, bool)| -> Vec<DVec3> {
+        let walk = |a: usize, b: usize, t: bool| -> Vec<DVec3> {
+            let js: Vec<usize> = if a <= b { (a..=b).collect() } else { (b..=a).rev().collect() };
+            js.into_iter().map(|j| surface.positions[at(0, j, t) as usize]).collect()
+        };
+        if from.1 == to.1 {
+            return walk(from.0, to.0, from.1);
+        }
+        let end = if from.0 > n { 2 * n } else { 0 };
+        let mut path = walk(from.0, end, from.1);
+        path.extend(walk(end, to.0, to.1).into_iter().skip(1));
+        path
+    };
+    let paths = vec![(0..4).map(|k| edge_path(corners[k], corners[(k + 1) % 4])).collect::<Vec<_>>()];
+    let fixed = vec![true; 4];
+    let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: Some(&paths) };
+    let triangle_face = vec![0u32; surface.triangles.len()];
+    let target = Target { surface: &surface, surface_features: &[], triangle_face: Some(&triangle_face) };
+    let area = |t: &[[DVec3; 3]]| t.iter().map(|t| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length()).sum::<f64>();
+    let surface_tris: Vec<[DVec3; 3]> = (0..surface.num_triangles()).map(|t| surface.triangle_positions(t)).collect();
+    let r = refine(&input, &target, &RefineOptions::default()).unwrap();
+    assert_eq!(r.unfolded_charts, 1);
+    assert_eq!(r.mesh.num_faces(), 64);
+    // Projection alone had covered 4 % of the plate.
+    let cover = area(&tris(&r.mesh)) / area(&surface_tris);
+    assert!(cover > 0.9, "cover {cover}");
+    // On the surface, not only near it.
+    assert!(surface_distances(&surface, &r.mesh.positions).iter().all(|&x| x < 1e-9));
+    // Finer grids reach the rim's corners (0.45 of the diagonal away without the repair).
+    let fine = refine(&input, &target, &RefineOptions { levels: 5, ..RefineOptions::default() }).unwrap();
+    let d = hausdorff_distance(&tris(&fine.mesh), &surface_tris, 20_000).unwrap();
+    assert!(d < 0.03, "Hausdorff {d}");
+}
