@@ -354,28 +354,30 @@ impl PlanarLocator {
         // The embedding lies in the unit polygon; a margin keeps rounding at its rim inside the grid.
         let origin = DVec2::splat(-1.0 - 1e-6);
         let cell = (2.0 + 2e-6) / side as f64;
-        let mut buckets = vec![Vec::new(); side * side];
-        let index = |q: DVec2| {
-            let c = ((q - origin) / cell).floor();
-            [(c.x.max(0.0) as usize).min(side - 1), (c.y.max(0.0) as usize).min(side - 1)]
-        };
-        for (t, c) in corners.iter().enumerate() {
-            let lo = index(c[0].min(c[1]).min(c[2]));
-            let hi = index(c[0].max(c[1]).max(c[2]));
+        let mut locator = Self { corners, origin, cell, side, buckets: vec![Vec::new(); side * side] };
+        for t in 0..locator.corners.len() {
+            let c = locator.corners[t];
+            let lo = locator.bucket_of(c[0].min(c[1]).min(c[2]));
+            let hi = locator.bucket_of(c[0].max(c[1]).max(c[2]));
             for y in lo[1]..=hi[1] {
                 for x in lo[0]..=hi[0] {
-                    buckets[y * side + x].push(t as u32);
+                    locator.buckets[y * side + x].push(t as u32);
                 }
             }
         }
-        Self { corners, origin, cell, side, buckets }
+        locator
+    }
+
+    /// Column and row of the bucket holding `q` (clamped to the grid).
+    fn bucket_of(&self, q: DVec2) -> [usize; 2] {
+        let c = ((q - self.origin) / self.cell).floor();
+        [(c.x.max(0.0) as usize).min(self.side - 1), (c.y.max(0.0) as usize).min(self.side - 1)]
     }
 
     /// The triangle containing `q` (the one it lies least outside of, when rounding puts it in
     /// none) and `q`'s barycentric coordinates there, clamped to the triangle.
     fn barycentric(&self, q: DVec2) -> (usize, [f64; 3]) {
-        let c = ((q - self.origin) / self.cell).floor();
-        let [x, y] = [(c.x.max(0.0) as usize).min(self.side - 1), (c.y.max(0.0) as usize).min(self.side - 1)];
+        let [x, y] = self.bucket_of(q);
         let score = |t: u32| {
             let w = barycentric_in(&self.corners[t as usize], q);
             (w[0].min(w[1]).min(w[2]), w)
