@@ -533,6 +533,7 @@ fn extract_cli_reads_safetensors_fields() {
     let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(j["clusters"], 6);
     assert_eq!(j["layout_faces"], 6);
+    assert_eq!(j["unfolded_charts"], 0);
     assert_eq!(j["output"]["charts"], 6);
     assert_eq!(j["output"]["irregular_vertices"], 8);
     assert_eq!(j["output"]["non_quads"], 0);

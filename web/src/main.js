@@ -266,7 +266,7 @@ async function runExtract() {
     ['fields', fields.name],
     ['triangles', r.triangles],
     ['clusters / layout faces', `${r.clusters} / ${r.layout_faces}`],
-    ['refinement levels', r.levels],
+    ['refinement levels (folded charts re-placed)', `${r.levels} (${r.unfolded_charts})`],
     ['faces (quads / non-quads)', `${o.faces} (${o.quads} / ${o.non_quads})`],
     ['N_c (charts)', o.charts],
     ['N_I (irregular vertices)', o.irregular_vertices],

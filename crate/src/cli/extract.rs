@@ -105,7 +105,7 @@ pub fn run(args: &ExtractArgs) -> Result<ExitCode, UserError> {
     println!("{} + {} -> {}", args.mesh.display(), args.fields.display(), args.output.display());
     println!("  triangles           {}", out.triangles);
     println!("  clusters            {} (layout faces {})", out.clusters, out.layout_faces);
-    println!("  refinement levels   {}", out.levels);
+    println!("  refinement levels   {} (folded charts re-placed: {})", out.levels, out.unfolded_charts);
     if densify > 0 {
         println!("  densified fields    factor {densify} (the plain fields' clusters form no polygon layout)");
     }

@@ -76,6 +76,8 @@ pub struct Extraction {
     pub mesh_features: Vec<[u32; 2]>,
     /// Subdivision levels refinement performed.
     pub levels: u32,
+    /// Charts whose interior refinement re-placed because projection had folded them.
+    pub unfolded_charts: usize,
     /// The traced layout (one polygon per cluster).
     pub layout: Layout,
     /// The discretised surface the fields were queried on.
@@ -139,14 +141,14 @@ pub fn extract_quad_mesh(tri: &TriMesh, source: &dyn FieldSource, options: &Extr
     let (surface_features, clustering, adjacency) = clustering?;
     let layout = timed(&mut seconds.layout, || trace_layout_with(&surface, &adjacency, &clustering, &surface_features))?;
     drop(adjacency);
-    let (mesh, mesh_features, levels) = match &options.refine {
-        None => (layout.mesh.clone(), layout.feature_edges.clone(), 0),
+    let (mesh, mesh_features, levels, unfolded_charts) = match &options.refine {
+        None => (layout.mesh.clone(), layout.feature_edges.clone(), 0, 0),
         Some(o) => {
             let r = timed(&mut seconds.refine, || refine_layout(&layout, &surface, &surface_features, &clustering, o))?;
-            (r.mesh, r.feature_edges, r.levels)
+            (r.mesh, r.feature_edges, r.levels, r.unfolded_charts)
         }
     };
-    Ok(Extraction { mesh, mesh_features, levels, layout, surface, surface_features, clustering, seconds })
+    Ok(Extraction { mesh, mesh_features, levels, unfolded_charts, layout, surface, surface_features, clustering, seconds })
 }
 
 /// Sharp edges of `mesh`: interior edges whose face normals differ by more than
@@ -368,6 +370,8 @@ pub struct ExtractReport {
     pub layout_faces: usize,
     /// Refinement levels performed.
     pub levels: u32,
+    /// Charts whose interior refinement re-placed because projection had folded them.
+    pub unfolded_charts: usize,
     /// Figures of the extracted mesh.
     pub output: OutputSummary,
     /// Time per stage.
@@ -382,6 +386,7 @@ impl ExtractReport {
             clusters: extraction.clustering.count,
             layout_faces: extraction.layout.mesh.num_faces(),
             levels: extraction.levels,
+            unfolded_charts: extraction.unfolded_charts,
             output: OutputSummary::measure(&extraction.mesh, tri, 100_000)?,
             seconds: extraction.seconds,
         })
