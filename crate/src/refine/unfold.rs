@@ -20,9 +20,10 @@ use rayon::prelude::*;
 use std::collections::{HashMap, HashSet};
 
 /// Share of its surface triangles' area a refined chart must cover not to count as folded. A
-/// refined chart that follows its surface covers it up to the chord error of its quads (0.95 and
-/// more on the 17 pure-quad round-trip meshes, tiny charts included); the folded ones seen cover
-/// 0.4–0.85.
+/// refined chart that follows its surface covers it up to the chord error of its quads: 0.95 and
+/// more on every chart of the five B_quad meshes measured (fandisk, horse, bunny, rod, joint),
+/// tiny charts included, and no pure-quad round trip changed with the repair; the folded charts
+/// seen (blub, penguin, spot) cover 0.38–0.89.
 pub(super) const MIN_COVER: f64 = 0.9;
 
 /// Rounds of the even-length relaxation of a re-placed chart in its polygon.
