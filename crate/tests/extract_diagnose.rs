@@ -328,6 +328,12 @@ fn unclustered_charts() {
             }
         }
     }
+    let mut cluster_area: std::collections::HashMap<u32, f64> = Default::default();
+    for m in &cover {
+        for (&k, &w) in m {
+            *cluster_area.entry(k).or_default() += w;
+        }
+    }
     let mut homed = vec![0usize; n];
     for (_, &(chart, _)) in &home {
         homed[chart] += 1;
@@ -362,7 +368,7 @@ fn unclustered_charts() {
             println!("  charts beside it (size, clusters covering, seeds): {beside:?}");
             for &(k, _) in by.iter().take(4) {
                 let (h, w) = home[&k];
-                println!("  cluster {k} is homed on chart {h} ({}×{} faces), {:.0} % of the cluster's area there", split.charts[h].size[0], split.charts[h].size[1], 100.0 * w / cover.iter().map(|m| m.get(&k).copied().unwrap_or(0.0)).sum::<f64>());
+                println!("  cluster {k} is homed on chart {h} ({}×{} faces), {:.0} % of the cluster's area there", split.charts[h].size[0], split.charts[h].size[1], 100.0 * w / cluster_area[&k]);
             }
         }
     }

@@ -14,7 +14,8 @@
 
 use super::subdivide::Work;
 use super::Target;
-use crate::mesh::{PolyMesh, TriMesh};
+use crate::mesh::bvh::Bvh;
+use crate::mesh::{HalfEdgeMesh, PolyMesh, TriMesh};
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use std::collections::{HashMap, HashSet};
@@ -91,8 +92,8 @@ fn unfolded_interior(
     surface: &TriMesh,
     corners: &[u32],
 ) -> Option<Vec<(u32, DVec3)>> {
-    let mut patch = Disk::new(faces.iter().copied())?;
-    let mut region = Disk::new(triangles.iter().map(|t| &t[..]))?;
+    let patch = Disk::new(faces.iter().copied())?;
+    let region = Disk::new(triangles.iter().map(|t| &t[..]))?;
     let patch_at = |v: u32| positions[v as usize];
     let surface_at = |v: u32| surface.positions[v as usize];
     // The corners are vertices of the refined chart; on the surface, the nearest boundary vertices.
@@ -159,71 +160,35 @@ struct Disk {
     vertices: Vec<u32>,
     /// Per local vertex: its neighbours along mesh edges.
     neighbours: Vec<Vec<u32>>,
-    /// The boundary loop in the faces' orientation.
+    /// The boundary loop (local vertices, in the order of its boundary half-edges).
     boundary: Vec<u32>,
 }
 
 impl Disk {
     /// The disk `faces` form, or `None` when they are not one consistently oriented manifold disk.
-    fn new<'f>(faces: impl Iterator<Item = &'f [u32]> + Clone) -> Option<Self> {
+    fn new<'f>(faces: impl Iterator<Item = &'f [u32]>) -> Option<Self> {
         let mut local: HashMap<u32, u32> = HashMap::new();
         let mut vertices = Vec::new();
-        let mut directed: HashSet<[u32; 2]> = HashSet::new();
-        let mut face_count = 0usize;
-        for face in faces {
-            face_count += 1;
-            let ids: Vec<u32> = face
-                .iter()
-                .map(|&v| {
-                    *local.entry(v).or_insert_with(|| {
-                        vertices.push(v);
-                        vertices.len() as u32 - 1
+        let faces: Vec<Vec<u32>> = faces
+            .map(|face| {
+                face.iter()
+                    .map(|&v| {
+                        *local.entry(v).or_insert_with(|| {
+                            vertices.push(v);
+                            vertices.len() as u32 - 1
+                        })
                     })
-                })
-                .collect();
-            for i in 0..ids.len() {
-                if !directed.insert([ids[i], ids[(i + 1) % ids.len()]]) {
-                    return None;
-                }
-            }
-        }
-        let mut neighbours = vec![Vec::new(); vertices.len()];
-        let mut edges = 0usize;
-        let mut next: HashMap<u32, u32> = HashMap::new();
-        for &[a, b] in &directed {
-            if !directed.contains(&[b, a]) {
-                if next.insert(a, b).is_some() {
-                    return None;
-                }
-                edges += 1;
-            } else if a > b {
-                continue;
-            } else {
-                edges += 1;
-            }
-            neighbours[a as usize].push(b);
-            neighbours[b as usize].push(a);
-        }
-        // Euler characteristic 1 and a single boundary loop: a disk.
-        if vertices.len() + face_count != edges + 1 || next.is_empty() {
+                    .collect()
+            })
+            .collect();
+        let he = HalfEdgeMesh::from_faces(vertices.len(), faces.iter().map(Vec::as_slice)).ok()?;
+        // One boundary loop and Euler characteristic 1: a disk.
+        let loops = he.boundary_loops();
+        if loops.len() != 1 || he.num_vertices() + he.num_faces() != he.num_edges() + 1 {
             return None;
         }
-        let start = *next.keys().min()?;
-        let mut boundary = vec![start];
-        let mut v = next[&start];
-        while v != start {
-            if boundary.len() > next.len() {
-                return None;
-            }
-            boundary.push(v);
-            v = *next.get(&v)?;
-        }
-        if boundary.len() != next.len() {
-            return None;
-        }
-        for n in &mut neighbours {
-            n.sort_unstable();
-        }
+        let boundary = loops[0].iter().map(|&h| he.tail(h).0).collect();
+        let neighbours = he.vertices().map(|v| he.vertex_neighbors(v).map(|w| w.0).collect()).collect();
         Some(Self { vertices, neighbours, boundary })
     }
 
@@ -231,7 +196,7 @@ impl Disk {
     /// loop): the boundary laid out by arc length (`at` gives mesh positions) between corners,
     /// every interior vertex at the mean of its neighbours. `None` when the corners are not
     /// distinct and in the loop's cyclic order, in either direction.
-    fn tutte(&mut self, at: &dyn Fn(u32) -> DVec3, corners: &[usize]) -> Option<Vec<DVec2>> {
+    fn tutte(&self, at: &dyn Fn(u32) -> DVec3, corners: &[usize]) -> Option<Vec<DVec2>> {
         let n = corners.len();
         let len = self.boundary.len();
         if n < 3 || corners.iter().collect::<HashSet<_>>().len() != n {
@@ -239,9 +204,10 @@ impl Disk {
         }
         let descents = |c: &[usize]| (0..n).filter(|&k| c[(k + 1) % n] < c[k]).count();
         let mut corners = corners.to_vec();
+        let mut boundary = self.boundary.clone();
         if descents(&corners) != 1 {
-            // The loop runs the other way round (the surface's orientation differs from the layout's).
-            self.boundary.reverse();
+            // The loop runs against the corners' order (the two meshes' orientations differ).
+            boundary.reverse();
             corners.iter_mut().for_each(|c| *c = len - 1 - *c);
             if descents(&corners) != 1 {
                 return None;
@@ -254,7 +220,7 @@ impl Disk {
         for k in 0..n {
             let (from, to) = (corners[k], corners[(k + 1) % n]);
             let steps = (to + len - from) % len;
-            let loop_at = |i: usize| at(self.vertices[self.boundary[(from + i) % len] as usize]);
+            let loop_at = |i: usize| at(self.vertices[boundary[(from + i) % len] as usize]);
             let mut arc = vec![0.0; steps + 1];
             for i in 1..=steps {
                 arc[i] = arc[i - 1] + loop_at(i - 1).distance(loop_at(i));
@@ -262,7 +228,7 @@ impl Disk {
             let total = arc[steps];
             for i in 0..steps {
                 let t = if total > 0.0 { arc[i] / total } else { i as f64 / steps as f64 };
-                let l = self.boundary[(from + i) % len] as usize;
+                let l = boundary[(from + i) % len] as usize;
                 uv[l] = polygon[k].lerp(polygon[(k + 1) % n], t);
                 fixed[l] = true;
             }
@@ -337,72 +303,36 @@ fn harmonic(neighbours: &[Vec<u32>], fixed: &[bool], values: &[f64]) -> Vec<f64>
     x
 }
 
-/// Point location among triangles laid out in the plane, through a uniform grid of buckets.
+/// Point location among triangles laid out in the plane (as z = 0 in a [`Bvh`]).
 struct PlanarLocator {
-    corners: Vec<[DVec2; 3]>,
-    origin: DVec2,
-    cell: f64,
-    side: usize,
-    buckets: Vec<Vec<u32>>,
+    tree: Bvh<[DVec3; 3]>,
 }
 
 impl PlanarLocator {
-    /// Buckets the `triangles` of `disk` at their embedded positions `uv`.
+    /// The `triangles` of `disk` at their embedded positions `uv`.
     fn new(disk: &Disk, uv: &[DVec2], triangles: &[[u32; 3]]) -> Self {
         let local: HashMap<u32, u32> = disk.vertices.iter().enumerate().map(|(l, &v)| (v, l as u32)).collect();
-        let corners: Vec<[DVec2; 3]> = triangles.iter().map(|t| t.map(|v| uv[local[&v] as usize])).collect();
-        let side = ((corners.len() as f64).sqrt().ceil() as usize).max(1);
-        // The embedding lies in the unit polygon; a margin keeps rounding at its rim inside the grid.
-        let origin = DVec2::splat(-1.0 - 1e-6);
-        let cell = (2.0 + 2e-6) / side as f64;
-        let mut locator = Self { corners, origin, cell, side, buckets: vec![Vec::new(); side * side] };
-        for t in 0..locator.corners.len() {
-            let c = locator.corners[t];
-            let lo = locator.bucket_of(c[0].min(c[1]).min(c[2]));
-            let hi = locator.bucket_of(c[0].max(c[1]).max(c[2]));
-            for y in lo[1]..=hi[1] {
-                for x in lo[0]..=hi[0] {
-                    locator.buckets[y * side + x].push(t as u32);
-                }
-            }
-        }
-        locator
+        Self { tree: Bvh::new(triangles.iter().map(|t| t.map(|v| uv[local[&v] as usize].extend(0.0))).collect()) }
     }
 
-    /// Column and row of the bucket holding `q` (clamped to the grid).
-    fn bucket_of(&self, q: DVec2) -> [usize; 2] {
-        let c = ((q - self.origin) / self.cell).floor();
-        [(c.x.max(0.0) as usize).min(self.side - 1), (c.y.max(0.0) as usize).min(self.side - 1)]
-    }
-
-    /// The triangle containing `q` (the one it lies least outside of, when rounding puts it in
-    /// none) and `q`'s barycentric coordinates there, clamped to the triangle.
+    /// The triangle nearest `q` (containing it, unless rounding put it outside every one) and
+    /// the barycentric coordinates there of its point nearest `q`.
     fn barycentric(&self, q: DVec2) -> (usize, [f64; 3]) {
-        let [x, y] = self.bucket_of(q);
-        let score = |t: u32| {
-            let w = barycentric_in(&self.corners[t as usize], q);
-            (w[0].min(w[1]).min(w[2]), w)
-        };
-        let best = |candidates: &mut dyn Iterator<Item = u32>| {
-            candidates.map(|t| (t, score(t))).max_by(|a, b| a.1 .0.total_cmp(&b.1 .0))
-        };
-        let found = best(&mut self.buckets[y * self.side + x].iter().copied())
-            .filter(|(_, (inside, _))| *inside >= -1e-9)
-            .or_else(|| best(&mut (0..self.corners.len() as u32)));
-        let (t, (_, w)) = found.unwrap_or((0, (0.0, [1.0, 0.0, 0.0])));
-        let w = w.map(|x| x.max(0.0));
+        let Some(hit) = self.tree.closest(q.extend(0.0)) else { return (0, [1.0, 0.0, 0.0]) };
+        let t = hit.index as usize;
+        let corners = self.tree.primitives()[t].map(|c| c.truncate());
+        let w = barycentric_in(&corners, hit.point.truncate()).map(|x| x.max(0.0));
         let sum = w[0] + w[1] + w[2];
-        let w = if sum > 0.0 { w.map(|x| x / sum) } else { [1.0 / 3.0; 3] };
-        (t as usize, w)
+        (t, if sum > 0.0 { w.map(|x| x / sum) } else { [1.0, 0.0, 0.0] })
     }
 }
 
-/// Barycentric coordinates of `q` in the planar triangle `c` (all zero for a degenerate one).
+/// Barycentric coordinates of `q` in the planar triangle `c` (its first corner for a degenerate one).
 fn barycentric_in(c: &[DVec2; 3], q: DVec2) -> [f64; 3] {
     let (e1, e2, d) = (c[1] - c[0], c[2] - c[0], q - c[0]);
     let det = e1.perp_dot(e2);
     if det.abs() < 1e-300 {
-        return [f64::NEG_INFINITY, 0.0, 0.0];
+        return [1.0, 0.0, 0.0];
     }
     let b1 = d.perp_dot(e2) / det;
     let b2 = e1.perp_dot(d) / det;
