@@ -64,8 +64,8 @@ pub enum ExtractError {
     #[error("field file: {0}")]
     File(String),
     /// A field file does not match the mesh.
-    #[error("field file has {found} rows, the mesh needs {faces} (faces) or {faces} + {vertices} (faces then vertices)")]
-    RowCount { found: usize, faces: usize, vertices: usize },
+    #[error("field file: `{key}` has {found} rows, the mesh needs {faces} (faces) or {faces} + {vertices} (faces then vertices)")]
+    RowCount { key: &'static str, found: usize, faces: usize, vertices: usize },
     /// A field file lacks a key the extractor reads.
     #[error("field file lacks `{0}`")]
     MissingKey(&'static str),

@@ -165,7 +165,7 @@ impl FileFields {
             let a = get(name).ok_or(ExtractError::MissingKey(name))?;
             let rows = a.shape.first().copied().unwrap_or(0);
             if rows != faces && rows != faces + vertices {
-                return Err(ExtractError::RowCount { found: rows, faces, vertices });
+                return Err(ExtractError::RowCount { key: name, found: rows, faces, vertices });
             }
             if a.data.len() != rows {
                 return Err(ExtractError::File(format!("`{name}` must have one value per row, shape {:?}", a.shape)));
@@ -177,7 +177,7 @@ impl FileFields {
             let a = get(name).ok_or(ExtractError::MissingKey(name))?;
             let rows = a.shape.first().copied().unwrap_or(0);
             if rows != faces && rows != faces + vertices {
-                return Err(ExtractError::RowCount { found: rows, faces, vertices });
+                return Err(ExtractError::RowCount { key: name, found: rows, faces, vertices });
             }
             if a.data.len() != 3 * rows {
                 return Err(ExtractError::File(format!("`{name}` must be [N, 3], shape {:?}", a.shape)));
@@ -214,28 +214,32 @@ impl FileFields {
     /// Reads a numpy `.npz` (stored or deflated entries) for a mesh of the given size.
     pub fn from_npz(bytes: &[u8], faces: usize, vertices: usize) -> Result<Self, ExtractError> {
         let entries = zip_entries(bytes)?;
-        Self::from_arrays(
-            |name| {
-                let want = format!("{name}.npy");
-                entries.iter().find(|(n, _)| *n == want).and_then(|(_, data)| parse_npy(data).ok())
-            },
-            faces,
-            vertices,
-        )
+        // The arrays the extractor reads are parsed here, so that a broken one is reported as
+        // such (naming its entry) rather than as a missing key.
+        let mut arrays = Vec::new();
+        for key in FIELD_KEYS {
+            let entry = format!("{key}.npy");
+            if let Some((_, data)) = entries.iter().find(|(n, _)| *n == entry) {
+                let array = parse_npy(data).map_err(|e| ExtractError::File(format!("{entry}: {e}")))?;
+                arrays.push((key, array));
+            }
+        }
+        Self::from_arrays(|name| arrays.iter().find(|(k, _)| k == &name).map(|(_, a)| a.clone()), faces, vertices)
     }
 
     /// Reads a safetensors file with the same keys for a mesh of the given size.
     pub fn from_safetensors(bytes: &[u8], faces: usize, vertices: usize) -> Result<Self, ExtractError> {
-        let st = safetensors::SafeTensors::deserialize(bytes).map_err(|e| ExtractError::File(format!("safetensors: {e:?}")))?;
-        Self::from_arrays(
-            |name| {
-                let t = st.tensor(name).ok()?;
-                let data = decode(t.dtype(), t.data(), true)?;
-                Some(Array { shape: t.shape().to_vec(), data })
-            },
-            faces,
-            vertices,
-        )
+        let st = safetensors::SafeTensors::deserialize(bytes).map_err(|e| ExtractError::File(format!("safetensors: {e}")))?;
+        let mut arrays = Vec::new();
+        for key in FIELD_KEYS {
+            if let Ok(t) = st.tensor(key) {
+                let data = decode(t.dtype(), t.data(), true).ok_or_else(|| {
+                    ExtractError::File(format!("safetensors: `{key}` has dtype {:?}; F32 or F64 expected", t.dtype()))
+                })?;
+                arrays.push((key, Array { shape: t.shape().to_vec(), data }));
+            }
+        }
+        Self::from_arrays(|name| arrays.iter().find(|(k, _)| k == &name).map(|(_, a)| a.clone()), faces, vertices)
     }
 }
 
@@ -266,94 +270,102 @@ fn decode(dtype: safetensors::Dtype, bytes: &[u8], little: bool) -> Option<Vec<f
     })
 }
 
-/// Parses a `.npy` array of float32 or float64 (C order).
-pub fn parse_npy(bytes: &[u8]) -> Result<Array, ExtractError> {
-    let bad = |m: &str| ExtractError::File(format!("npy: {m}"));
+/// The keys of a field file the extractor reads (`invT` is optional).
+const FIELD_KEYS: [&str; 5] = ["cdf", "dcdf", "offset", "offsetc", "invT"];
+
+/// Parses a `.npy` array of float32 or float64 (C order); the error says what is wrong.
+pub fn parse_npy(bytes: &[u8]) -> Result<Array, String> {
+    let bad = |m: &str| format!("npy: {m}");
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
         return Err(bad("not an npy file"));
     }
-    let (hlen, start) = match bytes[6] {
+    let (hlen, start): (usize, usize) = match bytes[6] {
         1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
         2 | 3 if bytes.len() >= 12 => (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12),
         _ => return Err(bad("unsupported version")),
     };
-    let header = bytes.get(start..start + hlen).ok_or_else(|| bad("truncated header"))?;
+    // On wasm32 a 32-bit header length can overflow `usize` once the offset is added.
+    let header = start.checked_add(hlen).and_then(|end| bytes.get(start..end)).ok_or_else(|| bad("truncated header"))?;
     let header = std::str::from_utf8(header).map_err(|_| bad("header is not text"))?;
+    // The header is a Python dict literal: `{'descr': '<f4', 'fortran_order': False, 'shape': (3, 1), }`.
     let field = |key: &str| -> Option<&str> {
         let i = header.find(&format!("'{key}'"))? + key.len() + 2;
-        Some(header[i..].trim_start().trim_start_matches(':').trim_start())
+        Some(header[i..].trim_start().strip_prefix(':')?.trim_start())
     };
-    let descr = field("descr").ok_or_else(|| bad("no descr"))?;
-    let descr = descr.trim_start_matches('\'');
+    let descr = field("descr").and_then(|d| d.strip_prefix('\'')).ok_or_else(|| bad("no descr"))?;
     let descr = &descr[..descr.find('\'').ok_or_else(|| bad("bad descr"))?];
     if field("fortran_order").is_some_and(|v| v.starts_with("True")) {
         return Err(bad("Fortran order is not supported"));
     }
-    let shape_txt = field("shape").ok_or_else(|| bad("no shape"))?;
-    let shape_txt = &shape_txt[1..shape_txt.find(')').ok_or_else(|| bad("bad shape"))?];
+    let shape_txt = field("shape").and_then(|s| s.strip_prefix('(')).ok_or_else(|| bad("no shape"))?;
+    let shape_txt = &shape_txt[..shape_txt.find(')').ok_or_else(|| bad("bad shape"))?];
     let shape: Vec<usize> = shape_txt
         .split(',')
         .map(str::trim)
         .filter(|s| !s.is_empty())
-        .map(|s| s.parse().map_err(|_| bad("bad shape")))
+        .map(|s| s.parse().map_err(|_| bad(&format!("bad shape ({shape_txt})"))))
         .collect::<Result<_, _>>()?;
     let (dtype, little) = match descr {
         "<f4" | "=f4" => (safetensors::Dtype::F32, true),
         ">f4" => (safetensors::Dtype::F32, false),
         "<f8" | "=f8" => (safetensors::Dtype::F64, true),
         ">f8" => (safetensors::Dtype::F64, false),
-        other => return Err(bad(&format!("dtype {other} is not supported"))),
+        other => return Err(bad(&format!("dtype {other} is not supported (float32 or float64 expected)"))),
     };
-    let count: usize = shape.iter().product();
     let size = if dtype == safetensors::Dtype::F32 { 4 } else { 8 };
-    let body = bytes.get(start + hlen..start + hlen + count * size).ok_or_else(|| bad("truncated data"))?;
+    let bytes_needed = shape.iter().try_fold(size, |n: usize, &d| n.checked_mul(d));
+    let body = bytes_needed
+        .and_then(|n| bytes.get(start + hlen..(start + hlen).checked_add(n)?))
+        .ok_or_else(|| bad(&format!("truncated data for shape {shape:?}")))?;
     let data = decode(dtype, body, little).ok_or_else(|| bad("dtype"))?;
     Ok(Array { shape, data })
 }
 
 /// The entries of a zip archive (stored or deflated), by name, from its central directory.
+/// Offsets and sizes come from the file, so every sum of them is checked.
 pub fn zip_entries(bytes: &[u8]) -> Result<Vec<(String, Vec<u8>)>, ExtractError> {
     let bad = |m: &str| ExtractError::File(format!("zip: {m}"));
-    let u16_at = |i: usize| bytes.get(i..i + 2).map(|b| u16::from_le_bytes([b[0], b[1]]) as usize);
-    let u32_at = |i: usize| bytes.get(i..i + 4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+    let truncated = || bad("truncated");
+    let u16_at = |i: usize| bytes.get(i..i.checked_add(2)?).map(|b| u16::from_le_bytes([b[0], b[1]]) as usize);
+    let u32_at = |i: usize| bytes.get(i..i.checked_add(4)?).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+    let u64_at = |i: usize| bytes.get(i..i.checked_add(8)?).map(|b| u64::from_le_bytes(std::array::from_fn(|k| b[k])));
     // End of central directory: last occurrence of its signature.
     let eocd = (0..bytes.len().saturating_sub(21))
         .rev()
         .find(|&i| bytes[i..i + 4] == [0x50, 0x4b, 0x05, 0x06])
         .ok_or_else(|| bad("no end of central directory"))?;
-    let n = u16_at(eocd + 10).ok_or_else(|| bad("truncated"))?;
-    let mut at = u32_at(eocd + 16).ok_or_else(|| bad("truncated"))?;
+    let n = u16_at(eocd + 10).ok_or_else(truncated)?;
+    let mut at = u32_at(eocd + 16).ok_or_else(truncated)?;
     let mut out = Vec::with_capacity(n);
     for _ in 0..n {
         if u32_at(at) != Some(0x0201_4b50) {
             return Err(bad("bad central directory entry"));
         }
-        let method = u16_at(at + 10).ok_or_else(|| bad("truncated"))?;
-        let mut csize = u32_at(at + 20).ok_or_else(|| bad("truncated"))?;
-        let mut usize_ = u32_at(at + 24).ok_or_else(|| bad("truncated"))?;
-        let (nlen, xlen, clen) = (u16_at(at + 28), u16_at(at + 30), u16_at(at + 32));
-        let (nlen, xlen, clen) = (nlen.ok_or_else(|| bad("truncated"))?, xlen.ok_or_else(|| bad("truncated"))?, clen.ok_or_else(|| bad("truncated"))?);
-        let mut local = u32_at(at + 42).ok_or_else(|| bad("truncated"))?;
+        // `at` points at a signature inside `bytes`, so `at + 46` cannot overflow.
+        let method = u16_at(at + 10).ok_or_else(truncated)?;
+        let mut csize = u32_at(at + 20).ok_or_else(truncated)?;
+        let mut usize_ = u32_at(at + 24).ok_or_else(truncated)?;
+        let nlen = u16_at(at + 28).ok_or_else(truncated)?;
+        let xlen = u16_at(at + 30).ok_or_else(truncated)?;
+        let clen = u16_at(at + 32).ok_or_else(truncated)?;
+        let mut local = u32_at(at + 42).ok_or_else(truncated)?;
         let name = bytes.get(at + 46..at + 46 + nlen).ok_or_else(|| bad("truncated name"))?;
         let name = String::from_utf8_lossy(name).into_owned();
-        // Zip64 (numpy writes it for large arrays): sizes and offset in the 0x0001 extra field.
+        // Zip64 (numpy writes it for large arrays): sizes and offset in the 0x0001 extra field,
+        // each present only where the 32-bit field holds 0xFFFFFFFF.
         let mut x = at + 46 + nlen;
         let xend = x + xlen;
         while x + 4 <= xend {
-            let (id, len) = (u16_at(x).unwrap_or(0), u16_at(x + 2).unwrap_or(0));
+            let (id, len) = (u16_at(x).ok_or_else(truncated)?, u16_at(x + 2).ok_or_else(truncated)?);
             if id == 1 {
                 let mut p = x + 4;
-                let mut take = |cur: &mut usize| {
+                for cur in [&mut usize_, &mut csize, &mut local] {
                     if *cur == 0xFFFF_FFFF {
-                        if let Some(b) = bytes.get(p..p + 8) {
-                            *cur = u64::from_le_bytes(std::array::from_fn(|i| b[i])) as usize;
-                        }
+                        let wide = u64_at(p).ok_or_else(|| bad("truncated zip64 field"))?;
+                        *cur = usize::try_from(wide).map_err(|_| bad("zip64 size beyond this platform"))?;
                         p += 8;
                     }
-                };
-                take(&mut usize_);
-                take(&mut csize);
-                take(&mut local);
+                }
             }
             x += 4 + len;
         }
@@ -361,13 +373,17 @@ pub fn zip_entries(bytes: &[u8]) -> Result<Vec<(String, Vec<u8>)>, ExtractError>
         if u32_at(local) != Some(0x0403_4b50) {
             return Err(bad("bad local header"));
         }
-        let data_at = local + 30 + u16_at(local + 26).unwrap_or(0) + u16_at(local + 28).unwrap_or(0);
-        let raw = bytes.get(data_at..data_at + csize).ok_or_else(|| bad("truncated entry"))?;
+        let data_at = local + 30 + u16_at(local + 26).ok_or_else(truncated)? + u16_at(local + 28).ok_or_else(truncated)?;
+        let raw = data_at
+            .checked_add(csize)
+            .and_then(|end| bytes.get(data_at..end))
+            .ok_or_else(|| bad(&format!("entry {name} is truncated")))?;
         let data = match method {
             0 => raw.to_vec(),
+            // The limit is the size the directory declares: a deflate bomb stops there.
             8 => miniz_oxide::inflate::decompress_to_vec_with_limit(raw, usize_.max(1))
-                .map_err(|e| bad(&format!("inflate: {e:?}")))?,
-            m => return Err(bad(&format!("compression method {m} is not supported"))),
+                .map_err(|e| bad(&format!("entry {name}: inflate: {e:?}")))?,
+            m => return Err(bad(&format!("entry {name}: compression method {m} is not supported"))),
         };
         out.push((name, data));
     }

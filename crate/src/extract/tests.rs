@@ -89,20 +89,25 @@ fn noisy_threshold_still_clusters_without_features() {
     assert!(matches!(err, ExtractError::FieldCount { .. }));
 }
 
+/// A float32 npy file of the given shape, as `numpy.save` writes it.
 fn npy(shape: &[usize], data: &[f32]) -> Vec<u8> {
     let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
     let shape_txt = if dims.len() == 1 { format!("({},)", dims[0]) } else { format!("({})", dims.join(", ")) };
-    let mut header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {shape_txt}, }}");
-    while (10 + header.len() + 1) % 64 != 0 {
+    let body: Vec<u8> = data.iter().flat_map(|v| v.to_le_bytes()).collect();
+    npy_raw(&format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {shape_txt}, }}"), &body)
+}
+
+/// An npy file with a hand-written header (padded as numpy pads it) and raw body bytes.
+fn npy_raw(header_dict: &str, body: &[u8]) -> Vec<u8> {
+    let mut header = header_dict.to_owned();
+    while !(10 + header.len() + 1).is_multiple_of(64) {
         header.push(' ');
     }
     header.push('\n');
     let mut out = b"\x93NUMPY\x01\x00".to_vec();
     out.extend_from_slice(&(header.len() as u16).to_le_bytes());
     out.extend_from_slice(header.as_bytes());
-    for v in data {
-        out.extend_from_slice(&v.to_le_bytes());
-    }
+    out.extend_from_slice(body);
     out
 }
 
@@ -183,6 +188,104 @@ fn safetensors_same_keys() {
     assert!(f.inv_t.is_none());
     let pts = vec![DVec3::ZERO; 3];
     assert!(f.fields(&pts).is_err());
+}
+
+/// Field files written by Python's `zipfile` (stored, and deflated as `numpy.savez_compressed`
+/// writes) and a hand-built safetensors file, all in `tests/data/fields`: the same two faces.
+#[test]
+fn field_files_written_by_python_read_back() {
+    for bytes in [
+        &include_bytes!("../../../tests/data/fields/two_faces_stored.npz")[..],
+        &include_bytes!("../../../tests/data/fields/two_faces_deflated.npz")[..],
+    ] {
+        let f = FileFields::from_named_bytes("fields.NPZ", bytes, 2, 1).unwrap();
+        let cdf: Vec<f64> = f.values.iter().map(|v| v.cdf).collect();
+        assert_eq!(cdf, vec![0.25, 1.0]);
+        assert_eq!(f.values[1].dcdf, 0.125);
+        assert_eq!(f.values[1].to_dual_centre, DVec3::new(4.0, 5.0, 6.0));
+        assert_eq!(f.values[0].to_centre, DVec3::new(-1.0, -2.0, -3.0));
+        assert_eq!(f.inv_t.unwrap()[2][3], 7.0);
+    }
+    let st = include_bytes!("../../../tests/data/fields/two_faces.safetensors");
+    let f = FileFields::from_named_bytes("f.safetensors", st, 2, 0).unwrap();
+    assert_eq!(f.values.iter().map(|v| v.cdf).collect::<Vec<_>>(), vec![0.75, 0.25]);
+    assert_eq!(f.values[0].to_centre, DVec3::splat(2.0));
+    assert!(FileFields::from_named_bytes("f.npy", st, 2, 0).is_err());
+}
+
+#[test]
+fn broken_npy_headers_are_errors_not_panics() {
+    use super::source::parse_npy;
+    let ok = npy_raw("{'descr': '<f4', 'fortran_order': False, 'shape': (2,), }", &[0; 8]);
+    assert_eq!(parse_npy(&ok).unwrap().shape, vec![2]);
+    for (dict, why) in [
+        ("{'descr': '<f4', 'fortran_order': False, 'shape': ), }", "no shape"),
+        ("{'descr': '<f4', 'fortran_order': False, 'shape': é), }", "no shape"),
+        ("{'descr': '<f4', 'fortran_order': False, 'shape' (2,), }", "no shape"),
+        ("{'descr': <f4, 'shape': (2,), }", "no descr"),
+        ("{'descr': '<f4', 'shape': (2, x), }", "bad shape"),
+        // 2^40 × 2^40 × 4 bytes overflows: the size check must not wrap round to a small number.
+        ("{'descr': '<f4', 'shape': (1099511627776, 1099511627776, 16777216), }", "truncated data"),
+        ("{'descr': '<f4', 'shape': (3,), }", "truncated data"),
+        ("{'descr': '<i8', 'shape': (1,), }", "dtype <i8 is not supported"),
+    ] {
+        let err = parse_npy(&npy_raw(dict, &[0; 8])).unwrap_err();
+        assert!(err.contains(why), "{dict}: {err}");
+    }
+    // Version 2 with a header length past the end (and past usize on wasm32 once offset).
+    let mut v2 = b"\x93NUMPY\x02\x00\xff\xff\xff\xff".to_vec();
+    v2.extend_from_slice(b"{'descr'");
+    assert!(parse_npy(&v2).unwrap_err().contains("truncated header"));
+}
+
+#[test]
+fn field_file_errors_name_the_array_and_the_problem() {
+    // A float64 cdf of the wrong length, and an integer dcdf: each error names its key.
+    let cdf_i8 = npy_raw("{'descr': '<i8', 'fortran_order': False, 'shape': (2,), }", &[0; 16]);
+    let zip = zip_stored(&[("cdf.npy", npy(&[2], &[0.5, 0.5])), ("dcdf.npy", cdf_i8)]);
+    let err = FileFields::from_npz(&zip, 2, 0).unwrap_err().to_string();
+    assert!(err.contains("dcdf.npy") && err.contains("<i8"), "{err}");
+    let zip = zip_stored(&[("cdf.npy", npy(&[3], &[0.5; 3]))]);
+    let err = FileFields::from_npz(&zip, 2, 0).unwrap_err();
+    assert!(matches!(err, ExtractError::RowCount { key: "cdf", found: 3, faces: 2, vertices: 0 }), "{err}");
+    assert!(err.to_string().contains("`cdf` has 3 rows"), "{err}");
+
+    use safetensors::tensor::TensorView;
+    use safetensors::Dtype;
+    let ints = [0u8; 16];
+    let views = vec![("cdf", TensorView::new(Dtype::I64, vec![2], &ints).unwrap())];
+    let file = safetensors::serialize(views, &None).unwrap();
+    let err = FileFields::from_safetensors(&file, 2, 0).unwrap_err().to_string();
+    assert!(err.contains("`cdf`") && err.contains("I64"), "{err}");
+}
+
+#[test]
+fn broken_zip_directories_are_errors_not_panics() {
+    use super::source::zip_entries;
+    let good = zip_stored(&[("cdf.npy", npy(&[2], &[0.5, 0.5]))]);
+    assert_eq!(zip_entries(&good).unwrap().len(), 1);
+    let cd = good.len() - 22 - (46 + 7);
+    let patched = |at: usize, bytes: &[u8]| {
+        let mut z = good.clone();
+        z[at..at + bytes.len()].copy_from_slice(bytes);
+        z
+    };
+    for (z, why) in [
+        // Central directory offset past the end.
+        (patched(good.len() - 6, &0xFFFF_FFF0u32.to_le_bytes()), "bad central directory entry"),
+        // Local header offset past the end, then at the end.
+        (patched(cd + 42, &0x7FFF_FFFFu32.to_le_bytes()), "bad local header"),
+        // Compressed size far past the end.
+        (patched(cd + 20, &0xFFFF_FFF0u32.to_le_bytes()), "truncated"),
+        // Zip64 markers with no zip64 field to read them from: sizes stay as declared.
+        (patched(cd + 20, &0xFFFF_FFFFu32.to_le_bytes()), "truncated"),
+        // An unknown compression method.
+        (patched(cd + 10, &[12, 0]), "compression method 12"),
+        (good[..good.len() - 30].to_vec(), "no end of central directory"),
+    ] {
+        let err = zip_entries(&z).unwrap_err().to_string();
+        assert!(err.contains(why), "{why}: {err}");
+    }
 }
 
 /// The pipeline and its round trip ([`super::pipeline`]) on small primitives.
