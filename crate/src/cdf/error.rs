@@ -26,8 +26,9 @@ pub enum CdfError {
     /// A chart description is inconsistent with the mesh.
     #[error("chart {chart}: {reason}")]
     BadChart { chart: usize, reason: String },
-    /// An edge ring crossing a chart has zero average length.
-    #[error("chart {chart}: an edge ring has zero length, so subchart coordinates are undefined")]
+    /// An edge ring crossing a chart has zero average length, or one too large for f64
+    /// (coordinates near 1e300 overflow once squared).
+    #[error("chart {chart}: an edge ring has zero or overflowing length, so subchart coordinates are undefined")]
     ZeroLengthRing { chart: usize },
     /// The surface has zero area, so nothing can be sampled.
     #[error("the surface has zero area; nothing to sample")]

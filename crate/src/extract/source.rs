@@ -156,8 +156,8 @@ pub struct Array {
 impl FileFields {
     /// Builds per-face fields from named arrays for a mesh of `faces` faces and `vertices`
     /// vertices.
-    pub fn from_arrays(
-        get: impl Fn(&str) -> Option<Array>,
+    pub fn from_arrays<'a>(
+        get: impl Fn(&str) -> Option<&'a Array>,
         faces: usize,
         vertices: usize,
     ) -> Result<Self, ExtractError> {
@@ -224,7 +224,7 @@ impl FileFields {
                 arrays.push((key, array));
             }
         }
-        Self::from_arrays(|name| arrays.iter().find(|(k, _)| k == &name).map(|(_, a)| a.clone()), faces, vertices)
+        Self::from_arrays(|name| arrays.iter().find(|(k, _)| k == &name).map(|(_, a)| a), faces, vertices)
     }
 
     /// Reads a safetensors file with the same keys for a mesh of the given size.
@@ -239,7 +239,7 @@ impl FileFields {
                 arrays.push((key, Array { shape: t.shape().to_vec(), data }));
             }
         }
-        Self::from_arrays(|name| arrays.iter().find(|(k, _)| k == &name).map(|(_, a)| a.clone()), faces, vertices)
+        Self::from_arrays(|name| arrays.iter().find(|(k, _)| k == &name).map(|(_, a)| a), faces, vertices)
     }
 }
 

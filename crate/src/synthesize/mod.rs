@@ -287,7 +287,7 @@ pub fn field_arrays(frame: &Frame, fields: &NetFields, rows: usize) -> Result<BT
 /// The fields as the extraction stage reads them, for the faces of `surface`.
 pub fn field_source(frame: &Frame, fields: &NetFields, surface: &TriMesh) -> Result<FileFields, SynthesizeError> {
     let arrays = field_arrays(frame, fields, surface.num_triangles())?;
-    Ok(FileFields::from_arrays(|k| arrays.get(k).cloned(), surface.num_triangles(), surface.num_vertices())?)
+    Ok(FileFields::from_arrays(|k| arrays.get(k), surface.num_triangles(), surface.num_vertices())?)
 }
 
 /// The fields as a safetensors file (float32; keys cdf, dcdf, offset, offsetc, invT), readable by
