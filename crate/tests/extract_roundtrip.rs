@@ -429,8 +429,16 @@ fn roundtrip_cli_json_and_errors() {
     let input = dir.join("cube.obj");
     write_obj(&input, &cube(4));
     let out = dir.join("out.obj");
-    let o = squadgen(&["roundtrip", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--chart-side", "0.025", "--json"]);
+    let o = squadgen(&["roundtrip", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--chart-side", "0.025", "--json", "--progress"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // --progress: one stderr line per stage, in order; stdout stays the JSON object alone.
+    let log = String::from_utf8_lossy(&o.stderr);
+    let order = ["remeshing 192 triangles", "trial layouts", "fields at", "clustering", "layout of 6 clusters", "refining a layout of 6 faces", "measuring"];
+    let lines: Vec<&str> = log.lines().collect();
+    assert_eq!(lines.len(), order.len(), "{log}");
+    for (line, what) in lines.iter().zip(order) {
+        assert!(line.starts_with("squadgen: ") && line.contains(what), "{what}: {log}");
+    }
     let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(j["input"]["charts"], 6);
     assert_eq!(j["input"]["irregular_vertices"], 8);
@@ -454,6 +462,8 @@ fn roundtrip_cli_json_and_errors() {
     let noisy = |seed: &str| squadgen(&["roundtrip", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--chart-side", "0.025", "--noise", "0.1", "--seed", seed, "--json"]);
     let (a, b) = (noisy("5"), noisy("5"));
     assert_eq!(a.status.code(), b.status.code());
+    // Without --progress, and stderr not a terminal, no stage lines.
+    assert!(!String::from_utf8_lossy(&a.stderr).contains("clustering"), "{}", String::from_utf8_lossy(&a.stderr));
     assert!(a.status.code() == Some(0) || a.status.code() == Some(2), "{:?}", a.status);
     if a.status.success() {
         let (ja, jb): (serde_json::Value, serde_json::Value) = (serde_json::from_slice(&a.stdout).unwrap(), serde_json::from_slice(&b.stdout).unwrap());
@@ -528,8 +538,12 @@ fn extract_cli_reads_safetensors_fields() {
     let quad = cube(4);
     let (mesh, fields) = write_field_file(&dir, &quad, 0.08);
     let out = dir.join("quads.ply");
-    let o = squadgen(&["extract", mesh.to_str().unwrap(), "--fields", fields.to_str().unwrap(), "-o", out.to_str().unwrap(), "--json"]);
+    let o = squadgen(&["extract", mesh.to_str().unwrap(), "--fields", fields.to_str().unwrap(), "-o", out.to_str().unwrap(), "--json", "--progress"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The file's mesh is used as is: no remeshing line.
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(!log.contains("remeshing") && log.contains("layout of 6 clusters") && log.contains("refining"), "{log}");
+    assert_eq!(log.lines().count(), 4, "{log}");
     let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(j["clusters"], 6);
     assert_eq!(j["layout_faces"], 6);

@@ -250,7 +250,7 @@ test('extraction from a field file agrees with `squadgen extract --json`', async
   await page.getByTestId('run-extract').click();
   await waitForState('error');
   assert.match(await page.getByTestId('error').locator('.kind').textContent(), /^ExtractError \(RowCount\)$/);
-  assert.match(await page.getByTestId('error').textContent(), /cube_fields\.safetensors: field file has \d+ rows/);
+  assert.match(await page.getByTestId('error').textContent(), /cube_fields\.safetensors: field file: `cdf` has \d+ rows/);
 });
 
 test('cancel stops a running computation and the page recovers', async () => {

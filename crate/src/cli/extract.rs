@@ -6,7 +6,7 @@
 
 use super::{print_json, UserError};
 use squadgen::extract::pipeline::StageSeconds;
-use squadgen::extract::{extract_quad_mesh, ExtractOptions, ExtractReport, FileFields};
+use squadgen::extract::{extract_quad_mesh_reporting, ExtractOptions, ExtractReport, FileFields, Stage};
 use squadgen::io::{read_mesh_path, write_mesh_path, MeshAttributes};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -32,9 +32,44 @@ pub struct StageArgs {
     /// No refinement level is started that would give more faces than this.
     #[arg(long, default_value_t = 20_000)]
     pub max_faces: usize,
+    /// Print each stage to stderr as it starts (the default when stderr is a terminal).
+    #[arg(long, conflicts_with = "quiet")]
+    pub progress: bool,
+    /// Print no stage lines.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Stage lines on stderr, with the seconds since the command began: remeshing a large mesh
+/// takes a minute, and a command that prints nothing for that long looks hung.
+pub struct StageLog {
+    start: std::time::Instant,
+    enabled: bool,
+}
+
+impl StageLog {
+    /// Prints `stage` when enabled.
+    pub fn report(&self, stage: Stage) {
+        self.line(stage);
+    }
+
+    /// Prints a stage of the command's own (outside the extraction pipeline) when enabled.
+    pub fn line(&self, what: impl std::fmt::Display) {
+        if self.enabled {
+            eprintln!("squadgen: {:6.1} s  {what}", self.start.elapsed().as_secs_f64());
+        }
+    }
 }
 
 impl StageArgs {
+    /// The stage log these arguments ask for (`--progress`, `--quiet`, else whether stderr is a
+    /// terminal).
+    pub fn stage_log(&self) -> StageLog {
+        use std::io::IsTerminal;
+        let enabled = self.progress || (!self.quiet && std::io::stderr().is_terminal());
+        StageLog { start: std::time::Instant::now(), enabled }
+    }
+
     /// The extraction options these arguments describe (remeshing left to the caller).
     pub fn options(&self) -> Result<ExtractOptions, UserError> {
         if !(self.threshold >= 0.0 && self.threshold < 1.0) {
@@ -95,7 +130,8 @@ pub fn run(args: &ExtractArgs) -> Result<ExitCode, UserError> {
     let name = args.fields.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let fields = FileFields::from_named_bytes(&name, &bytes, tri.num_triangles(), tri.num_vertices()).map_err(fat)?;
     let options = ExtractOptions { remesh: None, ..options };
-    let (x, densify) = extract_with_retries(&tri, &fields, &options).map_err(|e| at(&e))?;
+    let log = args.stages.stage_log();
+    let (x, densify) = extract_with_retries(&tri, &fields, &options, &|stage| log.report(stage)).map_err(|e| at(&e))?;
     write_mesh_path(&args.output, &x.mesh, &MeshAttributes::default())?;
     let out = ExtractReport::new(&tri, &x).map_err(|e| at(&e))?;
     if args.json {
@@ -127,17 +163,18 @@ fn extract_with_retries(
     tri: &squadgen::mesh::TriMesh,
     fields: &FileFields,
     options: &ExtractOptions,
+    report: &dyn Fn(Stage),
 ) -> Result<(squadgen::extract::Extraction, u32), squadgen::extract::ExtractError> {
     use squadgen::extract::densify::{densified_options, densify_fields};
     use squadgen::extract::ExtractError;
-    let first = match extract_quad_mesh(tri, fields, options) {
+    let first = match extract_quad_mesh_reporting(tri, fields, options, report) {
         Err(e @ ExtractError::Layout(_)) => e,
         other => return other.map(|x| (x, 0)),
     };
     let dense_options = ExtractOptions { cluster: densified_options(&options.cluster), ..options.clone() };
     for n in [1, 2] {
         let dense = FileFields { values: densify_fields(&fields.values, n), inv_t: fields.inv_t };
-        if let Ok(x) = extract_quad_mesh(tri, &dense, &dense_options) {
+        if let Ok(x) = extract_quad_mesh_reporting(tri, &dense, &dense_options, report) {
             return Ok((x, n));
         }
     }

@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use serde::Serialize;
-use squadgen::extract::{extract_quad_mesh, ExtractOptions, ExtractReport};
+use squadgen::extract::{extract_quad_mesh_reporting, ExtractOptions, ExtractReport};
 use squadgen::io::{read_mesh_path, write_mesh_path, MeshAttributes};
 use squadgen::synthesize::generate::{generate, Models};
 use squadgen::synthesize::{field_safetensors, field_source, prepare, summarize_fields, FieldSummary, Frame, PrepareOptions};
@@ -120,13 +120,16 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
         return Err(at(&"the mesh has no faces"));
     }
     let (tri, _) = poly.triangulated();
+    let log = args.stages.stage_log();
 
+    log.line(format_args!("preparing {} triangles (remeshing, surface samples)", tri.num_triangles()));
     let t = Instant::now();
     let mut prep = PrepareOptions { samples: args.samples, ..PrepareOptions::default() };
     prep.remesh.target_fraction = args.target_fraction;
     let inputs = prepare(&tri, &prep).map_err(|e| at(&e))?;
     let prepare_s = t.elapsed().as_secs_f64();
 
+    log.line("loading the networks");
     let t = Instant::now();
     let cfg = NetsConfig::resolve(&args.config).map_err(|e| UserError(format!("--config: {e}")))?;
     let kind: BackendKind = args.backend.parse().map_err(|e: squadgen_nets::NetsError| UserError(e.to_string()))?;
@@ -142,6 +145,7 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
         taubin: (!args.no_taubin).then(TaubinParams::default),
         ..GenerateOptions::default()
     };
+    log.line(format_args!("generating fields ({} latents, {} sampler steps)", args.latents, args.steps));
     let (fields, stats) = generate(&ctx, &models, &inputs, &options)?;
     let generate_s = t.elapsed().as_secs_f64();
     if let Some(path) = &args.fields_out {
@@ -152,7 +156,7 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
     let t = Instant::now();
     let source = field_source(&inputs.frame, &fields, &inputs.surface).map_err(|e| at(&e))?;
     let options = ExtractOptions { remesh: None, ..stage_options };
-    let extracted = extract_quad_mesh(&inputs.surface, &source, &options);
+    let extracted = extract_quad_mesh_reporting(&inputs.surface, &source, &options, &|stage| log.report(stage));
     let (extraction, extract_error) = match extracted {
         Ok(x) => {
             write_mesh_path(&args.output, &x.mesh, &MeshAttributes::default())?;

@@ -7,7 +7,7 @@
 use super::extract::{print_seconds, StageArgs};
 use super::{print_json, UserError};
 use squadgen::extract::pipeline::{ChartGrading, InputAtOutputFaces, InputSummary, OutputSummary, RemeshTarget, StageSeconds};
-use squadgen::extract::{roundtrip, RoundTripOptions};
+use squadgen::extract::{roundtrip_reporting, RoundTripOptions};
 use squadgen::io::{read_mesh_path, write_mesh_path, MeshAttributes};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -79,7 +79,8 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
     let extract = args.stages.options()?;
     let quad = read_mesh_path(&args.mesh)?;
     let options = RoundTripOptions { extract, target, grading, noise: args.noise, seed: args.seed, ..RoundTripOptions::default() };
-    let r = roundtrip(&quad, &options).map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;
+    let log = args.stages.stage_log();
+    let r = roundtrip_reporting(&quad, &options, &|stage| log.report(stage)).map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;
     write_mesh_path(&args.output, &r.extraction.mesh, &MeshAttributes::default())?;
     let out = RoundTripJson {
         input: r.input,

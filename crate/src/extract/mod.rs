@@ -29,7 +29,7 @@ mod tests_trace;
 
 pub use cluster::{cluster_faces, ClusterOptions, Clustering};
 pub use layout::{trace_layout, Layout};
-pub use pipeline::{extract_quad_mesh, roundtrip, ExtractOptions, ExtractReport, Extraction, NoisySource, RoundTrip, RoundTripOptions};
+pub use pipeline::{extract_quad_mesh, extract_quad_mesh_reporting, roundtrip, roundtrip_reporting, ExtractOptions, ExtractReport, Extraction, NoisySource, RoundTrip, RoundTripOptions, Stage};
 pub use source::{FileFields, OracleSource};
 
 use glam::DVec3;

@@ -67,6 +67,42 @@ pub struct StageSeconds {
     pub refine: f64,
 }
 
+/// A pipeline stage as it starts, for progress display ([`extract_quad_mesh_reporting`],
+/// [`roundtrip_reporting`]): remeshing a large mesh takes a minute, and a silent CLI looks hung.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Stage {
+    /// Isotropic remeshing of `triangles` input triangles towards `target_edge`.
+    Remesh { triangles: usize, target_edge: f64 },
+    /// Round trip: trial extractions (no refinement) that pick the densification factor.
+    DensifyTrials,
+    /// Field queries at `points` triangle centres; `densify` is the round trip's factor (0
+    /// outside it, or for plain fields).
+    Fields { points: usize, densify: u32 },
+    /// Face clustering of `triangles` triangles.
+    Cluster { triangles: usize },
+    /// Layout tracing of `clusters` clusters.
+    Layout { clusters: usize },
+    /// Refinement of a layout of `faces` faces.
+    Refine { faces: usize },
+    /// Round trip: charts, irregular vertices, S_l and the Hausdorff distance of the output.
+    Measure,
+}
+
+impl std::fmt::Display for Stage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Stage::Remesh { triangles, target_edge } => write!(f, "remeshing {triangles} triangles at edge {target_edge:.3e}"),
+            Stage::DensifyTrials => write!(f, "tracing trial layouts to choose the densification"),
+            Stage::Fields { points, densify: 0 } => write!(f, "fields at {points} triangle centres"),
+            Stage::Fields { points, densify } => write!(f, "fields at {points} triangle centres, densified by {densify}"),
+            Stage::Cluster { triangles } => write!(f, "clustering {triangles} triangles"),
+            Stage::Layout { clusters } => write!(f, "tracing the layout of {clusters} clusters"),
+            Stage::Refine { faces } => write!(f, "refining a layout of {faces} faces"),
+            Stage::Measure => write!(f, "measuring the output (charts, S_l, Hausdorff distance)"),
+        }
+    }
+}
+
 /// Everything [`extract_quad_mesh`] produced.
 #[derive(Clone, Debug)]
 pub struct Extraction {
@@ -119,18 +155,45 @@ pub fn triangle_centres(mesh: &TriMesh) -> Vec<DVec3> {
 /// Extracts a quad mesh from `tri` and the fields `source` gives at its (remeshed) triangle
 /// centres.
 pub fn extract_quad_mesh(tri: &TriMesh, source: &dyn FieldSource, options: &ExtractOptions) -> Result<Extraction, ExtractError> {
+    extract_quad_mesh_reporting(tri, source, options, &|_| {})
+}
+
+/// [`extract_quad_mesh`], telling `report` each stage as it starts.
+pub fn extract_quad_mesh_reporting(
+    tri: &TriMesh,
+    source: &dyn FieldSource,
+    options: &ExtractOptions,
+    report: &dyn Fn(Stage),
+) -> Result<Extraction, ExtractError> {
+    extract_stages(tri, source, options, 0, report)
+}
+
+/// The stages of [`extract_quad_mesh`]; `densify` only labels the fields stage.
+fn extract_stages(
+    tri: &TriMesh,
+    source: &dyn FieldSource,
+    options: &ExtractOptions,
+    densify: u32,
+    report: &dyn Fn(Stage),
+) -> Result<Extraction, ExtractError> {
     if !(options.sharp_angle_deg > 0.0 && options.sharp_angle_deg <= 180.0) {
         return Err(ExtractError::Mesh(format!("sharp angle {} must be in (0, 180]", options.sharp_angle_deg)));
     }
     let mut seconds = StageSeconds::default();
     let surface = match &options.remesh {
-        Some(o) => timed(&mut seconds.remesh, || remesh(tri, o))?.mesh,
+        Some(o) => {
+            let diagonal = tri.bounding_box().map_or(f64::NAN, |(lo, hi)| (hi - lo).length());
+            report(Stage::Remesh { triangles: tri.num_triangles(), target_edge: o.target_edge.unwrap_or(o.target_fraction * diagonal) });
+            timed(&mut seconds.remesh, || remesh(tri, o))?.mesh
+        }
         None => {
             check_triangles(tri)?;
             tri.clone()
         }
     };
+    report(Stage::Fields { points: surface.num_triangles(), densify });
     let fields = timed(&mut seconds.fields, || source.fields(&triangle_centres(&surface)))?;
+    report(Stage::Cluster { triangles: surface.num_triangles() });
     let clustering = timed(&mut seconds.cluster, || {
         let adj = TriAdjacency::checked(&surface)?;
         // QuadExtraction's dihedral angle ≤ sharp angle is a normal deviation ≥ 180 − sharp.
@@ -139,11 +202,13 @@ pub fn extract_quad_mesh(tri: &TriMesh, source: &dyn FieldSource, options: &Extr
         Ok::<_, ExtractError>((features, c, adj))
     });
     let (surface_features, clustering, adjacency) = clustering?;
+    report(Stage::Layout { clusters: clustering.count });
     let layout = timed(&mut seconds.layout, || trace_layout_with(&surface, &adjacency, &clustering, &surface_features))?;
     drop(adjacency);
     let (mesh, mesh_features, levels, unfolded_charts) = match &options.refine {
         None => (layout.mesh.clone(), layout.feature_edges.clone(), 0, 0),
         Some(o) => {
+            report(Stage::Refine { faces: layout.mesh.num_faces() });
             let r = timed(&mut seconds.refine, || refine_layout(&layout, &surface, &surface_features, &clustering, o))?;
             (r.mesh, r.feature_edges, r.levels, r.unfolded_charts)
         }
@@ -481,6 +546,11 @@ impl RoundTrip {
 /// closest to a clean quad layout (plain fields cannot represent a one-chart cylinder or torus,
 /// paper section 6.4's implementation note).
 pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTrip, ExtractError> {
+    roundtrip_reporting(quad, options, &|_| {})
+}
+
+/// [`roundtrip`], telling `report` each stage as it starts (trial extractions as one stage).
+pub fn roundtrip_reporting(quad: &PolyMesh, options: &RoundTripOptions, report: &dyn Fn(Stage)) -> Result<RoundTrip, ExtractError> {
     // A quad-dominant input is split into quads first (edge midpoints and centroids), the mesh
     // QuadQuality and `squadgen metrics` measure for it, so input figures are unchanged.
     let split;
@@ -510,6 +580,7 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
     let mut remesh_seconds = 0.0;
     let surface = match &options.extract.remesh {
         Some(r) => {
+            report(Stage::Remesh { triangles: tris.num_triangles(), target_edge });
             let r = RemeshOptions { target_edge: Some(target_edge), ..*r };
             match &options.grading {
                 Some(g) => timed(&mut remesh_seconds, || remesh_graded(&tris, &r, &super::chart_size::chart_sizing(quad, target_edge, g)))?.mesh,
@@ -523,6 +594,7 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
     let measured = |extraction: Result<Extraction, ExtractError>| {
         extraction.and_then(|mut extraction| {
             extraction.seconds.remesh = remesh_seconds;
+            report(Stage::Measure);
             let output = OutputSummary::measure(&extraction.mesh, &tris, options.hausdorff_samples)
                 .map_err(|e| layout_err("extracted mesh", e))?;
             Ok((extraction, output))
@@ -537,11 +609,12 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
     // Several parts (a car body and its wheels): each part gets the first factor that traces it,
     // so that a one-chart wheel is densified and the body keeps its plain, larger charts.
     if factors.len() > 1 && oracle.num_components() > 1 {
+        report(Stage::DensifyTrials);
         let per_component = component_densify_factors(&surface, &mut oracle, factors, &extract, options);
         oracle.set_component_densify(per_component.clone());
         let noisy = NoisySource { inner: &oracle, sigma: options.noise, seed: options.seed };
-        if let Ok((extraction, output)) = measured(extract_quad_mesh(&surface, &noisy, &extract)) {
-            let densify = per_component.iter().copied().max().unwrap_or(0);
+        let densify = per_component.iter().copied().max().unwrap_or(0);
+        if let Ok((extraction, output)) = measured(extract_stages(&surface, &noisy, &extract, 0, report)) {
             return finished(extraction, output, densify, per_component);
         }
         oracle.set_component_densify(Vec::new());
@@ -551,6 +624,7 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
     // refines into a valid mesh whose loops all spiral; the densified fields give its quads.
     let mut order = factors.to_vec();
     if factors.len() > 1 && oracle.num_components() == 1 {
+        report(Stage::DensifyTrials);
         if let Some(&best) = component_densify_factors(&surface, &mut oracle, factors, &extract, options).first() {
             order.retain(|&n| n != best);
             order.insert(0, best);
@@ -560,7 +634,7 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
     for n in order {
         oracle.set_densify(n);
         let noisy = NoisySource { inner: &oracle, sigma: options.noise, seed: options.seed };
-        match measured(extract_quad_mesh(&surface, &noisy, &extract)) {
+        match measured(extract_stages(&surface, &noisy, &extract, n, report)) {
             Ok((extraction, output)) => return finished(extraction, output, n, Vec::new()),
             Err(e) => last_error = Some(e),
         }

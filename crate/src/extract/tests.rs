@@ -303,7 +303,22 @@ mod pipeline_tests {
 
     #[test]
     fn cube_round_trip_is_exact() {
-        let r = roundtrip(&cube(4), &quick(0.0)).unwrap();
+        let stages = std::cell::RefCell::new(Vec::new());
+        let r = roundtrip_reporting(&cube(4), &quick(0.0), &|s| stages.borrow_mut().push(s)).unwrap();
+        // Every stage once, in order: one part, so one round of trials, and the plain fields trace.
+        let n = r.extraction.surface.num_triangles();
+        assert_eq!(
+            stages.into_inner(),
+            vec![
+                Stage::Remesh { triangles: 192, target_edge: r.target_edge },
+                Stage::DensifyTrials,
+                Stage::Fields { points: n, densify: 0 },
+                Stage::Cluster { triangles: n },
+                Stage::Layout { clusters: 6 },
+                Stage::Refine { faces: 6 },
+                Stage::Measure,
+            ]
+        );
         assert_eq!((r.input.charts, r.input.irregular_vertices), (6, 8));
         assert_eq!((r.output.charts, r.output.irregular_vertices), (6, 8));
         assert_eq!(r.densify, 0, "the cube's six charts need no densification");
