@@ -48,12 +48,7 @@ pub struct StageLog {
 }
 
 impl StageLog {
-    /// Prints `stage` when enabled.
-    pub fn report(&self, stage: Stage) {
-        self.line(stage);
-    }
-
-    /// Prints a stage of the command's own (outside the extraction pipeline) when enabled.
+    /// Prints a stage (a pipeline [`Stage`], or one of the command's own) when enabled.
     pub fn line(&self, what: impl std::fmt::Display) {
         if self.enabled {
             eprintln!("squadgen: {:6.1} s  {what}", self.start.elapsed().as_secs_f64());
@@ -131,7 +126,7 @@ pub fn run(args: &ExtractArgs) -> Result<ExitCode, UserError> {
     let fields = FileFields::from_named_bytes(&name, &bytes, tri.num_triangles(), tri.num_vertices()).map_err(fat)?;
     let options = ExtractOptions { remesh: None, ..options };
     let log = args.stages.stage_log();
-    let (x, densify) = extract_with_retries(&tri, &fields, &options, &|stage| log.report(stage)).map_err(|e| at(&e))?;
+    let (x, densify) = extract_with_retries(&tri, &fields, &options, &|stage: Stage| log.line(stage)).map_err(|e| at(&e))?;
     write_mesh_path(&args.output, &x.mesh, &MeshAttributes::default())?;
     let out = ExtractReport::new(&tri, &x).map_err(|e| at(&e))?;
     if args.json {

@@ -156,7 +156,7 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
     let t = Instant::now();
     let source = field_source(&inputs.frame, &fields, &inputs.surface).map_err(|e| at(&e))?;
     let options = ExtractOptions { remesh: None, ..stage_options };
-    let extracted = extract_quad_mesh_reporting(&inputs.surface, &source, &options, &|stage| log.report(stage));
+    let extracted = extract_quad_mesh_reporting(&inputs.surface, &source, &options, &|stage| log.line(stage));
     let (extraction, extract_error) = match extracted {
         Ok(x) => {
             write_mesh_path(&args.output, &x.mesh, &MeshAttributes::default())?;

@@ -80,7 +80,7 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
     let quad = read_mesh_path(&args.mesh)?;
     let options = RoundTripOptions { extract, target, grading, noise: args.noise, seed: args.seed, ..RoundTripOptions::default() };
     let log = args.stages.stage_log();
-    let r = roundtrip_reporting(&quad, &options, &|stage| log.report(stage)).map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;
+    let r = roundtrip_reporting(&quad, &options, &|stage| log.line(stage)).map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;
     write_mesh_path(&args.output, &r.extraction.mesh, &MeshAttributes::default())?;
     let out = RoundTripJson {
         input: r.input,

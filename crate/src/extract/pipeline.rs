@@ -182,8 +182,7 @@ fn extract_stages(
     let mut seconds = StageSeconds::default();
     let surface = match &options.remesh {
         Some(o) => {
-            let diagonal = tri.bounding_box().map_or(f64::NAN, |(lo, hi)| (hi - lo).length());
-            report(Stage::Remesh { triangles: tri.num_triangles(), target_edge: o.target_edge.unwrap_or(o.target_fraction * diagonal) });
+            report(Stage::Remesh { triangles: tri.num_triangles(), target_edge: o.target_edge_on(tri).unwrap_or(f64::NAN) });
             timed(&mut seconds.remesh, || remesh(tri, o))?.mesh
         }
         None => {
@@ -613,8 +612,8 @@ pub fn roundtrip_reporting(quad: &PolyMesh, options: &RoundTripOptions, report: 
         let per_component = component_densify_factors(&surface, &mut oracle, factors, &extract, options);
         oracle.set_component_densify(per_component.clone());
         let noisy = NoisySource { inner: &oracle, sigma: options.noise, seed: options.seed };
-        let densify = per_component.iter().copied().max().unwrap_or(0);
         if let Ok((extraction, output)) = measured(extract_stages(&surface, &noisy, &extract, 0, report)) {
+            let densify = per_component.iter().copied().max().unwrap_or(0);
             return finished(extraction, output, densify, per_component);
         }
         oracle.set_component_densify(Vec::new());

@@ -200,6 +200,11 @@ impl FileFields {
         Ok(Self { values, inv_t })
     }
 
+    /// [`Self::from_arrays`] over arrays a reader has parsed, by key.
+    fn from_named(arrays: &[(&str, Array)], faces: usize, vertices: usize) -> Result<Self, ExtractError> {
+        Self::from_arrays(|name| arrays.iter().find(|(k, _)| *k == name).map(|(_, a)| a), faces, vertices)
+    }
+
     /// Reads a field file named `name`, its extension (`.npz` or `.safetensors`) picking the
     /// reader, for a mesh of the given size.
     pub fn from_named_bytes(name: &str, bytes: &[u8], faces: usize, vertices: usize) -> Result<Self, ExtractError> {
@@ -224,7 +229,7 @@ impl FileFields {
                 arrays.push((key, array));
             }
         }
-        Self::from_arrays(|name| arrays.iter().find(|(k, _)| k == &name).map(|(_, a)| a), faces, vertices)
+        Self::from_named(&arrays, faces, vertices)
     }
 
     /// Reads a safetensors file with the same keys for a mesh of the given size.
@@ -239,7 +244,7 @@ impl FileFields {
                 arrays.push((key, Array { shape: t.shape().to_vec(), data }));
             }
         }
-        Self::from_arrays(|name| arrays.iter().find(|(k, _)| k == &name).map(|(_, a)| a), faces, vertices)
+        Self::from_named(&arrays, faces, vertices)
     }
 }
 

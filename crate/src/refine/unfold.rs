@@ -320,21 +320,10 @@ impl PlanarLocator {
     fn barycentric(&self, q: DVec2) -> (usize, [f64; 3]) {
         let Some(hit) = self.tree.closest(q.extend(0.0)) else { return (0, [1.0, 0.0, 0.0]) };
         let t = hit.index as usize;
-        let corners = self.tree.primitives()[t].map(|c| c.truncate());
-        let w = barycentric_in(&corners, hit.point.truncate()).map(|x| x.max(0.0));
+        let [a, b, c] = self.tree.primitives()[t];
+        // Degenerate triangles give −∞ coordinates, which the clamp turns into the fallback.
+        let w = crate::cdf::split::barycentric(a, b, c, hit.point).map(|x| x.max(0.0));
         let sum = w[0] + w[1] + w[2];
         (t, if sum > 0.0 { w.map(|x| x / sum) } else { [1.0, 0.0, 0.0] })
     }
-}
-
-/// Barycentric coordinates of `q` in the planar triangle `c` (its first corner for a degenerate one).
-fn barycentric_in(c: &[DVec2; 3], q: DVec2) -> [f64; 3] {
-    let (e1, e2, d) = (c[1] - c[0], c[2] - c[0], q - c[0]);
-    let det = e1.perp_dot(e2);
-    if det.abs() < 1e-300 {
-        return [1.0, 0.0, 0.0];
-    }
-    let b1 = d.perp_dot(e2) / det;
-    let b2 = e1.perp_dot(d) / det;
-    [1.0 - b1 - b2, b1, b2]
 }

@@ -94,16 +94,21 @@ pub struct Remeshed {
     pub target_edge: f64,
 }
 
+impl RemeshOptions {
+    /// The target edge length on `mesh`: `target_edge`, else `target_fraction` of its
+    /// bounding-box diagonal (`None` for a mesh without vertices).
+    pub fn target_edge_on(&self, mesh: &TriMesh) -> Option<f64> {
+        match self.target_edge {
+            Some(l) => Some(l),
+            None => mesh.bounding_box().map(|(lo, hi)| self.target_fraction * (hi - lo).length()),
+        }
+    }
+}
+
 /// Remeshes `mesh` isotropically, keeping its sharp features.
 pub fn remesh(mesh: &TriMesh, options: &RemeshOptions) -> Result<Remeshed, RemeshError> {
     check_input(mesh, options)?;
-    let target = match options.target_edge {
-        Some(l) => l,
-        None => {
-            let (lo, hi) = mesh.bounding_box().ok_or(RemeshError::Empty)?;
-            options.target_fraction * (hi - lo).length()
-        }
-    };
+    let target = options.target_edge_on(mesh).ok_or(RemeshError::Empty)?;
     if !(target > 0.0) || !target.is_finite() {
         return Err(RemeshError::BadOption("target edge length must be positive and finite"));
     }
