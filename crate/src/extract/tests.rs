@@ -396,6 +396,46 @@ mod pipeline_tests {
     }
 
     #[test]
+    fn round_trip_is_invariant_under_rigid_motion_and_scale() {
+        // Remeshing orders vertices along a space-filling curve and the sharp-edge test, the
+        // seeds and the growth all read coordinates, so a rotated copy is discretised
+        // differently; the layout it recovers must not be. Scaled by 3 with an angle that is no
+        // symmetry of the L, moved off the origin.
+        let m = l_polycube(2);
+        let axis = DVec3::new(1.0, 2.0, -0.5).normalize();
+        let rotation = glam::DQuat::from_axis_angle(axis, 0.7);
+        let mut moved = m.clone();
+        for p in &mut moved.positions {
+            *p = rotation * (*p * 3.0) + DVec3::new(10.0, -4.0, 2.5);
+        }
+        let a = roundtrip(&m, &quick(0.0)).unwrap();
+        let b = roundtrip(&moved, &quick(0.0)).unwrap();
+        assert_eq!((a.input.charts, a.input.irregular_vertices), (14, 12));
+        assert_eq!((b.input.charts, b.input.irregular_vertices), (14, 12));
+        for r in [&a, &b] {
+            assert_eq!((r.output.charts, r.output.irregular_vertices), (14, 12));
+            assert_eq!(r.extraction.layout.mesh.num_faces(), 14, "one layout quad per chart");
+            assert!(r.accepted(), "{:?}", r.output);
+        }
+        // Same refinement levels and faces, and the same shape up to the motion: every refined
+        // vertex of the moved copy, moved back, lies on the original L (Hausdorff is already in
+        // bounding-box diagonals, which the rotation changes, so compare positions instead).
+        assert_eq!(a.output.quads, b.output.quads);
+        let inverse = rotation.inverse();
+        let back: Vec<DVec3> =
+            b.extraction.mesh.positions.iter().map(|p| inverse * (*p - DVec3::new(10.0, -4.0, 2.5)) / 3.0).collect();
+        let on_l = |p: &DVec3| {
+            // The L's surface: within the union of its cells' boxes and on one of its lattice planes.
+            let inside = p.z > -1e-6 && p.z < 1.0 + 1e-6 && p.x > -1e-6 && p.y > -1e-6 && p.x < 2.0 + 1e-6 && p.y < 2.0 + 1e-6
+                && !(p.x > 1.0 + 1e-6 && p.y > 1.0 + 1e-6);
+            let plane = [p.x, p.y, p.z].iter().any(|c| (c - c.round()).abs() < 1e-6);
+            inside && plane
+        };
+        let off = back.iter().filter(|p| !on_l(p)).count();
+        assert_eq!(off, 0, "{off} of {} refined vertices leave the surface", back.len());
+    }
+
+    #[test]
     fn noisy_round_trip_does_not_panic_and_is_seeded() {
         let m = cube(4);
         let a = roundtrip(&m, &RoundTripOptions { seed: 7, ..quick(0.1) });
