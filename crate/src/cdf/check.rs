@@ -27,14 +27,13 @@ pub fn continuity_defect(mesh: &HalfEdgeMesh, split: &ChartSplit, densify_n: u32
     for f in mesh.faces() {
         let near: Vec<u32> = std::iter::once(f).chain(mesh.face_neighbors(f)).flat_map(tris_of).collect();
         for t in tris_of(f) {
-            let tri = &split.triangles[t as usize];
-            let pts = split.cells[tri.cell as usize].quad.triangle(tri.half);
+            let pts = split.triangle_corners(t);
             for e in 0..3 {
                 let p = pts[e].lerp(pts[(e + 1) % 3], 0.37);
                 let here = split.evaluate(t, p, densify_n);
                 for &u in near.iter().filter(|&&u| u != t) {
                     let tu = &split.triangles[u as usize];
-                    let [x, y, z] = split.cells[tu.cell as usize].quad.triangle(tu.half);
+                    let [x, y, z] = split.triangle_corners(u);
                     let scale = (y - x).length().max((z - x).length());
                     let on_plane = (p - x).dot(tu.normal).abs() <= 1e-9 * scale;
                     if on_plane && barycentric(x, y, z, p).iter().all(|&v| v > -1e-9) {

@@ -76,7 +76,7 @@ pub fn render(split: &ChartSplit, opts: &RenderOptions) -> Image {
         if tri.area <= 0.0 {
             continue;
         }
-        let pts = split.cells[tri.cell as usize].quad.triangle(tri.half);
+        let pts = split.triangle_corners(t as u32);
         let s = pts.map(project);
         let area2 = (s[1].0 - s[0].0) * (s[2].1 - s[0].1) - (s[2].0 - s[0].0) * (s[1].1 - s[0].1);
         if area2.abs() < 1e-12 {

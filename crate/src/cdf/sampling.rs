@@ -129,8 +129,7 @@ impl ChartSplit {
             let t = cumulative.partition_point(|&c| c <= r).min(cumulative.len() - 1);
             let (r1, r2): (f64, f64) = (rng.gen(), rng.gen());
             let s = r1.sqrt();
-            let tri = &self.triangles[t];
-            let [a, b, c] = self.cells[tri.cell as usize].quad.triangle(tri.half);
+            let [a, b, c] = self.triangle_corners(t as u32);
             let p = a * (1.0 - s) + b * (s * (1.0 - r2)) + c * (s * r2);
             out.push_point(self, t as u32, p, densify_n);
         }

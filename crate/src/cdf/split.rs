@@ -354,6 +354,12 @@ impl ChartSplit {
         self.subcharts.iter().map(|s| s[0].centre).collect()
     }
 
+    /// Corners of split triangle `t` ([`Self::triangles`]).
+    pub fn triangle_corners(&self, t: u32) -> [DVec3; 3] {
+        let tri = &self.triangles[t as usize];
+        self.cells[tri.cell as usize].quad.triangle(tri.half)
+    }
+
     /// Total area of the split surface.
     pub fn area(&self) -> f64 {
         self.triangles.iter().map(|t| t.area).sum()
@@ -365,8 +371,7 @@ impl ChartSplit {
         let (first, count) = *self.face_cells.get(f.idx())?;
         let mut best: Option<(f64, u32)> = None;
         for t in 2 * first..2 * (first + count) {
-            let tri = &self.triangles[t as usize];
-            let [a, b, c] = self.cells[tri.cell as usize].quad.triangle(tri.half);
+            let [a, b, c] = self.triangle_corners(t);
             let w = barycentric(a, b, c, p);
             let score = w[0].min(w[1]).min(w[2]);
             if best.map_or(true, |(s, _)| score > s) {
@@ -383,7 +388,7 @@ impl ChartSplit {
     pub fn locate_point(&self, p: DVec3) -> Option<u32> {
         let mut best: Option<(f64, u32)> = None;
         for (t, tri) in self.triangles.iter().enumerate() {
-            let [a, b, c] = self.cells[tri.cell as usize].quad.triangle(tri.half);
+            let [a, b, c] = self.triangle_corners(t as u32);
             let w = barycentric(a, b, c, p);
             let off_plane = (p - a).dot(tri.normal).abs();
             let score = w[0].min(w[1]).min(w[2]).min(0.0) - off_plane;

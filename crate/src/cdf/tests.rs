@@ -182,8 +182,7 @@ fn uv_recovered_from_cdf_and_dcdf_up_to_the_branch() {
     let mut rng = StdRng::seed_from_u64(1);
     for _ in 0..2000 {
         let t = rng.gen_range(0..split.triangles.len());
-        let tri = &split.triangles[t];
-        let [a, b, c] = split.cells[tri.cell as usize].quad.triangle(tri.half);
+        let [a, b, c] = split.triangle_corners(t as u32);
         let (r1, r2): (f64, f64) = (rng.gen(), rng.gen());
         let s = r1.sqrt();
         let p = a * (1.0 - s) + b * (s * (1.0 - r2)) + c * (s * r2);
