@@ -153,6 +153,16 @@ pub struct Array {
     pub data: Vec<f64>,
 }
 
+/// An error naming the first row of `key` (`width` values per row) that holds a NaN or an
+/// infinity: clamping would turn ±∞ into a plausible 0 or 1, and a NaN offset would silently
+/// predict no chart centre.
+fn finite_rows(key: &str, data: &[f64], width: usize) -> Result<(), ExtractError> {
+    match data.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(ExtractError::File(format!("`{key}` row {} is not finite ({})", i / width, data[i]))),
+    }
+}
+
 impl FileFields {
     /// Builds per-face fields from named arrays for a mesh of `faces` faces and `vertices`
     /// vertices.
@@ -170,6 +180,7 @@ impl FileFields {
             if a.data.len() != rows {
                 return Err(ExtractError::File(format!("`{name}` must have one value per row, shape {:?}", a.shape)));
             }
+            finite_rows(name, &a.data[..faces], 1)?;
             // QuadExtraction clamps both fields to [0, 1].
             Ok(a.data[..faces].iter().map(|v| v.clamp(0.0, 1.0)).collect())
         };
@@ -182,6 +193,7 @@ impl FileFields {
             if a.data.len() != 3 * rows {
                 return Err(ExtractError::File(format!("`{name}` must be [N, 3], shape {:?}", a.shape)));
             }
+            finite_rows(name, &a.data[..3 * faces], 3)?;
             Ok((0..faces).map(|i| DVec3::new(a.data[3 * i], a.data[3 * i + 1], a.data[3 * i + 2])).collect())
         };
         let (cdf, dcdf) = (scalar("cdf")?, scalar("dcdf")?);
@@ -191,9 +203,6 @@ impl FileFields {
             Some(a) if a.data.len() == 12 => Some(std::array::from_fn(|r| std::array::from_fn(|c| a.data[4 * r + c]))),
             Some(a) => return Err(ExtractError::File(format!("`invT` must be 3 × 4, shape {:?}", a.shape))),
         };
-        if let Some(bad) = cdf.iter().chain(&dcdf).position(|v| !v.is_finite()) {
-            return Err(ExtractError::File(format!("non-finite field value at row {bad}")));
-        }
         let values = (0..faces)
             .map(|i| FieldValue { cdf: cdf[i], dcdf: dcdf[i], to_centre: centre[i], to_dual_centre: dual[i] })
             .collect();

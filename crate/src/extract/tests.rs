@@ -257,6 +257,27 @@ fn field_file_errors_name_the_array_and_the_problem() {
     let file = safetensors::serialize(views, &None).unwrap();
     let err = FileFields::from_safetensors(&file, 2, 0).unwrap_err().to_string();
     assert!(err.contains("`cdf`") && err.contains("I64"), "{err}");
+
+    // NaN and ±∞ are errors naming key and row, before the clamp could make ±∞ a plausible
+    // 0 or 1; offsets are checked too. Vertex rows past the faces are not read.
+    let fields = |cdf: [f32; 3], offsetc: [f32; 9]| {
+        zip_stored(&[
+            ("cdf.npy", npy(&[3, 1], &cdf)),
+            ("dcdf.npy", npy(&[3, 1], &[0.5; 3])),
+            ("offset.npy", npy(&[3, 3], &[0.0; 9])),
+            ("offsetc.npy", npy(&[3, 3], &offsetc)),
+        ])
+    };
+    for (bad, why) in [(f32::INFINITY, "`cdf` row 1 is not finite (inf)"), (f32::NEG_INFINITY, "`cdf` row 1 is not finite (-inf)"), (f32::NAN, "`cdf` row 1 is not finite (NaN)")] {
+        let err = FileFields::from_npz(&fields([0.5, bad, 0.5], [0.0; 9]), 3, 0).unwrap_err().to_string();
+        assert!(err.contains(why), "{err}");
+    }
+    let mut offsetc = [0.0; 9];
+    offsetc[7] = f32::NAN;
+    let err = FileFields::from_npz(&fields([0.5; 3], offsetc), 3, 0).unwrap_err().to_string();
+    assert!(err.contains("`offsetc` row 2 is not finite"), "{err}");
+    // Two faces and one vertex: the vertex row may hold anything.
+    assert!(FileFields::from_npz(&fields([0.5, 0.5, f32::NAN], [0.0; 9]), 2, 1).is_ok());
 }
 
 #[test]
