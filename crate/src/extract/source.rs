@@ -171,31 +171,25 @@ impl FileFields {
         faces: usize,
         vertices: usize,
     ) -> Result<Self, ExtractError> {
-        let scalar = |name: &'static str| -> Result<Vec<f64>, ExtractError> {
+        // The face rows of `name` (`width` values each), checked against the mesh: faces, or
+        // faces then vertices, every face value finite.
+        let face_rows = |name: &'static str, width: usize| -> Result<&'a [f64], ExtractError> {
             let a = get(name).ok_or(ExtractError::MissingKey(name))?;
             let rows = a.shape.first().copied().unwrap_or(0);
             if rows != faces && rows != faces + vertices {
                 return Err(ExtractError::RowCount { key: name, found: rows, faces, vertices });
             }
-            if a.data.len() != rows {
-                return Err(ExtractError::File(format!("`{name}` must have one value per row, shape {:?}", a.shape)));
+            if a.data.len() != width * rows {
+                let expected = if width == 1 { "have one value per row".to_owned() } else { format!("be [N, {width}]") };
+                return Err(ExtractError::File(format!("`{name}` must {expected}, shape {:?}", a.shape)));
             }
-            finite_rows(name, &a.data[..faces], 1)?;
-            // QuadExtraction clamps both fields to [0, 1].
-            Ok(a.data[..faces].iter().map(|v| v.clamp(0.0, 1.0)).collect())
+            let data = &a.data[..width * faces];
+            finite_rows(name, data, width)?;
+            Ok(data)
         };
-        let vector = |name: &'static str| -> Result<Vec<DVec3>, ExtractError> {
-            let a = get(name).ok_or(ExtractError::MissingKey(name))?;
-            let rows = a.shape.first().copied().unwrap_or(0);
-            if rows != faces && rows != faces + vertices {
-                return Err(ExtractError::RowCount { key: name, found: rows, faces, vertices });
-            }
-            if a.data.len() != 3 * rows {
-                return Err(ExtractError::File(format!("`{name}` must be [N, 3], shape {:?}", a.shape)));
-            }
-            finite_rows(name, &a.data[..3 * faces], 3)?;
-            Ok((0..faces).map(|i| DVec3::new(a.data[3 * i], a.data[3 * i + 1], a.data[3 * i + 2])).collect())
-        };
+        // QuadExtraction clamps both fields to [0, 1].
+        let scalar = |name| face_rows(name, 1).map(|d| d.iter().map(|v| v.clamp(0.0, 1.0)).collect::<Vec<f64>>());
+        let vector = |name| face_rows(name, 3).map(|d| d.chunks_exact(3).map(DVec3::from_slice).collect::<Vec<DVec3>>());
         let (cdf, dcdf) = (scalar("cdf")?, scalar("dcdf")?);
         let (dual, centre) = (vector("offset")?, vector("offsetc")?);
         let inv_t = match get("invT") {
