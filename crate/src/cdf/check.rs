@@ -3,7 +3,8 @@
 //! evaluated from each triangle that holds it, in the same face and in the faces across the mesh
 //! edges, and the largest difference is reported. Used by the tests and on real meshes.
 
-use super::split::{barycentric, ChartSplit};
+use super::split::ChartSplit;
+use crate::mesh::bvh::barycentric;
 use crate::mesh::{FaceId, HalfEdgeMesh};
 
 /// Outcome of [`continuity_defect`].

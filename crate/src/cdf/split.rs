@@ -20,6 +20,7 @@
 use super::coords::{SubQuad, TriangleHalf};
 use super::ring::RingLengths;
 use super::{CdfError, ChartDesc};
+use crate::mesh::bvh::barycentric;
 use crate::mesh::{FaceId, HalfEdgeMesh, VertexId};
 use glam::DVec3;
 
@@ -403,17 +404,4 @@ impl ChartSplit {
 fn fractional_index(xs: &[f64], x: f64) -> f64 {
     let i = xs.partition_point(|&v| v <= x).saturating_sub(1).min(xs.len() - 2);
     i as f64 + (x - xs[i]) / (xs[i + 1] - xs[i])
-}
-
-/// Barycentric coordinates of `p` projected onto triangle (a, b, c).
-pub fn barycentric(a: DVec3, b: DVec3, c: DVec3, p: DVec3) -> [f64; 3] {
-    let (v0, v1, v2) = (b - a, c - a, p - a);
-    let (d00, d01, d11, d20, d21) = (v0.dot(v0), v0.dot(v1), v1.dot(v1), v2.dot(v0), v2.dot(v1));
-    let den = d00 * d11 - d01 * d01;
-    if den == 0.0 {
-        return [f64::NEG_INFINITY; 3];
-    }
-    let v = (d11 * d20 - d01 * d21) / den;
-    let w = (d00 * d21 - d01 * d20) / den;
-    [1.0 - v - w, v, w]
 }

@@ -44,6 +44,20 @@ pub fn closest_on_segment(p: DVec3, a: DVec3, b: DVec3) -> DVec3 {
     a + d * ((p - a).dot(d) / len2).clamp(0.0, 1.0)
 }
 
+/// Barycentric coordinates of `p` projected onto the plane of triangle (a, b, c); −∞ each for a
+/// degenerate triangle.
+pub fn barycentric(a: DVec3, b: DVec3, c: DVec3, p: DVec3) -> [f64; 3] {
+    let (v0, v1, v2) = (b - a, c - a, p - a);
+    let (d00, d01, d11, d20, d21) = (v0.dot(v0), v0.dot(v1), v1.dot(v1), v2.dot(v0), v2.dot(v1));
+    let den = d00 * d11 - d01 * d01;
+    if den == 0.0 {
+        return [f64::NEG_INFINITY; 3];
+    }
+    let v = (d11 * d20 - d01 * d21) / den;
+    let w = (d00 * d21 - d01 * d20) / den;
+    [1.0 - v - w, v, w]
+}
+
 /// Closest point to `p` on triangle (`a`, `b`, `c`) (Ericson, Real-Time Collision Detection
 /// 5.1.5: Voronoi regions of vertices, then edges, then the face).
 pub fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {

@@ -14,7 +14,7 @@
 
 use super::subdivide::Work;
 use super::Target;
-use crate::mesh::bvh::Bvh;
+use crate::mesh::bvh::{barycentric, Bvh};
 use crate::mesh::{HalfEdgeMesh, PolyMesh, TriMesh};
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
@@ -322,7 +322,7 @@ impl PlanarLocator {
         let t = hit.index as usize;
         let [a, b, c] = self.tree.primitives()[t];
         // Degenerate triangles give −∞ coordinates, which the clamp turns into the fallback.
-        let w = crate::cdf::split::barycentric(a, b, c, hit.point).map(|x| x.max(0.0));
+        let w = barycentric(a, b, c, hit.point).map(|x| x.max(0.0));
         let sum = w[0] + w[1] + w[2];
         (t, if sum > 0.0 { w.map(|x| x / sum) } else { [1.0, 0.0, 0.0] })
     }

@@ -98,10 +98,7 @@ impl RemeshOptions {
     /// The target edge length on `mesh`: `target_edge`, else `target_fraction` of its
     /// bounding-box diagonal (`None` for a mesh without vertices).
     pub fn target_edge_on(&self, mesh: &TriMesh) -> Option<f64> {
-        match self.target_edge {
-            Some(l) => Some(l),
-            None => mesh.bounding_box().map(|(lo, hi)| self.target_fraction * (hi - lo).length()),
-        }
+        self.target_edge.or_else(|| mesh.bounding_box().map(|(lo, hi)| self.target_fraction * (hi - lo).length()))
     }
 }
 
