@@ -1,57 +1,87 @@
 #!/usr/bin/env bash
 # The whole test suite, as CI runs it (.ci/run calls this and nothing else).
-# Installs what it needs on a fresh machine (the wasm32 target, software Vulkan for the wgpu
-# backend), builds into cargo target directories outside the clone so a fresh clone reuses what an
-# earlier run built, and stops at the first failing stage.
+#
+# Installs what it needs on a fresh machine (Debian's chromium, chromium-driver and software
+# Vulkan, the wasm32 targets, the nightly std sources, wasm-bindgen-cli), builds into cargo target
+# directories outside the clone so that a fresh clone reuses what an earlier run built, and stops
+# at the first failing stage. Each stage prints its duration; the run ends with a table of them.
+#
+# Where the time goes, and why the order is what it is (README, "Build times"):
+# - Every native build is ONE cargo configuration: `cargo test -p squadgen -p squadgen-nets
+#   --features squadgen/wgpu` (tests/native.sh). The geometry tests, the nets tests, the CLI's
+#   `nets check` and the page's native comparisons all use it, so burn and cubecl build once.
+#   (Selecting only one package unifies shared dependencies' features differently and rebuilt
+#   burn twice more.)
+# - The installs that are mostly waiting (apt) or that nothing needs for a while
+#   (wasm-bindgen-cli, which cargo compiles for minutes) run in the background from the start;
+#   the wasm builds run in the background while the native tests run (tests leave a core idle
+#   much of the time). Background jobs run under `nice`, so the foreground stage keeps its speed,
+#   and each one's log is printed whole when it is joined.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+ROOT="$PWD"
 
 CACHE="${SQUADGEN_CACHE:-$HOME/.cache/squadgen}"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$CACHE/target}"
-NETS_TARGET_DIR="${SQUADGEN_NETS_TARGET_DIR:-$CACHE/target-nets}"
-FUZZ_TARGET_DIR="${SQUADGEN_FUZZ_TARGET_DIR:-$CACHE/target-fuzz}"
+export SQUADGEN_FUZZ_TARGET_DIR="${SQUADGEN_FUZZ_TARGET_DIR:-$CACHE/target-fuzz}"
+export SQUADGEN_SHARED="${SQUADGEN_SHARED:-$(cd "$ROOT/.." && pwd)/shared}"
 export CARGO_TERM_COLOR=never
-stage() { printf '\n=== %s (%s)\n' "$1" "$(date -u +%H:%M:%S)"; }
+# Incremental compilation only pays when a crate is rebuilt after an edit; a test run builds
+# each crate once, and the incremental caches cost time and disk.
+export CARGO_INCREMENTAL=0
+LOGS="$(mktemp -d "${TMPDIR:-/tmp}/squadgen-ci.XXXXXX")"
 
-stage "install: rust targets and system packages"
-rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
-if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1; then
-  if command -v apt-get >/dev/null && [ "$(id -u)" = 0 ]; then
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq mesa-vulkan-drivers libvulkan1 >/dev/null
-  else
-    echo "warning: cannot install mesa-vulkan-drivers (not root or no apt-get); the wgpu parity stage needs a Vulkan adapter"
-  fi
+# shellcheck source=tests/stages.sh
+source "$ROOT/tests/stages.sh"
+trap 'stage_summary' EXIT
+
+if [ ! -d "$SQUADGEN_SHARED/parity" ] || [ ! -d "$SQUADGEN_SHARED/meshes" ]; then
+  echo "tests/run-all.sh: no shared data at $SQUADGEN_SHARED (parity/ and meshes/ are needed; set SQUADGEN_SHARED)" >&2
+  exit 1
 fi
 
-stage "geometry core: unit and integration tests (no burn)"
-cargo test --locked -p squadgen
+stage "install: toolchain parts, crates, background installs"
+bash tests/install.sh toolchains
+cargo fetch --locked
+cargo fetch --locked --manifest-path crate/fuzz/Cargo.toml
+background apt bash tests/install.sh apt
+background wasm-bindgen-cli bash tests/install.sh wasm-bindgen-cli
+stage_end
 
-stage "wasm32: the core library compiles for the browser"
-cargo check --locked --target wasm32-unknown-unknown -p squadgen --lib
+stage "native: build (geometry, nets, CLI: one feature set)"
+bash tests/native.sh build
+stage_end
 
-stage "browser: wasm build, page, headless chromium tests"
+# The wasm builds need no system package; the native tests need software Vulkan (apt).
+background wasm-compile bash -c 'web/build.sh compile && web/wasm-test.sh compile && tests/fuzz-build.sh'
+stage "join: apt"
+join apt
+stage_end
+
+stage "native: geometry and nets tests (ndarray, wgpu on software Vulkan)"
+bash tests/native.sh test
+stage_end
+
+stage "native: the CLI's nets check against ../shared/parity (ndarray, wgpu)"
+bash tests/native.sh nets-check
+stage_end
+
+stage "join: wasm-bindgen-cli, wasm and fuzz compiles"
+join wasm-bindgen-cli
+join wasm-compile
+stage_end
+
+stage "browser: wasm-bindgen, wasm-opt, page build, headless chromium tests"
 bash web/test.sh
+stage_end
 
 stage "browser: wasm API tests in headless chromium (wasm-bindgen-test)"
 bash web/wasm-test.sh
+stage_end
 
 stage "fuzz targets build"
-if [ -f crate/fuzz/Cargo.toml ]; then
-  CARGO_TARGET_DIR="$FUZZ_TARGET_DIR" cargo build --manifest-path crate/fuzz/Cargo.toml --bins
-fi
+bash tests/fuzz-build.sh
+stage_end
 
-stage "nets: unit tests, released keys, parity on ndarray and on wgpu (software Vulkan)"
-# One feature set (ndarray + wgpu) for the tests and the CLI so burn builds once. lavapipe spends
-# about two minutes compiling shaders on the first wgpu forward.
-CARGO_TARGET_DIR="$NETS_TARGET_DIR" SQUADGEN_WGPU=1 cargo test --locked -p squadgen-nets --features wgpu
-
-stage "nets: the CLI check against ../shared/parity, on ndarray and on wgpu (software Vulkan)"
-# The CLI with both backends. `--features wgpu` on the squadgen package unifies shared dependency
-# features differently from the nets crate's own test build above, so this is a second burn/cubecl
-# build in the same target dir (59 min cold on 2 cores under load; cached afterwards).
-CARGO_TARGET_DIR="$NETS_TARGET_DIR" cargo build --locked -p squadgen --features wgpu
-SHARED="${SQUADGEN_SHARED:-../shared}"
-"$NETS_TARGET_DIR/debug/squadgen" nets check "$SHARED/parity" --backend ndarray
-"$NETS_TARGET_DIR/debug/squadgen" nets check "$SHARED/parity" --backend wgpu
-
-stage "all stages passed"
+echo
+echo "all stages passed"

@@ -13,6 +13,7 @@
 # Cargo.lock (the two must agree exactly), and the npm packages from package-lock.json.
 #
 #   web/build.sh                 build everything
+#   web/build.sh compile         the three cargo builds only (no wasm-bindgen-cli or npm needed)
 #   SQUADGEN_WASM_OPT=0          skip wasm-opt (faster local iterations)
 #   SQUADGEN_CRATE_ROOT=DIR      build the crate from another checkout of the workspace (a snapshot)
 #   SQUADGEN_NIGHTLY=NAME        toolchain of the threaded build (default: nightly)
@@ -50,25 +51,52 @@ if ! node -e 'const [a, b] = process.versions.node.split(".").map(Number); proce
   echo "web/build: needs Node.js >= 20.19 and npm (found: $(node --version 2>/dev/null || echo none))" >&2
   exit 1
 fi
-rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
-# The threaded build: a nightly toolchain (wasm threads and build-std are unstable), its std
-# sources (rust-src) and the wasm32 target.
+# The wasm32 targets, and for the threaded build the nightly toolchain with rust-src.
 if [ "$THREADS" != 0 ]; then
-  if ! rustup run "$NIGHTLY" rustc --version >/dev/null 2>&1; then
-    rustup toolchain install "$NIGHTLY" --profile minimal || {
-      echo "web/build: cannot install the $NIGHTLY toolchain for the threaded build (SQUADGEN_WEB_THREADS=0 builds the plain one only)" >&2
-      exit 1
-    }
-  fi
-  rustup +"$NIGHTLY" component list --installed | grep -q '^rust-src' || rustup component add rust-src --toolchain "$NIGHTLY"
-  rustup +"$NIGHTLY" target list --installed | grep -qx wasm32-unknown-unknown ||
-    rustup target add wasm32-unknown-unknown --toolchain "$NIGHTLY"
+  SQUADGEN_NIGHTLY="$NIGHTLY" "$ROOT/tests/install.sh" toolchains || {
+    echo "web/build: cannot install the $NIGHTLY toolchain for the threaded build (SQUADGEN_WEB_THREADS=0 builds the plain one only)" >&2
+    exit 1
+  }
+else
+  rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
 fi
+
+# The three cargo builds. `web/build.sh compile` stops after them (tests/run-all.sh runs that in
+# the background beside the native tests, before wasm-bindgen-cli is installed).
+PLAIN_WASM="$CARGO_TARGET_DIR/wasm32-unknown-unknown/wasm-release/squadgen.wasm"
+THREADS_WASM="$THREADS_TARGET_DIR/wasm32-unknown-unknown/wasm-release/squadgen.wasm"
+NETS_WASM="$NETS_TARGET_DIR/wasm32-unknown-unknown/wasm-nets/squadgen_nets_wasm.wasm"
+
+step "cargo build (wasm32, wasm-release, plain)"
+(cd "$CRATE_ROOT" && cargo build --locked --target wasm32-unknown-unknown -p squadgen --lib \
+  --profile wasm-release --no-default-features)
+
+if [ "$THREADS" != 0 ]; then
+  step "cargo build (wasm32, wasm-release, threads: $NIGHTLY, build-std)"
+  # Shared memory needs all of these: +atomics alone no longer makes rustc's linker emit a shared,
+  # imported memory. --max-memory is required for a shared memory (4 GiB, what wasm32 addresses);
+  # the TLS exports are what wasm-bindgen's thread transform uses to set up each new thread.
+  threads_rustflags="-C target-feature=+atomics,+bulk-memory,+mutable-globals
+    -C link-arg=--shared-memory -C link-arg=--import-memory -C link-arg=--max-memory=4294967296
+    -C link-arg=--export=__wasm_init_tls -C link-arg=--export=__tls_size
+    -C link-arg=--export=__tls_align -C link-arg=--export=__tls_base"
+  (cd "$CRATE_ROOT" && CARGO_TARGET_DIR="$THREADS_TARGET_DIR" RUSTFLAGS="$(echo $threads_rustflags)" \
+    cargo +"$NIGHTLY" build --locked --target wasm32-unknown-unknown -p squadgen --lib \
+    --profile wasm-release --no-default-features --features threads -Z build-std=panic_abort,std)
+fi
+
+if [ "$NETS" != 0 ]; then
+  step "cargo build (wasm32, wasm-nets: the nets module, burn wgpu + ndarray)"
+  (cd "$CRATE_ROOT" && CARGO_TARGET_DIR="$NETS_TARGET_DIR" cargo build --locked --target wasm32-unknown-unknown \
+    -p squadgen-nets-wasm --lib --profile wasm-nets)
+fi
+
+[ "${1:-}" = compile ] && exit 0
+
+step "wasm-bindgen-cli, npm ci"
 # shellcheck source=web/wasm-bindgen-cli.sh
 source "$WEB/wasm-bindgen-cli.sh"
 ensure_wasm_bindgen_cli "$CRATE_ROOT/Cargo.lock"
-
-step "npm ci"
 cd "$WEB"
 # npm ci is the reproducible install; npm writes node_modules/.package-lock.json last, so when
 # that is newer than the lockfile, node_modules is what the lockfile says and ci can be skipped.
@@ -80,7 +108,27 @@ fi
 # non-trapping float-to-int, multivalue, reference types; and atomics in the threaded module).
 WASM_OPT_FEATURES=(--enable-bulk-memory --enable-sign-ext --enable-nontrapping-float-to-int
   --enable-mutable-globals --enable-multivalue --enable-reference-types)
+# wasm-opt is deterministic and takes minutes on these modules, so its output is kept by the
+# hash of its input, its flags and its version: a rebuild that changed nothing reuses it.
+WASM_OPT_CACHE="${SQUADGEN_WASM_OPT_CACHE:-$HOME/.cache/squadgen/wasm-opt}"
 declare -A SIZES
+
+# wasm_opt IN OUT [FLAG...]: wasm-opt -Os, or the cached result of the same call.
+wasm_opt() {
+  local in="$1" out="$2" key
+  shift 2
+  key="$( { sha256sum <"$in"; echo "-Os ${WASM_OPT_FEATURES[*]} $*"; npx --no-install wasm-opt --version; } | sha256sum | cut -c1-32)"
+  if [ -f "$WASM_OPT_CACHE/$key.wasm" ]; then
+    echo "wasm-opt: input unchanged, reusing $WASM_OPT_CACHE/$key.wasm"
+  else
+    mkdir -p "$WASM_OPT_CACHE"
+    npx --no-install wasm-opt -Os "${WASM_OPT_FEATURES[@]}" "$@" "$in" -o "$WASM_OPT_CACHE/$key.tmp"
+    mv "$WASM_OPT_CACHE/$key.tmp" "$WASM_OPT_CACHE/$key.wasm"
+    # Keep the newest few results only (three modules, a few revisions each).
+    ls -t "$WASM_OPT_CACHE"/*.wasm | tail -n +13 | xargs -r rm -f
+  fi
+  cp "$WASM_OPT_CACHE/$key.wasm" "$out"
+}
 
 # bindgen NAME CARGO_WASM [WASM_OPT_FLAG...]: wasm-bindgen into $PKG/NAME, then wasm-opt -Os.
 # The glue is named $OUT_NAME.js (default squadgen).
@@ -96,8 +144,7 @@ bindgen() {
   SIZES[$name.bindgen]=$(stat -c %s "$out/${stem}_bg.wasm")
   if [ "${SQUADGEN_WASM_OPT:-1}" != 0 ]; then
     step "wasm-opt -Os ($name)"
-    npx --no-install wasm-opt -Os "${WASM_OPT_FEATURES[@]}" "$@" \
-      "$out/${stem}_bg.wasm" -o "$out/${stem}_bg.opt.wasm"
+    wasm_opt "$out/${stem}_bg.wasm" "$out/${stem}_bg.opt.wasm" "$@"
     mv "$out/${stem}_bg.opt.wasm" "$out/${stem}_bg.wasm"
   fi
   SIZES[$name.out]=$(stat -c %s "$out/${stem}_bg.wasm")
@@ -108,25 +155,11 @@ bindgen() {
 find "$PKG" -maxdepth 1 -type f -delete 2>/dev/null || true
 mkdir -p "$PKG"
 
-step "cargo build (wasm32, wasm-release, plain)"
-(cd "$CRATE_ROOT" && cargo build --locked --target wasm32-unknown-unknown -p squadgen --lib \
-  --profile wasm-release --no-default-features)
-bindgen single "$CARGO_TARGET_DIR/wasm32-unknown-unknown/wasm-release/squadgen.wasm"
+bindgen single "$PLAIN_WASM"
 
 rm -rf "$PKG/threads"
 if [ "$THREADS" != 0 ]; then
-  step "cargo build (wasm32, wasm-release, threads: $NIGHTLY, build-std)"
-  # Shared memory needs all of these: +atomics alone no longer makes rustc's linker emit a shared,
-  # imported memory. --max-memory is required for a shared memory (4 GiB, what wasm32 addresses);
-  # the TLS exports are what wasm-bindgen's thread transform uses to set up each new thread.
-  threads_rustflags="-C target-feature=+atomics,+bulk-memory,+mutable-globals
-    -C link-arg=--shared-memory -C link-arg=--import-memory -C link-arg=--max-memory=4294967296
-    -C link-arg=--export=__wasm_init_tls -C link-arg=--export=__tls_size
-    -C link-arg=--export=__tls_align -C link-arg=--export=__tls_base"
-  (cd "$CRATE_ROOT" && CARGO_TARGET_DIR="$THREADS_TARGET_DIR" RUSTFLAGS="$(echo $threads_rustflags)" \
-    cargo +"$NIGHTLY" build --locked --target wasm32-unknown-unknown -p squadgen --lib \
-    --profile wasm-release --no-default-features --features threads -Z build-std=panic_abort,std)
-  bindgen threads "$THREADS_TARGET_DIR/wasm32-unknown-unknown/wasm-release/squadgen.wasm" --enable-threads
+  bindgen threads "$THREADS_WASM" --enable-threads
   # wasm-bindgen-rayon's pool workers import the glue as `../../..` (the folder, which bundlers
   # resolve through a package.json); the page loads this build unbundled, so name the file.
   helpers=("$PKG"/threads/snippets/wasm-bindgen-rayon-*/src/workerHelpers.js)
@@ -139,12 +172,7 @@ fi
 
 rm -rf "$PKG/nets"
 if [ "$NETS" != 0 ]; then
-  step "cargo build (wasm32, wasm-nets: the nets module, burn wgpu + ndarray)"
-  nets_t0=$(date +%s)
-  (cd "$CRATE_ROOT" && CARGO_TARGET_DIR="$NETS_TARGET_DIR" cargo build --locked --target wasm32-unknown-unknown \
-    -p squadgen-nets-wasm --lib --profile wasm-nets)
-  echo "nets module cargo build: $(( $(date +%s) - nets_t0 )) s"
-  OUT_NAME=squadgen_nets bindgen nets "$NETS_TARGET_DIR/wasm32-unknown-unknown/wasm-nets/squadgen_nets_wasm.wasm"
+  OUT_NAME=squadgen_nets bindgen nets "$NETS_WASM"
 fi
 
 # The library build inlines the plain wasm in its worker; base64 in a JS module is the one form

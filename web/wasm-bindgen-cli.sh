@@ -12,6 +12,9 @@ ensure_wasm_bindgen_cli() {
     [ "$(wasm-bindgen-test-runner --version 2>/dev/null | awk '{print $2}')" != "$WB_VERSION" ]; then
     echo "installing wasm-bindgen-cli $WB_VERSION (takes minutes once)"
     # Not --locked: the CLI's own lockfile can name crates newer than the registry mirror has.
-    cargo install wasm-bindgen-cli --version "$WB_VERSION"
+    # opt-level 1 without LTO: the tools run for seconds, their cold build is what costs (the
+    # test command's largest install step on a new machine).
+    CARGO_PROFILE_RELEASE_OPT_LEVEL=1 CARGO_PROFILE_RELEASE_LTO=false CARGO_PROFILE_RELEASE_DEBUG=false \
+      cargo install wasm-bindgen-cli --version "$WB_VERSION"
   fi
 }

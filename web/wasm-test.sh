@@ -7,8 +7,8 @@
 # it headless Chromium has no WebGPU adapter (requestAdapter() gives null); with it, it has its
 # SwiftShader fallback adapter, on a machine without a GPU as well.
 #
-# Installs what is missing: chromium and chromium-driver (apt, as root), the wasm32 target, and
-# wasm-bindgen-cli at the version Cargo.lock pins (its test runner must match the crate's
+# Installs what is missing (tests/install.sh): chromium and chromium-driver (apt, as root), the
+# wasm32 target, and wasm-bindgen-cli at the version Cargo.lock pins (its test runner must match the crate's
 # wasm-bindgen exactly). Exits non-zero when a test fails or nothing could be run.
 #
 # Environment:
@@ -20,20 +20,20 @@ ROOT="$(cd "$WEB/.." && pwd)"
 export CARGO_TARGET_DIR="${SQUADGEN_WASM_TEST_TARGET_DIR:-$HOME/.cache/squadgen/target-wasm-test}"
 step() { printf '\n--- web/wasm-test: %s (%s)\n' "$1" "$(date -u +%H:%M:%S)"; }
 
-step "tools"
-missing=()
-[ -x /usr/bin/chromium ] || missing+=(chromium)
-[ -x /usr/bin/chromedriver ] || missing+=(chromium-driver)
-if [ ${#missing[@]} -gt 0 ]; then
-  if command -v apt-get >/dev/null && [ "$(id -u)" = 0 ]; then
-    echo "installing ${missing[*]} (apt)"
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
-  else
-    echo "web/wasm-test: ${missing[*]} missing and cannot be installed (needs root and apt-get)" >&2
-    exit 1
-  fi
-fi
+# --no-default-features: the default `cli` feature only adds the native binary, which has no
+# wasm32 build. `web/wasm-test.sh compile` builds the test binaries only (tests/run-all.sh runs
+# that in the background, before chromium and wasm-bindgen-cli are there).
+WASM_TESTS=(--locked --target wasm32-unknown-unknown -p squadgen --no-default-features --test wasm_api --test wasm_webgpu)
 rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
+cd "$ROOT"
+if [ "${1:-}" = compile ]; then
+  step "cargo test --no-run (wasm32)"
+  cargo test "${WASM_TESTS[@]}" --no-run
+  exit 0
+fi
+
+step "tools"
+"$ROOT/tests/install.sh" apt
 # shellcheck source=web/wasm-bindgen-cli.sh
 source "$WEB/wasm-bindgen-cli.sh"
 ensure_wasm_bindgen_cli "$ROOT/Cargo.lock"
@@ -47,8 +47,5 @@ export WASM_BINDGEN_TEST_TIMEOUT="${WASM_BINDGEN_TEST_TIMEOUT:-240}"
 # Headless is the runner's default; a NO_HEADLESS left in the environment would ask for a
 # browser window that CI does not have.
 unset NO_HEADLESS
-# --no-default-features: the default `cli` feature only adds the native binary, which has no
-# wasm32 build. --no-fail-fast: both test binaries run, so one run shows every failure.
-cd "$ROOT"
-cargo test --locked --target wasm32-unknown-unknown -p squadgen --no-default-features --no-fail-fast \
-  --test wasm_api --test wasm_webgpu
+# --no-fail-fast: both test binaries run, so one run shows every failure.
+cargo test "${WASM_TESTS[@]}" --no-fail-fast

@@ -7,8 +7,9 @@
 // more after a reload, when they must come from the Cache API.
 //
 //   SQUADGEN_NETS_BIN=path/to/squadgen (built with --features nets) node --test tests/remesh.test.mjs
-// SQUADGEN_NETS_BIN defaults to ~/.cache/squadgen/target-nets/debug/squadgen (what web/test.sh
-// builds); SQUADGEN_SHARED (default ../../shared from web/) holds parity/.
+// SQUADGEN_NETS_BIN defaults to $CARGO_TARGET_DIR/debug/squadgen, CARGO_TARGET_DIR to
+// ~/.cache/squadgen/target (what web/test.sh builds through tests/native.sh); SQUADGEN_SHARED
+// (default ../../shared from web/) holds parity/.
 import { after, before, test } from 'node:test';
 import assert from 'node:assert/strict';
 import { spawnSync } from 'node:child_process';
@@ -23,7 +24,8 @@ const WEB = resolve(fileURLToPath(new URL('..', import.meta.url)));
 const SAMPLES = resolve(WEB, '../www-assets/samples');
 const OUT = join(WEB, 'tests/out');
 const DIST = process.env.SQUADGEN_WEB_DIST ?? join(WEB, 'dist');
-const NETS_BIN = process.env.SQUADGEN_NETS_BIN ?? join(homedir(), '.cache/squadgen/target-nets/debug/squadgen');
+const TARGET = process.env.CARGO_TARGET_DIR ?? join(homedir(), '.cache/squadgen/target');
+const NETS_BIN = process.env.SQUADGEN_NETS_BIN ?? join(TARGET, 'debug/squadgen');
 const PARITY = join(process.env.SQUADGEN_SHARED ?? resolve(WEB, '../../shared'), 'parity');
 const NO_NETS = existsSync(join(DIST, 'nets/squadgen_nets_bg.wasm')) ? false : 'no nets module in dist (built with SQUADGEN_WEB_NETS=0)';
 
