@@ -53,7 +53,10 @@ bash tests/native.sh build
 stage_end
 
 # The wasm builds need no system package; the native tests need software Vulkan (apt).
-background wasm-compile bash -c 'web/build.sh compile && web/wasm-test.sh compile && tests/fuzz-build.sh'
+# Two jobs, so that one's single-threaded phases (fat LTO of the geometry modules) leave the other
+# a core.
+background wasm-compile-geometry bash -c 'web/build.sh compile plain threads && tests/fuzz-build.sh'
+background wasm-compile-nets bash -c 'web/build.sh compile nets && web/wasm-test.sh compile'
 stage "join: apt"
 join apt
 stage_end
@@ -68,7 +71,8 @@ stage_end
 
 stage "join: wasm-bindgen-cli, wasm and fuzz compiles"
 join wasm-bindgen-cli
-join wasm-compile
+join wasm-compile-geometry
+join wasm-compile-nets
 stage_end
 
 stage "browser: wasm-bindgen, wasm-opt, page build, headless chromium tests"

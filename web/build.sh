@@ -13,7 +13,8 @@
 # Cargo.lock (the two must agree exactly), and the npm packages from package-lock.json.
 #
 #   web/build.sh                 build everything
-#   web/build.sh compile         the three cargo builds only (no wasm-bindgen-cli or npm needed)
+#   web/build.sh compile [B...]  the cargo builds only (B: plain, threads, nets; default all);
+#                                no wasm-bindgen-cli or npm needed
 #   SQUADGEN_WASM_OPT=0          skip wasm-opt (faster local iterations)
 #   SQUADGEN_CRATE_ROOT=DIR      build the crate from another checkout of the workspace (a snapshot)
 #   SQUADGEN_NIGHTLY=NAME        toolchain of the threaded build (default: nightly)
@@ -61,37 +62,54 @@ else
   rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
 fi
 
-# The three cargo builds. `web/build.sh compile` stops after them (tests/run-all.sh runs that in
-# the background beside the native tests, before wasm-bindgen-cli is installed).
+# The three cargo builds. `web/build.sh compile [plain|threads|nets]...` runs them (all enabled
+# ones when none is named) and stops: tests/run-all.sh runs them in the background beside the
+# native tests, before wasm-bindgen-cli is installed.
 PLAIN_WASM="$CARGO_TARGET_DIR/wasm32-unknown-unknown/wasm-release/squadgen.wasm"
 THREADS_WASM="$THREADS_TARGET_DIR/wasm32-unknown-unknown/wasm-release/squadgen.wasm"
 NETS_WASM="$NETS_TARGET_DIR/wasm32-unknown-unknown/wasm-nets/squadgen_nets_wasm.wasm"
 
-step "cargo build (wasm32, wasm-release, plain)"
-(cd "$CRATE_ROOT" && cargo build --locked --target wasm32-unknown-unknown -p squadgen --lib \
-  --profile wasm-release --no-default-features)
+build_plain() {
+  step "cargo build (wasm32, wasm-release, plain)"
+  (cd "$CRATE_ROOT" && cargo build --locked --target wasm32-unknown-unknown -p squadgen --lib \
+    --profile wasm-release --no-default-features)
+}
 
-if [ "$THREADS" != 0 ]; then
+build_threads() {
   step "cargo build (wasm32, wasm-release, threads: $NIGHTLY, build-std)"
   # Shared memory needs all of these: +atomics alone no longer makes rustc's linker emit a shared,
   # imported memory. --max-memory is required for a shared memory (4 GiB, what wasm32 addresses);
   # the TLS exports are what wasm-bindgen's thread transform uses to set up each new thread.
-  threads_rustflags="-C target-feature=+atomics,+bulk-memory,+mutable-globals
+  local threads_rustflags="-C target-feature=+atomics,+bulk-memory,+mutable-globals
     -C link-arg=--shared-memory -C link-arg=--import-memory -C link-arg=--max-memory=4294967296
     -C link-arg=--export=__wasm_init_tls -C link-arg=--export=__tls_size
     -C link-arg=--export=__tls_align -C link-arg=--export=__tls_base"
   (cd "$CRATE_ROOT" && CARGO_TARGET_DIR="$THREADS_TARGET_DIR" RUSTFLAGS="$(echo $threads_rustflags)" \
     cargo +"$NIGHTLY" build --locked --target wasm32-unknown-unknown -p squadgen --lib \
     --profile wasm-release --no-default-features --features threads -Z build-std=panic_abort,std)
-fi
+}
 
-if [ "$NETS" != 0 ]; then
+build_nets() {
   step "cargo build (wasm32, wasm-nets: the nets module, burn wgpu + ndarray)"
   (cd "$CRATE_ROOT" && CARGO_TARGET_DIR="$NETS_TARGET_DIR" cargo build --locked --target wasm32-unknown-unknown \
     -p squadgen-nets-wasm --lib --profile wasm-nets)
-fi
+}
 
-[ "${1:-}" = compile ] && exit 0
+BUILDS=(plain)
+[ "$THREADS" = 0 ] || BUILDS+=(threads)
+[ "$NETS" = 0 ] || BUILDS+=(nets)
+MODE="${1:-all}"
+if [ "$MODE" = compile ]; then
+  shift
+  [ $# = 0 ] || BUILDS=("$@")
+fi
+for b in "${BUILDS[@]}"; do
+  case "$b" in
+    plain | threads | nets) "build_$b" ;;
+    *) echo "web/build: unknown build '$b' (plain, threads, nets)" >&2; exit 2 ;;
+  esac
+done
+[ "$MODE" = compile ] && exit 0
 
 step "wasm-bindgen-cli, npm ci"
 # shellcheck source=web/wasm-bindgen-cli.sh

@@ -13,8 +13,10 @@ ensure_wasm_bindgen_cli() {
     echo "installing wasm-bindgen-cli $WB_VERSION (takes minutes once)"
     # Not --locked: the CLI's own lockfile can name crates newer than the registry mirror has.
     # opt-level 1 without LTO: the tools run for seconds, their cold build is what costs (the
-    # test command's largest install step on a new machine).
+    # test command's largest install step on a new machine). --no-default-features drops the
+    # HTTPS client's TLS stack (rustls with aws-lc, a C build): the test runner only speaks plain
+    # HTTP to the chromedriver on this machine.
     CARGO_PROFILE_RELEASE_OPT_LEVEL=1 CARGO_PROFILE_RELEASE_LTO=false CARGO_PROFILE_RELEASE_DEBUG=false \
-      cargo install wasm-bindgen-cli --version "$WB_VERSION"
+      cargo install wasm-bindgen-cli --version "$WB_VERSION" --no-default-features
   fi
 }

@@ -1,7 +1,7 @@
 //! Benchmark of the chart-distance-field stage (issue 4): 100k samples with every feature on a
 //! ~50k-quad mesh (target under 0.5 s), plus the split itself, densified sampling and
 //! farthest-point sampling. Run `cargo bench -p squadgen --bench cdf`; figures go to
-//! crate/src/cdf/RESULTS.md by hand.
+//! docs/results/cdf.md by hand.
 
 use squadgen::cdf::{farthest_point_sampling, farthest_point_sampling_reference, ChartSplit, DEFAULT_SHARP_ANGLE_DEG};
 use squadgen::mesh::primitives;

@@ -16,21 +16,14 @@ use squadgen::mesh::HalfEdgeMesh;
 use squadgen::io::{read_mesh_path, write_mesh_path};
 use std::path::PathBuf;
 
-fn shared() -> Option<PathBuf> {
-    let dir = std::env::var_os("SQUADGEN_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"));
-    dir.join("meshes/B_quad").is_dir().then_some(dir)
-}
+mod common;
+use common::shared_dir;
 
 const PICTURES: [&str; 3] = ["fandisk_quads.obj", "hexbnd_plos2017_joint.obj", "horse_quad.obj"];
 
 #[test]
 fn cdf_fields_on_every_pure_quad_mesh_of_b_quad() {
-    let Some(shared) = shared() else {
-        eprintln!("cdf_shared: no shared meshes folder; set SQUADGEN_SHARED");
-        return;
-    };
+    let shared = shared_dir();
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cdf");
     std::fs::create_dir_all(&out).unwrap();
     let mut files: Vec<PathBuf> = std::fs::read_dir(shared.join("meshes/B_quad")).unwrap().map(|e| e.unwrap().path()).collect();

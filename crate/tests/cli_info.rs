@@ -1,17 +1,10 @@
 //! `squadgen info` end to end: every shared mesh agrees with MANIFEST.tsv, and bad input gives
 //! exit code 2 with the file named, never a panic.
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn shared_dir() -> PathBuf {
-    if let Ok(dir) = std::env::var("SQUADGEN_SHARED") {
-        return PathBuf::from(dir);
-    }
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared");
-    assert!(dir.join("meshes/MANIFEST.tsv").exists(), "shared data not found at {} (set SQUADGEN_SHARED)", dir.display());
-    dir
-}
+mod common;
+use common::shared_dir;
 
 fn squadgen(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_squadgen")).args(args).output().expect("run squadgen")

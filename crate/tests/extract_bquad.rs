@@ -10,11 +10,8 @@ use squadgen::layout::{analyze, ComplexMode};
 use squadgen::remesh::{remesh, RemeshOptions};
 use std::path::PathBuf;
 
-fn shared() -> PathBuf {
-    std::env::var_os("SQUADGEN_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"))
-}
+mod common;
+use common::shared_dir as shared;
 
 fn counts(mesh: &squadgen::mesh::PolyMesh) -> Option<(usize, usize)> {
     let a = analyze(mesh, ComplexMode::Layout).ok()?;

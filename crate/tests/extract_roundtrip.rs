@@ -21,11 +21,8 @@ use squadgen::mesh::PolyMesh;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn shared() -> PathBuf {
-    std::env::var_os("SQUADGEN_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"))
-}
+mod common;
+use common::shared_dir as shared;
 
 fn squadgen(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_squadgen")).args(args).output().expect("run squadgen")

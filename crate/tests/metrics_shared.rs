@@ -1,23 +1,14 @@
 //! Layout metrics (paper sections 4 and 8) on every ground-truth quad mesh in
 //! shared/meshes/B_quad: each must be measured without error, in both base-complex modes, with
 //! scores in range and, in layout mode, every chart a 4-sided grid. Prints the table that
-//! crate/src/layout/RESULTS.md records (`cargo test --test metrics_shared -- --nocapture`).
+//! docs/results/metrics.md records (`cargo test --test metrics_shared -- --nocapture`).
 
 use squadgen::io::read_mesh_path;
 use squadgen::layout::{analyze, ComplexMode, MetricsOptions};
 use std::path::PathBuf;
 
-fn shared_dir() -> PathBuf {
-    let dir = std::env::var_os("SQUADGEN_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"));
-    assert!(
-        dir.join("meshes/B_quad").is_dir(),
-        "shared data not found at {} (set SQUADGEN_SHARED to the folder holding meshes/B_quad)",
-        dir.display()
-    );
-    dir
-}
+mod common;
+use common::shared_dir;
 
 #[test]
 fn every_b_quad_mesh_gets_metrics() {

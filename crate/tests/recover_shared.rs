@@ -12,18 +12,8 @@ use squadgen::recover::{recover, RecoverOptions, Recovery};
 use std::collections::{BTreeSet, HashMap};
 use std::path::PathBuf;
 
-fn shared_dir() -> PathBuf {
-    let dir = match std::env::var_os("SQUADGEN_SHARED") {
-        Some(d) => PathBuf::from(d),
-        None => PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"),
-    };
-    assert!(
-        dir.join("meshes/B_quad").is_dir(),
-        "shared data not found at {} (set SQUADGEN_SHARED to the folder holding meshes/B_quad)",
-        dir.display()
-    );
-    dir
-}
+mod common;
+use common::shared_dir;
 
 /// Splits every quad along a random diagonal; other faces are kept.
 fn split_quads(mesh: &PolyMesh, rng: &mut StdRng) -> PolyMesh {
@@ -218,7 +208,7 @@ fn recover_bad_inputs_do_not_panic() {
 
 /// Per glTF asset of ../shared/meshes/C_artist: components, share recovered all-quad and
 /// triangles left, with the full pipeline, without the fallback's sharp/non-convex pairs, and
-/// with loop growing and shifting only (the table of crate/src/recover/RESULTS.md).
+/// with loop growing and shifting only (the table of docs/results/recover.md).
 #[test]
 fn recover_c_artist_assets_report() {
     let dir = shared_dir().join("meshes/C_artist");

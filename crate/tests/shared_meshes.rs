@@ -9,22 +9,11 @@
 //! [`GltfInstancing::Once`] to compare with the manifest and checks that the default reading
 //! has at least as many vertices and faces.
 
-use std::path::PathBuf;
 
 use squadgen::io::{read_mesh_path, read_mesh_path_with_options, GltfInstancing, GltfOptions, MeshFormat};
 
-fn shared_dir() -> PathBuf {
-    if let Ok(dir) = std::env::var("SQUADGEN_SHARED") {
-        return PathBuf::from(dir);
-    }
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared");
-    assert!(
-        dir.join("meshes/MANIFEST.tsv").is_file(),
-        "shared test data not found: set SQUADGEN_SHARED to the shared/ folder (looked in {})",
-        dir.display()
-    );
-    dir
-}
+mod common;
+use common::shared_dir;
 
 /// The `key=value` pairs of a manifest notes field.
 fn note(notes: &str, key: &str) -> Option<usize> {

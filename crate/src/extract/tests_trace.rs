@@ -11,11 +11,9 @@ use crate::remesh::{remesh, RemeshOptions};
 use std::path::PathBuf;
 use std::time::Instant;
 
-fn shared() -> PathBuf {
-    std::env::var_os("SQUADGEN_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"))
-}
+#[path = "../../tests/common/shared.rs"]
+mod shared_data;
+use shared_data::shared_dir as shared;
 
 /// Evaluation-mode (charts, irregular vertices), pooled over components.
 pub(super) fn eval_counts(mesh: &PolyMesh) -> Option<(usize, usize)> {

@@ -151,6 +151,10 @@ fn pca_of_a_known_ellipsoid() {
 }
 
 #[cfg(feature = "nets")]
+#[path = "../../tests/common/shared.rs"]
+mod shared_data;
+
+#[cfg(feature = "nets")]
 mod with_nets {
     use super::*;
     use crate::synthesize::generate::{generate, Models};
@@ -159,10 +163,7 @@ mod with_nets {
     use std::path::PathBuf;
 
     fn parity() -> PathBuf {
-        std::env::var_os("SQUADGEN_SHARED")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"))
-            .join("parity")
+        super::shared_data::shared_dir().join("parity")
     }
 
     #[test]
