@@ -118,8 +118,17 @@ pub enum MeshIoError {
         message: String,
     },
     /// A glTF buffer refers to an external file that could not be supplied.
-    #[error("{file}: missing resource {uri:?} (external glTF buffer)")]
+    #[error("{file}: missing resource {uri:?} (external glTF buffer: no regular file of that name in the glTF's folder)")]
     MissingResource {
+        /// The glTF file.
+        file: String,
+        /// The URI as written in the document.
+        uri: String,
+    },
+    /// A glTF buffer URI leads outside the glTF file's folder (absolute, or `..` past it, after
+    /// percent-decoding): never read.
+    #[error("{file}: resource {uri:?} is outside the folder of the glTF file; only files beside it or below it are read")]
+    ResourceOutsideFolder {
         /// The glTF file.
         file: String,
         /// The URI as written in the document.
@@ -161,6 +170,7 @@ impl MeshIoError {
             | MeshIoError::TooLarge { file, .. }
             | MeshIoError::Gltf { file, .. }
             | MeshIoError::MissingResource { file, .. }
+            | MeshIoError::ResourceOutsideFolder { file, .. }
             | MeshIoError::Attribute { file, .. }
             | MeshIoError::InvalidMesh { file, .. } => file,
         }

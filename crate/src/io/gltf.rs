@@ -41,17 +41,22 @@ pub struct GltfOptions {
     pub instancing: GltfInstancing,
 }
 
+/// Supplies an external glTF buffer: given its path relative to the glTF file's folder (the
+/// reader has percent-decoded and normalised the URI and refused any that leaves the folder) and
+/// the byte length the document declares, the bytes (at most that many are used), or `None`.
+pub type ResourceResolver<'a> = dyn Fn(&str, u64) -> Option<Vec<u8>> + 'a;
+
 /// Reads a glTF or GLB whose buffers are all embedded (GLB `BIN` chunk or `data:` URIs).
 pub fn read_gltf(name: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
-    read_gltf_with_resources(name, bytes, &|_| None)
+    read_gltf_with_resources(name, bytes, &|_, _| None)
 }
 
-/// Reads a glTF or GLB; `resolve` returns the bytes of an external buffer given its URI as
-/// written in the document (percent-decoded first, then as written).
+/// Reads a glTF or GLB; `resolve` supplies external buffers (see [`ResourceResolver`]; the
+/// percent-decoded URI is tried first, then the URI as written).
 pub fn read_gltf_with_resources(
     name: &str,
     bytes: &[u8],
-    resolve: &dyn Fn(&str) -> Option<Vec<u8>>,
+    resolve: &ResourceResolver<'_>,
 ) -> Result<PolyMesh, MeshIoError> {
     read_gltf_with_options(name, bytes, resolve, GltfOptions::default())
 }
@@ -61,7 +66,7 @@ pub fn read_gltf_with_resources(
 pub fn read_gltf_with_options(
     name: &str,
     bytes: &[u8],
-    resolve: &dyn Fn(&str) -> Option<Vec<u8>>,
+    resolve: &ResourceResolver<'_>,
     options: GltfOptions,
 ) -> Result<PolyMesh, MeshIoError> {
     let (json_bytes, blob) = if bytes.starts_with(b"glTF") {
@@ -147,7 +152,7 @@ struct Reader<'a> {
     file: &'a str,
     root: &'a json::Root,
     blob: Option<&'a [u8]>,
-    resolve: &'a dyn Fn(&str) -> Option<Vec<u8>>,
+    resolve: &'a ResourceResolver<'a>,
     /// External and `data:` buffers, loaded when first used.
     buffers: HashMap<usize, Vec<u8>>,
     input_bytes: usize,
@@ -337,10 +342,16 @@ impl<'a> Reader<'a> {
                     return Err(MeshIoError::unsupported(self.file, Location::File, format!("buffer {b}: URI {uri:?}")));
                 }
                 None => {
-                    let decoded = percent_decode(uri);
-                    (self.resolve)(&decoded)
-                        .or_else(|| if decoded != uri { (self.resolve)(uri) } else { None })
-                        .ok_or_else(|| MeshIoError::MissingResource { file: self.file.to_owned(), uri: uri.to_owned() })?
+                    let declared = buffer.byte_length.0;
+                    let outside = || MeshIoError::ResourceOutsideFolder { file: self.file.to_owned(), uri: uri.to_owned() };
+                    let decoded = folder_relative(&percent_decode(uri)).ok_or_else(outside)?;
+                    let mut data = (self.resolve)(&decoded, declared);
+                    if data.is_none() {
+                        if let Some(raw) = folder_relative(uri).filter(|raw| *raw != decoded) {
+                            data = (self.resolve)(&raw, declared);
+                        }
+                    }
+                    data.ok_or_else(|| MeshIoError::MissingResource { file: self.file.to_owned(), uri: uri.to_owned() })?
                 }
             },
         };
@@ -521,6 +532,28 @@ fn decode_data_uri(rest: &str) -> Option<Vec<u8>> {
     );
     let compact: Vec<u8> = payload.bytes().filter(|b| !b.is_ascii_whitespace()).collect();
     engine.decode(compact).ok()
+}
+
+/// The path a relative URI names inside the glTF file's folder, `/`-separated with `.` and `..`
+/// resolved; `None` when it leaves the folder: absolute (`/x`, `C:x`, `\\host`), `..` past the
+/// folder, the folder itself, or a NUL byte. Backslashes count as separators, as Windows reads them.
+fn folder_relative(uri: &str) -> Option<String> {
+    let uri = uri.replace('\\', "/");
+    let drive = uri.len() >= 2 && uri.as_bytes()[0].is_ascii_alphabetic() && uri.as_bytes()[1] == b':';
+    if uri.starts_with('/') || drive || uri.contains('\0') {
+        return None;
+    }
+    let mut parts: Vec<&str> = Vec::new();
+    for part in uri.split('/') {
+        match part {
+            "" | "." => {}
+            ".." => {
+                parts.pop()?;
+            }
+            name => parts.push(name),
+        }
+    }
+    (!parts.is_empty()).then(|| parts.join("/"))
 }
 
 /// `%XX` decoding of a relative URI (`my%20part.bin`); malformed escapes stay as written.
@@ -781,12 +814,39 @@ mod tests {
     }
 
     #[test]
+    fn resource_uris_stay_inside_the_folder() {
+        assert_eq!(folder_relative("a/./b/../c.bin").as_deref(), Some("a/c.bin"));
+        assert_eq!(folder_relative("sub\\x.bin").as_deref(), Some("sub/x.bin"));
+        for uri in ["../x.bin", "a/../../x.bin", "/etc/passwd", "C:x.bin", "\\\\host\\x", ".", "a/..", "x\0.bin"] {
+            assert_eq!(folder_relative(uri), None, "{uri}");
+        }
+        // The reader refuses before asking the resolver, also when the escape is percent-encoded.
+        let bin = triangle_bin();
+        let asked = std::cell::Cell::new(0);
+        let resolve = |_: &str, _: u64| {
+            asked.set(asked.get() + 1);
+            Some(bin.clone())
+        };
+        for uri in ["../x.bin", "%2e%2e/x.bin", "%2E%2E%2Fx.bin", "/dev/zero", "sub/%2e%2e/%2e%2e/x.bin"] {
+            let doc = doc_with(r#"[{"mesh":0}]"#, "", uri);
+            let e = read_gltf_with_resources("s.gltf", doc.as_bytes(), &resolve).unwrap_err();
+            assert!(matches!(&e, MeshIoError::ResourceOutsideFolder { uri: u, .. } if u == uri), "{uri}: {e}");
+            assert!(e.to_string().contains("outside the folder"), "{e}");
+        }
+        assert_eq!(asked.get(), 0);
+        // The resolver is told the declared length.
+        let doc = doc_with(r#"[{"mesh":0}]"#, "", "sub/../t.bin");
+        let resolve = |uri: &str, max: u64| (uri == "t.bin" && max == 44).then(|| bin.clone());
+        assert_eq!(read_gltf_with_resources("s.gltf", doc.as_bytes(), &resolve).unwrap().num_faces(), 1);
+    }
+
+    #[test]
     fn node_transforms_instancing_and_resources() {
         let nodes = r#"[{"children":[1,2],"translation":[10,0,0]},{"mesh":0,"scale":[2,2,2]},
                         {"mesh":0,"matrix":[-1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,5,1]}]"#;
         let doc = doc_with(nodes, r#""scene":0,"scenes":[{"nodes":[0]}],"#, "tri%20angle.bin");
         let bin = triangle_bin();
-        let resolve = |uri: &str| (uri == "tri angle.bin").then(|| bin.clone());
+        let resolve = |uri: &str, _: u64| (uri == "tri angle.bin").then(|| bin.clone());
         let once = GltfOptions { instancing: GltfInstancing::Once };
         let m = read_gltf_with_options("s.gltf", doc.as_bytes(), &resolve, once).unwrap();
         assert_eq!(m.num_vertices(), 3);

@@ -223,12 +223,28 @@ pub fn read_mesh_path_with_options(
     match MeshFormat::detect(&name, &bytes) {
         Some(MeshFormat::Gltf | MeshFormat::Glb) => {
             let dir = path.parent().map(std::path::Path::to_path_buf).unwrap_or_default();
-            let resolve = |uri: &str| std::fs::read(dir.join(uri)).ok();
+            let resolve = |relative: &str, max: u64| read_resource_in(&dir, relative, max);
             read_gltf_with_options(&name, &bytes, &resolve, gltf_options).map(|m| (m, MeshAttributes::default()))
         }
         Some(format) => read_mesh_bytes_with_attributes(&name, &bytes, Some(format)),
         None => Err(MeshIoError::UnknownFormat { file: name }),
     }
+}
+
+/// At most `max` bytes of the file `relative` (normalised by the glTF reader) inside `dir`, read
+/// only when, with symbolic links followed, it is a regular file and still inside `dir`: a link
+/// out of the folder, a FIFO or a device is never opened for reading.
+#[cfg(not(target_arch = "wasm32"))]
+fn read_resource_in(dir: &std::path::Path, relative: &str, max: u64) -> Option<Vec<u8>> {
+    use std::io::Read;
+    let root = std::fs::canonicalize(if dir.as_os_str().is_empty() { std::path::Path::new(".") } else { dir }).ok()?;
+    let file = std::fs::canonicalize(root.join(relative)).ok()?;
+    if !file.starts_with(&root) || !std::fs::metadata(&file).ok()?.is_file() {
+        return None;
+    }
+    let mut data = Vec::new();
+    std::fs::File::open(&file).ok()?.take(max).read_to_end(&mut data).ok()?;
+    Some(data)
 }
 
 /// Writes a mesh file in the format its extension names (`.gltf` gets an embedded buffer).
@@ -331,7 +347,7 @@ mod tests {
         // The same .gltf read from bytes: the resolver supplies the dropped .bin file.
         let gltf = std::fs::read(dir.join("external_buffer.gltf")).unwrap();
         let bin = std::fs::read(dir.join("triangle data.bin")).unwrap();
-        let resolve = |uri: &str| (uri == "triangle data.bin").then(|| bin.clone());
+        let resolve = |uri: &str, _: u64| (uri == "triangle data.bin").then(|| bin.clone());
         assert_eq!(read_gltf_with_resources("external_buffer.gltf", &gltf, &resolve).unwrap().num_faces(), 2);
         let e = read_mesh_bytes("external_buffer.gltf", &gltf, None).unwrap_err();
         assert!(matches!(e, MeshIoError::MissingResource { .. }), "{e}");
@@ -360,5 +376,45 @@ mod tests {
         let e = write_mesh_path(dir.join("x.fbx"), &m, &MeshAttributes::default()).unwrap_err();
         assert!(matches!(e, MeshIoError::UnknownFormat { .. }), "{e}");
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn gltf_files_read_only_regular_files_inside_their_folder() {
+        let root = std::env::temp_dir().join(format!("squadgen-gltf-folder-{}", std::process::id()));
+        let model = root.join("model");
+        std::fs::create_dir_all(model.join("sub")).unwrap();
+        let mut bin = Vec::new();
+        for v in [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] {
+            bin.extend_from_slice(&v.to_le_bytes());
+        }
+        std::fs::write(model.join("sub/t.bin"), &bin).unwrap();
+        std::fs::write(root.join("outside.bin"), &bin).unwrap();
+        std::os::unix::fs::symlink(root.join("outside.bin"), model.join("link_out.bin")).unwrap();
+        std::os::unix::fs::symlink("/dev/zero", model.join("zero.bin")).unwrap();
+        std::os::unix::fs::symlink("sub/t.bin", model.join("link_in.bin")).unwrap();
+        let gltf = |uri: &str| {
+            let doc = format!(
+                r#"{{"asset":{{"version":"2.0"}},"buffers":[{{"byteLength":36,"uri":"{uri}"}}],
+                "bufferViews":[{{"buffer":0,"byteLength":36}}],
+                "accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3"}}],
+                "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}}}}]}}],"nodes":[{{"mesh":0}}]}}"#
+            );
+            let path = model.join("m.gltf");
+            std::fs::write(&path, doc).unwrap();
+            read_mesh_path(&path)
+        };
+        assert_eq!(gltf("sub/t.bin").unwrap().num_faces(), 1);
+        assert_eq!(gltf("link_in.bin").unwrap().num_faces(), 1);
+        for uri in ["../outside.bin", "%2e%2e/outside.bin", "/etc/passwd"] {
+            let e = gltf(uri).unwrap_err();
+            assert!(matches!(&e, MeshIoError::ResourceOutsideFolder { uri: u, .. } if u == uri), "{uri}: {e}");
+        }
+        // A link out of the folder, or to a device, is not a regular file inside it.
+        for uri in ["link_out.bin", "zero.bin", "sub"] {
+            let e = gltf(uri).unwrap_err();
+            assert!(matches!(&e, MeshIoError::MissingResource { uri: u, .. } if u == uri), "{uri}: {e}");
+        }
+        std::fs::remove_dir_all(&root).ok();
     }
 }

@@ -161,6 +161,15 @@ mod tests {
     }
 
     #[test]
+    fn a_byte_order_mark_is_not_a_statement() {
+        let text = "\u{FEFF}v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+        assert_eq!(read(text).unwrap().num_faces(), 1);
+        assert_eq!(crate::io::MeshFormat::detect("noext", text.as_bytes()), Some(crate::io::MeshFormat::Obj));
+        let e = read("\u{FEFF}v 0 0 0\nv 1 0\n").unwrap_err();
+        assert!(matches!(e, MeshIoError::Syntax { at: Location::Line(2), .. }), "{e}");
+    }
+
+    #[test]
     fn bad_indices_are_typed_errors_with_lines() {
         let e = read("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 0\n").unwrap_err();
         assert!(matches!(e, MeshIoError::IndexOutOfRange { index: 0, at: Location::Line(4), .. }), "{e}");

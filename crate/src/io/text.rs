@@ -3,8 +3,10 @@
 //! The readers work on bytes rather than `str` so that a stray non-UTF-8 byte in a comment or a
 //! name does not reject a file; only the tokens that must be numbers are decoded.
 
-/// Lines of a text file as `(1-based line number, line without its `\n` or `\r\n`)`.
+/// Lines of a text file as `(1-based line number, line without its `\n` or `\r\n`)`; a UTF-8
+/// byte-order mark before the first line (as some Windows editors write) is not part of it.
 pub(crate) fn lines(bytes: &[u8]) -> impl Iterator<Item = (usize, &[u8])> {
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
     bytes.split(|&b| b == b'\n').enumerate().map(|(i, line)| (i + 1, line.strip_suffix(b"\r").unwrap_or(line)))
 }
 

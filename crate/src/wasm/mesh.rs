@@ -44,7 +44,7 @@ pub fn load_mesh(name: &str, bytes: &[u8], extra_files: Option<js_sys::Object>) 
         .ok_or_else(|| to_js("MeshIoError")(io::MeshIoError::UnknownFormat { file: name.to_owned() }))?;
     let (mesh, attributes) = match format {
         MeshFormat::Gltf | MeshFormat::Glb => {
-            let resolve = |uri: &str| {
+            let resolve = |uri: &str, _: u64| {
                 let files = extra_files.as_ref()?;
                 extra_file(files, uri).or_else(|| extra_file(files, uri.rsplit('/').next().unwrap_or(uri)))
             };
