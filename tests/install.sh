@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # What the tests need beyond a Rust toolchain and Node, installed when missing (the one home of
 # these steps; tests/run-all.sh and the web/ scripts call it):
-#   tests/install.sh toolchains        wasm32 target (stable and nightly), nightly + rust-src
+#   tests/install.sh wasm32            the stable toolchain's wasm32 target
+#   tests/install.sh toolchains        that, and nightly with rust-src and its wasm32 target
 #   tests/install.sh apt               Debian's chromium, chromium-driver, software Vulkan (lavapipe)
 #   tests/install.sh wasm-bindgen-cli  wasm-bindgen-cli at the version Cargo.lock pins
 # SQUADGEN_NIGHTLY names the nightly toolchain (default: nightly). apt needs root.
@@ -9,8 +10,12 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 NIGHTLY="${SQUADGEN_NIGHTLY:-nightly}"
 
-toolchains() {
+wasm32() {
   rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
+}
+
+toolchains() {
+  wasm32
   # The threaded wasm build: wasm threads and build-std are unstable, so nightly with its std
   # sources (rust-src) and the wasm32 target.
   if ! rustup run "$NIGHTLY" rustc --version >/dev/null 2>&1; then
@@ -37,6 +42,7 @@ apt_packages() {
 }
 
 case "${1:-}" in
+  wasm32) wasm32 ;;
   toolchains) toolchains ;;
   apt) apt_packages ;;
   wasm-bindgen-cli)
@@ -44,5 +50,5 @@ case "${1:-}" in
     source "$ROOT/web/wasm-bindgen-cli.sh"
     ensure_wasm_bindgen_cli "$ROOT/Cargo.lock"
     ;;
-  *) echo "usage: tests/install.sh toolchains|apt|wasm-bindgen-cli" >&2; exit 2 ;;
+  *) echo "usage: tests/install.sh wasm32|toolchains|apt|wasm-bindgen-cli" >&2; exit 2 ;;
 esac

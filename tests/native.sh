@@ -16,18 +16,21 @@ SELECTION=(--locked -p squadgen -p squadgen-nets --features squadgen/wgpu)
 BIN="$CARGO_TARGET_DIR/debug/squadgen"
 cd "$ROOT"
 
+# The CLI alone; its units are a subset of the test build's, so after `build` this only links.
+cli() { cargo build "${SELECTION[@]}" --bin squadgen; }
+
 case "${1:-}" in
   build) cargo test "${SELECTION[@]}" --no-run ;;
-  # SQUADGEN_WGPU=1: the wgpu parity tests run (on lavapipe in CI; its first forward spends
-  # about two minutes compiling shaders). --no-fail-fast: one run shows every failing binary.
+  # SQUADGEN_WGPU=1: the wgpu parity tests run (on lavapipe in CI, whose first forward compiles
+  # the shaders). --no-fail-fast: one run shows every failing binary.
   test) SQUADGEN_WGPU=1 cargo test "${SELECTION[@]}" --no-fail-fast ;;
   nets-check)
-    cargo build "${SELECTION[@]}" --bin squadgen
+    cli
     "$BIN" nets check "$SHARED/parity" --backend ndarray
     "$BIN" nets check "$SHARED/parity" --backend wgpu
     ;;
   bin)
-    cargo build "${SELECTION[@]}" --bin squadgen >&2
+    cli >&2
     echo "$BIN"
     ;;
   *) echo "usage: tests/native.sh build|test|nets-check|bin" >&2; exit 2 ;;

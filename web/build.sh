@@ -59,7 +59,7 @@ if [ "$THREADS" != 0 ]; then
     exit 1
   }
 else
-  rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
+  "$ROOT/tests/install.sh" wasm32
 fi
 
 # The three cargo builds. `web/build.sh compile [plain|threads|nets]...` runs them (all enabled

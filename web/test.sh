@@ -18,7 +18,7 @@ export CHROMIUM="${CHROMIUM:-/usr/bin/chromium}"
 
 # The native CLI whose `info --json` the page must reproduce and whose `remesh --json` the
 # page's Remesh must match: the test command's one native build (tests/native.sh), with the nets.
-if [ -z "${SQUADGEN_BIN:-}" ] || { [ "${SQUADGEN_WEB_NETS:-1}" != 0 ] && [ -z "${SQUADGEN_NETS_BIN:-}" ]; }; then
+if [ -z "${SQUADGEN_BIN:-}" ] || [ -z "${SQUADGEN_NETS_BIN:-}" ]; then
   native_bin="$(CARGO_TARGET_DIR="$CARGO_TARGET_DIR" "${SQUADGEN_CRATE_ROOT:-$ROOT}/tests/native.sh" bin)"
   export SQUADGEN_BIN="${SQUADGEN_BIN:-$native_bin}"
   export SQUADGEN_NETS_BIN="${SQUADGEN_NETS_BIN:-$native_bin}"

@@ -24,7 +24,7 @@ step() { printf '\n--- web/wasm-test: %s (%s)\n' "$1" "$(date -u +%H:%M:%S)"; }
 # wasm32 build. `web/wasm-test.sh compile` builds the test binaries only (tests/run-all.sh runs
 # that in the background, before chromium and wasm-bindgen-cli are there).
 WASM_TESTS=(--locked --target wasm32-unknown-unknown -p squadgen --no-default-features --test wasm_api --test wasm_webgpu)
-rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
+"$ROOT/tests/install.sh" wasm32
 cd "$ROOT"
 if [ "${1:-}" = compile ]; then
   step "cargo test --no-run (wasm32)"

@@ -329,6 +329,7 @@ impl<'a> Reader<'a> {
             return Ok(());
         }
         let buffer = self.root.buffers.get(b).ok_or_else(|| self.err(format!("buffer {b} does not exist")))?;
+        let declared = buffer.byte_length.0;
         let data = match buffer.uri.as_deref() {
             None => self
                 .blob
@@ -341,26 +342,24 @@ impl<'a> Reader<'a> {
                 None if uri.contains("://") => {
                     return Err(MeshIoError::unsupported(self.file, Location::File, format!("buffer {b}: URI {uri:?}")));
                 }
-                None => {
-                    let declared = buffer.byte_length.0;
-                    let outside = || MeshIoError::ResourceOutsideFolder { file: self.file.to_owned(), uri: uri.to_owned() };
-                    let decoded = folder_relative(&percent_decode(uri)).ok_or_else(outside)?;
-                    let mut data = (self.resolve)(&decoded, declared);
-                    if data.is_none() {
-                        if let Some(raw) = folder_relative(uri).filter(|raw| *raw != decoded) {
-                            data = (self.resolve)(&raw, declared);
-                        }
-                    }
-                    data.ok_or_else(|| MeshIoError::MissingResource { file: self.file.to_owned(), uri: uri.to_owned() })?
-                }
+                None => self.external_buffer(uri, declared)?,
             },
         };
-        let declared = buffer.byte_length.0;
         if (data.len() as u64) < declared {
             return Err(self.err(format!("buffer {b} declares {declared} bytes, {} are present", data.len())));
         }
         self.buffers.insert(b, data);
         Ok(())
+    }
+
+    /// An external buffer from the resolver: the URI percent-decoded, then as written, each
+    /// normalised inside the glTF's folder; one that leaves the folder is never asked for.
+    fn external_buffer(&self, uri: &str, declared: u64) -> Result<Vec<u8>, MeshIoError> {
+        let decoded = folder_relative(&percent_decode(uri))
+            .ok_or_else(|| MeshIoError::ResourceOutsideFolder { file: self.file.to_owned(), uri: uri.to_owned() })?;
+        (self.resolve)(&decoded, declared)
+            .or_else(|| folder_relative(uri).filter(|raw| *raw != decoded).and_then(|raw| (self.resolve)(&raw, declared)))
+            .ok_or_else(|| MeshIoError::MissingResource { file: self.file.to_owned(), uri: uri.to_owned() })
     }
 
     /// The bytes of buffer view `v`, bounds-checked against its buffer.
