@@ -4,7 +4,7 @@
 //! docs/results/cdf.md by hand.
 
 use squadgen::cdf::{farthest_point_sampling, farthest_point_sampling_reference, ChartSplit, DEFAULT_SHARP_ANGLE_DEG};
-use squadgen::mesh::primitives;
+use squadgen::mesh::shapes;
 use std::time::Instant;
 
 fn best_of<T>(runs: usize, mut f: impl FnMut() -> T) -> (f64, T) {
@@ -23,7 +23,7 @@ fn main() {
     // A cube with 92 × 92 quads per side: 50,784 quads, 6 charts of 92 × 92 (the flow lines run
     // along grid lines) — and 91 × 91 (49,686 quads), where they run through the middle of faces.
     for k in [92u32, 91] {
-        let mesh = primitives::cube(k);
+        let mesh = shapes::cube(k);
         let (t_split, split) = best_of(3, || ChartSplit::from_quad_mesh(&mesh, DEFAULT_SHARP_ANGLE_DEG).expect("cube splits"));
         let (t_sample, s) = best_of(5, || split.sample(100_000, 0, 0).expect("samples"));
         let (t_dense, _) = best_of(5, || split.sample(100_000, 0, 2).expect("samples"));

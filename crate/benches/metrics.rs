@@ -2,8 +2,8 @@
 //! 200k-quad meshes: a 448 × 448 torus and a 183 × 183-per-side cube. Prints per-phase times
 //! and the median of several full runs. Run with `cargo bench -p squadgen --bench metrics`.
 
-use squadgen::layout::{analyze, loops::LoopSet, scores, BaseComplex, ComplexMode};
-use squadgen::mesh::{primitives, HalfEdgeMesh, PolyMesh};
+use squadgen::metrics::{analyze, loops::LoopSet, scores, BaseComplex, ComplexMode};
+use squadgen::mesh::{shapes, HalfEdgeMesh, PolyMesh};
 use std::time::Instant;
 
 mod common;
@@ -59,8 +59,8 @@ fn bench(name: &str, mesh: &PolyMesh, mode: ComplexMode, reps: usize) {
 
 fn main() {
     let reps = std::env::var("SQUADGEN_BENCH_REPS").ok().and_then(|s| s.parse().ok()).unwrap_or(7);
-    let torus = primitives::torus(448, 448, 3.0, 1.0);
-    let cube = primitives::cube(183);
+    let torus = shapes::torus(448, 448, 3.0, 1.0);
+    let cube = shapes::cube(183);
     for mode in [ComplexMode::Evaluation, ComplexMode::Layout] {
         bench("torus 448x448", &torus, mode, reps);
         bench("cube 6x183x183", &cube, mode, reps);

@@ -1,11 +1,11 @@
 pub mod mesh;
 pub mod io;
-pub mod layout;
+pub mod metrics;
 pub mod cdf;
 #[cfg(target_arch = "wasm32")]
 pub mod wasm;
 pub mod recover;
-pub mod remesh;
+pub mod discretize;
 pub mod extract;
-pub mod synthesize;
+pub mod remesh;
 pub mod refine;

@@ -94,7 +94,7 @@ fn cdf_cli_writes_ply_csv_and_safetensors_and_rejects_bad_input() {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cdf_cli");
     std::fs::create_dir_all(&dir).unwrap();
     let cube = dir.join("cube.obj");
-    write_mesh_path(&cube, &squadgen::mesh::primitives::cube(3), &Default::default()).unwrap();
+    write_mesh_path(&cube, &squadgen::mesh::shapes::cube(3), &Default::default()).unwrap();
     let c = cube.to_str().unwrap();
     let path = |n: &str| dir.join(n).to_str().unwrap().to_owned();
 

@@ -59,7 +59,7 @@ fn diagnose_mesh() {
     // Loop scores of input and output: self-intersections are topological, the rotation index
     // (≤ 1.1 for a simple loop) is geometric.
     for (what, m) in [("input", &mesh), ("output", &x.mesh)] {
-        let a = squadgen::layout::analyze(m, squadgen::layout::ComplexMode::Evaluation).unwrap();
+        let a = squadgen::metrics::analyze(m, squadgen::metrics::ComplexMode::Evaluation).unwrap();
         let t = a.metrics(None, 0).unwrap().totals;
         println!(
             "  {what}: s_fl {:.3} s_el {:.3} s_fl_si {:.3} s_el_si {:.3} f_spiral {:.3} e_spiral {:.3}",
@@ -183,14 +183,14 @@ fn subdivided_input_scores() {
     let Some(path) = std::env::var_os("SQUADGEN_DIAG_MESH") else { return };
     let mut m: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
     for level in 0..4 {
-        let a = squadgen::layout::analyze(&m, squadgen::layout::ComplexMode::Evaluation).unwrap();
+        let a = squadgen::metrics::analyze(&m, squadgen::metrics::ComplexMode::Evaluation).unwrap();
         let t = a.metrics(None, 0).unwrap().totals;
         println!(
             "level {level}: {} faces, charts {}, irregular {}, s_l {:.3} s_fl {:.3} s_el {:.3} s_fl_si {:.3} s_el_si {:.3}",
             t.faces, t.charts, t.irregular_vertices, t.s_l, t.s_fl, t.s_el, t.s_fl_si, t.s_el_si
         );
         let he = squadgen::mesh::HalfEdgeMesh::new(&m).unwrap();
-        m = squadgen::layout::quadify::split_into_quads(&m, &he);
+        m = squadgen::metrics::quadify::split_into_quads(&m, &he);
     }
 }
 
@@ -261,11 +261,11 @@ fn diagnose_parts() {
 #[test]
 #[ignore]
 fn spiral_loops() {
-    use squadgen::layout::rotation::rotation_index;
+    use squadgen::metrics::rotation::rotation_index;
     let Some(path) = std::env::var_os("SQUADGEN_DIAG_LOOPS") else { return };
     let m: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
     let he = squadgen::mesh::HalfEdgeMesh::new(&m).unwrap();
-    let loops = squadgen::layout::LoopSet::trace(&he);
+    let loops = squadgen::metrics::LoopSet::trace(&he);
     let pos = &m.positions;
     let min_index: f64 = std::env::var("SQUADGEN_DIAG_MIN_INDEX").ok().and_then(|s| s.parse().ok()).unwrap_or(1.1);
     let mut pts = Vec::new();

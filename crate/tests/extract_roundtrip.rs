@@ -16,7 +16,7 @@
 
 use squadgen::extract::pipeline::{ChartGrading, RemeshTarget};
 use squadgen::extract::{roundtrip, RoundTripOptions};
-use squadgen::mesh::primitives::{bent_tube, cube, cylinder, grid, l_polycube, torus};
+use squadgen::mesh::shapes::{bent_tube, cube, cylinder, grid, l_polycube, torus};
 use squadgen::mesh::PolyMesh;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -344,7 +344,7 @@ fn diagnose_error(mesh: &PolyMesh) -> String {
     let (lo, hi) = tris.bounding_box().unwrap();
     let published = 0.002 * (hi - lo).length();
     let target = squadgen::extract::pipeline::median_chart_side(&quad).map_or(published, |s| (0.025 * s).max(published));
-    let surface = squadgen::remesh::remesh(&tris, &squadgen::remesh::RemeshOptions { target_edge: Some(target), ..Default::default() }).unwrap().mesh;
+    let surface = squadgen::discretize::discretize(&tris, &squadgen::discretize::DiscretizeOptions { target_edge: Some(target), ..Default::default() }).unwrap().mesh;
     let centres = squadgen::extract::pipeline::triangle_centres(&surface);
     let fields = squadgen::extract::OracleSource::new(&quad, 130.0).unwrap().fields(&centres).unwrap();
     let features = squadgen::extract::pipeline::sharp_edges(&surface, 30.0);
@@ -487,7 +487,7 @@ fn write_field_file(dir: &Path, quad: &PolyMesh, edge: f64) -> (PathBuf, PathBuf
     use safetensors::tensor::TensorView;
     use safetensors::Dtype;
     use squadgen::extract::{FieldSource, OracleSource};
-    let r = squadgen::remesh::remesh(&quad.triangulated().0, &squadgen::remesh::RemeshOptions { target_edge: Some(edge), ..Default::default() }).unwrap();
+    let r = squadgen::discretize::discretize(&quad.triangulated().0, &squadgen::discretize::DiscretizeOptions { target_edge: Some(edge), ..Default::default() }).unwrap();
     let centres = squadgen::extract::pipeline::triangle_centres(&r.mesh);
     let f = OracleSource::new(quad, 130.0).unwrap().fields(&centres).unwrap();
     let bytes = |v: Vec<f32>| v.into_iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();

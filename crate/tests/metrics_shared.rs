@@ -4,7 +4,7 @@
 //! docs/results/metrics.md records (`cargo test --test metrics_shared -- --nocapture`).
 
 use squadgen::io::read_mesh_path;
-use squadgen::layout::{analyze, ComplexMode, MetricsOptions};
+use squadgen::metrics::{analyze, ComplexMode, MetricsOptions};
 use std::path::PathBuf;
 
 mod common;

@@ -7,7 +7,7 @@
 use glam::DVec3;
 use rand::{rngs::StdRng, Rng, SeedableRng};
 use squadgen::io::read_mesh_path;
-use squadgen::mesh::{primitives, PolyMesh};
+use squadgen::mesh::{shapes, PolyMesh};
 use squadgen::recover::{recover, RecoverOptions, Recovery};
 use std::collections::{BTreeSet, HashMap};
 use std::path::PathBuf;
@@ -95,15 +95,15 @@ fn primitives_set() -> Vec<(String, PolyMesh)> {
     let l2 = [[0, 0, 0], [1, 0, 0], [2, 0, 0], [0, 1, 0], [0, 2, 0]];
     let l3 = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [0, 1, 1], [1, 0, 1]];
     vec![
-        ("grid 12x7".into(), primitives::grid(12, 7)),
-        ("grid 1x1".into(), primitives::grid(1, 1)),
-        ("grid 30x30".into(), primitives::grid(30, 30)),
-        ("cube k=1".into(), primitives::cube(1)),
-        ("cube k=6".into(), primitives::cube(6)),
-        ("cylinder 16x5".into(), primitives::cylinder(16, 5, 1.0, 2.0)),
-        ("cylinder 40x1".into(), primitives::cylinder(40, 1, 1.0, 0.3)),
-        ("torus 24x12".into(), primitives::torus(24, 12, 2.0, 0.6)),
-        ("torus 9x5".into(), primitives::torus(9, 5, 2.0, 0.9)),
+        ("grid 12x7".into(), shapes::grid(12, 7)),
+        ("grid 1x1".into(), shapes::grid(1, 1)),
+        ("grid 30x30".into(), shapes::grid(30, 30)),
+        ("cube k=1".into(), shapes::cube(1)),
+        ("cube k=6".into(), shapes::cube(6)),
+        ("cylinder 16x5".into(), shapes::cylinder(16, 5, 1.0, 2.0)),
+        ("cylinder 40x1".into(), shapes::cylinder(40, 1, 1.0, 0.3)),
+        ("torus 24x12".into(), shapes::torus(24, 12, 2.0, 0.6)),
+        ("torus 9x5".into(), shapes::torus(9, 5, 2.0, 0.9)),
         ("L polycube k=1".into(), polycube(&l2, 1)),
         ("L polycube k=3".into(), polycube(&l2, 3)),
         ("3-arm polycube k=2".into(), polycube(&l3, 2)),
@@ -189,7 +189,7 @@ fn recover_bad_inputs_do_not_panic() {
     assert_eq!(r.preprocess.dropped.len(), 1);
     assert_eq!(r.preprocess.dropped[0].faces, 3);
     // Open mesh: a split grid with one triangle removed leaves exactly one triangle.
-    let mut open = split_quads(&primitives::grid(6, 6), &mut StdRng::seed_from_u64(5));
+    let mut open = split_quads(&shapes::grid(6, 6), &mut StdRng::seed_from_u64(5));
     open.retain_faces(|f, _| f != 17);
     let r = recover(&open, &opts).unwrap();
     assert_eq!(r.triangles_left(), 1);

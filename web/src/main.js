@@ -331,8 +331,8 @@ async function runRemesh() {
   ui.remeshSection.hidden = false;
   ui.resultJson.textContent = JSON.stringify(r, null, 2);
   setStatus(
-    o ? `Remeshed: ${o.faces} faces in ${o.charts} charts (${r.backend})`
-      : `Remeshed fields on ${r.queries} triangles; no layout came out of them (${r.extract_error?.message ?? 'extraction failed'})`,
+    o ? `Discretized: ${o.faces} faces in ${o.charts} charts (${r.backend})`
+      : `Discretized fields on ${r.queries} triangles; no layout came out of them (${r.extract_error?.message ?? 'extraction failed'})`,
     'remeshed',
   );
   updateControls();

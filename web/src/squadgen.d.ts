@@ -165,7 +165,7 @@ export interface FieldSummary {
 /** A checkpoint: a picked file, or a URL fetched once and kept in the Cache API. */
 export type Checkpoint = File | Blob | { url: string };
 
-export interface RemeshOptions {
+export interface DiscretizeOptions {
   vae: Checkpoint;
   sit: Checkpoint;
   /** `auto` (default): WebGPU when the browser gives an adapter, else the CPU (ndarray). */
@@ -240,7 +240,7 @@ export interface SquadGenClient {
     options?: { onProgress?: (p: Progress) => void },
   ): Promise<ExtractResult>;
   /** Remeshing with the networks (geometry module + nets module, WebGPU or CPU). */
-  remesh(meshId: number, options: RemeshOptions): Promise<RemeshResult>;
+  remesh(meshId: number, options: DiscretizeOptions): Promise<RemeshResult>;
   exportMesh(meshId: number, format: ExportFormat): Promise<Uint8Array>;
   freeMesh(meshId: number): Promise<{ meshId: number }>;
   cancel(): void;

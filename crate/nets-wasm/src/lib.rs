@@ -3,7 +3,7 @@
 //! `init_async`) and burn's ndarray CPU backend as the fallback where `navigator.gpu` gives no
 //! adapter. It needs no threads: on WebGPU the GPU does the work. The geometry module
 //! (crate/src/wasm) prepares the net inputs and extracts the quad mesh from the fields this module
-//! generates; see crate/src/synthesize for that split and paper §6 / official-architecture.md §5
+//! generates; see crate/src/remesh for that split and paper §6 / official-architecture.md §5
 //! for the pipeline.
 //!
 //! Checkpoints arrive tensor by tensor ([`NetsSession::begin`], [`NetsSession::put`],

@@ -1,10 +1,10 @@
 //! The chart description the field computation reads (paper section 5.1): one chart of the
 //! layout base complex as an m × n grid of quads with (i, j) indices, its vertex grid, and the
-//! adapter from [`crate::layout::BaseComplex`] (layout mode: separatrices, sharp-feature loops
+//! adapter from [`crate::metrics::BaseComplex`] (layout mode: separatrices, sharp-feature loops
 //! and extra loops until every chart is a four-sided disk).
 
 use super::CdfError;
-use crate::layout::{BaseComplex, ChartGrid, LoopSet};
+use crate::metrics::{BaseComplex, ChartGrid, LoopSet};
 use crate::mesh::{FaceId, HalfEdgeMesh, HalfedgeId, VertexId};
 use glam::DVec3;
 

@@ -1,10 +1,10 @@
 //! Input of the CDF stage: a pure-quad manifold mesh. Strict mode rejects anything else with a
 //! typed error; repair mode runs the mesh validator's repairs (welding, dropping degenerate and
 //! non-manifold faces, reorienting) and splits a mesh that is not pure quad into quads
-//! (QuadQuality's SplitQuad, [`crate::layout::quadify`]), reporting what it did.
+//! (QuadQuality's SplitQuad, [`crate::metrics::quadify`]), reporting what it did.
 
 use super::CdfError;
-use crate::layout::quadify::split_into_quads;
+use crate::metrics::quadify::split_into_quads;
 use crate::mesh::{HalfEdgeMesh, PolyMesh, Validation};
 
 /// A mesh ready for [`super::ChartSplit::from_quad_mesh`], with what repair changed.

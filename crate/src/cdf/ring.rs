@@ -70,14 +70,14 @@ impl RingLengths {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::primitives;
+    use crate::mesh::shapes;
 
     #[test]
     fn rings_of_a_distorted_grid_average_their_edges() {
         // A 3 × 2 unit grid whose corner vertex (3, 2) is lifted to (3, 3): the vertical edge it
         // ends becomes 2 long (its ring, row 1's vertical edges, averages 5/4) and the top edge
         // of column 2 becomes √2 long (its ring, column 2's horizontal edges, averages (2+√2)/3).
-        let mut m = primitives::grid(3, 2);
+        let mut m = shapes::grid(3, 2);
         for p in m.positions.iter_mut() {
             if p.x > 2.5 && p.y > 1.5 {
                 p.y = 3.0;

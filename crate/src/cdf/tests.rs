@@ -3,14 +3,14 @@
 
 use super::fields::{uv_branches, OFFSET_CENTRE, OFFSET_DUAL};
 use super::*;
-use crate::mesh::{primitives, FaceId, HalfEdgeMesh, PolyMesh};
+use crate::mesh::{shapes, FaceId, HalfEdgeMesh, PolyMesh};
 use glam::DVec3;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
 /// An n × n grid over [-1, 1]² in z = 0.
 fn square(n: u32) -> PolyMesh {
-    let mut m = primitives::grid(n, n);
+    let mut m = shapes::grid(n, n);
     for p in m.positions.iter_mut() {
         *p = DVec3::new(2.0 * p.x / n as f64 - 1.0, 2.0 * p.y / n as f64 - 1.0, 0.0);
     }
@@ -53,7 +53,7 @@ fn stretched_grid_uses_ring_lengths_and_splits_inside_a_face() {
     // Columns of widths 1, 2, 1, 2.5, 0.5 (total 7, midpoint 3.5 inside column 2, halfway) and rows
     // of heights 2, 0.5, 1.5 (total 4, midpoint 2 on a grid line).
     let (xs, ys) = ([0.0, 1.0, 3.0, 4.0, 6.5, 7.0], [0.0, 2.0, 2.5, 4.0]);
-    let mut mesh = primitives::grid(5, 3);
+    let mut mesh = shapes::grid(5, 3);
     for p in mesh.positions.iter_mut() {
         *p = DVec3::new(xs[p.x as usize], ys[p.y as usize], 0.0);
     }
@@ -112,7 +112,7 @@ fn centres_are_one_boundaries_zero_and_offsets_point_at_the_layout() {
 
 #[test]
 fn fields_are_c0_across_every_edge() {
-    for mesh in [square(5), primitives::cube(3), primitives::cube(4)] {
+    for mesh in [square(5), shapes::cube(3), shapes::cube(4)] {
         let split = ChartSplit::from_quad_mesh(&mesh, DEFAULT_SHARP_ANGLE_DEG).unwrap();
         let he = HalfEdgeMesh::new(&mesh).unwrap();
         for n in [0, 1, 2] {
@@ -126,7 +126,7 @@ fn fields_are_c0_across_every_edge() {
 #[test]
 fn cube_has_six_cdf_maxima_at_face_centres_and_eight_dcdf_maxima_at_corners() {
     for k in [3u32, 4] {
-        let mesh = primitives::cube(k);
+        let mesh = shapes::cube(k);
         let split = ChartSplit::from_quad_mesh(&mesh, DEFAULT_SHARP_ANGLE_DEG).unwrap();
         assert_eq!(split.charts.len(), 6, "k = {k}");
         let face_centres: Vec<DVec3> = [DVec3::X, -DVec3::X, DVec3::Y, -DVec3::Y, DVec3::Z, -DVec3::Z].into();
@@ -177,7 +177,7 @@ fn cube_has_six_cdf_maxima_at_face_centres_and_eight_dcdf_maxima_at_corners() {
 
 #[test]
 fn uv_recovered_from_cdf_and_dcdf_up_to_the_branch() {
-    let mesh = primitives::cube(3);
+    let mesh = shapes::cube(3);
     let split = ChartSplit::from_quad_mesh(&mesh, DEFAULT_SHARP_ANGLE_DEG).unwrap();
     let mut rng = StdRng::seed_from_u64(1);
     for _ in 0..2000 {
@@ -224,7 +224,7 @@ fn densification_multiplies_cdf_maxima() {
     assert_eq!(count(2), 16);
     assert_eq!(count(3), 36);
     // And on the cube: 6 → 24 chart centres at N = 1 (vertex-free check via samples' peaks).
-    let cube = primitives::cube(4);
+    let cube = shapes::cube(4);
     let split = ChartSplit::from_quad_mesh(&cube, DEFAULT_SHARP_ANGLE_DEG).unwrap();
     let mut centres: Vec<DVec3> = Vec::new();
     for c in 0..split.charts.len() {
@@ -242,7 +242,7 @@ fn densification_multiplies_cdf_maxima() {
 
 #[test]
 fn offsets_of_samples_reach_centres_and_corners() {
-    let mesh = primitives::cube(3);
+    let mesh = shapes::cube(3);
     let split = ChartSplit::from_quad_mesh(&mesh, DEFAULT_SHARP_ANGLE_DEG).unwrap();
     let s = split.sample(3000, 9, 0).unwrap();
     for i in 0..s.len() {
@@ -275,7 +275,7 @@ fn offsets_of_samples_reach_centres_and_corners() {
 
 #[test]
 fn sampling_is_deterministic_and_fps_starts_at_zero() {
-    let mesh = primitives::cube(2);
+    let mesh = shapes::cube(2);
     let split = ChartSplit::from_quad_mesh(&mesh, DEFAULT_SHARP_ANGLE_DEG).unwrap();
     let a = split.sample(500, 42, 0).unwrap();
     let b = split.sample(500, 42, 0).unwrap();
@@ -302,7 +302,7 @@ fn dual_complex_of_grid_and_cube() {
     let duals = split.dual_charts();
     assert_eq!(duals.len(), 4);
     assert!(duals.iter().all(|d| d.subcharts.len() == 1 && (d.centre.x.abs() - 1.0).abs() < 1e-12));
-    let cube = primitives::cube(3);
+    let cube = shapes::cube(3);
     let split = ChartSplit::from_quad_mesh(&cube, DEFAULT_SHARP_ANGLE_DEG).unwrap();
     let duals = split.dual_charts();
     assert_eq!(duals.len(), 8);
@@ -317,12 +317,12 @@ fn dual_complex_of_grid_and_cube() {
 fn charts_sharing_corners_are_the_ones_plain_fields_cannot_describe() {
     use super::chart::charts_sharing_corners;
     // Distinct corner sets: a grid, a cube, an L-shaped polycube.
-    for mesh in [square(3), primitives::cube(2), primitives::l_polycube(2)] {
+    for mesh in [square(3), shapes::cube(2), shapes::l_polycube(2)] {
         let split = ChartSplit::from_quad_mesh(&mesh, DEFAULT_SHARP_ANGLE_DEG).unwrap();
         assert!(charts_sharing_corners(&split.charts).iter().all(|&s| !s), "{} charts", split.charts.len());
     }
     // A one-chart band and a one-chart torus repeat their own corners.
-    for mesh in [primitives::cylinder(16, 4, 1.0, 2.0), primitives::torus(16, 8, 1.0, 0.3)] {
+    for mesh in [shapes::cylinder(16, 4, 1.0, 2.0), shapes::torus(16, 8, 1.0, 0.3)] {
         let split = ChartSplit::from_quad_mesh(&mesh, DEFAULT_SHARP_ANGLE_DEG).unwrap();
         let shares = charts_sharing_corners(&split.charts);
         assert!(!shares.is_empty() && shares.iter().all(|&s| s), "{} charts: {shares:?}", split.charts.len());

@@ -122,11 +122,11 @@ pub fn to_safetensors(
 mod tests {
     use super::*;
     use crate::cdf::{farthest_point_sampling, ChartSplit, DEFAULT_SHARP_ANGLE_DEG, OFFSET_NAMES};
-    use crate::mesh::primitives;
+    use crate::mesh::shapes;
     use safetensors::SafeTensors;
 
     fn samples() -> (ChartSplit, FieldSamples) {
-        let split = ChartSplit::from_quad_mesh(&primitives::cube(2), DEFAULT_SHARP_ANGLE_DEG).unwrap();
+        let split = ChartSplit::from_quad_mesh(&shapes::cube(2), DEFAULT_SHARP_ANGLE_DEG).unwrap();
         let s = split.sample(100, 0, 0).unwrap();
         (split, s)
     }
@@ -187,7 +187,7 @@ mod tests {
     fn ply_attributes_match_the_mesh() {
         let (split, _) = samples();
         let a = vertex_attributes(&split, 0, ColorField::Dcdf);
-        let mesh = primitives::cube(2);
+        let mesh = shapes::cube(2);
         a.validate("cube.ply", &mesh).unwrap();
         let bytes = crate::io::write_ply("cube.ply", &mesh, &a).unwrap();
         let (_, back) = crate::io::read_ply_with_attributes("cube.ply", &bytes).unwrap();

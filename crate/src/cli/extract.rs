@@ -124,7 +124,7 @@ pub fn run(args: &ExtractArgs) -> Result<ExitCode, UserError> {
     let fat = |e: squadgen::extract::ExtractError| UserError(format!("{}: {e}", args.fields.display()));
     let name = args.fields.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let fields = FileFields::from_named_bytes(&name, &bytes, tri.num_triangles(), tri.num_vertices()).map_err(fat)?;
-    let options = ExtractOptions { remesh: None, ..options };
+    let options = ExtractOptions { discretize: None, ..options };
     let log = args.stages.stage_log();
     let (x, densify) = extract_with_retries(&tri, &fields, &options, &|stage: Stage| log.line(stage)).map_err(|e| at(&e))?;
     write_mesh_path(&args.output, &x.mesh, &MeshAttributes::default())?;

@@ -1,10 +1,10 @@
 //! `squadgen metrics MESH [--reference TRI_MESH] [--layout-mode] [--json] [--charts-out F.ply]`:
 //! the paper's section 8 layout metrics (S_l, N_c, N_I, SJ, d_h) with QuadQuality's conventions.
-//! Argument parsing and printing only; the work is in `squadgen::layout`.
+//! Argument parsing and printing only; the work is in `squadgen::metrics`.
 
 use super::{print_json, UserError};
 use squadgen::io::{read_mesh_path, write_ply, MeshAttributes};
-use squadgen::layout::{analyze, ComplexMode, ComponentMetrics, MetricsOptions};
+use squadgen::metrics::{analyze, ComplexMode, ComponentMetrics, MetricsOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -32,7 +32,7 @@ pub struct MetricsArgs {
 /// Runs `metrics`.
 pub fn run(args: &MetricsArgs) -> Result<ExitCode, UserError> {
     let mesh = read_mesh_path(&args.mesh)?;
-    let at = |e: squadgen::layout::LayoutError| UserError(format!("{}: {e}", args.mesh.display()));
+    let at = |e: squadgen::metrics::LayoutError| UserError(format!("{}: {e}", args.mesh.display()));
     let options = MetricsOptions {
         mode: if args.layout_mode { ComplexMode::Layout } else { ComplexMode::Evaluation },
         ..MetricsOptions::default()

@@ -1,6 +1,6 @@
 //! `squadgen remesh MESH --vae sqvae_geomae.safetensors --sit sqdiffuse.safetensors -o OUT`:
 //! the published inference (paper §6, official-architecture.md §5) from a triangle mesh to a quad
-//! mesh: preprocessing (crate::synthesize), generation by the networks (squadgen_nets), the fields
+//! mesh: preprocessing (crate::remesh), generation by the networks (squadgen_nets), the fields
 //! mapped back and written as `extract_mesh.safetensors` when asked, then extraction
 //! (crate::extract) on the remeshed surface. Argument parsing and printing only.
 
@@ -11,8 +11,8 @@ use std::time::Instant;
 use serde::Serialize;
 use squadgen::extract::{extract_quad_mesh_reporting, ExtractOptions, ExtractReport};
 use squadgen::io::{read_mesh_path, write_mesh_path, MeshAttributes};
-use squadgen::synthesize::generate::{generate, Models};
-use squadgen::synthesize::{field_safetensors, field_source, prepare, summarize_fields, FieldSummary, Frame, PrepareOptions};
+use squadgen::remesh::generate::{generate, Models};
+use squadgen::remesh::{field_safetensors, field_source, prepare, summarize_fields, FieldSummary, Frame, PrepareOptions};
 use squadgen_nets::pipeline::GenerateOptions;
 use squadgen_nets::sampler::Sampler;
 use squadgen_nets::taubin::TaubinParams;
@@ -125,7 +125,7 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
     log.line(format_args!("preparing {} triangles (remeshing, surface samples)", tri.num_triangles()));
     let t = Instant::now();
     let mut prep = PrepareOptions { samples: args.samples, ..PrepareOptions::default() };
-    prep.remesh.target_fraction = args.target_fraction;
+    prep.discretize.target_fraction = args.target_fraction;
     let inputs = prepare(&tri, &prep).map_err(|e| at(&e))?;
     let prepare_s = t.elapsed().as_secs_f64();
 
@@ -155,7 +155,7 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
 
     let t = Instant::now();
     let source = field_source(&inputs.frame, &fields, &inputs.surface).map_err(|e| at(&e))?;
-    let options = ExtractOptions { remesh: None, ..stage_options };
+    let options = ExtractOptions { discretize: None, ..stage_options };
     let extracted = extract_quad_mesh_reporting(&inputs.surface, &source, &options, &|stage| log.line(stage));
     let (extraction, extract_error) = match extracted {
         Ok(x) => {

@@ -4,7 +4,7 @@
 //! because a seed needs a CDF peak several rings wide. A graded target ([`ChartGrading`]) keeps
 //! every chart some triangles across and leaves the rest of the surface at the published size.
 
-use crate::layout::{analyze, ComplexMode};
+use crate::metrics::{analyze, ComplexMode};
 use crate::mesh::PolyMesh;
 
 /// Grading of the round trip's discretisation by chart size.

@@ -1,5 +1,5 @@
 //! Feature-aware edge collapse of the traced layout (paper section 6.4, "Layout Extraction",
-//! steps 1–2), the last step of [`super::layout::trace_layout`]: edges are collapsed shortest
+//! steps 1–2), the last step of [`super::trace::trace_layout`]: edges are collapsed shortest
 //! first (traced length) while both adjacent faces are non-quads, the edge does not join two
 //! different feature lines, both ends are not feature corners (unless the edge is one or two
 //! triangle edges long: a corner the discretisation split), and the result is still a
@@ -13,7 +13,7 @@ use glam::DVec3;
 use std::collections::HashMap;
 
 /// A layout under collapse: faces as corner lists with one traced path per side.
-pub(super) struct Work<'a> {
+pub(super) struct CollapsingLayout<'a> {
     /// Triangle-mesh positions (for path lengths).
     pub positions: &'a [DVec3],
     /// Per layout face, its corners (layout vertex ids); empty once dissolved.
@@ -37,7 +37,7 @@ fn path_length(positions: &[DVec3], path: &[u32]) -> f64 {
     path.windows(2).map(|w| (positions[w[0] as usize] - positions[w[1] as usize]).length()).sum()
 }
 
-impl Work<'_> {
+impl CollapsingLayout<'_> {
     /// Whether the side path mostly follows feature edges.
     pub fn follows_features(&self, path: &[u32]) -> bool {
         let n = path.len().saturating_sub(1);

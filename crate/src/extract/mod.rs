@@ -2,7 +2,7 @@
 //! published QuadExtraction tool where the paper is vague): field sources ([`source`]: the
 //! oracle of a known quad layout, and the published `extract_mesh.npz` or the same keys in
 //! safetensors) and face clustering ([`cluster`]) on the remeshed triangle mesh
-//! ([`crate::remesh`]), then tracing cluster boundaries into a polygon layout ([`layout`]) and
+//! ([`crate::discretize`]), then tracing cluster boundaries into a polygon layout ([`trace`]) and
 //! refining it into a dense quad mesh ([`crate::refine`]). [`pipeline`] runs all stages with the
 //! published defaults and the oracle round trip that checks them (`squadgen extract`,
 //! `squadgen roundtrip`); the round trip grades its discretisation by the input layout's chart
@@ -18,7 +18,7 @@ pub mod chart_size;
 pub mod cluster;
 mod collapse;
 pub mod densify;
-pub mod layout;
+pub mod trace;
 mod min_queue;
 pub mod pipeline;
 pub mod source;
@@ -28,7 +28,7 @@ mod tests;
 mod tests_trace;
 
 pub use cluster::{cluster_faces, ClusterOptions, Clustering};
-pub use layout::{trace_layout, Layout};
+pub use trace::{trace_layout, TracedLayout};
 pub use pipeline::{extract_quad_mesh, extract_quad_mesh_reporting, roundtrip, roundtrip_reporting, ExtractOptions, ExtractReport, Extraction, NoisySource, RoundTrip, RoundTripOptions, Stage};
 pub use source::{FileFields, OracleSource};
 
@@ -81,7 +81,7 @@ pub enum ExtractError {
     Layout(String),
     /// Remeshing (discretisation) failed.
     #[error("remeshing: {0}")]
-    Remesh(#[from] crate::remesh::RemeshError),
+    Discretize(#[from] crate::discretize::DiscretizeError),
     /// Refinement failed.
     #[error("refinement: {0}")]
     Refine(#[from] crate::refine::RefineError),

@@ -1,6 +1,6 @@
 //! The whole extraction pipeline of paper section 6.4 ("Quad Layout Extraction") in one call,
 //! with the published QuadExtraction defaults (`--ringsize=8 -a 150 -t 0.1 -s 3 -r 15`):
-//! discretisation ([`crate::remesh`], 0.2 % of the bounding-box diagonal, 10° features), fields
+//! discretisation ([`crate::discretize`], 0.2 % of the bounding-box diagonal, 10° features), fields
 //! at triangle centres from any [`FieldSource`], face clustering ([`cluster_faces`]), layout
 //! tracing ([`trace_layout`]) and refinement ([`crate::refine`], at most 20k faces).
 //!
@@ -13,12 +13,12 @@
 
 use super::adjacency::TriAdjacency;
 use super::cluster::cluster_faces_with;
-use super::layout::trace_layout_with;
-use super::{ClusterOptions, Clustering, ExtractError, FieldSource, FieldValue, Layout, OracleSource};
-use crate::layout::{analyze, ComplexMode};
+use super::trace::trace_layout_with;
+use super::{ClusterOptions, Clustering, ExtractError, FieldSource, FieldValue, OracleSource, TracedLayout};
+use crate::metrics::{analyze, ComplexMode};
 use crate::mesh::{PolyMesh, TriMesh};
 use crate::refine::{refine, LayoutInput, RefineOptions, Target};
-use crate::remesh::{remesh, remesh_graded, RemeshOptions};
+use crate::discretize::{discretize, discretize_graded, DiscretizeOptions};
 pub use super::chart_size::{median_chart_side, ChartGrading};
 use glam::DVec3;
 use rand::rngs::StdRng;
@@ -31,7 +31,7 @@ use std::collections::VecDeque;
 pub struct ExtractOptions {
     /// Discretisation; `None` when the input already is the dense mesh the fields belong to
     /// (a field file has one row per face of it).
-    pub remesh: Option<RemeshOptions>,
+    pub discretize: Option<DiscretizeOptions>,
     /// Face clustering (ring size 8, threshold 0.1).
     pub cluster: ClusterOptions,
     /// QuadExtraction's sharp angle in degrees (dihedral, 180 = flat; published 150): edges at
@@ -44,7 +44,7 @@ pub struct ExtractOptions {
 impl Default for ExtractOptions {
     fn default() -> Self {
         Self {
-            remesh: Some(RemeshOptions::default()),
+            discretize: Some(DiscretizeOptions::default()),
             cluster: ClusterOptions::default(),
             sharp_angle_deg: 150.0,
             refine: Some(RefineOptions::default()),
@@ -115,7 +115,7 @@ pub struct Extraction {
     /// Charts whose interior refinement re-placed because projection had folded them.
     pub unfolded_charts: usize,
     /// The traced layout (one polygon per cluster).
-    pub layout: Layout,
+    pub layout: TracedLayout,
     /// The discretised surface the fields were queried on.
     pub surface: TriMesh,
     /// Its sharp edges at `sharp_angle_deg` (vertex pairs, smaller first, sorted).
@@ -180,10 +180,10 @@ fn extract_stages(
         return Err(ExtractError::Mesh(format!("sharp angle {} must be in (0, 180]", options.sharp_angle_deg)));
     }
     let mut seconds = StageSeconds::default();
-    let surface = match &options.remesh {
+    let surface = match &options.discretize {
         Some(o) => {
             report(Stage::Remesh { triangles: tri.num_triangles(), target_edge: o.target_edge_on(tri).unwrap_or(f64::NAN) });
-            timed(&mut seconds.remesh, || remesh(tri, o))?.mesh
+            timed(&mut seconds.remesh, || discretize(tri, o))?.mesh
         }
         None => {
             check_triangles(tri)?;
@@ -217,7 +217,7 @@ fn extract_stages(
 
 /// Sharp edges of `mesh`: interior edges whose face normals differ by more than
 /// `deviation_deg`, boundary and non-manifold edges (smaller vertex first, sorted); the same set
-/// as [`crate::remesh::feature_edges`] on a consistently oriented mesh, read from the twins of
+/// as [`crate::discretize::feature_edges`] on a consistently oriented mesh, read from the twins of
 /// [`TriAdjacency`] (no hashing or sorting of every edge, which matters at half a million
 /// triangles). Empty when the mesh has no faces or an index out of range.
 pub fn sharp_edges(mesh: &TriMesh, deviation_deg: f64) -> Vec<[u32; 2]> {
@@ -239,7 +239,7 @@ fn check_triangles(tri: &TriMesh) -> Result<(), ExtractError> {
 }
 
 fn refine_layout(
-    layout: &Layout,
+    layout: &TracedLayout,
     surface: &TriMesh,
     features: &[[u32; 2]],
     clustering: &Clustering,
@@ -373,13 +373,13 @@ const MAX_MATCH_LEVELS: u32 = 6;
 
 /// S_l of the pure-quad `quad` subdivided by edge midpoints and face centroids (straight edges,
 /// no smoothing) to the level whose face count is nearest `faces` in ratio.
-pub fn input_at_output_faces(quad: &PolyMesh, faces: usize) -> Result<InputAtOutputFaces, crate::layout::LayoutError> {
+pub fn input_at_output_faces(quad: &PolyMesh, faces: usize) -> Result<InputAtOutputFaces, crate::metrics::LayoutError> {
     let ratio = faces.max(1) as f64 / quad.num_faces().max(1) as f64;
     let levels = (ratio.ln() / 4f64.ln()).round().clamp(0.0, MAX_MATCH_LEVELS as f64) as u32;
     let mut mesh = quad.clone();
     for _ in 0..levels {
         let he = crate::mesh::HalfEdgeMesh::new(&mesh)?;
-        mesh = crate::layout::quadify::split_into_quads(&mesh, &he);
+        mesh = crate::metrics::quadify::split_into_quads(&mesh, &he);
     }
     let s_l = analyze(&mesh, ComplexMode::Evaluation)?.metrics(None, 0)?.totals.s_l;
     Ok(InputAtOutputFaces { levels, faces: mesh.num_faces(), s_l })
@@ -407,7 +407,7 @@ pub struct OutputSummary {
 impl OutputSummary {
     /// Measures an extracted `mesh` against the `reference` surface it was extracted from
     /// (Hausdorff over `hausdorff_samples` samples).
-    pub fn measure(mesh: &PolyMesh, reference: &TriMesh, hausdorff_samples: usize) -> Result<Self, crate::layout::LayoutError> {
+    pub fn measure(mesh: &PolyMesh, reference: &TriMesh, hausdorff_samples: usize) -> Result<Self, crate::metrics::LayoutError> {
         let m = analyze(mesh, ComplexMode::Evaluation)?.metrics(Some(reference), hausdorff_samples)?;
         let t = m.totals;
         Ok(Self {
@@ -444,7 +444,7 @@ pub struct ExtractReport {
 
 impl ExtractReport {
     /// Measures `extraction`, made from fields on `tri`.
-    pub fn new(tri: &TriMesh, extraction: &Extraction) -> Result<Self, crate::layout::LayoutError> {
+    pub fn new(tri: &TriMesh, extraction: &Extraction) -> Result<Self, crate::metrics::LayoutError> {
         Ok(Self {
             triangles: tri.num_triangles(),
             clusters: extraction.clustering.count,
@@ -498,7 +498,7 @@ impl Default for RoundTripOptions {
             grading: Some(ChartGrading::default()),
             noise: 0.0,
             seed: 0,
-            oracle_sharp_angle_deg: crate::layout::SHARP_DIHEDRAL_DEG,
+            oracle_sharp_angle_deg: crate::metrics::SHARP_DIHEDRAL_DEG,
             hausdorff_samples: 100_000,
             densify: vec![0, 1, 2],
         }
@@ -559,7 +559,7 @@ pub fn roundtrip_reporting(quad: &PolyMesh, options: &RoundTripOptions, report: 
         split = crate::cdf::prepare_quad_mesh(quad, true)?.mesh;
         &split
     };
-    let layout_err = |what: &str, e: crate::layout::LayoutError| ExtractError::Mesh(format!("{what}: {e}"));
+    let layout_err = |what: &str, e: crate::metrics::LayoutError| ExtractError::Mesh(format!("{what}: {e}"));
     let input_metrics = analyze(quad, ComplexMode::Evaluation)
         .and_then(|a| a.metrics(None, 0))
         .map_err(|e| layout_err("input layout", e))?
@@ -577,18 +577,18 @@ pub fn roundtrip_reporting(quad: &PolyMesh, options: &RoundTripOptions, report: 
     };
     // Remesh once; every densification attempt reuses the surface.
     let mut remesh_seconds = 0.0;
-    let surface = match &options.extract.remesh {
+    let surface = match &options.extract.discretize {
         Some(r) => {
             report(Stage::Remesh { triangles: tris.num_triangles(), target_edge });
-            let r = RemeshOptions { target_edge: Some(target_edge), ..*r };
+            let r = DiscretizeOptions { target_edge: Some(target_edge), ..*r };
             match &options.grading {
-                Some(g) => timed(&mut remesh_seconds, || remesh_graded(&tris, &r, &super::chart_size::chart_sizing(quad, target_edge, g)))?.mesh,
-                None => timed(&mut remesh_seconds, || remesh(&tris, &r))?.mesh,
+                Some(g) => timed(&mut remesh_seconds, || discretize_graded(&tris, &r, &super::chart_size::chart_sizing(quad, target_edge, g)))?.mesh,
+                None => timed(&mut remesh_seconds, || discretize(&tris, &r))?.mesh,
             }
         }
         None => tris.clone(),
     };
-    let extract = ExtractOptions { remesh: None, ..options.extract.clone() };
+    let extract = ExtractOptions { discretize: None, ..options.extract.clone() };
     let factors: &[u32] = if options.densify.is_empty() { &[0] } else { &options.densify };
     let measured = |extraction: Result<Extraction, ExtractError>| {
         extraction.and_then(|mut extraction| {

@@ -2,8 +2,8 @@
 //! pipeline's round trip on small primitives.
 
 use super::*;
-use crate::mesh::primitives::cube;
-use crate::remesh::{remesh, RemeshOptions};
+use crate::mesh::shapes::cube;
+use crate::discretize::{discretize, DiscretizeOptions};
 
 fn centres(m: &crate::mesh::TriMesh) -> Vec<DVec3> {
     (0..m.num_triangles()).map(|t| m.triangle_positions(t).iter().sum::<DVec3>() / 3.0).collect()
@@ -31,7 +31,7 @@ fn oracle_matches_the_cube_charts() {
 fn cube_round_trip_clusters_six_charts() {
     let quad = cube(4);
     let (tris, _) = quad.triangulated();
-    let r = remesh(&tris, &RemeshOptions { target_edge: Some(0.08), ..Default::default() }).unwrap();
+    let r = discretize(&tris, &DiscretizeOptions { target_edge: Some(0.08), ..Default::default() }).unwrap();
     let oracle = OracleSource::new(&quad, 130.0).unwrap();
     let fields = oracle.fields(&centres(&r.mesh)).unwrap();
     let c = cluster_faces(&r.mesh, &fields, &r.feature_edges, &ClusterOptions::default()).unwrap();
@@ -56,7 +56,7 @@ fn cube_round_trip_clusters_six_charts() {
     for p in &layout.mesh.positions {
         assert!((p.abs() - DVec3::ONE).length() < 1e-9, "corner {p}");
     }
-    let analysis = crate::layout::analyze(&layout.mesh, crate::layout::ComplexMode::Layout).unwrap();
+    let analysis = crate::metrics::analyze(&layout.mesh, crate::metrics::ComplexMode::Layout).unwrap();
     let m = analysis.components[0].metrics();
     assert_eq!((m.charts, m.irregular_vertices), (6, 8));
     // Sides follow the cube edges: every traced vertex has two coordinates at ±1.
@@ -80,7 +80,7 @@ fn noisy_threshold_still_clusters_without_features() {
     // No feature edges passed: growth must stop at the CDF walls and predicted centres alone.
     let quad = cube(4);
     let (tris, _) = quad.triangulated();
-    let r = remesh(&tris, &RemeshOptions { target_edge: Some(0.1), ..Default::default() }).unwrap();
+    let r = discretize(&tris, &DiscretizeOptions { target_edge: Some(0.1), ..Default::default() }).unwrap();
     let oracle = OracleSource::new(&quad, 130.0).unwrap();
     let fields = oracle.fields(&centres(&r.mesh)).unwrap();
     let c = cluster_faces(&r.mesh, &fields, &[], &ClusterOptions::default()).unwrap();
@@ -313,7 +313,7 @@ fn broken_zip_directories_are_errors_not_panics() {
 mod pipeline_tests {
     use super::super::pipeline::*;
     use super::super::{ExtractError, FieldSource, FieldValue, OracleSource};
-    use crate::mesh::primitives::*;
+    use crate::mesh::shapes::*;
     use crate::mesh::{PolyMesh, TriMesh};
     use glam::DVec3;
 
@@ -531,7 +531,7 @@ mod pipeline_tests {
         let (tris, _) = quad.triangulated();
         let oracle = OracleSource::new(&quad, 130.0).unwrap();
         let mut o = ExtractOptions { refine: None, ..Default::default() };
-        o.remesh.as_mut().unwrap().target_edge = Some(0.08);
+        o.discretize.as_mut().unwrap().target_edge = Some(0.08);
         let x = extract_quad_mesh(&tris, &oracle, &o).unwrap();
         assert_eq!(x.mesh, x.layout.mesh);
         assert_eq!((x.mesh.num_faces(), x.levels), (6, 0));
@@ -539,7 +539,7 @@ mod pipeline_tests {
         // The cube's 12 edges are sharp at 150°: the layout tags all of them.
         assert_eq!(x.mesh_features.len(), 12);
         // Without remeshing the input is used as is, and must be a real mesh.
-        let none = ExtractOptions { remesh: None, ..o.clone() };
+        let none = ExtractOptions { discretize: None, ..o.clone() };
         let empty = TriMesh { positions: vec![], triangles: vec![] };
         assert!(matches!(extract_quad_mesh(&empty, &oracle, &none), Err(ExtractError::Mesh(_))));
         let bad = ExtractOptions { sharp_angle_deg: 0.0, ..o };
@@ -550,7 +550,7 @@ mod pipeline_tests {
     fn sharp_edges_match_the_remesher_feature_edges() {
         for (m, angle) in [(cube(3), 30.0), (l_polycube(2), 30.0), (cylinder(12, 3, 1.0, 1.0), 20.0), (grid(3, 2), 10.0), (torus(8, 6, 2.0, 0.5), 50.0)] {
             let (tris, _) = m.triangulated();
-            assert_eq!(sharp_edges(&tris, angle), crate::remesh::feature_edges(&tris, angle));
+            assert_eq!(sharp_edges(&tris, angle), crate::discretize::feature_edges(&tris, angle));
         }
         // The cube's 12 edges of 3 segments each, and nothing on the sides.
         assert_eq!(sharp_edges(&cube(3).triangulated().0, 30.0).len(), 36);
@@ -559,7 +559,7 @@ mod pipeline_tests {
             positions: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z, DVec3::new(0.5, -1.0, 0.0)],
             triangles: vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]],
         };
-        assert_eq!(sharp_edges(&fan, 10.0), crate::remesh::feature_edges(&fan, 10.0));
+        assert_eq!(sharp_edges(&fan, 10.0), crate::discretize::feature_edges(&fan, 10.0));
         assert_eq!(sharp_edges(&fan, 10.0).iter().filter(|e| **e == [0, 1]).count(), 1);
         assert!(sharp_edges(&TriMesh::default(), 10.0).is_empty());
     }

@@ -4,10 +4,10 @@
 //! chart and irregular-vertex counts, as `squadgen metrics` counts them.
 
 use super::*;
-use crate::layout::{analyze, ComplexMode, ComponentMetrics};
+use crate::metrics::{analyze, ComplexMode, ComponentMetrics};
 use crate::mesh::bvh::Bvh;
 use crate::mesh::{HalfEdgeMesh, PolyMesh, TriMesh};
-use crate::remesh::{remesh, RemeshOptions};
+use crate::discretize::{discretize, DiscretizeOptions};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -28,7 +28,7 @@ fn pure_quad(mesh: PolyMesh) -> Result<PolyMesh, String> {
         return Ok(mesh);
     }
     let he = HalfEdgeMesh::new(&mesh).map_err(|e| e.to_string())?;
-    Ok(crate::layout::quadify::split_into_quads(&mesh, &he))
+    Ok(crate::metrics::quadify::split_into_quads(&mesh, &he))
 }
 
 fn centres(m: &TriMesh) -> Vec<glam::DVec3> {
@@ -64,7 +64,7 @@ pub(super) struct Trip {
 pub(super) fn round_trip(quad: &PolyMesh, edge: f64, feature_deg: f64, noise: f64) -> Result<Trip, String> {
     let input = eval_counts(quad).ok_or("input not analysable")?;
     let (tris, _) = quad.triangulated();
-    let r = remesh(&tris, &RemeshOptions { target_edge: Some(edge), ..Default::default() }).map_err(|e| e.to_string())?;
+    let r = discretize(&tris, &DiscretizeOptions { target_edge: Some(edge), ..Default::default() }).map_err(|e| e.to_string())?;
     let oracle = OracleSource::new(quad, 130.0).map_err(|e| e.to_string())?;
     let c = centres(&r.mesh);
     let mut fields = oracle.fields(&c).map_err(|e| e.to_string())?;
@@ -90,7 +90,7 @@ pub(super) fn round_trip(quad: &PolyMesh, edge: f64, feature_deg: f64, noise: f6
     let bvh = Bvh::new((0..qt.num_triangles()).map(|t| qt.triangle_positions(t)).collect());
     let truth: Vec<u32> =
         c.iter().map(|&p| oracle.split().face_chart[origin[bvh.closest(p).unwrap().index as usize] as usize]).collect();
-    let features = crate::remesh::feature_edges(&r.mesh, feature_deg);
+    let features = crate::discretize::feature_edges(&r.mesh, feature_deg);
     let t0 = Instant::now();
     let cl = cluster_faces(&r.mesh, &fields, &features, &ClusterOptions::default()).map_err(|e| e.to_string())?;
     let t1 = Instant::now();
@@ -220,7 +220,7 @@ fn clusters_per_quad(quad: &PolyMesh, of_quad: impl Fn(usize) -> u32) -> (TriMes
 
 /// Every side path starts and ends at its corners, and the two faces of an edge trace it the
 /// same way (mirrored).
-fn assert_sides_consistent(l: &Layout) {
+fn assert_sides_consistent(l: &TracedLayout) {
     let mut seen = std::collections::HashMap::new();
     for (f, face) in l.mesh.faces().enumerate() {
         assert_eq!(l.sides[f].len(), face.len());
@@ -245,7 +245,7 @@ fn split_junction_collapses_to_quads() {
     // Four quadrant clusters of an 8 × 8 grid; the cell below-left of the centre joins the
     // top-left cluster, so the 4-way junction splits into two 3-way ones a cell apart: two
     // pentagons whose shared short edge the collapse removes.
-    let g = crate::mesh::primitives::grid(8, 8);
+    let g = crate::mesh::shapes::grid(8, 8);
     let (t, c) = clusters_per_quad(&g, |q| {
         let (i, j) = (q % 8, q / 8);
         if (i, j) == (3, 3) {
@@ -254,7 +254,7 @@ fn split_junction_collapses_to_quads() {
             (i >= 4) as u32 + 2 * (j >= 4) as u32
         }
     });
-    let features = crate::remesh::feature_edges(&t, 30.0);
+    let features = crate::discretize::feature_edges(&t, 30.0);
     let l = trace_layout(&t, &c, &features).unwrap();
     assert_eq!(l.mesh.num_faces(), 4);
     assert!(l.mesh.is_all_quad(), "{:?}", l.mesh.faces().collect::<Vec<_>>());
@@ -273,9 +273,9 @@ fn split_junction_collapses_to_quads() {
 
 #[test]
 fn one_chart_grid_is_one_quad() {
-    let g = crate::mesh::primitives::grid(6, 4);
+    let g = crate::mesh::shapes::grid(6, 4);
     let (t, c) = clusters_per_quad(&g, |_| 0);
-    let l = trace_layout(&t, &c, &crate::remesh::feature_edges(&t, 30.0)).unwrap();
+    let l = trace_layout(&t, &c, &crate::discretize::feature_edges(&t, 30.0)).unwrap();
     assert_eq!((l.mesh.num_faces(), l.mesh.num_vertices()), (1, 4));
     assert_sides_consistent(&l);
     assert_eq!(l.sides[0].iter().map(|s| s.len() - 1).sum::<usize>(), 20);
@@ -283,7 +283,7 @@ fn one_chart_grid_is_one_quad() {
 
 #[test]
 fn bands_and_tori_are_not_polygons() {
-    use crate::mesh::primitives::{cylinder, torus};
+    use crate::mesh::shapes::{cylinder, torus};
     // One chart around a cylinder band, one chart on a torus: no disk.
     for quad in [cylinder(16, 4, 1.0, 2.0), torus(16, 8, 3.0, 1.0)] {
         let (t, c) = clusters_per_quad(&quad, |_| 0);
@@ -306,7 +306,7 @@ fn bands_and_tori_are_not_polygons() {
         ((c.y.atan2(c.x) + std::f64::consts::PI) / std::f64::consts::FRAC_PI_2).floor().min(3.0) as u32
     };
     let (t, c) = clusters_per_quad(&band, quarter);
-    let l = trace_layout(&t, &c, &crate::remesh::feature_edges(&t, 30.0)).unwrap();
+    let l = trace_layout(&t, &c, &crate::discretize::feature_edges(&t, 30.0)).unwrap();
     assert_eq!((l.mesh.num_faces(), l.mesh.num_vertices()), (4, 8));
     assert!(l.mesh.is_all_quad());
     assert_eq!(eval_counts(&l.mesh), Some((1, 0)));
@@ -315,9 +315,9 @@ fn bands_and_tori_are_not_polygons() {
 
 #[test]
 fn densified_cube_fields_give_24_quads() {
-    let quad = crate::mesh::primitives::cube(4);
+    let quad = crate::mesh::shapes::cube(4);
     let (tris, _) = quad.triangulated();
-    let r = remesh(&tris, &RemeshOptions { target_edge: Some(0.08), ..Default::default() }).unwrap();
+    let r = discretize(&tris, &DiscretizeOptions { target_edge: Some(0.08), ..Default::default() }).unwrap();
     let oracle = OracleSource::new(&quad, 130.0).unwrap();
     let fields = densify::densify_fields(&oracle.fields(&centres(&r.mesh)).unwrap(), 1);
     let options = densify::densified_options(&ClusterOptions::default());

@@ -20,7 +20,7 @@ pub(crate) use normalize::symmetric_eigen;
 mod summary;
 
 pub use summary::{summarize, ComponentTopology, MeshInfo, MeshSummary};
-pub mod primitives;
+pub mod shapes;
 mod spatial_order;
 
 pub use spatial_order::morton_order;

@@ -142,7 +142,7 @@ fn pca_basis(m: DMat3) -> DMat3 {
 
 /// Cyclic Jacobi eigen-decomposition of a symmetric 3×3 matrix: (eigenvalues, eigenvectors as
 /// columns, unit length, in no particular order). Shared by the mesh frame here and the
-/// published inference's PCA frame (`synthesize`).
+/// published inference's PCA frame ([`crate::remesh`]).
 pub(crate) fn symmetric_eigen(m: DMat3) -> ([f64; 3], DMat3) {
     let mut a = m.to_cols_array_2d(); // a[col][row], symmetric so the same
     let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];

@@ -5,7 +5,7 @@
 //! near-duplicates are removed by a geometry-plus-connectivity signature.
 
 use super::RecoveredComponent;
-use crate::layout::{analyze_component, ComplexMode};
+use crate::metrics::{analyze_component, ComplexMode};
 use crate::mesh::{polygon_vector_area, HalfEdgeMesh, Normalization, PolyMesh};
 use glam::DVec3;
 use std::collections::HashSet;
@@ -215,7 +215,7 @@ pub fn judge(comp: &RecoveredComponent, opts: &CurateOptions) -> Verdict {
         }
         if boundaries > 0 {
             let interior_singular = che.vertices().any(|v| {
-                !che.is_boundary_vertex(v) && che.vertex_halfedge(v).is_some() && crate::layout::is_irregular(che, v)
+                !che.is_boundary_vertex(v) && che.vertex_halfedge(v).is_some() && crate::metrics::is_irregular(che, v)
             });
             if !interior_singular {
                 return Reason::NoInteriorSingularity;
@@ -278,7 +278,7 @@ impl Deduplicator {
 mod tests {
     use super::super::{recover, RecoverOptions};
     use super::*;
-    use crate::mesh::primitives;
+    use crate::mesh::shapes;
 
     fn one(mesh: &PolyMesh) -> RecoveredComponent {
         recover(mesh, &RecoverOptions::default()).unwrap().components.remove(0)
@@ -288,7 +288,7 @@ mod tests {
     fn filters_reject_for_their_reason() {
         let opts = CurateOptions::default();
         // A closed subdivided cube: simple loops, 8 corners, 6 charts.
-        let v = judge(&one(&primitives::cube(4)), &opts);
+        let v = judge(&one(&shapes::cube(4)), &opts);
         assert_eq!(v.reason, Reason::Accepted, "{v:?}");
         assert_eq!(v.charts, Some(6));
         assert!((v.s_l.unwrap() - 1.0).abs() < 1e-9);
@@ -296,13 +296,13 @@ mod tests {
         let (lo, hi) = n.bounding_box().unwrap();
         assert!((hi - lo).max_element() > 1.999 && lo.min_element() >= -1.0 - 1e-9 && hi.max_element() <= 1.0 + 1e-9);
         // Too small.
-        assert_eq!(judge(&one(&primitives::cube(1)), &opts).reason, Reason::TooFewFaces);
+        assert_eq!(judge(&one(&shapes::cube(1)), &opts).reason, Reason::TooFewFaces);
         // An open grid has no interior singularity.
-        assert_eq!(judge(&one(&primitives::grid(8, 8)), &opts).reason, Reason::NoInteriorSingularity);
+        assert_eq!(judge(&one(&shapes::grid(8, 8)), &opts).reason, Reason::NoInteriorSingularity);
         // A long thin grid has a chart side shorter than 1/32 of the normalised size.
-        assert_eq!(judge(&one(&primitives::grid(80, 1)), &opts).reason, Reason::ShortChartSide);
+        assert_eq!(judge(&one(&shapes::grid(80, 1)), &opts).reason, Reason::ShortChartSide);
         // A helical strip's face loop spirals.
-        assert_eq!(judge(&one(&primitives::helix_strip(12, 4)), &opts).reason, Reason::LowLoopSimplicity);
+        assert_eq!(judge(&one(&shapes::helix_strip(12, 4)), &opts).reason, Reason::LowLoopSimplicity);
         // Triangles left.
         let tri = PolyMesh::from_faces(vec![DVec3::ZERO, DVec3::X, DVec3::Y], [[0u32, 1, 2]]);
         assert_eq!(judge(&one(&tri), &opts).reason, Reason::NotAllQuad);
@@ -310,7 +310,7 @@ mod tests {
 
     #[test]
     fn rigid_copies_are_duplicates() {
-        let a = primitives::cube(4);
+        let a = shapes::cube(4);
         let mut b = a.clone();
         let rot = glam::DMat3::from_rotation_y(0.7) * glam::DMat3::from_rotation_x(0.3);
         for p in &mut b.positions {
@@ -322,7 +322,7 @@ mod tests {
         dedup.check(&mut va);
         dedup.check(&mut vb);
         assert_eq!((va.reason, vb.reason), (Reason::Accepted, Reason::Duplicate));
-        let mut vc = judge(&one(&primitives::cube(5)), &CurateOptions::default());
+        let mut vc = judge(&one(&shapes::cube(5)), &CurateOptions::default());
         dedup.check(&mut vc);
         assert_eq!(vc.reason, Reason::Accepted);
     }

@@ -2,7 +2,7 @@
 //! loop shifting, the Blossom fallback, seam welding) is checked on an input where it matters.
 
 use super::*;
-use crate::mesh::primitives;
+use crate::mesh::shapes;
 use glam::DVec3;
 use rand::{rngs::StdRng, Rng, SeedableRng};
 use std::collections::BTreeSet;
@@ -58,7 +58,7 @@ fn sheared_row(n: u32) -> (PolyMesh, PolyMesh) {
 
 #[test]
 fn loop_growing_recovers_a_split_grid() {
-    let quads = primitives::grid(9, 6);
+    let quads = shapes::grid(9, 6);
     let tris = split(&quads, 3);
     let opts = RecoverOptions { loop_shifting: false, blossom_fallback: false, ..Default::default() };
     let r = recover(&tris, &opts).unwrap();
@@ -124,7 +124,7 @@ fn sharp_edges_and_non_convex_pairs_are_merged_only_by_the_fallback() {
 #[test]
 fn seams_are_welded_and_reported() {
     // A split grid cut into two halves whose seam vertices are duplicated.
-    let quads = primitives::grid(4, 2);
+    let quads = shapes::grid(4, 2);
     let tris = split(&quads, 9);
     let mut positions = tris.positions.clone();
     let mut faces: Vec<Vec<u32>> = tris.faces().map(|f| f.to_vec()).collect();
@@ -147,7 +147,7 @@ fn seams_are_welded_and_reported() {
 
 #[test]
 fn orientation_is_repaired_and_result_is_deterministic() {
-    let quads = primitives::cube(3);
+    let quads = shapes::cube(3);
     let mut tris = split(&quads, 4);
     // Flip one triangle.
     tris.face_mut(5).reverse();
@@ -160,7 +160,7 @@ fn orientation_is_repaired_and_result_is_deterministic() {
 
 #[test]
 fn existing_quads_are_kept() {
-    let quads = primitives::grid(3, 3);
+    let quads = shapes::grid(3, 3);
     let r = recover(&quads, &RecoverOptions::default()).unwrap();
     assert_eq!(r.triangles_in, 0);
     assert_eq!(r.quads_out(), 9);
@@ -172,7 +172,7 @@ fn existing_quads_are_kept() {
 fn components_in_parallel_give_the_same_result_on_any_thread_count() {
     // Six separate shapes, each split along random diagonals, in one mesh.
     let mut quads = PolyMesh::new();
-    let parts = [primitives::cube(3), primitives::torus(12, 6, 2.0, 0.5), primitives::grid(5, 4), primitives::cylinder(10, 3, 1.0, 2.0), primitives::l_polycube(1), primitives::cube(1)];
+    let parts = [shapes::cube(3), shapes::torus(12, 6, 2.0, 0.5), shapes::grid(5, 4), shapes::cylinder(10, 3, 1.0, 2.0), shapes::l_polycube(1), shapes::cube(1)];
     for (i, part) in parts.iter().enumerate() {
         let base = quads.positions.len() as u32;
         let offset = DVec3::new(10.0 * i as f64, 0.0, 0.0);

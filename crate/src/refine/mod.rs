@@ -18,7 +18,7 @@
 //! Vertex roles: a layout corner stays where it is when it is `fixed` or touches a line edge
 //! (feature, layout boundary, or a side with a surface path), because that is where lines meet;
 //! vertices created on a line edge slide along it (on a traced side path they sit at even arc
-//! length, see `subdivide::Work::param`); all other vertices move on the surface.
+//! length, see `subdivide::RefiningMesh::param`); all other vertices move on the surface.
 //!
 //! Edges are identified by their vertex pair, so a layout in which two faces share a vertex pair
 //! through two different edges (the two-patch cylinder of the paper's implementation note) is
@@ -148,8 +148,8 @@ pub enum RefineError {
 pub fn refine(layout: &LayoutInput, target: &Target, options: &RefineOptions) -> Result<Refined, RefineError> {
     let checked = input::check(layout, target)?;
     let projector = project::Projector::new(target, &checked);
-    let mut work = subdivide::Work::from_layout(layout, &checked);
-    let relax = |work: &mut subdivide::Work| {
+    let mut work = subdivide::RefiningMesh::from_layout(layout, &checked);
+    let relax = |work: &mut subdivide::RefiningMesh| {
         let topo = smooth::Topology::new(work);
         projector.project_all(work);
         for _ in 0..options.smoothing_iterations {

@@ -11,7 +11,7 @@
 //! the surface first (they follow triangle edges); feature and boundary sides stay exact.
 
 use super::input::Checked;
-use super::subdivide::{Owner, Role, Work};
+use super::subdivide::{Owner, Role, RefiningMesh};
 use super::Target;
 use crate::mesh::bvh::Bvh;
 use glam::DVec3;
@@ -235,7 +235,7 @@ impl<'a> Projector<'a> {
     /// Projects every vertex of `work` according to its role; a vertex with an arc-length
     /// parameter on a side path goes to that point of the path (the closest point of a path that
     /// bends by more than a half turn can be far along it, or at one of its ends).
-    pub fn project_all(&self, work: &mut Work) {
+    pub fn project_all(&self, work: &mut RefiningMesh) {
         let (role, param) = (&work.role, &work.param);
         work.mesh.positions.par_iter_mut().enumerate().for_each(|(v, q)| {
             *q = match (role[v], param[v]) {

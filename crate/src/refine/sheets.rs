@@ -8,7 +8,7 @@
 
 use super::input::{key, Checked};
 use super::project::Projector;
-use super::subdivide::{Owner, Role, Work};
+use super::subdivide::{Owner, Role, RefiningMesh};
 use crate::mesh::PolyMesh;
 use glam::DVec3;
 use std::collections::HashMap;
@@ -40,7 +40,7 @@ fn find(parent: &mut [u32], mut x: u32) -> u32 {
 /// Splits the sheets of the all-quad `work` with the largest edge deviation from the surface
 /// whose faces fit under `max_faces`, as `phase` picks them; `None` when no sheet fits or every
 /// sheet lies flat.
-pub(super) fn split(work: &Work, checked: &Checked, projector: &Projector, max_faces: usize, phase: Phase) -> Option<Work> {
+pub(super) fn split(work: &RefiningMesh, checked: &Checked, projector: &Projector, max_faces: usize, phase: Phase) -> Option<RefiningMesh> {
     let mesh = &work.mesh;
     let nf = mesh.num_faces();
     if !mesh.is_all_quad() || nf >= max_faces {
@@ -207,5 +207,5 @@ pub(super) fn split(work: &Work, checked: &Checked, projector: &Projector, max_f
         let n = (1 + cut[f][0] as usize) * (1 + cut[f][1] as usize);
         face_root.extend(std::iter::repeat(froot).take(n));
     }
-    Some(Work { mesh: PolyMesh::from_faces(positions, out_faces), role, face_root, edge_root, param })
+    Some(RefiningMesh { mesh: PolyMesh::from_faces(positions, out_faces), role, face_root, edge_root, param })
 }

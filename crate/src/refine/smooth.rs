@@ -17,7 +17,7 @@
 //! one-ring rule, which the discrete Winslow stencil does not cover.
 
 use super::input::key;
-use super::subdivide::{Role, Work};
+use super::subdivide::{Role, RefiningMesh};
 use super::Smoothing;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -53,7 +53,7 @@ pub(super) struct Topology {
 
 impl Topology {
     /// Builds the neighbourhoods of `work.mesh`.
-    pub fn new(work: &Work) -> Self {
+    pub fn new(work: &RefiningMesh) -> Self {
         let mesh = &work.mesh;
         let nv = mesh.num_vertices();
         // (prev, next, diagonal) per face corner, grouped by vertex.
@@ -183,7 +183,7 @@ fn winslow(p: &[DVec3], ring: &Ring) -> Option<DVec3> {
 }
 
 /// One Jacobi sweep of the chosen rule over all movable vertices.
-pub(super) fn smooth(work: &mut Work, topo: &Topology, rule: Smoothing) {
+pub(super) fn smooth(work: &mut RefiningMesh, topo: &Topology, rule: Smoothing) {
     let p = &work.mesh.positions;
     let (role, param) = (&work.role, &work.param);
     let next: Vec<DVec3> = (0..p.len())
@@ -192,7 +192,7 @@ pub(super) fn smooth(work: &mut Work, topo: &Topology, rule: Smoothing) {
             let ring = &topo.rings[v];
             let moved = match role[v] {
                 Role::Fixed => None,
-                // Evenly spaced by arc length on its path already (see `Work::param`).
+                // Evenly spaced by arc length on its path already (see `RefiningMesh::param`).
                 Role::Line(_) if param[v].is_finite() => None,
                 Role::Line(_) => mean(p, &ring.line),
                 Role::Surface(_) => match ring.kind {

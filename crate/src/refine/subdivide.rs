@@ -32,7 +32,7 @@ pub(super) enum Role {
 
 /// The mesh being refined with its provenance.
 #[derive(Clone, Debug)]
-pub(super) struct Work {
+pub(super) struct RefiningMesh {
     /// Current mesh.
     pub mesh: PolyMesh,
     /// Per vertex: how it moves.
@@ -47,7 +47,7 @@ pub(super) struct Work {
     pub param: Vec<f64>,
 }
 
-impl Work {
+impl RefiningMesh {
     /// The unrefined layout.
     pub fn from_layout(layout: &LayoutInput, checked: &Checked) -> Self {
         let role = (0..checked.pinned.len() as u32)

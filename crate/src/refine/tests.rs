@@ -1,7 +1,7 @@
 use super::*;
-use crate::layout::hausdorff::hausdorff_distance;
+use crate::metrics::hausdorff::hausdorff_distance;
 use crate::mesh::bvh::{closest_on_segment, Bvh};
-use crate::mesh::primitives;
+use crate::mesh::shapes;
 use glam::{DMat3, DQuat};
 use std::collections::{HashMap, HashSet};
 
@@ -47,11 +47,11 @@ struct Cube {
 }
 
 fn cube(k: u32) -> Cube {
-    let layout = primitives::cube(1);
+    let layout = shapes::cube(1);
     let layout_features: Vec<[u32; 2]> = edges(&layout).into_iter().collect();
-    let (surface, origin) = primitives::cube(k).triangulated();
-    let surface_features = crate::remesh::feature_edges(&surface, 30.0);
-    // primitives::cube emits the sides in the same order for every k, k² faces each.
+    let (surface, origin) = shapes::cube(k).triangulated();
+    let surface_features = crate::discretize::feature_edges(&surface, 30.0);
+    // shapes::cube emits the sides in the same order for every k, k² faces each.
     let triangle_face = origin.iter().map(|&f| f / (k * k)).collect();
     Cube { layout, layout_features, fixed: vec![true; 8], surface, surface_features, triangle_face }
 }
@@ -113,7 +113,7 @@ fn pentagon_layout() -> (PolyMesh, TriMesh) {
     let p = |x: f64, y: f64| DVec3::new(x, y, 0.0);
     let positions = vec![p(0.0, 0.0), p(2.0, 0.0), p(2.0, 1.0), p(1.0, 2.0), p(0.0, 1.0), p(0.0, 2.0), p(2.0, 2.0)];
     let layout = PolyMesh::from_faces(positions, [vec![0u32, 1, 2, 3, 4], vec![4, 3, 5], vec![2, 6, 3]]);
-    let mut grid = primitives::grid(8, 8);
+    let mut grid = shapes::grid(8, 8);
     for q in &mut grid.positions {
         *q *= 0.25;
     }
@@ -123,7 +123,7 @@ fn pentagon_layout() -> (PolyMesh, TriMesh) {
 #[test]
 fn triangle_and_pentagon_become_all_quad() {
     let (layout, surface) = pentagon_layout();
-    let feats = crate::remesh::feature_edges(&surface, 30.0);
+    let feats = crate::discretize::feature_edges(&surface, 30.0);
     let fixed = vec![false; layout.num_vertices()];
     let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
     let target = Target { surface: &surface, surface_features: &feats, triangle_face: None };
@@ -182,8 +182,8 @@ fn max_faces_caps_the_level() {
 
 #[test]
 fn smoothing_keeps_a_planar_regular_grid() {
-    let layout = primitives::grid(4, 4);
-    let surface = primitives::grid(4, 4).triangulated().0;
+    let layout = shapes::grid(4, 4);
+    let surface = shapes::grid(4, 4).triangulated().0;
     let fixed = vec![false; layout.num_vertices()];
     let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
     let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
@@ -203,14 +203,14 @@ fn smoothing_keeps_a_planar_regular_grid() {
 #[test]
 fn smoothing_evens_out_a_perturbed_grid() {
     // Interior layout corners pushed off the lattice come back towards it (one-ring and Winslow).
-    let mut layout = primitives::grid(4, 4);
+    let mut layout = shapes::grid(4, 4);
     for (v, p) in layout.positions.iter_mut().enumerate() {
         if p.x > 0.0 && p.x < 4.0 && p.y > 0.0 && p.y < 4.0 {
             p.x += 0.2 * ((v * 7 % 5) as f64 / 4.0 - 0.5);
             p.y += 0.2 * ((v * 3 % 5) as f64 / 4.0 - 0.5);
         }
     }
-    let surface = primitives::grid(4, 4).triangulated().0;
+    let surface = shapes::grid(4, 4).triangulated().0;
     let fixed = vec![false; layout.num_vertices()];
     let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
     let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
@@ -224,10 +224,10 @@ fn smoothing_evens_out_a_perturbed_grid() {
 
 #[test]
 fn invariant_under_rigid_motion() {
-    let torus_layout = primitives::torus(6, 4, 2.0, 0.7);
+    let torus_layout = shapes::torus(6, 4, 2.0, 0.7);
     // The surface's vertex rings are turned off the layout's so no layout point sits on a mirror
     // plane of the triangulation (where the nearest point is a genuine tie, either answer right).
-    let mut torus_surface = primitives::torus(48, 24, 2.0, 0.7).triangulated().0;
+    let mut torus_surface = shapes::torus(48, 24, 2.0, 0.7).triangulated().0;
     for p in &mut torus_surface.positions {
         let (theta, rho) = (p.y.atan2(p.x) + 0.011, (p.x * p.x + p.y * p.y).sqrt() - 2.0);
         let phi = p.z.atan2(rho) + 0.093;
@@ -264,7 +264,7 @@ fn side_paths_are_followed() {
     // One quad whose bottom side follows a bent polyline on a larger plane.
     let p = |x: f64, y: f64| DVec3::new(x, y, 0.0);
     let layout = PolyMesh::from_faces(vec![p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)], [[0u32, 1, 2, 3]]);
-    let mut big = primitives::grid(4, 4);
+    let mut big = shapes::grid(4, 4);
     big.positions.iter_mut().for_each(|q| *q -= DVec3::new(1.5, 1.5, 0.0));
     let surface = big.triangulated().0;
     let bent = vec![p(0.0, 0.0), p(0.5, 0.25), p(1.0, 0.0)];
@@ -345,7 +345,7 @@ fn a_side_bent_past_a_half_turn_is_spread_by_arc_length() {
     // nearest to the path's ends, where nearest-point projection piled the side's vertices.
     let p = |x: f64, y: f64| DVec3::new(x, y, 0.0);
     let layout = PolyMesh::from_faces(vec![p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)], [[0u32, 1, 2, 3]]);
-    let mut big = primitives::grid(8, 8);
+    let mut big = shapes::grid(8, 8);
     big.positions.iter_mut().for_each(|q| *q = 0.5 * *q - DVec3::new(1.5, 2.0, 0.0));
     let surface = big.triangulated().0;
     let (c, r0) = (p(0.5, -0.5), 0.5f64.sqrt());
@@ -483,7 +483,7 @@ fn interior_side_paths_are_smoothed_and_feature_sides_kept() {
     // a cluster boundary along triangle edges).
     let p = |x: f64, y: f64| DVec3::new(x, y, 0.0);
     let layout = PolyMesh::from_faces(vec![p(0.0, 0.0), p(1.0, 0.0), p(2.0, 0.0), p(0.0, 1.0), p(1.0, 1.0), p(2.0, 1.0)], [[0u32, 1, 4, 3], [1, 2, 5, 4]]);
-    let mut big = primitives::grid(4, 4);
+    let mut big = shapes::grid(4, 4);
     big.positions.iter_mut().for_each(|q| *q = DVec3::new(q.x * 1.5 - 1.0, q.y * 1.5 - 1.0, 0.0));
     let surface = big.triangulated().0;
     let stair: Vec<DVec3> = (0..=20).map(|i| p(if i == 0 || i == 20 { 1.0 } else if i % 2 == 0 { 1.02 } else { 0.98 }, i as f64 / 20.0)).collect();

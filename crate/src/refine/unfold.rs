@@ -12,7 +12,7 @@
 //! neighbouring charts still meet them; a chart whose triangles or refined faces are not a disk
 //! with its corners on the boundary is left as it is.
 
-use super::subdivide::Work;
+use super::subdivide::RefiningMesh;
 use super::Target;
 use crate::mesh::bvh::{barycentric, Bvh};
 use crate::mesh::{HalfEdgeMesh, PolyMesh, TriMesh};
@@ -36,7 +36,7 @@ const MAX_CG_ROUNDS: usize = 5000;
 /// Re-places the interior vertices of the folded charts of `work` (see the module docs) and
 /// returns how many charts it re-placed. `layout` is the unrefined layout, whose face `f` is the
 /// chart of the refined faces with `face_root == f`.
-pub(super) fn unfold_folded_charts(work: &mut Work, target: &Target, layout: &PolyMesh) -> usize {
+pub(super) fn unfold_folded_charts(work: &mut RefiningMesh, target: &Target, layout: &PolyMesh) -> usize {
     let Some(triangle_face) = target.triangle_face else { return 0 };
     let charts = layout.num_faces();
     let surface = target.surface;

@@ -1,188 +1,200 @@
-//! Remeshing tests: edge lengths near the target, cube features kept, topology kept.
-
 use super::*;
-use crate::mesh::primitives::{cube, cylinder, torus};
-use crate::mesh::{HalfEdgeMesh, PolyMesh};
+use crate::mesh::shapes;
 
-fn edge_lengths(m: &TriMesh) -> Vec<f64> {
-    let mut edges: Vec<[u32; 2]> = m
-        .triangles
-        .iter()
-        .flat_map(|t| (0..3).map(move |i| [t[i].min(t[(i + 1) % 3]), t[i].max(t[(i + 1) % 3])]))
-        .collect();
-    edges.sort_unstable();
-    edges.dedup();
-    edges.iter().map(|e| (m.positions[e[0] as usize] - m.positions[e[1] as usize]).length()).collect()
-}
-
-fn euler(m: &TriMesh) -> i64 {
-    let he = HalfEdgeMesh::new(&PolyMesh::from(m.clone())).expect("manifold");
-    he.euler_characteristic()
-}
-
-fn check_lengths(m: &TriMesh, target: f64) {
-    let l = edge_lengths(m);
-    let mean = l.iter().sum::<f64>() / l.len() as f64;
-    let within = l.iter().filter(|&&x| x > 0.5 * target && x < 1.5 * target).count() as f64 / l.len() as f64;
-    assert!(mean > 0.8 * target && mean < 1.2 * target, "mean edge {mean} vs target {target}");
-    assert!(within > 0.9, "only {within} of edges within [0.5, 1.5] target");
-}
-
-#[test]
-fn cube_keeps_its_twelve_edges_and_corners() {
-    let (input, _) = cube(1).triangulated();
-    let target = 0.1;
-    let r = remesh(&input, &RemeshOptions { target_edge: Some(target), ..Default::default() }).unwrap();
-    assert_eq!(euler(&r.mesh), 2);
-    check_lengths(&r.mesh, target);
-    // All eight corners are still vertices.
-    for s in 0..8 {
-        let c = DVec3::new(if s & 1 == 0 { -1.0 } else { 1.0 }, if s & 2 == 0 { -1.0 } else { 1.0 }, if s & 4 == 0 { -1.0 } else { 1.0 });
-        assert!(r.mesh.positions.iter().any(|p| (*p - c).length() < 1e-12), "corner {c} lost");
+fn box_mesh(size: DVec3) -> TriMesh {
+    let (mut tri, _) = shapes::cube(3).triangulated();
+    for p in &mut tri.positions {
+        *p *= size;
     }
-    // Every feature edge lies on a cube edge (two coordinates at ±1), and their lengths cover
-    // the twelve cube edges (total 24) exactly.
-    let on_edge = |p: DVec3| p.to_array().iter().filter(|x| (x.abs() - 1.0).abs() < 1e-9).count() >= 2;
-    let mut total = 0.0;
-    for e in &r.feature_edges {
-        let (a, b) = (r.mesh.positions[e[0] as usize], r.mesh.positions[e[1] as usize]);
-        assert!(on_edge(a) && on_edge(b) && on_edge(0.5 * (a + b)), "feature edge off the cube edges: {a} {b}");
-        total += (a - b).length();
-    }
-    assert!((total - 24.0).abs() < 1e-9, "feature length {total}");
-    // And the detected features of the output agree with the tracked ones.
-    assert_eq!(feature_edges(&r.mesh, 10.0), r.feature_edges);
-    // Every vertex stays on the cube surface.
-    for p in &r.mesh.positions {
-        assert!((p.abs().max_element() - 1.0).abs() < 1e-9, "vertex {p} off the surface");
+    tri
+}
+
+fn coarse() -> PrepareOptions {
+    PrepareOptions {
+        samples: 3000,
+        pca_points: 3000,
+        discretize: DiscretizeOptions { target_fraction: 0.08, iterations: 3, ..DiscretizeOptions::default() },
+        ..PrepareOptions::default()
     }
 }
 
+fn d(p: &[f32; 3]) -> DVec3 {
+    DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)
+}
+
 #[test]
-fn torus_lengths_and_topology() {
-    let (input, _) = torus(96, 48, 1.0, 0.4).triangulated();
-    let target = 0.08;
-    let r = remesh(&input, &RemeshOptions { target_edge: Some(target), ..Default::default() }).unwrap();
-    assert!(r.feature_edges.is_empty(), "smooth torus has no features: {}", r.feature_edges.len());
-    assert_eq!(euler(&r.mesh), euler(&input));
-    check_lengths(&r.mesh, target);
-    // Vertices on the input surface (to the polygonal torus: within its chordal error).
-    for p in &r.mesh.positions {
-        let rho = (p.x * p.x + p.y * p.y).sqrt() - 1.0;
-        let d = ((rho * rho + p.z * p.z).sqrt() - 0.4).abs();
-        assert!(d < 0.01, "vertex {p} is {d} off the torus");
+fn samples_lie_on_the_surface_with_face_normals() {
+    let tri = box_mesh(DVec3::new(1.0, 2.0, 4.0));
+    let (lo, hi) = tri.positions.iter().fold((DVec3::MAX, DVec3::MIN), |(a, b), &p| (a.min(p), b.max(p)));
+    let (pts, nrm) = sample_surface(&tri, 2000, 0).unwrap();
+    for (p, n) in pts.iter().zip(&nrm) {
+        // On a box every point is on a face: one coordinate at its bound, the normal along it.
+        let on = (0..3).find(|&k| (p[k] - lo[k]).abs() < 1e-9 || (p[k] - hi[k]).abs() < 1e-9);
+        let k = on.expect("sample off the box surface");
+        assert!((n.length() - 1.0).abs() < 1e-9 && (n[k].abs() - 1.0).abs() < 1e-9, "{p} {n}");
     }
+    // Area weighting: the 2 × 4 faces hold 16 of the 28 area units.
+    let big = pts.iter().filter(|p| (p.x.abs() - (hi.x - lo.x) / 2.0).abs() < 1e-9).count();
+    assert!((big as f64 / 2000.0 - 16.0 / 28.0).abs() < 0.04, "{big}");
+    assert_eq!(sample_surface(&tri, 50, 0).unwrap().0, sample_surface(&tri, 50, 0).unwrap().0);
+    assert!(matches!(sample_surface(&TriMesh::default(), 5, 0), Err(RemeshError::NoArea)));
 }
 
 #[test]
-fn open_cylinder_keeps_boundary() {
-    let (input, _) = cylinder(32, 8, 1.0, 2.0).triangulated();
-    let before = HalfEdgeMesh::new(&PolyMesh::from(input.clone())).unwrap().boundary_loops().len();
-    let r = remesh(&input, &RemeshOptions { target_edge: Some(0.15), ..Default::default() }).unwrap();
-    let he = HalfEdgeMesh::new(&PolyMesh::from(r.mesh.clone())).unwrap();
-    assert_eq!(he.boundary_loops().len(), before);
-    assert_eq!(he.euler_characteristic(), euler(&input));
-    check_lengths(&r.mesh, 0.15);
-}
-
-#[test]
-fn coarsening_and_errors() {
-    // From a fine cube to a coarse one: collapses do the work.
-    let (input, _) = cube(16).triangulated();
-    let r = remesh(&input, &RemeshOptions { target_edge: Some(0.3), ..Default::default() }).unwrap();
-    assert!(r.mesh.triangles.len() < input.triangles.len() / 2);
-    assert_eq!(euler(&r.mesh), 2);
-    assert_eq!(remesh(&TriMesh::default(), &RemeshOptions::default()).unwrap_err(), RemeshError::Empty);
-    let too_fine = RemeshOptions { target_edge: Some(1e-6), ..Default::default() };
-    assert!(matches!(remesh(&input, &too_fine), Err(RemeshError::TooFine { .. })));
-    let mut bad = input.clone();
-    bad.triangles.push(bad.triangles[0]);
-    assert!(matches!(remesh(&bad, &RemeshOptions::default()), Err(RemeshError::NonManifoldEdge(..))));
-}
-
-#[test]
-fn connectivity_stays_consistent() {
-    let (input, _) = cube(1).triangulated();
-    let target = vec![0.3; input.num_vertices()];
-    let mut w = work::Work::new(&input, target, 10.0, 45.0).unwrap();
-    w.check().unwrap();
-    w.split_long(4.0 / 3.0);
-    w.check().expect("after split");
-    w.collapse_short(0.8, 4.0 / 3.0);
-    w.check().expect("after collapse");
-    w.flip_to_valence();
-    w.check().expect("after flip");
-}
-
-#[test]
-fn graded_sizing_grows_at_most_at_the_rate() {
-    let (input, _) = cube(4).triangulated();
-    let mut size = vec![0.4; input.num_vertices()];
-    size[7] = 0.01;
-    let g = sizing::graded(&input, &size, 0.3);
-    assert_eq!(g[7], 0.01);
-    for (a, b) in g.iter().zip(&size) {
-        assert!(a <= b);
+fn frame_normalises_and_orders_axes_by_variance() {
+    let tri = box_mesh(DVec3::new(1.0, 2.0, 4.0));
+    let mut moved = tri.clone();
+    for p in &mut moved.positions {
+        *p = *p * 3.0 + DVec3::new(5.0, -2.0, 7.0);
     }
-    for tri in &input.triangles {
-        for i in 0..3 {
-            let (u, v) = (tri[i] as usize, tri[(i + 1) % 3] as usize);
-            let d = (input.positions[u] - input.positions[v]).length();
-            assert!((g[u] - g[v]).abs() <= 0.3 * d + 1e-12, "edge {u}-{v}: {} vs {}", g[u], g[v]);
-        }
+    let inp = prepare(&moved, &coarse()).unwrap();
+    let pts: Vec<DVec3> = inp.points.iter().map(d).collect();
+    let n = pts.len() as f64;
+    let mean = pts.iter().copied().sum::<DVec3>() / n;
+    assert!(mean.length() < 1e-6, "{mean}");
+    let r = pts.iter().map(|p| p.length()).fold(0.0, f64::max);
+    assert!((r - 1.0 / 0.999).abs() < 1e-5, "{r}");
+    let var: Vec<f64> = (0..3).map(|k| pts.iter().map(|p| p[k] * p[k]).sum::<f64>() / n).collect();
+    assert!(var[0] < var[1] && var[1] < var[2], "{var:?}");
+    // The PCA matrix is orthonormal and each column's largest entry is positive.
+    let m = inp.frame.pca;
+    assert!((m.transpose() * m - DMat3::IDENTITY).to_cols_array().iter().all(|v| v.abs() < 1e-9));
+    for c in 0..3 {
+        let col = m.col(c);
+        let big = (0..3).max_by(|&a, &b| col[a].abs().total_cmp(&col[b].abs())).unwrap();
+        assert!(col[big] > 0.0);
     }
-    // Somewhere the limit bites: a neighbour of the small target is lowered below 0.4.
-    assert!(g.iter().filter(|s| **s < 0.4).count() > 1);
+    // invT maps the network frame back: original = invT[:, :3] · v + invT[:, 3].
+    let inv = inp.frame.inv_t();
+    let back = |v: DVec3| DVec3::from_array(std::array::from_fn(|r| inv[r][0] * v.x + inv[r][1] * v.y + inv[r][2] * v.z + inv[r][3]));
+    let (raw, _) = sample_surface(&moved, 5, 0).unwrap();
+    for (q, p) in inp.points.iter().zip(&raw) {
+        assert!((back(d(q)) - *p).length() < 1e-5, "{q:?} {p}");
+    }
+    // Queries are the remesh's triangle centres, inside the unit ball.
+    assert_eq!(inp.queries.len(), inp.surface.num_triangles());
+    assert!(inp.queries.iter().all(|q| d(q).length() <= 1.0 / 0.999 + 1e-6));
 }
 
 #[test]
-fn graded_remeshing_follows_the_sizing_and_keeps_features() {
-    let (input, _) = cube(4).triangulated();
-    // Fine (0.05) on the +x face, coarse (0.2) elsewhere.
-    let size: Vec<f64> = input.positions.iter().map(|p| if p.x > 0.99 { 0.05 } else { 0.2 }).collect();
-    let r = remesh_graded(&input, &RemeshOptions::default(), &size).unwrap();
-    assert_eq!(euler(&r.mesh), 2);
-    assert_eq!(r.target_edge, 0.2);
-    let mean_edge = |keep: &dyn Fn(DVec3) -> bool| {
-        let m = &r.mesh;
-        let mut l = Vec::new();
-        for tri in &m.triangles {
-            for i in 0..3 {
-                let (a, b) = (m.positions[tri[i] as usize], m.positions[tri[(i + 1) % 3] as usize]);
-                if keep(a) && keep(b) {
-                    l.push((a - b).length());
-                }
+fn inputs_do_not_change_under_rigid_motion_up_to_axis_signs() {
+    let tri = box_mesh(DVec3::new(1.0, 2.0, 4.0));
+    let rot = DMat3::from_axis_angle(DVec3::new(1.0, 2.0, -0.5).normalize(), 0.7);
+    let mut moved = tri.clone();
+    for p in &mut moved.positions {
+        *p = rot * *p + DVec3::new(-3.0, 1.0, 2.0);
+    }
+    let opt = PrepareOptions { discretize: DiscretizeOptions { target_fraction: 0.2, iterations: 1, ..DiscretizeOptions::default() }, ..coarse() };
+    let a = prepare(&tri, &opt).unwrap();
+    let b = prepare(&moved, &opt).unwrap();
+    // Same triangles, same seeds: the same surface points, so the network frame differs at most
+    // by the sign of each principal axis (sklearn's sign rule looks at world coordinates).
+    let signs: Vec<f64> = (0..3).map(|k| (a.points[0][k] * b.points[0][k]).signum() as f64).collect();
+    for (set_a, set_b) in [(&a.points, &b.points), (&a.normals, &b.normals)] {
+        for (p, q) in set_a.iter().zip(set_b.iter()) {
+            for k in 0..3 {
+                assert!((p[k] as f64 - signs[k] * q[k] as f64).abs() < 1e-4, "{p:?} {q:?}");
             }
         }
-        assert!(!l.is_empty());
-        l.iter().sum::<f64>() / l.len() as f64
-    };
-    let fine = mean_edge(&|p| p.x > 0.99 && p.y.abs() < 0.5 && p.z.abs() < 0.5);
-    let coarse = mean_edge(&|p| p.x < -0.99);
-    assert!(fine > 0.04 && fine < 0.065, "fine face mean edge {fine}");
-    assert!(coarse > 0.16 && coarse < 0.24, "coarse face mean edge {coarse}");
-    for s in 0..8 {
-        let c = DVec3::new(if s & 1 == 0 { -1.0 } else { 1.0 }, if s & 2 == 0 { -1.0 } else { 1.0 }, if s & 4 == 0 { -1.0 } else { 1.0 });
-        assert!(r.mesh.positions.iter().any(|p| (*p - c).length() < 1e-12), "corner {c} lost");
     }
-    for p in &r.mesh.positions {
-        assert!((p.abs().max_element() - 1.0).abs() < 1e-9, "vertex {p} off the surface");
-    }
-    // Between the uniform counts at the two targets.
-    let at = |t: f64| remesh(&input, &RemeshOptions { target_edge: Some(t), ..Default::default() }).unwrap().mesh.num_triangles();
-    let n = r.mesh.num_triangles();
-    assert!(n > at(0.2) && n < at(0.05), "{n} triangles");
 }
 
 #[test]
-fn graded_remeshing_rejects_a_bad_sizing_field() {
-    let (input, _) = cube(1).triangulated();
-    let o = RemeshOptions::default();
-    assert!(matches!(remesh_graded(&input, &o, &[0.1; 3]), Err(RemeshError::BadOption(_))));
-    let mut s = vec![0.1; input.num_vertices()];
-    s[0] = f64::NAN;
-    assert!(matches!(remesh_graded(&input, &o, &s), Err(RemeshError::BadOption(_))));
-    s[0] = 0.0;
-    assert!(matches!(remesh_graded(&input, &o, &s), Err(RemeshError::BadOption(_))));
-    assert!(matches!(remesh_graded(&input, &o, &vec![1e-6; input.num_vertices()]), Err(RemeshError::TooFine { .. })));
+fn fields_map_back_and_round_trip_through_safetensors() {
+    let tri = box_mesh(DVec3::new(1.0, 2.0, 4.0));
+    let inp = prepare(&tri, &coarse()).unwrap();
+    let rows = inp.surface.num_triangles();
+    let mut fields = NetFields::new();
+    fields.insert("cdf".into(), (1, (0..rows).map(|i| (i % 10) as f32 / 10.0).collect()));
+    fields.insert("dcdf".into(), (1, vec![0.25; rows]));
+    fields.insert("offset".into(), (3, (0..3 * rows).map(|i| (i % 3) as f32 * 0.01).collect()));
+    fields.insert("offsetc".into(), (3, vec![0.02; 3 * rows]));
+    let arrays = field_arrays(&inp.frame, &fields, rows).unwrap();
+    let want = inp.frame.pca * DVec3::new(0.0, 0.01, 0.02) * inp.frame.scale;
+    let got = DVec3::new(arrays["offset"].data[0], arrays["offset"].data[1], arrays["offset"].data[2]);
+    assert!((got - want).length() < 1e-7, "{got} {want}");
+    // Offsets scale with the mesh: |offset| in mesh units = scale · |offset| in net units.
+    assert!((got.length() - inp.frame.scale * DVec3::new(0.0, 0.01, 0.02).length()).abs() < 1e-7);
+    let bytes = field_safetensors(&inp.frame, &fields, rows).unwrap();
+    let file = FileFields::from_safetensors(&bytes, rows, inp.surface.num_vertices()).unwrap();
+    let src = field_source(&inp.frame, &fields, &inp.surface).unwrap();
+    assert_eq!(file.values.len(), rows);
+    for (a, b) in file.values.iter().zip(&src.values) {
+        assert!((a.cdf - b.cdf).abs() < 1e-6 && (a.to_dual_centre - b.to_dual_centre).length() < 1e-6);
+    }
+    let inv = file.inv_t.unwrap();
+    assert!((inv[0][3] - inp.frame.centre.x).abs() < 1e-6);
+    // A missing or mis-sized output is a typed error, not a panic.
+    let mut short = fields.clone();
+    short.get_mut("offsetc").unwrap().1.pop();
+    assert!(matches!(field_arrays(&inp.frame, &short, rows), Err(RemeshError::Fields(_))));
+    short.remove("cdf");
+    assert!(field_arrays(&inp.frame, &short, rows).unwrap_err().to_string().contains("cdf"));
+    let s = summarize_fields(&fields);
+    assert_eq!(s["cdf"].count, rows);
+    assert!((s["dcdf"].mean - 0.25).abs() < 1e-9);
+}
+
+#[test]
+fn pca_of_a_known_ellipsoid() {
+    // Points along the axes with variances 1 (x), 9 (y), 4 (z): least → most = x, z, y.
+    let mut pts = Vec::new();
+    for s in [-1.0, 1.0] {
+        pts.push(DVec3::new(s, 0.0, 0.0));
+        pts.push(DVec3::new(0.0, 3.0 * s, 0.0));
+        pts.push(DVec3::new(0.0, 0.0, 2.0 * s));
+    }
+    let m = pca_matrix(&pts);
+    assert!((m.col(0) - DVec3::X).length() < 1e-9, "{m}");
+    assert!((m.col(1) - DVec3::Z).length() < 1e-9, "{m}");
+    assert!((m.col(2) - DVec3::Y).length() < 1e-9, "{m}");
+}
+
+#[cfg(feature = "nets")]
+#[path = "../../tests/common/shared.rs"]
+mod shared_data;
+
+#[cfg(feature = "nets")]
+mod with_nets {
+    use super::*;
+    use crate::remesh::generate::{generate, Models};
+    use squadgen_nets::pipeline::GenerateOptions;
+    use squadgen_nets::sampler::Sampler;
+    use std::path::PathBuf;
+
+    fn parity() -> PathBuf {
+        super::shared_data::shared_dir().join("parity")
+    }
+
+    #[test]
+    fn reduced_fixture_weights_generate_fields_of_the_right_shape() {
+        let dir = parity();
+        assert!(dir.join("sqvae_weights.safetensors").is_file(), "no parity fixtures at {} (set SQUADGEN_SHARED)", dir.display());
+        let cfg = squadgen_nets::NetsConfig::resolve(dir.to_str().unwrap()).unwrap();
+        let ctx = squadgen_nets::Ctx::new(squadgen_nets::device(squadgen_nets::BackendKind::Ndarray).unwrap());
+        let models = Models::load(&cfg, &dir.join("sqvae_weights.safetensors"), &dir.join("sqdiffuse_weights.safetensors"), &ctx).unwrap();
+        // The Geom-AE-only checkpoint is not the joint one: a typed key mismatch, no panic.
+        let wrong = Models::load(&cfg, &dir.join("geom_ae_weights.safetensors"), &dir.join("sqdiffuse_weights.safetensors"), &ctx);
+        assert!(wrong.err().unwrap().to_string().contains("geom_ae_weights"));
+        let tri = box_mesh(DVec3::new(1.0, 2.0, 4.0));
+        let inp = prepare(&tri, &coarse()).unwrap();
+        let opt = GenerateOptions { num_latents: 64, sampler: Sampler::Euler { steps: 2 }, ..GenerateOptions::default() };
+        let (fields, stats) = generate(&ctx, &models, &inp, &opt).unwrap();
+        assert_eq!(stats.evaluations, 2);
+        let rows = inp.queries.len();
+        for (k, w) in [("cdf", 1), ("dcdf", 1), ("offset", 3), ("offsetc", 3)] {
+            assert_eq!(fields[k].0, w, "{k}");
+            assert_eq!(fields[k].1.len(), rows * w, "{k}");
+        }
+        let src = field_source(&inp.frame, &fields, &inp.surface).unwrap();
+        // Random-ish weights give fields with no meaning; extraction may refuse them, but only
+        // with a typed error.
+        let options = crate::extract::ExtractOptions { discretize: None, ..Default::default() };
+        match crate::extract::extract_quad_mesh(&inp.surface, &src, &options) {
+            Ok(x) => assert!(x.mesh.num_faces() > 0),
+            Err(e) => assert!(!e.to_string().is_empty()),
+        }
+        let again = generate(&ctx, &models, &inp, &opt).unwrap().0;
+        assert_eq!(summarize_fields(&fields), summarize_fields(&again));
+    }
 }

@@ -38,7 +38,7 @@ impl Mesh {
         let (tri, _) = poly.triangulated();
         let file = FileFields::from_named_bytes(fields_name, fields, tri.num_triangles(), tri.num_vertices())
             .map_err(|e| extract_error(fields_name, &e))?;
-        let options = ExtractOptions { remesh: None, ..ExtractOptions::default() };
+        let options = ExtractOptions { discretize: None, ..ExtractOptions::default() };
         let x = extract_quad_mesh(&tri, &file, &options).map_err(|e| extract_error(&name, &e))?;
         let report = ExtractReport::new(&tri, &x)
             .map_err(|e| js_error("LayoutError", &variant_name(&e), &format!("{name}: {e}")))?;

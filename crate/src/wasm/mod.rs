@@ -6,21 +6,23 @@
 //! as plain objects (serde-wasm-bindgen, JSON-compatible so they survive `postMessage`) or typed
 //! arrays; every failure becomes a JS `Error` whose `name` is the Rust error type and whose
 //! `kind` is the variant, so the page shows the same typed message the CLI prints. Each stage
-//! adds methods on [`Mesh`] in a file of its own (`layout.rs`, `recover.rs`, `cdf.rs`,
+//! adds methods on [`Mesh`] in a file of its own (`metrics.rs`, `recover.rs`, `cdf.rs`, `remesh.rs`,
 //! `extract.rs`; later the nets), following the split of burn's mnist-inference-web example.
 
 mod cdf;
 mod error;
 mod extract;
-mod layout;
+mod metrics;
 mod mesh;
 mod recover;
+mod remesh;
 
 pub use self::cdf::CdfResult;
 pub use self::extract::Extracted;
-pub use self::layout::Layout;
+pub use self::metrics::Layout;
 pub use self::mesh::{load_mesh, Mesh};
 pub use self::recover::Recovered;
+pub use self::remesh::RemeshInputs;
 
 /// The threaded build (`threads` feature, atomics + shared memory) exports `initThreadPool(n)`,
 /// which starts `n` Web Workers on the same module and memory and makes them rayon's global

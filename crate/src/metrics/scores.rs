@@ -204,7 +204,7 @@ pub fn scaled_jacobians(mesh: &HalfEdgeMesh, positions: &[DVec3]) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::primitives;
+    use crate::mesh::shapes;
 
     fn scores(m: &crate::mesh::PolyMesh) -> LoopScores {
         let he = HalfEdgeMesh::new(m).unwrap();
@@ -215,7 +215,7 @@ mod tests {
 
     #[test]
     fn grid_and_cube_loops_are_all_simple() {
-        for m in [primitives::grid(6, 4), primitives::cube(4), primitives::torus(16, 8, 3.0, 1.0)] {
+        for m in [shapes::grid(6, 4), shapes::cube(4), shapes::torus(16, 8, 3.0, 1.0)] {
             let s = scores(&m);
             assert_eq!(s.face.ratio(s.face.simple), 1.0);
             assert_eq!(s.edge.ratio(s.edge.simple), 1.0);
@@ -225,7 +225,7 @@ mod tests {
 
     #[test]
     fn helix_face_loop_spirals() {
-        let s = scores(&primitives::helix_strip(32, 4));
+        let s = scores(&shapes::helix_strip(32, 4));
         let max = s.face_loops.iter().map(|l| l.rotation_index).fold(0.0, f64::max);
         assert!((max - 4.0).abs() < 0.1, "rotation index {max}");
         let s_fl = s.face.ratio(s.face.simple);
@@ -236,7 +236,7 @@ mod tests {
 
     #[test]
     fn ribbon_self_intersection_counts_against_si_score() {
-        let s = scores(&primitives::figure_eight_ribbon(8));
+        let s = scores(&shapes::figure_eight_ribbon(8));
         assert_eq!(s.face.ratio(s.face.no_self_intersection), 0.0);
         assert!(s.face_loops[0].rotation_index < 0.2, "a figure eight does not turn");
     }
@@ -248,7 +248,7 @@ mod tests {
         let he = HalfEdgeMesh::new(&m).unwrap();
         let sj = scaled_jacobians(&he, &m.positions);
         assert!((sj[0] - 0.866).abs() < 1e-3);
-        let g = primitives::grid(2, 2);
+        let g = shapes::grid(2, 2);
         let he = HalfEdgeMesh::new(&g).unwrap();
         assert!(scaled_jacobians(&he, &g.positions).iter().all(|&s| (s - 1.0).abs() < 1e-9));
     }

@@ -6,23 +6,18 @@
 use js_sys::{Float32Array, Object, Reflect};
 use wasm_bindgen::prelude::*;
 
-use super::{field_safetensors, prepare, summarize_fields, NetFields, NetInputs, PrepareOptions};
+use super::error::{js_error, variant_name};
+use crate::remesh::{field_safetensors, prepare, summarize_fields, NetFields, NetInputs, PrepareOptions, RemeshError};
 use crate::io::MeshAttributes;
 use crate::mesh::PolyMesh;
-use crate::wasm::Mesh;
+use super::Mesh;
 
 fn error(kind: &str, message: &str) -> JsValue {
-    let e = js_sys::Error::new(message);
-    e.set_name("SynthesizeError");
-    let _ = Reflect::set(&e, &"kind".into(), &kind.into());
-    e.into()
+    js_error("RemeshError", kind, message)
 }
 
-fn synth_error(name: &str) -> impl Fn(super::SynthesizeError) -> JsValue + '_ {
-    move |e| {
-        let kind = format!("{e:?}").chars().take_while(|c| c.is_alphanumeric()).collect::<String>();
-        error(&kind, &format!("{name}: {e}"))
-    }
+fn remesh_error(name: &str) -> impl Fn(RemeshError) -> JsValue + '_ {
+    move |e| error(&variant_name(&e), &format!("{name}: {e}"))
 }
 
 /// The prepared network inputs of one mesh.
@@ -59,9 +54,9 @@ impl Mesh {
             if !(f > 0.0 && f < 1.0) {
                 return Err(error("BadOption", &format!("targetFraction {f} must be in (0, 1)")));
             }
-            opt.remesh.target_fraction = f;
+            opt.discretize.target_fraction = f;
         }
-        let inputs = prepare(&tri, &opt).map_err(synth_error(&name))?;
+        let inputs = prepare(&tri, &opt).map_err(remesh_error(&name))?;
         Ok(RemeshInputs { name, inputs })
     }
 }
@@ -110,7 +105,7 @@ impl RemeshInputs {
     #[wasm_bindgen(js_name = fieldFile)]
     pub fn field_file(&self, generated: JsValue) -> Result<Vec<u8>, JsValue> {
         let fields = read_fields(&generated)?;
-        field_safetensors(&self.inputs.frame, &fields, self.inputs.queries.len()).map_err(synth_error(&self.name))
+        field_safetensors(&self.inputs.frame, &fields, self.inputs.queries.len()).map_err(remesh_error(&self.name))
     }
 
     /// Per-field summaries (count, mean, meanAbs, min, max, weighted) of generated fields in the

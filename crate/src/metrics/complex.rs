@@ -488,7 +488,7 @@ fn insert_extra_loops(mesh: &HalfEdgeMesh, loops: &LoopSet, edge_cut: &mut [CutK
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::primitives;
+    use crate::mesh::shapes;
 
     fn complexes(m: &crate::mesh::PolyMesh) -> (BaseComplex, BaseComplex) {
         let he = HalfEdgeMesh::new(m).unwrap();
@@ -498,7 +498,7 @@ mod tests {
 
     #[test]
     fn grid_is_one_chart_with_its_size() {
-        let (eval, layout) = complexes(&primitives::grid(5, 3));
+        let (eval, layout) = complexes(&shapes::grid(5, 3));
         assert_eq!(eval.num_charts(), 1);
         assert_eq!(layout.num_charts(), 1);
         let g = layout.charts[0].grid.as_ref().unwrap();
@@ -511,7 +511,7 @@ mod tests {
 
     #[test]
     fn cube_has_six_square_charts() {
-        let (eval, layout) = complexes(&primitives::cube(3));
+        let (eval, layout) = complexes(&shapes::cube(3));
         assert_eq!(eval.num_charts(), 6);
         assert!(eval.is_quad_layout());
         assert_eq!(layout.num_charts(), 6, "cube edges are separatrices, no extra cut");
@@ -523,7 +523,7 @@ mod tests {
     #[test]
     fn torus_and_band_get_cut_in_layout_mode() {
         // 12 faces around the tube: dihedral 150°, no sharp loop.
-        let (eval, layout) = complexes(&primitives::torus(24, 12, 3.0, 1.0));
+        let (eval, layout) = complexes(&shapes::torus(24, 12, 3.0, 1.0));
         assert_eq!(eval.num_charts(), 1);
         assert!(!eval.is_quad_layout());
         assert_eq!(layout.num_charts(), 1);
@@ -534,12 +534,12 @@ mod tests {
         assert_eq!(layout.edge_cut.iter().filter(|&&k| k == CutKind::Extra).count(), 24 + 12);
         // 6 faces around the tube: dihedral 120°, every loop around the axis is a sharp feature,
         // giving 6 bands, each cut once.
-        let (_, layout) = complexes(&primitives::torus(12, 6, 3.0, 1.0));
+        let (_, layout) = complexes(&shapes::torus(12, 6, 3.0, 1.0));
         assert_eq!(layout.edge_cut.iter().filter(|&&k| k == CutKind::Feature).count(), 6 * 12);
         assert_eq!(layout.num_charts(), 6);
         assert!(layout.is_quad_layout());
 
-        let (eval, layout) = complexes(&primitives::cylinder(10, 4, 1.0, 2.0));
+        let (eval, layout) = complexes(&shapes::cylinder(10, 4, 1.0, 2.0));
         assert_eq!(eval.num_charts(), 1);
         assert!(eval.charts[0].grid.is_none());
         assert_eq!(layout.num_charts(), 1);
@@ -587,12 +587,12 @@ mod tests {
     #[test]
     fn chart_grids_are_consistent() {
         let meshes = [
-            primitives::grid(5, 3),
-            primitives::cube(3),
-            primitives::torus(24, 12, 3.0, 1.0),
-            primitives::torus(12, 6, 3.0, 1.0),
-            primitives::cylinder(10, 4, 1.0, 2.0),
-            primitives::helix_strip(16, 3),
+            shapes::grid(5, 3),
+            shapes::cube(3),
+            shapes::torus(24, 12, 3.0, 1.0),
+            shapes::torus(12, 6, 3.0, 1.0),
+            shapes::cylinder(10, 4, 1.0, 2.0),
+            shapes::helix_strip(16, 3),
         ];
         for m in meshes {
             let he = HalfEdgeMesh::new(&m).unwrap();
@@ -606,7 +606,7 @@ mod tests {
     #[test]
     fn sharp_loops_cut_a_folded_grid() {
         // A 4×2 grid folded by 90° along x = 2: the fold line is a sharp edge loop.
-        let mut m = primitives::grid(4, 2);
+        let mut m = shapes::grid(4, 2);
         for p in &mut m.positions {
             if p.x > 2.0 {
                 *p = DVec3::new(2.0, p.y, p.x - 2.0);

@@ -4,7 +4,7 @@
 //! rotation index, and the loop-simplicity scores S_fl, S_el, S_l with QuadQuality's
 //! conventions (../shared/reference/official-quadtools.md).
 //!
-//! Pipeline: [`metrics::layout_metrics`] splits the input into connected components, turns a
+//! Pipeline: [`analyze::layout_metrics`] splits the input into connected components, turns a
 //! component that is not pure quad into quads ([`quadify`]), traces its loops ([`loops`]), builds
 //! its [`BaseComplex`] and scores it ([`scores`], [`rotation`]); later stages call
 //! [`analyze_component`] or [`BaseComplex::layout`] directly.
@@ -13,7 +13,7 @@ pub mod complex;
 mod error;
 pub mod hausdorff;
 pub mod loops;
-pub mod metrics;
+pub mod analyze;
 pub mod quadify;
 pub mod rotation;
 pub mod scores;
@@ -22,5 +22,5 @@ pub mod singularity;
 pub use complex::{BaseComplex, Chart, ChartGrid, ComplexMode, CutKind, SHARP_DIHEDRAL_DEG};
 pub use error::LayoutError;
 pub use loops::{EdgeLoop, FaceLoop, LoopSet};
-pub use metrics::{analyze, analyze_component, layout_metrics, AnalyzedComponent, ComponentMetrics, LayoutAnalysis, LayoutMetrics, MetricsOptions, PaperScores};
+pub use analyze::{analyze, analyze_component, layout_metrics, AnalyzedComponent, ComponentMetrics, LayoutAnalysis, LayoutMetrics, MetricsOptions, PaperScores};
 pub use singularity::{irregular_vertices, is_irregular};

@@ -296,11 +296,11 @@ fn face_travel(mesh: &HalfEdgeMesh, start: HalfedgeId, tagged: &mut [bool], out:
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::primitives;
+    use crate::mesh::shapes;
 
     #[test]
     fn grid_loops_are_rows_and_columns() {
-        let g = HalfEdgeMesh::new(&primitives::grid(4, 3)).unwrap();
+        let g = HalfEdgeMesh::new(&shapes::grid(4, 3)).unwrap();
         let loops = LoopSet::trace(&g);
         // Edge lines: 4 horizontal lines (2 of them boundary) + 5 vertical, where the boundary
         // lines are cut into separatrices at the corners.
@@ -328,7 +328,7 @@ mod tests {
 
     #[test]
     fn torus_loops_close() {
-        let t = HalfEdgeMesh::new(&primitives::torus(8, 5, 3.0, 1.0)).unwrap();
+        let t = HalfEdgeMesh::new(&shapes::torus(8, 5, 3.0, 1.0)).unwrap();
         let loops = LoopSet::trace(&t);
         assert_eq!(loops.separatrices().count(), 0);
         assert_eq!(loops.edge_loops.len(), 8 + 5);
@@ -343,7 +343,7 @@ mod tests {
 
     #[test]
     fn ribbon_face_loop_crosses_itself() {
-        let r = HalfEdgeMesh::new(&primitives::figure_eight_ribbon(8)).unwrap();
+        let r = HalfEdgeMesh::new(&shapes::figure_eight_ribbon(8)).unwrap();
         let loops = LoopSet::trace(&r);
         assert_eq!(loops.face_loops.len(), 1);
         let l = &loops.face_loops[0];

@@ -3,7 +3,7 @@
 use super::error::{argument_error, to_js};
 use super::mesh::{to_js_object, Mesh};
 use crate::io::MeshAttributes;
-use crate::layout::{analyze, irregular_vertices, ComplexMode, LayoutAnalysis, LayoutMetrics};
+use crate::metrics::{analyze, irregular_vertices, ComplexMode, LayoutAnalysis, LayoutMetrics};
 use wasm_bindgen::prelude::*;
 
 /// An analysed quad layout: its metrics and the measured mesh with one chart id per face.

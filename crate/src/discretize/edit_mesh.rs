@@ -6,7 +6,7 @@
 
 use crate::mesh::bvh::Bvh;
 use super::sizing::{barycentric, segment_parameter};
-use super::{tri_normal, RemeshError};
+use super::{tri_normal, DiscretizeError};
 use crate::mesh::{morton_order, TriMesh};
 use glam::DVec3;
 use std::collections::HashMap;
@@ -24,7 +24,7 @@ enum Kind {
     Corner,
 }
 
-pub(super) struct Work {
+pub(super) struct EditMesh {
     pos: Vec<DVec3>,
     kind: Vec<Kind>,
     vout: Vec<u32>,
@@ -51,9 +51,9 @@ fn prev(h: u32) -> u32 {
     if h % 3 == 0 { h + 2 } else { h - 1 }
 }
 
-impl Work {
+impl EditMesh {
     /// The editable copy of `mesh`, with `size` (one target edge length per vertex).
-    pub(super) fn new(mesh: &TriMesh, size: Vec<f64>, feature_angle_deg: f64, corner_angle_deg: f64) -> Result<Self, RemeshError> {
+    pub(super) fn new(mesh: &TriMesh, size: Vec<f64>, feature_angle_deg: f64, corner_angle_deg: f64) -> Result<Self, DiscretizeError> {
         let nt = mesh.triangles.len();
         let mut opp = vec![NONE; 3 * nt];
         let mut directed: HashMap<(u32, u32), u32> = HashMap::with_capacity(3 * nt);
@@ -61,7 +61,7 @@ impl Work {
             for i in 0..3 {
                 let (a, b) = (tri[i], tri[(i + 1) % 3]);
                 if directed.insert((a, b), (3 * t + i) as u32).is_some() {
-                    return Err(RemeshError::NonManifoldEdge(a.min(b), a.max(b)));
+                    return Err(DiscretizeError::NonManifoldEdge(a.min(b), a.max(b)));
                 }
             }
         }

@@ -24,15 +24,15 @@ pub fn is_irregular(mesh: &HalfEdgeMesh, v: VertexId) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::primitives;
+    use crate::mesh::shapes;
 
     #[test]
     fn grid_corners_and_cube_corners_are_irregular() {
-        let g = HalfEdgeMesh::new(&primitives::grid(3, 2)).unwrap();
+        let g = HalfEdgeMesh::new(&shapes::grid(3, 2)).unwrap();
         assert_eq!(irregular_vertices(&g).iter().filter(|&&s| s).count(), 4);
-        let c = HalfEdgeMesh::new(&primitives::cube(3)).unwrap();
+        let c = HalfEdgeMesh::new(&shapes::cube(3)).unwrap();
         assert_eq!(irregular_vertices(&c).iter().filter(|&&s| s).count(), 8);
-        let t = HalfEdgeMesh::new(&primitives::torus(6, 5, 3.0, 1.0)).unwrap();
+        let t = HalfEdgeMesh::new(&shapes::torus(6, 5, 3.0, 1.0)).unwrap();
         assert!(irregular_vertices(&t).iter().all(|&s| !s));
     }
 }

@@ -330,7 +330,7 @@ pub fn layout_metrics(mesh: &PolyMesh, reference: Option<&TriMesh>, options: &Me
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::primitives;
+    use crate::mesh::shapes;
     use glam::{DQuat, EulerRot};
     use rand::{rngs::StdRng, seq::SliceRandom, SeedableRng};
 
@@ -345,22 +345,22 @@ mod tests {
 
     #[test]
     fn planar_grid_is_one_simple_chart() {
-        let t = metrics(&primitives::grid(7, 4)).totals;
+        let t = metrics(&shapes::grid(7, 4)).totals;
         assert_eq!((t.faces, t.quads, t.non_quads, t.charts), (28, 28, 0, 1));
         assert_eq!(t.irregular_vertices, 4, "the four corners (valence 2)");
         assert_eq!((t.s_fl, t.s_el, t.s_l, t.s_fl_si, t.s_el_si), (1.0, 1.0, 1.0, 1.0, 1.0));
         assert_eq!((t.f_spiral, t.e_spiral), (0.0, 0.0));
         assert!((t.sj_mean - 1.0).abs() < 1e-9 && (t.sj_min - 1.0).abs() < 1e-9);
-        assert_eq!(layout_charts(&primitives::grid(7, 4)), 1);
+        assert_eq!(layout_charts(&shapes::grid(7, 4)), 1);
     }
 
     #[test]
     fn cube_has_six_charts_and_eight_singularities() {
         for k in [1, 2, 5] {
-            let t = metrics(&primitives::cube(k)).totals;
+            let t = metrics(&shapes::cube(k)).totals;
             assert_eq!((t.charts, t.irregular_vertices), (6, 8), "k = {k}");
             assert_eq!(t.s_l, 1.0);
-            assert_eq!(layout_charts(&primitives::cube(k)), 6);
+            assert_eq!(layout_charts(&shapes::cube(k)), 6);
         }
     }
 
@@ -368,12 +368,12 @@ mod tests {
     fn torus_and_band_are_regular_and_simple() {
         // Evaluation mode (QuadQuality): no separatrix, so one chart each. Layout mode: the
         // torus gets two cuts and the band one, leaving one 4-sided chart each.
-        let torus = primitives::torus(32, 16, 3.0, 1.0);
+        let torus = shapes::torus(32, 16, 3.0, 1.0);
         let t = metrics(&torus).totals;
         assert_eq!((t.irregular_vertices, t.charts), (0, 1));
         assert_eq!(t.s_l, 1.0);
         assert_eq!(layout_charts(&torus), 1);
-        let band = primitives::cylinder(24, 6, 2.0, 3.0);
+        let band = shapes::cylinder(24, 6, 2.0, 3.0);
         let b = metrics(&band).totals;
         assert_eq!((b.irregular_vertices, b.charts), (0, 1));
         assert_eq!(b.s_l, 1.0);
@@ -382,7 +382,7 @@ mod tests {
 
     #[test]
     fn helical_strip_spirals() {
-        let m = primitives::helix_strip(32, 4);
+        let m = shapes::helix_strip(32, 4);
         let a = analyze(&m, ComplexMode::Evaluation).unwrap();
         let c = &a.components[0];
         let s = loop_scores(&c.halfedges, &c.mesh.positions, &c.loops, &face_areas(&c.halfedges, &c.mesh.positions));
@@ -397,7 +397,7 @@ mod tests {
 
     #[test]
     fn self_intersecting_face_loop_lowers_si_score() {
-        let t = metrics(&primitives::figure_eight_ribbon(10)).totals;
+        let t = metrics(&shapes::figure_eight_ribbon(10)).totals;
         assert!(t.s_fl_si < 1.0);
         assert_eq!(t.s_fl_si, 0.0, "the ribbon's only face loop crosses itself");
         assert_eq!(t.f_spiral, 0.0);
@@ -406,8 +406,8 @@ mod tests {
     #[test]
     fn quad_dominant_input_is_split_and_components_pool() {
         // A cube and a separate grid with a triangle fan glued on: two components.
-        let cube = primitives::cube(2);
-        let grid = primitives::grid(2, 1);
+        let cube = shapes::cube(2);
+        let grid = shapes::grid(2, 1);
         let mut positions = cube.positions.clone();
         let off = positions.len() as u32;
         positions.extend(grid.positions.iter().map(|p| *p + DVec3::new(5.0, 0.0, 0.0)));
@@ -451,7 +451,7 @@ mod tests {
 
     #[test]
     fn hausdorff_against_itself_and_a_shifted_copy() {
-        let m = primitives::cube(3);
+        let m = shapes::cube(3);
         let (tri, _) = m.triangulated();
         let same = layout_metrics(&m, Some(&tri), &MetricsOptions { hausdorff_samples: 5000, ..Default::default() }).unwrap();
         assert!(same.hausdorff.unwrap() < 1e-12);
@@ -489,11 +489,11 @@ mod tests {
     fn invariant_under_similarity_and_renumbering() {
         let mut rng = StdRng::seed_from_u64(7);
         // A bumpy cube and the helix, so rotation indices and Jacobians are not trivial.
-        let mut bumpy = primitives::cube(4);
+        let mut bumpy = shapes::cube(4);
         for (i, p) in bumpy.positions.iter_mut().enumerate() {
             *p *= 1.0 + 0.05 * ((i * 7919) % 13) as f64 / 13.0;
         }
-        for m in [bumpy, primitives::helix_strip(20, 3), primitives::figure_eight_ribbon(7), primitives::torus(20, 12, 3.0, 1.0)] {
+        for m in [bumpy, shapes::helix_strip(20, 3), shapes::figure_eight_ribbon(7), shapes::torus(20, 12, 3.0, 1.0)] {
             let base = fingerprint(&m);
             let q = DQuat::from_euler(EulerRot::XYZ, 0.7, -0.3, 2.1);
             let moved = PolyMesh::from_faces(

@@ -15,14 +15,14 @@
 
 use super::adjacency::{head, tail, TriAdjacency, NONE};
 use super::boundary::Boundaries;
-use super::collapse::Work;
+use super::collapse::CollapsingLayout;
 use super::{Clustering, ExtractError};
 use crate::mesh::{HalfEdgeMesh, PolyMesh, TriMesh};
 use rayon::prelude::*;
 
 /// A traced layout.
 #[derive(Clone, Debug)]
-pub struct Layout {
+pub struct TracedLayout {
     /// The polygon mesh: one face per cluster, corners as vertices.
     pub mesh: PolyMesh,
     /// Triangle-mesh vertex of every layout vertex.
@@ -44,12 +44,12 @@ const FEATURE_CORNER_DEG: f64 = 45.0;
 
 /// Traces the clusters of `mesh` into a polygon layout and collapses it towards quads;
 /// `features` are the sharp edges (vertex pairs) of `mesh`.
-pub fn trace_layout(mesh: &TriMesh, clustering: &Clustering, features: &[[u32; 2]]) -> Result<Layout, ExtractError> {
+pub fn trace_layout(mesh: &TriMesh, clustering: &Clustering, features: &[[u32; 2]]) -> Result<TracedLayout, ExtractError> {
     trace_layout_with(mesh, &TriAdjacency::checked(mesh)?, clustering, features)
 }
 
 /// [`trace_layout`] on the adjacency `adj` of `mesh`, built once by a caller that also clusters.
-pub fn trace_layout_with(mesh: &TriMesh, adj: &TriAdjacency, clustering: &Clustering, features: &[[u32; 2]]) -> Result<Layout, ExtractError> {
+pub fn trace_layout_with(mesh: &TriMesh, adj: &TriAdjacency, clustering: &Clustering, features: &[[u32; 2]]) -> Result<TracedLayout, ExtractError> {
     let nf = mesh.triangles.len();
     let nv = mesh.positions.len();
     let label = &clustering.face_cluster;
@@ -214,7 +214,7 @@ pub fn trace_layout_with(mesh: &TriMesh, adj: &TriAdjacency, clustering: &Cluste
         }
     };
     let is_feature_edge = |a: u32, c: u32| fset.binary_search(&(((a.min(c) as u64) << 32) | a.max(c) as u64)).is_ok();
-    let mut work = Work {
+    let mut work = CollapsingLayout {
         positions: &mesh.positions,
         faces,
         sides,
@@ -267,7 +267,7 @@ pub fn trace_layout_with(mesh: &TriMesh, adj: &TriAdjacency, clustering: &Cluste
     let feature_vertices = (0..corner_vertex.len())
         .map(|i| feature_corner_vertex(corner_vertex[i]) || (line_degree[i] > 0 && line_degree[i] != 2))
         .collect();
-    Ok(Layout { mesh: out, corner_vertex, sides: out_sides, face_cluster: out_cluster, feature_edges, feature_vertices })
+    Ok(TracedLayout { mesh: out, corner_vertex, sides: out_sides, face_cluster: out_cluster, feature_edges, feature_vertices })
 }
 
 /// Number of distinct vertices each cluster touches.

@@ -1,0 +1,188 @@
+//! Remeshing tests: edge lengths near the target, cube features kept, topology kept.
+
+use super::*;
+use crate::mesh::shapes::{cube, cylinder, torus};
+use crate::mesh::{HalfEdgeMesh, PolyMesh};
+
+fn edge_lengths(m: &TriMesh) -> Vec<f64> {
+    let mut edges: Vec<[u32; 2]> = m
+        .triangles
+        .iter()
+        .flat_map(|t| (0..3).map(move |i| [t[i].min(t[(i + 1) % 3]), t[i].max(t[(i + 1) % 3])]))
+        .collect();
+    edges.sort_unstable();
+    edges.dedup();
+    edges.iter().map(|e| (m.positions[e[0] as usize] - m.positions[e[1] as usize]).length()).collect()
+}
+
+fn euler(m: &TriMesh) -> i64 {
+    let he = HalfEdgeMesh::new(&PolyMesh::from(m.clone())).expect("manifold");
+    he.euler_characteristic()
+}
+
+fn check_lengths(m: &TriMesh, target: f64) {
+    let l = edge_lengths(m);
+    let mean = l.iter().sum::<f64>() / l.len() as f64;
+    let within = l.iter().filter(|&&x| x > 0.5 * target && x < 1.5 * target).count() as f64 / l.len() as f64;
+    assert!(mean > 0.8 * target && mean < 1.2 * target, "mean edge {mean} vs target {target}");
+    assert!(within > 0.9, "only {within} of edges within [0.5, 1.5] target");
+}
+
+#[test]
+fn cube_keeps_its_twelve_edges_and_corners() {
+    let (input, _) = cube(1).triangulated();
+    let target = 0.1;
+    let r = discretize(&input, &DiscretizeOptions { target_edge: Some(target), ..Default::default() }).unwrap();
+    assert_eq!(euler(&r.mesh), 2);
+    check_lengths(&r.mesh, target);
+    // All eight corners are still vertices.
+    for s in 0..8 {
+        let c = DVec3::new(if s & 1 == 0 { -1.0 } else { 1.0 }, if s & 2 == 0 { -1.0 } else { 1.0 }, if s & 4 == 0 { -1.0 } else { 1.0 });
+        assert!(r.mesh.positions.iter().any(|p| (*p - c).length() < 1e-12), "corner {c} lost");
+    }
+    // Every feature edge lies on a cube edge (two coordinates at ±1), and their lengths cover
+    // the twelve cube edges (total 24) exactly.
+    let on_edge = |p: DVec3| p.to_array().iter().filter(|x| (x.abs() - 1.0).abs() < 1e-9).count() >= 2;
+    let mut total = 0.0;
+    for e in &r.feature_edges {
+        let (a, b) = (r.mesh.positions[e[0] as usize], r.mesh.positions[e[1] as usize]);
+        assert!(on_edge(a) && on_edge(b) && on_edge(0.5 * (a + b)), "feature edge off the cube edges: {a} {b}");
+        total += (a - b).length();
+    }
+    assert!((total - 24.0).abs() < 1e-9, "feature length {total}");
+    // And the detected features of the output agree with the tracked ones.
+    assert_eq!(feature_edges(&r.mesh, 10.0), r.feature_edges);
+    // Every vertex stays on the cube surface.
+    for p in &r.mesh.positions {
+        assert!((p.abs().max_element() - 1.0).abs() < 1e-9, "vertex {p} off the surface");
+    }
+}
+
+#[test]
+fn torus_lengths_and_topology() {
+    let (input, _) = torus(96, 48, 1.0, 0.4).triangulated();
+    let target = 0.08;
+    let r = discretize(&input, &DiscretizeOptions { target_edge: Some(target), ..Default::default() }).unwrap();
+    assert!(r.feature_edges.is_empty(), "smooth torus has no features: {}", r.feature_edges.len());
+    assert_eq!(euler(&r.mesh), euler(&input));
+    check_lengths(&r.mesh, target);
+    // Vertices on the input surface (to the polygonal torus: within its chordal error).
+    for p in &r.mesh.positions {
+        let rho = (p.x * p.x + p.y * p.y).sqrt() - 1.0;
+        let d = ((rho * rho + p.z * p.z).sqrt() - 0.4).abs();
+        assert!(d < 0.01, "vertex {p} is {d} off the torus");
+    }
+}
+
+#[test]
+fn open_cylinder_keeps_boundary() {
+    let (input, _) = cylinder(32, 8, 1.0, 2.0).triangulated();
+    let before = HalfEdgeMesh::new(&PolyMesh::from(input.clone())).unwrap().boundary_loops().len();
+    let r = discretize(&input, &DiscretizeOptions { target_edge: Some(0.15), ..Default::default() }).unwrap();
+    let he = HalfEdgeMesh::new(&PolyMesh::from(r.mesh.clone())).unwrap();
+    assert_eq!(he.boundary_loops().len(), before);
+    assert_eq!(he.euler_characteristic(), euler(&input));
+    check_lengths(&r.mesh, 0.15);
+}
+
+#[test]
+fn coarsening_and_errors() {
+    // From a fine cube to a coarse one: collapses do the work.
+    let (input, _) = cube(16).triangulated();
+    let r = discretize(&input, &DiscretizeOptions { target_edge: Some(0.3), ..Default::default() }).unwrap();
+    assert!(r.mesh.triangles.len() < input.triangles.len() / 2);
+    assert_eq!(euler(&r.mesh), 2);
+    assert_eq!(discretize(&TriMesh::default(), &DiscretizeOptions::default()).unwrap_err(), DiscretizeError::Empty);
+    let too_fine = DiscretizeOptions { target_edge: Some(1e-6), ..Default::default() };
+    assert!(matches!(discretize(&input, &too_fine), Err(DiscretizeError::TooFine { .. })));
+    let mut bad = input.clone();
+    bad.triangles.push(bad.triangles[0]);
+    assert!(matches!(discretize(&bad, &DiscretizeOptions::default()), Err(DiscretizeError::NonManifoldEdge(..))));
+}
+
+#[test]
+fn connectivity_stays_consistent() {
+    let (input, _) = cube(1).triangulated();
+    let target = vec![0.3; input.num_vertices()];
+    let mut w = edit_mesh::EditMesh::new(&input, target, 10.0, 45.0).unwrap();
+    w.check().unwrap();
+    w.split_long(4.0 / 3.0);
+    w.check().expect("after split");
+    w.collapse_short(0.8, 4.0 / 3.0);
+    w.check().expect("after collapse");
+    w.flip_to_valence();
+    w.check().expect("after flip");
+}
+
+#[test]
+fn graded_sizing_grows_at_most_at_the_rate() {
+    let (input, _) = cube(4).triangulated();
+    let mut size = vec![0.4; input.num_vertices()];
+    size[7] = 0.01;
+    let g = sizing::graded(&input, &size, 0.3);
+    assert_eq!(g[7], 0.01);
+    for (a, b) in g.iter().zip(&size) {
+        assert!(a <= b);
+    }
+    for tri in &input.triangles {
+        for i in 0..3 {
+            let (u, v) = (tri[i] as usize, tri[(i + 1) % 3] as usize);
+            let d = (input.positions[u] - input.positions[v]).length();
+            assert!((g[u] - g[v]).abs() <= 0.3 * d + 1e-12, "edge {u}-{v}: {} vs {}", g[u], g[v]);
+        }
+    }
+    // Somewhere the limit bites: a neighbour of the small target is lowered below 0.4.
+    assert!(g.iter().filter(|s| **s < 0.4).count() > 1);
+}
+
+#[test]
+fn graded_remeshing_follows_the_sizing_and_keeps_features() {
+    let (input, _) = cube(4).triangulated();
+    // Fine (0.05) on the +x face, coarse (0.2) elsewhere.
+    let size: Vec<f64> = input.positions.iter().map(|p| if p.x > 0.99 { 0.05 } else { 0.2 }).collect();
+    let r = discretize_graded(&input, &DiscretizeOptions::default(), &size).unwrap();
+    assert_eq!(euler(&r.mesh), 2);
+    assert_eq!(r.target_edge, 0.2);
+    let mean_edge = |keep: &dyn Fn(DVec3) -> bool| {
+        let m = &r.mesh;
+        let mut l = Vec::new();
+        for tri in &m.triangles {
+            for i in 0..3 {
+                let (a, b) = (m.positions[tri[i] as usize], m.positions[tri[(i + 1) % 3] as usize]);
+                if keep(a) && keep(b) {
+                    l.push((a - b).length());
+                }
+            }
+        }
+        assert!(!l.is_empty());
+        l.iter().sum::<f64>() / l.len() as f64
+    };
+    let fine = mean_edge(&|p| p.x > 0.99 && p.y.abs() < 0.5 && p.z.abs() < 0.5);
+    let coarse = mean_edge(&|p| p.x < -0.99);
+    assert!(fine > 0.04 && fine < 0.065, "fine face mean edge {fine}");
+    assert!(coarse > 0.16 && coarse < 0.24, "coarse face mean edge {coarse}");
+    for s in 0..8 {
+        let c = DVec3::new(if s & 1 == 0 { -1.0 } else { 1.0 }, if s & 2 == 0 { -1.0 } else { 1.0 }, if s & 4 == 0 { -1.0 } else { 1.0 });
+        assert!(r.mesh.positions.iter().any(|p| (*p - c).length() < 1e-12), "corner {c} lost");
+    }
+    for p in &r.mesh.positions {
+        assert!((p.abs().max_element() - 1.0).abs() < 1e-9, "vertex {p} off the surface");
+    }
+    // Between the uniform counts at the two targets.
+    let at = |t: f64| discretize(&input, &DiscretizeOptions { target_edge: Some(t), ..Default::default() }).unwrap().mesh.num_triangles();
+    let n = r.mesh.num_triangles();
+    assert!(n > at(0.2) && n < at(0.05), "{n} triangles");
+}
+
+#[test]
+fn graded_remeshing_rejects_a_bad_sizing_field() {
+    let (input, _) = cube(1).triangulated();
+    let o = DiscretizeOptions::default();
+    assert!(matches!(discretize_graded(&input, &o, &[0.1; 3]), Err(DiscretizeError::BadOption(_))));
+    let mut s = vec![0.1; input.num_vertices()];
+    s[0] = f64::NAN;
+    assert!(matches!(discretize_graded(&input, &o, &s), Err(DiscretizeError::BadOption(_))));
+    s[0] = 0.0;
+    assert!(matches!(discretize_graded(&input, &o, &s), Err(DiscretizeError::BadOption(_))));
+    assert!(matches!(discretize_graded(&input, &o, &vec![1e-6; input.num_vertices()]), Err(DiscretizeError::TooFine { .. })));
+}
