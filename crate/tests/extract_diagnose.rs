@@ -11,17 +11,9 @@ use squadgen::extract::pipeline::RemeshTarget;
 use squadgen::extract::{roundtrip, RoundTripOptions};
 use squadgen::mesh::bvh::Bvh;
 use squadgen::mesh::{PolyMesh, TriMesh};
-use std::io::Write;
 
-fn write_obj(path: &str, positions: &[DVec3], faces: impl Iterator<Item = Vec<u32>>) {
-    let mut f = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
-    for p in positions {
-        writeln!(f, "v {} {} {}", p.x, p.y, p.z).unwrap();
-    }
-    for face in faces {
-        let s: Vec<String> = face.iter().map(|v| (v + 1).to_string()).collect();
-        writeln!(f, "f {}", s.join(" ")).unwrap();
-    }
+fn write_obj(path: &str, mesh: &PolyMesh) {
+    squadgen::io::write_mesh_path(path, mesh, &squadgen::io::MeshAttributes::default()).unwrap();
 }
 
 fn tri_bvh(m: &TriMesh) -> Bvh<[DVec3; 3]> {
@@ -69,8 +61,8 @@ fn diagnose_mesh() {
     let (lo, hi) = x.surface.bounding_box().unwrap();
     let diag = (hi - lo).length();
     let lm = &x.layout.mesh;
-    write_obj(&format!("{out_dir}/diag_layout.obj"), &lm.positions, lm.faces().map(|f| f.to_vec()));
-    write_obj(&format!("{out_dir}/diag_refined.obj"), &x.mesh.positions, x.mesh.faces().map(|f| f.to_vec()));
+    write_obj(&format!("{out_dir}/diag_layout.obj"), lm);
+    write_obj(&format!("{out_dir}/diag_refined.obj"), &x.mesh);
     // Refined face → layout face: level 1 turns an n-gon into n quads, later levels a quad into 4.
     let per = 4usize.pow(x.levels.saturating_sub(1));
     let mut root = Vec::with_capacity(x.mesh.num_faces());

@@ -45,16 +45,16 @@ impl Options {
             .sampler
             .clone()
             .unwrap_or_else(|| if webgpu { "heun".into() } else { "dopri5".into() });
-        let sampler = match name.as_str() {
-            "euler" => Sampler::Euler { steps },
-            "heun" => Sampler::Heun { steps },
-            "dopri5" if webgpu => {
+        let sampler = match Sampler::from_name(&name, steps) {
+            Some(Sampler::Dopri5 { .. }) if webgpu => {
                 return Err("dopri5 needs blocking read-backs for its step control, which WebGPU \
                             does not allow: use euler or heun on WebGPU, or the ndarray backend"
                     .into())
             }
-            "dopri5" => Sampler::default(),
-            other => return Err(format!("unknown sampler `{other}` (euler, heun, dopri5)")),
+            Some(sampler) => sampler,
+            None => {
+                return Err(format!("unknown sampler `{name}` ({})", Sampler::NAMES.join(", ")))
+            }
         };
         if steps == 0 {
             return Err("steps must be at least 1".into());

@@ -1,35 +1,17 @@
 //! Farthest-point sampling of the latent positions, as torch_cluster `fps(random_start=False)`:
 //! start at index 0, repeatedly take the point with the largest squared distance to the chosen set
-//! (first index on ties). When more samples than points are asked for, the published pipeline pads
-//! with random unused points; here that padding is seeded. Reference: official-architecture.md §5.3.
+//! (first index on ties; the sampler's home is `squadgen-sampling`, shared with the CDF stage).
+//! When more samples than points are asked for, the published pipeline pads with random unused
+//! points; here that padding is seeded. Reference: official-architecture.md §5.3.
 
 use rand::{rngs::StdRng, seq::SliceRandom, SeedableRng};
+use squadgen_sampling::farthest_point_sampling;
 
 /// Indices of `n` farthest points (at most `points.len()`), first index 0.
 pub fn farthest_points(points: &[[f32; 3]], n: usize) -> Vec<usize> {
     let n = n.min(points.len());
-    if n == 0 {
-        return Vec::new();
-    }
-    let mut chosen = Vec::with_capacity(n);
-    let mut dist = vec![f32::INFINITY; points.len()];
-    let mut cur = 0usize;
-    for _ in 0..n {
-        chosen.push(cur);
-        let c = points[cur];
-        let mut best = (f32::NEG_INFINITY, 0usize);
-        for (i, p) in points.iter().enumerate() {
-            let d = (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
-            if d < dist[i] {
-                dist[i] = d;
-            }
-            if dist[i] > best.0 {
-                best = (dist[i], i);
-            }
-        }
-        cur = best.1;
-    }
-    chosen
+    // n ≤ points.len(), so the sampler cannot refuse.
+    farthest_point_sampling(points, n).map_or_else(|_| Vec::new(), |idx| idx.into_iter().map(|i| i as usize).collect())
 }
 
 /// Exactly `n` indices: FPS, then (if there are fewer points) seeded random repeats.

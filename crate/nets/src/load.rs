@@ -9,7 +9,8 @@ use std::collections::{BTreeMap, HashMap};
 use std::io::Read;
 
 use burn::tensor::{DType, Tensor};
-use rand::{rngs::StdRng, Rng, SeedableRng};
+use rand::{rngs::StdRng, SeedableRng};
+use squadgen_sampling::standard_normals;
 use serde::Deserialize;
 
 use crate::error::{KeyMismatch, NetsError, Result};
@@ -324,13 +325,14 @@ impl Weights {
         let mut map = HashMap::with_capacity(specs.specs.len());
         for s in &specs.specs {
             let n = s.numel();
+            let z = standard_normals(&mut rng, n);
             let data: Vec<f32> = if s.shape.len() >= 2 {
                 let std = 1.0 / (s.shape[1] as f32).sqrt();
-                (0..n).map(|_| std * gauss(&mut rng)).collect()
+                z.iter().map(|v| std * v).collect()
             } else if s.key.contains("norm") && s.key.ends_with(".weight") {
-                (0..n).map(|_| 1.0 + 0.1 * gauss(&mut rng)).collect()
+                z.iter().map(|v| 1.0 + 0.1 * v).collect()
             } else {
-                (0..n).map(|_| 0.05 * gauss(&mut rng)).collect()
+                z.iter().map(|v| 0.05 * v).collect()
             };
             map.insert(
                 s.key.clone(),
@@ -480,13 +482,6 @@ impl WeightsBuilder {
         }
         Ok(Weights { map: self.map })
     }
-}
-
-/// Standard normal sample (Box–Muller), so seeded noise needs no extra crate.
-pub fn gauss(rng: &mut StdRng) -> f32 {
-    let u1: f64 = rng.gen_range(f64::MIN_POSITIVE..1.0);
-    let u2: f64 = rng.gen::<f64>();
-    ((-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()) as f32
 }
 
 /// Reads every tensor of a safetensors byte buffer to host f32 arrays (fixtures, small files).

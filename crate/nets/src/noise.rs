@@ -5,7 +5,7 @@
 use rand::{rngs::StdRng, SeedableRng};
 
 use crate::host::HostTensor;
-use crate::load::gauss;
+use squadgen_sampling::standard_normals;
 
 /// Standard normal noise of the given shape from `seed`.
 pub fn gaussian(shape: &[usize], seed: u64) -> HostTensor {
@@ -13,7 +13,7 @@ pub fn gaussian(shape: &[usize], seed: u64) -> HostTensor {
     let n = shape.iter().product();
     HostTensor {
         shape: shape.to_vec(),
-        data: (0..n).map(|_| gauss(&mut rng)).collect(),
+        data: standard_normals(&mut rng, n),
     }
 }
 

@@ -43,6 +43,22 @@ impl Default for Sampler {
     }
 }
 
+impl Sampler {
+    /// The names [`Sampler::from_name`] accepts.
+    pub const NAMES: [&'static str; 3] = ["dopri5", "euler", "heun"];
+
+    /// The sampler called `name` (`dopri5` with the published tolerances, `euler` or `heun`
+    /// with `steps` fixed steps); `None` for another name.
+    pub fn from_name(name: &str, steps: usize) -> Option<Self> {
+        match name {
+            "dopri5" => Some(Sampler::default()),
+            "euler" => Some(Sampler::Euler { steps }),
+            "heun" => Some(Sampler::Heun { steps }),
+            _ => None,
+        }
+    }
+}
+
 /// Work done by a solve.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct SolveStats {

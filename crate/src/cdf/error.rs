@@ -43,3 +43,9 @@ pub enum CdfError {
     #[error("{0}")]
     Write(String),
 }
+
+impl From<squadgen_sampling::TooFewPoints> for CdfError {
+    fn from(e: squadgen_sampling::TooFewPoints) -> Self {
+        CdfError::TooFewSamples { requested: e.requested, available: e.available }
+    }
+}

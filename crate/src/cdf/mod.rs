@@ -6,7 +6,7 @@
 //! loop midpoints, possibly inside faces, with chart centres and the dual complex ([`split`]);
 //! subchart coordinates by appendix A.1's ray construction ([`coords`]); CDF, DCDF, unit
 //! surface gradients and offsets ([`fields`]); densification ([`densify`]); area-weighted and
-//! farthest-point sampling into [`FieldSamples`] ([`sampling`], [`fps`]); writers ([`write`])
+//! farthest-point sampling into [`FieldSamples`] ([`sampling`], [`farthest_point_sampling`] from `squadgen-sampling`); writers ([`write`])
 //! and pictures ([`render`], [`colormap`]); a continuity check ([`check`]).
 //!
 //! # Features (the published SQ-VAE reads all twelve)
@@ -60,7 +60,6 @@ pub mod coords;
 pub mod densify;
 mod error;
 pub mod fields;
-pub mod fps;
 pub mod input;
 pub mod render;
 pub mod ring;
@@ -73,7 +72,7 @@ mod tests;
 pub use chart::{charts_from_complex, layout_charts, ChartDesc};
 pub use error::CdfError;
 pub use fields::{PointFields, OFFSET_NAMES};
-pub use fps::{farthest_point_sampling, farthest_point_sampling_reference};
+pub use squadgen_sampling::{farthest_point_sampling, farthest_point_sampling_reference};
 pub use input::{prepare_quad_mesh, PreparedMesh};
 pub use sampling::FieldSamples;
 pub use split::{ChartSplit, LayoutPoints};

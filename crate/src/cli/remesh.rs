@@ -42,7 +42,7 @@ pub struct RemeshArgs {
     #[arg(long, default_value_t = 4096)]
     latents: usize,
     /// ODE sampler.
-    #[arg(long, default_value = "dopri5", value_parser = ["dopri5", "euler", "heun"])]
+    #[arg(long, default_value = "dopri5", value_parser = Sampler::NAMES)]
     sampler: String,
     /// Steps of euler or heun.
     #[arg(long, default_value_t = 25)]
@@ -109,11 +109,8 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
     if args.latents == 0 || args.steps == 0 || args.samples == 0 {
         return Err(UserError("--latents, --steps and --samples must be at least 1".into()));
     }
-    let sampler = match args.sampler.as_str() {
-        "euler" => Sampler::Euler { steps: args.steps },
-        "heun" => Sampler::Heun { steps: args.steps },
-        _ => Sampler::default(),
-    };
+    // clap admits only Sampler::NAMES.
+    let sampler = Sampler::from_name(&args.sampler, args.steps).unwrap_or_default();
     let at = |e: &dyn std::fmt::Display| UserError(format!("{}: {e}", args.mesh.display()));
     let poly = read_mesh_path(&args.mesh)?;
     if poly.num_faces() == 0 {

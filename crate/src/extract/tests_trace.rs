@@ -8,6 +8,7 @@ use crate::metrics::{analyze, ComplexMode, ComponentMetrics};
 use crate::mesh::bvh::Bvh;
 use crate::mesh::{HalfEdgeMesh, PolyMesh, TriMesh};
 use crate::discretize::{discretize, DiscretizeOptions};
+use rand::SeedableRng;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -69,20 +70,11 @@ pub(super) fn round_trip(quad: &PolyMesh, edge: f64, feature_deg: f64, noise: f6
     let c = centres(&r.mesh);
     let mut fields = oracle.fields(&c).map_err(|e| e.to_string())?;
     if noise > 0.0 {
-        let mut s = 0x2545_f491_4f6c_dd1du64;
-        let mut gauss = || {
-            let mut u = || {
-                s ^= s << 13;
-                s ^= s >> 7;
-                s ^= s << 17;
-                (s >> 11) as f64 / (1u64 << 53) as f64
-            };
-            let (a, b) = (u().max(1e-300), u());
-            (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
-        };
+        let mut rng = rand::rngs::StdRng::seed_from_u64(0x2545_f491_4f6c_dd1d);
         for f in &mut fields {
-            f.cdf = (f.cdf + noise * gauss()).clamp(0.0, 1.0);
-            f.dcdf = (f.dcdf + noise * gauss()).clamp(0.0, 1.0);
+            let (a, b) = squadgen_sampling::standard_normal_pair(&mut rng);
+            f.cdf = (f.cdf + noise * a).clamp(0.0, 1.0);
+            f.dcdf = (f.dcdf + noise * b).clamp(0.0, 1.0);
         }
     }
     // Ground truth: the oracle chart of every triangle centre.

@@ -11,9 +11,18 @@
 //! same f32 expression, so both agree bit for bit. (A k-d tree such as kiddo would also do the
 //! radius queries, but its buckets cannot split the many equal coordinates of planar samples.)
 
-use super::CdfError;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
+
+/// More samples were asked for than there are points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("{requested} farthest-point samples requested, but only {available} points")]
+pub struct TooFewPoints {
+    /// Samples asked for.
+    pub requested: usize,
+    /// Points given.
+    pub available: usize,
+}
 
 #[inline]
 fn d2(p: [f32; 3], c: [f32; 3]) -> f32 {
@@ -22,9 +31,9 @@ fn d2(p: [f32; 3], c: [f32; 3]) -> f32 {
 }
 
 /// The plain loop: indices of `k` farthest-point samples of `points`, the first being 0.
-pub fn farthest_point_sampling_reference(points: &[[f32; 3]], k: usize) -> Result<Vec<u32>, CdfError> {
+pub fn farthest_point_sampling_reference(points: &[[f32; 3]], k: usize) -> Result<Vec<u32>, TooFewPoints> {
     if k > points.len() {
-        return Err(CdfError::TooFewSamples { requested: k, available: points.len() });
+        return Err(TooFewPoints { requested: k, available: points.len() });
     }
     let mut taken = Vec::with_capacity(k);
     let mut min_d2 = vec![f32::INFINITY; points.len()];
@@ -117,9 +126,9 @@ impl Grid {
 
 /// Indices of `k` farthest-point samples of `points`, the first being 0 (same result as
 /// [`farthest_point_sampling_reference`]).
-pub fn farthest_point_sampling(points: &[[f32; 3]], k: usize) -> Result<Vec<u32>, CdfError> {
+pub fn farthest_point_sampling(points: &[[f32; 3]], k: usize) -> Result<Vec<u32>, TooFewPoints> {
     if k > points.len() {
-        return Err(CdfError::TooFewSamples { requested: k, available: points.len() });
+        return Err(TooFewPoints { requested: k, available: points.len() });
     }
     let mut taken = Vec::with_capacity(k);
     if k == 0 {
