@@ -15,6 +15,7 @@
 #   web/build.sh                 build everything
 #   web/build.sh compile [B...]  the cargo builds only (B: plain, threads, nets; default all);
 #                                no wasm-bindgen-cli or npm needed
+#   web/build.sh npm             the npm packages only (what `npm run typecheck` needs)
 #   SQUADGEN_WASM_OPT=0          skip wasm-opt (faster local iterations)
 #   SQUADGEN_CRATE_ROOT=DIR      build the crate from another checkout of the workspace (a snapshot)
 #   SQUADGEN_NIGHTLY=NAME        toolchain of the threaded build (default: nightly)
@@ -52,6 +53,20 @@ if ! node -e 'const [a, b] = process.versions.node.split(".").map(Number); proce
   echo "web/build: needs Node.js >= 20.19 and npm (found: $(node --version 2>/dev/null || echo none))" >&2
   exit 1
 fi
+MODE="${1:-all}"
+
+# npm ci is the reproducible install; npm writes node_modules/.package-lock.json last, so when
+# that is newer than the lockfile, node_modules is what the lockfile says and ci can be skipped.
+npm_ci() {
+  if [ ! "$WEB/node_modules/.package-lock.json" -nt "$WEB/package-lock.json" ]; then
+    (cd "$WEB" && npm ci --no-audit --no-fund)
+  fi
+}
+if [ "$MODE" = npm ]; then
+  npm_ci
+  exit 0
+fi
+
 # The wasm32 targets, and for the threaded build the nightly toolchain with rust-src.
 if [ "$THREADS" != 0 ]; then
   SQUADGEN_NIGHTLY="$NIGHTLY" "$ROOT/tests/install.sh" toolchains || {
@@ -98,7 +113,6 @@ build_nets() {
 BUILDS=(plain)
 [ "$THREADS" = 0 ] || BUILDS+=(threads)
 [ "$NETS" = 0 ] || BUILDS+=(nets)
-MODE="${1:-all}"
 if [ "$MODE" = compile ]; then
   shift
   [ $# = 0 ] || BUILDS=("$@")
@@ -115,12 +129,8 @@ step "wasm-bindgen-cli, npm ci"
 # shellcheck source=web/wasm-bindgen-cli.sh
 source "$WEB/wasm-bindgen-cli.sh"
 ensure_wasm_bindgen_cli "$CRATE_ROOT/Cargo.lock"
+npm_ci
 cd "$WEB"
-# npm ci is the reproducible install; npm writes node_modules/.package-lock.json last, so when
-# that is newer than the lockfile, node_modules is what the lockfile says and ci can be skipped.
-if [ ! node_modules/.package-lock.json -nt package-lock.json ]; then
-  npm ci --no-audit --no-fund
-fi
 
 # wasm-opt must accept what rustc emits for wasm32-unknown-unknown (bulk memory, sign-ext,
 # non-trapping float-to-int, multivalue, reference types; and atomics in the threaded module).

@@ -3,7 +3,8 @@
 # npm packages, wasm-bindgen-cli, the nightly rust-src and wasm32 target through build.sh),
 # builds the page with its plain and threaded wasm modules and the nets module (web/build.sh),
 # builds the native CLI the page is compared with (tests/native.sh: the CLI with the networks,
-# the test command's one native build), and runs the headless browser tests (web/tests/).
+# the test command's one native build), and runs the headless browser tests (web/tests/); before
+# all that, the TypeScript check (npm run typecheck).
 # SQUADGEN_WEB_NETS=0 leaves the nets module and its CLI out (the Remesh tests skip, saying so).
 # Screenshots and the downloaded OBJ land in web/tests/out/.
 set -euo pipefail
@@ -13,6 +14,11 @@ export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/squadgen/target}"
 export CHROMIUM="${CHROMIUM:-/usr/bin/chromium}"
 
 [ -x "$CHROMIUM" ] || "$ROOT/tests/install.sh" apt
+
+# The TypeScript check first (seconds): the JS sources against src/squadgen.d.ts. The browser
+# tests check what the wasm module returns against the same declarations (tests/declared.mjs).
+"$WEB/build.sh" npm
+(cd "$WEB" && npm run --silent typecheck)
 
 "$WEB/build.sh"
 

@@ -3,19 +3,16 @@
 // caller's frame loop never stalls. `apiFor(createWorker)` gives the public API for one way of
 // starting the worker (a bundled worker file, or one inlined with its wasm).
 
+import { SquadGenError } from './errors.js';
+
+/** @import * as Declared from './squadgen.js' the declarations (squadgen.d.ts), which this file implements */
+
 const MESH_EXTENSIONS = ['gltf', 'glb', 'obj', 'ply', 'stl', 'off'];
 
 /** True where this module can run: WebAssembly and module workers. */
 export const supported = typeof WebAssembly === 'object' && typeof Worker === 'function';
 
-/** An error from the worker, with the Rust error type as `name` and the variant as `kind`. */
-export class SquadGenError extends Error {
-  constructor({ name, kind, message }) {
-    super(message);
-    this.name = name || 'SquadGenError';
-    this.kind = kind ?? null;
-  }
-}
+export { SquadGenError };
 
 /** Lower-case extension of a file name, without the dot. */
 function extension(name) {
@@ -52,6 +49,8 @@ export async function readFiles(files) {
 /**
  * A client with its own worker, started by `createWorker()` on first use and again after a
  * cancel.
+ * @param {() => Worker} createWorker
+ * @returns {Declared.SquadGenClient}
  */
 export function createClient(createWorker) {
   let worker = null;
@@ -94,6 +93,12 @@ export function createClient(createWorker) {
     return ready;
   }
 
+  /**
+   * @param {string} op
+   * @param {object} args
+   * @param {{ onProgress?: (p: Declared.Progress) => void, transfer?: Transferable[] }} [options]
+   * @returns {Promise<any>}
+   */
   function request(op, args, { onProgress, transfer = [] } = {}) {
     if (!worker) start();
     const id = nextId++;
@@ -121,7 +126,8 @@ export function createClient(createWorker) {
      * `{ name, bytes, extraFiles }`; resolves with `{ meshId, info, render, timings }`.
      */
     async loadMesh(input, { onProgress } = {}) {
-      const given = input && 'bytes' in input;
+      // A File has a `bytes()` method too (Blob.bytes), so it is told apart first.
+      const given = input && !(input instanceof Blob) && 'bytes' in input;
       const src = given ? input : await readFiles(input instanceof File ? [input] : input);
       // The bytes are transferred to the worker; copy the caller's so theirs stay usable.
       const bytes = given ? new Uint8Array(src.bytes).slice().buffer : src.bytes;
@@ -170,7 +176,9 @@ export function createClient(createWorker) {
      * bytes); when no layout comes out of the fields, the mesh is the remeshed surface and
      * `report.extract_error` says why.
      */
-    remesh(meshId, { vae, sit, backend = 'auto', config = 'released', prepare = {}, options = {}, onProgress } = {}) {
+    remesh(meshId, remeshOptions) {
+      // Missing checkpoints are the worker's ArgumentError.
+      const { vae, sit, backend = 'auto', config = 'released', prepare = {}, options = {}, onProgress } = remeshOptions ?? {};
       return request('remesh', { meshId, vae, sit, backend, config, prepare, options }, { onProgress });
     },
     /** The mesh as file bytes (`obj`, `ply`, `stl`, `off`, `gltf`, `glb`). */
@@ -201,6 +209,8 @@ export function createClient(createWorker) {
 /**
  * The public API for one way of starting the worker: `createSquadGen()` for separate clients,
  * and a shared client made on first use, in meshoptimizer's `{ supported, ready, ... }` shape.
+ * @param {() => Worker} defaultWorker
+ * @returns {{ SquadGen: typeof Declared.SquadGen, createSquadGen: typeof Declared.createSquadGen, init: typeof Declared.init }}
  */
 export function apiFor(defaultWorker) {
   let shared = null;
@@ -220,7 +230,10 @@ export function apiFor(defaultWorker) {
     freeMesh: (meshId) => client().freeMesh(meshId),
     cancel: () => client().cancel(),
   };
-  /** A client with its own worker; `workerUrl` points at a worker script of your own hosting. */
+  /**
+   * A client with its own worker; `workerUrl` points at a worker script of your own hosting.
+   * @type {typeof Declared.createSquadGen}
+   */
   const createSquadGen = ({ workerUrl } = {}) =>
     createClient(workerUrl ? () => new Worker(workerUrl, { type: 'module' }) : defaultWorker);
   return { SquadGen, createSquadGen, init: () => SquadGen.ready };

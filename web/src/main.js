@@ -2,7 +2,7 @@
 // downloads, status and progress, and the networks' Remesh (checkpoint pickers or URLs, the
 // WebGPU/CPU notice). All computation goes through the same worker client that editors embed
 // (squadgen.js); this file only moves data between it and the DOM.
-import { createSquadGen, readFiles } from './squadgen.js';
+import { createSquadGen, readFiles, SquadGenError } from './squadgen.js';
 import { createViewer } from './viewer.js';
 
 /** Samples from www-assets/samples (CC0; see CREDITS.md there). */
@@ -13,6 +13,11 @@ const SAMPLES = [
   { label: 'Avocado (glTF + .bin)', files: ['Avocado/Avocado.gltf', 'Avocado/Avocado.bin'] },
 ];
 
+/**
+ * An element of index.html by id (`any`: the TypeScript check does not know which kind of element
+ * each id is).
+ * @returns {any}
+ */
 const $ = (id) => document.getElementById(id);
 const ui = {
   fileInput: $('file-input'),
@@ -101,7 +106,14 @@ function onProgress({ stage, fraction }) {
   ui.status.textContent = `${ui.status.dataset.label}: ${stage}…`;
 }
 
-/** Runs one request with the busy state, progress and error display around it. */
+/**
+ * Runs one request with the busy state, progress and error display around it; resolves with its
+ * result, or null when it failed (the error is shown).
+ * @template T
+ * @param {string} label
+ * @param {() => Promise<T>} run
+ * @returns {Promise<T | null>}
+ */
 async function busy(label, run) {
   state.busy = true;
   ui.error.hidden = true;
@@ -230,14 +242,30 @@ function showMesh(result) {
   redraw(false);
 }
 
+/**
+ * Shows a mesh that a stage made from the one shown (recover, CDF, extract, Remesh) in its place:
+ * the source mesh is freed, and downloads are named after it with `_SUFFIX`.
+ */
+function replaceMesh(source, result, suffix) {
+  squadgen.freeMesh(source).catch(() => {});
+  state.stem = `${state.stem.replace(new RegExp(`_${suffix}$`), '')}_${suffix}`;
+  showMesh(result);
+}
+
+/** Shows a stage's panel section and its report as the result JSON, then the status line. */
+function showReport(section, report, status, kind) {
+  section.hidden = false;
+  ui.resultJson.textContent = JSON.stringify(report, null, 2);
+  setStatus(status, kind);
+  updateControls();
+}
+
 async function runCdf() {
   const source = state.meshId;
   const repair = ui.cdfRepair.checked;
   const result = await busy('CDF', () => squadgen.cdf(source, { repair, onProgress }));
   if (!result) return;
-  squadgen.freeMesh(source).catch(() => {});
-  state.stem = `${state.stem.replace(/_cdf$/, '')}_cdf`;
-  showMesh(result);
+  replaceMesh(source, result, 'cdf');
   const r = result.report;
   table(ui.cdfPanel, [
     ['charts', r.charts],
@@ -245,10 +273,7 @@ async function runCdf() {
     ['repairs', r.repairs.length ? r.repairs.join('; ') : 'none'],
     ['time', ms(result.timings.cdf_ms)],
   ]);
-  ui.cdfSection.hidden = false;
-  ui.resultJson.textContent = JSON.stringify(r, null, 2);
-  setStatus(`CDF of ${r.charts} charts (blue 0 → red 1); the PLY download carries cdf and dcdf`, 'cdf');
-  updateControls();
+  showReport(ui.cdfSection, r, `CDF of ${r.charts} charts (blue 0 → red 1); the PLY download carries cdf and dcdf`, 'cdf');
 }
 
 async function runExtract() {
@@ -256,9 +281,7 @@ async function runExtract() {
   const fields = state.fields;
   const result = await busy(`Extracting with ${fields.name}`, () => squadgen.extract(source, fields, { onProgress }));
   if (!result) return;
-  squadgen.freeMesh(source).catch(() => {});
-  state.stem = `${state.stem.replace(/_quads$/, '')}_quads`;
-  showMesh(result);
+  replaceMesh(source, result, 'quads');
   const r = result.report;
   const o = r.output;
   const s = r.seconds;
@@ -275,10 +298,7 @@ async function runExtract() {
     ['stages (s)', `fields ${fmt(s.fields, 3)}, cluster ${fmt(s.cluster, 3)}, layout ${fmt(s.layout, 3)}, refine ${fmt(s.refine, 3)}`],
     ['time', ms(result.timings.extract_ms)],
   ]);
-  ui.extractSection.hidden = false;
-  ui.resultJson.textContent = JSON.stringify(r, null, 2);
-  setStatus(`Extracted ${o.faces} faces in ${o.charts} charts from ${r.clusters} clusters`, 'extracted');
-  updateControls();
+  showReport(ui.extractSection, r, `Extracted ${o.faces} faces in ${o.charts} charts from ${r.clusters} clusters`, 'extracted');
 }
 
 /** A number input's value, or undefined when empty or not a number. */
@@ -305,12 +325,10 @@ async function runRemesh() {
   };
   const result = await busy('Remeshing', () => squadgen.remesh(source, request));
   if (!result) return;
-  squadgen.freeMesh(source).catch(() => {});
   const r = result.report;
   ui.netsNotice.hidden = !r.notice;
   ui.netsNotice.textContent = r.notice ?? '';
-  state.stem = `${state.stem.replace(/_remeshed$/, '')}_remeshed`;
-  showMesh(result);
+  replaceMesh(source, result, 'remeshed');
   if (state.fieldsUrl) URL.revokeObjectURL(state.fieldsUrl);
   state.fieldsUrl = URL.createObjectURL(new Blob([result.fields], { type: 'application/octet-stream' }));
   ui.downloadFields.href = state.fieldsUrl;
@@ -328,23 +346,20 @@ async function runRemesh() {
       : [['extraction', r.extract_error?.message ?? 'failed']]),
     ['time', `prepare ${ms(t.prepare_ms)}, nets ${ms(t.nets_ms)}, extract ${ms(t.extract_ms)}`],
   ]);
-  ui.remeshSection.hidden = false;
-  ui.resultJson.textContent = JSON.stringify(r, null, 2);
-  setStatus(
+  showReport(
+    ui.remeshSection,
+    r,
     o ? `Remeshed: ${o.faces} faces in ${o.charts} charts (${r.backend})`
       : `Remeshed fields on ${r.queries} triangles; no layout came out of them (${r.extract_error?.message ?? 'extraction failed'})`,
     'remeshed',
   );
-  updateControls();
 }
 
 async function runRecover() {
   const source = state.meshId;
   const result = await busy('Recovering quads', () => squadgen.recover(source, { onProgress }));
   if (!result) return;
-  squadgen.freeMesh(source).catch(() => {});
-  state.stem = `${state.stem.replace(/_quads$/, '')}_quads`;
-  showMesh(result);
+  replaceMesh(source, result, 'quads');
   const r = result.report;
   table(ui.recoverPanel, [
     ['triangles in', r.triangles_in],
@@ -356,10 +371,7 @@ async function runRecover() {
     ['welded vertices', r.welded_vertices],
     ['time', ms(result.timings.recover_ms)],
   ]);
-  ui.recoverSection.hidden = false;
-  ui.resultJson.textContent = JSON.stringify(r, null, 2);
-  setStatus(`Recovered ${r.quads_out} quads, ${r.triangles_left} triangles left`, 'recovered');
-  updateControls();
+  showReport(ui.recoverSection, r, `Recovered ${r.quads_out} quads, ${r.triangles_left} triangles left`, 'recovered');
 }
 
 async function loadFiles(files) {
@@ -379,7 +391,7 @@ async function loadSample(index) {
     const files = await Promise.all(
       sample.files.map(async (path) => {
         const r = await fetch(`samples/${path}`);
-        if (!r.ok) throw Object.assign(new Error(`samples/${path}: HTTP ${r.status}`), { name: 'FetchError' });
+        if (!r.ok) throw new SquadGenError({ name: 'FetchError', message: `samples/${path}: HTTP ${r.status}` });
         return new File([await r.arrayBuffer()], path.split('/').pop());
       }),
     );

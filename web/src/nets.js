@@ -6,6 +6,8 @@
 // checkpoint comes from a picked `File` or from a URL; fetched files are kept in the Cache API
 // (`squadgen-checkpoints`), whose responses read back as disk-backed blobs.
 
+import { SquadGenError } from './errors.js';
+
 const CACHE = 'squadgen-checkpoints';
 
 let modulePromise = null;
@@ -15,7 +17,7 @@ let current = null;
 /** Imports the nets module from `url` (its wasm-bindgen glue) once. */
 async function netsModule(url) {
   if (!url) {
-    throw Object.assign(new Error('this build has no nets module (web/build.sh builds it into dist/nets)'), { name: 'NetsError', kind: 'NotBuilt' });
+    throw new SquadGenError({ name: 'NetsError', kind: 'NotBuilt', message: 'this build has no nets module (web/build.sh builds it into dist/nets)' });
   }
   modulePromise ??= (async () => {
     const m = await import(/* @vite-ignore */ url);
@@ -74,8 +76,11 @@ async function session(url, backend, config) {
 
 /** A checkpoint as a Blob, and how it was had: a picked File, or a URL through the cache. */
 async function checkpointBlob(source) {
-  if (source instanceof Blob) return { blob: source, id: `file:${source.name}:${source.size}:${source.lastModified ?? ''}`, from: 'file' };
-  if (!source?.url) throw Object.assign(new Error('a checkpoint is a File or { url }'), { name: 'ArgumentError', kind: 'BadCheckpoint' });
+  if (source instanceof Blob) {
+    const file = /** @type {Partial<File>} */ (source); // a File, or a Blob without name and date
+    return { blob: source, id: `file:${file.name}:${source.size}:${file.lastModified ?? ''}`, from: 'file' };
+  }
+  if (!source?.url) throw new SquadGenError({ name: 'ArgumentError', kind: 'BadCheckpoint', message: 'a checkpoint is a File or { url }' });
   const url = new URL(source.url, self.location.href).href;
   const cache = self.caches ? await caches.open(CACHE) : null;
   let response = await cache?.match(url);
@@ -83,7 +88,7 @@ async function checkpointBlob(source) {
   if (!response) {
     from = 'network';
     response = await fetch(url);
-    if (!response.ok) throw Object.assign(new Error(`${url}: HTTP ${response.status}`), { name: 'FetchError', kind: 'Http' });
+    if (!response.ok) throw new SquadGenError({ name: 'FetchError', kind: 'Http', message: `${url}: HTTP ${response.status}` });
     if (cache) {
       await cache.put(url, response);
       response = await cache.match(url);
@@ -97,7 +102,7 @@ async function loadCheckpoint(s, which, blob, progress) {
   const len8 = new DataView(await blob.slice(0, 8).arrayBuffer());
   const headerLen = Number(len8.getBigUint64(0, true));
   if (!(headerLen > 0 && 8 + headerLen <= blob.size)) {
-    throw Object.assign(new Error(`${which}: not a safetensors file (header length ${headerLen})`), { name: 'NetsError', kind: 'Format' });
+    throw new SquadGenError({ name: 'NetsError', kind: 'Format', message: `${which}: not a safetensors file (header length ${headerLen})` });
   }
   const header = new Uint8Array(await blob.slice(0, 8 + headerLen).arrayBuffer());
   const pending = s.begin(which, header);

@@ -131,6 +131,8 @@ export interface ExtractReport {
   clusters: number;
   layout_faces: number;
   levels: number;
+  /** Charts whose interior refinement re-placed because projection had folded them. */
+  unfolded_charts: number;
   output: {
     charts: number;
     irregular_vertices: number;
@@ -197,13 +199,14 @@ export interface RemeshResult {
   render: RenderBuffers;
   timings: { prepare_ms: number; nets_ms: number; extract_ms: number };
   /** The fields as extract_mesh.safetensors (cdf, dcdf, offset, offsetc, invT). */
-  fields: Uint8Array;
+  fields: Uint8Array<ArrayBuffer>;
 }
 
 export type ExportFormat = 'obj' | 'ply' | 'stl' | 'off' | 'gltf' | 'glb';
 
 /** Thrown by every call: `name` is the Rust error type (MeshIoError, LayoutError, RecoverError, ...) or CancelledError. */
 export class SquadGenError extends Error {
+  constructor(info: { name?: string; kind?: string | null; message: string });
   kind: string | null;
 }
 
@@ -241,7 +244,7 @@ export interface SquadGenClient {
   ): Promise<ExtractResult>;
   /** Remeshing with the networks (geometry module + nets module, WebGPU or CPU). */
   remesh(meshId: number, options: RemeshOptions): Promise<RemeshResult>;
-  exportMesh(meshId: number, format: ExportFormat): Promise<Uint8Array>;
+  exportMesh(meshId: number, format: ExportFormat): Promise<Uint8Array<ArrayBuffer>>;
   freeMesh(meshId: number): Promise<{ meshId: number }>;
   cancel(): void;
 }

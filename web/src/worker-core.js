@@ -26,6 +26,10 @@
 // page then starts a fresh one.
 
 import { generateFields } from './nets.js';
+import { errorInfo, SquadGenError } from './errors.js';
+
+/** @import * as D from './squadgen.js' the declared results (squadgen.d.ts) */
+/** @typedef {(stage: string, fraction: number) => void} ProgressFn */
 
 /** The wasm-bindgen module in use (the threaded or the plain build), set once it is ready. */
 let wasm = null;
@@ -35,15 +39,10 @@ let netsUrl = null;
 const meshes = new Map();
 let nextMeshId = 1;
 
-/** Plain-object form of a thrown value; wasm errors carry `name` (Rust type) and `kind`. */
-function errorInfo(e) {
-  if (e instanceof Error) {
-    return { name: e.name || 'Error', kind: e.kind ?? null, message: e.message };
-  }
-  return { name: 'Error', kind: null, message: String(e) };
-}
-
-/** Typed arrays for three.js, plus the list of their buffers to transfer instead of copy. */
+/**
+ * Typed arrays for three.js, plus the list of their buffers to transfer instead of copy.
+ * @returns {[D.RenderBuffers, ArrayBufferLike[]]}
+ */
 function renderBuffers(mesh) {
   const render = {
     positions: mesh.positions(),
@@ -56,42 +55,71 @@ function renderBuffers(mesh) {
 
 function entry(meshId) {
   const e = meshes.get(meshId);
-  if (!e) throw Object.assign(new Error(`no mesh with id ${meshId} (it was freed or the worker restarted)`), { name: 'ArgumentError', kind: 'UnknownMesh' });
+  if (!e) throw new SquadGenError({ name: 'ArgumentError', kind: 'UnknownMesh', message: `no mesh with id ${meshId} (it was freed or the worker restarted)` });
   return e;
+}
+
+/** Keeps a mesh (a wasm `Mesh`) for later requests; returns its id. */
+function addMesh(mesh) {
+  const meshId = nextMeshId++;
+  meshes.set(meshId, { mesh, layout: null });
+  return meshId;
+}
+
+/**
+ * The report and the new mesh of a wasm stage result (`Recovered`, `CdfResult`, `Extracted`),
+ * which is freed.
+ */
+function takeResult(result) {
+  try {
+    return { report: result.report(), mesh: result.takeMesh() };
+  } finally {
+    result.free();
+  }
+}
+
+/**
+ * A new mesh made by a stage, kept, with its info and render buffers (plus per-vertex colours
+ * when asked) and the buffers to transfer.
+ * @returns {{ meshId: number, info: D.MeshInfo, render: D.RenderBuffers & { vertexColors?: Uint8Array }, transfer: ArrayBufferLike[] }}
+ */
+function newMesh(mesh, { vertexColors = false } = {}) {
+  const info = mesh.info();
+  const [buffers, transfer] = renderBuffers(mesh);
+  /** @type {D.RenderBuffers & { vertexColors?: Uint8Array }} */
+  const render = buffers;
+  if (vertexColors) {
+    render.vertexColors = mesh.vertexColors();
+    transfer.push(render.vertexColors.buffer);
+  }
+  return { meshId: addMesh(mesh), info, render, transfer };
 }
 
 /**
  * Runs a stage that makes a new mesh from `meshId` (recover, cdf, extract): `run(mesh)` returns
  * the wasm result holding a report and the new mesh; the new mesh is registered and sent back
  * with its info and render buffers (plus per-vertex colours when asked).
+ * @param {number} meshId
+ * @param {string} stage
+ * @param {ProgressFn} progress
+ * @param {(mesh: any) => any} run
+ * @returns {[D.RecoverResult | D.CdfResult | D.ExtractResult, ArrayBufferLike[]]}
  */
 function derived(meshId, stage, progress, run, { vertexColors = false } = {}) {
   const e = entry(meshId);
   progress(stage, 0);
   const t0 = performance.now();
-  const result = run(e.mesh);
-  let report, mesh;
-  try {
-    report = result.report();
-    mesh = result.takeMesh();
-  } finally {
-    result.free();
-  }
+  const { report, mesh } = takeResult(run(e.mesh));
   const t1 = performance.now();
   progress('summary', 0.8);
-  const info = mesh.info();
-  const [render, transfer] = renderBuffers(mesh);
-  if (vertexColors) {
-    render.vertexColors = mesh.vertexColors();
-    transfer.push(render.vertexColors.buffer);
-  }
-  const newId = nextMeshId++;
-  meshes.set(newId, { mesh, layout: null });
+  const { meshId: newId, info, render, transfer } = newMesh(mesh, { vertexColors });
   const timings = { [`${stage}_ms`]: t1 - t0, info_ms: performance.now() - t1 };
   return [{ meshId: newId, sourceMeshId: meshId, report, info, render, timings }, transfer];
 }
 
+/** The operations by name; each resolves with `[result, buffers to transfer]`. */
 const ops = {
+  /** @returns {[D.LoadResult, ArrayBufferLike[]]} */
   load({ name, bytes, extraFiles }, progress) {
     progress('read', 0);
     const t0 = performance.now();
@@ -102,12 +130,12 @@ const ops = {
     const t2 = performance.now();
     progress('buffers', 0.8);
     const [render, transfer] = renderBuffers(mesh);
-    const meshId = nextMeshId++;
-    meshes.set(meshId, { mesh, layout: null });
+    const meshId = addMesh(mesh);
     const timings = { read_ms: t1 - t0, info_ms: t2 - t1, buffers_ms: performance.now() - t2 };
     return [{ meshId, info, render, timings }, transfer];
   },
 
+  /** @returns {[D.MetricsResult, ArrayBufferLike[]]} */
   metrics({ meshId, mode }, progress) {
     const e = entry(meshId);
     progress('analyze', 0);
@@ -119,17 +147,17 @@ const ops = {
     const t1 = performance.now();
     progress('charts', 0.8);
     const chartMesh = layout.chartMesh();
-    let render, transfer;
+    let buffers, transfer;
     try {
-      [render, transfer] = renderBuffers(chartMesh);
+      [buffers, transfer] = renderBuffers(chartMesh);
     } finally {
       chartMesh.free();
     }
-    render.faceCharts = layout.faceCharts();
-    render.irregularVertices = layout.irregularVertices();
-    transfer.push(render.faceCharts.buffer, render.irregularVertices.buffer);
+    /** @type {D.ChartBuffers} */
+    const charts = { ...buffers, faceCharts: layout.faceCharts(), irregularVertices: layout.irregularVertices() };
+    transfer.push(charts.faceCharts.buffer, charts.irregularVertices.buffer);
     const timings = { metrics_ms: t1 - t0, charts_ms: performance.now() - t1 };
-    return [{ meshId, metrics, numCharts: layout.numCharts, charts: render, timings }, transfer];
+    return [{ meshId, metrics, numCharts: layout.numCharts, charts, timings }, transfer];
   },
 
   recover({ meshId }, progress) {
@@ -152,6 +180,10 @@ const ops = {
    * module generates the fields, the geometry module maps them back into a field file and
    * extracts the quad mesh from it. Random or untrained weights can give fields no layout comes
    * out of: then the remeshed surface is the new mesh and `report.extract_error` says why.
+   * @param {{ meshId: number, vae: D.Checkpoint, sit: D.Checkpoint, backend: D.RemeshOptions['backend'], config: string,
+   *   prepare?: D.RemeshOptions['prepare'], options?: D.RemeshOptions['options'] }} request
+   * @param {ProgressFn} progress
+   * @returns {Promise<[D.RemeshResult, ArrayBufferLike[]]>}
    */
   async remesh({ meshId, vae, sit, backend, config, prepare = {}, options = {} }, progress) {
     const e = entry(meshId);
@@ -177,22 +209,13 @@ const ops = {
     let extraction = null;
     let extractError = null;
     try {
-      const x = surface.extract('extract_mesh.safetensors', fieldsBytes);
-      try {
-        extraction = x.report();
-        mesh = x.takeMesh();
-        surface.free();
-      } finally {
-        x.free();
-      }
+      ({ report: extraction, mesh } = takeResult(surface.extract('extract_mesh.safetensors', fieldsBytes)));
+      surface.free();
     } catch (err) {
       extractError = errorInfo(err);
     }
     const t3 = performance.now();
-    const info = mesh.info();
-    const [render, transfer] = renderBuffers(mesh);
-    const newId = nextMeshId++;
-    meshes.set(newId, { mesh, layout: null });
+    const { meshId: newId, info, render, transfer } = newMesh(mesh);
     const report = {
       backend: gen.backend,
       notice: gen.notice,
@@ -275,7 +298,7 @@ async function serve(ready, data) {
   try {
     await ready;
     const run = ops[op];
-    if (!run) throw Object.assign(new Error(`unknown operation ${JSON.stringify(op)}`), { name: 'ArgumentError', kind: 'UnknownOperation' });
+    if (!run) throw new SquadGenError({ name: 'ArgumentError', kind: 'UnknownOperation', message: `unknown operation ${JSON.stringify(op)}` });
     const [result, transfer] = await run(data, progress);
     postMessage({ type: 'result', id, result }, transfer);
   } catch (e) {

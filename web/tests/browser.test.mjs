@@ -3,7 +3,8 @@
 // the file input, checks the info panel against `squadgen info --json` of the native CLI for
 // the same file, checks metrics and downloads, shows an invalid file's typed error, checks that
 // the isolated page runs the threaded build on more than one thread and that the plain build (the
-// same page served without COOP/COEP) gives the same results, and saves screenshots to
+// same page served without COOP/COEP) gives the same results, checks that the info, metrics and
+// reports have the types src/squadgen.d.ts declares (declared.mjs), and saves screenshots to
 // web/tests/out/.
 //
 //   SQUADGEN_BIN=path/to/squadgen node --test tests/
@@ -12,18 +13,14 @@ import { after, before, test } from 'node:test';
 import assert from 'node:assert/strict';
 import { execFileSync, spawnSync } from 'node:child_process';
 import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
-import { tmpdir, homedir } from 'node:os';
-import { join, resolve } from 'node:path';
-import { fileURLToPath } from 'node:url';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
 import { serve } from './server.mjs';
 import { launchChromium } from './chromium.mjs';
+import { assertDeclared } from './declared.mjs';
+import { DIST, NATIVE_BIN, OUT, SAMPLES, WEB, loadFiles, openPage, resultJson, runStage, waitForState } from './page.mjs';
 
-const WEB = resolve(fileURLToPath(new URL('..', import.meta.url)));
-const SAMPLES = resolve(WEB, '../www-assets/samples');
-const OUT = join(WEB, 'tests/out');
-const DIST = process.env.SQUADGEN_WEB_DIST ?? join(WEB, 'dist');
-const TARGET = process.env.CARGO_TARGET_DIR ?? join(homedir(), '.cache/squadgen/target');
-const BIN = process.env.SQUADGEN_BIN ?? join(TARGET, 'debug/squadgen');
+const BIN = process.env.SQUADGEN_BIN ?? NATIVE_BIN;
 // build.sh with SQUADGEN_WEB_THREADS=0 builds the plain module only: the threaded checks skip.
 const THREADED = existsSync(join(DIST, 'threads/squadgen_bg.wasm'));
 const NO_THREADS = THREADED ? false : 'no threaded build in dist (built with SQUADGEN_WEB_THREADS=0)';
@@ -37,11 +34,7 @@ before(async () => {
   mkdirSync(OUT, { recursive: true });
   server = await serve(DIST);
   ({ context, close: closeBrowser } = await launchChromium());
-  page = context.pages()[0] ?? (await context.newPage());
-  page.on('console', (m) => m.type() === 'error' && consoleErrors.push(m.text()));
-  page.on('pageerror', (e) => consoleErrors.push(String(e)));
-  await page.goto(server.url);
-  await page.getByTestId('status').and(page.locator('[data-state=ready]')).waitFor({ timeout: 30_000 });
+  page = await openPage(context, server.url, consoleErrors);
 });
 
 after(async () => {
@@ -52,22 +45,6 @@ after(async () => {
 /** `squadgen info --json FILE` run natively, from FILE's folder so `file` names match. */
 function nativeInfo(dir, file) {
   return JSON.parse(execFileSync(BIN, ['info', '--json', file], { cwd: dir, encoding: 'utf8' }));
-}
-
-/** Waits until the status line reaches `state` (or fails fast on an error state). */
-async function waitForState(state, timeout = 60_000, p = page) {
-  const status = p.getByTestId('status');
-  await p.waitForFunction(
-    (s) => ['error', s].includes(document.querySelector('[data-testid=status]').dataset.state),
-    state,
-    { timeout },
-  );
-  const got = await status.getAttribute('data-state');
-  assert.equal(got, state, `status: ${await status.textContent()}`);
-}
-
-async function resultJson(p = page) {
-  return JSON.parse(await p.getByTestId('result-json').textContent());
 }
 
 /** The compute line's data: which wasm build runs and on how many rayon threads. */
@@ -91,10 +68,10 @@ test('the isolated page runs the threaded build on more than one thread', { skip
 
 for (const file of ['spot_control_mesh.obj', 'spot.obj']) {
   test(`info of ${file} matches the native CLI`, async () => {
-    await page.getByTestId('file-input').setInputFiles(join(SAMPLES, file));
-    await waitForState('loaded');
-    const info = await resultJson();
+    await loadFiles(page, join(SAMPLES, file));
+    const info = await resultJson(page);
     assert.deepEqual(info, nativeInfo(SAMPLES, file));
+    assertDeclared('MeshInfo', info);
     const row = (key) => page.locator(`[data-testid=info-panel] tr[data-key="${key}"] td:last-child`).textContent();
     assert.equal(Number(await row('faces')), info.faces);
     assert.equal(Number(await row('vertices')), info.vertices);
@@ -105,9 +82,8 @@ for (const file of ['spot_control_mesh.obj', 'spot.obj']) {
 
 test('a glTF with its separate .bin loads through the file input', async () => {
   const dir = join(SAMPLES, 'Avocado');
-  await page.getByTestId('file-input').setInputFiles([join(dir, 'Avocado.gltf'), join(dir, 'Avocado.bin')]);
-  await waitForState('loaded');
-  assert.deepEqual(await resultJson(), nativeInfo(dir, 'Avocado.gltf'));
+  await loadFiles(page, [join(dir, 'Avocado.gltf'), join(dir, 'Avocado.bin')]);
+  assert.deepEqual(await resultJson(page), nativeInfo(dir, 'Avocado.gltf'));
 });
 
 test('a file dropped on the page loads', async () => {
@@ -120,8 +96,8 @@ test('a file dropped on the page loads', async () => {
       document.querySelector('#view').dispatchEvent(new DragEvent(type, { dataTransfer: dt, bubbles: true, cancelable: true }));
     }
   }, text);
-  await waitForState('loaded');
-  const info = await resultJson();
+  await waitForState(page, 'loaded');
+  const info = await resultJson(page);
   assert.equal(info.file, 'dropped.obj');
   assert.deepEqual({ ...info, file: '' }, { ...nativeInfo(SAMPLES, 'spot_control_mesh.obj'), file: '' });
   assert.equal(await page.locator('#drop-overlay').isVisible(), false);
@@ -129,16 +105,14 @@ test('a file dropped on the page loads', async () => {
 
 test('a sample from the list loads', async () => {
   await page.getByTestId('sample-select').selectOption({ label: 'Blub, quad control mesh (OBJ)' });
-  await waitForState('loaded');
-  assert.deepEqual(await resultJson(), nativeInfo(SAMPLES, 'blub_fish_control_mesh.obj'));
+  await waitForState(page, 'loaded');
+  assert.deepEqual(await resultJson(page), nativeInfo(SAMPLES, 'blub_fish_control_mesh.obj'));
 });
 
 test('metrics of the quad control mesh, with chart colours', async () => {
-  await page.getByTestId('file-input').setInputFiles(join(SAMPLES, 'spot_control_mesh.obj'));
-  await waitForState('loaded');
-  await page.getByTestId('run-metrics').click();
-  await waitForState('metrics');
-  const m = await resultJson();
+  await loadFiles(page, join(SAMPLES, 'spot_control_mesh.obj'));
+  const m = await runStage(page, 'run-metrics', 'metrics');
+  assertDeclared('LayoutMetrics', m);
   // The browser runs the same code as `squadgen metrics`, so it must agree exactly.
   const native = spawnSync(BIN, ['metrics', '--json', 'spot_control_mesh.obj'], { cwd: SAMPLES, encoding: 'utf8' });
   assert.equal(native.status, 0, native.stderr);
@@ -156,11 +130,9 @@ test('metrics of the quad control mesh, with chart colours', async () => {
 });
 
 test('recovering quads of the triangulated Spot agrees with `squadgen recover`, panel and OBJ download too', async () => {
-  await page.getByTestId('file-input').setInputFiles(join(SAMPLES, 'spot.obj'));
-  await waitForState('loaded');
-  await page.getByTestId('run-recover').click();
-  await waitForState('recovered');
-  const report = await resultJson();
+  await loadFiles(page, join(SAMPLES, 'spot.obj'));
+  const report = await runStage(page, 'run-recover', 'recovered');
+  assertDeclared('RecoverReport', report);
   const strip = (info) => ({ ...info, file: '' });
   const dir = mkdtempSync(join(tmpdir(), 'squadgen-recover-'));
   try {
@@ -192,17 +164,15 @@ test('recovering quads of the triangulated Spot agrees with `squadgen recover`, 
 });
 
 test('CDF: a typed refusal without repair, then the PLY equals `squadgen cdf --repair` byte for byte', async () => {
-  await page.getByTestId('file-input').setInputFiles(join(SAMPLES, 'spot_control_mesh.obj'));
-  await waitForState('loaded');
+  await loadFiles(page, join(SAMPLES, 'spot_control_mesh.obj'));
   // The control mesh has triangles and n-gons: without repair the stage refuses it.
   await page.getByTestId('cdf-repair').setChecked(false);
   await page.getByTestId('run-cdf').click();
-  await waitForState('error');
+  await waitForState(page, 'error');
   assert.match(await page.getByTestId('error').locator('.kind').textContent(), /^CdfError \(\w+\)$/);
   await page.getByTestId('cdf-repair').setChecked(true);
-  await page.getByTestId('run-cdf').click();
-  await waitForState('cdf');
-  const report = await resultJson();
+  const report = await runStage(page, 'run-cdf', 'cdf');
+  assertDeclared('CdfReport', report);
   const dir = mkdtempSync(join(tmpdir(), 'squadgen-cdf-'));
   try {
     const native = spawnSync(BIN, ['cdf', 'spot_control_mesh.obj', '--repair', '-o', join(dir, 'native.ply')], { cwd: SAMPLES, encoding: 'utf8' });
@@ -224,14 +194,12 @@ test('extraction from a field file agrees with `squadgen extract --json`', async
   // A remeshed cube (web/tests/fixtures) and its layout's exact fields per triangle, as
   // crate/tests/extract_roundtrip.rs builds them: the extractor must give back the cube.
   const dir = join(WEB, 'tests/fixtures');
-  await page.getByTestId('file-input').setInputFiles(join(dir, 'cube_tri.obj'));
-  await waitForState('loaded');
+  await loadFiles(page, join(dir, 'cube_tri.obj'));
   assert.equal(await page.getByTestId('run-extract').isEnabled(), false); // no field file yet
   await page.getByTestId('fields-input').setInputFiles(join(dir, 'cube_fields.safetensors'));
   assert.equal(await page.getByTestId('fields-name').textContent(), 'cube_fields.safetensors');
-  await page.getByTestId('run-extract').click();
-  await waitForState('extracted', 180_000);
-  const report = await resultJson();
+  const report = await runStage(page, 'run-extract', 'extracted', 180_000);
+  assertDeclared('ExtractReport', report);
   const native = spawnSync(BIN, ['extract', 'cube_tri.obj', '--fields', 'cube_fields.safetensors', '-o', join(OUT, 'extract_native.obj'), '--json'], { cwd: dir, encoding: 'utf8' });
   assert.equal(native.status, 0, native.stderr);
   const expected = JSON.parse(native.stdout);
@@ -245,17 +213,15 @@ test('extraction from a field file agrees with `squadgen extract --json`', async
   assert.equal(report.output.charts, 6);
   assert.equal(Number(await page.locator('[data-testid=info-panel] tr[data-key="quads"] td:last-child').textContent()), report.output.quads);
   // A field file for another mesh is refused with the CLI's typed error.
-  await page.getByTestId('file-input').setInputFiles(join(SAMPLES, 'spot.obj'));
-  await waitForState('loaded');
+  await loadFiles(page, join(SAMPLES, 'spot.obj'));
   await page.getByTestId('run-extract').click();
-  await waitForState('error');
+  await waitForState(page, 'error');
   assert.match(await page.getByTestId('error').locator('.kind').textContent(), /^ExtractError \(RowCount\)$/);
   assert.match(await page.getByTestId('error').textContent(), /cube_fields\.safetensors: field file: `cdf` has \d+ rows/);
 });
 
 test('cancel stops a running computation and the page recovers', async () => {
-  await page.getByTestId('file-input').setInputFiles(join(SAMPLES, 'spot.obj'));
-  await waitForState('loaded');
+  await loadFiles(page, join(SAMPLES, 'spot.obj'));
   // Both clicks in one task, so the cancel lands while the worker is busy with the metrics.
   await page.evaluate(() => {
     document.querySelector('[data-testid=run-metrics]').click();
@@ -264,14 +230,11 @@ test('cancel stops a running computation and the page recovers', async () => {
   await page.waitForFunction(() => document.querySelector('[data-testid=status]').textContent === 'Cancelled; mesh reloaded');
   assert.equal(await page.getByTestId('error').isVisible(), false);
   // A fresh worker holds the reloaded mesh: metrics run to the end now.
-  await page.getByTestId('run-metrics').click();
-  await waitForState('metrics');
-  assert.equal((await resultJson()).faces, nativeInfo(SAMPLES, 'spot.obj').faces);
+  assert.equal((await runStage(page, 'run-metrics', 'metrics')).faces, nativeInfo(SAMPLES, 'spot.obj').faces);
 });
 
 test('the OBJ download parses back to the same faces', async () => {
-  await page.getByTestId('file-input').setInputFiles(join(SAMPLES, 'spot_control_mesh.obj'));
-  await waitForState('loaded');
+  await loadFiles(page, join(SAMPLES, 'spot_control_mesh.obj'));
   const [download] = await Promise.all([page.waitForEvent('download'), page.getByTestId('download-obj').click()]);
   assert.equal(download.suggestedFilename(), 'spot_control_mesh.obj');
   const path = join(OUT, 'download.obj');
@@ -314,6 +277,8 @@ test('the self-contained library (dist/lib/squadgen.js) loads, measures, exports
     const bytes = new TextEncoder().encode(obj);
     const { version } = await sg.init();
     const { meshId, info, render } = await sg.loadMesh({ name: 'spot_control_mesh.obj', bytes });
+    // A File alone (a File has a bytes() method: it must not pass for a { name, bytes } source).
+    const fromFile = await sg.loadMesh(new File([obj], 'spot_control_mesh.obj'));
     const { metrics } = await sg.metrics(meshId);
     const glb = await sg.exportMesh(meshId, 'glb');
     let error = null;
@@ -326,6 +291,7 @@ test('the self-contained library (dist/lib/squadgen.js) loads, measures, exports
       supported: sg.supported,
       version,
       info,
+      fileInfo: fromFile.info,
       callerBytesKept: bytes.byteLength === obj.length,
       positions: render.positions.length,
       charts: metrics.charts,
@@ -336,6 +302,7 @@ test('the self-contained library (dist/lib/squadgen.js) loads, measures, exports
   assert.equal(r.supported, true);
   assert.match(r.version, /^\d+\.\d+\.\d+$/);
   assert.deepEqual(r.info, nativeInfo(SAMPLES, 'spot_control_mesh.obj'));
+  assert.deepEqual(r.fileInfo, r.info);
   assert.equal(r.callerBytesKept, true);
   assert.equal(r.positions, 3 * r.info.vertices);
   assert.ok(r.charts >= 1);
@@ -345,13 +312,9 @@ test('the self-contained library (dist/lib/squadgen.js) loads, measures, exports
 
 test('served without cross-origin isolation, the page runs the plain build, with the same metrics and recovery', { skip: NO_THREADS }, async () => {
   const plainServer = await serve(DIST, 0, { isolated: false });
-  const plain = await context.newPage();
   const plainErrors = [];
-  plain.on('console', (m) => m.type() === 'error' && plainErrors.push(m.text()));
-  plain.on('pageerror', (e) => plainErrors.push(String(e)));
+  const plain = await openPage(context, plainServer.url, plainErrors);
   try {
-    await plain.goto(plainServer.url);
-    await plain.getByTestId('status').and(plain.locator('[data-state=ready]')).waitFor({ timeout: 30_000 });
     assert.equal(await plain.evaluate(() => crossOriginIsolated), false);
     assert.deepEqual(await compute(plain), { build: 'single', threads: 1, isolated: 'false' });
     assert.equal((await compute()).build, 'threads');
@@ -363,11 +326,8 @@ test('served without cross-origin isolation, the page runs the plain build, with
     for (const [file, button, state] of runs) {
       const results = [];
       for (const p of [page, plain]) {
-        await p.getByTestId('file-input').setInputFiles(join(SAMPLES, file));
-        await waitForState('loaded', 60_000, p);
-        await p.getByTestId(button).click();
-        await waitForState(state, 120_000, p);
-        const r = await resultJson(p);
+        await loadFiles(p, join(SAMPLES, file));
+        const r = await runStage(p, button, state, 120_000);
         delete r.seconds; // recovery reports its own wall time
         results.push(r);
       }

@@ -14,18 +14,14 @@ import { after, before, test } from 'node:test';
 import assert from 'node:assert/strict';
 import { spawnSync } from 'node:child_process';
 import { copyFileSync, existsSync, mkdirSync, mkdtempSync, rmSync } from 'node:fs';
-import { homedir, tmpdir } from 'node:os';
+import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
-import { fileURLToPath } from 'node:url';
 import { serve } from './server.mjs';
 import { launchChromium } from './chromium.mjs';
+import { assertDeclared } from './declared.mjs';
+import { DIST, NATIVE_BIN, OUT, SAMPLES, WEB, loadFiles, openPage, runStage } from './page.mjs';
 
-const WEB = resolve(fileURLToPath(new URL('..', import.meta.url)));
-const SAMPLES = resolve(WEB, '../www-assets/samples');
-const OUT = join(WEB, 'tests/out');
-const DIST = process.env.SQUADGEN_WEB_DIST ?? join(WEB, 'dist');
-const TARGET = process.env.CARGO_TARGET_DIR ?? join(homedir(), '.cache/squadgen/target');
-const NETS_BIN = process.env.SQUADGEN_NETS_BIN ?? join(TARGET, 'debug/squadgen');
+const NETS_BIN = process.env.SQUADGEN_NETS_BIN ?? NATIVE_BIN;
 const PARITY = join(process.env.SQUADGEN_SHARED ?? resolve(WEB, '../../shared'), 'parity');
 const NO_NETS = existsSync(join(DIST, 'nets/squadgen_nets_bg.wasm')) ? false : 'no nets module in dist (built with SQUADGEN_WEB_NETS=0)';
 
@@ -67,29 +63,22 @@ after(async () => {
   rmSync(join(DIST, 'test-ckpt'), { recursive: true, force: true });
 });
 
-async function openPage() {
-  const page = await context.newPage();
-  page.on('console', (m) => m.type() === 'error' && consoleErrors.push(m.text()));
-  page.on('pageerror', (e) => consoleErrors.push(String(e)));
-  await page.goto(server.url);
-  await page.getByTestId('status').and(page.locator('[data-state=ready]')).waitFor({ timeout: 30_000 });
-  return page;
+/** Runs `use(page)` on a fresh tab of the page, closed afterwards. */
+async function withPage(use) {
+  const page = await openPage(context, server.url, consoleErrors);
+  try {
+    return await use(page);
+  } finally {
+    await page.close();
+  }
 }
 
-async function waitForState(page, state, timeout) {
-  await page.waitForFunction(
-    (s) => ['error', s].includes(document.querySelector('[data-testid=status]').dataset.state),
-    state,
-    { timeout },
-  );
-  const status = page.getByTestId('status');
-  assert.equal(await status.getAttribute('data-state'), state, `status: ${await status.textContent()}`);
-}
-
-/** Loads the mesh, sets the run's settings, and runs one Remesh; resolves with the report. */
+/**
+ * Loads the mesh, sets the run's settings, and runs one Remesh; resolves with the report (of the
+ * declared type) and the run's wall time.
+ */
 async function remesh(page, { backend, files }) {
-  await page.getByTestId('file-input').setInputFiles(join(SAMPLES, MESH));
-  await waitForState(page, 'loaded', 60_000);
+  await loadFiles(page, join(SAMPLES, MESH));
   if (files) {
     await page.getByTestId('vae-input').setInputFiles(join(PARITY, VAE));
     await page.getByTestId('sit-input').setInputFiles(join(PARITY, SIT));
@@ -107,11 +96,10 @@ async function remesh(page, { backend, files }) {
   await page.getByTestId('nets-samples').fill(String(RUN.samples));
   await page.getByTestId('nets-edge').fill(String(RUN.edgePercent));
   const t0 = Date.now();
-  await page.getByTestId('run-remesh').click();
-  await waitForState(page, 'remeshed', 600_000);
-  const report = JSON.parse(await page.getByTestId('result-json').textContent());
-  report.wall_s = (Date.now() - t0) / 1000;
-  return report;
+  const report = await runStage(page, 'run-remesh', 'remeshed', 600_000);
+  const wall_s = (Date.now() - t0) / 1000;
+  assertDeclared("RemeshResult['report']", report);
+  return { ...report, wall_s };
 }
 
 /**
@@ -135,9 +123,8 @@ function assertFieldsMatch(got, want, tol, label) {
   console.log(`# ${label}: worst field-summary difference ${worst[0].toExponential(2)} (${worst[1]})`);
 }
 
-test('one Remesh with the fixture weights (files, ndarray) gives the native fields', { skip: NO_NETS }, async () => {
-  const page = await openPage();
-  try {
+test('one Remesh with the fixture weights (files, ndarray) gives the native fields', { skip: NO_NETS }, () =>
+  withPage(async (page) => {
     const r = await remesh(page, { backend: 'ndarray', files: true });
     console.log(`# browser ndarray remesh: ${r.wall_s.toFixed(1)} s, ${r.queries} queries, native generate ${native.seconds.generate.toFixed(2)} s`);
     assert.equal(r.backend, 'ndarray');
@@ -155,14 +142,10 @@ test('one Remesh with the fixture weights (files, ndarray) gives the native fiel
     else assert.ok(r.extract_error.message.length > 0);
     assert.equal(await page.getByTestId('download-fields').getAttribute('class'), '');
     await page.screenshot({ path: join(OUT, 'remesh_ndarray.png') });
-  } finally {
-    await page.close();
-  }
-});
+  }));
 
 test('Remesh from URLs on the auto backend, then again from the Cache API', { skip: NO_NETS }, async () => {
-  let page = await openPage();
-  try {
+  const r = await withPage(async (page) => {
     const hasAdapter = await page.evaluate(async () => Boolean(await navigator.gpu?.requestAdapter()));
     const r = await remesh(page, { backend: 'auto', files: false });
     console.log(`# browser auto remesh: backend ${r.backend} (adapter: ${hasAdapter}), ${r.wall_s.toFixed(1)} s`);
@@ -175,20 +158,17 @@ test('Remesh from URLs on the auto backend, then again from the Cache API', { sk
     // WebGPU (SwiftShader) computes in f32 in another order than ndarray.
     assertFieldsMatch(r.fields, native.fields, r.backend === 'wgpu' ? 5e-3 : 1e-4, r.backend);
     await page.screenshot({ path: join(OUT, `remesh_${r.backend}.png`) });
-    await page.close();
-    page = await openPage();
-    const again = await remesh(page, { backend: 'auto', files: false });
-    assert.equal(again.checkpoints.vae.from, 'cache');
-    assert.equal(again.checkpoints.sit.from, 'cache');
-    assertFieldsMatch(again.fields, r.fields, 1e-6, 'cached');
-  } finally {
-    await page.close();
-  }
+    return r;
+  });
+  // A new tab: the session is gone, the checkpoints come from the Cache API.
+  const again = await withPage((page) => remesh(page, { backend: 'auto', files: false }));
+  assert.equal(again.checkpoints.vae.from, 'cache');
+  assert.equal(again.checkpoints.sit.from, 'cache');
+  assertFieldsMatch(again.fields, r.fields, 1e-6, 'cached');
 });
 
-test('one network layer (the transformer MLP) on WebGPU agrees with ndarray', { skip: NO_NETS }, async () => {
-  const page = await openPage();
-  try {
+test('one network layer (the transformer MLP) on WebGPU agrees with ndarray', { skip: NO_NETS }, () =>
+  withPage(async (page) => {
     const hasAdapter = await page.evaluate(async () => Boolean(await navigator.gpu?.requestAdapter()));
     const r = await page.evaluate(async () => {
       const m = await import('./nets/squadgen_nets.js');
@@ -208,10 +188,7 @@ test('one network layer (the transformer MLP) on WebGPU agrees with ndarray', { 
     assert.equal(r.count, 256 * 64);
     assert.equal(r.finite, true);
     assert.ok(r.maxRel < 1e-4, `max relative difference ${r.maxRel}`);
-  } finally {
-    await page.close();
-  }
-});
+  }));
 
 test('no uncaught errors in the Remesh pages', { skip: NO_NETS }, () => {
   assert.deepEqual(consoleErrors, []);

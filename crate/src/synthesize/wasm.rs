@@ -9,20 +9,17 @@ use wasm_bindgen::prelude::*;
 use super::{field_safetensors, prepare, summarize_fields, NetFields, NetInputs, PrepareOptions};
 use crate::io::MeshAttributes;
 use crate::mesh::PolyMesh;
+use crate::wasm::error::{js_error, variant_name};
 use crate::wasm::Mesh;
 
+/// A thrown `SynthesizeError` of the given kind.
 fn error(kind: &str, message: &str) -> JsValue {
-    let e = js_sys::Error::new(message);
-    e.set_name("SynthesizeError");
-    let _ = Reflect::set(&e, &"kind".into(), &kind.into());
-    e.into()
+    js_error("SynthesizeError", kind, message)
 }
 
+/// Converts a [`super::SynthesizeError`] about the mesh `name` into a thrown `SynthesizeError`.
 fn synth_error(name: &str) -> impl Fn(super::SynthesizeError) -> JsValue + '_ {
-    move |e| {
-        let kind = format!("{e:?}").chars().take_while(|c| c.is_alphanumeric()).collect::<String>();
-        error(&kind, &format!("{name}: {e}"))
-    }
+    move |e| error(&variant_name(&e), &format!("{name}: {e}"))
 }
 
 /// The prepared network inputs of one mesh.
@@ -113,7 +110,7 @@ impl RemeshInputs {
         field_safetensors(&self.inputs.frame, &fields, self.inputs.queries.len()).map_err(synth_error(&self.name))
     }
 
-    /// Per-field summaries (count, mean, meanAbs, min, max, weighted) of generated fields in the
+    /// Per-field summaries (count, mean, mean_abs, min, max, weighted) of generated fields in the
     /// network frame, the same numbers `squadgen remesh --json` prints.
     #[wasm_bindgen(js_name = summarizeFields)]
     pub fn summarize(&self, generated: JsValue) -> Result<JsValue, JsValue> {

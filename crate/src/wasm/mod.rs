@@ -10,7 +10,8 @@
 //! `extract.rs`; later the nets), following the split of burn's mnist-inference-web example.
 
 mod cdf;
-mod error;
+// The typed JS errors, also for the remeshing bindings (crate::synthesize::wasm).
+pub(crate) mod error;
 mod extract;
 mod layout;
 mod mesh;
