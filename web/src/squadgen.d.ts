@@ -131,6 +131,8 @@ export interface ExtractReport {
   clusters: number;
   layout_faces: number;
   levels: number;
+  /** Charts whose interior refinement re-placed because projection had folded them. */
+  unfolded_charts: number;
   output: {
     charts: number;
     irregular_vertices: number;
@@ -165,7 +167,7 @@ export interface FieldSummary {
 /** A checkpoint: a picked file, or a URL fetched once and kept in the Cache API. */
 export type Checkpoint = File | Blob | { url: string };
 
-export interface DiscretizeOptions {
+export interface RemeshOptions {
   vae: Checkpoint;
   sit: Checkpoint;
   /** `auto` (default): WebGPU when the browser gives an adapter, else the CPU (ndarray). */
@@ -197,13 +199,14 @@ export interface RemeshResult {
   render: RenderBuffers;
   timings: { prepare_ms: number; nets_ms: number; extract_ms: number };
   /** The fields as extract_mesh.safetensors (cdf, dcdf, offset, offsetc, invT). */
-  fields: Uint8Array;
+  fields: Uint8Array<ArrayBuffer>;
 }
 
 export type ExportFormat = 'obj' | 'ply' | 'stl' | 'off' | 'gltf' | 'glb';
 
 /** Thrown by every call: `name` is the Rust error type (MeshIoError, LayoutError, RecoverError, ...) or CancelledError. */
 export class SquadGenError extends Error {
+  constructor(info: { name?: string; kind?: string | null; message: string });
   kind: string | null;
 }
 
@@ -240,8 +243,8 @@ export interface SquadGenClient {
     options?: { onProgress?: (p: Progress) => void },
   ): Promise<ExtractResult>;
   /** Remeshing with the networks (geometry module + nets module, WebGPU or CPU). */
-  remesh(meshId: number, options: DiscretizeOptions): Promise<RemeshResult>;
-  exportMesh(meshId: number, format: ExportFormat): Promise<Uint8Array>;
+  remesh(meshId: number, options: RemeshOptions): Promise<RemeshResult>;
+  exportMesh(meshId: number, format: ExportFormat): Promise<Uint8Array<ArrayBuffer>>;
   freeMesh(meshId: number): Promise<{ meshId: number }>;
   cancel(): void;
 }

@@ -12,10 +12,12 @@ use crate::io::MeshAttributes;
 use crate::mesh::PolyMesh;
 use super::Mesh;
 
+/// A thrown `RemeshError` of the given kind.
 fn error(kind: &str, message: &str) -> JsValue {
     js_error("RemeshError", kind, message)
 }
 
+/// Converts a [`RemeshError`] about the mesh `name` into a thrown `RemeshError`.
 fn remesh_error(name: &str) -> impl Fn(RemeshError) -> JsValue + '_ {
     move |e| error(&variant_name(&e), &format!("{name}: {e}"))
 }
@@ -108,7 +110,7 @@ impl RemeshInputs {
         field_safetensors(&self.inputs.frame, &fields, self.inputs.queries.len()).map_err(remesh_error(&self.name))
     }
 
-    /// Per-field summaries (count, mean, meanAbs, min, max, weighted) of generated fields in the
+    /// Per-field summaries (count, mean, mean_abs, min, max, weighted) of generated fields in the
     /// network frame, the same numbers `squadgen remesh --json` prints.
     #[wasm_bindgen(js_name = summarizeFields)]
     pub fn summarize(&self, generated: JsValue) -> Result<JsValue, JsValue> {
