@@ -2,7 +2,7 @@
 //! 200k-quad meshes: a 448 × 448 torus and a 183 × 183-per-side cube. Prints per-phase times
 //! and the median of several full runs. Run with `cargo bench -p squadgen --bench metrics`.
 
-use squadgen::metrics::{analyze, loops::LoopSet, scores, BaseComplex, ComplexMode};
+use squadgen::metrics::{analyze, scores, BaseComplex, ComplexMode, LoopSet};
 use squadgen::mesh::{shapes, HalfEdgeMesh, PolyMesh};
 use std::time::Instant;
 

@@ -53,25 +53,25 @@
 //! - Sampling is area-weighted uniform on the split surface (CDFGen: its Poisson sampler with
 //!   radius −1); gradient ties pick p_x.
 
-pub mod chart;
+mod chart;
 pub mod check;
 pub mod colormap;
 pub mod coords;
 pub mod densify;
 mod error;
-pub mod fields;
-pub mod input;
+mod fields;
+mod input;
 pub mod render;
 pub mod ring;
-pub mod sampling;
-pub mod split;
+mod sampling;
+mod split;
 pub mod write;
 #[cfg(test)]
 mod tests;
 
-pub use chart::{charts_from_complex, layout_charts, ChartDesc};
+pub use chart::{charts_from_complex, charts_sharing_corners, layout_charts, ChartDesc};
 pub use error::CdfError;
-pub use fields::{PointFields, OFFSET_NAMES};
+pub use fields::{uv_branches, PointFields, OFFSET_CENTRE, OFFSET_DUAL, OFFSET_NAMES};
 pub use squadgen_sampling::{farthest_point_sampling, farthest_point_sampling_reference};
 pub use input::{prepare_quad_mesh, PreparedMesh};
 pub use sampling::FieldSamples;

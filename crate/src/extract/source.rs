@@ -6,7 +6,7 @@
 //! same keys in safetensors.
 
 use super::{ExtractError, FieldSource, FieldValue};
-use crate::cdf::fields::{OFFSET_CENTRE, OFFSET_DUAL};
+use crate::cdf::{OFFSET_CENTRE, OFFSET_DUAL};
 use crate::cdf::ChartSplit;
 use crate::mesh::{FaceId, PolyMesh};
 use crate::mesh::bvh::Bvh;
@@ -45,12 +45,12 @@ impl OracleSource {
     }
 
     /// Per connected component, true when one of its charts shares all its corners with itself
-    /// or another chart ([`crate::cdf::chart::charts_sharing_corners`]): the plain fields cannot
+    /// or another chart ([`crate::cdf::charts_sharing_corners`]): the plain fields cannot
     /// describe it, only the densified ones can.
     pub fn components_needing_densify(&self) -> Vec<bool> {
         let mut needs = vec![false; self.components];
         let charts = &self.split.charts;
-        for (chart, shares) in charts.iter().zip(crate::cdf::chart::charts_sharing_corners(charts)) {
+        for (chart, shares) in charts.iter().zip(crate::cdf::charts_sharing_corners(charts)) {
             if let (true, Some(f)) = (shares, chart.faces.first()) {
                 needs[self.face_component[f.idx()] as usize] = true;
             }

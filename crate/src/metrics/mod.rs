@@ -9,15 +9,15 @@
 //! its [`BaseComplex`] and scores it ([`scores`], [`rotation`]); later stages call
 //! [`analyze_component`] or [`BaseComplex::layout`] directly.
 
-pub mod complex;
+mod complex;
 mod error;
 pub mod hausdorff;
-pub mod loops;
-pub mod analyze;
+mod loops;
+mod analyze;
 pub mod quadify;
 pub mod rotation;
 pub mod scores;
-pub mod singularity;
+mod singularity;
 
 pub use complex::{BaseComplex, Chart, ChartGrid, ComplexMode, CutKind, SHARP_DIHEDRAL_DEG};
 pub use error::LayoutError;
