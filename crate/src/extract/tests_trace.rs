@@ -1,205 +1,18 @@
-//! Round-trip diagnostics of clustering and tracing on the shared B_quad meshes (ignored: heavy)
-//! and on primitives: remesh finely, oracle fields at triangle centres, cluster, trace, compare
-//! with the oracle's own charts (per-triangle ground truth) and with the input's evaluation-mode
-//! chart and irregular-vertex counts, as `squadgen metrics` counts them.
+//! Clustering and tracing on known layouts: oracle fields at triangle centres, cluster, trace,
+//! and compare with the input's evaluation-mode chart and irregular-vertex counts, as `squadgen
+//! metrics` counts them. (The per-mesh diagnostic over a folder is `extract_diagnose trace-dir`
+//! in `crate/examples`.)
 
 use super::*;
-use crate::metrics::{analyze, ComplexMode, ComponentMetrics};
-use crate::mesh::bvh::Bvh;
-use crate::mesh::{HalfEdgeMesh, PolyMesh, TriMesh};
 use crate::discretize::{discretize, DiscretizeOptions};
-use rand::SeedableRng;
-use std::path::PathBuf;
-use std::time::Instant;
-
-#[path = "../../tests/common/shared.rs"]
-mod shared_data;
-use shared_data::shared_dir as shared;
+use crate::metrics::{analyze, ComplexMode, ComponentMetrics};
+use crate::mesh::{PolyMesh, TriMesh};
 
 /// Evaluation-mode (charts, irregular vertices), pooled over components.
 pub(super) fn eval_counts(mesh: &PolyMesh) -> Option<(usize, usize)> {
     let a = analyze(mesh, ComplexMode::Evaluation).ok()?;
     let m = ComponentMetrics::pooled(&a.components.iter().map(|c| c.metrics()).collect::<Vec<_>>());
     Some((m.charts, m.irregular_vertices))
-}
-
-/// The mesh as the oracle needs it: pure quad (split as QuadQuality does otherwise).
-fn pure_quad(mesh: PolyMesh) -> Result<PolyMesh, String> {
-    if mesh.is_all_quad() {
-        return Ok(mesh);
-    }
-    let he = HalfEdgeMesh::new(&mesh).map_err(|e| e.to_string())?;
-    Ok(crate::metrics::quadify::split_into_quads(&mesh, &he))
-}
-
-fn centres(m: &TriMesh) -> Vec<glam::DVec3> {
-    (0..m.num_triangles()).map(|t| m.triangle_positions(t).iter().sum::<glam::DVec3>() / 3.0).collect()
-}
-
-fn median_edge(m: &PolyMesh) -> f64 {
-    let mut l: Vec<f64> = m
-        .faces()
-        .flat_map(|f| (0..f.len()).map(move |i| (f[i], f[(i + 1) % f.len()])))
-        .map(|(a, b)| (m.positions[a as usize] - m.positions[b as usize]).length())
-        .collect();
-    l.sort_by(f64::total_cmp);
-    l[l.len() / 2]
-}
-
-/// One round trip's figures.
-#[derive(Debug)]
-pub(super) struct Trip {
-    pub input: (usize, usize),
-    pub oracle_charts: usize,
-    pub triangles: usize,
-    pub seeds: usize,
-    pub clusters: usize,
-    /// Oracle charts whose triangles' majority cluster holds mostly that chart (1-1 matches).
-    pub matched: usize,
-    pub traced: Result<(usize, usize, usize, usize), String>,
-    pub seconds: [f64; 3],
-}
-
-/// Oracle round trip of `quad` at remeshing edge `edge` (absolute), features at
-/// `feature_deg` (normal deviation).
-pub(super) fn round_trip(quad: &PolyMesh, edge: f64, feature_deg: f64, noise: f64) -> Result<Trip, String> {
-    let input = eval_counts(quad).ok_or("input not analysable")?;
-    let (tris, _) = quad.triangulated();
-    let r = discretize(&tris, &DiscretizeOptions { target_edge: Some(edge), ..Default::default() }).map_err(|e| e.to_string())?;
-    let oracle = OracleSource::new(quad, 130.0).map_err(|e| e.to_string())?;
-    let c = centres(&r.mesh);
-    let mut fields = oracle.fields(&c).map_err(|e| e.to_string())?;
-    if noise > 0.0 {
-        let mut rng = rand::rngs::StdRng::seed_from_u64(0x2545_f491_4f6c_dd1d);
-        for f in &mut fields {
-            let (a, b) = squadgen_sampling::standard_normal_pair(&mut rng);
-            f.cdf = (f.cdf + noise * a).clamp(0.0, 1.0);
-            f.dcdf = (f.dcdf + noise * b).clamp(0.0, 1.0);
-        }
-    }
-    // Ground truth: the oracle chart of every triangle centre.
-    let (qt, origin) = quad.triangulated();
-    let bvh = Bvh::new((0..qt.num_triangles()).map(|t| qt.triangle_positions(t)).collect());
-    let truth: Vec<u32> =
-        c.iter().map(|&p| oracle.split().face_chart[origin[bvh.closest(p).unwrap().index as usize] as usize]).collect();
-    let features = crate::discretize::feature_edges(&r.mesh, feature_deg);
-    let t0 = Instant::now();
-    let cl = cluster_faces(&r.mesh, &fields, &features, &ClusterOptions::default()).map_err(|e| e.to_string())?;
-    let t1 = Instant::now();
-    let traced = trace_layout(&r.mesh, &cl, &features);
-    let t2 = Instant::now();
-    let nc = oracle.split().charts.len();
-    let mut count = vec![0usize; nc * cl.count];
-    for (t, &k) in cl.face_cluster.iter().enumerate() {
-        count[truth[t] as usize * cl.count + k as usize] += 1;
-    }
-    let best_of_chart: Vec<usize> = (0..nc).map(|ch| (0..cl.count).max_by_key(|&k| count[ch * cl.count + k]).unwrap()).collect();
-    let best_of_cluster: Vec<usize> = (0..cl.count).map(|k| (0..nc).max_by_key(|&ch| count[ch * cl.count + k]).unwrap()).collect();
-    let matched = (0..nc).filter(|&ch| best_of_cluster[best_of_chart[ch]] == ch).count();
-    if std::env::var_os("SQUADGEN_DIAG_VERBOSE").is_some() {
-        let mut size = vec![0usize; cl.count];
-        let mut chart_size = vec![0usize; nc];
-        for (t, &k) in cl.face_cluster.iter().enumerate() {
-            size[k as usize] += 1;
-            chart_size[truth[t] as usize] += 1;
-        }
-        for k in 0..cl.count {
-            let ch = best_of_cluster[k];
-            if best_of_chart[ch] != k {
-                let sv: Vec<(u32, f64, f64)> = cl.seeds.iter().filter(|&&sd| truth[sd as usize] as usize == ch).map(|&sd| (sd, fields[sd as usize].cdf, (c[sd as usize] + fields[sd as usize].to_centre).x)).collect();
-                let vals: Vec<f64> = (0..truth.len()).filter(|&t| truth[t] as usize == ch).map(|t| (fields[t].cdf * 100.0).round() / 100.0).collect();
-                eprintln!("  seeds in chart: {sv:?} cdf values {vals:?}");
-                eprintln!("  extra cluster {k}: {} tris, mostly chart {ch} ({} of its {} tris; that chart's cluster {})", size[k], count[ch * cl.count + k], chart_size[ch], best_of_chart[ch]);
-            }
-        }
-        for ch in 0..nc {
-            if best_of_cluster[best_of_chart[ch]] != ch {
-                let mx = (0..truth.len()).filter(|&t| truth[t] as usize == ch).map(|t| fields[t].cdf).fold(0.0, f64::max);
-                let nseeds = cl.seeds.iter().filter(|&&sd| truth[sd as usize] as usize == ch).count();
-                eprintln!("  lost chart {ch}: {} tris, max cdf {mx:.3}, {nseeds} seeds, best cluster {} holds {}", chart_size[ch], best_of_chart[ch], count[ch * cl.count + best_of_chart[ch]]);
-            }
-        }
-        if let Ok(l) = &traced {
-            for (f, face) in l.mesh.faces().enumerate() {
-                if face.len() != 4 {
-                    let k = l.face_cluster[f] as usize;
-                    let lens: Vec<usize> = l.sides[f].iter().map(|s| s.len()).collect();
-                    eprintln!("  non-quad face {f}: {} corners, cluster {k} ({} tris, chart {}), side lengths {lens:?}", face.len(), size[k], best_of_cluster[k]);
-                }
-            }
-        }
-    }
-    let traced = traced.map_err(|e| e.to_string()).and_then(|l| {
-        let (ch, irr) = eval_counts(&l.mesh).ok_or_else(|| "layout not analysable".to_string())?;
-        Ok((ch, irr, l.mesh.num_faces(), l.mesh.num_faces() - l.mesh.face_kind_counts().quads))
-    });
-    Ok(Trip {
-        input,
-        oracle_charts: nc,
-        triangles: r.mesh.num_triangles(),
-        seeds: cl.seeds.len(),
-        clusters: cl.count,
-        matched,
-        traced,
-        seconds: [0.0, (t1 - t0).as_secs_f64(), (t2 - t1).as_secs_f64()],
-    })
-}
-
-/// Prints the per-mesh table; `SQUADGEN_DIAG_DIV` (default 4) triangles per median quad edge.
-#[test]
-#[ignore = "heavy: remeshes every B_quad mesh finely"]
-fn b_quad_round_trip_diagnostic() {
-    let dir = shared().join("meshes/B_quad");
-    let Ok(entries) = std::fs::read_dir(&dir) else {
-        eprintln!("no {}", dir.display());
-        return;
-    };
-    let div: f64 = std::env::var("SQUADGEN_DIAG_DIV").ok().and_then(|s| s.parse().ok()).unwrap_or(4.0);
-    let feature: f64 = std::env::var("SQUADGEN_DIAG_FEATURE").ok().and_then(|s| s.parse().ok()).unwrap_or(50.0);
-    let noise: f64 = std::env::var("SQUADGEN_DIAG_NOISE").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
-    let only = std::env::var("SQUADGEN_DIAG_ONLY").ok();
-    let mut paths: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
-    paths.sort();
-    let (mut same, mut total) = (0, 0);
-    for p in &paths {
-        let name = p.file_stem().unwrap().to_string_lossy().into_owned();
-        if only.as_ref().is_some_and(|o| !name.contains(o.as_str())) {
-            continue;
-        }
-        total += 1;
-        let quad = match crate::io::read_mesh_path(p).map_err(|e| e.to_string()).and_then(pure_quad) {
-            Ok(q) => q,
-            Err(e) => {
-                eprintln!("{name:28} prepare: {e}");
-                continue;
-            }
-        };
-        let edge = median_edge(&quad) / div;
-        match round_trip(&quad, edge, feature, noise) {
-            Ok(t) => {
-                let ok = matches!(t.traced, Ok((c, i, _, _)) if (c, i) == t.input);
-                same += ok as usize;
-                eprintln!(
-                    "{name:28} in {:>4}/{:<4} oracle {:>4} tris {:>7} seeds {:>4} clusters {:>4} matched {:>4} | {} | {:.3}s {:.3}s",
-                    t.input.0,
-                    t.input.1,
-                    t.oracle_charts,
-                    t.triangles,
-                    t.seeds,
-                    t.clusters,
-                    t.matched,
-                    match &t.traced {
-                        Ok((c, i, f, nq)) => format!("out {c:>4}/{i:<4} faces {f} non-quad {nq}{}", if ok { " SAME" } else { "" }),
-                        Err(e) => format!("error {e}"),
-                    },
-                    t.seconds[1],
-                    t.seconds[2],
-                );
-            }
-            Err(e) => eprintln!("{name:28} error: {e}"),
-        }
-    }
-    eprintln!("same charts and irregular vertices: {same} of {total}");
 }
 
 /// Clusters of a triangulated quad mesh given per quad.
@@ -311,7 +124,7 @@ fn densified_cube_fields_give_24_quads() {
     let (tris, _) = quad.triangulated();
     let r = discretize(&tris, &DiscretizeOptions { target_edge: Some(0.08), ..Default::default() }).unwrap();
     let oracle = OracleSource::new(&quad, 130.0).unwrap();
-    let fields = densify::densify_fields(&oracle.fields(&centres(&r.mesh)).unwrap(), 1);
+    let fields = densify::densify_fields(&oracle.fields(&pipeline::triangle_centres(&r.mesh)).unwrap(), 1);
     let options = densify::densified_options(&ClusterOptions::default());
     let c = cluster_faces(&r.mesh, &fields, &r.feature_edges, &options).unwrap();
     assert_eq!(c.count, 24);

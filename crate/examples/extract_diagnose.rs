@@ -1,32 +1,43 @@
-//! Where a round trip's refined mesh deviates from its input, per layout face (an ignored,
-//! env-driven diagnostic, not an acceptance test): `SQUADGEN_DIAG_MESH=path.obj cargo test
-//! --release -p squadgen --test extract_diagnose -- --ignored --nocapture`. Uses the table's
-//! settings (chart-side target 0.025, at most 8 levels under the 20k cap); prints the layout faces
-//! whose refined vertices lie farthest from the surface, the clusters whose surface the output
-//! misses, and writes the layout and refined meshes as OBJ to `SQUADGEN_DIAG_OUT` (default: the
-//! system's temporary directory).
+//! Diagnostics of the oracle round trip (a tool, not a test): where a refined mesh deviates from
+//! its input, which connected parts lose charts, which loops spiral, which charts no cluster
+//! covers, and how S_l of a layout changes under subdivision. Run in release, e.g.
+//! `SQUADGEN_DIAG_MESH=path.obj cargo run --release -p squadgen --example extract_diagnose -- mesh`;
+//! the subcommands and the variables each reads are listed by running it without one.
+//! `mesh` uses the table's settings (chart-side target 0.025, at most 8 levels under the 20k cap),
+//! prints the layout faces whose refined vertices lie farthest from the surface and the clusters
+//! whose surface the output misses, and writes the layout and refined meshes as OBJ to
+//! `SQUADGEN_DIAG_OUT` (default: the system's temporary directory).
 
 use glam::DVec3;
 use squadgen::extract::pipeline::RemeshTarget;
 use squadgen::extract::{roundtrip, RoundTripOptions};
 use squadgen::mesh::bvh::Bvh;
-use squadgen::mesh::{PolyMesh, TriMesh};
+use squadgen::discretize::{discretize, DiscretizeOptions};
+use squadgen::extract::{cluster_faces, trace_layout, ClusterOptions, FieldSource, OracleSource};
+use squadgen::mesh::{HalfEdgeMesh, PolyMesh, TriMesh};
+use squadgen::metrics::{analyze, ComplexMode, ComponentMetrics};
+use rand::SeedableRng;
+use std::path::PathBuf;
+use std::time::Instant;
 
 fn write_obj(path: &str, mesh: &PolyMesh) {
     squadgen::io::write_mesh_path(path, mesh, &squadgen::io::MeshAttributes::default()).unwrap();
+}
+
+/// The variable's value; exits with the usage when it is not set.
+fn required_var(name: &str) -> std::ffi::OsString {
+    std::env::var_os(name).unwrap_or_else(|| {
+        eprintln!("{name} is not set\n{USAGE}");
+        std::process::exit(2)
+    })
 }
 
 fn tri_bvh(m: &TriMesh) -> Bvh<[DVec3; 3]> {
     Bvh::new(m.triangles.iter().map(|t| t.map(|v| m.positions[v as usize])).collect())
 }
 
-#[test]
-#[ignore]
 fn diagnose_mesh() {
-    let Some(path) = std::env::var_os("SQUADGEN_DIAG_MESH") else {
-        eprintln!("SQUADGEN_DIAG_MESH not set");
-        return;
-    };
+    let path = required_var("SQUADGEN_DIAG_MESH");
     let out_dir = std::env::var("SQUADGEN_DIAG_OUT").unwrap_or_else(|_| std::env::temp_dir().display().to_string());
     let mesh: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
     let mut options = RoundTripOptions { target: RemeshTarget::ChartSide(0.025), ..RoundTripOptions::default() };
@@ -169,10 +180,8 @@ fn diagnose_mesh() {
 
 /// Loop scores of an input quad mesh under midpoint subdivision (`SQUADGEN_DIAG_MESH`): whether
 /// S_l of the same layout depends on the resolution it is measured at.
-#[test]
-#[ignore]
 fn subdivided_input_scores() {
-    let Some(path) = std::env::var_os("SQUADGEN_DIAG_MESH") else { return };
+    let path = required_var("SQUADGEN_DIAG_MESH");
     let mut m: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
     for level in 0..4 {
         let a = squadgen::metrics::analyze(&m, squadgen::metrics::ComplexMode::Evaluation).unwrap();
@@ -189,10 +198,8 @@ fn subdivided_input_scores() {
 /// Round trip of each connected part of `SQUADGEN_DIAG_MESH` alone, at the whole mesh's
 /// remeshing target (the table's rule) and with `SQUADGEN_RT_ACROSS` grading: which parts lose
 /// charts, and with which densification factor.
-#[test]
-#[ignore]
 fn diagnose_parts() {
-    let Some(path) = std::env::var_os("SQUADGEN_DIAG_MESH") else { return };
+    let path = required_var("SQUADGEN_DIAG_MESH");
     let mesh: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
     let (lo, hi) = mesh.bounding_box().unwrap();
     let whole = squadgen::extract::pipeline::median_chart_side(&mesh).map_or(0.0, |s| 0.025 * s).max(0.002 * (hi - lo).length());
@@ -250,11 +257,9 @@ fn diagnose_parts() {
 
 /// The spiral edge loops (rotation index ≥ 1.1) of a quad mesh (`SQUADGEN_DIAG_LOOPS`, an OBJ
 /// such as the refined mesh `diagnose_mesh` writes): where S_el loses area.
-#[test]
-#[ignore]
 fn spiral_loops() {
     use squadgen::metrics::rotation::rotation_index;
-    let Some(path) = std::env::var_os("SQUADGEN_DIAG_LOOPS") else { return };
+    let path = required_var("SQUADGEN_DIAG_LOOPS");
     let m: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
     let he = squadgen::mesh::HalfEdgeMesh::new(&m).unwrap();
     let loops = squadgen::metrics::LoopSet::trace(&he);
@@ -281,10 +286,8 @@ fn spiral_loops() {
 /// Input charts without a cluster of their own (`SQUADGEN_DIAG_MESH`, table settings): per
 /// chart of the oracle's split, the clusters covering most of it, so that a chart whose seed was
 /// lost (its neighbours then trace into pentagons and hexagons) shows with where it lies.
-#[test]
-#[ignore]
 fn unclustered_charts() {
-    let Some(path) = std::env::var_os("SQUADGEN_DIAG_MESH") else { return };
+    let path = required_var("SQUADGEN_DIAG_MESH");
     let mesh: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
     let quad = if mesh.is_all_quad() { mesh } else { squadgen::cdf::prepare_quad_mesh(&mesh, true).unwrap().mesh };
     let options = RoundTripOptions { target: RemeshTarget::ChartSide(0.025), ..RoundTripOptions::default() };
@@ -362,6 +365,207 @@ fn unclustered_charts() {
                 let (h, w) = home[&k];
                 println!("  cluster {k} is homed on chart {h} ({}×{} faces), {:.0} % of the cluster's area there", split.charts[h].size[0], split.charts[h].size[1], 100.0 * w / cluster_area[&k]);
             }
+        }
+    }
+}
+
+/// Evaluation-mode (charts, irregular vertices), pooled over components.
+fn eval_counts(mesh: &PolyMesh) -> Option<(usize, usize)> {
+    let a = analyze(mesh, ComplexMode::Evaluation).ok()?;
+    let m = ComponentMetrics::pooled(&a.components.iter().map(|c| c.metrics()).collect::<Vec<_>>());
+    Some((m.charts, m.irregular_vertices))
+}
+
+/// The mesh as the oracle needs it: pure quad (split as QuadQuality does otherwise).
+fn pure_quad(mesh: PolyMesh) -> Result<PolyMesh, String> {
+    if mesh.is_all_quad() {
+        return Ok(mesh);
+    }
+    let he = HalfEdgeMesh::new(&mesh).map_err(|e| e.to_string())?;
+    Ok(squadgen::metrics::quadify::split_into_quads(&mesh, &he))
+}
+
+fn median_edge(m: &PolyMesh) -> f64 {
+    let mut l: Vec<f64> = m
+        .faces()
+        .flat_map(|f| (0..f.len()).map(move |i| (f[i], f[(i + 1) % f.len()])))
+        .map(|(a, b)| (m.positions[a as usize] - m.positions[b as usize]).length())
+        .collect();
+    l.sort_by(f64::total_cmp);
+    l[l.len() / 2]
+}
+
+/// One round trip's figures.
+#[derive(Debug)]
+struct Trip {
+    pub input: (usize, usize),
+    pub oracle_charts: usize,
+    pub triangles: usize,
+    pub seeds: usize,
+    pub clusters: usize,
+    /// Oracle charts whose triangles' majority cluster holds mostly that chart (1-1 matches).
+    pub matched: usize,
+    pub traced: Result<(usize, usize, usize, usize), String>,
+    pub seconds: [f64; 3],
+}
+
+/// Oracle round trip of `quad` at remeshing edge `edge` (absolute), features at
+/// `feature_deg` (normal deviation).
+fn round_trip(quad: &PolyMesh, edge: f64, feature_deg: f64, noise: f64) -> Result<Trip, String> {
+    let input = eval_counts(quad).ok_or("input not analysable")?;
+    let (tris, _) = quad.triangulated();
+    let r = discretize(&tris, &DiscretizeOptions { target_edge: Some(edge), ..Default::default() }).map_err(|e| e.to_string())?;
+    let oracle = OracleSource::new(quad, 130.0).map_err(|e| e.to_string())?;
+    let c = squadgen::extract::pipeline::triangle_centres(&r.mesh);
+    let mut fields = oracle.fields(&c).map_err(|e| e.to_string())?;
+    if noise > 0.0 {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(0x2545_f491_4f6c_dd1d);
+        for f in &mut fields {
+            let (a, b) = squadgen_sampling::standard_normal_pair(&mut rng);
+            f.cdf = (f.cdf + noise * a).clamp(0.0, 1.0);
+            f.dcdf = (f.dcdf + noise * b).clamp(0.0, 1.0);
+        }
+    }
+    // Ground truth: the oracle chart of every triangle centre.
+    let (qt, origin) = quad.triangulated();
+    let bvh = Bvh::new((0..qt.num_triangles()).map(|t| qt.triangle_positions(t)).collect());
+    let truth: Vec<u32> =
+        c.iter().map(|&p| oracle.split().face_chart[origin[bvh.closest(p).unwrap().index as usize] as usize]).collect();
+    let features = squadgen::discretize::feature_edges(&r.mesh, feature_deg);
+    let t0 = Instant::now();
+    let cl = cluster_faces(&r.mesh, &fields, &features, &ClusterOptions::default()).map_err(|e| e.to_string())?;
+    let t1 = Instant::now();
+    let traced = trace_layout(&r.mesh, &cl, &features);
+    let t2 = Instant::now();
+    let nc = oracle.split().charts.len();
+    let mut count = vec![0usize; nc * cl.count];
+    for (t, &k) in cl.face_cluster.iter().enumerate() {
+        count[truth[t] as usize * cl.count + k as usize] += 1;
+    }
+    let best_of_chart: Vec<usize> = (0..nc).map(|ch| (0..cl.count).max_by_key(|&k| count[ch * cl.count + k]).unwrap()).collect();
+    let best_of_cluster: Vec<usize> = (0..cl.count).map(|k| (0..nc).max_by_key(|&ch| count[ch * cl.count + k]).unwrap()).collect();
+    let matched = (0..nc).filter(|&ch| best_of_cluster[best_of_chart[ch]] == ch).count();
+    if std::env::var_os("SQUADGEN_DIAG_VERBOSE").is_some() {
+        let mut size = vec![0usize; cl.count];
+        let mut chart_size = vec![0usize; nc];
+        for (t, &k) in cl.face_cluster.iter().enumerate() {
+            size[k as usize] += 1;
+            chart_size[truth[t] as usize] += 1;
+        }
+        for k in 0..cl.count {
+            let ch = best_of_cluster[k];
+            if best_of_chart[ch] != k {
+                let sv: Vec<(u32, f64, f64)> = cl.seeds.iter().filter(|&&sd| truth[sd as usize] as usize == ch).map(|&sd| (sd, fields[sd as usize].cdf, (c[sd as usize] + fields[sd as usize].to_centre).x)).collect();
+                let vals: Vec<f64> = (0..truth.len()).filter(|&t| truth[t] as usize == ch).map(|t| (fields[t].cdf * 100.0).round() / 100.0).collect();
+                eprintln!("  seeds in chart: {sv:?} cdf values {vals:?}");
+                eprintln!("  extra cluster {k}: {} tris, mostly chart {ch} ({} of its {} tris; that chart's cluster {})", size[k], count[ch * cl.count + k], chart_size[ch], best_of_chart[ch]);
+            }
+        }
+        for ch in 0..nc {
+            if best_of_cluster[best_of_chart[ch]] != ch {
+                let mx = (0..truth.len()).filter(|&t| truth[t] as usize == ch).map(|t| fields[t].cdf).fold(0.0, f64::max);
+                let nseeds = cl.seeds.iter().filter(|&&sd| truth[sd as usize] as usize == ch).count();
+                eprintln!("  lost chart {ch}: {} tris, max cdf {mx:.3}, {nseeds} seeds, best cluster {} holds {}", chart_size[ch], best_of_chart[ch], count[ch * cl.count + best_of_chart[ch]]);
+            }
+        }
+        if let Ok(l) = &traced {
+            for (f, face) in l.mesh.faces().enumerate() {
+                if face.len() != 4 {
+                    let k = l.face_cluster[f] as usize;
+                    let lens: Vec<usize> = l.sides[f].iter().map(|s| s.len()).collect();
+                    eprintln!("  non-quad face {f}: {} corners, cluster {k} ({} tris, chart {}), side lengths {lens:?}", face.len(), size[k], best_of_cluster[k]);
+                }
+            }
+        }
+    }
+    let traced = traced.map_err(|e| e.to_string()).and_then(|l| {
+        let (ch, irr) = eval_counts(&l.mesh).ok_or_else(|| "layout not analysable".to_string())?;
+        Ok((ch, irr, l.mesh.num_faces(), l.mesh.num_faces() - l.mesh.face_kind_counts().quads))
+    });
+    Ok(Trip {
+        input,
+        oracle_charts: nc,
+        triangles: r.mesh.num_triangles(),
+        seeds: cl.seeds.len(),
+        clusters: cl.count,
+        matched,
+        traced,
+        seconds: [0.0, (t1 - t0).as_secs_f64(), (t2 - t1).as_secs_f64()],
+    })
+}
+
+/// Oracle round trip up to tracing of every mesh in `SQUADGEN_DIAG_DIR` (e.g. shared/meshes/B_quad)
+/// at a fine discretisation, one line per mesh; `SQUADGEN_DIAG_DIV` (default 4) triangles per median quad edge.
+fn trace_dir() {
+    let dir = std::path::PathBuf::from(required_var("SQUADGEN_DIAG_DIR"));
+    let entries = std::fs::read_dir(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+    let div: f64 = std::env::var("SQUADGEN_DIAG_DIV").ok().and_then(|s| s.parse().ok()).unwrap_or(4.0);
+    let feature: f64 = std::env::var("SQUADGEN_DIAG_FEATURE").ok().and_then(|s| s.parse().ok()).unwrap_or(50.0);
+    let noise: f64 = std::env::var("SQUADGEN_DIAG_NOISE").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
+    let only = std::env::var("SQUADGEN_DIAG_ONLY").ok();
+    let mut paths: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    paths.sort();
+    let (mut same, mut total) = (0, 0);
+    for p in &paths {
+        let name = p.file_stem().unwrap().to_string_lossy().into_owned();
+        if only.as_ref().is_some_and(|o| !name.contains(o.as_str())) {
+            continue;
+        }
+        total += 1;
+        let quad = match squadgen::io::read_mesh_path(p).map_err(|e| e.to_string()).and_then(pure_quad) {
+            Ok(q) => q,
+            Err(e) => {
+                eprintln!("{name:28} prepare: {e}");
+                continue;
+            }
+        };
+        let edge = median_edge(&quad) / div;
+        match round_trip(&quad, edge, feature, noise) {
+            Ok(t) => {
+                let ok = matches!(t.traced, Ok((c, i, _, _)) if (c, i) == t.input);
+                same += ok as usize;
+                eprintln!(
+                    "{name:28} in {:>4}/{:<4} oracle {:>4} tris {:>7} seeds {:>4} clusters {:>4} matched {:>4} | {} | {:.3}s {:.3}s",
+                    t.input.0,
+                    t.input.1,
+                    t.oracle_charts,
+                    t.triangles,
+                    t.seeds,
+                    t.clusters,
+                    t.matched,
+                    match &t.traced {
+                        Ok((c, i, f, nq)) => format!("out {c:>4}/{i:<4} faces {f} non-quad {nq}{}", if ok { " SAME" } else { "" }),
+                        Err(e) => format!("error {e}"),
+                    },
+                    t.seconds[1],
+                    t.seconds[2],
+                );
+            }
+            Err(e) => eprintln!("{name:28} error: {e}"),
+        }
+    }
+    eprintln!("same charts and irregular vertices: {same} of {total}");
+}
+
+const USAGE: &str = "usage: extract_diagnose mesh|subdivided|parts|spirals|unclustered|trace-dir
+  mesh         SQUADGEN_DIAG_MESH, SQUADGEN_DIAG_OUT, SQUADGEN_RT_ACROSS, SQUADGEN_RT_LEVELS, SQUADGEN_DIAG_MAX_FACES
+  subdivided   SQUADGEN_DIAG_MESH
+  parts        SQUADGEN_DIAG_MESH, SQUADGEN_RT_ACROSS, SQUADGEN_DIAG_PARTS, SQUADGEN_RT_DENSIFY
+  spirals      SQUADGEN_DIAG_LOOPS, SQUADGEN_DIAG_MIN_INDEX, SQUADGEN_DIAG_LOOP_POINTS
+  unclustered  SQUADGEN_DIAG_MESH
+  trace-dir    SQUADGEN_DIAG_DIR, SQUADGEN_DIAG_DIV, SQUADGEN_DIAG_FEATURE, SQUADGEN_DIAG_NOISE, SQUADGEN_DIAG_ONLY, SQUADGEN_DIAG_VERBOSE";
+
+fn main() {
+    match std::env::args().nth(1).as_deref() {
+        Some("mesh") => diagnose_mesh(),
+        Some("subdivided") => subdivided_input_scores(),
+        Some("parts") => diagnose_parts(),
+        Some("spirals") => spiral_loops(),
+        Some("unclustered") => unclustered_charts(),
+        Some("trace-dir") => trace_dir(),
+        _ => {
+            eprintln!("{USAGE}");
+            std::process::exit(2);
         }
     }
 }
