@@ -148,6 +148,8 @@ pub const SQVAE_OUT_KEYS: [&str; 9] = [
 ];
 
 /// Published latent mean (sqdiffuse.yaml `target_mu`).
+// The digits are the yaml's, as published; f32 rounds them.
+#[allow(clippy::excessive_precision)]
 pub const TARGET_MU: [f32; 32] = [
     -0.24537603557109833,
     -0.7267504930496216,
@@ -183,6 +185,7 @@ pub const TARGET_MU: [f32; 32] = [
     -0.06627867370843887,
 ];
 /// Published latent std (sqdiffuse.yaml `target_std`).
+#[allow(clippy::excessive_precision)]
 pub const TARGET_STD: [f32; 32] = [
     2.350555181503296,
     1.936501145362854,

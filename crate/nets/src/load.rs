@@ -102,11 +102,14 @@ struct HeaderEntry {
     data_offsets: [usize; 2],
 }
 
+/// A tensor's dtype, shape and [begin, end) byte offsets relative to the data section.
+pub type TensorEntry = (String, Vec<usize>, [usize; 2]);
+
 /// A parsed safetensors header: tensor entries by name, and the free-form metadata.
 #[derive(Debug, Clone)]
 pub struct Header {
     /// name → (dtype, shape, [begin, end) offsets relative to the data section).
-    pub tensors: BTreeMap<String, (String, Vec<usize>, [usize; 2])>,
+    pub tensors: BTreeMap<String, TensorEntry>,
     /// `__metadata__` strings.
     pub metadata: BTreeMap<String, String>,
     /// Byte length of the header JSON (data starts at 8 + this).
@@ -240,7 +243,7 @@ fn stream_tensors<R: Read>(
     header: &Header,
     mut visit: impl FnMut(&str, &str, &[usize], &[u8]) -> Result<()>,
 ) -> Result<()> {
-    let mut order: Vec<(&String, &(String, Vec<usize>, [usize; 2]))> =
+    let mut order: Vec<(&String, &TensorEntry)> =
         header.tensors.iter().collect();
     order.sort_by_key(|(_, (_, _, off))| off[0]);
     let mut pos = 0usize;

@@ -12,8 +12,10 @@ use crate::error::{NetsError, Result};
 use crate::host::HostTensor;
 
 /// Taubin shrink factor (even iterations).
+#[allow(clippy::excessive_precision)] // the published digits
 pub const TAUBIN_LAMBDA: f32 = 0.4507499669;
 /// Taubin inflate factor (odd iterations).
+#[allow(clippy::excessive_precision)] // the published digits
 pub const TAUBIN_MU: f32 = -0.4720265626;
 
 /// Parameters of the smoothing (published defaults via [`Default`]).

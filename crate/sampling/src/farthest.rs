@@ -174,8 +174,7 @@ pub fn farthest_point_sampling(points: &[[f32; 3]], k: usize) -> Result<Vec<u32>
         }
         // The largest running distance (lowest index on ties); stale entries are larger than
         // their point's running distance and are dropped.
-        loop {
-            let Some(&Entry(v, i)) = heap.peek() else { break };
+        while let Some(&Entry(v, i)) = heap.peek() {
             if v.to_bits() == min_d2[i as usize].to_bits() {
                 cur = i as usize;
                 break;
