@@ -590,107 +590,136 @@ type UriEncoder<'f> = &'f dyn Fn(&[u8]) -> String;
 fn build(name: &str, mesh: &PolyMesh, attributes: &MeshAttributes, uri: Option<UriEncoder<'_>>) -> Result<Payload, MeshIoError> {
     check_faces_for_write(name, mesh)?;
     attributes.validate(name, mesh)?;
-    // Face colours need their own corners; vertex colours (if given) take precedence.
-    let per_face = attributes.vertex_colors.is_none() && attributes.face_colors.is_some();
-    let mut positions: Vec<[f32; 3]> = Vec::new();
-    let mut colors: Vec<[u8; 3]> = Vec::new();
-    let mut indices: Vec<u32> = Vec::new();
-    let to_f32 = |v: usize| -> Result<[f32; 3], MeshIoError> {
-        let p = mesh.positions[v];
-        let q = p.as_vec3().to_array();
-        if q.iter().all(|c| c.is_finite()) {
-            Ok(q)
-        } else {
-            Err(MeshIoError::invalid_mesh(name, format!("vertex {v} at {p} is not finite as f32")))
-        }
-    };
-    if per_face {
-        let face_colors = attributes.face_colors.as_deref().unwrap_or(&[]);
-        for (f, face) in mesh.faces().enumerate() {
-            if face.len() < 3 {
-                continue;
-            }
-            let base = positions.len() as u32;
-            for &v in face {
-                positions.push(to_f32(v as usize)?);
-                colors.push(face_colors.get(f).copied().unwrap_or([255; 3]));
-            }
-            for i in 1..face.len() as u32 - 1 {
-                indices.extend_from_slice(&[base, base + i, base + i + 1]);
-            }
-        }
-    } else {
-        for v in 0..mesh.num_vertices() {
-            positions.push(to_f32(v)?);
-        }
-        if let Some(c) = &attributes.vertex_colors {
-            colors.clone_from(c);
-        }
-        for face in mesh.faces() {
-            for i in 1..face.len().saturating_sub(1) {
-                indices.extend_from_slice(&[face[0], face[i], face[i + 1]]);
-            }
-        }
-    }
+    let corners = Corners::of(name, mesh, attributes)?;
     let mut doc = serde_json::json!({
         "asset": { "version": "2.0", "generator": "squadgen" },
         "scene": 0,
         "scenes": [{ "nodes": [0] }],
         "nodes": [{}],
     });
-    if positions.is_empty() || indices.is_empty() {
+    if corners.positions.is_empty() || corners.indices.is_empty() {
         // Nothing to draw: a valid document with an empty node.
         return Ok(Payload { bin: Vec::new(), json: doc });
     }
-    let mut bin: Vec<u8> = Vec::with_capacity(positions.len() * 16 + indices.len() * 4);
-    let mut lo = [f32::INFINITY; 3];
-    let mut hi = [f32::NEG_INFINITY; 3];
-    for p in &positions {
-        for i in 0..3 {
-            lo[i] = lo[i].min(p[i]);
-            hi[i] = hi[i].max(p[i]);
-            bin.extend_from_slice(&p[i].to_le_bytes());
-        }
-    }
-    let pos_len = bin.len();
-    let idx_off = bin.len();
-    for i in &indices {
-        bin.extend_from_slice(&i.to_le_bytes());
-    }
-    let idx_len = bin.len() - idx_off;
-    let mut views = vec![
-        serde_json::json!({ "buffer": 0, "byteOffset": 0, "byteLength": pos_len, "target": ARRAY_BUFFER }),
-        serde_json::json!({ "buffer": 0, "byteOffset": idx_off, "byteLength": idx_len, "target": ELEMENT_ARRAY_BUFFER }),
-    ];
-    let mut accessors = vec![
-        serde_json::json!({ "bufferView": 0, "componentType": 5126, "count": positions.len(), "type": "VEC3",
-                            "min": lo, "max": hi }),
-        serde_json::json!({ "bufferView": 1, "componentType": 5125, "count": indices.len(), "type": "SCALAR" }),
-    ];
-    let mut attrs = serde_json::json!({ "POSITION": 0 });
-    if !colors.is_empty() {
-        // Vertex attribute elements must be 4-byte aligned: RGB bytes with a stride of 4.
-        let col_off = bin.len();
-        for c in &colors {
-            bin.extend_from_slice(c);
-            bin.push(0);
-        }
-        views.push(serde_json::json!({ "buffer": 0, "byteOffset": col_off, "byteLength": bin.len() - col_off,
-                                       "byteStride": 4, "target": ARRAY_BUFFER }));
-        accessors.push(serde_json::json!({ "bufferView": 2, "componentType": 5121, "normalized": true,
-                                           "count": colors.len(), "type": "VEC3" }));
-        attrs["COLOR_0"] = serde_json::json!(2);
-    }
-    let mut buffer = serde_json::json!({ "byteLength": bin.len() });
+    let packed = corners.pack();
+    let mut buffer = serde_json::json!({ "byteLength": packed.bin.len() });
     if let Some(uri) = uri {
-        buffer["uri"] = serde_json::json!(uri(&bin));
+        buffer["uri"] = serde_json::json!(uri(&packed.bin));
     }
     doc["nodes"] = serde_json::json!([{ "mesh": 0 }]);
-    doc["meshes"] = serde_json::json!([{ "primitives": [{ "attributes": attrs, "indices": 1, "mode": 4 }] }]);
+    doc["meshes"] = serde_json::json!([{ "primitives": [{ "attributes": packed.attributes, "indices": 1, "mode": 4 }] }]);
     doc["buffers"] = serde_json::json!([buffer]);
-    doc["bufferViews"] = serde_json::Value::Array(views);
-    doc["accessors"] = serde_json::Value::Array(accessors);
-    Ok(Payload { bin, json: doc })
+    doc["bufferViews"] = serde_json::Value::Array(packed.views);
+    doc["accessors"] = serde_json::Value::Array(packed.accessors);
+    Ok(Payload { bin: packed.bin, json: doc })
+}
+
+/// The triangles to write: f32 positions, optional colours, fan-triangulated indices.
+struct Corners {
+    positions: Vec<[f32; 3]>,
+    colors: Vec<[u8; 3]>,
+    indices: Vec<u32>,
+}
+
+/// The binary buffer and the JSON that describes it.
+struct Packed {
+    bin: Vec<u8>,
+    views: Vec<serde_json::Value>,
+    accessors: Vec<serde_json::Value>,
+    /// The primitive's `attributes` object.
+    attributes: serde_json::Value,
+}
+
+impl Corners {
+    /// Face colours need their own corners; vertex colours (if given) take precedence.
+    fn of(name: &str, mesh: &PolyMesh, attributes: &MeshAttributes) -> Result<Self, MeshIoError> {
+        let to_f32 = |v: usize| -> Result<[f32; 3], MeshIoError> {
+            let p = mesh.positions[v];
+            let q = p.as_vec3().to_array();
+            if q.iter().all(|c| c.is_finite()) {
+                Ok(q)
+            } else {
+                Err(MeshIoError::invalid_mesh(name, format!("vertex {v} at {p} is not finite as f32")))
+            }
+        };
+        let mut out = Corners { positions: Vec::new(), colors: Vec::new(), indices: Vec::new() };
+        match (&attributes.vertex_colors, &attributes.face_colors) {
+            (None, Some(face_colors)) => {
+                for (f, face) in mesh.faces().enumerate() {
+                    if face.len() < 3 {
+                        continue;
+                    }
+                    let base = out.positions.len() as u32;
+                    for &v in face {
+                        out.positions.push(to_f32(v as usize)?);
+                        out.colors.push(face_colors.get(f).copied().unwrap_or([255; 3]));
+                    }
+                    for i in 1..face.len() as u32 - 1 {
+                        out.indices.extend_from_slice(&[base, base + i, base + i + 1]);
+                    }
+                }
+            }
+            (vertex_colors, _) => {
+                for v in 0..mesh.num_vertices() {
+                    out.positions.push(to_f32(v)?);
+                }
+                if let Some(c) = vertex_colors {
+                    out.colors.clone_from(c);
+                }
+                for face in mesh.faces() {
+                    for i in 1..face.len().saturating_sub(1) {
+                        out.indices.extend_from_slice(&[face[0], face[i], face[i + 1]]);
+                    }
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// Lays the corners out in one buffer: positions (with their bounds, which glTF requires),
+    /// indices, then colours.
+    fn pack(&self) -> Packed {
+        let mut bin: Vec<u8> = Vec::with_capacity(self.positions.len() * 16 + self.indices.len() * 4);
+        let mut lo = [f32::INFINITY; 3];
+        let mut hi = [f32::NEG_INFINITY; 3];
+        for p in &self.positions {
+            for i in 0..3 {
+                lo[i] = lo[i].min(p[i]);
+                hi[i] = hi[i].max(p[i]);
+                bin.extend_from_slice(&p[i].to_le_bytes());
+            }
+        }
+        let pos_len = bin.len();
+        let idx_off = bin.len();
+        for i in &self.indices {
+            bin.extend_from_slice(&i.to_le_bytes());
+        }
+        let idx_len = bin.len() - idx_off;
+        let mut views = vec![
+            serde_json::json!({ "buffer": 0, "byteOffset": 0, "byteLength": pos_len, "target": ARRAY_BUFFER }),
+            serde_json::json!({ "buffer": 0, "byteOffset": idx_off, "byteLength": idx_len, "target": ELEMENT_ARRAY_BUFFER }),
+        ];
+        let mut accessors = vec![
+            serde_json::json!({ "bufferView": 0, "componentType": 5126, "count": self.positions.len(), "type": "VEC3",
+                                "min": lo, "max": hi }),
+            serde_json::json!({ "bufferView": 1, "componentType": 5125, "count": self.indices.len(), "type": "SCALAR" }),
+        ];
+        let mut attributes = serde_json::json!({ "POSITION": 0 });
+        if !self.colors.is_empty() {
+            // Vertex attribute elements must be 4-byte aligned: RGB bytes with a stride of 4.
+            let col_off = bin.len();
+            for c in &self.colors {
+                bin.extend_from_slice(c);
+                bin.push(0);
+            }
+            views.push(serde_json::json!({ "buffer": 0, "byteOffset": col_off, "byteLength": bin.len() - col_off,
+                                           "byteStride": 4, "target": ARRAY_BUFFER }));
+            accessors.push(serde_json::json!({ "bufferView": 2, "componentType": 5121, "normalized": true,
+                                               "count": self.colors.len(), "type": "VEC3" }));
+            attributes["COLOR_0"] = serde_json::json!(2);
+        }
+        Packed { bin, views, accessors, attributes }
+    }
 }
 
 /// Writes a GLB: faces fan-triangulated, positions as f32, `COLOR_0` (normalised u8) from the

@@ -23,30 +23,50 @@ fn header_prefix(token: &[u8]) -> Option<&[u8]> {
 /// Reads an OFF file; `name` is used in error messages.
 pub fn read_off(name: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
     let mut tokens = Tokens::new(bytes, 1, Some(b'#'));
+    read_header_keyword(name, &mut tokens)?;
+    let (nv, nf) = read_counts(name, &mut tokens)?;
+    let mut mesh = PolyMesh::new();
+    // Every vertex takes at least six bytes ("0 0 0\n"); never reserve beyond what the file holds.
+    mesh.positions.reserve(nv.min(bytes.len() / 6));
+    read_vertices(name, &mut tokens, nv, &mut mesh)?;
+    read_faces(name, &mut tokens, nf, &mut mesh)?;
+    Ok(mesh)
+}
+
+/// Consumes the optional `[ST][C][N]OFF` keyword, refusing the 4D, n-dimensional and binary
+/// variants.
+fn read_header_keyword(name: &str, tokens: &mut Tokens<'_>) -> Result<(), MeshIoError> {
     let Some((first, first_line)) = tokens.clone().next_token() else {
         return Err(MeshIoError::truncated(name, Location::Line(1), "OFF: empty file"));
     };
-    if let Some(prefix) = header_prefix(first) {
-        tokens.next_token();
-        let mut rest = prefix;
-        for p in [&b"ST"[..], b"C", b"N"] {
-            rest = rest.strip_prefix(p).unwrap_or(rest);
-        }
-        if !rest.is_empty() {
-            return Err(MeshIoError::unsupported(
-                name,
-                Location::Line(first_line),
-                format!("OFF variant {:?} (only OFF, STOFF, COFF, NOFF and their combinations)", show(first)),
-            ));
-        }
-        let mut peek = tokens.clone();
-        if let Some((t, line)) = peek.next_token() {
-            if line == first_line && t.eq_ignore_ascii_case(b"BINARY") {
-                return Err(MeshIoError::unsupported(name, Location::Line(line), "binary OFF"));
-            }
+    let Some(prefix) = header_prefix(first) else {
+        // Some writers leave the keyword out: the counts come first.
+        return Ok(());
+    };
+    tokens.next_token();
+    let mut rest = prefix;
+    for p in [&b"ST"[..], b"C", b"N"] {
+        rest = rest.strip_prefix(p).unwrap_or(rest);
+    }
+    if !rest.is_empty() {
+        return Err(MeshIoError::unsupported(
+            name,
+            Location::Line(first_line),
+            format!("OFF variant {:?} (only OFF, STOFF, COFF, NOFF and their combinations)", show(first)),
+        ));
+    }
+    let mut peek = tokens.clone();
+    if let Some((t, line)) = peek.next_token() {
+        if line == first_line && t.eq_ignore_ascii_case(b"BINARY") {
+            return Err(MeshIoError::unsupported(name, Location::Line(line), "binary OFF"));
         }
     }
-    // Counts: vertices, faces, and an optional edge count on the same line.
+    Ok(())
+}
+
+/// Reads the vertex and face counts (and an optional edge count on the same line), checked
+/// against [`MAX_ELEMENTS`].
+fn read_counts(name: &str, tokens: &mut Tokens<'_>) -> Result<(usize, usize), MeshIoError> {
     let count = |what: &str, tokens: &mut Tokens<'_>| -> Result<(u64, usize), MeshIoError> {
         let Some((t, line)) = tokens.next_token() else {
             return Err(MeshIoError::truncated(name, Location::Line(tokens.line()), "OFF: missing counts"));
@@ -56,24 +76,23 @@ pub fn read_off(name: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
         })?;
         Ok((n, line))
     };
-    let (nv, counts_line) = count("vertex", &mut tokens)?;
-    let (nf, _) = count("face", &mut tokens)?;
+    let (nv, counts_line) = count("vertex", tokens)?;
+    let (nf, _) = count("face", tokens)?;
     let mut peek = tokens.clone();
     if let Some((t, line)) = peek.next_token() {
         if line == counts_line && parse_i64(t).is_some() {
-            tokens = peek;
+            *tokens = peek;
         }
     }
     tokens.skip_line();
-    let counts_at = Location::Line(counts_line);
     if nv > MAX_ELEMENTS as u64 || nf > MAX_ELEMENTS as u64 {
-        return Err(MeshIoError::too_large(name, counts_at, format!("{nv} vertices, {nf} faces")));
+        return Err(MeshIoError::too_large(name, Location::Line(counts_line), format!("{nv} vertices, {nf} faces")));
     }
-    let nv = nv as usize;
-    let nf = nf as usize;
-    let mut mesh = PolyMesh::new();
-    // Every vertex takes at least six bytes ("0 0 0\n"); never reserve beyond what the file holds.
-    mesh.positions.reserve(nv.min(bytes.len() / 6));
+    Ok((nv as usize, nf as usize))
+}
+
+/// Reads `nv` vertex lines; what follows the three coordinates on a line is skipped.
+fn read_vertices(name: &str, tokens: &mut Tokens<'_>, nv: usize, mesh: &mut PolyMesh) -> Result<(), MeshIoError> {
     for v in 0..nv {
         let mut p = [0.0; 3];
         for c in &mut p {
@@ -92,6 +111,12 @@ pub fn read_off(name: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
         tokens.skip_line();
         mesh.positions.push(DVec3::from_array(p));
     }
+    Ok(())
+}
+
+/// Reads `nf` faces (a size, then that many indices; colours after them are skipped).
+fn read_faces(name: &str, tokens: &mut Tokens<'_>, nf: usize, mesh: &mut PolyMesh) -> Result<(), MeshIoError> {
+    let nv = mesh.num_vertices();
     let mut face: Vec<u32> = Vec::new();
     for f in 0..nf {
         let ended = |tokens: &Tokens<'_>| {
@@ -101,13 +126,13 @@ pub fn read_off(name: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
                 format!("OFF: {nf} faces declared, the file ends in face {f}"),
             )
         };
-        let (t, line) = tokens.next_token().ok_or_else(|| ended(&tokens))?;
+        let (t, line) = tokens.next_token().ok_or_else(|| ended(tokens))?;
         let n = parse_i64(t)
             .filter(|&n| n > 0)
             .ok_or_else(|| MeshIoError::syntax(name, Location::Line(line), format!("bad size {:?} of face {f}", show(t))))?;
         face.clear();
         for _ in 0..n {
-            let (t, line) = tokens.next_token().ok_or_else(|| ended(&tokens))?;
+            let (t, line) = tokens.next_token().ok_or_else(|| ended(tokens))?;
             let i = parse_i64(t).ok_or_else(|| {
                 MeshIoError::syntax(name, Location::Line(line), format!("bad index {:?} in face {f}", show(t)))
             })?;
@@ -123,7 +148,7 @@ pub fn read_off(name: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
         tokens.skip_line();
         mesh.push_face(&face);
     }
-    Ok(mesh)
+    Ok(())
 }
 
 /// Writes an OFF file with faces kept as polygons and coordinates in shortest exact decimal.

@@ -189,7 +189,20 @@ enum Body<'a> {
     Binary { data: &'a [u8], pos: usize, base: usize, big: bool },
 }
 
-impl Body<'_> {
+impl<'a> Body<'a> {
+    /// The body of `data`, the bytes after the header.
+    fn new(header: &Header, data: &'a [u8]) -> Self {
+        match header.encoding {
+            Encoding::Ascii => Body::Ascii(Tokens::new(data, header.data_line, None)),
+            Encoding::BinaryLe | Encoding::BinaryBe => Body::Binary {
+                data,
+                pos: 0,
+                base: header.data_start,
+                big: header.encoding == Encoding::BinaryBe,
+            },
+        }
+    }
+
     fn location(&self) -> Location {
         match self {
             Body::Ascii(t) => Location::Line(t.line()),
@@ -291,211 +304,278 @@ pub fn read_ply_with_attributes(name: &str, bytes: &[u8]) -> Result<(PolyMesh, M
 fn read(file: &str, bytes: &[u8], want_attributes: bool) -> Result<(PolyMesh, MeshAttributes), MeshIoError> {
     let header = parse_header(file, bytes)?;
     let data = bytes.get(header.data_start..).unwrap_or(&[]);
-    let mut body = match header.encoding {
-        Encoding::Ascii => Body::Ascii(Tokens::new(data, header.data_line, None)),
-        Encoding::BinaryLe | Encoding::BinaryBe => Body::Binary {
-            data,
-            pos: 0,
-            base: header.data_start,
-            big: header.encoding == Encoding::BinaryBe,
-        },
-    };
     let num_vertices = header.elements.iter().find(|e| e.name == "vertex").map_or(0, |e| e.count);
     if num_vertices > MAX_ELEMENTS as u64 {
         return Err(MeshIoError::too_large(file, Location::Line(1), format!("{num_vertices} vertices")));
     }
-    let nv = num_vertices as usize;
-    let mut mesh = PolyMesh::new();
-    let mut attrs = MeshAttributes::default();
+    let mut reader = Reader {
+        file,
+        body: Body::new(&header, data),
+        nv: num_vertices as usize,
+        want_attributes,
+        mesh: PolyMesh::new(),
+        attrs: MeshAttributes::default(),
+    };
     let mut seen_vertex = false;
     let mut seen_face = false;
-    let mut face: Vec<u32> = Vec::new();
     for element in &header.elements {
         if element.count == 0 || element.props.is_empty() {
             continue;
         }
-        let element_at = Location::Line(element.line);
-        let min_size = element.min_binary_size();
-        if let Body::Binary { .. } = body {
-            let needed = element.count.saturating_mul(min_size as u64);
-            if needed > body.remaining() as u64 {
-                return Err(MeshIoError::truncated(
-                    file,
-                    body.location(),
-                    format!(
-                        "binary PLY data: header declares {} {:?} elements of at least {min_size} bytes, {} bytes remain",
-                        element.count,
-                        element.name,
-                        body.remaining()
-                    ),
-                ));
-            }
-        }
+        reader.check_binary_fits(element)?;
         // Ascii tokens take at least two bytes each, so this caps reservations by the input size.
+        let min_size = element.min_binary_size();
         let capacity = (element.count as usize).min(data.len() / (2 * element.props.len()).max(min_size).max(1));
-        let first_instance = |element: &Element, i: u64, p: &Property| -> String {
-            format!("property {:?} of {} {} of {}", p.name, element.name, i, element.count)
-        };
-        let is_vertex = element.name == "vertex" && !seen_vertex;
-        let is_face = element.name == "face" && !seen_face;
-        if is_vertex {
+        if element.name == "vertex" && !seen_vertex {
             seen_vertex = true;
-            let mut roles = vec![VertexRole::Skip; element.props.len()];
-            for (axis, n) in ["x", "y", "z"].iter().enumerate() {
-                let i = element
-                    .find(n)
-                    .ok_or_else(|| MeshIoError::header(file, element_at, format!("vertex element has no property {n}")))?;
-                if !matches!(element.props[i].kind, Kind::Scalar(_)) {
-                    return Err(MeshIoError::header(file, element_at, format!("vertex property {n} is a list")));
-                }
-                roles[i] = VertexRole::Coord(axis);
-            }
-            let mut colors: Vec<[u8; 3]> = Vec::new();
-            let has_colors = want_attributes && color_props(element).is_some();
-            if want_attributes {
-                let rgb = color_props(element);
-                for (i, p) in element.props.iter().enumerate() {
-                    if matches!(roles[i], VertexRole::Coord(_)) || !matches!(p.kind, Kind::Scalar(_)) {
-                        continue;
-                    }
-                    if let Some(c) = rgb.and_then(|rgb| rgb.iter().position(|&j| j == i)) {
-                        roles[i] = VertexRole::Color(c);
-                    } else {
-                        roles[i] = VertexRole::Scalar(attrs.vertex_scalars.len());
-                        attrs.vertex_scalars.push((p.name.clone(), Vec::with_capacity(capacity)));
-                    }
-                }
-                if has_colors {
-                    colors.reserve(capacity);
-                }
-            }
-            mesh.positions.reserve(capacity);
-            for v in 0..element.count {
-                let mut xyz = [0.0f64; 3];
-                let mut rgb = [0u8; 3];
-                for (p, role) in element.props.iter().zip(&roles) {
-                    let what = || first_instance(element, v, p);
-                    match (p.kind, *role) {
-                        (Kind::Scalar(ty), role) => {
-                            let value = body.read(file, ty, &what)?;
-                            match role {
-                                VertexRole::Coord(axis) => xyz[axis] = value,
-                                VertexRole::Color(c) => rgb[c] = color_byte(ty, value),
-                                VertexRole::Scalar(s) => attrs.vertex_scalars[s].1.push(value as f32),
-                                VertexRole::Skip => {}
-                            }
-                        }
-                        (Kind::List { count, item }, _) => skip_list(file, &mut body, count, item, &what)?,
-                    }
-                }
-                mesh.positions.push(DVec3::from_array(xyz));
-                if has_colors {
-                    colors.push(rgb);
-                }
-            }
-            if has_colors {
-                attrs.vertex_colors = Some(colors);
-            }
-        } else if is_face {
+            reader.vertices(element, capacity)?;
+        } else if element.name == "face" && !seen_face {
             seen_face = true;
-            let list = ["vertex_indices", "vertex_index"]
-                .iter()
-                .find_map(|n| element.find(n).filter(|&i| matches!(element.props[i].kind, Kind::List { .. })))
-                .ok_or_else(|| {
-                    MeshIoError::header(file, element_at, "face element has no vertex_indices (or vertex_index) list")
-                })?;
-            if let Kind::List { item, .. } = element.props[list].kind {
-                if !item.is_int() {
-                    return Err(MeshIoError::header(file, element_at, "face indices must have an integer type"));
-                }
-            }
-            let mut roles = vec![FaceRole::Skip; element.props.len()];
-            roles[list] = FaceRole::Indices;
-            let mut colors: Vec<[u8; 3]> = Vec::new();
-            let rgb = if want_attributes { color_props(element) } else { None };
-            if want_attributes {
-                for (i, p) in element.props.iter().enumerate() {
-                    let Kind::Scalar(ty) = p.kind else { continue };
-                    if let Some(c) = rgb.and_then(|rgb| rgb.iter().position(|&j| j == i)) {
-                        roles[i] = FaceRole::Color(c);
-                    } else if ty.is_int() {
-                        roles[i] = FaceRole::Int(attrs.face_ints.len());
-                        attrs.face_ints.push((p.name.clone(), Vec::with_capacity(capacity)));
-                    } else {
-                        roles[i] = FaceRole::Scalar(attrs.face_scalars.len());
-                        attrs.face_scalars.push((p.name.clone(), Vec::with_capacity(capacity)));
-                    }
-                }
-                if rgb.is_some() {
-                    colors.reserve(capacity);
-                }
-            }
-            for f in 0..element.count {
-                let mut color = [0u8; 3];
-                for (p, role) in element.props.iter().zip(&roles) {
-                    let what = || first_instance(element, f, p);
-                    match (p.kind, *role) {
-                        (Kind::List { count, item }, FaceRole::Indices) => {
-                            let n = read_count(file, &mut body, count, item, &what)?;
-                            face.clear();
-                            face.reserve(n.min(body.remaining()));
-                            for _ in 0..n {
-                                let at = body.location();
-                                let value = body.read(file, item, &what)?;
-                                if !(value >= 0.0 && value < nv as f64) || value.fract() != 0.0 {
-                                    let at = match (at, &body) {
-                                        // The token's own line, not the previous one.
-                                        (Location::Line(_), Body::Ascii(t)) => Location::Line(t.line()),
-                                        _ => at,
-                                    };
-                                    return Err(MeshIoError::index(file, at, value as i64, nv));
-                                }
-                                face.push(value as u32);
-                            }
-                            if exceeds_element_limit(mesh.num_corners(), face.len()) {
-                                return Err(MeshIoError::too_large(file, body.location(), "more than 2^32-1 face corners"));
-                            }
-                            mesh.push_face(&face);
-                        }
-                        (Kind::List { count, item }, _) => skip_list(file, &mut body, count, item, &what)?,
-                        (Kind::Scalar(ty), role) => {
-                            let value = body.read(file, ty, &what)?;
-                            match role {
-                                FaceRole::Color(c) => color[c] = color_byte(ty, value),
-                                FaceRole::Scalar(s) => attrs.face_scalars[s].1.push(value as f32),
-                                FaceRole::Int(s) => attrs.face_ints[s].1.push(value as i32),
-                                FaceRole::Indices | FaceRole::Skip => {}
-                            }
-                        }
-                    }
-                }
-                if rgb.is_some() {
-                    colors.push(color);
-                }
-            }
-            if rgb.is_some() {
-                attrs.face_colors = Some(colors);
-            }
+            reader.faces(element, capacity)?;
         } else {
-            for i in 0..element.count {
-                for p in &element.props {
-                    let what = || first_instance(element, i, p);
-                    match p.kind {
-                        Kind::Scalar(ty) => {
-                            body.read(file, ty, &what)?;
-                        }
-                        Kind::List { count, item } => skip_list(file, &mut body, count, item, &what)?,
-                    }
-                }
-            }
+            reader.skip_element(element)?;
         }
     }
-    if !seen_vertex && nv > 0 {
+    if !seen_vertex && reader.nv > 0 {
         // A vertex element with a count but no properties was skipped, yet faces were checked
         // against its count.
         return Err(MeshIoError::header(file, Location::Line(1), "vertex element without properties"));
     }
-    Ok((mesh, attrs))
+    Ok((reader.mesh, reader.attrs))
+}
+
+/// Names a property of one element instance in error messages.
+fn describe(element: &Element, i: u64, p: &Property) -> String {
+    format!("property {:?} of {} {} of {}", p.name, element.name, i, element.count)
+}
+
+/// The state of one PLY read: the body being consumed and what it has produced so far.
+struct Reader<'a> {
+    file: &'a str,
+    body: Body<'a>,
+    /// Declared vertex count, which face indices must stay below.
+    nv: usize,
+    want_attributes: bool,
+    mesh: PolyMesh,
+    attrs: MeshAttributes,
+}
+
+impl Reader<'_> {
+    /// Refuses, before anything is allocated, an element whose declared count cannot fit in what
+    /// remains of a binary body.
+    fn check_binary_fits(&self, element: &Element) -> Result<(), MeshIoError> {
+        if !matches!(self.body, Body::Binary { .. }) {
+            return Ok(());
+        }
+        let min_size = element.min_binary_size();
+        let needed = element.count.saturating_mul(min_size as u64);
+        if needed > self.body.remaining() as u64 {
+            return Err(MeshIoError::truncated(
+                self.file,
+                self.body.location(),
+                format!(
+                    "binary PLY data: header declares {} {:?} elements of at least {min_size} bytes, {} bytes remain",
+                    element.count,
+                    element.name,
+                    self.body.remaining()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// What each vertex property is used for; registers the attribute arrays it will fill.
+    fn vertex_roles(&mut self, element: &Element, capacity: usize) -> Result<Vec<VertexRole>, MeshIoError> {
+        let element_at = Location::Line(element.line);
+        let mut roles = vec![VertexRole::Skip; element.props.len()];
+        for (axis, n) in ["x", "y", "z"].iter().enumerate() {
+            let i = element
+                .find(n)
+                .ok_or_else(|| MeshIoError::header(self.file, element_at, format!("vertex element has no property {n}")))?;
+            if !matches!(element.props[i].kind, Kind::Scalar(_)) {
+                return Err(MeshIoError::header(self.file, element_at, format!("vertex property {n} is a list")));
+            }
+            roles[i] = VertexRole::Coord(axis);
+        }
+        if !self.want_attributes {
+            return Ok(roles);
+        }
+        let rgb = color_props(element);
+        for (i, p) in element.props.iter().enumerate() {
+            if matches!(roles[i], VertexRole::Coord(_)) || !matches!(p.kind, Kind::Scalar(_)) {
+                continue;
+            }
+            if let Some(c) = rgb.and_then(|rgb| rgb.iter().position(|&j| j == i)) {
+                roles[i] = VertexRole::Color(c);
+            } else {
+                roles[i] = VertexRole::Scalar(self.attrs.vertex_scalars.len());
+                self.attrs.vertex_scalars.push((p.name.clone(), Vec::with_capacity(capacity)));
+            }
+        }
+        Ok(roles)
+    }
+
+    /// Reads the vertex element: positions, and colours and scalars when attributes are wanted.
+    fn vertices(&mut self, element: &Element, capacity: usize) -> Result<(), MeshIoError> {
+        let file = self.file;
+        let roles = self.vertex_roles(element, capacity)?;
+        let has_colors = self.want_attributes && color_props(element).is_some();
+        let mut colors: Vec<[u8; 3]> = Vec::new();
+        if has_colors {
+            colors.reserve(capacity);
+        }
+        self.mesh.positions.reserve(capacity);
+        for v in 0..element.count {
+            let mut xyz = [0.0f64; 3];
+            let mut rgb = [0u8; 3];
+            for (p, role) in element.props.iter().zip(&roles) {
+                let what = || describe(element, v, p);
+                match (p.kind, *role) {
+                    (Kind::Scalar(ty), role) => {
+                        let value = self.body.read(file, ty, &what)?;
+                        match role {
+                            VertexRole::Coord(axis) => xyz[axis] = value,
+                            VertexRole::Color(c) => rgb[c] = color_byte(ty, value),
+                            VertexRole::Scalar(s) => self.attrs.vertex_scalars[s].1.push(value as f32),
+                            VertexRole::Skip => {}
+                        }
+                    }
+                    (Kind::List { count, item }, _) => skip_list(file, &mut self.body, count, item, &what)?,
+                }
+            }
+            self.mesh.positions.push(DVec3::from_array(xyz));
+            if has_colors {
+                colors.push(rgb);
+            }
+        }
+        if has_colors {
+            self.attrs.vertex_colors = Some(colors);
+        }
+        Ok(())
+    }
+
+    /// What each face property is used for; registers the attribute arrays it will fill.
+    fn face_roles(&mut self, element: &Element, capacity: usize) -> Result<Vec<FaceRole>, MeshIoError> {
+        let element_at = Location::Line(element.line);
+        let list = ["vertex_indices", "vertex_index"]
+            .iter()
+            .find_map(|n| element.find(n).filter(|&i| matches!(element.props[i].kind, Kind::List { .. })))
+            .ok_or_else(|| {
+                MeshIoError::header(self.file, element_at, "face element has no vertex_indices (or vertex_index) list")
+            })?;
+        if let Kind::List { item, .. } = element.props[list].kind {
+            if !item.is_int() {
+                return Err(MeshIoError::header(self.file, element_at, "face indices must have an integer type"));
+            }
+        }
+        let mut roles = vec![FaceRole::Skip; element.props.len()];
+        roles[list] = FaceRole::Indices;
+        if !self.want_attributes {
+            return Ok(roles);
+        }
+        let rgb = color_props(element);
+        for (i, p) in element.props.iter().enumerate() {
+            let Kind::Scalar(ty) = p.kind else { continue };
+            if let Some(c) = rgb.and_then(|rgb| rgb.iter().position(|&j| j == i)) {
+                roles[i] = FaceRole::Color(c);
+            } else if ty.is_int() {
+                roles[i] = FaceRole::Int(self.attrs.face_ints.len());
+                self.attrs.face_ints.push((p.name.clone(), Vec::with_capacity(capacity)));
+            } else {
+                roles[i] = FaceRole::Scalar(self.attrs.face_scalars.len());
+                self.attrs.face_scalars.push((p.name.clone(), Vec::with_capacity(capacity)));
+            }
+        }
+        Ok(roles)
+    }
+
+    /// Reads the face element: index lists, and colours and scalars when attributes are wanted.
+    fn faces(&mut self, element: &Element, capacity: usize) -> Result<(), MeshIoError> {
+        let file = self.file;
+        let roles = self.face_roles(element, capacity)?;
+        let has_colors = self.want_attributes && color_props(element).is_some();
+        let mut colors: Vec<[u8; 3]> = Vec::new();
+        if has_colors {
+            colors.reserve(capacity);
+        }
+        let mut face: Vec<u32> = Vec::new();
+        for f in 0..element.count {
+            let mut color = [0u8; 3];
+            for (p, role) in element.props.iter().zip(&roles) {
+                let what = || describe(element, f, p);
+                match (p.kind, *role) {
+                    (Kind::List { count, item }, FaceRole::Indices) => {
+                        self.face_indices(count, item, &what, &mut face)?;
+                        if exceeds_element_limit(self.mesh.num_corners(), face.len()) {
+                            return Err(MeshIoError::too_large(file, self.body.location(), "more than 2^32-1 face corners"));
+                        }
+                        self.mesh.push_face(&face);
+                    }
+                    (Kind::List { count, item }, _) => skip_list(file, &mut self.body, count, item, &what)?,
+                    (Kind::Scalar(ty), role) => {
+                        let value = self.body.read(file, ty, &what)?;
+                        match role {
+                            FaceRole::Color(c) => color[c] = color_byte(ty, value),
+                            FaceRole::Scalar(s) => self.attrs.face_scalars[s].1.push(value as f32),
+                            FaceRole::Int(s) => self.attrs.face_ints[s].1.push(value as i32),
+                            FaceRole::Indices | FaceRole::Skip => {}
+                        }
+                    }
+                }
+            }
+            if has_colors {
+                colors.push(color);
+            }
+        }
+        if has_colors {
+            self.attrs.face_colors = Some(colors);
+        }
+        Ok(())
+    }
+
+    /// Reads one face's index list into `face`, each index checked against the vertex count.
+    fn face_indices(
+        &mut self,
+        count: Scalar,
+        item: Scalar,
+        what: &dyn Fn() -> String,
+        face: &mut Vec<u32>,
+    ) -> Result<(), MeshIoError> {
+        let file = self.file;
+        let n = read_count(file, &mut self.body, count, item, what)?;
+        face.clear();
+        face.reserve(n.min(self.body.remaining()));
+        for _ in 0..n {
+            let at = self.body.location();
+            let value = self.body.read(file, item, what)?;
+            if !(value >= 0.0 && value < self.nv as f64) || value.fract() != 0.0 {
+                let at = match (at, &self.body) {
+                    // The token's own line, not the previous one.
+                    (Location::Line(_), Body::Ascii(t)) => Location::Line(t.line()),
+                    _ => at,
+                };
+                return Err(MeshIoError::index(file, at, value as i64, self.nv));
+            }
+            face.push(value as u32);
+        }
+        Ok(())
+    }
+
+    /// Reads past an element the mesh does not use.
+    fn skip_element(&mut self, element: &Element) -> Result<(), MeshIoError> {
+        for i in 0..element.count {
+            for p in &element.props {
+                let what = || describe(element, i, p);
+                match p.kind {
+                    Kind::Scalar(ty) => {
+                        self.body.read(self.file, ty, &what)?;
+                    }
+                    Kind::List { count, item } => skip_list(self.file, &mut self.body, count, item, &what)?,
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Reads a list length and checks the list can fit in what remains of a binary body.
