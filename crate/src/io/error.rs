@@ -89,6 +89,58 @@ pub enum MeshIoError {
         /// The number of vertices it must refer into.
         vertices: usize,
     },
+    /// A vertex coordinate is NaN or infinite, or a decimal literal beyond the f64 range (`1e400`):
+    /// no later stage can place such a vertex, so the reader refuses it.
+    #[error("{file}{at}: {element}: coordinate {value} is not a finite number")]
+    NonFiniteCoordinate {
+        /// The file (path or name).
+        file: String,
+        /// Where the coordinate is.
+        at: Location,
+        /// The element it belongs to, with 0-based indices: `vertex 3`, `facet 2 vertex 1` (STL),
+        /// `mesh 0 primitive 1 POSITION 7` (glTF).
+        element: String,
+        /// The coordinate as written (text formats) or decoded (binary formats).
+        value: String,
+    },
+    /// A face has fewer than three vertices, so it bounds no surface.
+    #[error("{file}{at}: face {face} has {corners} vertices; a face needs at least 3")]
+    ShortFace {
+        /// The file (path or name).
+        file: String,
+        /// Where the face is.
+        at: Location,
+        /// The 0-based index of the face in the file.
+        face: usize,
+        /// How many vertices it lists.
+        corners: usize,
+    },
+    /// A PLY element row ends before every declared property has a value: an ascii line with too
+    /// few values, or binary data that ends inside the row.
+    #[error("{file}{at}: {element} {row}: no value for property {property:?}")]
+    MissingValue {
+        /// The file (path or name).
+        file: String,
+        /// The row's line (ascii) or where the missing value should start (binary).
+        at: Location,
+        /// The element name (`vertex`, `face`, ...).
+        element: String,
+        /// The 0-based row within the element.
+        row: u64,
+        /// The first property without a value.
+        property: String,
+    },
+    /// A glTF asset needs an extension this reader does not implement (listed in
+    /// `extensionsRequired`, or used by a primitive or buffer view without uncompressed data).
+    #[error("{file}: {user} needs glTF extension {extension}, which is not supported")]
+    UnsupportedExtension {
+        /// The file (path or name).
+        file: String,
+        /// The extension name, e.g. `KHR_draco_mesh_compression`.
+        extension: String,
+        /// What needs it: `the asset (extensionsRequired)`, `mesh 0 primitive 1`, `buffer view 3`.
+        user: String,
+    },
     /// The data ends before what the file declares or the format requires.
     #[error("{file}{at}: truncated {what}")]
     Truncated {
@@ -168,6 +220,10 @@ impl MeshIoError {
             | MeshIoError::IndexOutOfRange { file, .. }
             | MeshIoError::Truncated { file, .. }
             | MeshIoError::TooLarge { file, .. }
+            | MeshIoError::NonFiniteCoordinate { file, .. }
+            | MeshIoError::ShortFace { file, .. }
+            | MeshIoError::MissingValue { file, .. }
+            | MeshIoError::UnsupportedExtension { file, .. }
             | MeshIoError::Gltf { file, .. }
             | MeshIoError::MissingResource { file, .. }
             | MeshIoError::ResourceOutsideFolder { file, .. }
@@ -184,7 +240,10 @@ impl MeshIoError {
             | MeshIoError::Syntax { at, .. }
             | MeshIoError::IndexOutOfRange { at, .. }
             | MeshIoError::Truncated { at, .. }
-            | MeshIoError::TooLarge { at, .. } => *at,
+            | MeshIoError::TooLarge { at, .. }
+            | MeshIoError::NonFiniteCoordinate { at, .. }
+            | MeshIoError::ShortFace { at, .. }
+            | MeshIoError::MissingValue { at, .. } => *at,
             _ => Location::File,
         }
     }
@@ -227,6 +286,14 @@ impl MeshIoError {
 
     pub(crate) fn index(file: &str, at: Location, index: i64, vertices: usize) -> Self {
         MeshIoError::IndexOutOfRange { file: file.to_owned(), at, index, vertices }
+    }
+
+    pub(crate) fn non_finite(file: &str, at: Location, element: impl Into<String>, value: impl Into<String>) -> Self {
+        MeshIoError::NonFiniteCoordinate { file: file.to_owned(), at, element: element.into(), value: value.into() }
+    }
+
+    pub(crate) fn short_face(file: &str, at: Location, face: usize, corners: usize) -> Self {
+        MeshIoError::ShortFace { file: file.to_owned(), at, face, corners }
     }
 
     pub(crate) fn gltf(file: &str, message: impl Into<String>) -> Self {

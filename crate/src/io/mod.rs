@@ -4,8 +4,10 @@
 //! fields, [`MeshAttributes`]) written here. Readers work on bytes, so the browser build reads
 //! dropped files the same way the CLI reads paths; native builds add path-based functions that
 //! also resolve a `.gltf` file's external buffers next to it. Readers keep polygons as they are
-//! and check only what the format needs (index ranges included); topology validation and
-//! welding belong to [`crate::mesh`]. Every failure is a [`MeshIoError`] naming the file and the
+//! and check what no later stage could use: index ranges, finite coordinates (NaN, ±inf and
+//! literals beyond f64 like `1e400` are refused), faces of at least three vertices, PLY rows with
+//! every declared value, glTF extensions they cannot honour; topology validation and welding
+//! belong to [`crate::mesh`]. Every failure is a [`MeshIoError`] naming the file and the
 //! line or byte where it applies; no input makes a reader panic (each parser has a fuzz target
 //! in `crate/fuzz`).
 

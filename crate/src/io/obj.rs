@@ -15,103 +15,136 @@ use glam::DVec3;
 
 /// Reads an OBJ file; `name` is used in error messages.
 pub fn read_obj(name: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
-    let mut mesh = PolyMesh::new();
-    // Positive indices may point forward (vertices defined after the face); they are checked
-    // once the vertex count is known, keeping the line for the message.
-    let mut forward: Vec<(usize, i64)> = Vec::new();
-    let mut face: Vec<u32> = Vec::new();
+    let mut reader = ObjReader { file: name, mesh: PolyMesh::new(), forward: Vec::new(), face: Vec::new() };
     let mut joined: Vec<u8> = Vec::new();
     let mut lines = text::lines(bytes);
     while let Some((line_no, first)) = lines.next() {
-        let line: &[u8] = match first.strip_suffix(b"\\") {
-            None => first,
-            Some(head) => {
-                joined.clear();
-                joined.extend_from_slice(head);
-                for (_, next) in lines.by_ref() {
-                    joined.push(b' ');
-                    match next.strip_suffix(b"\\") {
-                        Some(more) => joined.extend_from_slice(more),
-                        None => {
-                            joined.extend_from_slice(next);
-                            break;
-                        }
-                    }
-                }
-                &joined
-            }
-        };
-        let at = Location::Line(line_no);
-        // Inline comments: nothing after a `#` token is geometry.
-        let mut words = text::words(line).take_while(|w| !w.starts_with(b"#"));
-        let Some(keyword) = words.next() else { continue };
-        match keyword {
-            b"v" => {
-                let mut xyz = [0.0f64; 3];
-                for c in &mut xyz {
-                    let w = words
-                        .next()
-                        .ok_or_else(|| MeshIoError::syntax(name, at, "vertex needs three coordinates"))?;
-                    *c = parse_f64(w).ok_or_else(|| {
-                        MeshIoError::syntax(name, at, format!("bad vertex coordinate {:?}", show(w)))
-                    })?;
-                }
-                if exceeds_element_limit(mesh.positions.len(), 1) {
-                    return Err(MeshIoError::too_large(name, at, "more than 2^32-1 vertices"));
-                }
-                mesh.positions.push(DVec3::from_array(xyz));
-            }
-            b"f" => {
-                face.clear();
-                let nv = mesh.positions.len();
-                for w in words {
-                    let index_text = w.split(|&b| b == b'/').next().unwrap_or(w);
-                    let index = parse_i64(index_text)
-                        .ok_or_else(|| MeshIoError::syntax(name, at, format!("bad face index {:?}", show(w))))?;
-                    let resolved = match index {
-                        0 => return Err(MeshIoError::index(name, at, 0, nv)),
-                        i if i > 0 => {
-                            let i = i - 1;
-                            if i >= nv as i64 {
-                                if i >= MAX_ELEMENTS as i64 {
-                                    return Err(MeshIoError::index(name, at, index, nv));
-                                }
-                                forward.push((line_no, index));
-                            }
-                            i
-                        }
-                        i => {
-                            let r = nv as i64 + i;
-                            if r < 0 {
-                                return Err(MeshIoError::index(name, at, index, nv));
-                            }
-                            r
-                        }
-                    };
-                    face.push(resolved as u32);
-                }
-                if face.is_empty() {
-                    return Err(MeshIoError::syntax(name, at, "face without vertices"));
-                }
-                if exceeds_element_limit(mesh.num_corners(), face.len()) {
-                    return Err(MeshIoError::too_large(name, at, "more than 2^32-1 face corners"));
-                }
-                mesh.push_face(&face);
-            }
-            _ if keyword.iter().all(|b| b.is_ascii_alphanumeric() || *b == b'_') => {
-                // vt, vn, vp, l, p, o, g, s, usemtl, mtllib, curves and other statements carry
-                // nothing the layout pipeline uses.
-            }
-            _ => {
-                return Err(MeshIoError::syntax(name, at, format!("unrecognised statement {:?}", show(keyword))));
+        let line = join_continuations(first, &mut lines, &mut joined);
+        reader.statement(line_no, line)?;
+    }
+    reader.finish()
+}
+
+/// `first` with the lines that a trailing `\` continues appended (space-separated, into
+/// `joined`); the continued lines are consumed from `lines`.
+fn join_continuations<'a: 'j, 'j>(
+    first: &'a [u8],
+    lines: &mut impl Iterator<Item = (usize, &'a [u8])>,
+    joined: &'j mut Vec<u8>,
+) -> &'j [u8] {
+    let Some(head) = first.strip_suffix(b"\\") else { return first };
+    joined.clear();
+    joined.extend_from_slice(head);
+    for (_, next) in lines {
+        joined.push(b' ');
+        match next.strip_suffix(b"\\") {
+            Some(more) => joined.extend_from_slice(more),
+            None => {
+                joined.extend_from_slice(next);
+                break;
             }
         }
     }
-    let nv = mesh.positions.len();
-    if let Some(&(line, index)) = forward.iter().find(|&&(_, index)| index > nv as i64) {
-        return Err(MeshIoError::index(name, Location::Line(line), index, nv));
+    joined
+}
+
+/// The mesh an OBJ read builds, statement by statement.
+struct ObjReader<'a> {
+    file: &'a str,
+    mesh: PolyMesh,
+    /// Positive indices may point forward (vertices defined after the face); they are checked
+    /// once the vertex count is known, keeping the line for the message.
+    forward: Vec<(usize, i64)>,
+    /// The face being read (reused between faces).
+    face: Vec<u32>,
+}
+
+impl ObjReader<'_> {
+    /// Takes one (continuation-joined) line.
+    fn statement(&mut self, line_no: usize, line: &[u8]) -> Result<(), MeshIoError> {
+        let at = Location::Line(line_no);
+        // Inline comments: nothing after a `#` token is geometry.
+        let mut words = text::words(line).take_while(|w| !w.starts_with(b"#"));
+        let Some(keyword) = words.next() else { return Ok(()) };
+        match keyword {
+            b"v" => self.vertex(at, words),
+            b"f" => self.face(line_no, words),
+            // vt, vn, vp, l, p, o, g, s, usemtl, mtllib, curves and other statements carry
+            // nothing the layout pipeline uses.
+            _ if keyword.iter().all(|b| b.is_ascii_alphanumeric() || *b == b'_') => Ok(()),
+            _ => Err(MeshIoError::syntax(self.file, at, format!("unrecognised statement {:?}", show(keyword)))),
+        }
     }
-    Ok(mesh)
+
+    /// A `v x y z [w | r g b]` statement: three finite coordinates, the rest ignored.
+    fn vertex<'w>(&mut self, at: Location, mut words: impl Iterator<Item = &'w [u8]>) -> Result<(), MeshIoError> {
+        let name = self.file;
+        let mut xyz = [0.0f64; 3];
+        for c in &mut xyz {
+            let w = words.next().ok_or_else(|| MeshIoError::syntax(name, at, "vertex needs three coordinates"))?;
+            *c = parse_f64(w)
+                .ok_or_else(|| MeshIoError::syntax(name, at, format!("bad vertex coordinate {:?}", show(w))))?;
+            if !c.is_finite() {
+                return Err(MeshIoError::non_finite(name, at, format!("vertex {}", self.mesh.positions.len()), show(w)));
+            }
+        }
+        if exceeds_element_limit(self.mesh.positions.len(), 1) {
+            return Err(MeshIoError::too_large(name, at, "more than 2^32-1 vertices"));
+        }
+        self.mesh.positions.push(DVec3::from_array(xyz));
+        Ok(())
+    }
+
+    /// An `f i j k ...` statement (`i/t/n` forms, negative indices relative to the end).
+    fn face<'w>(&mut self, line_no: usize, words: impl Iterator<Item = &'w [u8]>) -> Result<(), MeshIoError> {
+        let name = self.file;
+        let at = Location::Line(line_no);
+        self.face.clear();
+        let nv = self.mesh.positions.len();
+        for w in words {
+            let index_text = w.split(|&b| b == b'/').next().unwrap_or(w);
+            let index =
+                parse_i64(index_text).ok_or_else(|| MeshIoError::syntax(name, at, format!("bad face index {:?}", show(w))))?;
+            let resolved = match index {
+                0 => return Err(MeshIoError::index(name, at, 0, nv)),
+                i if i > 0 => {
+                    let i = i - 1;
+                    if i >= nv as i64 {
+                        if i >= MAX_ELEMENTS as i64 {
+                            return Err(MeshIoError::index(name, at, index, nv));
+                        }
+                        self.forward.push((line_no, index));
+                    }
+                    i
+                }
+                i => {
+                    let r = nv as i64 + i;
+                    if r < 0 {
+                        return Err(MeshIoError::index(name, at, index, nv));
+                    }
+                    r
+                }
+            };
+            self.face.push(resolved as u32);
+        }
+        if self.face.len() < 3 {
+            return Err(MeshIoError::short_face(name, at, self.mesh.num_faces(), self.face.len()));
+        }
+        if exceeds_element_limit(self.mesh.num_corners(), self.face.len()) {
+            return Err(MeshIoError::too_large(name, at, "more than 2^32-1 face corners"));
+        }
+        self.mesh.push_face(&self.face);
+        Ok(())
+    }
+
+    /// The mesh, once every forward index is known to exist.
+    fn finish(self) -> Result<PolyMesh, MeshIoError> {
+        let nv = self.mesh.positions.len();
+        if let Some(&(line, index)) = self.forward.iter().find(|&&(_, index)| index > nv as i64) {
+            return Err(MeshIoError::index(self.file, Location::Line(line), index, nv));
+        }
+        Ok(self.mesh)
+    }
 }
 
 /// Writes an OBJ file with faces kept as polygons and coordinates in shortest exact decimal.
@@ -191,10 +224,38 @@ mod tests {
         assert!(matches!(e, MeshIoError::Syntax { at: Location::Line(1), .. }), "{e}");
         let e = read("v 0 0 0\nf 1 a 1\n").unwrap_err();
         assert!(matches!(e, MeshIoError::Syntax { at: Location::Line(2), .. }), "{e}");
-        let e = read("v 0 0 0\nf\n").unwrap_err();
-        assert!(matches!(e, MeshIoError::Syntax { at: Location::Line(2), .. }), "{e}");
         let e = read("v 0 0 0\n\u{1}\u{2}garbage\n").unwrap_err();
         assert!(matches!(e, MeshIoError::Syntax { at: Location::Line(2), .. }), "{e}");
+    }
+
+    #[test]
+    fn non_finite_coordinates_name_the_vertex_and_line() {
+        // 1e400 parses, to infinity: it is as unusable as a literal inf.
+        for token in ["nan", "NaN", "inf", "-inf", "1e400", "-1e400"] {
+            let e = read(&format!("v 0 0 0\n# a comment\nv 1 {token} 0\n")).unwrap_err();
+            assert!(
+                matches!(&e, MeshIoError::NonFiniteCoordinate { at: Location::Line(3), element, value, .. }
+                    if element == "vertex 1" && value == token),
+                "{token}: {e}"
+            );
+        }
+        let e = read("v 1e400 0 0\n").unwrap_err();
+        assert_eq!(e.to_string(), "t.obj:1: vertex 0: coordinate 1e400 is not a finite number");
+        // Large but finite coordinates are fine.
+        assert_eq!(read("v 1e300 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\n").unwrap().positions[0].x, 1e300);
+    }
+
+    #[test]
+    fn faces_with_fewer_than_three_vertices_are_refused() {
+        for (face, corners) in [("f", 0), ("f 1", 1), ("f 1 2", 2), ("f 1/1 -1/1", 2)] {
+            let e = read(&format!("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n{face}\n")).unwrap_err();
+            assert!(
+                matches!(e, MeshIoError::ShortFace { at: Location::Line(5), face: 1, corners: c, .. } if c == corners),
+                "{face}: {e}"
+            );
+        }
+        let e = read("v 0 0 0\nv 1 0 0\nf 1 2\n").unwrap_err();
+        assert_eq!(e.to_string(), "t.obj:3: face 0 has 2 vertices; a face needs at least 3");
     }
 
     #[test]

@@ -106,6 +106,9 @@ fn read_vertices(name: &str, tokens: &mut Tokens<'_>, nv: usize, mesh: &mut Poly
             *c = parse_f64(t).ok_or_else(|| {
                 MeshIoError::syntax(name, Location::Line(line), format!("bad coordinate {:?} in vertex {v}", show(t)))
             })?;
+            if !c.is_finite() {
+                return Err(MeshIoError::non_finite(name, Location::Line(line), format!("vertex {v}"), show(t)));
+            }
         }
         // Normals, colours and texture coordinates follow on the same line.
         tokens.skip_line();
@@ -128,8 +131,11 @@ fn read_faces(name: &str, tokens: &mut Tokens<'_>, nf: usize, mesh: &mut PolyMes
         };
         let (t, line) = tokens.next_token().ok_or_else(|| ended(tokens))?;
         let n = parse_i64(t)
-            .filter(|&n| n > 0)
+            .filter(|&n| n >= 0)
             .ok_or_else(|| MeshIoError::syntax(name, Location::Line(line), format!("bad size {:?} of face {f}", show(t))))?;
+        if n < 3 {
+            return Err(MeshIoError::short_face(name, Location::Line(line), f, n as usize));
+        }
         face.clear();
         for _ in 0..n {
             let (t, line) = tokens.next_token().ok_or_else(|| ended(tokens))?;
@@ -229,5 +235,34 @@ mod tests {
         assert!(matches!(e, MeshIoError::Truncated { .. }), "{e}");
         let e = read_off("x.off", b"").unwrap_err();
         assert!(matches!(e, MeshIoError::Truncated { .. }), "{e}");
+        let e = read_off("x.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n-3 0 1 2\n").unwrap_err();
+        assert!(matches!(e, MeshIoError::Syntax { at: Location::Line(6), .. }), "{e}");
+    }
+
+    #[test]
+    fn non_finite_coordinates_name_the_vertex_and_line() {
+        for token in ["nan", "inf", "-inf", "1e400"] {
+            let text = format!("OFF\n3 1 0\n0 0 0\n# second vertex\n1 0 {token}\n0 1 0\n3 0 1 2\n");
+            let e = read_off("x.off", text.as_bytes()).unwrap_err();
+            assert!(
+                matches!(&e, MeshIoError::NonFiniteCoordinate { at: Location::Line(5), element, value, .. }
+                    if element == "vertex 1" && value == token),
+                "{token}: {e}"
+            );
+        }
+        // Extra values after the coordinates (colours) are not coordinates.
+        assert!(read_off("x.off", b"OFF\n3 1 0\n0 0 0 nan\n1 0 0\n0 1 0\n3 0 1 2\n").is_ok());
+    }
+
+    #[test]
+    fn faces_with_fewer_than_three_vertices_are_refused() {
+        for (face, corners) in [("0", 0), ("1 0", 1), ("2 0 1", 2)] {
+            let text = format!("OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n{face}\n");
+            let e = read_off("x.off", text.as_bytes()).unwrap_err();
+            assert!(
+                matches!(e, MeshIoError::ShortFace { at: Location::Line(7), face: 1, corners: c, .. } if c == corners),
+                "{face}: {e}"
+            );
+        }
     }
 }

@@ -183,9 +183,42 @@ fn parse_header(file: &str, bytes: &[u8]) -> Result<Header, MeshIoError> {
     Err(MeshIoError::truncated(file, Location::Line(bytes.split(|&b| b == b'\n').count()), "PLY header: no end_header"))
 }
 
+/// Which value is being read: one property of one row of an element.
+#[derive(Clone, Copy)]
+struct Slot<'e> {
+    element: &'e Element,
+    row: u64,
+    property: &'e Property,
+}
+
+impl Slot<'_> {
+    /// The slot in words, for messages.
+    fn describe(&self) -> String {
+        format!("property {:?} of {} {} of {}", self.property.name, self.element.name, self.row, self.element.count)
+    }
+
+    /// The error of a row that ends before this slot's value.
+    fn missing(&self, file: &str, at: Location) -> MeshIoError {
+        MeshIoError::MissingValue {
+            file: file.to_owned(),
+            at,
+            element: self.element.name.clone(),
+            row: self.row,
+            property: self.property.name.clone(),
+        }
+    }
+}
+
 /// The body of a PLY file, read value by value.
 enum Body<'a> {
-    Ascii(Tokens<'a>),
+    /// Ascii rows: one element instance per line.
+    Ascii {
+        tokens: Tokens<'a>,
+        /// The line of the current row, once its first value is read.
+        row_line: Option<usize>,
+        /// The last token read, to quote it in messages.
+        last: &'a [u8],
+    },
     Binary { data: &'a [u8], pos: usize, base: usize, big: bool },
 }
 
@@ -193,7 +226,7 @@ impl<'a> Body<'a> {
     /// The body of `data`, the bytes after the header.
     fn new(header: &Header, data: &'a [u8]) -> Self {
         match header.encoding {
-            Encoding::Ascii => Body::Ascii(Tokens::new(data, header.data_line, None)),
+            Encoding::Ascii => Body::Ascii { tokens: Tokens::new(data, header.data_line, None), row_line: None, last: b"" },
             Encoding::BinaryLe | Encoding::BinaryBe => Body::Binary {
                 data,
                 pos: 0,
@@ -205,45 +238,71 @@ impl<'a> Body<'a> {
 
     fn location(&self) -> Location {
         match self {
-            Body::Ascii(t) => Location::Line(t.line()),
+            Body::Ascii { tokens, .. } => Location::Line(tokens.line()),
             Body::Binary { pos, base, .. } => Location::Byte((base + pos) as u64),
         }
     }
 
     fn remaining(&self) -> usize {
         match self {
-            Body::Ascii(t) => t.remaining(),
+            Body::Ascii { tokens, .. } => tokens.remaining(),
             Body::Binary { data, pos, .. } => data.len().saturating_sub(*pos),
         }
     }
 
+    /// Starts a row: in ascii its values must all lie on the line of its first value.
+    fn start_row(&mut self) {
+        if let Body::Ascii { row_line, .. } = self {
+            *row_line = None;
+        }
+    }
+
+    /// Ends the row `row` of `element`: an ascii line holding more values than the element's
+    /// properties is an error, since the extra values cannot belong to any property.
+    fn end_row(&self, file: &str, element: &Element, row: u64) -> Result<(), MeshIoError> {
+        let Body::Ascii { tokens, row_line: Some(row_line), .. } = self else { return Ok(()) };
+        match tokens.clone().next_token() {
+            Some((t, line)) if line == *row_line => Err(MeshIoError::syntax(
+                file,
+                Location::Line(line),
+                format!("{} {row} has more values than its properties (from {:?} on)", element.name, show(t)),
+            )),
+            _ => Ok(()),
+        }
+    }
+
     /// Reads one value of type `ty`; every PLY scalar is exact in an f64.
-    fn read(&mut self, file: &str, ty: Scalar, what: &dyn Fn() -> String) -> Result<f64, MeshIoError> {
+    fn read(&mut self, file: &str, ty: Scalar, slot: Slot<'_>) -> Result<f64, MeshIoError> {
+        self.read_at(file, ty, slot).map(|(value, _)| value)
+    }
+
+    /// [`Self::read`], also returning where the value is (its line, or its first byte).
+    fn read_at(&mut self, file: &str, ty: Scalar, slot: Slot<'_>) -> Result<(f64, Location), MeshIoError> {
         match self {
-            Body::Ascii(tokens) => {
-                let Some((token, line)) = tokens.next_token() else {
-                    return Err(MeshIoError::truncated(file, Location::Line(tokens.line()), format!("PLY data: {}", what())));
+            Body::Ascii { tokens, row_line, last } => {
+                let mut peek = tokens.clone();
+                let next = peek.next_token().filter(|&(_, line)| row_line.map_or(true, |row| row == line));
+                let Some((token, line)) = next else {
+                    return Err(slot.missing(file, Location::Line(row_line.unwrap_or(tokens.line()))));
                 };
-                parse_f64(token).ok_or_else(|| {
-                    MeshIoError::syntax(file, Location::Line(line), format!("bad number {:?} in {}", show(token), what()))
-                })
+                (*tokens, *row_line, *last) = (peek, Some(line), token);
+                let at = Location::Line(line);
+                let value = parse_f64(token).ok_or_else(|| {
+                    MeshIoError::syntax(file, at, format!("bad number {:?} in {}", show(token), slot.describe()))
+                })?;
+                Ok((value, at))
             }
             Body::Binary { data, pos, base, big } => {
+                let at = Location::Byte((*base + *pos) as u64);
                 let size = ty.size();
-                let Some(b) = data.get(*pos..*pos + size) else {
-                    return Err(MeshIoError::truncated(
-                        file,
-                        Location::Byte((*base + *pos) as u64),
-                        format!("binary PLY data: {}", what()),
-                    ));
-                };
+                let Some(b) = data.get(*pos..*pos + size) else { return Err(slot.missing(file, at)) };
                 *pos += size;
                 let mut a = [0u8; 8];
                 a[..size].copy_from_slice(b);
                 if *big {
                     a[..size].reverse();
                 }
-                Ok(match ty {
+                let value = match ty {
                     Scalar::I8 => f64::from(a[0] as i8),
                     Scalar::U8 => f64::from(a[0]),
                     Scalar::I16 => f64::from(i16::from_le_bytes([a[0], a[1]])),
@@ -252,8 +311,17 @@ impl<'a> Body<'a> {
                     Scalar::U32 => f64::from(u32::from_le_bytes([a[0], a[1], a[2], a[3]])),
                     Scalar::F32 => f64::from(f32::from_le_bytes([a[0], a[1], a[2], a[3]])),
                     Scalar::F64 => f64::from_le_bytes(a),
-                })
+                };
+                Ok((value, at))
             }
+        }
+    }
+
+    /// The value just read as the file has it: the token (ascii) or the decoded number.
+    fn shown(&self, value: f64) -> String {
+        match self {
+            Body::Ascii { last, .. } => show(last),
+            Body::Binary { .. } => value.to_string(),
         }
     }
 }
@@ -344,11 +412,6 @@ fn read(file: &str, bytes: &[u8], want_attributes: bool) -> Result<(PolyMesh, Me
     Ok((reader.mesh, reader.attrs))
 }
 
-/// Names a property of one element instance in error messages.
-fn describe(element: &Element, i: u64, p: &Property) -> String {
-    format!("property {:?} of {} {} of {}", p.name, element.name, i, element.count)
-}
-
 /// The state of one PLY read: the body being consumed and what it has produced so far.
 struct Reader<'a> {
     file: &'a str,
@@ -361,27 +424,34 @@ struct Reader<'a> {
 }
 
 impl Reader<'_> {
-    /// Refuses, before anything is allocated, an element whose declared count cannot fit in what
-    /// remains of a binary body.
+    /// Refuses, before anything is allocated, a binary element of fixed-size rows whose declared
+    /// count cannot fit in what remains of the body, naming the first row and property cut off.
+    /// Rows with lists vary in size; reading finds where they end, and each row takes at least
+    /// one byte, so that reading stops within the file's length.
     fn check_binary_fits(&self, element: &Element) -> Result<(), MeshIoError> {
-        if !matches!(self.body, Body::Binary { .. }) {
+        let Body::Binary { pos, base, .. } = self.body else { return Ok(()) };
+        if element.props.iter().any(|p| matches!(p.kind, Kind::List { .. })) {
             return Ok(());
         }
-        let min_size = element.min_binary_size();
-        let needed = element.count.saturating_mul(min_size as u64);
-        if needed > self.body.remaining() as u64 {
-            return Err(MeshIoError::truncated(
-                self.file,
-                self.body.location(),
-                format!(
-                    "binary PLY data: header declares {} {:?} elements of at least {min_size} bytes, {} bytes remain",
-                    element.count,
-                    element.name,
-                    self.body.remaining()
-                ),
-            ));
+        let size = element.min_binary_size() as u64;
+        let remaining = self.body.remaining() as u64;
+        if size == 0 || element.count.saturating_mul(size) <= remaining {
+            return Ok(());
         }
-        Ok(())
+        let row = remaining / size;
+        let present = remaining % size;
+        let mut start = 0u64;
+        let mut cut = &element.props[0];
+        for p in &element.props {
+            let Kind::Scalar(ty) = p.kind else { continue };
+            cut = p;
+            if start + ty.size() as u64 > present {
+                break;
+            }
+            start += ty.size() as u64;
+        }
+        let at = Location::Byte((base + pos) as u64 + row * size + start);
+        Err(Slot { element, row, property: cut }.missing(self.file, at))
     }
 
     /// What each vertex property is used for; registers the attribute arrays it will fill.
@@ -428,21 +498,26 @@ impl Reader<'_> {
         for v in 0..element.count {
             let mut xyz = [0.0f64; 3];
             let mut rgb = [0u8; 3];
+            self.body.start_row();
             for (p, role) in element.props.iter().zip(&roles) {
-                let what = || describe(element, v, p);
+                let slot = Slot { element, row: v, property: p };
                 match (p.kind, *role) {
                     (Kind::Scalar(ty), role) => {
-                        let value = self.body.read(file, ty, &what)?;
+                        let (value, at) = self.body.read_at(file, ty, slot)?;
                         match role {
+                            VertexRole::Coord(_) if !value.is_finite() => {
+                                return Err(MeshIoError::non_finite(file, at, format!("vertex {v}"), self.body.shown(value)));
+                            }
                             VertexRole::Coord(axis) => xyz[axis] = value,
                             VertexRole::Color(c) => rgb[c] = color_byte(ty, value),
                             VertexRole::Scalar(s) => self.attrs.vertex_scalars[s].1.push(value as f32),
                             VertexRole::Skip => {}
                         }
                     }
-                    (Kind::List { count, item }, _) => skip_list(file, &mut self.body, count, item, &what)?,
+                    (Kind::List { count, item }, _) => skip_list(file, &mut self.body, count, item, slot)?,
                 }
             }
+            self.body.end_row(file, element, v)?;
             self.mesh.positions.push(DVec3::from_array(xyz));
             if has_colors {
                 colors.push(rgb);
@@ -501,19 +576,20 @@ impl Reader<'_> {
         let mut face: Vec<u32> = Vec::new();
         for f in 0..element.count {
             let mut color = [0u8; 3];
+            self.body.start_row();
             for (p, role) in element.props.iter().zip(&roles) {
-                let what = || describe(element, f, p);
+                let slot = Slot { element, row: f, property: p };
                 match (p.kind, *role) {
                     (Kind::List { count, item }, FaceRole::Indices) => {
-                        self.face_indices(count, item, &what, &mut face)?;
+                        self.face_indices(count, item, slot, &mut face)?;
                         if exceeds_element_limit(self.mesh.num_corners(), face.len()) {
                             return Err(MeshIoError::too_large(file, self.body.location(), "more than 2^32-1 face corners"));
                         }
                         self.mesh.push_face(&face);
                     }
-                    (Kind::List { count, item }, _) => skip_list(file, &mut self.body, count, item, &what)?,
+                    (Kind::List { count, item }, _) => skip_list(file, &mut self.body, count, item, slot)?,
                     (Kind::Scalar(ty), role) => {
-                        let value = self.body.read(file, ty, &what)?;
+                        let value = self.body.read(file, ty, slot)?;
                         match role {
                             FaceRole::Color(c) => color[c] = color_byte(ty, value),
                             FaceRole::Scalar(s) => self.attrs.face_scalars[s].1.push(value as f32),
@@ -523,6 +599,7 @@ impl Reader<'_> {
                     }
                 }
             }
+            self.body.end_row(file, element, f)?;
             if has_colors {
                 colors.push(color);
             }
@@ -533,27 +610,24 @@ impl Reader<'_> {
         Ok(())
     }
 
-    /// Reads one face's index list into `face`, each index checked against the vertex count.
-    fn face_indices(
-        &mut self,
-        count: Scalar,
-        item: Scalar,
-        what: &dyn Fn() -> String,
-        face: &mut Vec<u32>,
-    ) -> Result<(), MeshIoError> {
+    /// Reads one face's index list into `face`: at least three indices, each checked against
+    /// the vertex count.
+    fn face_indices(&mut self, count: Scalar, item: Scalar, slot: Slot<'_>, face: &mut Vec<u32>) -> Result<(), MeshIoError> {
         let file = self.file;
-        let n = read_count(file, &mut self.body, count, item, what)?;
+        let count_at = self.body.location();
+        let n = read_count(file, &mut self.body, count, item, slot)?;
+        if n < 3 {
+            let at = match self.body {
+                Body::Ascii { row_line: Some(line), .. } => Location::Line(line),
+                _ => count_at,
+            };
+            return Err(MeshIoError::short_face(file, at, slot.row as usize, n));
+        }
         face.clear();
         face.reserve(n.min(self.body.remaining()));
         for _ in 0..n {
-            let at = self.body.location();
-            let value = self.body.read(file, item, what)?;
+            let (value, at) = self.body.read_at(file, item, slot)?;
             if !(value >= 0.0 && value < self.nv as f64) || value.fract() != 0.0 {
-                let at = match (at, &self.body) {
-                    // The token's own line, not the previous one.
-                    (Location::Line(_), Body::Ascii(t)) => Location::Line(t.line()),
-                    _ => at,
-                };
                 return Err(MeshIoError::index(file, at, value as i64, self.nv));
             }
             face.push(value as u32);
@@ -564,60 +638,46 @@ impl Reader<'_> {
     /// Reads past an element the mesh does not use.
     fn skip_element(&mut self, element: &Element) -> Result<(), MeshIoError> {
         for i in 0..element.count {
+            self.body.start_row();
             for p in &element.props {
-                let what = || describe(element, i, p);
+                let slot = Slot { element, row: i, property: p };
                 match p.kind {
                     Kind::Scalar(ty) => {
-                        self.body.read(self.file, ty, &what)?;
+                        self.body.read(self.file, ty, slot)?;
                     }
-                    Kind::List { count, item } => skip_list(self.file, &mut self.body, count, item, &what)?,
+                    Kind::List { count, item } => skip_list(self.file, &mut self.body, count, item, slot)?,
                 }
             }
+            self.body.end_row(self.file, element, i)?;
         }
         Ok(())
     }
 }
 
 /// Reads a list length and checks the list can fit in what remains of a binary body.
-fn read_count(
-    file: &str,
-    body: &mut Body<'_>,
-    count: Scalar,
-    item: Scalar,
-    what: &dyn Fn() -> String,
-) -> Result<usize, MeshIoError> {
-    let at = body.location();
-    let n = body.read(file, count, what)?;
+fn read_count(file: &str, body: &mut Body<'_>, count: Scalar, item: Scalar, slot: Slot<'_>) -> Result<usize, MeshIoError> {
+    let (n, at) = body.read_at(file, count, slot)?;
     if n.is_nan() || n < 0.0 || n.fract() != 0.0 || n > u32::MAX as f64 {
-        return Err(MeshIoError::syntax(file, at, format!("bad list length {n} in {}", what())));
+        return Err(MeshIoError::syntax(file, at, format!("bad list length {n} in {}", slot.describe())));
     }
     let n = n as usize;
     if let Body::Binary { .. } = body {
         if n.saturating_mul(item.size()) > body.remaining() {
-            return Err(MeshIoError::truncated(
-                file,
-                body.location(),
-                format!("binary PLY data: list of {n} values in {}", what()),
-            ));
+            return Err(slot.missing(file, body.location()));
         }
     }
     Ok(n)
 }
 
-fn skip_list(
-    file: &str,
-    body: &mut Body<'_>,
-    count: Scalar,
-    item: Scalar,
-    what: &dyn Fn() -> String,
-) -> Result<(), MeshIoError> {
-    let n = read_count(file, body, count, item, what)?;
+/// Reads past a list the mesh does not use.
+fn skip_list(file: &str, body: &mut Body<'_>, count: Scalar, item: Scalar, slot: Slot<'_>) -> Result<(), MeshIoError> {
+    let n = read_count(file, body, count, item, slot)?;
     if let Body::Binary { pos, .. } = body {
         *pos += n * item.size();
         return Ok(());
     }
     for _ in 0..n {
-        body.read(file, item, what)?;
+        body.read(file, item, slot)?;
     }
     Ok(())
 }
@@ -802,10 +862,113 @@ mod tests {
         let s = b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 zz 0\n";
         let e = read_ply("x.ply", s).unwrap_err();
         assert!(matches!(e, MeshIoError::Syntax { at: Location::Line(8), .. }), "{e}");
-        // Ascii data ends early.
-        let s = b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n1 1\n";
-        let e = read_ply("x.ply", s).unwrap_err();
-        assert!(matches!(e, MeshIoError::Truncated { .. }), "{e}");
+    }
+
+    /// A header of `vertex` (float x y z, float quality) and `face` (uchar/int list, int chart).
+    const ASCII_HEADER: &str = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+        property float quality\nelement face 1\nproperty list uchar int vertex_indices\nproperty int chart\nend_header\n";
+
+    /// Binary little endian: three float vertices, one face whose list is `face`.
+    fn binary_triangle(vertices: [[f32; 3]; 3], face: &[u8]) -> (Vec<u8>, usize) {
+        let mut s = b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n\
+            property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+            .to_vec();
+        let start = s.len();
+        for c in vertices.iter().flatten() {
+            s.extend_from_slice(&c.to_le_bytes());
+        }
+        s.extend_from_slice(face);
+        (s, start)
+    }
+
+    #[test]
+    fn non_finite_coordinates_name_the_vertex_and_place() {
+        for token in ["nan", "inf", "-inf", "1e400"] {
+            let text = format!("{ASCII_HEADER}0 0 0 1\n1 0 {token} 1\n0 1 0 1\n3 0 1 2 0\n");
+            let e = read_ply("a.ply", text.as_bytes()).unwrap_err();
+            assert!(
+                matches!(&e, MeshIoError::NonFiniteCoordinate { at: Location::Line(13), element, value, .. }
+                    if element == "vertex 1" && value == token),
+                "{token}: {e}"
+            );
+        }
+        // A non-finite value of another property is an attribute, not a coordinate.
+        let text = format!("{ASCII_HEADER}0 0 0 nan\n1 0 0 1\n0 1 0 1\n3 0 1 2 0\n");
+        let (_, a) = read_ply_with_attributes("a.ply", text.as_bytes()).unwrap();
+        assert!(a.vertex_scalar("quality").unwrap()[0].is_nan());
+        for value in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            let (s, start) = binary_triangle([[0.0; 3], [1.0, 0.0, 0.0], [0.0, value, 0.0]], &[3, 0, 0, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0]);
+            let e = read_ply("b.ply", &s).unwrap_err();
+            let at = (start + 24 + 4) as u64;
+            assert!(
+                matches!(&e, MeshIoError::NonFiniteCoordinate { at: Location::Byte(b), element, value: v, .. }
+                    if *b == at && element == "vertex 2" && *v == f64::from(value).to_string()),
+                "{value}: {e}"
+            );
+        }
+    }
+
+    #[test]
+    fn faces_with_fewer_than_three_vertices_are_refused() {
+        for (list, corners) in [("0", 0), ("1 0", 1), ("2 0 1", 2)] {
+            let text = format!("{ASCII_HEADER}0 0 0 1\n1 0 0 1\n0 1 0 1\n{list} 0\n");
+            let e = read_ply("a.ply", text.as_bytes()).unwrap_err();
+            assert!(
+                matches!(e, MeshIoError::ShortFace { at: Location::Line(15), face: 0, corners: c, .. } if c == corners),
+                "{list}: {e}"
+            );
+        }
+        let (s, start) = binary_triangle([[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], &[2, 0, 0, 0, 0, 1, 0, 0, 0]);
+        let e = read_ply("b.ply", &s).unwrap_err();
+        let at = (start + 36) as u64;
+        assert!(matches!(e, MeshIoError::ShortFace { at: Location::Byte(b), face: 0, corners: 2, .. } if b == at), "{e}");
+        assert_eq!(e.to_string(), format!("b.ply: byte {at}: face 0 has 2 vertices; a face needs at least 3"));
+    }
+
+    #[test]
+    fn rows_with_missing_values_name_element_row_and_property() {
+        // An ascii row is one line: a short row does not borrow values from the next one.
+        let missing = |text: &str| read_ply("a.ply", format!("{ASCII_HEADER}{text}").as_bytes()).unwrap_err();
+        let e = missing("0 0 0 1\n1 0 0\n0 1 0 1\n3 0 1 2 0\n");
+        assert!(
+            matches!(&e, MeshIoError::MissingValue { at: Location::Line(13), element, row: 1, property, .. }
+                if element == "vertex" && property == "quality"),
+            "{e}"
+        );
+        assert_eq!(e.to_string(), "a.ply:13: vertex 1: no value for property \"quality\"");
+        let e = missing("0 0 0 1\n1 0 0 1\n0 1 0 1\n3 0 1 2\n");
+        assert!(
+            matches!(&e, MeshIoError::MissingValue { at: Location::Line(15), element, row: 0, property, .. }
+                if element == "face" && property == "chart"),
+            "{e}"
+        );
+        let e = missing("0 0 0 1\n1 0 0 1\n0 1 0 1\n3 0 1\n2 5\n");
+        assert!(
+            matches!(&e, MeshIoError::MissingValue { at: Location::Line(15), element, row: 0, property, .. }
+                if element == "face" && property == "vertex_indices"),
+            "{e}"
+        );
+        // Rows missing at the end of the file.
+        let e = missing("0 0 0 1\n1 0 0 1\n");
+        assert!(matches!(&e, MeshIoError::MissingValue { element, row: 2, property, .. } if element == "vertex" && property == "x"), "{e}");
+        // Values beyond the declared properties belong to no property.
+        let e = missing("0 0 0 1\n1 0 0 1 7\n0 1 0 1\n3 0 1 2 0\n");
+        assert!(matches!(e, MeshIoError::Syntax { at: Location::Line(13), .. }), "{e}");
+        // Binary: fixed-size rows are checked before reading, naming the row and property cut.
+        let (s, start) = binary_triangle([[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], &[3, 0, 0, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0]);
+        let e = read_ply("b.ply", &s[..start + 24 + 6]).unwrap_err();
+        let at = (start + 24 + 4) as u64;
+        assert!(
+            matches!(&e, MeshIoError::MissingValue { at: Location::Byte(b), element, row: 2, property, .. }
+                if *b == at && element == "vertex" && property == "y"),
+            "{e}"
+        );
+        let e = read_ply("b.ply", &s[..s.len() - 2]).unwrap_err();
+        assert!(
+            matches!(&e, MeshIoError::MissingValue { at: Location::Byte(b), element, row: 0, property, .. }
+                if *b == (start + 37) as u64 && element == "face" && property == "vertex_indices"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -817,14 +980,14 @@ mod tests {
         let s = b"ply\nformat binary_little_endian 1.0\nelement vertex 100000000\nproperty float x\nproperty float y\n\
             property float z\nend_header\n\0\0\0\0";
         let e = read_ply("huge.ply", s).unwrap_err();
-        assert!(matches!(e, MeshIoError::Truncated { at: Location::Byte(_), .. }), "{e}");
-        assert!(e.to_string().starts_with(&format!("huge.ply: byte {}: truncated", s.len() - 4)), "{e}");
+        assert!(matches!(&e, MeshIoError::MissingValue { at: Location::Byte(b), row: 0, property, .. } if *b == s.len() as u64 && property == "y"), "{e}");
+        assert!(e.to_string().starts_with(&format!("huge.ply: byte {}: vertex 0: no value", s.len())), "{e}");
         let mut s = b"ply\nformat binary_little_endian 1.0\nelement vertex 0\nproperty float x\nproperty float y\n\
             property float z\nelement face 1\nproperty list int int vertex_indices\nend_header\n"
             .to_vec();
         s.extend_from_slice(&i32::MAX.to_le_bytes());
         let e = read_ply("huge.ply", &s).unwrap_err();
-        assert!(matches!(e, MeshIoError::Truncated { at: Location::Byte(_), .. }), "{e}");
+        assert!(matches!(&e, MeshIoError::MissingValue { at: Location::Byte(b), row: 0, .. } if *b == s.len() as u64), "{e}");
         let mut s = b"ply\nformat binary_little_endian 1.0\nelement face 1\nproperty list int int vertex_indices\nend_header\n"
             .to_vec();
         s.extend_from_slice(&(-5i32).to_le_bytes());
@@ -836,7 +999,7 @@ mod tests {
         assert!(matches!(e, MeshIoError::IndexOutOfRange { .. }), "{e}");
         let s = b"ply\nformat ascii 1.0\nelement face 1\nproperty list uint int junk\nproperty list uint int vertex_indices\nend_header\n4000000000 1 2\n";
         let e = read_ply("big.ply", s).unwrap_err();
-        assert!(matches!(e, MeshIoError::Truncated { at: Location::Line(8), .. }), "{e}");
+        assert!(matches!(&e, MeshIoError::MissingValue { at: Location::Line(7), property, .. } if property == "junk"), "{e}");
     }
 
     #[test]
@@ -862,24 +1025,20 @@ mod tests {
         assert!(matches!(write_ply("o.ply", &m, &a), Err(MeshIoError::Attribute { element: "face", .. })));
     }
 
-    /// Bitwise comparison: NaN coordinates are equal to themselves here.
-    fn same(a: &PolyMesh, b: &PolyMesh) -> bool {
-        a.faces().eq(b.faces())
-            && a.positions.len() == b.positions.len()
-            && a.positions.iter().zip(&b.positions).all(|(p, q)| p.to_array().map(f64::to_bits) == q.to_array().map(f64::to_bits))
-    }
-
     #[test]
     fn fuzz_regressions() {
         // fuzz_ply crash-9f94291d: big-endian doubles with a NaN and a face with an empty index
-        // list. The reader was right; the harness compared NaN with `==`. Both readers must agree
-        // bitwise and the binary round trip must keep the NaN and the empty face.
+        // list (the harness compared NaN with `==`). Both are now refused, each by name.
         let data = include_bytes!("../../../tests/data/io/fuzz/ply-nan-empty-face.ply");
-        let (mesh, attrs) = read_ply_with_attributes("f.ply", data).unwrap();
-        assert!(mesh.positions[0].y.is_nan());
-        assert_eq!(mesh.face(0), &[] as &[u32]);
-        assert!(same(&read_ply("f.ply", data).unwrap(), &mesh));
-        let back = read_ply("f.ply", &write_ply("f.ply", &mesh, &attrs).unwrap()).unwrap();
-        assert!(same(&back, &mesh));
+        let e = read_ply_with_attributes("f.ply", data).unwrap_err();
+        assert!(
+            matches!(&e, MeshIoError::NonFiniteCoordinate { at: Location::Byte(178), element, value, .. }
+                if element == "vertex 0" && value == "NaN"),
+            "{e}"
+        );
+        let mut finite = data.to_vec();
+        finite[178..186].copy_from_slice(&1.0f64.to_be_bytes());
+        let e = read_ply("f.ply", &finite).unwrap_err();
+        assert!(matches!(e, MeshIoError::ShortFace { at: Location::Byte(266), face: 0, corners: 0, .. }), "{e}");
     }
 }

@@ -91,6 +91,10 @@ fn read_binary(file: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
             let mut p = [0.0f64; 3];
             for (i, c) in corner.chunks_exact(4).enumerate() {
                 p[i] = f64::from(f32::from_le_bytes([c[0], c[1], c[2], c[3]]));
+                if !p[i].is_finite() {
+                    let at = Location::Byte((start + 12 * k + 4 * i) as u64);
+                    return Err(MeshIoError::non_finite(file, at, format!("facet {t} vertex {k}"), p[i].to_string()));
+                }
             }
             face[k] = w.vertex(p);
         }
@@ -102,88 +106,119 @@ fn read_binary(file: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
 fn read_ascii(file: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
     let mut tokens = Tokens::new(bytes, 1, None);
     let mut w = Welder::new(bytes.len() / 200);
-    let mut facet = 0usize;
+    let mut facets = 0usize;
     let mut face: Vec<u32> = Vec::new();
-    let kw = |t: &[u8], k: &str| t.eq_ignore_ascii_case(k.as_bytes());
     // `solid` and `endsolid` are followed by an optional name on their own line.
     let mut skip_line_of: Option<usize> = None;
     while let Some((token, line)) = tokens.next_token() {
-        if skip_line_of == Some(line) && !kw(token, "facet") && !kw(token, "endsolid") {
+        if skip_line_of == Some(line) && !keyword(token, "facet") && !keyword(token, "endsolid") {
             continue;
         }
         skip_line_of = None;
-        let at = Location::Line(line);
-        if kw(token, "solid") || kw(token, "endsolid") {
+        if keyword(token, "solid") || keyword(token, "endsolid") {
             skip_line_of = Some(line);
             continue;
         }
-        if !kw(token, "facet") {
-            return Err(MeshIoError::syntax(file, at, format!("expected \"facet\" or \"endsolid\", found {:?}", show(token))));
+        if !keyword(token, "facet") {
+            return Err(MeshIoError::syntax(
+                file,
+                Location::Line(line),
+                format!("expected \"facet\" or \"endsolid\", found {:?}", show(token)),
+            ));
         }
-        facet += 1;
-        let expect = |word: &str, tokens: &mut Tokens<'_>| -> Result<usize, MeshIoError> {
-            match tokens.next_token() {
-                Some((t, line)) if kw(t, word) => Ok(line),
-                Some((t, line)) => Err(MeshIoError::syntax(
-                    file,
-                    Location::Line(line),
-                    format!("facet {facet}: expected {word:?}, found {:?}", show(t)),
-                )),
-                None => Err(MeshIoError::truncated(file, Location::Line(tokens.line()), format!("ascii STL: facet {facet}"))),
-            }
-        };
-        let numbers = |tokens: &mut Tokens<'_>| -> Result<[f64; 3], MeshIoError> {
-            let mut p = [0.0; 3];
-            for c in &mut p {
-                let Some((t, line)) = tokens.next_token() else {
-                    return Err(MeshIoError::truncated(file, Location::Line(tokens.line()), format!("ascii STL: facet {facet}")));
-                };
-                *c = parse_f64(t).ok_or_else(|| {
-                    MeshIoError::syntax(file, Location::Line(line), format!("facet {facet}: bad number {:?}", show(t)))
-                })?;
-            }
-            Ok(p)
-        };
-        expect("normal", &mut tokens)?;
-        numbers(&mut tokens)?;
-        expect("outer", &mut tokens)?;
-        expect("loop", &mut tokens)?;
+        let mut facet = AsciiFacet { file, tokens: &mut tokens, index: facets, line };
+        facet.read(&mut w, &mut face)?;
+        w.mesh.push_face(&face);
+        facets += 1;
+    }
+    Ok(w.mesh)
+}
+
+/// Whether `token` is the STL keyword `word` (any case).
+fn keyword(token: &[u8], word: &str) -> bool {
+    token.eq_ignore_ascii_case(word.as_bytes())
+}
+
+/// One ascii facet after its `facet` keyword, read up to and including `endfacet`.
+struct AsciiFacet<'f, 'a> {
+    file: &'f str,
+    tokens: &'f mut Tokens<'a>,
+    /// 0-based facet number, for messages.
+    index: usize,
+    /// The line of its `facet` keyword.
+    line: usize,
+}
+
+impl AsciiFacet<'_, '_> {
+    /// Reads `normal`, the `outer loop` of vertices (welded into `w`, their indices into `face`)
+    /// and `endfacet`.
+    fn read(&mut self, w: &mut Welder, face: &mut Vec<u32>) -> Result<(), MeshIoError> {
+        self.expect("normal")?;
+        // Normals are recomputed from the corners; degenerate facets often carry NaN ones.
+        self.numbers(None)?;
+        self.expect("outer")?;
+        self.expect("loop")?;
         face.clear();
         loop {
-            match tokens.next_token() {
-                Some((t, _)) if kw(t, "vertex") => {
-                    let p = numbers(&mut tokens)?;
+            match self.tokens.next_token() {
+                Some((t, _)) if keyword(t, "vertex") => {
+                    let p = self.numbers(Some(face.len()))?;
                     if exceeds_element_limit(w.mesh.positions.len(), 1) || exceeds_element_limit(w.mesh.num_corners(), face.len() + 1) {
-                        return Err(MeshIoError::too_large(file, at, "more than 2^32-1 vertices"));
+                        return Err(MeshIoError::too_large(self.file, Location::Line(self.line), "more than 2^32-1 vertices"));
                     }
                     face.push(w.vertex(p));
                 }
-                Some((t, line)) if kw(t, "endloop") => {
+                Some((t, line)) if keyword(t, "endloop") => {
                     if face.len() < 3 {
-                        return Err(MeshIoError::syntax(
-                            file,
-                            Location::Line(line),
-                            format!("facet {facet}: {} vertices, a facet needs 3", face.len()),
-                        ));
+                        return Err(MeshIoError::short_face(self.file, Location::Line(line), self.index, face.len()));
                     }
                     break;
                 }
                 Some((t, line)) => {
                     return Err(MeshIoError::syntax(
-                        file,
+                        self.file,
                         Location::Line(line),
-                        format!("facet {facet}: expected \"vertex\" or \"endloop\", found {:?}", show(t)),
+                        format!("facet {}: expected \"vertex\" or \"endloop\", found {:?}", self.index, show(t)),
                     ));
                 }
-                None => {
-                    return Err(MeshIoError::truncated(file, Location::Line(tokens.line()), format!("ascii STL: facet {facet}")));
-                }
+                None => return Err(self.ended()),
             }
         }
-        expect("endfacet", &mut tokens)?;
-        w.mesh.push_face(&face);
+        self.expect("endfacet")?;
+        Ok(())
     }
-    Ok(w.mesh)
+
+    fn ended(&self) -> MeshIoError {
+        MeshIoError::truncated(self.file, Location::Line(self.tokens.line()), format!("ascii STL: facet {}", self.index))
+    }
+
+    /// Consumes the keyword `word`.
+    fn expect(&mut self, word: &str) -> Result<(), MeshIoError> {
+        match self.tokens.next_token() {
+            Some((t, _)) if keyword(t, word) => Ok(()),
+            Some((t, line)) => Err(MeshIoError::syntax(
+                self.file,
+                Location::Line(line),
+                format!("facet {}: expected {word:?}, found {:?}", self.index, show(t)),
+            )),
+            None => Err(self.ended()),
+        }
+    }
+
+    /// Three numbers; those of a vertex (`corner` given) must be finite.
+    fn numbers(&mut self, corner: Option<usize>) -> Result<[f64; 3], MeshIoError> {
+        let mut p = [0.0; 3];
+        for c in &mut p {
+            let Some((t, line)) = self.tokens.next_token() else { return Err(self.ended()) };
+            let at = Location::Line(line);
+            *c = parse_f64(t)
+                .ok_or_else(|| MeshIoError::syntax(self.file, at, format!("facet {}: bad number {:?}", self.index, show(t))))?;
+            if let (Some(k), false) = (corner, c.is_finite()) {
+                return Err(MeshIoError::non_finite(self.file, at, format!("facet {} vertex {k}", self.index), show(t)));
+            }
+        }
+        Ok(p)
+    }
 }
 
 /// Writes a binary STL (faces fan-triangulated, coordinates as f32, normals from the corners).
@@ -252,15 +287,45 @@ mod tests {
     }
 
     #[test]
+    fn non_finite_vertices_name_facet_corner_and_place() {
+        // The third vertex of the second facet (line 13 of TETRA).
+        for token in ["nan", "inf", "-inf", "1e400"] {
+            let bad = TETRA.replacen("VERTEX 0 0 1", &format!("VERTEX 0 {token} 1"), 1);
+            let e = read_stl("t.stl", bad.as_bytes()).unwrap_err();
+            assert!(
+                matches!(&e, MeshIoError::NonFiniteCoordinate { at: Location::Line(13), element, value, .. }
+                    if element == "facet 1 vertex 2" && value == token),
+                "{token}: {e}"
+            );
+        }
+        // Degenerate facets often come with a NaN normal, which is recomputed anyway.
+        let nan_normal = TETRA.replacen("facet normal 0 0 -1", "facet normal nan nan nan", 1);
+        assert_eq!(read_stl("t.stl", nan_normal.as_bytes()).unwrap().num_faces(), 4);
+        let m = read_stl("t.stl", TETRA.as_bytes()).unwrap();
+        let bin = write_stl("t.stl", &m).unwrap();
+        for value in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            let mut bad = bin.clone();
+            let at = 84 + 50 + 12 + 12 * 2 + 4;
+            bad[at..at + 4].copy_from_slice(&value.to_le_bytes());
+            let e = read_stl("b.stl", &bad).unwrap_err();
+            assert!(
+                matches!(&e, MeshIoError::NonFiniteCoordinate { at: Location::Byte(b), element, value: v, .. }
+                    if *b == at as u64 && element == "facet 1 vertex 2" && *v == f64::from(value).to_string()),
+                "{value}: {e}"
+            );
+        }
+    }
+
+    #[test]
     fn ascii_errors_name_facet_and_line() {
         let bad = TETRA.replacen("vertex 1 0 0\n    endloop", "vertex 1 x 0\n    endloop", 1);
         let e = read_stl("t.stl", bad.as_bytes()).unwrap_err();
         assert!(matches!(e, MeshIoError::Syntax { at: Location::Line(6), .. }), "{e}");
-        assert!(e.to_string().contains("facet 1"), "{e}");
+        assert!(e.to_string().contains("facet 0: bad number"), "{e}");
         let e = read_stl("t.stl", b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n").unwrap_err();
         assert!(matches!(e, MeshIoError::Truncated { .. }), "{e}");
         let e = read_stl("t.stl", b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nendloop\nendfacet\n").unwrap_err();
-        assert!(matches!(e, MeshIoError::Syntax { at: Location::Line(5), .. }), "{e}");
+        assert!(matches!(e, MeshIoError::ShortFace { at: Location::Line(5), face: 0, corners: 1, .. }), "{e}");
         let e = read_stl("t.stl", b"solid x\nfacet normal 0 0 1\ninner loop\n").unwrap_err();
         assert!(matches!(e, MeshIoError::Syntax { at: Location::Line(3), .. }), "{e}");
         let e = read_stl("t.stl", b"solid x\nbanana\n").unwrap_err();
