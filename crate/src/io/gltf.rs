@@ -78,6 +78,7 @@ pub fn read_gltf_with_options(
     // and range is checked where it is used, and slightly off-spec files still load.
     let root: json::Root =
         json::deserialize::from_slice(json_bytes).map_err(|e| MeshIoError::gltf(name, format!("JSON: {e}")))?;
+    check_required_extensions(name, &root)?;
     let mut reader = Reader {
         file: name,
         root: &root,
@@ -142,8 +143,40 @@ fn split_glb<'b>(file: &str, bytes: &'b [u8]) -> Result<(&'b [u8], Option<&'b [u
     Ok((json, bin))
 }
 
+/// Extensions the reader implements: quantized attributes decode like any integer accessor.
+const IMPLEMENTED_EXTENSIONS: [&str; 1] = ["KHR_mesh_quantization"];
+
+/// Prefixes of extensions that change only how an asset looks (materials, textures, lights,
+/// metadata): the geometry reads the same without them, so requiring one is no reason to refuse.
+const APPEARANCE_EXTENSION_PREFIXES: [&str; 5] = ["KHR_materials_", "KHR_texture_", "EXT_texture_", "KHR_lights_", "KHR_xmp"];
+
+/// Extensions that compress a primitive or a buffer view: their data cannot be read as plain
+/// accessors.
+const COMPRESSION_EXTENSIONS: [&str; 3] = ["KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_meshopt_compression"];
+
+/// Whether geometry can be read correctly from an asset that requires `extension`.
+fn extension_supported(extension: &str) -> bool {
+    IMPLEMENTED_EXTENSIONS.contains(&extension) || APPEARANCE_EXTENSION_PREFIXES.iter().any(|p| extension.starts_with(p))
+}
+
+/// Refuses an asset whose `extensionsRequired` lists an extension the reader cannot honour: read
+/// without it, the geometry would be wrong (compressed bytes taken as coordinates, zeros).
+fn check_required_extensions(file: &str, root: &json::Root) -> Result<(), MeshIoError> {
+    match root.extensions_required.iter().find(|e| !extension_supported(e)) {
+        Some(extension) => Err(MeshIoError::UnsupportedExtension {
+            file: file.to_owned(),
+            extension: extension.clone(),
+            user: "the asset (extensionsRequired)".to_owned(),
+        }),
+        None => Ok(()),
+    }
+}
+
 /// One primitive's triangles in its mesh's local frame.
 struct Primitive {
+    /// Mesh and primitive index, for messages.
+    mesh: usize,
+    index: usize,
     positions: Vec<DVec3>,
     triangles: Vec<[u32; 3]>,
 }
@@ -215,7 +248,7 @@ impl<'a> Reader<'a> {
             // A document of meshes without nodes: take each mesh once, untransformed.
             for m in 0..root.meshes.len() {
                 let prims = self.mesh_primitives(m)?;
-                self.emit(&mut out, &prims, DMat4::IDENTITY)?;
+                self.emit(&mut out, &prims, DMat4::IDENTITY, None)?;
             }
             return Ok(out);
         }
@@ -240,7 +273,7 @@ impl<'a> Reader<'a> {
                         p
                     }
                 };
-                self.emit(&mut out, &prims, world)?;
+                self.emit(&mut out, &prims, world, Some(n))?;
             }
             for c in node.children.iter().flatten().rev() {
                 stack.push((c.value(), world));
@@ -249,13 +282,23 @@ impl<'a> Reader<'a> {
         Ok(out)
     }
 
-    fn emit(&mut self, out: &mut PolyMesh, prims: &[Primitive], world: DMat4) -> Result<(), MeshIoError> {
+    /// Appends `prims` transformed by `world`, the transform of `node` (none: a mesh without
+    /// nodes).
+    fn emit(&mut self, out: &mut PolyMesh, prims: &[Primitive], world: DMat4, node: Option<usize>) -> Result<(), MeshIoError> {
         // A mirroring transform turns counter-clockwise triangles clockwise (glTF 2.0 §3.7.4).
         let flip = world.determinant() < 0.0;
         for p in prims {
             self.charge(p.positions.len() + 3 * p.triangles.len(), "instancing")?;
             let base = out.positions.len() as u32;
             out.positions.extend(p.positions.iter().map(|&q| world.transform_point3(q)));
+            // Finite positions stay finite only under a finite, moderate transform.
+            if let Some(i) = out.positions[base as usize..].iter().position(|q| !q.is_finite()) {
+                let q = out.positions[base as usize + i];
+                let value = q.to_array().into_iter().find(|c| !c.is_finite()).unwrap_or(f64::NAN);
+                let under = node.map_or(String::new(), |n| format!(" under node {n}"));
+                let element = format!("mesh {} primitive {} POSITION {i}{under}", p.mesh, p.index);
+                return Err(MeshIoError::non_finite(self.file, Location::File, element, value.to_string()));
+            }
             for t in &p.triangles {
                 let [a, b, c] = t.map(|i| base + i);
                 out.push_face(&if flip { [a, c, b] } else { [a, b, c] });
@@ -276,10 +319,14 @@ impl<'a> Reader<'a> {
                 continue;
             }
             let Some(pos) = prim.attributes.get(&Checked::Valid(Semantic::Positions)) else { continue };
+            self.check_compression(m, k, prim, pos.value())?;
             let what = format!("mesh {m} primitive {k} POSITION");
             let (flat, dims) = self.read_accessor(pos.value(), &what)?;
             if dims != 3 {
                 return Err(self.err(format!("{what}: accessor {} is not VEC3", pos.value())));
+            }
+            if let Some(i) = flat.iter().position(|c| !c.is_finite()) {
+                return Err(MeshIoError::non_finite(self.file, Location::File, format!("{what} {}", i / 3), flat[i].to_string()));
             }
             let positions: Vec<DVec3> = flat.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])).collect();
             let nv = positions.len();
@@ -318,9 +365,50 @@ impl<'a> Reader<'a> {
                     None => Vec::new(),
                 },
             };
-            prims.push(Primitive { positions, triangles });
+            prims.push(Primitive { mesh: m, index: k, positions, triangles });
         }
         Ok(prims)
+    }
+
+    /// Refuses primitive `k` of mesh `m` when it is compressed (Draco) and its POSITION accessor
+    /// (`position`) has no uncompressed fallback: such an accessor has no buffer view, and would
+    /// read as zeros.
+    fn check_compression(&self, m: usize, k: usize, prim: &json::mesh::Primitive, position: usize) -> Result<(), MeshIoError> {
+        let Some(extensions) = &prim.extensions else { return Ok(()) };
+        let Some(extension) = COMPRESSION_EXTENSIONS.iter().find(|e| extensions.others.contains_key(**e)) else {
+            return Ok(());
+        };
+        let fallback = self.root.accessors.get(position).is_some_and(|a| a.buffer_view.is_some() || a.sparse.is_some());
+        if fallback {
+            return Ok(());
+        }
+        Err(MeshIoError::UnsupportedExtension {
+            file: self.file.to_owned(),
+            extension: (*extension).to_owned(),
+            user: format!("mesh {m} primitive {k}"),
+        })
+    }
+
+    /// Refuses buffer view `v` when it is meshopt-compressed and its buffer is only a placeholder
+    /// (`"fallback": true`): the bytes there are not the data.
+    fn check_view_compression(&self, v: usize, view: &json::buffer::View) -> Result<(), MeshIoError> {
+        let Some(extensions) = &view.extensions else { return Ok(()) };
+        let Some(extension) = COMPRESSION_EXTENSIONS.iter().find(|e| extensions.others.contains_key(**e)) else {
+            return Ok(());
+        };
+        let buffer_extensions = self.root.buffers.get(view.buffer.value()).and_then(|b| b.extensions.as_ref());
+        let placeholder = buffer_extensions.is_some_and(|e| {
+            let fallback = |x: &&str| e.others.get(*x).and_then(|o| o.get("fallback")).and_then(serde_json::Value::as_bool);
+            COMPRESSION_EXTENSIONS.iter().any(|x| fallback(x) == Some(true))
+        });
+        if !placeholder {
+            return Ok(());
+        }
+        Err(MeshIoError::UnsupportedExtension {
+            file: self.file.to_owned(),
+            extension: (*extension).to_owned(),
+            user: format!("buffer view {v}"),
+        })
     }
 
     /// The bytes of buffer `b`, loading it on first use.
@@ -365,6 +453,7 @@ impl<'a> Reader<'a> {
     /// The bytes of buffer view `v`, bounds-checked against its buffer.
     fn view(&mut self, v: usize, what: &str) -> Result<(&[u8], Option<usize>), MeshIoError> {
         let view = self.root.buffer_views.get(v).ok_or_else(|| self.err(format!("{what}: buffer view {v} does not exist")))?;
+        self.check_view_compression(v, view)?;
         let b = view.buffer.value();
         self.load_buffer(b)?;
         let data = self.buffers.get(&b).map(Vec::as_slice).unwrap_or(&[]);
@@ -950,6 +1039,89 @@ mod tests {
         let uri = format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bin));
         let doc = doc_with(r#"[{"mesh":0,"children":[1]},{"children":[0]}]"#, r#""scene":0,"scenes":[{"nodes":[0]}],"#, &uri);
         assert_eq!(read_gltf("c.gltf", doc.as_bytes()).unwrap().num_faces(), 1);
+    }
+
+    /// [`doc_with`] for one node and an embedded buffer of `bin`, edited by `edit`.
+    fn edited_doc(bin: &[u8], edit: impl FnOnce(&mut serde_json::Value)) -> Vec<u8> {
+        let uri = format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(bin));
+        let mut doc: serde_json::Value = serde_json::from_str(&doc_with(r#"[{"mesh":0}]"#, "", &uri)).unwrap();
+        edit(&mut doc);
+        serde_json::to_vec(&doc).unwrap()
+    }
+
+    #[test]
+    fn non_finite_positions_name_the_accessor_element() {
+        for value in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            let mut bin = triangle_bin();
+            // The z of the third position.
+            bin[32..36].copy_from_slice(&value.to_le_bytes());
+            let e = read_gltf("n.gltf", &edited_doc(&bin, |_| {})).unwrap_err();
+            assert!(
+                matches!(&e, MeshIoError::NonFiniteCoordinate { at: Location::File, element, value: v, .. }
+                    if element == "mesh 0 primitive 0 POSITION 2" && *v == f64::from(value).to_string()),
+                "{value}: {e}"
+            );
+        }
+        // A translation beyond the f32 range (1e39 reads as infinity) moves finite positions to
+        // infinity.
+        let doc = edited_doc(&triangle_bin(), |d| d["nodes"][0]["translation"] = serde_json::json!([1e39, 0, 0]));
+        let e = read_gltf("t.gltf", &doc).unwrap_err();
+        assert!(
+            matches!(&e, MeshIoError::NonFiniteCoordinate { element, .. } if element == "mesh 0 primitive 0 POSITION 0 under node 0"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn unsupported_required_extensions_are_named() {
+        let bin = triangle_bin();
+        let required = |names: &[&str]| {
+            let names = names.to_vec();
+            read_gltf("r.gltf", &edited_doc(&bin, |d| d["extensionsRequired"] = serde_json::json!(names)))
+        };
+        for ext in ["KHR_draco_mesh_compression", "EXT_meshopt_compression", "EXT_mesh_gpu_instancing"] {
+            let e = required(&["KHR_materials_unlit", ext]).unwrap_err();
+            assert!(
+                matches!(&e, MeshIoError::UnsupportedExtension { extension, user, .. }
+                    if extension == ext && user == "the asset (extensionsRequired)"),
+                "{ext}: {e}"
+            );
+            assert!(e.to_string().contains(ext), "{e}");
+        }
+        // Quantized attributes are implemented; materials and textures do not change geometry.
+        assert_eq!(required(&["KHR_mesh_quantization", "KHR_materials_unlit", "KHR_texture_transform"]).unwrap().num_faces(), 1);
+    }
+
+    #[test]
+    fn compressed_primitives_without_fallback_are_refused() {
+        let bin = triangle_bin();
+        let draco = serde_json::json!({ "KHR_draco_mesh_compression": { "bufferView": 0, "attributes": { "POSITION": 0 } } });
+        // Used but not required, POSITION without a buffer view: it would read as three zeros.
+        let doc = edited_doc(&bin, |d| {
+            d["extensionsUsed"] = serde_json::json!(["KHR_draco_mesh_compression"]);
+            d["meshes"][0]["primitives"][0]["extensions"] = draco.clone();
+            d["accessors"][0].as_object_mut().unwrap().remove("bufferView");
+        });
+        let e = read_gltf("d.gltf", &doc).unwrap_err();
+        assert!(
+            matches!(&e, MeshIoError::UnsupportedExtension { extension, user, .. }
+                if extension == "KHR_draco_mesh_compression" && user == "mesh 0 primitive 0"),
+            "{e}"
+        );
+        // With an uncompressed fallback the plain accessors are read.
+        let doc = edited_doc(&bin, |d| d["meshes"][0]["primitives"][0]["extensions"] = draco.clone());
+        assert_eq!(read_gltf("d.gltf", &doc).unwrap().positions[1], DVec3::X);
+        // A meshopt view over a placeholder buffer holds no plain data.
+        let doc = edited_doc(&bin, |d| {
+            d["bufferViews"][0]["extensions"] = serde_json::json!({ "EXT_meshopt_compression": { "buffer": 0, "byteLength": 36 } });
+            d["buffers"][0]["extensions"] = serde_json::json!({ "EXT_meshopt_compression": { "fallback": true } });
+        });
+        let e = read_gltf("m.gltf", &doc).unwrap_err();
+        assert!(
+            matches!(&e, MeshIoError::UnsupportedExtension { extension, user, .. }
+                if extension == "EXT_meshopt_compression" && user == "buffer view 0"),
+            "{e}"
+        );
     }
 
     #[test]
