@@ -7,7 +7,8 @@
 use super::UserError;
 use squadgen::cdf::write::{to_csv, to_safetensors, vertex_attributes, ColorField};
 use squadgen::cdf::{farthest_point_sampling, prepare_quad_mesh, ChartSplit, DEFAULT_SAMPLES, DEFAULT_SHARP_ANGLE_DEG};
-use squadgen::io::{read_mesh_path, write_mesh_path};
+use super::input::read_surface;
+use squadgen::io::write_mesh_path;
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -76,7 +77,7 @@ pub fn run(args: &CdfArgs) -> Result<ExitCode, UserError> {
         }
     }
     let file = args.mesh.display().to_string();
-    let input = read_mesh_path(&args.mesh)?;
+    let input = read_surface(&args.mesh)?;
     let prepared = prepare_quad_mesh(&input, args.repair).map_err(|e| UserError(format!("{file}: {e}")))?;
     for line in &prepared.repairs {
         eprintln!("squadgen: {file}: {line}");

@@ -3,7 +3,8 @@
 //! normalised OBJ files and one `DIR/manifest.tsv` row per component.
 
 use super::{print_json, UserError};
-use squadgen::io::{read_mesh_path, write_mesh_path, MeshAttributes};
+use super::input::read_surface;
+use squadgen::io::{write_mesh_path, MeshAttributes};
 use squadgen::recover::curate::{judge, CurateOptions, Deduplicator, Reason};
 use squadgen::recover::{recover, RecoverOptions};
 use std::fmt::Write as _;
@@ -60,7 +61,7 @@ pub fn run(args: &CurateArgs) -> Result<ExitCode, UserError> {
     let mut rows = Vec::new();
     for input in &args.inputs {
         let source = input.display().to_string();
-        let mesh = read_mesh_path(input)?;
+        let mesh = read_surface(input)?;
         let r = recover(&mesh, &RecoverOptions::default()).map_err(|e| UserError(format!("{source}: {e}")))?;
         let stem = input.file_stem().map_or_else(|| "mesh".to_owned(), |s| s.to_string_lossy().into_owned());
         for (i, comp) in r.components.iter().enumerate() {

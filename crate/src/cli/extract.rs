@@ -7,7 +7,8 @@
 use super::{print_json, UserError};
 use squadgen::extract::pipeline::StageSeconds;
 use squadgen::extract::{extract_quad_mesh_reporting, ExtractOptions, ExtractReport, FileFields, Stage};
-use squadgen::io::{read_mesh_path, write_mesh_path, MeshAttributes};
+use super::input::read_surface;
+use squadgen::io::{write_mesh_path, MeshAttributes};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -111,11 +112,8 @@ pub struct ExtractArgs {
 /// Runs `extract`.
 pub fn run(args: &ExtractArgs) -> Result<ExitCode, UserError> {
     let options = args.stages.options()?;
-    let poly = read_mesh_path(&args.mesh)?;
+    let poly = read_surface(&args.mesh)?;
     let at = |e: &dyn std::fmt::Display| UserError(format!("{}: {e}", args.mesh.display()));
-    if poly.num_faces() == 0 {
-        return Err(at(&"the mesh has no faces"));
-    }
     if !poly.is_all_triangle() {
         return Err(at(&"not a triangle mesh (the fields are read per triangle)"));
     }

@@ -2,7 +2,7 @@
 
 use super::{print_json, UserError};
 use squadgen::io::read_mesh_path;
-use squadgen::mesh::{summarize, MeshInfo, MeshSummary};
+use squadgen::mesh::{check_has_area, summarize, MeshInfo, MeshSummary};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -16,7 +16,17 @@ pub struct InfoArgs {
     json: bool,
 }
 
-/// Runs `info`.
+/// The JSON shape of `info --json`: the library's report plus whether the mesh has a surface.
+#[derive(serde::Serialize)]
+struct InfoJson<'a> {
+    #[serde(flatten)]
+    info: MeshInfo<'a>,
+    /// Why the mesh has no surface (all faces of zero area, all vertices at one point), or null.
+    degenerate: Option<String>,
+}
+
+/// Runs `info`. A mesh without a surface is still described (that is what `info` is for), with
+/// the reason the other commands refuse it.
 pub fn run(args: &InfoArgs) -> Result<ExitCode, UserError> {
     let mesh = read_mesh_path(&args.mesh)?;
     if mesh.num_faces() == 0 {
@@ -24,10 +34,15 @@ pub fn run(args: &InfoArgs) -> Result<ExitCode, UserError> {
         return Err(UserError(format!("{}: {e}", args.mesh.display())));
     }
     let s = summarize(&mesh);
+    let file = args.mesh.display().to_string();
+    let degenerate = check_has_area(&mesh).err().map(|e| e.to_string());
     if args.json {
-        print_json(&MeshInfo::new(&args.mesh.display().to_string(), &s))?;
+        print_json(&InfoJson { info: MeshInfo::new(&file, &s), degenerate })?;
     } else {
-        print_text(&args.mesh.display().to_string(), &s);
+        print_text(&file, &s);
+        if let Some(why) = degenerate {
+            println!("  degenerate          {why}");
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

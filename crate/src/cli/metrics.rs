@@ -3,7 +3,8 @@
 //! Argument parsing and printing only; the work is in `squadgen::layout`.
 
 use super::{print_json, UserError};
-use squadgen::io::{read_mesh_path, write_ply, MeshAttributes};
+use super::input::read_surface;
+use squadgen::io::{write_ply, MeshAttributes};
 use squadgen::layout::{analyze, ComplexMode, ComponentMetrics, MetricsOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -31,7 +32,7 @@ pub struct MetricsArgs {
 
 /// Runs `metrics`.
 pub fn run(args: &MetricsArgs) -> Result<ExitCode, UserError> {
-    let mesh = read_mesh_path(&args.mesh)?;
+    let mesh = read_surface(&args.mesh)?;
     let at = |e: squadgen::layout::LayoutError| UserError(format!("{}: {e}", args.mesh.display()));
     let options = MetricsOptions {
         mode: if args.layout_mode { ComplexMode::Layout } else { ComplexMode::Evaluation },
@@ -39,13 +40,7 @@ pub fn run(args: &MetricsArgs) -> Result<ExitCode, UserError> {
     };
     let reference = match &args.reference {
         None => None,
-        Some(path) => {
-            let r = read_mesh_path(path)?;
-            if r.num_faces() == 0 {
-                return Err(UserError(format!("{}: reference mesh has no faces", path.display())));
-            }
-            Some(r.triangulated().0)
-        }
+        Some(path) => Some(read_surface(path)?.triangulated().0),
     };
     let analysis = analyze(&mesh, options.mode).map_err(at)?;
     let metrics = analysis.metrics(reference.as_ref(), options.hausdorff_samples).map_err(at)?;

@@ -8,6 +8,7 @@ mod cdf;
 mod curate;
 mod extract;
 mod info;
+mod input;
 mod metrics;
 mod recover;
 mod roundtrip;

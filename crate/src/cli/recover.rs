@@ -2,7 +2,8 @@
 //! section 7.1) of any supported mesh file; writes the merged mesh and reports what is left.
 
 use super::{print_json, UserError};
-use squadgen::io::{read_mesh_path, write_mesh_path, MeshAttributes};
+use super::input::read_surface;
+use squadgen::io::{write_mesh_path, MeshAttributes};
 use squadgen::recover::{recover, RecoverOptions, RecoverySummary};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -31,7 +32,7 @@ struct RecoverJson {
 
 /// Runs `recover`.
 pub fn run(args: &RecoverArgs) -> Result<ExitCode, UserError> {
-    let mesh = read_mesh_path(&args.mesh)?;
+    let mesh = read_surface(&args.mesh)?;
     let start = Instant::now();
     let r = recover(&mesh, &RecoverOptions::default()).map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;
     let seconds = start.elapsed().as_secs_f64();

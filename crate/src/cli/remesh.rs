@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 use squadgen::extract::{extract_quad_mesh_reporting, ExtractOptions, ExtractReport};
-use squadgen::io::{read_mesh_path, write_mesh_path, MeshAttributes};
+use squadgen::io::{write_mesh_path, MeshAttributes};
 use squadgen::synthesize::generate::{generate, Models};
 use squadgen::synthesize::{field_safetensors, field_source, prepare, summarize_fields, FieldSummary, Frame, PrepareOptions};
 use squadgen_nets::pipeline::GenerateOptions;
@@ -19,6 +19,7 @@ use squadgen_nets::taubin::TaubinParams;
 use squadgen_nets::{BackendKind, Ctx, NetsConfig};
 
 use super::extract::StageArgs;
+use super::input::read_surface;
 use super::{print_json, UserError};
 
 /// Arguments of `squadgen remesh`.
@@ -115,10 +116,7 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
         _ => Sampler::default(),
     };
     let at = |e: &dyn std::fmt::Display| UserError(format!("{}: {e}", args.mesh.display()));
-    let poly = read_mesh_path(&args.mesh)?;
-    if poly.num_faces() == 0 {
-        return Err(at(&"the mesh has no faces"));
-    }
+    let poly = read_surface(&args.mesh)?;
     let (tri, _) = poly.triangulated();
     let log = args.stages.stage_log();
 

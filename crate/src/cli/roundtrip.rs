@@ -8,7 +8,8 @@ use super::extract::{print_seconds, StageArgs};
 use super::{print_json, UserError};
 use squadgen::extract::pipeline::{ChartGrading, InputAtOutputFaces, InputSummary, OutputSummary, RemeshTarget, StageSeconds};
 use squadgen::extract::{roundtrip_reporting, RoundTripOptions};
-use squadgen::io::{read_mesh_path, write_mesh_path, MeshAttributes};
+use super::input::read_surface;
+use squadgen::io::{write_mesh_path, MeshAttributes};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -77,7 +78,7 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
         n => return Err(UserError(format!("--edges-across {n} must be a finite number ≥ 0"))),
     };
     let extract = args.stages.options()?;
-    let quad = read_mesh_path(&args.mesh)?;
+    let quad = read_surface(&args.mesh)?;
     let options = RoundTripOptions { extract, target, grading, noise: args.noise, seed: args.seed, ..RoundTripOptions::default() };
     let log = args.stages.stage_log();
     let r = roundtrip_reporting(&quad, &options, &|stage| log.line(stage)).map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;

@@ -12,7 +12,7 @@ mod halfedge;
 pub use halfedge::{EdgeId, FaceId, HalfEdgeMesh, HalfedgeId, OutgoingIter, TopologyError, VertexId};
 mod validate;
 
-pub use validate::{MeshError, ValidatedMesh, Validation, ValidationMode, ValidationReport};
+pub use validate::{check_has_area, MeshError, ValidatedMesh, Validation, ValidationMode, ValidationReport};
 mod normalize;
 
 pub use normalize::{Normalization, RADIUS_FACTOR};

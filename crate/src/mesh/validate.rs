@@ -89,6 +89,54 @@ pub enum MeshError {
     /// Repair could not produce a mesh that half-edge connectivity accepts.
     #[error("mesh could not be repaired: {0}")]
     Topology(#[from] TopologyError),
+    /// Every vertex the faces use is at one point: there is no surface to process.
+    #[error("all {vertices} vertices of the faces are at one point: the mesh has no surface")]
+    SinglePoint {
+        /// Distinct vertices the faces use.
+        vertices: usize,
+    },
+    /// Every face has zero area (below the zero-area threshold): there is no surface to process.
+    #[error("all {faces} faces have zero area: the mesh has no surface")]
+    NoArea {
+        /// Faces checked.
+        faces: usize,
+    },
+}
+
+/// Refuses a mesh without a surface: the vertices its faces use all at one point, or every face
+/// of zero area (at most [`Validation::strict`]'s `zero_area_ratio` × bbox diagonal²). Such a mesh
+/// reads fine, but no stage can lay it out, sample it or measure it, and several would report
+/// NaN or an empty result instead of an error. Faces with out-of-range indices or non-finite
+/// corners are left to [`Validation::check`]; a mesh with no other faces passes.
+pub fn check_has_area(mesh: &PolyMesh) -> Result<(), MeshError> {
+    check_has_area_with(mesh, Validation::strict().zero_area_ratio)
+}
+
+/// [`check_has_area`] with an explicit zero-area ratio.
+fn check_has_area_with(mesh: &PolyMesh, zero_area_ratio: f64) -> Result<(), MeshError> {
+    let nv = mesh.num_vertices();
+    let usable = |f: &[u32]| f.iter().all(|&v| (v as usize) < nv && mesh.positions[v as usize].is_finite());
+    let mut used = vec![false; nv];
+    let mut faces = 0;
+    for face in mesh.faces().filter(|f| usable(f)) {
+        faces += 1;
+        for &v in face {
+            used[v as usize] = true;
+        }
+    }
+    let points: Vec<DVec3> = (0..nv).filter(|&v| used[v]).map(|v| mesh.positions[v]).collect();
+    let Some((lo, hi)) = bounding_box(&points) else { return Ok(()) };
+    if lo == hi {
+        return Err(MeshError::SinglePoint { vertices: points.len() });
+    }
+    let diag = (hi - lo).length();
+    let min_area = zero_area_ratio * diag * diag;
+    let has_area = mesh.faces().filter(|f| usable(f)).any(|f| polygon_vector_area(&mesh.positions, f).length() > min_area);
+    if has_area {
+        Ok(())
+    } else {
+        Err(MeshError::NoArea { faces })
+    }
 }
 
 /// Strict: any problem is an error. Repair: fix what can be fixed and report it.
@@ -131,6 +179,10 @@ impl Validation {
         let (nv, nf) = (mesh.num_vertices(), mesh.num_faces());
         if nv == 0 || nf == 0 {
             return Err(MeshError::Empty { vertices: nv, faces: nf });
+        }
+        // A negative ratio keeps zero-area faces, so a mesh of them only is not a problem then.
+        if self.zero_area_ratio >= 0.0 {
+            check_has_area_with(mesh, self.zero_area_ratio)?;
         }
         let mut report = ValidationReport::default();
         let finite: Vec<bool> = mesh.positions.iter().map(|p| p.is_finite()).collect();
@@ -472,6 +524,31 @@ mod tests {
     fn clean_mesh_passes_strict() {
         let v = Validation::strict().check(&quad_strip()).unwrap();
         assert!(v.report.is_clean());
+    }
+
+    #[test]
+    fn meshes_without_a_surface_are_typed_errors() {
+        // Two collinear triangles, and two triangles with every corner at one point.
+        let line = PolyMesh::from_faces(vec![DVec3::ZERO, DVec3::X, DVec3::new(2.0, 0.0, 0.0), DVec3::new(3.0, 0.0, 0.0)], [[0u32, 1, 2], [1, 2, 3]]);
+        assert_eq!(check_has_area(&line), Err(MeshError::NoArea { faces: 2 }));
+        let point = PolyMesh::from_faces(vec![DVec3::ONE; 4], [[0u32, 1, 2], [1, 2, 3]]);
+        assert_eq!(check_has_area(&point), Err(MeshError::SinglePoint { vertices: 4 }));
+        assert_eq!(check_has_area(&point).unwrap_err().to_string(), "all 4 vertices of the faces are at one point: the mesh has no surface");
+        for mode in [Validation::strict(), Validation::repair()] {
+            assert_eq!(mode.check(&line).unwrap_err(), MeshError::NoArea { faces: 2 });
+            assert_eq!(mode.check(&point).unwrap_err(), MeshError::SinglePoint { vertices: 4 });
+        }
+        // One face with area is enough; an unused far vertex does not count.
+        let mut some = line.clone();
+        some.positions.push(DVec3::Y);
+        some.push_face(&[0, 1, 4]);
+        assert_eq!(check_has_area(&some), Ok(()));
+        let mut far = point.clone();
+        far.positions.push(DVec3::splat(9.0));
+        assert_eq!(check_has_area(&far), Err(MeshError::SinglePoint { vertices: 4 }));
+        // A negative ratio keeps zero-area faces: such a mesh is then left to the other checks.
+        let keep = Validation { zero_area_ratio: -1.0, ..Validation::repair() };
+        assert!(!matches!(keep.check(&line), Err(MeshError::NoArea { .. })));
     }
 
     #[test]
