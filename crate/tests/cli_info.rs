@@ -106,3 +106,75 @@ fn bad_input_exits_2_and_names_the_file() {
     assert_eq!(out.status.code(), Some(2));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn non_finite_degenerate_and_unsupported_input_is_named() {
+    let dir = std::env::temp_dir().join(format!("squadgen-degenerate-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, bytes: &[u8]| {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).unwrap();
+        path.to_str().unwrap().to_owned()
+    };
+    let nan = write("nan.obj", b"v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n");
+    let out = squadgen(&["info", &nan]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("nan.obj:2: vertex 1: coordinate nan is not a finite number"), "{err}");
+    let short = write("short.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2 0 1\n");
+    let out = squadgen(&["info", &short]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("short.off:6: face 0 has 2 vertices"), "{out:?}");
+
+    // Collinear and single-point meshes: info describes them and says why, the others refuse.
+    let line = write("line.obj", b"v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n");
+    let point = write("point.obj", b"v 1 1 1\nv 1 1 1\nv 1 1 1\nf 1 2 3\n");
+    let out = squadgen(&["info", "--json", &line]);
+    assert!(out.status.success(), "{out:?}");
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["degenerate"], "all 1 faces have zero area: the mesh has no surface");
+    assert_eq!(j["faces"], 1);
+    let out = squadgen(&["info", &point]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("degenerate          all 3 vertices of the faces are at one point"), "{out:?}");
+    let cube = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/io/cube_quads.obj");
+    let cube = cube.to_str().unwrap();
+    let out_obj = dir.join("out.obj");
+    let out_obj = out_obj.to_str().unwrap();
+    let curated = dir.join("curated");
+    let curated = curated.to_str().unwrap();
+    for args in [
+        vec!["recover", &line, "-o", out_obj],
+        vec!["recover", &point, "-o", out_obj],
+        vec!["metrics", cube, "--reference", &line],
+        vec!["curate", &point, "-o", curated],
+    ] {
+        let out = squadgen(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("the mesh has no surface") && (err.contains("line.obj") || err.contains("point.obj")), "{args:?}: {err}");
+    }
+
+    // A glTF that needs Draco is refused by name, curate included.
+    let draco = write(
+        "draco.gltf",
+        br#"{"asset":{"version":"2.0"},"extensionsUsed":["KHR_draco_mesh_compression"],
+            "extensionsRequired":["KHR_draco_mesh_compression"],"meshes":[],"nodes":[]}"#,
+    );
+    for args in [vec!["info", &draco], vec!["curate", &draco, "-o", curated]] {
+        let out = squadgen(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("draco.gltf: the asset (extensionsRequired) needs glTF extension KHR_draco_mesh_compression"), "{err}");
+    }
+
+    // Numeric options are refused when parsed, before any file is read.
+    for (args, wrong) in [
+        (vec!["cdf", cube, "-o", "x.ply", "--sharp-angle", "nan"], "invalid value 'nan' for '--sharp-angle <SHARP_ANGLE>': nan is not a finite number"),
+        (vec!["cdf", cube, "-o", "x.ply", "--samples", "1000000000000"], "1000000000000 is not in 1..=10000000"),
+    ] {
+        let out = squadgen(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(wrong), "{args:?}: {err}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -4,8 +4,10 @@
 //! per sample (the largest farthest-point subset when `--fps` is given); `.safetensors` every
 //! sample under the published feature names, plus `_fps_K` subsets for each K of `--fps`.
 
+use super::args::{self, MAX_SAMPLES};
 use super::UserError;
 use squadgen::cdf::write::{to_csv, to_safetensors, vertex_attributes, ColorField};
+use squadgen::cdf::densify::MAX_DENSIFY;
 use squadgen::cdf::{farthest_point_sampling, prepare_quad_mesh, ChartSplit, DEFAULT_SAMPLES, DEFAULT_SHARP_ANGLE_DEG};
 use super::input::read_surface;
 use squadgen::io::write_mesh_path;
@@ -30,21 +32,22 @@ pub struct CdfArgs {
     /// Output file: .ply (mesh with fields), .csv or .safetensors (samples).
     #[arg(short, long)]
     output: PathBuf,
-    /// Number of area-weighted uniform random samples (CDFGen's -n).
-    #[arg(long, default_value_t = DEFAULT_SAMPLES)]
+    /// Number of area-weighted uniform random samples (CDFGen's -n; 1 to 10 000 000).
+    #[arg(long, default_value_t = DEFAULT_SAMPLES, value_parser = args::count(1, MAX_SAMPLES))]
     samples: usize,
     /// Also take farthest-point subsets of these sizes (comma-separated, e.g. 1024,4096; first
-    /// point = sample 0). CSV output writes the largest subset.
-    #[arg(long, value_delimiter = ',')]
+    /// point = sample 0; each 1 to --samples). CSV output writes the largest subset.
+    #[arg(long, value_delimiter = ',', value_parser = args::count(1, MAX_SAMPLES))]
     fps: Vec<usize>,
     /// Random seed of the sampler (CDFGen's -s).
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Densification factor N of appendix A.2 (0 = none; N = 1 splits every chart into 4).
-    #[arg(long, default_value_t = 0)]
+    /// Densification factor N of appendix A.2 (0 = none; N = 1 splits every chart into 4; at
+    /// most 64).
+    #[arg(long, default_value_t = 0, value_parser = args::count_u32(0, MAX_DENSIFY.into()))]
     densify: u32,
-    /// Dihedral angle in degrees below which edge loops bound charts (CDFGen's -a).
-    #[arg(long, default_value_t = DEFAULT_SHARP_ANGLE_DEG)]
+    /// Dihedral angle in degrees below which edge loops bound charts (CDFGen's -a; in (0, 180]).
+    #[arg(long, default_value_t = DEFAULT_SHARP_ANGLE_DEG, value_parser = args::ANGLE_DEG)]
     sharp_angle: f64,
     /// Repair the mesh (weld, drop bad faces, reorient) and split non-quads instead of failing.
     #[arg(long)]

@@ -3,6 +3,7 @@
 //! normalised OBJ files and one `DIR/manifest.tsv` row per component.
 
 use super::{print_json, UserError};
+use super::args::{self, MAX_MESH_FACES};
 use super::input::read_surface;
 use squadgen::io::{write_mesh_path, MeshAttributes};
 use squadgen::recover::curate::{judge, CurateOptions, Deduplicator, Reason};
@@ -20,11 +21,11 @@ pub struct CurateArgs {
     /// Output folder for accepted components and manifest.tsv.
     #[arg(short, long)]
     output: PathBuf,
-    /// Fewest faces per component (LoopQuad -m).
-    #[arg(long, default_value_t = CurateOptions::default().min_faces)]
+    /// Fewest faces per component (LoopQuad -m; 1 to 2^32-1).
+    #[arg(long, default_value_t = CurateOptions::default().min_faces, value_parser = args::count(1, MAX_MESH_FACES))]
     min_faces: usize,
-    /// Lowest loop simplicity S_l (LoopQuad -q; the paper's dataset used 0.618).
-    #[arg(long, default_value_t = CurateOptions::default().min_loop_simplicity)]
+    /// Lowest loop simplicity S_l (LoopQuad -q; in [0, 1]; the paper's dataset used 0.618).
+    #[arg(long, default_value_t = CurateOptions::default().min_loop_simplicity, value_parser = args::UNIT)]
     min_loop_simplicity: f64,
     /// Print a JSON summary instead of text.
     #[arg(long)]

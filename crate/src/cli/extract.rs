@@ -7,6 +7,7 @@
 use super::{print_json, UserError};
 use squadgen::extract::pipeline::StageSeconds;
 use squadgen::extract::{extract_quad_mesh_reporting, ExtractOptions, ExtractReport, FileFields, Stage};
+use super::args::{self, MAX_LEVELS, MAX_REFINED_FACES, MAX_RING_SIZE, MAX_SMOOTH};
 use super::input::read_surface;
 use squadgen::io::{write_mesh_path, MeshAttributes};
 use std::path::PathBuf;
@@ -15,23 +16,24 @@ use std::process::ExitCode;
 /// Settings shared by `extract` and `roundtrip` (published QuadExtraction defaults).
 #[derive(clap::Args, Debug, Clone)]
 pub struct StageArgs {
-    /// Vertex rings of the local-maximum seed test (QuadExtraction's --ringsize).
-    #[arg(long, default_value_t = 8)]
+    /// Vertex rings of the local-maximum seed test (QuadExtraction's --ringsize; 1 to 64).
+    #[arg(long, default_value_t = 8, value_parser = args::count(1, MAX_RING_SIZE))]
     pub ring_size: usize,
-    /// Faces with CDF below this are walls (QuadExtraction's -t).
-    #[arg(long, default_value_t = 0.1)]
+    /// Faces with CDF below this are walls (QuadExtraction's -t; in [0, 1)).
+    #[arg(long, default_value_t = 0.1, value_parser = args::THRESHOLD)]
     pub threshold: f64,
-    /// Dihedral angle in degrees (180 = flat) at or below which edges are sharp features (-a).
-    #[arg(long, default_value_t = 150.0)]
+    /// Dihedral angle in degrees (180 = flat) at or below which edges are sharp features (-a; in
+    /// (0, 180]).
+    #[arg(long, default_value_t = 150.0, value_parser = args::ANGLE_DEG)]
     pub sharp_angle: f64,
-    /// Subdivision levels of the refinement (-s; 0 writes the layout itself).
-    #[arg(long, default_value_t = 3)]
+    /// Subdivision levels of the refinement (-s; 0 writes the layout itself; at most 16).
+    #[arg(long, default_value_t = 3, value_parser = args::count_u32(0, MAX_LEVELS))]
     pub levels: u32,
-    /// Smoothing rounds per refinement level (-r).
-    #[arg(long, default_value_t = 15)]
+    /// Smoothing rounds per refinement level (-r; 0 to 1000).
+    #[arg(long, default_value_t = 15, value_parser = args::count_u32(0, MAX_SMOOTH))]
     pub smooth: u32,
-    /// No refinement level is started that would give more faces than this.
-    #[arg(long, default_value_t = 20_000)]
+    /// No refinement level is started that would give more faces than this (1 to 10 000 000).
+    #[arg(long, default_value_t = 20_000, value_parser = args::count(1, MAX_REFINED_FACES))]
     pub max_faces: usize,
     /// Print each stage to stderr as it starts (the default when stderr is a terminal).
     #[arg(long, conflicts_with = "quiet")]
@@ -66,17 +68,9 @@ impl StageArgs {
         StageLog { start: std::time::Instant::now(), enabled }
     }
 
-    /// The extraction options these arguments describe (remeshing left to the caller).
-    pub fn options(&self) -> Result<ExtractOptions, UserError> {
-        if !(self.threshold >= 0.0 && self.threshold < 1.0) {
-            return Err(UserError(format!("--threshold {} must be in [0, 1)", self.threshold)));
-        }
-        if !(self.sharp_angle > 0.0 && self.sharp_angle <= 180.0) {
-            return Err(UserError(format!("--sharp-angle {} must be in (0, 180]", self.sharp_angle)));
-        }
-        if self.ring_size == 0 {
-            return Err(UserError("--ring-size must be at least 1".into()));
-        }
+    /// The extraction options these arguments describe (remeshing left to the caller); the
+    /// values were range-checked when parsed ([`super::args`]).
+    pub fn options(&self) -> ExtractOptions {
         let mut o = ExtractOptions::default();
         o.cluster.ring_size = self.ring_size;
         o.cluster.threshold = self.threshold;
@@ -87,7 +81,7 @@ impl StageArgs {
             max_faces: self.max_faces,
             ..Default::default()
         });
-        Ok(o)
+        o
     }
 }
 
@@ -111,7 +105,7 @@ pub struct ExtractArgs {
 
 /// Runs `extract`.
 pub fn run(args: &ExtractArgs) -> Result<ExitCode, UserError> {
-    let options = args.stages.options()?;
+    let options = args.stages.options();
     let poly = read_surface(&args.mesh)?;
     let at = |e: &dyn std::fmt::Display| UserError(format!("{}: {e}", args.mesh.display()));
     if !poly.is_all_triangle() {

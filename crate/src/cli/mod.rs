@@ -4,6 +4,7 @@
 //! 2 bad input or usage (the typed error goes to stderr), 70 an internal error (a bug: the
 //! message asks for a report). No input makes the program exit with Rust's panic code 101.
 
+mod args;
 mod cdf;
 mod curate;
 mod extract;
@@ -114,4 +115,50 @@ pub fn print_json<T: serde::Serialize>(value: &T) -> Result<(), UserError> {
     let text = serde_json::to_string_pretty(value)?;
     println!("{text}");
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
+        Cli::try_parse_from(std::iter::once("squadgen").chain(args.iter().copied()))
+    }
+
+    #[test]
+    fn every_default_is_inside_its_range() {
+        // Defaults go through the value parsers: an out-of-range default would fail here.
+        for args in [
+            &["cdf", "m.obj", "-o", "o.ply"][..],
+            &["curate", "m.obj", "-o", "dir"],
+            &["extract", "m.obj", "--fields", "f.npz", "-o", "o.obj"],
+            &["roundtrip", "m.obj", "-o", "o.obj"],
+        ] {
+            parse(args).unwrap_or_else(|e| panic!("{args:?}: {e}"));
+        }
+    }
+
+    #[test]
+    fn numeric_options_are_checked_when_parsed() {
+        for (args, wrong) in [
+            (&["cdf", "m.obj", "-o", "o.ply", "--sharp-angle", "nan"][..], "nan is not a finite number"),
+            (&["cdf", "m.obj", "-o", "o.ply", "--sharp-angle", "0"], "0 is not in (0, 180]"),
+            (&["cdf", "m.obj", "-o", "o.ply", "--samples", "1000000000000"], "1000000000000 is not in 1..=10000000"),
+            (&["cdf", "m.obj", "-o", "o.ply", "--fps", "16,0"], "0 is not in 1..=10000000"),
+            (&["cdf", "m.obj", "-o", "o.ply", "--densify", "65"], "65 is not in 0..=64"),
+            (&["curate", "m.obj", "-o", "d", "--min-loop-simplicity", "1.5"], "1.5 is not in [0, 1]"),
+            (&["curate", "m.obj", "-o", "d", "--min-faces", "0"], "0 is not in 1..=4294967295"),
+            (&["extract", "m.obj", "--fields", "f.npz", "-o", "o.obj", "--threshold", "1"], "1 is not in [0, 1)"),
+            (&["extract", "m.obj", "--fields", "f.npz", "-o", "o.obj", "--ring-size", "0"], "0 is not in 1..=64"),
+            (&["extract", "m.obj", "--fields", "f.npz", "-o", "o.obj", "--max-faces", "99999999999"], "is not in 1..=10000000"),
+            (&["roundtrip", "m.obj", "-o", "o.obj", "--noise", "inf"], "inf is not a finite number"),
+            (&["roundtrip", "m.obj", "-o", "o.obj", "--chart-side=-1"], "-1 is not in (0, 1]"),
+            (&["roundtrip", "m.obj", "-o", "o.obj", "--edges-across", "1e400"], "1e400 is not a finite number"),
+            (&["roundtrip", "m.obj", "-o", "o.obj", "--levels", "17"], "17 is not in 0..=16"),
+        ] {
+            let e = parse(args).err().unwrap_or_else(|| panic!("{args:?} parsed"));
+            assert_eq!(e.kind(), clap::error::ErrorKind::ValueValidation, "{args:?}");
+            assert!(e.to_string().contains(wrong), "{args:?}: {e}");
+        }
+    }
 }

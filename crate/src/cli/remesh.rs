@@ -18,6 +18,7 @@ use squadgen_nets::sampler::Sampler;
 use squadgen_nets::taubin::TaubinParams;
 use squadgen_nets::{BackendKind, Ctx, NetsConfig};
 
+use super::args::{self, MAX_LATENTS, MAX_NET_SAMPLES, MAX_STEPS};
 use super::extract::StageArgs;
 use super::input::read_surface;
 use super::{print_json, UserError};
@@ -39,14 +40,14 @@ pub struct RemeshArgs {
     /// Backend of the networks.
     #[arg(long, default_value = "ndarray", value_parser = ["ndarray", "wgpu"])]
     backend: String,
-    /// Latent tokens n (context 4n; the published inference uses 4096 or 8192).
-    #[arg(long, default_value_t = 4096)]
+    /// Latent tokens n (context 4n; the published inference uses 4096 or 8192; 1 to 16 384).
+    #[arg(long, default_value_t = 4096, value_parser = args::count(1, MAX_LATENTS))]
     latents: usize,
     /// ODE sampler.
     #[arg(long, default_value = "dopri5", value_parser = ["dopri5", "euler", "heun"])]
     sampler: String,
-    /// Steps of euler or heun.
-    #[arg(long, default_value_t = 25)]
+    /// Steps of euler or heun (1 to 10 000).
+    #[arg(long, default_value_t = 25, value_parser = args::count(1, MAX_STEPS))]
     steps: usize,
     /// Noise seed (the published code uses the generation index).
     #[arg(long, default_value_t = 0)]
@@ -54,12 +55,12 @@ pub struct RemeshArgs {
     /// Turn off the Taubin smoothing of the initial noise (`--use_latent_smoothing 0`).
     #[arg(long)]
     no_taubin: bool,
-    /// Surface samples (published 50000).
-    #[arg(long, default_value_t = 50_000)]
+    /// Surface samples (published 50000; 1 to 1 000 000).
+    #[arg(long, default_value_t = 50_000, value_parser = args::count(1, MAX_NET_SAMPLES))]
     samples: usize,
     /// Edge length of the remesh whose triangle centres are queried, as a fraction of the
-    /// bounding-box diagonal (published 0.002).
-    #[arg(long, default_value_t = 0.002)]
+    /// bounding-box diagonal (in (0, 1]; published 0.002).
+    #[arg(long, default_value_t = 0.002, value_parser = args::FRACTION)]
     target_fraction: f64,
     /// Output quad mesh (.obj or .ply).
     #[arg(short, long)]
@@ -103,13 +104,8 @@ struct Report {
 
 /// Runs `remesh`.
 pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
-    let stage_options = args.stages.options()?;
-    if !(args.target_fraction > 0.0 && args.target_fraction < 1.0) {
-        return Err(UserError(format!("--target-fraction {} must be in (0, 1)", args.target_fraction)));
-    }
-    if args.latents == 0 || args.steps == 0 || args.samples == 0 {
-        return Err(UserError("--latents, --steps and --samples must be at least 1".into()));
-    }
+    // The numbers were range-checked when parsed (super::args).
+    let stage_options = args.stages.options();
     let sampler = match args.sampler.as_str() {
         "euler" => Sampler::Euler { steps: args.steps },
         "heun" => Sampler::Heun { steps: args.steps },

@@ -4,6 +4,7 @@
 //! Gaussian noise), extract and refine, and compare charts, irregular vertices, S_l and the
 //! Hausdorff distance with the input. The work is in `squadgen::extract::pipeline::roundtrip`.
 
+use super::args;
 use super::extract::{print_seconds, StageArgs};
 use super::{print_json, UserError};
 use squadgen::extract::pipeline::{ChartGrading, InputAtOutputFaces, InputSummary, OutputSummary, RemeshTarget, StageSeconds};
@@ -21,22 +22,24 @@ pub struct RoundTripArgs {
     /// Output quad mesh (.obj or .ply; format from the extension).
     #[arg(short, long)]
     output: PathBuf,
-    /// Standard deviation of Gaussian noise added to CDF and DCDF (then clamped to [0, 1]).
-    #[arg(long, default_value_t = 0.0)]
+    /// Standard deviation of Gaussian noise added to CDF and DCDF (then clamped to [0, 1]; in
+    /// [0, 1]).
+    #[arg(long, default_value_t = 0.0, value_parser = args::UNIT)]
     noise: f64,
     /// Seed of the noise.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Remeshing target edge as a fraction of the bounding-box diagonal (published 0.002).
-    #[arg(long, default_value_t = 0.002, conflicts_with = "chart_side")]
+    /// Remeshing target edge as a fraction of the bounding-box diagonal (in (0, 1]; published
+    /// 0.002).
+    #[arg(long, default_value_t = 0.002, conflicts_with = "chart_side", value_parser = args::FRACTION)]
     target_fraction: f64,
-    /// Remeshing target edge as a fraction of the median layout chart side instead (coarser,
-    /// quicker; never finer than 0.2 % of the diagonal).
-    #[arg(long)]
+    /// Remeshing target edge as a fraction of the median layout chart side instead (in (0, 1];
+    /// coarser, quicker; never finer than 0.2 % of the diagonal).
+    #[arg(long, value_parser = args::FRACTION)]
     chart_side: Option<f64>,
     /// Grade the remeshing so that every layout chart is at least this many target edges across
-    /// (finer triangles on narrow charts only, down to 1/8 of the target); 0: uniform.
-    #[arg(long, default_value_t = 8.0)]
+    /// (finer triangles on narrow charts only, down to 1/8 of the target; 0 to 64); 0: uniform.
+    #[arg(long, default_value_t = 8.0, value_parser = args::EDGES_ACROSS)]
     edges_across: f64,
     /// Print one JSON object instead of text.
     #[arg(long)]
@@ -63,21 +66,13 @@ struct RoundTripJson {
 
 /// Runs `roundtrip`.
 pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
-    if !(args.noise >= 0.0 && args.noise.is_finite()) {
-        return Err(UserError(format!("--noise {} must be a finite number ≥ 0", args.noise)));
-    }
+    // The numbers were range-checked when parsed (super::args).
     let target = match args.chart_side {
-        Some(f) if f > 0.0 && f.is_finite() => RemeshTarget::ChartSide(f),
-        Some(f) => return Err(UserError(format!("--chart-side {f} must be positive"))),
-        None if args.target_fraction > 0.0 && args.target_fraction.is_finite() => RemeshTarget::BboxFraction(args.target_fraction),
-        None => return Err(UserError(format!("--target-fraction {} must be positive", args.target_fraction))),
+        Some(f) => RemeshTarget::ChartSide(f),
+        None => RemeshTarget::BboxFraction(args.target_fraction),
     };
-    let grading = match args.edges_across {
-        0.0 => None,
-        n if n > 0.0 && n.is_finite() => Some(ChartGrading { edges_across: n, ..ChartGrading::default() }),
-        n => return Err(UserError(format!("--edges-across {n} must be a finite number ≥ 0"))),
-    };
-    let extract = args.stages.options()?;
+    let grading = (args.edges_across > 0.0).then(|| ChartGrading { edges_across: args.edges_across, ..ChartGrading::default() });
+    let extract = args.stages.options();
     let quad = read_surface(&args.mesh)?;
     let options = RoundTripOptions { extract, target, grading, noise: args.noise, seed: args.seed, ..RoundTripOptions::default() };
     let log = args.stages.stage_log();
