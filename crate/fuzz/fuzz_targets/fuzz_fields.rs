@@ -1,9 +1,9 @@
-//! Field-file readers (`.npz`: zip + npy, stored or deflated; `.safetensors`): no input may
-//! panic, and fields that read have one value per face, CDF and DCDF clamped to [0, 1].
+//! Field files as `extract --fields` reads them (`.npz`: zip + npy, stored or deflated;
+//! `.safetensors`): no input may panic, and fields that read have one value per face, CDF and
+//! DCDF clamped to [0, 1].
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use squadgen::extract::source::{parse_npy, zip_entries};
 use squadgen::extract::FileFields;
 
 fuzz_target!(|data: &[u8]| {
@@ -19,10 +19,5 @@ fuzz_target!(|data: &[u8]| {
             }
         }
     }
-    if let Ok(entries) = zip_entries(data) {
-        for (_, entry) in entries {
-            let _ = parse_npy(&entry);
-        }
-    }
-    let _ = parse_npy(data);
+    // The npy and zip layers on their own: fuzz_npz.
 });

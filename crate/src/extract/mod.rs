@@ -63,6 +63,9 @@ pub enum ExtractError {
     /// A field file could not be read.
     #[error("field file: {0}")]
     File(String),
+    /// A `.npz` field file, or an array in it, could not be read.
+    #[error("field file: {0}")]
+    Npz(#[from] crate::io::npz::NpzError),
     /// A field file does not match the mesh.
     #[error("field file: `{key}` has {found} rows, the mesh needs {faces} (faces) or {faces} + {vertices} (faces then vertices)")]
     RowCount { key: &'static str, found: usize, faces: usize, vertices: usize },

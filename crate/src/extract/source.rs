@@ -8,6 +8,7 @@
 use super::{ExtractError, FieldSource, FieldValue};
 use crate::cdf::fields::{OFFSET_CENTRE, OFFSET_DUAL};
 use crate::cdf::ChartSplit;
+use crate::io::npz::{Array, NpzArchive};
 use crate::mesh::{FaceId, PolyMesh};
 use crate::mesh::bvh::Bvh;
 use glam::DVec3;
@@ -144,15 +145,6 @@ pub struct FileFields {
     pub inv_t: Option<[[f64; 4]; 3]>,
 }
 
-/// One array read from a file: shape and values as f64.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Array {
-    /// Dimensions.
-    pub shape: Vec<usize>,
-    /// Row-major values.
-    pub data: Vec<f64>,
-}
-
 /// An error naming the first row of `key` (`width` values per row) that holds a NaN or an
 /// infinity: clamping would turn ±∞ into a plausible 0 or 1, and a NaN offset would silently
 /// predict no chart centre.
@@ -219,16 +211,15 @@ impl FileFields {
         }
     }
 
-    /// Reads a numpy `.npz` (stored or deflated entries) for a mesh of the given size.
+    /// Reads a numpy `.npz` (stored or deflated entries, [`crate::io::npz`]) for a mesh of the
+    /// given size.
     pub fn from_npz(bytes: &[u8], faces: usize, vertices: usize) -> Result<Self, ExtractError> {
-        let entries = zip_entries(bytes)?;
-        // The arrays the extractor reads are parsed here, so that a broken one is reported as
-        // such (naming its entry) rather than as a missing key.
+        let archive = NpzArchive::open(bytes)?;
+        // Only the arrays the extractor reads are inflated and parsed; a broken one is reported
+        // as such (naming its entry) rather than as a missing key.
         let mut arrays = Vec::new();
         for key in FIELD_KEYS {
-            let entry = format!("{key}.npy");
-            if let Some((_, data)) = entries.iter().find(|(n, _)| *n == entry) {
-                let array = parse_npy(data).map_err(|e| ExtractError::File(format!("{entry}: {e}")))?;
+            if let Some(array) = archive.array(key)? {
                 arrays.push((key, array));
             }
         }
@@ -241,7 +232,7 @@ impl FileFields {
         let mut arrays = Vec::new();
         for key in FIELD_KEYS {
             if let Ok(t) = st.tensor(key) {
-                let data = decode(t.dtype(), t.data(), true).ok_or_else(|| {
+                let data = decode(t.dtype(), t.data()).ok_or_else(|| {
                     ExtractError::File(format!("safetensors: `{key}` has dtype {:?}; F32 or F64 expected", t.dtype()))
                 })?;
                 arrays.push((key, Array { shape: t.shape().to_vec(), data }));
@@ -261,139 +252,16 @@ impl FieldSource for FileFields {
     }
 }
 
-fn decode(dtype: safetensors::Dtype, bytes: &[u8], little: bool) -> Option<Vec<f64>> {
+/// The values of a safetensors tensor (little endian) of float32 or float64; `None` for other
+/// types.
+fn decode(dtype: safetensors::Dtype, bytes: &[u8]) -> Option<Vec<f64>> {
     use safetensors::Dtype;
-    let conv4 = |c: &[u8]| -> [u8; 4] { [c[0], c[1], c[2], c[3]] };
-    let conv8 = |c: &[u8]| -> [u8; 8] { std::array::from_fn(|i| c[i]) };
     Some(match dtype {
-        Dtype::F32 => bytes
-            .chunks_exact(4)
-            .map(|c| if little { f32::from_le_bytes(conv4(c)) } else { f32::from_be_bytes(conv4(c)) } as f64)
-            .collect(),
-        Dtype::F64 => bytes
-            .chunks_exact(8)
-            .map(|c| if little { f64::from_le_bytes(conv8(c)) } else { f64::from_be_bytes(conv8(c)) })
-            .collect(),
+        Dtype::F32 => bytes.chunks_exact(4).map(|c| f64::from(f32::from_le_bytes([c[0], c[1], c[2], c[3]]))).collect(),
+        Dtype::F64 => bytes.chunks_exact(8).map(|c| f64::from_le_bytes(std::array::from_fn(|i| c[i]))).collect(),
         _ => return None,
     })
 }
 
 /// The keys of a field file the extractor reads (`invT` is optional).
 const FIELD_KEYS: [&str; 5] = ["cdf", "dcdf", "offset", "offsetc", "invT"];
-
-/// Parses a `.npy` array of float32 or float64 (C order); the error says what is wrong.
-pub fn parse_npy(bytes: &[u8]) -> Result<Array, String> {
-    let bad = |m: &str| format!("npy: {m}");
-    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
-        return Err(bad("not an npy file"));
-    }
-    let (hlen, start): (usize, usize) = match bytes[6] {
-        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
-        2 | 3 if bytes.len() >= 12 => (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12),
-        _ => return Err(bad("unsupported version")),
-    };
-    // On wasm32 a 32-bit header length can overflow `usize` once the offset is added.
-    let header = start.checked_add(hlen).and_then(|end| bytes.get(start..end)).ok_or_else(|| bad("truncated header"))?;
-    let header = std::str::from_utf8(header).map_err(|_| bad("header is not text"))?;
-    // The header is a Python dict literal: `{'descr': '<f4', 'fortran_order': False, 'shape': (3, 1), }`.
-    let field = |key: &str| -> Option<&str> {
-        let i = header.find(&format!("'{key}'"))? + key.len() + 2;
-        Some(header[i..].trim_start().strip_prefix(':')?.trim_start())
-    };
-    let descr = field("descr").and_then(|d| d.strip_prefix('\'')).ok_or_else(|| bad("no descr"))?;
-    let descr = &descr[..descr.find('\'').ok_or_else(|| bad("bad descr"))?];
-    if field("fortran_order").is_some_and(|v| v.starts_with("True")) {
-        return Err(bad("Fortran order is not supported"));
-    }
-    let shape_txt = field("shape").and_then(|s| s.strip_prefix('(')).ok_or_else(|| bad("no shape"))?;
-    let shape_txt = &shape_txt[..shape_txt.find(')').ok_or_else(|| bad("bad shape"))?];
-    let shape: Vec<usize> = shape_txt
-        .split(',')
-        .map(str::trim)
-        .filter(|s| !s.is_empty())
-        .map(|s| s.parse().map_err(|_| bad(&format!("bad shape ({shape_txt})"))))
-        .collect::<Result<_, _>>()?;
-    let (dtype, little) = match descr {
-        "<f4" | "=f4" => (safetensors::Dtype::F32, true),
-        ">f4" => (safetensors::Dtype::F32, false),
-        "<f8" | "=f8" => (safetensors::Dtype::F64, true),
-        ">f8" => (safetensors::Dtype::F64, false),
-        other => return Err(bad(&format!("dtype {other} is not supported (float32 or float64 expected)"))),
-    };
-    let size = if dtype == safetensors::Dtype::F32 { 4 } else { 8 };
-    let bytes_needed = shape.iter().try_fold(size, |n: usize, &d| n.checked_mul(d));
-    let body = bytes_needed
-        .and_then(|n| bytes.get(start + hlen..(start + hlen).checked_add(n)?))
-        .ok_or_else(|| bad(&format!("truncated data for shape {shape:?}")))?;
-    let data = decode(dtype, body, little).ok_or_else(|| bad("dtype"))?;
-    Ok(Array { shape, data })
-}
-
-/// The entries of a zip archive (stored or deflated), by name, from its central directory.
-/// Offsets and sizes come from the file, so every sum of them is checked.
-pub fn zip_entries(bytes: &[u8]) -> Result<Vec<(String, Vec<u8>)>, ExtractError> {
-    let bad = |m: &str| ExtractError::File(format!("zip: {m}"));
-    let truncated = || bad("truncated");
-    let u16_at = |i: usize| bytes.get(i..i.checked_add(2)?).map(|b| u16::from_le_bytes([b[0], b[1]]) as usize);
-    let u32_at = |i: usize| bytes.get(i..i.checked_add(4)?).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
-    let u64_at = |i: usize| bytes.get(i..i.checked_add(8)?).map(|b| u64::from_le_bytes(std::array::from_fn(|k| b[k])));
-    // End of central directory: last occurrence of its signature.
-    let eocd = (0..bytes.len().saturating_sub(21))
-        .rev()
-        .find(|&i| bytes[i..i + 4] == [0x50, 0x4b, 0x05, 0x06])
-        .ok_or_else(|| bad("no end of central directory"))?;
-    let n = u16_at(eocd + 10).ok_or_else(truncated)?;
-    let mut at = u32_at(eocd + 16).ok_or_else(truncated)?;
-    let mut out = Vec::with_capacity(n);
-    for _ in 0..n {
-        if u32_at(at) != Some(0x0201_4b50) {
-            return Err(bad("bad central directory entry"));
-        }
-        // `at` points at a signature inside `bytes`, so `at + 46` cannot overflow.
-        let method = u16_at(at + 10).ok_or_else(truncated)?;
-        let mut csize = u32_at(at + 20).ok_or_else(truncated)?;
-        let mut usize_ = u32_at(at + 24).ok_or_else(truncated)?;
-        let nlen = u16_at(at + 28).ok_or_else(truncated)?;
-        let xlen = u16_at(at + 30).ok_or_else(truncated)?;
-        let clen = u16_at(at + 32).ok_or_else(truncated)?;
-        let mut local = u32_at(at + 42).ok_or_else(truncated)?;
-        let name = bytes.get(at + 46..at + 46 + nlen).ok_or_else(|| bad("truncated name"))?;
-        let name = String::from_utf8_lossy(name).into_owned();
-        // Zip64 (numpy writes it for large arrays): sizes and offset in the 0x0001 extra field,
-        // each present only where the 32-bit field holds 0xFFFFFFFF.
-        let mut x = at + 46 + nlen;
-        let xend = x + xlen;
-        while x + 4 <= xend {
-            let (id, len) = (u16_at(x).ok_or_else(truncated)?, u16_at(x + 2).ok_or_else(truncated)?);
-            if id == 1 {
-                let mut p = x + 4;
-                for cur in [&mut usize_, &mut csize, &mut local] {
-                    if *cur == 0xFFFF_FFFF {
-                        let wide = u64_at(p).ok_or_else(|| bad("truncated zip64 field"))?;
-                        *cur = usize::try_from(wide).map_err(|_| bad("zip64 size beyond this platform"))?;
-                        p += 8;
-                    }
-                }
-            }
-            x += 4 + len;
-        }
-        at = xend + clen;
-        if u32_at(local) != Some(0x0403_4b50) {
-            return Err(bad("bad local header"));
-        }
-        let data_at = local + 30 + u16_at(local + 26).ok_or_else(truncated)? + u16_at(local + 28).ok_or_else(truncated)?;
-        let raw = data_at
-            .checked_add(csize)
-            .and_then(|end| bytes.get(data_at..end))
-            .ok_or_else(|| bad(&format!("entry {name} is truncated")))?;
-        let data = match method {
-            0 => raw.to_vec(),
-            // The limit is the size the directory declares: a deflate bomb stops there.
-            8 => miniz_oxide::inflate::decompress_to_vec_with_limit(raw, usize_.max(1))
-                .map_err(|e| bad(&format!("entry {name}: inflate: {e:?}")))?,
-            m => return Err(bad(&format!("entry {name}: compression method {m} is not supported"))),
-        };
-        out.push((name, data));
-    }
-    Ok(out)
-}

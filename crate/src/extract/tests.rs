@@ -2,6 +2,7 @@
 //! pipeline's round trip on small primitives.
 
 use super::*;
+use crate::io::npz::test_files::{npy, npy_raw, zip_stored};
 use crate::mesh::primitives::cube;
 use crate::remesh::{remesh, RemeshOptions};
 
@@ -89,63 +90,6 @@ fn noisy_threshold_still_clusters_without_features() {
     assert!(matches!(err, ExtractError::FieldCount { .. }));
 }
 
-/// A float32 npy file of the given shape, as `numpy.save` writes it.
-fn npy(shape: &[usize], data: &[f32]) -> Vec<u8> {
-    let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
-    let shape_txt = if dims.len() == 1 { format!("({},)", dims[0]) } else { format!("({})", dims.join(", ")) };
-    let body: Vec<u8> = data.iter().flat_map(|v| v.to_le_bytes()).collect();
-    npy_raw(&format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {shape_txt}, }}"), &body)
-}
-
-/// An npy file with a hand-written header (padded as numpy pads it) and raw body bytes.
-fn npy_raw(header_dict: &str, body: &[u8]) -> Vec<u8> {
-    let mut header = header_dict.to_owned();
-    while !(10 + header.len() + 1).is_multiple_of(64) {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut out = b"\x93NUMPY\x01\x00".to_vec();
-    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
-    out.extend_from_slice(header.as_bytes());
-    out.extend_from_slice(body);
-    out
-}
-
-/// A stored (uncompressed) zip, as `numpy.savez` writes.
-fn zip_stored(entries: &[(&str, Vec<u8>)]) -> Vec<u8> {
-    let mut out = Vec::new();
-    let mut central = Vec::new();
-    for (name, data) in entries {
-        let off = out.len() as u32;
-        let mut local = vec![0x50, 0x4b, 0x03, 0x04, 20, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0];
-        local.extend_from_slice(&(data.len() as u32).to_le_bytes());
-        local.extend_from_slice(&(data.len() as u32).to_le_bytes());
-        local.extend_from_slice(&(name.len() as u16).to_le_bytes());
-        local.extend_from_slice(&0u16.to_le_bytes());
-        out.extend_from_slice(&local);
-        out.extend_from_slice(name.as_bytes());
-        out.extend_from_slice(data);
-        let mut c = vec![0x50, 0x4b, 0x01, 0x02, 20, 0, 20, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0];
-        c.extend_from_slice(&(data.len() as u32).to_le_bytes());
-        c.extend_from_slice(&(data.len() as u32).to_le_bytes());
-        c.extend_from_slice(&(name.len() as u16).to_le_bytes());
-        c.extend_from_slice(&[0; 12]);
-        c.extend_from_slice(&off.to_le_bytes());
-        c.extend_from_slice(name.as_bytes());
-        central.extend_from_slice(&c);
-    }
-    let cd_off = out.len() as u32;
-    out.extend_from_slice(&central);
-    let mut e = vec![0x50, 0x4b, 0x05, 0x06, 0, 0, 0, 0];
-    e.extend_from_slice(&(entries.len() as u16).to_le_bytes());
-    e.extend_from_slice(&(entries.len() as u16).to_le_bytes());
-    e.extend_from_slice(&(central.len() as u32).to_le_bytes());
-    e.extend_from_slice(&cd_off.to_le_bytes());
-    e.extend_from_slice(&[0, 0]);
-    out.extend_from_slice(&e);
-    out
-}
-
 #[test]
 fn npz_faces_then_vertices() {
     // Two faces, one vertex row appended (dropped), cdf clamped to [0, 1].
@@ -214,31 +158,6 @@ fn field_files_written_by_python_read_back() {
 }
 
 #[test]
-fn broken_npy_headers_are_errors_not_panics() {
-    use super::source::parse_npy;
-    let ok = npy_raw("{'descr': '<f4', 'fortran_order': False, 'shape': (2,), }", &[0; 8]);
-    assert_eq!(parse_npy(&ok).unwrap().shape, vec![2]);
-    for (dict, why) in [
-        ("{'descr': '<f4', 'fortran_order': False, 'shape': ), }", "no shape"),
-        ("{'descr': '<f4', 'fortran_order': False, 'shape': é), }", "no shape"),
-        ("{'descr': '<f4', 'fortran_order': False, 'shape' (2,), }", "no shape"),
-        ("{'descr': <f4, 'shape': (2,), }", "no descr"),
-        ("{'descr': '<f4', 'shape': (2, x), }", "bad shape"),
-        // 2^40 × 2^40 × 4 bytes overflows: the size check must not wrap round to a small number.
-        ("{'descr': '<f4', 'shape': (1099511627776, 1099511627776, 16777216), }", "truncated data"),
-        ("{'descr': '<f4', 'shape': (3,), }", "truncated data"),
-        ("{'descr': '<i8', 'shape': (1,), }", "dtype <i8 is not supported"),
-    ] {
-        let err = parse_npy(&npy_raw(dict, &[0; 8])).unwrap_err();
-        assert!(err.contains(why), "{dict}: {err}");
-    }
-    // Version 2 with a header length past the end (and past usize on wasm32 once offset).
-    let mut v2 = b"\x93NUMPY\x02\x00\xff\xff\xff\xff".to_vec();
-    v2.extend_from_slice(b"{'descr'");
-    assert!(parse_npy(&v2).unwrap_err().contains("truncated header"));
-}
-
-#[test]
 fn field_file_errors_name_the_array_and_the_problem() {
     // A float64 cdf of the wrong length, and an integer dcdf: each error names its key.
     let cdf_i8 = npy_raw("{'descr': '<i8', 'fortran_order': False, 'shape': (2,), }", &[0; 16]);
@@ -278,35 +197,6 @@ fn field_file_errors_name_the_array_and_the_problem() {
     assert!(err.contains("`offsetc` row 2 is not finite"), "{err}");
     // Two faces and one vertex: the vertex row may hold anything.
     assert!(FileFields::from_npz(&fields([0.5, 0.5, f32::NAN], [0.0; 9]), 2, 1).is_ok());
-}
-
-#[test]
-fn broken_zip_directories_are_errors_not_panics() {
-    use super::source::zip_entries;
-    let good = zip_stored(&[("cdf.npy", npy(&[2], &[0.5, 0.5]))]);
-    assert_eq!(zip_entries(&good).unwrap().len(), 1);
-    let cd = good.len() - 22 - (46 + 7);
-    let patched = |at: usize, bytes: &[u8]| {
-        let mut z = good.clone();
-        z[at..at + bytes.len()].copy_from_slice(bytes);
-        z
-    };
-    for (z, why) in [
-        // Central directory offset past the end.
-        (patched(good.len() - 6, &0xFFFF_FFF0u32.to_le_bytes()), "bad central directory entry"),
-        // Local header offset past the end, then at the end.
-        (patched(cd + 42, &0x7FFF_FFFFu32.to_le_bytes()), "bad local header"),
-        // Compressed size far past the end.
-        (patched(cd + 20, &0xFFFF_FFF0u32.to_le_bytes()), "truncated"),
-        // Zip64 markers with no zip64 field to read them from: sizes stay as declared.
-        (patched(cd + 20, &0xFFFF_FFFFu32.to_le_bytes()), "truncated"),
-        // An unknown compression method.
-        (patched(cd + 10, &[12, 0]), "compression method 12"),
-        (good[..good.len() - 30].to_vec(), "no end of central directory"),
-    ] {
-        let err = zip_entries(&z).unwrap_err().to_string();
-        assert!(err.contains(why), "{why}: {err}");
-    }
 }
 
 /// The pipeline and its round trip ([`super::pipeline`]) on small primitives.

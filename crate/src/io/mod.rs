@@ -14,6 +14,7 @@
 pub mod attributes;
 pub mod error;
 pub mod gltf;
+pub mod npz;
 pub mod obj;
 pub mod off;
 pub mod ply;

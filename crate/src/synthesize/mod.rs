@@ -37,7 +37,7 @@ use glam::{DMat3, DVec3};
 use rand::{rngs::StdRng, Rng, SeedableRng};
 use serde::Serialize;
 
-use crate::extract::source::Array;
+use crate::io::npz::Array;
 use crate::extract::{ExtractError, FileFields};
 use crate::mesh::{symmetric_eigen, TriMesh};
 use crate::remesh::{remesh, RemeshError, RemeshOptions};
