@@ -1,4 +1,5 @@
-//! OBJ reader: no input may panic; whatever reads must write and read back to the same mesh.
+//! OBJ reader: no input may panic; whatever reads has finite coordinates and faces of at least
+//! three vertices, and writes and reads back to the same mesh.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -6,6 +7,8 @@ use squadgen::io::{read_obj, write_obj};
 
 fuzz_target!(|data: &[u8]| {
     if let Ok(mesh) = read_obj("fuzz.obj", data) {
+        assert!(mesh.positions.iter().all(|p| p.is_finite()), "non-finite coordinate read");
+        assert!(mesh.faces().all(|f| f.len() >= 3), "face of fewer than 3 vertices read");
         let text = write_obj("fuzz.obj", &mesh).expect("a mesh the reader produced is writable");
         let back = read_obj("fuzz.obj", &text).expect("written OBJ reads back");
         assert_eq!(back.faces().collect::<Vec<_>>(), mesh.faces().collect::<Vec<_>>());

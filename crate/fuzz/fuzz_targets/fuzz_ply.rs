@@ -16,6 +16,8 @@ fn same(a: &PolyMesh, b: &PolyMesh) -> bool {
 fuzz_target!(|data: &[u8]| {
     let plain = read_ply("fuzz.ply", data);
     if let Ok((mesh, attrs)) = read_ply_with_attributes("fuzz.ply", data) {
+        assert!(mesh.positions.iter().all(|p| p.is_finite()), "non-finite coordinate read");
+        assert!(mesh.faces().all(|f| f.len() >= 3), "face of fewer than 3 vertices read");
         assert!(plain.as_ref().is_ok_and(|p| same(p, &mesh)), "read_ply and read_ply_with_attributes differ");
         // Attribute names from the file may be unwritable (reserved, duplicate); positions and
         // faces always are.

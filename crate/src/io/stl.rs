@@ -234,6 +234,11 @@ pub fn write_stl(name: &str, mesh: &PolyMesh) -> Result<Vec<u8>, MeshIoError> {
     out.extend_from_slice(&n.to_le_bytes());
     for t in 0..tri.num_triangles() {
         let [a, b, c] = tri.triangle_positions(t);
+        // Binary STL stores f32: a coordinate beyond its range would be written as infinity,
+        // which no reader accepts back.
+        if let Some(p) = [a, b, c].into_iter().find(|p| !p.as_vec3().is_finite()) {
+            return Err(MeshIoError::invalid_mesh(name, format!("triangle {t} has a corner at {p}, not finite as f32")));
+        }
         let normal = (b - a).cross(c - a).normalize_or_zero();
         for p in [normal, a, b, c] {
             for x in p.to_array() {
@@ -271,6 +276,14 @@ mod tests {
         // A binary file whose header says "solid" is still binary by its size.
         bin[..6].copy_from_slice(b"solid ");
         assert_eq!(read_stl("t.stl", &bin).unwrap(), m);
+    }
+
+    #[test]
+    fn writer_refuses_coordinates_beyond_f32() {
+        // Read fine from ascii (finite as f64), but binary STL would store infinity.
+        let m = read_stl("t.stl", TETRA.replacen("vertex 0 1 0", "vertex 0 1e300 0", 1).as_bytes()).unwrap();
+        let e = write_stl("o.stl", &m).unwrap_err();
+        assert!(matches!(&e, MeshIoError::InvalidMesh { message, .. } if message.starts_with("triangle 0 has a corner at")), "{e}");
     }
 
     #[test]

@@ -201,36 +201,7 @@ impl Validation {
             .unwrap_or(0.0);
         let min_area = self.zero_area_ratio * diag * diag;
 
-        // Per-face cleanup: indices, repeats, degeneracy, area.
-        let mut kept: Vec<(u32, Vec<u32>)> = Vec::with_capacity(nf);
-        for (f, face) in mesh.faces().enumerate() {
-            let f = f as u32;
-            if face.iter().any(|&v| v as usize >= nv) {
-                report.out_of_range_faces.push(f);
-                continue;
-            }
-            if face.iter().any(|&v| !finite[v as usize]) {
-                continue;
-            }
-            let mut welded: Vec<u32> = face.iter().map(|&v| remap[v as usize]).collect();
-            let raw_repeat = has_repeat(face);
-            welded.dedup();
-            while welded.len() > 1 && welded.first() == welded.last() {
-                welded.pop();
-            }
-            if raw_repeat || has_repeat(&welded) {
-                report.repeated_index_faces.push(f);
-            }
-            if welded.len() < 3 || has_repeat(&welded) {
-                report.degenerate_faces.push(f);
-                continue;
-            }
-            if polygon_vector_area(&mesh.positions, &welded).length() <= min_area {
-                report.zero_area_faces.push(f);
-                continue;
-            }
-            kept.push((f, welded));
-        }
+        let mut kept = clean_faces(mesh, &finite, &remap, min_area, &mut report);
 
         drop_non_manifold_edge_faces(&mut kept, &mut report);
         orient_consistently(&mut kept, &mut report);
@@ -285,6 +256,43 @@ pub struct ValidatedMesh {
     pub report: ValidationReport,
     /// For every input vertex its output vertex (`u32::MAX` when removed).
     pub vertex_map: Vec<u32>,
+}
+
+/// Per-face cleanup: drops and reports faces with out-of-range indices or non-finite corners,
+/// repeated or too few distinct corners (after welding by `remap`), or area at most `min_area`;
+/// returns the others, welded, with their input index.
+fn clean_faces(mesh: &PolyMesh, finite: &[bool], remap: &[u32], min_area: f64, report: &mut ValidationReport) -> Vec<(u32, Vec<u32>)> {
+    let nv = mesh.num_vertices();
+    let mut kept: Vec<(u32, Vec<u32>)> = Vec::with_capacity(mesh.num_faces());
+    for (f, face) in mesh.faces().enumerate() {
+        let f = f as u32;
+        if face.iter().any(|&v| v as usize >= nv) {
+            report.out_of_range_faces.push(f);
+            continue;
+        }
+        if face.iter().any(|&v| !finite[v as usize]) {
+            continue;
+        }
+        let mut welded: Vec<u32> = face.iter().map(|&v| remap[v as usize]).collect();
+        let raw_repeat = has_repeat(face);
+        welded.dedup();
+        while welded.len() > 1 && welded.first() == welded.last() {
+            welded.pop();
+        }
+        if raw_repeat || has_repeat(&welded) {
+            report.repeated_index_faces.push(f);
+        }
+        if welded.len() < 3 || has_repeat(&welded) {
+            report.degenerate_faces.push(f);
+            continue;
+        }
+        if polygon_vector_area(&mesh.positions, &welded).length() <= min_area {
+            report.zero_area_faces.push(f);
+            continue;
+        }
+        kept.push((f, welded));
+    }
+    kept
 }
 
 fn has_repeat(face: &[u32]) -> bool {
