@@ -2,7 +2,7 @@
 
 use super::{print_json, UserError};
 use squadgen::io::read_mesh_path;
-use squadgen::mesh::{check_has_area, summarize, MeshInfo, MeshSummary};
+use squadgen::mesh::{summarize, MeshInfo, MeshSummary};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -16,15 +16,6 @@ pub struct InfoArgs {
     json: bool,
 }
 
-/// The JSON shape of `info --json`: the library's report plus whether the mesh has a surface.
-#[derive(serde::Serialize)]
-struct InfoJson<'a> {
-    #[serde(flatten)]
-    info: MeshInfo<'a>,
-    /// Why the mesh has no surface (all faces of zero area, all vertices at one point), or null.
-    degenerate: Option<String>,
-}
-
 /// Runs `info`. A mesh without a surface is still described (that is what `info` is for), with
 /// the reason the other commands refuse it.
 pub fn run(args: &InfoArgs) -> Result<ExitCode, UserError> {
@@ -35,14 +26,10 @@ pub fn run(args: &InfoArgs) -> Result<ExitCode, UserError> {
     }
     let s = summarize(&mesh);
     let file = args.mesh.display().to_string();
-    let degenerate = check_has_area(&mesh).err().map(|e| e.to_string());
     if args.json {
-        print_json(&InfoJson { info: MeshInfo::new(&file, &s), degenerate })?;
+        print_json(&MeshInfo::new(&file, &s))?;
     } else {
         print_text(&file, &s);
-        if let Some(why) = degenerate {
-            println!("  degenerate          {why}");
-        }
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -66,5 +53,8 @@ fn print_text(file: &str, s: &MeshSummary) {
     if let Some([lo, hi]) = s.bbox {
         println!("  bbox min            {:.6} {:.6} {:.6}", lo[0], lo[1], lo[2]);
         println!("  bbox max            {:.6} {:.6} {:.6}", hi[0], hi[1], hi[2]);
+    }
+    if let Some(why) = &s.degenerate {
+        println!("  degenerate          {why}");
     }
 }

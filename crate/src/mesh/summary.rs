@@ -54,6 +54,9 @@ pub struct MeshSummary {
     pub component_topology: Vec<ComponentTopology>,
     /// Axis-aligned bounding box `[min, max]`, `None` for a mesh without vertices.
     pub bbox: Option<[[f64; 3]; 2]>,
+    /// Why the mesh has no surface ([`super::check_has_area`]: every face of zero area, or every
+    /// vertex the faces use at one point), which the processing stages refuse; `None` otherwise.
+    pub degenerate: Option<String>,
 }
 
 impl MeshSummary {
@@ -219,6 +222,7 @@ pub fn summarize(mesh: &PolyMesh) -> MeshSummary {
         components: ncomp,
         component_topology,
         bbox,
+        degenerate: super::check_has_area(mesh).err().map(|e| e.to_string()),
     }
 }
 
@@ -238,6 +242,16 @@ mod tests {
         assert_eq!((s.components, s.boundary_loops, s.non_manifold_edges), (1, 0, 0));
         assert_eq!(s.component_topology[0].genus, Some(0));
         assert_eq!(s.bbox, Some([[0.0; 3], [1.0; 3]]));
+    }
+
+    #[test]
+    fn states_when_there_is_no_surface() {
+        assert_eq!(summarize(&cube()).degenerate, None);
+        let line = PolyMesh::from_faces(vec![DVec3::ZERO, DVec3::X, DVec3::new(2.0, 0.0, 0.0)], [[0u32, 1, 2]]);
+        let s = summarize(&line);
+        assert_eq!(s.degenerate.as_deref(), Some("all 1 faces have zero area: the mesh has no surface"));
+        // Still described: counts and topology as for any mesh.
+        assert_eq!((s.faces, s.edges, s.boundary_loops), (1, 3, 1));
     }
 
     #[test]
