@@ -16,7 +16,8 @@ pub struct InfoArgs {
     json: bool,
 }
 
-/// Runs `info`.
+/// Runs `info`. A mesh without a surface is still described (that is what `info` is for), with
+/// the reason the other commands refuse it.
 pub fn run(args: &InfoArgs) -> Result<ExitCode, UserError> {
     let mesh = read_mesh_path(&args.mesh)?;
     if mesh.num_faces() == 0 {
@@ -24,10 +25,11 @@ pub fn run(args: &InfoArgs) -> Result<ExitCode, UserError> {
         return Err(UserError(format!("{}: {e}", args.mesh.display())));
     }
     let s = summarize(&mesh);
+    let file = args.mesh.display().to_string();
     if args.json {
-        print_json(&MeshInfo::new(&args.mesh.display().to_string(), &s))?;
+        print_json(&MeshInfo::new(&file, &s))?;
     } else {
-        print_text(&args.mesh.display().to_string(), &s);
+        print_text(&file, &s);
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -51,5 +53,8 @@ fn print_text(file: &str, s: &MeshSummary) {
     if let Some([lo, hi]) = s.bbox {
         println!("  bbox min            {:.6} {:.6} {:.6}", lo[0], lo[1], lo[2]);
         println!("  bbox max            {:.6} {:.6} {:.6}", hi[0], hi[1], hi[2]);
+    }
+    if let Some(why) = &s.degenerate {
+        println!("  degenerate          {why}");
     }
 }

@@ -10,7 +10,7 @@
 //! `extract.rs`; later the nets), following the split of burn's mnist-inference-web example.
 
 mod cdf;
-// The typed JS errors, also for the remeshing bindings (crate::synthesize::wasm).
+// The typed JS errors, also for the remeshing bindings (crate::wasm::remesh).
 pub(crate) mod error;
 mod extract;
 mod metrics;
