@@ -7,7 +7,7 @@
 //! system's temporary directory).
 
 use glam::DVec3;
-use squadgen::extract::pipeline::RemeshTarget;
+use squadgen::extract::roundtrip::RemeshTarget;
 use squadgen::extract::{roundtrip, RoundTripOptions};
 use squadgen::mesh::bvh::Bvh;
 use squadgen::mesh::{PolyMesh, TriMesh};
@@ -40,7 +40,7 @@ fn diagnose_mesh() {
     let mut options = RoundTripOptions { target: RemeshTarget::ChartSide(0.025), ..RoundTripOptions::default() };
     // SQUADGEN_RT_ACROSS=N: N target edges across each chart (default 8; 0: uniform).
     if let Some(n) = std::env::var("SQUADGEN_RT_ACROSS").ok().and_then(|s| s.parse::<f64>().ok()) {
-        options.grading = (n > 0.0).then_some(squadgen::extract::pipeline::ChartGrading { edges_across: n, ..Default::default() });
+        options.grading = (n > 0.0).then_some(squadgen::extract::chart_size::ChartGrading { edges_across: n, ..Default::default() });
     }
     let levels = std::env::var("SQUADGEN_RT_LEVELS").ok().and_then(|s| s.parse().ok()).unwrap_or(8);
     options.extract.refine.as_mut().unwrap().levels = levels;
@@ -203,11 +203,11 @@ fn diagnose_parts() {
     let Some(path) = std::env::var_os("SQUADGEN_DIAG_MESH") else { return };
     let mesh: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
     let (lo, hi) = mesh.bounding_box().unwrap();
-    let whole = squadgen::extract::pipeline::median_chart_side(&mesh).map_or(0.0, |s| 0.025 * s).max(0.002 * (hi - lo).length());
+    let whole = squadgen::extract::chart_size::median_chart_side(&mesh).map_or(0.0, |s| 0.025 * s).max(0.002 * (hi - lo).length());
     let all_faces: Vec<&[u32]> = mesh.faces().collect();
     let (part_of, parts) = squadgen::mesh::face_components(mesh.num_vertices(), all_faces.iter());
     let grading = match std::env::var("SQUADGEN_RT_ACROSS").ok().and_then(|s| s.parse::<f64>().ok()) {
-        Some(n) => (n > 0.0).then_some(squadgen::extract::pipeline::ChartGrading { edges_across: n, ..Default::default() }),
+        Some(n) => (n > 0.0).then_some(squadgen::extract::chart_size::ChartGrading { edges_across: n, ..Default::default() }),
         None => Some(Default::default()),
     };
     // SQUADGEN_DIAG_PARTS=a,b: only these parts; SQUADGEN_RT_DENSIFY=0,1: the factors to try.

@@ -14,7 +14,8 @@
 //! `SQUADGEN_RT_DENSIFY=0,1` sets the densification factors tried, `SQUADGEN_RT_MAX_FACES=N` or
 //! `input` sets the refinement cap).
 
-use squadgen::extract::pipeline::{ChartGrading, RemeshTarget};
+use squadgen::extract::chart_size::ChartGrading;
+use squadgen::extract::roundtrip::RemeshTarget;
 use squadgen::extract::{roundtrip, RoundTripOptions};
 use squadgen::mesh::shapes::{bent_tube, cube, cylinder, grid, l_polycube, torus};
 use squadgen::mesh::PolyMesh;
@@ -343,7 +344,7 @@ fn diagnose_error(mesh: &PolyMesh) -> String {
     let (tris, _) = quad.triangulated();
     let (lo, hi) = tris.bounding_box().unwrap();
     let published = 0.002 * (hi - lo).length();
-    let target = squadgen::extract::pipeline::median_chart_side(&quad).map_or(published, |s| (0.025 * s).max(published));
+    let target = squadgen::extract::chart_size::median_chart_side(&quad).map_or(published, |s| (0.025 * s).max(published));
     let surface = squadgen::discretize::discretize(&tris, &squadgen::discretize::DiscretizeOptions { target_edge: Some(target), ..Default::default() }).unwrap().mesh;
     let centres = squadgen::extract::pipeline::triangle_centres(&surface);
     let fields = squadgen::extract::OracleSource::new(&quad, 130.0).unwrap().fields(&centres).unwrap();

@@ -2,11 +2,14 @@
 //! extractor's oracle round trip (paper section 6.4 checked against a known layout): remesh the
 //! quad mesh's surface to triangles, evaluate its exact CDF/DCDF and offsets there (plus seeded
 //! Gaussian noise), extract and refine, and compare charts, irregular vertices, S_l and the
-//! Hausdorff distance with the input. The work is in `squadgen::extract::pipeline::roundtrip`.
+//! Hausdorff distance with the input. The work is in `squadgen::extract::roundtrip`.
 
 use super::extract::{print_seconds, StageArgs};
 use super::{print_json, UserError};
-use squadgen::extract::pipeline::{ChartGrading, InputAtOutputFaces, InputSummary, OutputSummary, RemeshTarget, StageSeconds};
+use squadgen::extract::chart_size::ChartGrading;
+use squadgen::extract::pipeline::StageSeconds;
+use squadgen::extract::report::{InputAtOutputFaces, InputSummary, OutputSummary};
+use squadgen::extract::roundtrip::RemeshTarget;
 use squadgen::extract::{roundtrip_reporting, RoundTripOptions};
 use squadgen::io::{read_mesh_path, write_mesh_path, MeshAttributes};
 use std::path::PathBuf;

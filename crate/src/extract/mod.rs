@@ -4,13 +4,15 @@
 //! safetensors) and face clustering ([`cluster`]) on the remeshed triangle mesh
 //! ([`crate::discretize`]), then tracing cluster boundaries into a polygon layout ([`trace`]) and
 //! refining it into a dense quad mesh ([`crate::refine`]). [`pipeline`] runs all stages with the
-//! published defaults and the oracle round trip that checks them (`squadgen extract`,
-//! `squadgen roundtrip`); the round trip grades its discretisation by the input layout's chart
-//! sizes ([`chart_size`]).
+//! published defaults (`squadgen extract`); [`roundtrip`](mod@roundtrip) is the oracle round
+//! trip that checks them (`squadgen roundtrip`), with seeded noise on the fields
+//! ([`NoisySource`]) and its discretisation graded by the input layout's chart sizes
+//! ([`chart_size`]); [`report`] holds the figures both report.
 //!
 //! Layouts plain fields cannot hold (a one-chart band or torus, two patches sharing all four
 //! corners) take the densified path of appendix A.2 ([`densify`]): the oracle round trip retries
-//! with densified oracle fields, `squadgen extract` with the file's fields densified pointwise.
+//! with densified oracle fields, the factor chosen per part by trial extractions
+//! (`densify_choice`), `squadgen extract` with the file's fields densified pointwise.
 
 mod adjacency;
 mod boundary;
@@ -18,9 +20,13 @@ pub mod chart_size;
 pub mod cluster;
 mod collapse;
 pub mod densify;
+mod densify_choice;
 pub mod trace;
 mod min_queue;
+mod noise;
 pub mod pipeline;
+pub mod report;
+pub mod roundtrip;
 pub mod source;
 #[cfg(test)]
 mod tests;
@@ -29,7 +35,10 @@ mod tests_trace;
 
 pub use cluster::{cluster_faces, ClusterOptions, Clustering};
 pub use trace::{trace_layout, TracedLayout};
-pub use pipeline::{extract_quad_mesh, extract_quad_mesh_reporting, roundtrip, roundtrip_reporting, ExtractOptions, ExtractReport, Extraction, NoisySource, RoundTrip, RoundTripOptions, Stage};
+pub use noise::NoisySource;
+pub use pipeline::{extract_quad_mesh, extract_quad_mesh_reporting, ExtractOptions, Extraction, Stage};
+pub use report::ExtractReport;
+pub use roundtrip::{roundtrip, roundtrip_reporting, RoundTrip, RoundTripOptions};
 pub use source::{FileFields, OracleSource};
 
 use glam::DVec3;

@@ -309,9 +309,16 @@ fn broken_zip_directories_are_errors_not_panics() {
     }
 }
 
-/// The pipeline and its round trip ([`super::pipeline`]) on small primitives.
+/// The pipeline and its round trip ([`super::pipeline`],
+/// [`super::roundtrip`](mod@super::roundtrip), with its reports, noise and densify choice) on
+/// small primitives.
 mod pipeline_tests {
+    use super::super::chart_size::{median_chart_side, ChartGrading};
+    use super::super::densify_choice::quad_layout_defects;
+    use super::super::noise::NoisySource;
     use super::super::pipeline::*;
+    use super::super::report::*;
+    use super::super::roundtrip::*;
     use super::super::{ExtractError, FieldSource, FieldValue, OracleSource};
     use crate::mesh::shapes::*;
     use crate::mesh::{PolyMesh, TriMesh};
