@@ -1,6 +1,6 @@
 //! Face clustering (paper section 6.4, "Face Clustering"; QuadExtraction's
 //! `identify_seed_faces`, `process_uncluster_faces` and its merge rule), the step between the
-//! fields at triangle centres ([`super::source`]) and layout tracing ([`super::layout`]): seeds
+//! fields at triangle centres ([`super::source`]) and layout tracing ([`super::trace`]): seeds
 //! at local CDF maxima over an r-ring of faces, walls below the threshold, priority-queue region
 //! growing by the distance between predicted chart centres (face centre + offset to the chart
 //! centre), manifold clusters, no growth across sharp feature edges while any other growth is
@@ -97,44 +97,95 @@ pub fn cluster_faces_with(
     let sharp = adj.mark_edges(tris, features);
     // Non-finite values (a broken field source) count as walls, not as panics.
     let cdf: Vec<f64> = fields.par_iter().map(|v| if v.cdf.is_finite() { v.cdf } else { 0.0 }).collect();
-    let finite = |p: DVec3| if p.is_finite() { p } else { DVec3::ZERO };
     // Connected parts of the surface are clustered independently: their own mean edge sets the
     // growth band, and seeds on another part (a tyre inside its wheel arch) do not narrow it.
     // Labelling the parts is a sequential union-find, so it runs beside the seed search.
-    let ((part, part_edge), (centres, areas, predicted_centre, predicted_dual, seeds)) = rayon::join(
+    let ((part, part_edge), (faces, seeds)) = rayon::join(
         || {
             let (part, parts) = crate::mesh::face_components(mesh.num_vertices(), tris.iter());
             let part_edge = mean_edge_lengths(mesh, &part, parts);
             (part, part_edge)
         },
         || {
-            // One pass over the corners gives centres, predicted centres and areas: the vertex
-            // reads are scattered, so each extra pass costs cache misses, not arithmetic.
-            let (centres, (areas, predicted_centre)): (Vec<_>, (Vec<_>, Vec<_>)) = (0..nf)
-                .into_par_iter()
-                .map(|f| {
-                    let [a, b, c] = mesh.triangle_positions(f);
-                    let centre = (a + b + c) / 3.0;
-                    (centre, (0.5 * (b - a).cross(c - a).length(), centre + finite(fields[f].to_centre)))
-                })
-                .unzip();
-            // Dual centres apart: region growing reads only the chart centres unless the
-            // priority is the densified one, and half the bytes per face is half the cache
-            // misses there.
-            let predicted_dual: Vec<DVec3> = match options.dual_priority {
-                true => centres.par_iter().zip(fields).map(|(&c, v)| c + finite(v.to_dual_centre)).collect(),
-                false => Vec::new(),
-            };
-            let predicted = Predicted { centre: &predicted_centre, dual: &predicted_dual, use_dual: options.dual_priority };
-            let seeds = find_seeds(tris, adj, &cdf, &centres, &predicted, options);
-            (centres, areas, predicted_centre, predicted_dual, seeds)
+            let faces = FacePredictions::new(mesh, fields, options.dual_priority);
+            let seeds = find_seeds(tris, adj, &cdf, &faces.centres, &faces.predicted(options), options);
+            (faces, seeds)
         },
     );
-    let predicted = Predicted { centre: &predicted_centre, dual: &predicted_dual, use_dual: options.dual_priority };
+    let predicted = faces.predicted(options);
     if seeds.is_empty() {
         return Err(ExtractError::Mesh("no CDF maximum above the threshold: no chart seeds".into()));
     }
-    let mut cluster = vec![NONE; nf];
+    let mut cluster = grown_clusters(tris, adj, &sharp, &cdf, &faces.centres, &predicted, &seeds, &part, &part_edge, options);
+    let extra = label_unseeded(adj, &mut cluster, seeds.len() as u32);
+    let shared = shared_boundaries(adj, &cluster, &cdf, options.merge_cdf);
+    let mut parent: Vec<u32> = (0..extra).collect();
+    merge_confused(&shared, &mut parent);
+    merge_same_centre(&shared, &cluster, &faces, &predicted, options.dual_priority, &mut parent);
+    let (label, count) = dense_roots(&mut parent);
+    let mut face_cluster: Vec<u32> = cluster.par_iter().map(|&c| label[c as usize]).collect();
+    let count = repair_topology(mesh, adj, &mut face_cluster, count as usize);
+    Ok(Clustering { face_cluster, count, seeds })
+}
+
+/// Per face, its centre, area and the chart centres its fields predict.
+struct FacePredictions {
+    centres: Vec<DVec3>,
+    areas: Vec<f64>,
+    /// Face centre + offset to the chart centre.
+    centre: Vec<DVec3>,
+    /// Face centre + offset to the dual-chart centre; empty unless the priority uses it.
+    dual: Vec<DVec3>,
+}
+
+impl FacePredictions {
+    /// The predictions of `fields` on `mesh` (non-finite offsets read as zero); the dual
+    /// centres only with `dual_priority`.
+    fn new(mesh: &TriMesh, fields: &[FieldValue], dual_priority: bool) -> Self {
+        let nf = mesh.triangles.len();
+        let finite = |p: DVec3| if p.is_finite() { p } else { DVec3::ZERO };
+        // One pass over the corners gives centres, predicted centres and areas: the vertex
+        // reads are scattered, so each extra pass costs cache misses, not arithmetic.
+        let (centres, (areas, predicted_centre)): (Vec<_>, (Vec<_>, Vec<_>)) = (0..nf)
+            .into_par_iter()
+            .map(|f| {
+                let [a, b, c] = mesh.triangle_positions(f);
+                let centre = (a + b + c) / 3.0;
+                (centre, (0.5 * (b - a).cross(c - a).length(), centre + finite(fields[f].to_centre)))
+            })
+            .unzip();
+        // Dual centres apart: region growing reads only the chart centres unless the
+        // priority is the densified one, and half the bytes per face is half the cache
+        // misses there.
+        let predicted_dual: Vec<DVec3> = match dual_priority {
+            true => centres.par_iter().zip(fields).map(|(&c, v)| c + finite(v.to_dual_centre)).collect(),
+            false => Vec::new(),
+        };
+        Self { centres, areas, centre: predicted_centre, dual: predicted_dual }
+    }
+
+    /// The predictions as the priority reads them.
+    fn predicted(&self, options: &ClusterOptions) -> Predicted<'_> {
+        Predicted { centre: &self.centre, dual: &self.dual, use_dual: options.dual_priority }
+    }
+}
+
+/// Cluster per face after region growing from `seeds` (cluster k at seed k, [`NONE`] where no
+/// seed reaches), each seed's band set by its part's mean edge (`part`, `part_edge`).
+#[allow(clippy::too_many_arguments)]
+fn grown_clusters(
+    tris: &[[u32; 3]],
+    adj: &TriAdjacency,
+    sharp: &[bool],
+    cdf: &[f64],
+    centres: &[DVec3],
+    predicted: &Predicted,
+    seeds: &[u32],
+    part: &[u32],
+    part_edge: &[f64],
+    options: &ClusterOptions,
+) -> Vec<u32> {
+    let mut cluster = vec![NONE; tris.len()];
     let mut seed_centre: Vec<[DVec3; 2]> = Vec::with_capacity(seeds.len());
     for (k, &s) in seeds.iter().enumerate() {
         cluster[s as usize] = k as u32;
@@ -145,12 +196,17 @@ pub fn cluster_faces_with(
     let seed_part: Vec<u32> = seeds.iter().map(|&s| part[s as usize]).collect();
     let widths: Vec<f64> = seed_part.iter().map(|&p| GROWTH_BAND_EDGES * part_edge[p as usize]).collect();
     let band = growth_bands(&seed_centre, &seed_position, &seed_part, &widths);
-    grow(tris, adj, &sharp, &wall, &predicted, &seed_centre, &band, &mut cluster);
+    grow(tris, adj, sharp, &wall, predicted, &seed_centre, &band, &mut cluster);
+    cluster
+}
 
+/// Gives the faces no seed reached (components without a seed) their own clusters, one per
+/// edge-connected region, numbered from `first`; returns the number of clusters.
+fn label_unseeded(adj: &TriAdjacency, cluster: &mut [u32], first: u32) -> u32 {
     // Faces in components without a seed stay unclustered; give them their own clusters.
-    let mut extra = seeds.len() as u32;
+    let mut extra = first;
     let mut stack = Vec::new();
-    for f in 0..nf {
+    for f in 0..cluster.len() {
         if cluster[f] == NONE {
             cluster[f] = extra;
             stack.push(f as u32);
@@ -166,9 +222,13 @@ pub fn cluster_faces_with(
             extra += 1;
         }
     }
+    extra
+}
 
-    // Merge rule: per adjacent cluster pair, shared edges and those with both faces confused.
-    let mut shared: Vec<(u64, bool)> = (0..3 * nf as u32)
+/// Every edge between two clusters as (cluster pair key, smaller in the high half; whether
+/// both its faces have CDF above `merge_cdf`), sorted.
+fn shared_boundaries(adj: &TriAdjacency, cluster: &[u32], cdf: &[f64], merge_cdf: f64) -> Vec<(u64, bool)> {
+    let mut shared: Vec<(u64, bool)> = (0..3 * cluster.len() as u32)
         .into_par_iter()
         .filter_map(|h| {
             let t = adj.twin[h as usize];
@@ -177,20 +237,25 @@ pub fn cluster_faces_with(
             }
             let (f, g) = ((h / 3) as usize, (t / 3) as usize);
             let (a, b) = (cluster[f], cluster[g]);
-            (a != b).then(|| {
-                (((a.min(b) as u64) << 32) | a.max(b) as u64, cdf[f] > options.merge_cdf && cdf[g] > options.merge_cdf)
-            })
+            (a != b).then(|| (((a.min(b) as u64) << 32) | a.max(b) as u64, cdf[f] > merge_cdf && cdf[g] > merge_cdf))
         })
         .collect();
     shared.par_sort_unstable();
-    let mut parent: Vec<u32> = (0..extra).collect();
-    fn find(p: &mut [u32], mut x: u32) -> u32 {
-        while p[x as usize] != x {
-            p[x as usize] = p[p[x as usize] as usize];
-            x = p[x as usize];
-        }
-        x
+    shared
+}
+
+/// Root of `x` in the union-find forest `p`, halving the path on the way.
+fn find(p: &mut [u32], mut x: u32) -> u32 {
+    while p[x as usize] != x {
+        p[x as usize] = p[p[x as usize] as usize];
+        x = p[x as usize];
     }
+    x
+}
+
+/// The merge rule: unites (in `parent`) each adjacent cluster pair of `shared` when more than
+/// half of their shared edges have both faces confused.
+fn merge_confused(shared: &[(u64, bool)], parent: &mut [u32]) {
     let mut i = 0;
     while i < shared.len() {
         let key = shared[i].0;
@@ -202,25 +267,37 @@ pub fn cluster_faces_with(
         }
         if 2 * confused > total {
             let (a, b) = ((key >> 32) as u32, key as u32);
-            let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+            let (ra, rb) = (find(parent, a), find(parent, b));
             parent[ra.max(rb) as usize] = ra.min(rb);
         }
     }
+}
+
+/// Unites (in `parent`) adjacent clusters that predict the same chart centre.
+fn merge_same_centre(
+    shared: &[(u64, bool)],
+    cluster: &[u32],
+    faces: &FacePredictions,
+    predicted: &Predicted,
+    dual_priority: bool,
+    parent: &mut [u32],
+) {
     // Clusters that predict the same chart centre are one chart cut by a second seed (a small
     // chart's peak sampled twice): merge adjacent pairs whose mean predicted centres are closer
     // than a fraction of both the distance between the clusters' own centroids and the smaller
     // one's radius √(area/π). The radius alone exceeds the distance between neighbouring
     // centres on long thin charts; the distance alone merges small noisy fragments into
     // whichever neighbour lies beyond them.
-    let mut sum = vec![[DVec3::ZERO; 2]; extra as usize];
-    let mut area = vec![0.0f64; extra as usize];
-    let mut place = vec![DVec3::ZERO; extra as usize];
-    for (f, &w) in areas.iter().enumerate() {
+    let extra = parent.len();
+    let mut sum = vec![[DVec3::ZERO; 2]; extra];
+    let mut area = vec![0.0f64; extra];
+    let mut place = vec![DVec3::ZERO; extra];
+    for (f, &w) in faces.areas.iter().enumerate() {
         let k = cluster[f] as usize;
         let [c, d] = predicted.both(f);
         sum[k][0] += c * w;
         sum[k][1] += d * w;
-        place[k] += centres[f] * w;
+        place[k] += faces.centres[f] * w;
         area[k] += w;
     }
     let mut j = 0;
@@ -235,29 +312,33 @@ pub fn cluster_faces_with(
         }
         let mean = |k: usize, i: usize| sum[k][i] / area[k];
         let mut d = (mean(a, 0) - mean(b, 0)).length();
-        if options.dual_priority {
+        if dual_priority {
             d += (mean(a, 1) - mean(b, 1)).length();
         }
         let apart = (place[a] / area[a] - place[b] / area[b]).length();
         let radius = (area[a].min(area[b]) / std::f64::consts::PI).sqrt();
         if d < SAME_CHART * apart.min(radius) {
-            let (ra, rb) = (find(&mut parent, a as u32), find(&mut parent, b as u32));
+            let (ra, rb) = (find(parent, a as u32), find(parent, b as u32));
             parent[ra.max(rb) as usize] = ra.min(rb);
         }
     }
+}
+
+/// Per element of the union-find forest `parent`, its set numbered densely in order of first
+/// root, and the number of sets.
+fn dense_roots(parent: &mut [u32]) -> (Vec<u32>, u32) {
+    let extra = parent.len() as u32;
     let mut label = vec![NONE; extra as usize];
     let mut count = 0u32;
     for k in 0..extra {
-        let r = find(&mut parent, k) as usize;
+        let r = find(parent, k) as usize;
         if label[r] == NONE {
             label[r] = count;
             count += 1;
         }
         label[k as usize] = label[r];
     }
-    let mut face_cluster: Vec<u32> = cluster.par_iter().map(|&c| label[c as usize]).collect();
-    let count = repair_topology(mesh, adj, &mut face_cluster, count as usize);
-    Ok(Clustering { face_cluster, count, seeds })
+    (label, count)
 }
 
 /// Growth band width of each seed: its `width`, or half the distance from its predicted chart
@@ -574,6 +655,29 @@ fn find_seeds(
         .into_par_iter()
         .filter(|&f| value[f as usize] >= one_ring[f as usize] && cdf[f as usize] >= options.threshold)
         .collect();
+    let mut seed = if local.len() <= nf / 32 {
+        ring_maxima_searched(tris, adj, &value, &local, centres, predicted, rings)
+    } else {
+        ring_maxima_filtered(tris, adj, &value, one_ring, vmax, rings)
+    };
+    if options.min_persistence < 1.0 {
+        add_persistent_maxima(tris, adj, &value, &local, options.min_persistence, &mut seed);
+    }
+    (0..nf as u32).filter(|&f| seed[f as usize] && cdf[f as usize] >= options.threshold).collect()
+}
+
+/// Per face, whether it is one of the `local` maxima of `value` with no higher face predicting
+/// the same chart centre within `rings` vertex rings (a breadth-first search per maximum).
+fn ring_maxima_searched(
+    tris: &[[u32; 3]],
+    adj: &TriAdjacency,
+    value: &[f64],
+    local: &[u32],
+    centres: &[DVec3],
+    predicted: &Predicted,
+    rings: usize,
+) -> Vec<bool> {
+    let nf = tris.len();
     // A higher face within the rings suppresses a maximum only when it predicts the same chart
     // centre (closer than SAME_CHART times their distance): a chart only a
     // few triangles wide keeps its peak next to a neighbour chart's higher one.
@@ -582,86 +686,107 @@ fn find_seeds(
         d < SAME_CHART * (centres[f] - centres[g]).length() || d.is_nan()
     };
     let mut seed = vec![false; nf];
-    if local.len() <= nf / 32 {
-        let mut stamp = vec![NONE; nf];
-        let (mut frontier, mut next) = (Vec::new(), Vec::new());
-        for (c, &f) in local.iter().enumerate() {
-            let v = value[f as usize];
-            frontier.clear();
-            frontier.push(f);
-            stamp[f as usize] = c as u32;
-            let mut higher = false;
-            'rings: for _ in 0..rings {
-                next.clear();
-                for &x in &frontier {
-                    for g in adj.vertex_neighbours(tris, x) {
-                        if stamp[g as usize] == c as u32 {
-                            continue;
-                        }
-                        stamp[g as usize] = c as u32;
-                        if value[g as usize] > v && same_chart(f as usize, g as usize) {
-                            higher = true;
-                            break 'rings;
-                        }
-                        next.push(g);
-                    }
-                }
-                std::mem::swap(&mut frontier, &mut next);
-            }
-            seed[f as usize] = !higher;
-        }
-    } else {
-        let mut ring_max = one_ring;
-        let mut vmax = vmax;
-        for _ in 1..rings {
-            vmax.par_iter_mut().enumerate().for_each(|(v, m)| {
-                *m = adj.out(v as u32).iter().map(|&h| ring_max[(h / 3) as usize]).fold(f64::NEG_INFINITY, f64::max);
-            });
-            ring_max.par_iter_mut().enumerate().for_each(|(f, m)| {
-                *m = tris[f].iter().map(|&v| vmax[v as usize]).fold(*m, f64::max);
-            });
-        }
-        seed.par_iter_mut().enumerate().for_each(|(f, s)| *s = value[f] >= ring_max[f]);
-    }
-
-    // Persistence: a local maximum the r-ring suppressed is still a seed when no higher face
-    // can be reached without dropping `min_persistence` below it (its topographic prominence;
-    // the valley between two charts is deep, a noise bump on one chart's slope is not).
-    // Best-first search up the super-level set finds a higher face quickly when there is one.
-    if options.min_persistence < 1.0 {
-        let mut stamp = vec![NONE; nf];
-        let mut heap: BinaryHeap<(u64, u32)> = BinaryHeap::new();
-        for (c, &f) in local.iter().enumerate() {
-            if seed[f as usize] {
-                continue;
-            }
-            let (v, floor) = (value[f as usize], value[f as usize] - options.min_persistence);
-            heap.clear();
-            heap.push((v.max(0.0).to_bits(), f));
-            stamp[f as usize] = c as u32;
-            let mut higher = false;
-            'search: while let Some((_, x)) = heap.pop() {
+    let mut stamp = vec![NONE; nf];
+    let (mut frontier, mut next) = (Vec::new(), Vec::new());
+    for (c, &f) in local.iter().enumerate() {
+        let v = value[f as usize];
+        frontier.clear();
+        frontier.push(f);
+        stamp[f as usize] = c as u32;
+        let mut higher = false;
+        'rings: for _ in 0..rings {
+            next.clear();
+            for &x in &frontier {
                 for g in adj.vertex_neighbours(tris, x) {
                     if stamp[g as usize] == c as u32 {
                         continue;
                     }
                     stamp[g as usize] = c as u32;
-                    let w = value[g as usize];
-                    if w > v {
+                    if value[g as usize] > v && same_chart(f as usize, g as usize) {
                         higher = true;
-                        break 'search;
+                        break 'rings;
                     }
-                    if w >= floor {
-                        heap.push((w.max(0.0).to_bits(), g));
-                    }
+                    next.push(g);
                 }
             }
-            if !higher {
-                seed[f as usize] = true;
+            std::mem::swap(&mut frontier, &mut next);
+        }
+        seed[f as usize] = !higher;
+    }
+    seed
+}
+
+/// Per face, whether its `value` is the maximum over `rings` vertex rings of faces, by
+/// `rings` − 1 more rounds of the face → vertex → face max filter after the first
+/// (`one_ring`, with its per-vertex maxima `vmax`).
+fn ring_maxima_filtered(
+    tris: &[[u32; 3]],
+    adj: &TriAdjacency,
+    value: &[f64],
+    one_ring: Vec<f64>,
+    vmax: Vec<f64>,
+    rings: usize,
+) -> Vec<bool> {
+    let mut seed = vec![false; tris.len()];
+    let mut ring_max = one_ring;
+    let mut vmax = vmax;
+    for _ in 1..rings {
+        vmax.par_iter_mut().enumerate().for_each(|(v, m)| {
+            *m = adj.out(v as u32).iter().map(|&h| ring_max[(h / 3) as usize]).fold(f64::NEG_INFINITY, f64::max);
+        });
+        ring_max.par_iter_mut().enumerate().for_each(|(f, m)| {
+            *m = tris[f].iter().map(|&v| vmax[v as usize]).fold(*m, f64::max);
+        });
+    }
+    seed.par_iter_mut().enumerate().for_each(|(f, s)| *s = value[f] >= ring_max[f]);
+    seed
+}
+
+/// Marks as seeds the `local` maxima of `value` the r-ring suppressed whose persistence reaches
+/// `min_persistence`.
+fn add_persistent_maxima(
+    tris: &[[u32; 3]],
+    adj: &TriAdjacency,
+    value: &[f64],
+    local: &[u32],
+    min_persistence: f64,
+    seed: &mut [bool],
+) {
+    // Persistence: a local maximum the r-ring suppressed is still a seed when no higher face
+    // can be reached without dropping `min_persistence` below it (its topographic prominence;
+    // the valley between two charts is deep, a noise bump on one chart's slope is not).
+    // Best-first search up the super-level set finds a higher face quickly when there is one.
+    let mut stamp = vec![NONE; tris.len()];
+    let mut heap: BinaryHeap<(u64, u32)> = BinaryHeap::new();
+    for (c, &f) in local.iter().enumerate() {
+        if seed[f as usize] {
+            continue;
+        }
+        let (v, floor) = (value[f as usize], value[f as usize] - min_persistence);
+        heap.clear();
+        heap.push((v.max(0.0).to_bits(), f));
+        stamp[f as usize] = c as u32;
+        let mut higher = false;
+        'search: while let Some((_, x)) = heap.pop() {
+            for g in adj.vertex_neighbours(tris, x) {
+                if stamp[g as usize] == c as u32 {
+                    continue;
+                }
+                stamp[g as usize] = c as u32;
+                let w = value[g as usize];
+                if w > v {
+                    higher = true;
+                    break 'search;
+                }
+                if w >= floor {
+                    heap.push((w.max(0.0).to_bits(), g));
+                }
             }
         }
+        if !higher {
+            seed[f as usize] = true;
+        }
     }
-    (0..nf as u32).filter(|&f| seed[f as usize] && cdf[f as usize] >= options.threshold).collect()
 }
 
 /// Priority-queue region growing from the seeded `cluster` labels; leaves unreachable faces

@@ -91,20 +91,11 @@ impl CollapsingLayout<'_> {
         }
     }
 
+    /// Collapses edge `a`–`b` (its `uses` as (face, side)) when the rules allow it and the
+    /// result is still a manifold polygon mesh; returns the faces that changed.
     fn try_collapse(&mut self, (a, b): (u32, u32), uses: &[(usize, usize)]) -> Option<Vec<usize>> {
-        let (fa, fb) = (self.on_feature[a as usize], self.on_feature[b as usize]);
-        let edge_path = &self.sides[uses[0].0][uses[0].1];
-        // A side of one or two triangle edges between two non-quads is a corner the
-        // discretisation split in two (four clusters meeting at a point, resolved as two triple
-        // points): it goes even between feature vertices, which then move by that much.
-        let split_corner = edge_path.len() <= SPLIT_CORNER_EDGES + 1;
-        if !split_corner {
-            if fa && fb && !self.follows_features(edge_path) {
-                return None; // would join two feature lines (or cut across one)
-            }
-            if self.feature_corner[a as usize] && self.feature_corner[b as usize] {
-                return None;
-            }
+        if !self.may_collapse(a, b, &self.sides[uses[0].0][uses[0].1]) {
+            return None;
         }
         // Keep the constrained end: feature corner, then feature line, else the first.
         let rank = |v: u32| 2 * self.feature_corner[v as usize] as u8 + self.on_feature[v as usize] as u8;
@@ -116,55 +107,51 @@ impl CollapsingLayout<'_> {
             e_kg.reverse();
         }
         let touched: Vec<usize> = (0..self.faces.len()).filter(|&f| self.faces[f].contains(&gone)).collect();
-        let mut new_faces: Vec<(usize, Vec<u32>, Vec<Vec<u32>>)> = Vec::with_capacity(touched.len());
-        for &f in &touched {
-            let (face, sides) = (&self.faces[f], &self.sides[f]);
-            let n = face.len();
-            let edge_side = (0..n).find(|&i| {
-                let (u, w) = (face[i], face[(i + 1) % n]);
-                (u == keep && w == gone) || (u == gone && w == keep)
-            });
-            let mut nf = Vec::with_capacity(n);
-            let mut ns = Vec::with_capacity(n);
-            match edge_side {
-                Some(_) => {
-                    // Drop corner `gone`, join the two sides around it.
-                    let j = face.iter().position(|&v| v == gone).unwrap_or(0);
-                    for k in 1..n {
-                        let i = (j + k) % n;
-                        nf.push(face[i]);
-                        if (i + 1) % n == j {
-                            let mut joined = sides[i].clone();
-                            joined.extend_from_slice(&sides[j][1..]);
-                            ns.push(joined);
-                        } else {
-                            ns.push(sides[i].clone());
-                        }
-                    }
-                }
-                None => {
-                    for i in 0..n {
-                        let (u, w) = (face[i], face[(i + 1) % n]);
-                        nf.push(if u == gone { keep } else { u });
-                        let mut p = sides[i].clone();
-                        if u == gone {
-                            let mut q = e_kg[..e_kg.len() - 1].to_vec();
-                            q.extend_from_slice(&p);
-                            p = q;
-                        }
-                        if w == gone {
-                            p.extend(e_kg.iter().rev().skip(1));
-                        }
-                        ns.push(p);
-                    }
-                }
+        let new_faces: Vec<(usize, Vec<u32>, Vec<Vec<u32>>)> = touched
+            .iter()
+            .map(|&f| {
+                let (nf, ns) = collapsed_face(&self.faces[f], &self.sides[f], keep, gone, &e_kg);
+                (f, nf, ns)
+            })
+            .collect();
+        let dissolved = self.checked_collapse(&new_faces)?;
+        self.apply(new_faces, dissolved);
+        // Faces that changed, and the neighbours that took a dissolved face's edge.
+        let mut changed = touched;
+        for (f, face) in self.faces.iter().enumerate() {
+            if face.contains(&keep) && !changed.contains(&f) {
+                changed.push(f);
             }
-            new_faces.push((f, nf, ns));
         }
+        Some(changed)
+    }
+
+    /// Whether the feature rules allow collapsing edge `a`–`b` with traced path `edge_path`.
+    fn may_collapse(&self, a: u32, b: u32, edge_path: &[u32]) -> bool {
+        let (fa, fb) = (self.on_feature[a as usize], self.on_feature[b as usize]);
+        // A side of one or two triangle edges between two non-quads is a corner the
+        // discretisation split in two (four clusters meeting at a point, resolved as two triple
+        // points): it goes even between feature vertices, which then move by that much.
+        let split_corner = edge_path.len() <= SPLIT_CORNER_EDGES + 1;
+        if !split_corner {
+            if fa && fb && !self.follows_features(edge_path) {
+                return false; // would join two feature lines (or cut across one)
+            }
+            if self.feature_corner[a as usize] && self.feature_corner[b as usize] {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// The faces dissolved by `new_faces` (face, its first side, its second side) when the
+    /// collapse leaves a valid layout: no face under two corners or holding a corner twice, and
+    /// a non-empty manifold polygon mesh; `None` otherwise.
+    fn checked_collapse(&self, new_faces: &[(usize, Vec<u32>, Vec<Vec<u32>>)]) -> Option<Vec<(usize, Vec<u32>, Vec<u32>)>> {
         // Faces left with two corners dissolve: the neighbour across their second side takes
         // the path of the first, so the two edges become one.
         let mut dissolved: Vec<(usize, Vec<u32>, Vec<u32>)> = Vec::new();
-        for (f, nf, ns) in &new_faces {
+        for (f, nf, ns) in new_faces {
             if nf.len() < 2 {
                 return None;
             }
@@ -173,7 +160,7 @@ impl CollapsingLayout<'_> {
             }
         }
         let mut faces = self.faces.clone();
-        for (f, nf, _) in &new_faces {
+        for (f, nf, _) in new_faces {
             faces[*f] = if nf.len() == 2 { Vec::new() } else { nf.clone() };
         }
         // A face may not hold a corner twice.
@@ -183,6 +170,11 @@ impl CollapsingLayout<'_> {
         if faces.iter().filter(|f| !f.is_empty()).count() == 0 || HalfEdgeMesh::new(&self.poly(&faces)).is_err() {
             return None;
         }
+        Some(dissolved)
+    }
+
+    /// Stores the collapsed faces and hands each dissolved face's edge to its neighbour.
+    fn apply(&mut self, new_faces: Vec<(usize, Vec<u32>, Vec<Vec<u32>>)>, dissolved: Vec<(usize, Vec<u32>, Vec<u32>)>) {
         for (f, nf, ns) in new_faces {
             if nf.len() == 2 {
                 self.faces[f].clear();
@@ -201,13 +193,52 @@ impl CollapsingLayout<'_> {
                 }
             }
         }
-        // Faces that changed, and the neighbours that took a dissolved face's edge.
-        let mut changed = touched;
-        for (f, face) in self.faces.iter().enumerate() {
-            if face.contains(&keep) && !changed.contains(&f) {
-                changed.push(f);
+    }
+}
+
+/// Corners and side paths of `face` (with `sides`) after corner `gone` merges into `keep`
+/// along the path `e_kg` (keep → gone): the edge's own faces drop `gone` and join the two sides
+/// around it, the others rename it and extend their sides by the path.
+fn collapsed_face(face: &[u32], sides: &[Vec<u32>], keep: u32, gone: u32, e_kg: &[u32]) -> (Vec<u32>, Vec<Vec<u32>>) {
+    let n = face.len();
+    let edge_side = (0..n).find(|&i| {
+        let (u, w) = (face[i], face[(i + 1) % n]);
+        (u == keep && w == gone) || (u == gone && w == keep)
+    });
+    let mut nf = Vec::with_capacity(n);
+    let mut ns = Vec::with_capacity(n);
+    match edge_side {
+        Some(_) => {
+            // Drop corner `gone`, join the two sides around it.
+            let j = face.iter().position(|&v| v == gone).unwrap_or(0);
+            for k in 1..n {
+                let i = (j + k) % n;
+                nf.push(face[i]);
+                if (i + 1) % n == j {
+                    let mut joined = sides[i].clone();
+                    joined.extend_from_slice(&sides[j][1..]);
+                    ns.push(joined);
+                } else {
+                    ns.push(sides[i].clone());
+                }
             }
         }
-        Some(changed)
+        None => {
+            for i in 0..n {
+                let (u, w) = (face[i], face[(i + 1) % n]);
+                nf.push(if u == gone { keep } else { u });
+                let mut p = sides[i].clone();
+                if u == gone {
+                    let mut q = e_kg[..e_kg.len() - 1].to_vec();
+                    q.extend_from_slice(&p);
+                    p = q;
+                }
+                if w == gone {
+                    p.extend(e_kg.iter().rev().skip(1));
+                }
+                ns.push(p);
+            }
+        }
     }
+    (nf, ns)
 }

@@ -51,7 +51,6 @@ pub fn trace_layout(mesh: &TriMesh, clustering: &Clustering, features: &[[u32; 2
 /// [`trace_layout`] on the adjacency `adj` of `mesh`, built once by a caller that also clusters.
 pub fn trace_layout_with(mesh: &TriMesh, adj: &TriAdjacency, clustering: &Clustering, features: &[[u32; 2]]) -> Result<TracedLayout, ExtractError> {
     let nf = mesh.triangles.len();
-    let nv = mesh.positions.len();
     let label = &clustering.face_cluster;
     if label.len() != nf {
         return Err(ExtractError::FieldCount { values: label.len(), faces: nf });
@@ -62,10 +61,33 @@ pub fn trace_layout_with(mesh: &TriMesh, adj: &TriAdjacency, clustering: &Cluste
     if let Some(f) = label.iter().position(|&k| k as usize >= clustering.count) {
         return Err(ExtractError::Mesh(format!("face {f} has cluster {} of {}", label[f], clustering.count)));
     }
-    let tris = &mesh.triangles;
-    let b = Boundaries::new(tris, &mesh.positions, adj, label, clustering.count);
-    let count = clustering.count;
+    let b = Boundaries::new(&mesh.triangles, &mesh.positions, adj, label, clustering.count);
+    let faces_of = disk_cluster_faces(adj, &b, label, clustering.count)?;
+    let mut polygons = Polygons::traced(mesh, &b, &faces_of)?;
+    check_arcs(adj, &mut polygons.arcs)?;
+    let positions: Vec<_> = polygons.corner_vertex.iter().map(|&v| mesh.positions[v as usize]).collect();
+    if let Err(e) = HalfEdgeMesh::new(&PolyMesh::from_faces(positions, polygons.faces.iter())) {
+        return Err(ExtractError::Layout(format!("traced polygons are not a manifold mesh: {e}")));
+    }
+    let lines = FeatureLines::new(mesh, features);
+    let is_feature_edge = |a: u32, c: u32| lines.is_edge(a, c);
+    let Polygons { corner_vertex, faces, sides, face_cluster, .. } = polygons;
+    let mut work = CollapsingLayout {
+        positions: &mesh.positions,
+        faces,
+        sides,
+        on_feature: corner_vertex.iter().map(|&v| lines.degree[v as usize] > 0).collect(),
+        feature_corner: corner_vertex.iter().map(|&v| lines.is_corner(mesh, v)).collect(),
+        corner_vertex,
+        is_feature_edge: &is_feature_edge,
+    };
+    work.run();
+    Ok(compacted(mesh, &work, &face_cluster, &lines))
+}
 
+/// Faces per cluster, once every cluster with faces is checked to be a disk (Euler
+/// characteristic 1, one boundary loop) with at least three corners.
+fn disk_cluster_faces(adj: &TriAdjacency, b: &Boundaries, label: &[u32], count: usize) -> Result<Vec<i64>, ExtractError> {
     // Euler characteristic per cluster: a disk has χ = 1 (and one boundary loop).
     let mut faces_of = vec![0i64; count];
     let mut half_of = vec![0i64; count]; // interior half-edges count 1/2 each, boundary 1
@@ -103,53 +125,78 @@ pub fn trace_layout_with(mesh: &TriMesh, adj: &TriAdjacency, clustering: &Cluste
             return Err(ExtractError::Layout(format!("cluster {k} has {corners} corners; a polygon needs 3")));
         }
     }
+    Ok(faces_of)
+}
 
-    // Arcs: each loop cut at its corners. Layout vertices in order of first use.
-    let mut index = vec![NONE; nv];
-    let mut corner_vertex: Vec<u32> = Vec::new();
-    let mut faces: Vec<Vec<u32>> = Vec::new();
-    let mut sides: Vec<Vec<Vec<u32>>> = Vec::new();
-    let mut face_cluster = Vec::new();
-    // (first half-edge, last half-edge, start corner, end corner) per directed arc.
-    let mut arcs: Vec<(u32, u32, u32, u32)> = Vec::new();
-    for k in 0..count {
-        if faces_of[k] == 0 {
-            continue;
-        }
-        let l = b.cluster_loops[k][0];
-        let mut face = Vec::new();
-        let mut face_sides: Vec<Vec<u32>> = Vec::new();
-        let mut path: Vec<u32> = Vec::new();
-        let mut first_he = NONE;
-        for h in b.loop_halfedges(l) {
-            let v = tail(tris, h);
-            if b.is_corner[v as usize] {
-                if !path.is_empty() {
-                    path.push(v);
-                    face_sides.push(std::mem::take(&mut path));
-                }
-                if index[v as usize] == NONE {
-                    index[v as usize] = corner_vertex.len() as u32;
-                    corner_vertex.push(v);
-                }
-                face.push(index[v as usize]);
-                first_he = h;
+/// The clusters' boundary loops cut at their corners: one polygon per cluster, before the
+/// collapse.
+struct Polygons {
+    /// Triangle-mesh vertex of every layout vertex, in order of first use.
+    corner_vertex: Vec<u32>,
+    /// Per polygon, its corners (layout vertex ids).
+    faces: Vec<Vec<u32>>,
+    /// Per polygon and side, the triangle-mesh vertex path, both corners included.
+    sides: Vec<Vec<Vec<u32>>>,
+    /// Per polygon, its cluster.
+    face_cluster: Vec<u32>,
+    /// (first half-edge, last half-edge, start corner, end corner) per directed arc.
+    arcs: Vec<(u32, u32, u32, u32)>,
+}
+
+impl Polygons {
+    /// Traces the loop of every cluster with faces (`faces_of`) into a polygon; a cluster whose
+    /// loop meets a corner twice is an error.
+    fn traced(mesh: &TriMesh, b: &Boundaries, faces_of: &[i64]) -> Result<Self, ExtractError> {
+        let tris = &mesh.triangles;
+        // Arcs: each loop cut at its corners. Layout vertices in order of first use.
+        let mut index = vec![NONE; mesh.positions.len()];
+        let mut out =
+            Self { corner_vertex: Vec::new(), faces: Vec::new(), sides: Vec::new(), face_cluster: Vec::new(), arcs: Vec::new() };
+        for k in 0..faces_of.len() {
+            if faces_of[k] == 0 {
+                continue;
             }
-            path.push(v);
-            let w = head(tris, h);
-            if b.is_corner[w as usize] {
-                arcs.push((first_he, h, tail(tris, first_he), w));
+            let l = b.cluster_loops[k][0];
+            let mut face = Vec::new();
+            let mut face_sides: Vec<Vec<u32>> = Vec::new();
+            let mut path: Vec<u32> = Vec::new();
+            let mut first_he = NONE;
+            for h in b.loop_halfedges(l) {
+                let v = tail(tris, h);
+                if b.is_corner[v as usize] {
+                    if !path.is_empty() {
+                        path.push(v);
+                        face_sides.push(std::mem::take(&mut path));
+                    }
+                    if index[v as usize] == NONE {
+                        index[v as usize] = out.corner_vertex.len() as u32;
+                        out.corner_vertex.push(v);
+                    }
+                    face.push(index[v as usize]);
+                    first_he = h;
+                }
+                path.push(v);
+                let w = head(tris, h);
+                if b.is_corner[w as usize] {
+                    out.arcs.push((first_he, h, tail(tris, first_he), w));
+                }
             }
+            path.push(tail(tris, b.loops[l as usize].first));
+            face_sides.push(path);
+            if (0..face.len()).any(|i| face[i + 1..].contains(&face[i])) {
+                return Err(ExtractError::Layout(format!("cluster {k} meets a corner twice")));
+            }
+            out.faces.push(face);
+            out.sides.push(face_sides);
+            out.face_cluster.push(k as u32);
         }
-        path.push(tail(tris, b.loops[l as usize].first));
-        face_sides.push(path);
-        if (0..face.len()).any(|i| face[i + 1..].contains(&face[i])) {
-            return Err(ExtractError::Layout(format!("cluster {k} meets a corner twice")));
-        }
-        faces.push(face);
-        sides.push(face_sides);
-        face_cluster.push(k as u32);
+        Ok(out)
     }
+}
+
+/// Checks that two arcs on the same corner pair are one arc seen from its two sides and that no
+/// arc closes on one corner; sorts `arcs` by first half-edge.
+fn check_arcs(adj: &TriAdjacency, arcs: &mut [(u32, u32, u32, u32)]) -> Result<(), ExtractError> {
     // Two arcs on the same corner pair must be one arc seen from its two sides.
     arcs.par_sort_unstable_by_key(|a| a.0);
     let arc_at = |h: u32| arcs.binary_search_by_key(&h, |a| a.0).ok();
@@ -172,39 +219,55 @@ pub fn trace_layout_with(mesh: &TriMesh, adj: &TriAdjacency, clustering: &Cluste
     if arcs.iter().any(|a| a.2 == a.3) {
         return Err(ExtractError::Layout("a boundary arc closes on one corner (densify the fields)".into()));
     }
-    let positions: Vec<_> = corner_vertex.iter().map(|&v| mesh.positions[v as usize]).collect();
-    if let Err(e) = HalfEdgeMesh::new(&PolyMesh::from_faces(positions, faces.iter())) {
-        return Err(ExtractError::Layout(format!("traced polygons are not a manifold mesh: {e}")));
+    Ok(())
+}
+
+/// Feature lines on the triangle mesh: degree and turn per vertex.
+struct FeatureLines {
+    /// Per vertex, the number of feature edges at it (saturating).
+    degree: Vec<u8>,
+    /// Per vertex, its first two feature-edge neighbours.
+    neighbours: Vec<[u32; 2]>,
+    /// Feature edges as sorted keys (smaller vertex in the high half).
+    edges: Vec<u64>,
+}
+
+impl FeatureLines {
+    /// The feature lines of `features` on `mesh` (out-of-range and degenerate pairs ignored).
+    fn new(mesh: &TriMesh, features: &[[u32; 2]]) -> Self {
+        let nv = mesh.positions.len();
+        let mut fdeg = vec![0u8; nv];
+        let mut fnb = vec![[NONE; 2]; nv];
+        let mut fset: Vec<u64> = Vec::with_capacity(features.len());
+        for &[a, c] in features {
+            if a as usize >= nv || c as usize >= nv || a == c {
+                continue;
+            }
+            fset.push(((a.min(c) as u64) << 32) | a.max(c) as u64);
+        }
+        fset.sort_unstable();
+        fset.dedup();
+        for &e in &fset {
+            let (a, c) = ((e >> 32) as u32, e as u32);
+            for (x, y) in [(a, c), (c, a)] {
+                let d = &mut fdeg[x as usize];
+                if (*d as usize) < 2 {
+                    fnb[x as usize][*d as usize] = y;
+                }
+                *d = d.saturating_add(1);
+            }
+        }
+        Self { degree: fdeg, neighbours: fnb, edges: fset }
     }
 
-    // Feature lines on the triangle mesh: degree and turn per vertex.
-    let mut fdeg = vec![0u8; nv];
-    let mut fnb = vec![[NONE; 2]; nv];
-    let mut fset: Vec<u64> = Vec::with_capacity(features.len());
-    for &[a, c] in features {
-        if a as usize >= nv || c as usize >= nv || a == c {
-            continue;
-        }
-        fset.push(((a.min(c) as u64) << 32) | a.max(c) as u64);
-    }
-    fset.sort_unstable();
-    fset.dedup();
-    for &e in &fset {
-        let (a, c) = ((e >> 32) as u32, e as u32);
-        for (x, y) in [(a, c), (c, a)] {
-            let d = &mut fdeg[x as usize];
-            if (*d as usize) < 2 {
-                fnb[x as usize][*d as usize] = y;
-            }
-            *d = d.saturating_add(1);
-        }
-    }
-    let cos_corner = FEATURE_CORNER_DEG.to_radians().cos();
-    let feature_corner_vertex = |v: u32| -> bool {
-        match fdeg[v as usize] {
+    /// Whether the feature lines turn at `v` by more than [`FEATURE_CORNER_DEG`], end there or
+    /// branch.
+    fn is_corner(&self, mesh: &TriMesh, v: u32) -> bool {
+        let cos_corner = FEATURE_CORNER_DEG.to_radians().cos();
+        match self.degree[v as usize] {
             0 => false,
             2 => {
-                let [p, q] = fnb[v as usize];
+                let [p, q] = self.neighbours[v as usize];
                 let x = mesh.positions[v as usize];
                 let d0 = (x - mesh.positions[p as usize]).normalize_or_zero();
                 let d1 = (mesh.positions[q as usize] - x).normalize_or_zero();
@@ -212,19 +275,17 @@ pub fn trace_layout_with(mesh: &TriMesh, adj: &TriAdjacency, clustering: &Cluste
             }
             _ => true,
         }
-    };
-    let is_feature_edge = |a: u32, c: u32| fset.binary_search(&(((a.min(c) as u64) << 32) | a.max(c) as u64)).is_ok();
-    let mut work = CollapsingLayout {
-        positions: &mesh.positions,
-        faces,
-        sides,
-        on_feature: corner_vertex.iter().map(|&v| fdeg[v as usize] > 0).collect(),
-        feature_corner: corner_vertex.iter().map(|&v| feature_corner_vertex(v)).collect(),
-        corner_vertex,
-        is_feature_edge: &is_feature_edge,
-    };
-    work.run();
+    }
 
+    /// Whether the triangle-mesh edge `a`–`c` is a feature edge.
+    fn is_edge(&self, a: u32, c: u32) -> bool {
+        self.edges.binary_search(&(((a.min(c) as u64) << 32) | a.max(c) as u64)).is_ok()
+    }
+}
+
+/// The collapsed layout `work` compacted (dissolved faces and unused vertices dropped), with its
+/// feature edges and the vertices whose positions must be kept.
+fn compacted(mesh: &TriMesh, work: &CollapsingLayout, face_cluster: &[u32], lines: &FeatureLines) -> TracedLayout {
     // Compact: drop dissolved faces and unused vertices.
     let mut used = vec![NONE; work.corner_vertex.len()];
     let mut out = PolyMesh::new();
@@ -265,9 +326,9 @@ pub fn trace_layout_with(mesh: &TriMesh, adj: &TriAdjacency, clustering: &Cluste
         line_degree[e[1] as usize] += 1;
     }
     let feature_vertices = (0..corner_vertex.len())
-        .map(|i| feature_corner_vertex(corner_vertex[i]) || (line_degree[i] > 0 && line_degree[i] != 2))
+        .map(|i| lines.is_corner(mesh, corner_vertex[i]) || (line_degree[i] > 0 && line_degree[i] != 2))
         .collect();
-    Ok(TracedLayout { mesh: out, corner_vertex, sides: out_sides, face_cluster: out_cluster, feature_edges, feature_vertices })
+    TracedLayout { mesh: out, corner_vertex, sides: out_sides, face_cluster: out_cluster, feature_edges, feature_vertices }
 }
 
 /// Number of distinct vertices each cluster touches.

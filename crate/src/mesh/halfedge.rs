@@ -80,91 +80,18 @@ impl HalfEdgeMesh {
         num_vertices: usize,
         faces: impl IntoIterator<Item = &'a [u32]>,
     ) -> Result<Self, TopologyError> {
-        // Directed face half-edges in face order; their edge slots are decided after sorting.
-        let mut dir_tail = Vec::new();
-        let mut dir_head = Vec::new();
-        let mut dir_face = Vec::new();
-        let mut face_start = vec![0u32];
-        for (f, face) in faces.into_iter().enumerate() {
-            let f = f as u32;
-            if face.len() < 3 {
-                return Err(TopologyError::DegenerateFace { face: f });
-            }
-            for (i, &a) in face.iter().enumerate() {
-                if a as usize >= num_vertices {
-                    return Err(TopologyError::IndexOutOfRange { face: f, vertex: a, num_vertices });
-                }
-                if face[..i].contains(&a) {
-                    return Err(TopologyError::DegenerateFace { face: f });
-                }
-                dir_tail.push(a);
-                dir_head.push(face[(i + 1) % face.len()]);
-                dir_face.push(f);
-            }
-            face_start.push(dir_tail.len() as u32);
-        }
-        let nd = dir_tail.len();
-        // Directed half-edges ordered by (smaller vertex, larger vertex, index): a counting sort
-        // on the smaller vertex, then a sort of each small bucket; linear, unlike a full sort.
-        let lo = |d: usize| dir_tail[d].min(dir_head[d]);
-        let hi = |d: usize| dir_tail[d].max(dir_head[d]);
-        let mut bucket = vec![0u32; num_vertices + 1];
-        for d in 0..nd {
-            bucket[lo(d) as usize + 1] += 1;
-        }
-        for v in 0..num_vertices {
-            bucket[v + 1] += bucket[v];
-        }
-        let mut fill = bucket.clone();
-        let mut order = vec![0u32; nd];
-        for d in 0..nd {
-            let b = &mut fill[lo(d) as usize];
-            order[*b as usize] = d as u32;
-            *b += 1;
-        }
-        for w in bucket.windows(2) {
-            order[w[0] as usize..w[1] as usize].sort_unstable_by_key(|&d| (hi(d as usize), d));
-        }
-        let keys: Vec<u64> = order.iter().map(|&d| ((lo(d as usize) as u64) << 32) | hi(d as usize) as u64).collect();
-        let key = |i: usize| ((keys[i] >> 32) as u32, keys[i] as u32);
-
-        // slot[d] = half-edge index of directed face half-edge d.
-        let mut slot = vec![NONE; nd];
-        let mut num_edges = 0u32;
-        let mut i = 0;
-        while i < nd {
-            let k = key(i);
-            let mut j = i + 1;
-            while j < nd && keys[j] == keys[i] {
-                j += 1;
-            }
-            let e = num_edges;
-            num_edges += 1;
-            match j - i {
-                1 => slot[order[i] as usize] = 2 * e,
-                2 => {
-                    let (d0, d1) = (order[i] as usize, order[i + 1] as usize);
-                    if dir_tail[d0] == dir_tail[d1] {
-                        return Err(TopologyError::InconsistentOrientation { a: k.0, b: k.1 });
-                    }
-                    slot[d0] = 2 * e;
-                    slot[d1] = 2 * e + 1;
-                }
-                _ => return Err(TopologyError::NonManifoldEdge { a: k.0, b: k.1 }),
-            }
-            i = j;
-        }
-
+        let dir = DirectedHalfedges::new(num_vertices, faces)?;
+        let (slot, num_edges) = dir.edge_slots(num_vertices)?;
         let nh = 2 * num_edges as usize;
         let mut next = vec![NONE; nh];
         let mut prev = vec![NONE; nh];
         let mut tail = vec![NONE; nh];
         let mut face = vec![NONE; nh];
-        let num_faces = face_start.len() - 1;
+        let num_faces = dir.face_start.len() - 1;
         let mut face_he = Vec::with_capacity(num_faces);
         let mut face_len = Vec::with_capacity(num_faces);
         for f in 0..num_faces {
-            let (s, t) = (face_start[f] as usize, face_start[f + 1] as usize);
+            let (s, t) = (dir.face_start[f] as usize, dir.face_start[f + 1] as usize);
             face_he.push(slot[s]);
             face_len.push((t - s) as u32);
             for d in s..t {
@@ -172,39 +99,11 @@ impl HalfEdgeMesh {
                 let dn = if d + 1 == t { s } else { d + 1 };
                 next[h] = slot[dn];
                 prev[slot[dn] as usize] = h as u32;
-                tail[h] = dir_tail[d];
+                tail[h] = dir.tail[d];
                 face[h] = f as u32;
             }
         }
-        // Boundary half-edges: the unfilled twin of a one-sided edge runs head to tail.
-        let mut boundary_out = vec![NONE; num_vertices];
-        for h in 0..nh {
-            if tail[h] == NONE {
-                let t = h ^ 1;
-                tail[h] = tail[next[t] as usize];
-                let v = tail[h] as usize;
-                if boundary_out[v] != NONE {
-                    return Err(TopologyError::NonManifoldVertex { vertex: v as u32 });
-                }
-                boundary_out[v] = h as u32;
-            }
-        }
-        for h in 0..nh {
-            if face[h] == NONE {
-                // Boundary half-edge h ends where its twin starts; continue with the one leaving there.
-                let head = tail[h ^ 1] as usize;
-                let n = boundary_out[head];
-                next[h] = n;
-                prev[n as usize] = h as u32;
-            }
-        }
-        let mut vertex_out = boundary_out;
-        for h in 0..nh {
-            let v = tail[h] as usize;
-            if vertex_out[v] == NONE {
-                vertex_out[v] = h as u32;
-            }
-        }
+        let vertex_out = link_boundaries(num_vertices, &mut next, &mut prev, &mut tail, &face)?;
         let mesh = Self { next, prev, tail, face, vertex_out, face_he, face_len };
         mesh.check_vertex_fans()?;
         Ok(mesh)
@@ -510,6 +409,150 @@ impl Iterator for OutgoingIter<'_> {
         self.current = if Some(n) == self.start { None } else { Some(n) };
         Some(cur)
     }
+}
+
+/// The directed face half-edges of a face list, in face order, before they are paired into
+/// edges.
+struct DirectedHalfedges {
+    /// Tail vertex of each.
+    tail: Vec<u32>,
+    /// Head vertex of each.
+    head: Vec<u32>,
+    /// Per face, the index of its first half-edge (one more entry at the end).
+    face_start: Vec<u32>,
+}
+
+impl DirectedHalfedges {
+    /// The half-edges of `faces`; faces with fewer than three corners, a repeated vertex or a
+    /// vertex out of range are errors.
+    fn new<'a>(num_vertices: usize, faces: impl IntoIterator<Item = &'a [u32]>) -> Result<Self, TopologyError> {
+        // Directed face half-edges in face order; their edge slots are decided after sorting.
+        let mut dir_tail = Vec::new();
+        let mut dir_head = Vec::new();
+        let mut dir_face = Vec::new();
+        let mut face_start = vec![0u32];
+        for (f, face) in faces.into_iter().enumerate() {
+            let f = f as u32;
+            if face.len() < 3 {
+                return Err(TopologyError::DegenerateFace { face: f });
+            }
+            for (i, &a) in face.iter().enumerate() {
+                if a as usize >= num_vertices {
+                    return Err(TopologyError::IndexOutOfRange { face: f, vertex: a, num_vertices });
+                }
+                if face[..i].contains(&a) {
+                    return Err(TopologyError::DegenerateFace { face: f });
+                }
+                dir_tail.push(a);
+                dir_head.push(face[(i + 1) % face.len()]);
+                dir_face.push(f);
+            }
+            face_start.push(dir_tail.len() as u32);
+        }
+        Ok(Self { tail: dir_tail, head: dir_head, face_start })
+    }
+
+    /// Per directed half-edge its half-edge index (edges numbered by sorted vertex pair, the
+    /// first of a pair `2e`, the second `2e + 1`), and the number of edges; an edge of more
+    /// than two faces or two faces traversing it the same way is an error.
+    fn edge_slots(&self, num_vertices: usize) -> Result<(Vec<u32>, u32), TopologyError> {
+        let (dir_tail, dir_head) = (&self.tail, &self.head);
+        let nd = dir_tail.len();
+        // Directed half-edges ordered by (smaller vertex, larger vertex, index): a counting sort
+        // on the smaller vertex, then a sort of each small bucket; linear, unlike a full sort.
+        let lo = |d: usize| dir_tail[d].min(dir_head[d]);
+        let hi = |d: usize| dir_tail[d].max(dir_head[d]);
+        let mut bucket = vec![0u32; num_vertices + 1];
+        for d in 0..nd {
+            bucket[lo(d) as usize + 1] += 1;
+        }
+        for v in 0..num_vertices {
+            bucket[v + 1] += bucket[v];
+        }
+        let mut fill = bucket.clone();
+        let mut order = vec![0u32; nd];
+        for d in 0..nd {
+            let b = &mut fill[lo(d) as usize];
+            order[*b as usize] = d as u32;
+            *b += 1;
+        }
+        for w in bucket.windows(2) {
+            order[w[0] as usize..w[1] as usize].sort_unstable_by_key(|&d| (hi(d as usize), d));
+        }
+        let keys: Vec<u64> = order.iter().map(|&d| ((lo(d as usize) as u64) << 32) | hi(d as usize) as u64).collect();
+        let key = |i: usize| ((keys[i] >> 32) as u32, keys[i] as u32);
+
+        // slot[d] = half-edge index of directed face half-edge d.
+        let mut slot = vec![NONE; nd];
+        let mut num_edges = 0u32;
+        let mut i = 0;
+        while i < nd {
+            let k = key(i);
+            let mut j = i + 1;
+            while j < nd && keys[j] == keys[i] {
+                j += 1;
+            }
+            let e = num_edges;
+            num_edges += 1;
+            match j - i {
+                1 => slot[order[i] as usize] = 2 * e,
+                2 => {
+                    let (d0, d1) = (order[i] as usize, order[i + 1] as usize);
+                    if dir_tail[d0] == dir_tail[d1] {
+                        return Err(TopologyError::InconsistentOrientation { a: k.0, b: k.1 });
+                    }
+                    slot[d0] = 2 * e;
+                    slot[d1] = 2 * e + 1;
+                }
+                _ => return Err(TopologyError::NonManifoldEdge { a: k.0, b: k.1 }),
+            }
+            i = j;
+        }
+        Ok((slot, num_edges))
+    }
+}
+
+/// Gives the unfilled twins of one-sided edges their tails and links them into boundary loops
+/// (`face` NONE marks them); returns an outgoing half-edge per vertex, the boundary one where
+/// there is one. A vertex on two boundary stretches is non-manifold.
+fn link_boundaries(
+    num_vertices: usize,
+    next: &mut [u32],
+    prev: &mut [u32],
+    tail: &mut [u32],
+    face: &[u32],
+) -> Result<Vec<u32>, TopologyError> {
+    let nh = next.len();
+    // Boundary half-edges: the unfilled twin of a one-sided edge runs head to tail.
+    let mut boundary_out = vec![NONE; num_vertices];
+    for h in 0..nh {
+        if tail[h] == NONE {
+            let t = h ^ 1;
+            tail[h] = tail[next[t] as usize];
+            let v = tail[h] as usize;
+            if boundary_out[v] != NONE {
+                return Err(TopologyError::NonManifoldVertex { vertex: v as u32 });
+            }
+            boundary_out[v] = h as u32;
+        }
+    }
+    for h in 0..nh {
+        if face[h] == NONE {
+            // Boundary half-edge h ends where its twin starts; continue with the one leaving there.
+            let head = tail[h ^ 1] as usize;
+            let n = boundary_out[head];
+            next[h] = n;
+            prev[n as usize] = h as u32;
+        }
+    }
+    let mut vertex_out = boundary_out;
+    for h in 0..nh {
+        let v = tail[h] as usize;
+        if vertex_out[v] == NONE {
+            vertex_out[v] = h as u32;
+        }
+    }
+    Ok(vertex_out)
 }
 
 #[cfg(test)]

@@ -101,8 +101,43 @@ pub fn summarize(mesh: &PolyMesh) -> MeshSummary {
     let nv = mesh.num_vertices();
     let kinds = mesh.face_kind_counts();
     let valid_face = |f: &[u32]| f.iter().all(|&v| (v as usize) < nv);
+    let edges = edge_face_counts(mesh, &valid_face);
+    let components = VertexComponents::new(mesh, &valid_face);
+    let (comp_of, referenced) = (&components.comp_of, &components.referenced);
+    let mut topo: Vec<(usize, usize, usize, usize)> = vec![(0, 0, 0, 0); components.count]; // V, E, F, b
+    for v in 0..nv {
+        if referenced[v] {
+            topo[comp_of[v] as usize].0 += 1;
+        }
+    }
+    for face in mesh.faces().filter(|f| valid_face(f)) {
+        if let Some(&v) = face.first() {
+            topo[comp_of[v as usize] as usize].2 += 1;
+        }
+    }
+    let (boundary_edges, non_manifold_edges) = count_edges_and_loops(&edges, comp_of, &mut topo);
+    let component_topology = component_topologies(topo);
+    let bbox = mesh.bounding_box().map(|(lo, hi): (DVec3, DVec3)| [lo.to_array(), hi.to_array()]);
+    MeshSummary {
+        vertices: nv,
+        unreferenced_vertices: referenced.iter().filter(|&&r| !r).count(),
+        faces: mesh.num_faces(),
+        triangles: kinds.triangles,
+        quads: kinds.quads,
+        polygons: kinds.polygons,
+        edges: edges.len(),
+        boundary_edges,
+        boundary_loops: component_topology.iter().map(|c| c.boundary_loops).sum(),
+        non_manifold_edges,
+        components: components.count,
+        component_topology,
+        bbox,
+    }
+}
 
-    // Undirected edges with their face counts.
+/// Undirected edges (sorted vertex pairs, sorted) of the `valid_face`s of `mesh`, with their
+/// face counts.
+fn edge_face_counts(mesh: &PolyMesh, valid_face: &dyn Fn(&[u32]) -> bool) -> Vec<((u32, u32), u32)> {
     let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(mesh.num_corners());
     for face in mesh.faces().filter(|f| valid_face(f)) {
         for i in 0..face.len() {
@@ -120,53 +155,67 @@ pub fn summarize(mesh: &PolyMesh) -> MeshSummary {
             _ => edges.push((p, 1)),
         }
     }
+    edges
+}
 
-    // Vertex-connected components through faces.
-    let mut parent: Vec<u32> = (0..nv as u32).collect();
-    fn find(p: &mut [u32], mut x: u32) -> u32 {
-        while p[x as usize] != x {
-            p[x as usize] = p[p[x as usize] as usize];
-            x = p[x as usize];
-        }
-        x
+/// Root of `x` in the union-find forest `p`, halving the path on the way.
+fn find(p: &mut [u32], mut x: u32) -> u32 {
+    while p[x as usize] != x {
+        p[x as usize] = p[p[x as usize] as usize];
+        x = p[x as usize];
     }
-    let mut referenced = vec![false; nv];
-    for face in mesh.faces().filter(|f| valid_face(f)) {
-        for &v in face {
-            referenced[v as usize] = true;
-            let (a, b) = (find(&mut parent, face[0]), find(&mut parent, v));
-            parent[a as usize] = b;
-        }
-    }
-    let mut comp_of = vec![u32::MAX; nv];
-    let mut ncomp = 0usize;
-    for v in 0..nv {
-        if referenced[v] {
-            let r = find(&mut parent, v as u32) as usize;
-            if comp_of[r] == u32::MAX {
-                comp_of[r] = ncomp as u32;
-                ncomp += 1;
+    x
+}
+
+/// Vertex-connected components through faces.
+struct VertexComponents {
+    /// Per vertex its component (`u32::MAX` for a vertex no face uses).
+    comp_of: Vec<u32>,
+    /// Per vertex, whether a face uses it.
+    referenced: Vec<bool>,
+    /// Number of components.
+    count: usize,
+}
+
+impl VertexComponents {
+    /// The components of the `valid_face`s of `mesh`, numbered by their first vertex.
+    fn new(mesh: &PolyMesh, valid_face: &dyn Fn(&[u32]) -> bool) -> Self {
+        let nv = mesh.num_vertices();
+        let mut parent: Vec<u32> = (0..nv as u32).collect();
+        let mut referenced = vec![false; nv];
+        for face in mesh.faces().filter(|f| valid_face(f)) {
+            for &v in face {
+                referenced[v as usize] = true;
+                let (a, b) = (find(&mut parent, face[0]), find(&mut parent, v));
+                parent[a as usize] = b;
             }
-            comp_of[v] = comp_of[r];
         }
-    }
-    let mut topo: Vec<(usize, usize, usize, usize)> = vec![(0, 0, 0, 0); ncomp]; // V, E, F, b
-    for v in 0..nv {
-        if referenced[v] {
-            topo[comp_of[v] as usize].0 += 1;
+        let mut comp_of = vec![u32::MAX; nv];
+        let mut ncomp = 0usize;
+        for v in 0..nv {
+            if referenced[v] {
+                let r = find(&mut parent, v as u32) as usize;
+                if comp_of[r] == u32::MAX {
+                    comp_of[r] = ncomp as u32;
+                    ncomp += 1;
+                }
+                comp_of[v] = comp_of[r];
+            }
         }
+        Self { comp_of, referenced, count: ncomp }
     }
-    for face in mesh.faces().filter(|f| valid_face(f)) {
-        if let Some(&v) = face.first() {
-            topo[comp_of[v as usize] as usize].2 += 1;
-        }
-    }
+}
+
+/// Adds each component's edges and boundary loops to `topo` (V, E, F, b per component);
+/// returns the numbers of boundary and non-manifold edges.
+fn count_edges_and_loops(edges: &[((u32, u32), u32)], comp_of: &[u32], topo: &mut [(usize, usize, usize, usize)]) -> (usize, usize) {
+    let nv = comp_of.len();
     // Boundary graph: a loop per component of it, plus one more per extra pair of boundary edges
     // at a vertex where several loops touch.
     let mut bdeg = vec![0u32; nv];
     let mut bparent: Vec<u32> = (0..nv as u32).collect();
     let (mut boundary_edges, mut non_manifold_edges) = (0, 0);
-    for &((a, b), n) in &edges {
+    for &((a, b), n) in edges {
         topo[comp_of[a as usize] as usize].1 += 1;
         if n == 1 {
             boundary_edges += 1;
@@ -188,6 +237,11 @@ pub fn summarize(mesh: &PolyMesh) -> MeshSummary {
         }
         topo[c].3 += (bdeg[v] / 2).saturating_sub(1) as usize;
     }
+    (boundary_edges, non_manifold_edges)
+}
+
+/// The topology of each component from its (V, E, F, b), largest first.
+fn component_topologies(topo: Vec<(usize, usize, usize, usize)>) -> Vec<ComponentTopology> {
     let mut component_topology: Vec<ComponentTopology> = topo
         .into_iter()
         .map(|(v, e, f, b)| {
@@ -204,22 +258,7 @@ pub fn summarize(mesh: &PolyMesh) -> MeshSummary {
         })
         .collect();
     component_topology.sort_by(|a, b| b.faces.cmp(&a.faces).then(b.vertices.cmp(&a.vertices)));
-    let bbox = mesh.bounding_box().map(|(lo, hi): (DVec3, DVec3)| [lo.to_array(), hi.to_array()]);
-    MeshSummary {
-        vertices: nv,
-        unreferenced_vertices: referenced.iter().filter(|&&r| !r).count(),
-        faces: mesh.num_faces(),
-        triangles: kinds.triangles,
-        quads: kinds.quads,
-        polygons: kinds.polygons,
-        edges: edges.len(),
-        boundary_edges,
-        boundary_loops: component_topology.iter().map(|c| c.boundary_loops).sum(),
-        non_manifold_edges,
-        components: ncomp,
-        component_topology,
-        bbox,
-    }
+    component_topology
 }
 
 #[cfg(test)]

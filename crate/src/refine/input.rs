@@ -75,6 +75,31 @@ fn in_range(what: &'static str, index: u32, count: usize) -> Result<(), RefineEr
 
 /// Validates `layout` and `target` and builds the root edge table.
 pub(super) fn check(layout: &LayoutInput, target: &Target) -> Result<Checked, RefineError> {
+    check_sizes(layout, target)?;
+    let RootEdges { mut roots, root_of, paths, vertex_faces } = root_edges(layout)?;
+    let nv = layout.mesh.num_vertices();
+    for e in layout.feature_edges {
+        for &v in e {
+            in_range("layout feature edge", v, nv)?;
+        }
+        match root_of.get(&key(e[0], e[1])) {
+            Some(&r) => roots[r as usize].feature = true,
+            None => return Err(RefineError::NotALayoutEdge { a: e[0], b: e[1] }),
+        }
+    }
+    let mut pinned = layout.fixed.to_vec();
+    for (k, &r) in &root_of {
+        if roots[r as usize].is_line() {
+            pinned[k[0] as usize] = true;
+            pinned[k[1] as usize] = true;
+        }
+    }
+    Ok(Checked { roots, root_of, pinned, vertex_faces, paths })
+}
+
+/// Checks that the layout and the surface are non-empty with finite positions, their indices
+/// in range and the per-element inputs of the right lengths.
+fn check_sizes(layout: &LayoutInput, target: &Target) -> Result<(), RefineError> {
     let mesh = layout.mesh;
     let nv = mesh.num_vertices();
     if mesh.num_faces() == 0 {
@@ -109,7 +134,22 @@ pub(super) fn check(layout: &LayoutInput, target: &Target) -> Result<Checked, Re
             return Err(RefineError::LengthMismatch { what: "side_paths", got: paths.len(), expected: mesh.num_faces() });
         }
     }
+    Ok(())
+}
 
+/// The layout edges of [`Checked`], before features and pins.
+struct RootEdges {
+    roots: Vec<RootEdge>,
+    root_of: HashMap<[u32; 2], u32>,
+    paths: Vec<Vec<[DVec3; 2]>>,
+    vertex_faces: Vec<Vec<u32>>,
+}
+
+/// The edges of the layout's faces, with the faces around each vertex and the side path of each
+/// edge (from the first face that uses it); degenerate faces and bad side paths are errors.
+fn root_edges(layout: &LayoutInput) -> Result<RootEdges, RefineError> {
+    let mesh = layout.mesh;
+    let nv = mesh.num_vertices();
     let mut roots: Vec<RootEdge> = Vec::new();
     let mut root_of: HashMap<[u32; 2], u32> = HashMap::new();
     let mut paths: Vec<Vec<[DVec3; 2]>> = Vec::new();
@@ -157,21 +197,5 @@ pub(super) fn check(layout: &LayoutInput, target: &Target) -> Result<Checked, Re
             }
         }
     }
-    for e in layout.feature_edges {
-        for &v in e {
-            in_range("layout feature edge", v, nv)?;
-        }
-        match root_of.get(&key(e[0], e[1])) {
-            Some(&r) => roots[r as usize].feature = true,
-            None => return Err(RefineError::NotALayoutEdge { a: e[0], b: e[1] }),
-        }
-    }
-    let mut pinned = layout.fixed.to_vec();
-    for (k, &r) in &root_of {
-        if roots[r as usize].is_line() {
-            pinned[k[0] as usize] = true;
-            pinned[k[1] as usize] = true;
-        }
-    }
-    Ok(Checked { roots, root_of, pinned, vertex_faces, paths })
+    Ok(RootEdges { roots, root_of, paths, vertex_faces })
 }
