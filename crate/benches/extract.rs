@@ -5,7 +5,7 @@
 //! queries and refinement timed once each. Run with
 //! `cargo bench -p squadgen --bench extract` (`SQUADGEN_BENCH_REPS`, default 7).
 
-use squadgen::extract::pipeline::triangle_centres;
+use squadgen::extract::triangle_centres;
 use squadgen::extract::{extract_quad_mesh, ExtractOptions, FieldSource, FileFields, OracleSource};
 use squadgen::mesh::shapes;
 use squadgen::refine::RefineOptions;

@@ -9,7 +9,7 @@
 //! `SQUADGEN_DIAG_OUT` (default: the system's temporary directory).
 
 use glam::DVec3;
-use squadgen::extract::pipeline::RemeshTarget;
+use squadgen::extract::DiscretizeTarget;
 use squadgen::extract::{roundtrip, RoundTripOptions};
 use squadgen::mesh::bvh::Bvh;
 use squadgen::discretize::{discretize, DiscretizeOptions};
@@ -40,10 +40,10 @@ fn diagnose_mesh() {
     let path = required_var("SQUADGEN_DIAG_MESH");
     let out_dir = std::env::var("SQUADGEN_DIAG_OUT").unwrap_or_else(|_| std::env::temp_dir().display().to_string());
     let mesh: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
-    let mut options = RoundTripOptions { target: RemeshTarget::ChartSide(0.025), ..RoundTripOptions::default() };
+    let mut options = RoundTripOptions { target: DiscretizeTarget::ChartSide(0.025), ..RoundTripOptions::default() };
     // SQUADGEN_RT_ACROSS=N: N target edges across each chart (default 8; 0: uniform).
     if let Some(n) = std::env::var("SQUADGEN_RT_ACROSS").ok().and_then(|s| s.parse::<f64>().ok()) {
-        options.grading = (n > 0.0).then_some(squadgen::extract::pipeline::ChartGrading { edges_across: n, ..Default::default() });
+        options.grading = (n > 0.0).then_some(squadgen::extract::chart_size::ChartGrading { edges_across: n, ..Default::default() });
     }
     let levels = std::env::var("SQUADGEN_RT_LEVELS").ok().and_then(|s| s.parse().ok()).unwrap_or(8);
     options.extract.refine.as_mut().unwrap().levels = levels;
@@ -202,11 +202,11 @@ fn diagnose_parts() {
     let path = required_var("SQUADGEN_DIAG_MESH");
     let mesh: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
     let (lo, hi) = mesh.bounding_box().unwrap();
-    let whole = squadgen::extract::pipeline::median_chart_side(&mesh).map_or(0.0, |s| 0.025 * s).max(0.002 * (hi - lo).length());
+    let whole = squadgen::extract::chart_size::median_chart_side(&mesh).map_or(0.0, |s| 0.025 * s).max(0.002 * (hi - lo).length());
     let all_faces: Vec<&[u32]> = mesh.faces().collect();
     let (part_of, parts) = squadgen::mesh::face_components(mesh.num_vertices(), all_faces.iter());
     let grading = match std::env::var("SQUADGEN_RT_ACROSS").ok().and_then(|s| s.parse::<f64>().ok()) {
-        Some(n) => (n > 0.0).then_some(squadgen::extract::pipeline::ChartGrading { edges_across: n, ..Default::default() }),
+        Some(n) => (n > 0.0).then_some(squadgen::extract::chart_size::ChartGrading { edges_across: n, ..Default::default() }),
         None => Some(Default::default()),
     };
     // SQUADGEN_DIAG_PARTS=a,b: only these parts; SQUADGEN_RT_DENSIFY=0,1: the factors to try.
@@ -233,7 +233,7 @@ fn diagnose_parts() {
             .collect();
         let sub = PolyMesh::from_faces(positions, faces.iter());
         let (lo, hi) = sub.bounding_box().unwrap();
-        let options = RoundTripOptions { target: RemeshTarget::BboxFraction(whole / (hi - lo).length()), grading, hausdorff_samples: 20_000, densify: densify.clone(), ..RoundTripOptions::default() };
+        let options = RoundTripOptions { target: DiscretizeTarget::BboxFraction(whole / (hi - lo).length()), grading, hausdorff_samples: 20_000, densify: densify.clone(), ..RoundTripOptions::default() };
         match roundtrip(&sub, &options) {
             Ok(r) => println!(
                 "part {part}: {} faces, charts {} → {}, irregular {} → {}, S_l {:.3} → {:.3}, densify {}, layout faces {} ({} non-quad), triangles {}, Hausdorff {:.5}",
@@ -290,7 +290,7 @@ fn unclustered_charts() {
     let path = required_var("SQUADGEN_DIAG_MESH");
     let mesh: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
     let quad = if mesh.is_all_quad() { mesh } else { squadgen::cdf::prepare_quad_mesh(&mesh, true).unwrap().mesh };
-    let options = RoundTripOptions { target: RemeshTarget::ChartSide(0.025), ..RoundTripOptions::default() };
+    let options = RoundTripOptions { target: DiscretizeTarget::ChartSide(0.025), ..RoundTripOptions::default() };
     let r = roundtrip(&quad, &options).unwrap();
     let x = &r.extraction;
     let split = squadgen::cdf::ChartSplit::from_quad_mesh(&quad, 130.0).unwrap();
@@ -416,7 +416,7 @@ fn round_trip(quad: &PolyMesh, edge: f64, feature_deg: f64, noise: f64) -> Resul
     let (tris, _) = quad.triangulated();
     let r = discretize(&tris, &DiscretizeOptions { target_edge: Some(edge), ..Default::default() }).map_err(|e| e.to_string())?;
     let oracle = OracleSource::new(quad, 130.0).map_err(|e| e.to_string())?;
-    let c = squadgen::extract::pipeline::triangle_centres(&r.mesh);
+    let c = squadgen::extract::triangle_centres(&r.mesh);
     let mut fields = oracle.fields(&c).map_err(|e| e.to_string())?;
     if noise > 0.0 {
         let mut rng = rand::rngs::StdRng::seed_from_u64(0x2545_f491_4f6c_dd1d);

@@ -32,8 +32,7 @@
 //! # Example: measure a layout, then extract it back from its own fields
 //!
 //! ```
-//! use squadgen::extract::pipeline::RemeshTarget;
-//! use squadgen::extract::{roundtrip, RoundTripOptions};
+//! use squadgen::extract::{roundtrip, DiscretizeTarget, RoundTripOptions};
 //! use squadgen::mesh::shapes;
 //! use squadgen::metrics::{analyze, ComplexMode};
 //!
@@ -43,7 +42,7 @@
 //!
 //! // Discretise the cube (here coarser than the published 0.2 % of the diagonal), query its exact
 //! // fields, cluster, trace and refine: the quad mesh keeps the charts and irregular vertices.
-//! let coarse = RemeshTarget::ChartSide(1.0 / 40.0);
+//! let coarse = DiscretizeTarget::ChartSide(1.0 / 40.0);
 //! let options = RoundTripOptions { target: coarse, hausdorff_samples: 20_000, ..Default::default() };
 //! let trip = roundtrip(&cube, &options).unwrap();
 //! assert_eq!((trip.output.charts, trip.output.irregular_vertices), (6, 8));

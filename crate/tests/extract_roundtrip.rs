@@ -14,7 +14,8 @@
 //! `SQUADGEN_RT_DENSIFY=0,1` sets the densification factors tried, `SQUADGEN_RT_MAX_FACES=N` or
 //! `input` sets the refinement cap).
 
-use squadgen::extract::pipeline::{ChartGrading, RemeshTarget};
+use squadgen::extract::chart_size::ChartGrading;
+use squadgen::extract::DiscretizeTarget;
 use squadgen::extract::{roundtrip, RoundTripOptions};
 use squadgen::mesh::shapes::{bent_tube, cube, cylinder, grid, l_polycube, torus};
 use squadgen::mesh::PolyMesh;
@@ -63,8 +64,8 @@ fn b_quad() -> Vec<(String, PolyMesh)> {
 fn roundtrip_table() {
     let noise: f64 = std::env::var("SQUADGEN_RT_NOISE").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
     let target = match std::env::var("SQUADGEN_RT_CHART_SIDE").ok().and_then(|s| s.parse().ok()) {
-        Some(f) => RemeshTarget::ChartSide(f),
-        None => RemeshTarget::BboxFraction(0.002),
+        Some(f) => DiscretizeTarget::ChartSide(f),
+        None => DiscretizeTarget::BboxFraction(0.002),
     };
     let mut options = RoundTripOptions { target, noise, ..RoundTripOptions::default() };
     // SQUADGEN_RT_LEVELS=N: at most N refinement levels (default 3, the published -s 3), still
@@ -80,7 +81,7 @@ fn roundtrip_table() {
     }
     // SQUADGEN_RT_BBOX=F: remesh at F × the bounding-box diagonal (overrides _CHART_SIDE).
     if let Some(f) = std::env::var("SQUADGEN_RT_BBOX").ok().and_then(|s| s.parse().ok()) {
-        options.target = RemeshTarget::BboxFraction(f);
+        options.target = DiscretizeTarget::BboxFraction(f);
     }
     // SQUADGEN_RT_ACROSS=N: grade the discretisation so every chart is at least N target edges
     // across (default 8; 0: uniform); SQUADGEN_RT_FINEST: the smallest target as a fraction of
@@ -234,7 +235,7 @@ fn diagnose(mesh: &PolyMesh, r: &squadgen::extract::RoundTrip) -> String {
     let mut detail = String::new();
     if x.clustering.count <= 40 && std::env::var_os("SQUADGEN_RT_CLUSTERS").is_some() {
         use squadgen::extract::FieldSource;
-        let centres = squadgen::extract::pipeline::triangle_centres(&x.surface);
+        let centres = squadgen::extract::triangle_centres(&x.surface);
         let o = squadgen::extract::OracleSource::new(mesh, 130.0).unwrap().with_densify(r.densify);
         let fields = o.fields(&centres).unwrap();
         let n = x.clustering.count;
@@ -343,11 +344,11 @@ fn diagnose_error(mesh: &PolyMesh) -> String {
     let (tris, _) = quad.triangulated();
     let (lo, hi) = tris.bounding_box().unwrap();
     let published = 0.002 * (hi - lo).length();
-    let target = squadgen::extract::pipeline::median_chart_side(&quad).map_or(published, |s| (0.025 * s).max(published));
+    let target = squadgen::extract::chart_size::median_chart_side(&quad).map_or(published, |s| (0.025 * s).max(published));
     let surface = squadgen::discretize::discretize(&tris, &squadgen::discretize::DiscretizeOptions { target_edge: Some(target), ..Default::default() }).unwrap().mesh;
-    let centres = squadgen::extract::pipeline::triangle_centres(&surface);
+    let centres = squadgen::extract::triangle_centres(&surface);
     let fields = squadgen::extract::OracleSource::new(&quad, 130.0).unwrap().fields(&centres).unwrap();
-    let features = squadgen::extract::pipeline::sharp_edges(&surface, 30.0);
+    let features = squadgen::extract::sharp_edges(&surface, 30.0);
     let c = squadgen::extract::cluster_faces(&surface, &fields, &features, &Default::default()).unwrap();
     // Boundary edges per cluster, components by union-find over their vertices.
     let mut owner = std::collections::HashMap::new();
@@ -488,7 +489,7 @@ fn write_field_file(dir: &Path, quad: &PolyMesh, edge: f64) -> (PathBuf, PathBuf
     use safetensors::Dtype;
     use squadgen::extract::{FieldSource, OracleSource};
     let r = squadgen::discretize::discretize(&quad.triangulated().0, &squadgen::discretize::DiscretizeOptions { target_edge: Some(edge), ..Default::default() }).unwrap();
-    let centres = squadgen::extract::pipeline::triangle_centres(&r.mesh);
+    let centres = squadgen::extract::triangle_centres(&r.mesh);
     let f = OracleSource::new(quad, 130.0).unwrap().fields(&centres).unwrap();
     let bytes = |v: Vec<f32>| v.into_iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
     let n = f.len();

@@ -5,7 +5,7 @@
 //! the work is in `squadgen::extract::pipeline`.
 
 use super::{print_json, UserError};
-use squadgen::extract::pipeline::StageSeconds;
+use squadgen::extract::StageSeconds;
 use squadgen::extract::{extract_quad_mesh_reporting, ExtractOptions, ExtractReport, FileFields, Stage};
 use super::args::{self, MAX_LEVELS, MAX_REFINED_FACES, MAX_RING_SIZE, MAX_SMOOTH};
 use super::input::read_surface;

@@ -2,12 +2,15 @@
 //! extractor's oracle round trip (paper section 6.4 checked against a known layout): remesh the
 //! quad mesh's surface to triangles, evaluate its exact CDF/DCDF and offsets there (plus seeded
 //! Gaussian noise), extract and refine, and compare charts, irregular vertices, S_l and the
-//! Hausdorff distance with the input. The work is in `squadgen::extract::pipeline::roundtrip`.
+//! Hausdorff distance with the input. The work is in `squadgen::extract::roundtrip`.
 
 use super::args;
 use super::extract::{print_seconds, StageArgs};
 use super::{print_json, UserError};
-use squadgen::extract::pipeline::{ChartGrading, InputAtOutputFaces, InputSummary, OutputSummary, RemeshTarget, StageSeconds};
+use squadgen::extract::chart_size::ChartGrading;
+use squadgen::extract::StageSeconds;
+use squadgen::extract::{InputAtOutputFaces, InputSummary, OutputSummary};
+use squadgen::extract::DiscretizeTarget;
 use squadgen::extract::{roundtrip_reporting, RoundTripOptions};
 use super::input::read_surface;
 use squadgen::io::{write_mesh_path, MeshAttributes};
@@ -68,8 +71,8 @@ struct RoundTripJson {
 pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
     // The numbers were range-checked when parsed (super::args).
     let target = match args.chart_side {
-        Some(f) => RemeshTarget::ChartSide(f),
-        None => RemeshTarget::BboxFraction(args.target_fraction),
+        Some(f) => DiscretizeTarget::ChartSide(f),
+        None => DiscretizeTarget::BboxFraction(args.target_fraction),
     };
     let grading = (args.edges_across > 0.0).then(|| ChartGrading { edges_across: args.edges_across, ..ChartGrading::default() });
     let extract = args.stages.options();

@@ -199,9 +199,16 @@ fn field_file_errors_name_the_array_and_the_problem() {
     assert!(FileFields::from_npz(&fields([0.5, 0.5, f32::NAN], [0.0; 9]), 2, 1).is_ok());
 }
 
-/// The pipeline and its round trip ([`super::pipeline`]) on small primitives.
+/// The pipeline and its round trip ([`super::pipeline`],
+/// [`super::roundtrip`](mod@super::roundtrip), with its reports, noise and densify choice) on
+/// small primitives.
 mod pipeline_tests {
+    use super::super::chart_size::{median_chart_side, ChartGrading};
+    use super::super::densify_choice::quad_layout_defects;
+    use super::super::noise::NoisySource;
     use super::super::pipeline::*;
+    use super::super::report::*;
+    use super::super::roundtrip::*;
     use super::super::{ExtractError, FieldSource, FieldValue, OracleSource};
     use crate::mesh::shapes::*;
     use crate::mesh::{PolyMesh, TriMesh};
@@ -209,7 +216,7 @@ mod pipeline_tests {
 
     /// Coarse discretisation (1/40 of the median chart extent) so debug tests stay quick.
     fn quick(noise: f64) -> RoundTripOptions {
-        RoundTripOptions { target: RemeshTarget::ChartSide(1.0 / 40.0), noise, hausdorff_samples: 20_000, ..Default::default() }
+        RoundTripOptions { target: DiscretizeTarget::ChartSide(1.0 / 40.0), noise, hausdorff_samples: 20_000, ..Default::default() }
     }
 
     #[test]
@@ -253,7 +260,7 @@ mod pipeline_tests {
         // corners joining two faces) that refines into an all-quad mesh whose loops spiral (S_l 0
         // with `densify: vec![0]` at this resolution); the densified fields trace a clean quad
         // layout, and the round trip takes them although the plain ones trace first.
-        let options = RoundTripOptions { target: RemeshTarget::BboxFraction(0.005), ..quick(0.0) };
+        let options = RoundTripOptions { target: DiscretizeTarget::BboxFraction(0.005), ..quick(0.0) };
         let r = roundtrip(&torus(12, 5, 1.0, 0.2), &options).unwrap();
         assert!(r.densify >= 1, "densify {}", r.densify);
         assert_eq!((r.output.charts, r.output.irregular_vertices), (1, 0));
@@ -483,7 +490,7 @@ mod pipeline_tests {
     fn graded_round_trip_keeps_narrow_charts() {
         // At 2 % of the diagonal the slab's sides are under two triangles wide; graded, they get
         // at least 8 target edges (down to 1/8 of the target) and all six charts come back.
-        let coarse = RoundTripOptions { target: RemeshTarget::BboxFraction(0.02), hausdorff_samples: 20_000, ..Default::default() };
+        let coarse = RoundTripOptions { target: DiscretizeTarget::BboxFraction(0.02), hausdorff_samples: 20_000, ..Default::default() };
         let graded = roundtrip(&slab(), &coarse).unwrap();
         assert_eq!((graded.output.charts, graded.output.irregular_vertices), (6, 8));
         assert_eq!(graded.output.non_quads, 0);

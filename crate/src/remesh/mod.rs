@@ -232,7 +232,7 @@ pub fn prepare(mesh: &TriMesh, options: &PrepareOptions) -> Result<NetInputs, Re
     let frame = Frame::fit(&pts, options.pca_points, options.pca_seed)?;
     let surface = discretize(mesh, &options.discretize)?.mesh;
     let f32x3 = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32];
-    let queries = crate::extract::pipeline::triangle_centres(&surface)
+    let queries = crate::extract::triangle_centres(&surface)
         .into_iter()
         .map(|c| f32x3(frame.point_to_net(c)))
         .collect();
