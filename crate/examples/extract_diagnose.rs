@@ -79,7 +79,7 @@ fn diagnose_mesh() {
     let mut root = Vec::with_capacity(x.mesh.num_faces());
     for f in 0..lm.num_faces() {
         let n = if x.levels == 0 { 1 } else { lm.face(f).len() * per };
-        root.extend(std::iter::repeat(f).take(n));
+        root.extend(std::iter::repeat_n(f, n));
     }
     // Sheet splits after the last level break this order; the per-face part is skipped then.
     if root.len() != x.mesh.num_faces() {
@@ -330,7 +330,7 @@ fn unclustered_charts() {
         }
     }
     let mut homed = vec![0usize; n];
-    for (_, &(chart, _)) in &home {
+    for &(chart, _) in home.values() {
         homed[chart] += 1;
     }
     println!("charts {n}, clusters {}, charts without a cluster of their own {}, with several {}", x.clustering.count, homed.iter().filter(|&&h| h == 0).count(), homed.iter().filter(|&&h| h > 1).count());

@@ -19,7 +19,10 @@ fn counts(mesh: &squadgen::mesh::PolyMesh) -> Option<(usize, usize)> {
     Some((m.charts, m.irregular_vertices))
 }
 
-fn round_trip(path: &std::path::Path) -> Result<((usize, usize), (usize, usize)), String> {
+/// (charts, irregular vertices).
+type Counts = (usize, usize);
+
+fn round_trip(path: &std::path::Path) -> Result<(Counts, Counts), String> {
     let quad = squadgen::io::read_mesh_path(path).map_err(|e| e.to_string())?;
     let input = counts(&quad).ok_or("input not analysable")?;
     let (tris, _) = quad.triangulated();

@@ -53,11 +53,11 @@ impl PlaneFrame {
         let n = (b - a).cross(c - a).normalize_or_zero();
         Self { origin: a, e1, e2: n.cross(e1) }
     }
-    fn to_plane(&self, p: DVec3) -> DVec2 {
+    fn to_plane(self, p: DVec3) -> DVec2 {
         let d = p - self.origin;
         DVec2::new(d.dot(self.e1), d.dot(self.e2))
     }
-    fn to_space(&self, v: DVec2) -> DVec3 {
+    fn to_space(self, v: DVec2) -> DVec3 {
         self.e1 * v.x + self.e2 * v.y
     }
 }

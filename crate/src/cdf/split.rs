@@ -375,7 +375,7 @@ impl ChartSplit {
             let [a, b, c] = self.triangle_corners(t);
             let w = barycentric(a, b, c, p);
             let score = w[0].min(w[1]).min(w[2]);
-            if best.map_or(true, |(s, _)| score > s) {
+            if best.is_none_or(|(s, _)| score > s) {
                 best = Some((score, t));
             }
         }
@@ -393,7 +393,7 @@ impl ChartSplit {
             let w = barycentric(a, b, c, p);
             let off_plane = (p - a).dot(tri.normal).abs();
             let score = w[0].min(w[1]).min(w[2]).min(0.0) - off_plane;
-            if best.map_or(true, |(s, _)| score > s) {
+            if best.is_none_or(|(s, _)| score > s) {
                 best = Some((score, t as u32));
             }
         }

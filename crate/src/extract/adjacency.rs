@@ -4,12 +4,9 @@
 //! manifold edges; vertex stars are a CSR list of outgoing half-edges. No hashing, so building
 //! it is a counting sort plus a parallel twin search within each vertex star.
 
-use crate::mesh::TriMesh;
-use rayon::prelude::*;
 use super::ExtractError;
-
-/// Marks a missing twin (mesh boundary or an edge with more than two faces) or a missing id.
-pub const NONE: u32 = u32::MAX;
+use crate::mesh::{edge_key, head, prev, tail, TriMesh, NONE};
+use rayon::prelude::*;
 
 /// Twins and vertex stars of a triangle mesh.
 #[derive(Clone, Debug)]
@@ -20,38 +17,6 @@ pub struct TriAdjacency {
     pub star_start: Vec<u32>,
     /// Outgoing half-edges grouped by tail vertex.
     pub star: Vec<u32>,
-}
-
-/// Tail vertex of half-edge `h`.
-#[inline]
-pub fn tail(tris: &[[u32; 3]], h: u32) -> u32 {
-    tris[(h / 3) as usize][(h % 3) as usize]
-}
-
-/// Head vertex of half-edge `h`.
-#[inline]
-pub fn head(tris: &[[u32; 3]], h: u32) -> u32 {
-    tris[(h / 3) as usize][((h % 3 + 1) % 3) as usize]
-}
-
-/// The next half-edge of the same triangle.
-#[inline]
-pub fn next(h: u32) -> u32 {
-    if h % 3 == 2 {
-        h - 2
-    } else {
-        h + 1
-    }
-}
-
-/// The previous half-edge of the same triangle.
-#[inline]
-pub fn prev(h: u32) -> u32 {
-    if h % 3 == 0 {
-        h + 2
-    } else {
-        h - 1
-    }
 }
 
 impl TriAdjacency {
@@ -182,7 +147,7 @@ impl TriAdjacency {
                 let sharp = t == NONE || normals[(h / 3) as usize].dot(normals[(t / 3) as usize]) < cos_max;
                 sharp.then(|| {
                     let (a, b) = (tail(tris, h), head(tris, h));
-                    [a.min(b), a.max(b)]
+                    edge_key(a, b)
                 })
             })
             .collect();

@@ -7,7 +7,8 @@
 //! boundary and two clusters meet there, or when the mesh boundary turns there by more than
 //! [`BOUNDARY_CORNER_DEG`] (a one-chart open grid still has four corners).
 
-use super::adjacency::{head, next, prev, tail, TriAdjacency, NONE};
+use super::adjacency::TriAdjacency;
+use crate::mesh::{head, next, prev, tail, NONE};
 use glam::DVec3;
 use rayon::prelude::*;
 

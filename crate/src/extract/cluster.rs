@@ -24,7 +24,8 @@
 //! represent are merged into a neighbour: islands inside one other cluster, regions a cluster
 //! encloses, and disks with fewer than three corners.
 
-use super::adjacency::{TriAdjacency, NONE};
+use super::adjacency::TriAdjacency;
+use crate::mesh::{find_root, packed_edge_key, NONE};
 use super::min_queue::MinQueue;
 use super::boundary::Boundaries;
 use super::{ExtractError, FieldValue};
@@ -237,20 +238,11 @@ fn shared_boundaries(adj: &TriAdjacency, cluster: &[u32], cdf: &[f64], merge_cdf
             }
             let (f, g) = ((h / 3) as usize, (t / 3) as usize);
             let (a, b) = (cluster[f], cluster[g]);
-            (a != b).then(|| (((a.min(b) as u64) << 32) | a.max(b) as u64, cdf[f] > merge_cdf && cdf[g] > merge_cdf))
+            (a != b).then(|| (packed_edge_key(a, b), cdf[f] > merge_cdf && cdf[g] > merge_cdf))
         })
         .collect();
     shared.par_sort_unstable();
     shared
-}
-
-/// Root of `x` in the union-find forest `p`, halving the path on the way.
-fn find(p: &mut [u32], mut x: u32) -> u32 {
-    while p[x as usize] != x {
-        p[x as usize] = p[p[x as usize] as usize];
-        x = p[x as usize];
-    }
-    x
 }
 
 /// The merge rule: unites (in `parent`) each adjacent cluster pair of `shared` when more than
@@ -267,7 +259,7 @@ fn merge_confused(shared: &[(u64, bool)], parent: &mut [u32]) {
         }
         if 2 * confused > total {
             let (a, b) = ((key >> 32) as u32, key as u32);
-            let (ra, rb) = (find(parent, a), find(parent, b));
+            let (ra, rb) = (find_root(parent, a), find_root(parent, b));
             parent[ra.max(rb) as usize] = ra.min(rb);
         }
     }
@@ -318,7 +310,7 @@ fn merge_same_centre(
         let apart = (place[a] / area[a] - place[b] / area[b]).length();
         let radius = (area[a].min(area[b]) / std::f64::consts::PI).sqrt();
         if d < SAME_CHART * apart.min(radius) {
-            let (ra, rb) = (find(parent, a as u32), find(parent, b as u32));
+            let (ra, rb) = (find_root(parent, a as u32), find_root(parent, b as u32));
             parent[ra.max(rb) as usize] = ra.min(rb);
         }
     }
@@ -331,7 +323,7 @@ fn dense_roots(parent: &mut [u32]) -> (Vec<u32>, u32) {
     let mut label = vec![NONE; extra as usize];
     let mut count = 0u32;
     for k in 0..extra {
-        let r = find(parent, k) as usize;
+        let r = find_root(parent, k) as usize;
         if label[r] == NONE {
             label[r] = count;
             count += 1;
@@ -463,16 +455,9 @@ fn repair_topology(mesh: &TriMesh, adj: &TriAdjacency, label: &mut [u32], mut co
         }
         // Resolve chains (a into b into c) and mutual pairs (keep the smaller id).
         let mut parent: Vec<u32> = (0..count as u32).collect();
-        fn find(p: &mut [u32], mut x: u32) -> u32 {
-            while p[x as usize] != x {
-                p[x as usize] = p[p[x as usize] as usize];
-                x = p[x as usize];
-            }
-            x
-        }
         for k in 0..count as u32 {
             if into[k as usize] != NONE {
-                let (a, c) = (find(&mut parent, k), find(&mut parent, into[k as usize]));
+                let (a, c) = (find_root(&mut parent, k), find_root(&mut parent, into[k as usize]));
                 if a != c {
                     parent[a.max(c) as usize] = a.min(c);
                 }
@@ -481,7 +466,7 @@ fn repair_topology(mesh: &TriMesh, adj: &TriAdjacency, label: &mut [u32], mut co
         let mut relabel = vec![NONE; count];
         let mut n = 0u32;
         for k in 0..count as u32 {
-            let r = find(&mut parent, k) as usize;
+            let r = find_root(&mut parent, k) as usize;
             if relabel[r] == NONE {
                 relabel[r] = n;
                 n += 1;

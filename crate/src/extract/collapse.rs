@@ -30,6 +30,12 @@ pub(super) struct CollapsingLayout<'a> {
     pub is_feature_edge: &'a dyn Fn(u32, u32) -> bool,
 }
 
+/// A face as a collapse would leave it: its index, its corners, its side paths.
+type NewFace = (usize, Vec<u32>, Vec<Vec<u32>>);
+
+/// A face a collapse dissolves: its index, its first side's path, its second side's path.
+type DissolvedFace = (usize, Vec<u32>, Vec<u32>);
+
 /// Sides of at most this many triangle-mesh edges between two non-quads are split corners.
 const SPLIT_CORNER_EDGES: usize = 2;
 
@@ -107,7 +113,7 @@ impl CollapsingLayout<'_> {
             e_kg.reverse();
         }
         let touched: Vec<usize> = (0..self.faces.len()).filter(|&f| self.faces[f].contains(&gone)).collect();
-        let new_faces: Vec<(usize, Vec<u32>, Vec<Vec<u32>>)> = touched
+        let new_faces: Vec<NewFace> = touched
             .iter()
             .map(|&f| {
                 let (nf, ns) = collapsed_face(&self.faces[f], &self.sides[f], keep, gone, &e_kg);
@@ -147,10 +153,10 @@ impl CollapsingLayout<'_> {
     /// The faces dissolved by `new_faces` (face, its first side, its second side) when the
     /// collapse leaves a valid layout: no face under two corners or holding a corner twice, and
     /// a non-empty manifold polygon mesh; `None` otherwise.
-    fn checked_collapse(&self, new_faces: &[(usize, Vec<u32>, Vec<Vec<u32>>)]) -> Option<Vec<(usize, Vec<u32>, Vec<u32>)>> {
+    fn checked_collapse(&self, new_faces: &[NewFace]) -> Option<Vec<DissolvedFace>> {
         // Faces left with two corners dissolve: the neighbour across their second side takes
         // the path of the first, so the two edges become one.
-        let mut dissolved: Vec<(usize, Vec<u32>, Vec<u32>)> = Vec::new();
+        let mut dissolved: Vec<DissolvedFace> = Vec::new();
         for (f, nf, ns) in new_faces {
             if nf.len() < 2 {
                 return None;
@@ -174,7 +180,7 @@ impl CollapsingLayout<'_> {
     }
 
     /// Stores the collapsed faces and hands each dissolved face's edge to its neighbour.
-    fn apply(&mut self, new_faces: Vec<(usize, Vec<u32>, Vec<Vec<u32>>)>, dissolved: Vec<(usize, Vec<u32>, Vec<u32>)>) {
+    fn apply(&mut self, new_faces: Vec<NewFace>, dissolved: Vec<DissolvedFace>) {
         for (f, nf, ns) in new_faces {
             if nf.len() == 2 {
                 self.faces[f].clear();

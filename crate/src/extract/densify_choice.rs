@@ -4,6 +4,7 @@
 //! to a clean quad layout. [`super::roundtrip`](mod@super::roundtrip) runs the trials;
 //! [`super::densify`] is the densified path for fields that come as values.
 
+use crate::mesh::edge_key;
 use super::noise::NoisySource;
 use super::pipeline::{extract_quad_mesh, ExtractOptions};
 use super::roundtrip::RoundTripOptions;
@@ -50,7 +51,7 @@ pub(super) fn component_densify_factors(
                 continue;
             }
             let defects = quad_layout_defects(&x.layout.mesh);
-            if traced.map_or(true, |(best, _)| defects < best) {
+            if traced.is_none_or(|(best, _)| defects < best) {
                 traced = Some((defects, n));
             }
             if defects == 0 {
@@ -78,7 +79,7 @@ pub(crate) fn quad_layout_defects(layout: &PolyMesh) -> usize {
         for (i, &v) in face.iter().enumerate() {
             faces[v as usize] += 1;
             let w = face[(i + 1) % face.len()];
-            *edges.entry([v.min(w), v.max(w)]).or_default() += 1;
+            *edges.entry(edge_key(v, w)).or_default() += 1;
         }
     }
     // Vertices on the boundary, where two faces (or one) are a legitimate corner.

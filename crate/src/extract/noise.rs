@@ -6,7 +6,8 @@
 use super::{ExtractError, FieldSource, FieldValue};
 use glam::DVec3;
 use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
+use squadgen_sampling::standard_normal_pair;
 
 /// A field source with seeded Gaussian noise of standard deviation `sigma` added to CDF and
 /// DCDF, clamped to [0, 1] as QuadExtraction clamps file values; offsets are passed through.
@@ -25,7 +26,7 @@ impl FieldSource for NoisySource<'_> {
         if self.sigma > 0.0 {
             let mut rng = StdRng::seed_from_u64(self.seed);
             for v in &mut values {
-                let (a, b) = gaussian_pair(&mut rng);
+                let (a, b) = standard_normal_pair(&mut rng);
                 v.cdf = (v.cdf + self.sigma * a).clamp(0.0, 1.0);
                 v.dcdf = (v.dcdf + self.sigma * b).clamp(0.0, 1.0);
             }
@@ -34,12 +35,3 @@ impl FieldSource for NoisySource<'_> {
     }
 }
 
-/// Two independent standard normal numbers (Box–Muller; rand_distr is not a dependency here).
-fn gaussian_pair(rng: &mut StdRng) -> (f64, f64) {
-    // 1 − U lies in (0, 1], so the logarithm is finite.
-    let u = 1.0 - rng.gen::<f64>();
-    let v = rng.gen::<f64>();
-    let r = (-2.0 * u.ln()).sqrt();
-    let a = std::f64::consts::TAU * v;
-    (r * a.cos(), r * a.sin())
-}

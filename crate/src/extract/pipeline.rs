@@ -9,6 +9,7 @@
 //! [`super::report`]. Everything here also runs in the browser: no file system, and the clock is
 //! `Date.now()` on wasm32.
 
+use crate::mesh::{edge_key, NONE};
 use super::adjacency::TriAdjacency;
 use super::cluster::cluster_faces_with;
 use super::trace::trace_layout_with;
@@ -261,7 +262,6 @@ fn refine_layout(
 /// face (dropped while tracing) take the face of the nearest triangle across edges, so that
 /// refinement projects them somewhere sensible rather than nowhere.
 pub fn triangle_layout_faces(surface: &TriMesh, clustering: &Clustering, face_cluster: &[u32]) -> Vec<u32> {
-    const NONE: u32 = u32::MAX;
     let mut of_cluster = vec![NONE; clustering.count];
     for (f, &k) in face_cluster.iter().enumerate() {
         if let Some(slot) = of_cluster.get_mut(k as usize) {
@@ -279,7 +279,7 @@ pub fn triangle_layout_faces(surface: &TriMesh, clustering: &Clustering, face_cl
     for (t, tri) in surface.triangles.iter().enumerate() {
         for i in 0..3 {
             let (a, b) = (tri[i], tri[(i + 1) % 3]);
-            match edge_owner.entry([a.min(b), a.max(b)]) {
+            match edge_owner.entry(edge_key(a, b)) {
                 std::collections::hash_map::Entry::Occupied(e) => {
                     adj[t].push(*e.get());
                     adj[*e.get() as usize].push(t as u32);

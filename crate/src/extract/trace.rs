@@ -13,7 +13,8 @@
 //! both quads on the same four corners). The paper's answer, densified fields (appendix A.2),
 //! splits every chart in four; the caller retries with them.
 
-use super::adjacency::{head, tail, TriAdjacency, NONE};
+use super::adjacency::TriAdjacency;
+use crate::mesh::{edge_key, head, packed_edge_key, tail, NONE};
 use super::boundary::Boundaries;
 use super::collapse::CollapsingLayout;
 use super::{Clustering, ExtractError};
@@ -205,7 +206,7 @@ fn check_arcs(adj: &TriAdjacency, arcs: &mut [(u32, u32, u32, u32)]) -> Result<(
             let (_, last, a, z) = arcs[i];
             let t = adj.twin[last as usize];
             let id = if t == NONE { i } else { arc_at(t).map_or(i, |j| j.min(i)) };
-            (((a.min(z) as u64) << 32) | a.max(z) as u64, id)
+            (packed_edge_key(a, z), id)
         })
         .collect();
     by_pair.sort_unstable();
@@ -243,7 +244,7 @@ impl FeatureLines {
             if a as usize >= nv || c as usize >= nv || a == c {
                 continue;
             }
-            fset.push(((a.min(c) as u64) << 32) | a.max(c) as u64);
+            fset.push(packed_edge_key(a, c));
         }
         fset.sort_unstable();
         fset.dedup();
@@ -279,7 +280,7 @@ impl FeatureLines {
 
     /// Whether the triangle-mesh edge `a`–`c` is a feature edge.
     fn is_edge(&self, a: u32, c: u32) -> bool {
-        self.edges.binary_search(&(((a.min(c) as u64) << 32) | a.max(c) as u64)).is_ok()
+        self.edges.binary_search(&packed_edge_key(a, c)).is_ok()
     }
 }
 
@@ -311,7 +312,7 @@ fn compacted(mesh: &TriMesh, work: &CollapsingLayout, face_cluster: &[u32], line
         for (i, side) in work.sides[f].iter().enumerate() {
             if work.follows_features(side) {
                 let (a, c) = (ids[i], ids[(i + 1) % ids.len()]);
-                feature_edges.push([a.min(c), a.max(c)]);
+                feature_edges.push(edge_key(a, c));
             }
         }
         out.push_face(&ids);

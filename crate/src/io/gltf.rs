@@ -511,7 +511,7 @@ impl<'a> Reader<'a> {
                         .checked_mul(stride)
                         .and_then(|x| x.checked_add(offset))
                         .and_then(|x| x.checked_add(elem as u64));
-                    if end.map_or(true, |end| end > data.len() as u64) {
+                    if end.is_none_or(|end| end > data.len() as u64) {
                         return Err(MeshIoError::gltf(
                             file,
                             format!("{what}: accessor {a} ({count} elements from byte {offset}) reaches past its buffer view ({} bytes)", data.len()),

@@ -281,7 +281,7 @@ impl<'a> Body<'a> {
         match self {
             Body::Ascii { tokens, row_line, last } => {
                 let mut peek = tokens.clone();
-                let next = peek.next_token().filter(|&(_, line)| row_line.map_or(true, |row| row == line));
+                let next = peek.next_token().filter(|&(_, line)| row_line.is_none_or(|row| row == line));
                 let Some((token, line)) = next else {
                     return Err(slot.missing(file, Location::Line(row_line.unwrap_or(tokens.line()))));
                 };

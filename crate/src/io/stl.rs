@@ -24,7 +24,7 @@ pub(crate) fn is_binary_stl_size(bytes: &[u8]) -> bool {
 /// True when the text starts (after whitespace) with the `solid` keyword.
 pub(crate) fn starts_with_solid(bytes: &[u8]) -> bool {
     let t = bytes.trim_ascii_start();
-    t.len() >= 5 && t[..5].eq_ignore_ascii_case(b"solid") && t.get(5).map_or(true, |b| b.is_ascii_whitespace())
+    t.len() >= 5 && t[..5].eq_ignore_ascii_case(b"solid") && t.get(5).is_none_or(|b| b.is_ascii_whitespace())
 }
 
 /// Reads an ascii or binary STL, welding exactly coincident corners; `name` is used in errors.

@@ -35,7 +35,7 @@ element_id!(/// An undirected edge of a [`HalfEdgeMesh`] (half-edges `2e`, `2e +
 element_id!(/// A face of a [`HalfEdgeMesh`], numbered as in the source [`PolyMesh`].
     FaceId);
 
-const NONE: u32 = u32::MAX;
+use super::NONE;
 
 /// Why a face list cannot be turned into half-edge connectivity.
 #[derive(Debug, Error, Clone, PartialEq, Eq)]

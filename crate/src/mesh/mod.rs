@@ -21,6 +21,9 @@ mod summary;
 
 pub use summary::{summarize, ComponentTopology, MeshInfo, MeshSummary};
 pub mod shapes;
+mod index;
 mod spatial_order;
+
+pub use index::{edge_key, find_root, head, next, packed_edge_key, prev, tail, ForestIndex, NONE};
 
 pub use spatial_order::morton_order;

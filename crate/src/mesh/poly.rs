@@ -5,6 +5,7 @@
 //! demand by [`super::HalfEdgeMesh`], so a mesh that is not yet valid can still be held, reported
 //! on and repaired.
 
+use super::find_root;
 use glam::DVec3;
 
 /// A polygon mesh: triangles, quads and n-gons kept as they are.
@@ -208,6 +209,35 @@ pub fn polygon_vector_area(positions: &[DVec3], face: &[u32]) -> DVec3 {
     area * 0.5
 }
 
+
+/// Vertex-connected component of each face, numbered in order of first face, and their count.
+/// Indices must be below `num_vertices` (a validated mesh).
+pub fn face_components<F: AsRef<[u32]>>(num_vertices: usize, faces: impl Iterator<Item = F> + Clone) -> (Vec<u32>, usize) {
+    let mut parent: Vec<u32> = (0..num_vertices as u32).collect();
+    for face in faces.clone() {
+        for w in face.as_ref().windows(2) {
+            let (a, b) = (find_root(&mut parent, w[0]), find_root(&mut parent, w[1]));
+            parent[a.max(b) as usize] = a.min(b);
+        }
+    }
+    let mut number = vec![u32::MAX; num_vertices];
+    let mut count = 0u32;
+    let per_face = faces
+        .map(|face| match face.as_ref().first() {
+            Some(&v) => {
+                let root = find_root(&mut parent, v) as usize;
+                if number[root] == u32::MAX {
+                    number[root] = count;
+                    count += 1;
+                }
+                number[root]
+            }
+            None => u32::MAX,
+        })
+        .collect();
+    (per_face, count as usize)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -232,39 +262,4 @@ mod tests {
         assert_eq!(origin, vec![0, 0, 1]);
         assert!((polygon_vector_area(&m.positions, m.face(0)) - DVec3::Z).length() < 1e-12);
     }
-}
-
-/// Vertex-connected component of each face, numbered in order of first face, and their count.
-/// Indices must be below `num_vertices` (a validated mesh).
-pub fn face_components<F: AsRef<[u32]>>(num_vertices: usize, faces: impl Iterator<Item = F> + Clone) -> (Vec<u32>, usize) {
-    fn find(parent: &mut [u32], mut x: u32) -> u32 {
-        while parent[x as usize] != x {
-            parent[x as usize] = parent[parent[x as usize] as usize];
-            x = parent[x as usize];
-        }
-        x
-    }
-    let mut parent: Vec<u32> = (0..num_vertices as u32).collect();
-    for face in faces.clone() {
-        for w in face.as_ref().windows(2) {
-            let (a, b) = (find(&mut parent, w[0]), find(&mut parent, w[1]));
-            parent[a.max(b) as usize] = a.min(b);
-        }
-    }
-    let mut number = vec![u32::MAX; num_vertices];
-    let mut count = 0u32;
-    let per_face = faces
-        .map(|face| match face.as_ref().first() {
-            Some(&v) => {
-                let root = find(&mut parent, v) as usize;
-                if number[root] == u32::MAX {
-                    number[root] = count;
-                    count += 1;
-                }
-                number[root]
-            }
-            None => u32::MAX,
-        })
-        .collect();
-    (per_face, count as usize)
 }

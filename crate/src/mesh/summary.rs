@@ -5,6 +5,7 @@
 //! vertex-connected; boundary loops are counted in the graph of one-sided edges; genus follows
 //! from χ = V − E + F = 2 − 2g − b per component.
 
+use super::find_root;
 use super::PolyMesh;
 use glam::DVec3;
 
@@ -162,14 +163,6 @@ fn edge_face_counts(mesh: &PolyMesh, valid_face: &dyn Fn(&[u32]) -> bool) -> Vec
     edges
 }
 
-/// Root of `x` in the union-find forest `p`, halving the path on the way.
-fn find(p: &mut [u32], mut x: u32) -> u32 {
-    while p[x as usize] != x {
-        p[x as usize] = p[p[x as usize] as usize];
-        x = p[x as usize];
-    }
-    x
-}
 
 /// Vertex-connected components through faces.
 struct VertexComponents {
@@ -190,7 +183,7 @@ impl VertexComponents {
         for face in mesh.faces().filter(|f| valid_face(f)) {
             for &v in face {
                 referenced[v as usize] = true;
-                let (a, b) = (find(&mut parent, face[0]), find(&mut parent, v));
+                let (a, b) = (find_root(&mut parent, face[0]), find_root(&mut parent, v));
                 parent[a as usize] = b;
             }
         }
@@ -198,7 +191,7 @@ impl VertexComponents {
         let mut ncomp = 0usize;
         for v in 0..nv {
             if referenced[v] {
-                let r = find(&mut parent, v as u32) as usize;
+                let r = find_root(&mut parent, v as u32) as usize;
                 if comp_of[r] == u32::MAX {
                     comp_of[r] = ncomp as u32;
                     ncomp += 1;
@@ -225,7 +218,7 @@ fn count_edges_and_loops(edges: &[((u32, u32), u32)], comp_of: &[u32], topo: &mu
             boundary_edges += 1;
             bdeg[a as usize] += 1;
             bdeg[b as usize] += 1;
-            let (ra, rb) = (find(&mut bparent, a), find(&mut bparent, b));
+            let (ra, rb) = (find_root(&mut bparent, a), find_root(&mut bparent, b));
             bparent[ra as usize] = rb;
         } else if n > 2 {
             non_manifold_edges += 1;
@@ -236,7 +229,7 @@ fn count_edges_and_loops(edges: &[((u32, u32), u32)], comp_of: &[u32], topo: &mu
             continue;
         }
         let c = comp_of[v] as usize;
-        if find(&mut bparent, v as u32) == v as u32 {
+        if find_root(&mut bparent, v as u32) == v as u32 {
             topo[c].3 += 1;
         }
         topo[c].3 += (bdeg[v] / 2).saturating_sub(1) as usize;

@@ -6,6 +6,7 @@
 //! fixes them and reports what it changed (repair), so later stages can assume a manifold,
 //! consistently oriented [`PolyMesh`] that [`HalfEdgeMesh`] accepts.
 
+use super::find_root;
 use super::{bounding_box, polygon_vector_area, HalfEdgeMesh, PolyMesh, TopologyError};
 use glam::DVec3;
 use std::collections::HashMap;
@@ -459,13 +460,6 @@ fn split_pinched_vertices(faces: &mut [(u32, Vec<u32>)], positions: &mut Vec<DVe
         total += f.len();
     }
     let mut parent: Vec<usize> = (0..total).collect();
-    fn find(p: &mut [usize], mut x: usize) -> usize {
-        while p[x] != x {
-            p[x] = p[p[x]];
-            x = p[x];
-        }
-        x
-    }
     let sides = edge_sides(faces);
     for group in sides.chunk_by(|a, b| a.0 == b.0) {
         if let [a, b] = group {
@@ -476,7 +470,7 @@ fn split_pinched_vertices(faces: &mut [(u32, Vec<u32>)], positions: &mut Vec<DVe
             };
             for v in a.0 {
                 let (ca, cb) = (corner(a, v), corner(b, v));
-                let (ra, rb) = (find(&mut parent, ca), find(&mut parent, cb));
+                let (ra, rb) = (find_root(&mut parent, ca), find_root(&mut parent, cb));
                 parent[ra] = rb;
             }
         }
@@ -486,7 +480,7 @@ fn split_pinched_vertices(faces: &mut [(u32, Vec<u32>)], positions: &mut Vec<DVe
     let mut vertex_first_fan: HashMap<u32, usize> = HashMap::new();
     for (slot, (_, face)) in faces.iter_mut().enumerate() {
         for (i, v) in face.iter_mut().enumerate() {
-            let root = find(&mut parent, corner_start[slot] + i);
+            let root = find_root(&mut parent, corner_start[slot] + i);
             if let Some(&nv) = fan_vertex.get(&root) {
                 *v = nv;
                 continue;

@@ -148,7 +148,7 @@ fn analyze_connected(
         let split = split_into_quads(&mesh, &he);
         let mut src = Vec::with_capacity(split.num_faces());
         for (f, face) in mesh.faces().enumerate() {
-            src.extend(std::iter::repeat(source_faces[f]).take(face.len()));
+            src.extend(std::iter::repeat_n(source_faces[f], face.len()));
         }
         let she = HalfEdgeMesh::new(&split)?;
         (split, she, src)

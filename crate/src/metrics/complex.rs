@@ -448,7 +448,7 @@ fn insert_extra_loops(mesh: &HalfEdgeMesh, loops: &LoopSet, edge_cut: &mut [CutK
             }
             for &c in &candidate_for {
                 let key = (arcs, l.halfedges.len(), li);
-                if best[c].map_or(true, |b| key < b) {
+                if best[c].is_none_or(|b| key < b) {
                     best[c] = Some(key);
                 }
             }

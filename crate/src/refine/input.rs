@@ -1,5 +1,6 @@
 //! Input checks and the table of layout ("root") edges every refined edge descends from.
 
+use crate::mesh::edge_key;
 use super::{LayoutInput, RefineError, Target};
 use glam::DVec3;
 use std::collections::HashMap;
@@ -54,10 +55,6 @@ impl Checked {
     }
 }
 
-pub(super) fn key(a: u32, b: u32) -> [u32; 2] {
-    [a.min(b), a.max(b)]
-}
-
 fn finite(what: &'static str, points: &[DVec3]) -> Result<(), RefineError> {
     match points.iter().position(|p| !p.is_finite()) {
         Some(index) => Err(RefineError::NonFinite { what, index }),
@@ -82,7 +79,7 @@ pub(super) fn check(layout: &LayoutInput, target: &Target) -> Result<Checked, Re
         for &v in e {
             in_range("layout feature edge", v, nv)?;
         }
-        match root_of.get(&key(e[0], e[1])) {
+        match root_of.get(&edge_key(e[0], e[1])) {
             Some(&r) => roots[r as usize].feature = true,
             None => return Err(RefineError::NotALayoutEdge { a: e[0], b: e[1] }),
         }
@@ -176,7 +173,7 @@ fn root_edges(layout: &LayoutInput) -> Result<RootEdges, RefineError> {
         };
         for i in 0..face.len() {
             let (a, b) = (face[i], face[(i + 1) % face.len()]);
-            let k = key(a, b);
+            let k = edge_key(a, b);
             let r = *root_of.entry(k).or_insert_with(|| {
                 roots.push(RootEdge { faces: Vec::new(), feature: false, path: None, ends: [a, b] });
                 (roots.len() - 1) as u32

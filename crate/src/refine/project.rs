@@ -10,6 +10,7 @@
 //! falls back to the whole surface. The side paths of interior layout edges are smoothed on
 //! the surface first (they follow triangle edges); feature and boundary sides stay exact.
 
+use crate::mesh::{edge_key, NONE};
 use super::input::Checked;
 use super::subdivide::{Owner, Role, RefiningMesh};
 use super::Target;
@@ -18,7 +19,6 @@ use glam::DVec3;
 use rayon::prelude::*;
 use std::collections::{HashMap, HashSet};
 
-const NONE: u32 = u32::MAX;
 
 #[derive(Clone, Debug)]
 enum Curve {
@@ -86,7 +86,7 @@ impl<'a> Projector<'a> {
         for (ti, t) in s.triangles.iter().enumerate() {
             for i in 0..3 {
                 let (a, b) = (t[i], t[(i + 1) % 3]);
-                let e = edge_tris.entry([a.min(b), a.max(b)]).or_insert(([NONE; 2], 0));
+                let e = edge_tris.entry(edge_key(a, b)).or_insert(([NONE; 2], 0));
                 if e.1 < 2 {
                     e.0[e.1 as usize] = ti as u32;
                 }
@@ -94,7 +94,7 @@ impl<'a> Projector<'a> {
             }
         }
         let faces_of = |e: &[u32; 2]| -> [u32; 2] {
-            match (target.triangle_face, edge_tris.get(&[e[0].min(e[1]), e[0].max(e[1])])) {
+            match (target.triangle_face, edge_tris.get(&edge_key(e[0], e[1]))) {
                 (Some(tf), Some((ts, _))) => ts.map(|t| if t == NONE { NONE } else { tf[t as usize] }),
                 _ => [NONE; 2],
             }

@@ -6,7 +6,9 @@
 //! so the mesh stays all-quad and conforming and no irregular vertex appears. Sheets are chosen
 //! by how far their edges' midpoints lie from the surface, largest first, while the faces fit.
 
-use super::input::{key, Checked};
+use crate::mesh::find_root;
+use super::input::Checked;
+use crate::mesh::edge_key;
 use super::project::Projector;
 use super::subdivide::{Owner, Role, RefiningMesh};
 use crate::mesh::PolyMesh;
@@ -27,14 +29,6 @@ pub(super) enum Phase {
     /// surface), spent on the smaller ones (a small part cut across its creases; on the car
     /// of the round trip the rounds stop at 16.5k of 20k faces).
     Leftover,
-}
-
-fn find(parent: &mut [u32], mut x: u32) -> u32 {
-    while parent[x as usize] != x {
-        parent[x as usize] = parent[parent[x as usize] as usize];
-        x = parent[x as usize];
-    }
-    x
 }
 
 /// Splits the sheets of the all-quad `work` with the largest edge deviation from the surface
@@ -101,7 +95,7 @@ impl Sheets {
             .map(|f| {
                 let mut e = [0u32; 4];
                 for i in 0..4 {
-                    let k = key(f[i], f[(i + 1) % 4]);
+                    let k = edge_key(f[i], f[(i + 1) % 4]);
                     e[i] = *edge_id.entry(k).or_insert_with(|| {
                         edges.push(k);
                         (edges.len() - 1) as u32
@@ -113,13 +107,13 @@ impl Sheets {
         let mut parent: Vec<u32> = (0..edges.len() as u32).collect();
         for e in &quad_edges {
             for (a, b) in [(e[0], e[2]), (e[1], e[3])] {
-                let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+                let (ra, rb) = (find_root(&mut parent, a), find_root(&mut parent, b));
                 if ra != rb {
                     parent[ra as usize] = rb;
                 }
             }
         }
-        let sheet_of: Vec<u32> = (0..edges.len() as u32).map(|e| find(&mut parent, e)).collect();
+        let sheet_of: Vec<u32> = (0..edges.len() as u32).map(|e| find_root(&mut parent, e)).collect();
         let mut edge_face = vec![0u32; edges.len()];
         for (f, e) in quad_edges.iter().enumerate() {
             for &x in e {
@@ -220,8 +214,8 @@ impl Sheets {
             param.push(root.map_or(f64::NAN, |r| work.midpoint_param(checked, r, a, b, &|r| projector.path_length(r))));
             if let Some(r) = root {
                 edge_root.remove(&k);
-                edge_root.insert(key(a, mid[e]), r);
-                edge_root.insert(key(mid[e], b), r);
+                edge_root.insert(edge_key(a, mid[e]), r);
+                edge_root.insert(edge_key(mid[e], b), r);
             }
         }
         let mut out_faces: Vec<[u32; 4]> = Vec::with_capacity(cuts.faces);
@@ -252,7 +246,7 @@ impl Sheets {
                 }
             }
             let n = (1 + cuts.cut[f][0] as usize) * (1 + cuts.cut[f][1] as usize);
-            face_root.extend(std::iter::repeat(froot).take(n));
+            face_root.extend(std::iter::repeat_n(froot, n));
         }
         RefiningMesh { mesh: PolyMesh::from_faces(positions, out_faces), role, face_root, edge_root, param }
     }

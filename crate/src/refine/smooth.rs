@@ -16,14 +16,13 @@
 //! handled by solving in 3-D and projecting afterwards. Irregular vertices fall back to the
 //! one-ring rule, which the discrete Winslow stencil does not cover.
 
-use super::input::key;
+use crate::mesh::{edge_key, NONE};
 use super::subdivide::{Role, RefiningMesh};
 use super::Smoothing;
 use glam::DVec3;
 use rayon::prelude::*;
 use std::collections::HashMap;
 
-const NONE: u32 = u32::MAX;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum RingKind {
@@ -64,7 +63,7 @@ impl Topology {
             for i in 0..n {
                 let d = if n == 4 { face[(i + 2) % 4] } else { NONE };
                 fans[face[i] as usize].push([face[(i + n - 1) % n], face[(i + 1) % n], d]);
-                *edge_faces.entry(key(face[i], face[(i + 1) % n])).or_insert(0) += 1;
+                *edge_faces.entry(edge_key(face[i], face[(i + 1) % n])).or_insert(0) += 1;
             }
         }
         let rings = fans
@@ -74,8 +73,8 @@ impl Topology {
                 let v = v as u32;
                 let mut ring = order_fan(fan);
                 ring.line = match work.role[v as usize] {
-                    Role::Line(r) => ring.nbrs.iter().copied().filter(|&u| work.edge_root.get(&key(v, u)) == Some(&r)).collect(),
-                    _ => ring.nbrs.iter().copied().filter(|&u| edge_faces.get(&key(v, u)) == Some(&1)).collect(),
+                    Role::Line(r) => ring.nbrs.iter().copied().filter(|&u| work.edge_root.get(&edge_key(v, u)) == Some(&r)).collect(),
+                    _ => ring.nbrs.iter().copied().filter(|&u| edge_faces.get(&edge_key(v, u)) == Some(&1)).collect(),
                 };
                 ring
             })

@@ -2,7 +2,8 @@
 //! centroid) that keeps, for every new vertex and edge, which layout edge or face it came from:
 //! that is how feature tags are inherited and how projection knows where a vertex may go.
 
-use super::input::{key, Checked};
+use super::input::Checked;
+use crate::mesh::edge_key;
 use super::LayoutInput;
 use crate::mesh::PolyMesh;
 use glam::DVec3;
@@ -103,7 +104,7 @@ impl RefiningMesh {
             mids.clear();
             for i in 0..n {
                 let (a, b) = (face[i], face[(i + 1) % n]);
-                let k = key(a, b);
+                let k = edge_key(a, b);
                 let m = *edge_point.entry(k).or_insert_with(|| {
                     let m = positions.len() as u32;
                     positions.push(0.5 * (mesh.positions[a as usize] + mesh.positions[b as usize]));
@@ -114,8 +115,8 @@ impl RefiningMesh {
                     });
                     param.push(self.edge_root.get(&k).map_or(f64::NAN, |&r| self.midpoint_param(checked, r, a, b, path_length)));
                     if let Some(&r) = self.edge_root.get(&k) {
-                        edge_root.insert(key(a, m), r);
-                        edge_root.insert(key(m, b), r);
+                        edge_root.insert(edge_key(a, m), r);
+                        edge_root.insert(edge_key(m, b), r);
                     }
                     m
                 });
