@@ -3,7 +3,9 @@
 //! farthest-point sampling. Run `cargo bench -p squadgen --bench cdf`; figures go to
 //! docs/results/cdf.md by hand.
 
-use squadgen::cdf::{farthest_point_sampling, farthest_point_sampling_reference, ChartSplit, DEFAULT_SHARP_ANGLE_DEG};
+use squadgen::cdf::{
+    farthest_point_sampling, farthest_point_sampling_reference, ChartSplit, DEFAULT_SHARP_ANGLE_DEG,
+};
 use squadgen::mesh::shapes;
 use std::time::Instant;
 
@@ -24,11 +26,14 @@ fn main() {
     // along grid lines) — and 91 × 91 (49,686 quads), where they run through the middle of faces.
     for k in [92u32, 91] {
         let mesh = shapes::cube(k);
-        let (t_split, split) = best_of(3, || ChartSplit::from_quad_mesh(&mesh, DEFAULT_SHARP_ANGLE_DEG).expect("cube splits"));
+        let (t_split, split) = best_of(3, || {
+            ChartSplit::from_quad_mesh(&mesh, DEFAULT_SHARP_ANGLE_DEG).expect("cube splits")
+        });
         let (t_sample, s) = best_of(5, || split.sample(100_000, 0, 0).expect("samples"));
         let (t_dense, _) = best_of(5, || split.sample(100_000, 0, 2).expect("samples"));
         let (t_fps, idx) = best_of(3, || farthest_point_sampling(&s.position, 4096).expect("fps"));
-        let (t_ref, idx_ref) = best_of(1, || farthest_point_sampling_reference(&s.position, 4096).expect("fps"));
+        let (t_ref, idx_ref) =
+            best_of(1, || farthest_point_sampling_reference(&s.position, 4096).expect("fps"));
         assert_eq!(idx, idx_ref, "grid FPS must equal the plain loop");
         println!(
             "cube({k}): {} quads, {} charts, {} sub-quads | layout + split {:.3} s | 100k samples, all features {:.3} s | densify N=2 {:.3} s | FPS 4096 of 100k {:.3} s (plain loop {:.3} s, same indices)",

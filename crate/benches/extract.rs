@@ -5,11 +5,11 @@
 //! queries and refinement timed once each. Run with
 //! `cargo bench -p squadgen --bench extract` (`SQUADGEN_BENCH_REPS`, default 7).
 
+use squadgen::discretize::{discretize, DiscretizeOptions};
 use squadgen::extract::triangle_centres;
 use squadgen::extract::{extract_quad_mesh, ExtractOptions, FieldSource, FileFields, OracleSource};
 use squadgen::mesh::shapes;
 use squadgen::refine::RefineOptions;
-use squadgen::discretize::{discretize, DiscretizeOptions};
 use std::time::Instant;
 
 mod common;
@@ -17,13 +17,19 @@ use common::{cpu_seconds, median};
 
 fn main() {
     let reps = std::env::var("SQUADGEN_BENCH_REPS").ok().and_then(|s| s.parse().ok()).unwrap_or(7);
-    let target_faces: f64 = std::env::var("SQUADGEN_BENCH_FACES").ok().and_then(|s| s.parse().ok()).unwrap_or(500_000.0);
+    let target_faces: f64 = std::env::var("SQUADGEN_BENCH_FACES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(500_000.0);
     let quad = shapes::l_polycube(6);
     let (tris, _) = quad.triangulated();
     // Surface area 14: equilateral triangles of edge L cover it with 14 / (√3/4 · L²) faces.
     let edge = (14.0 / (0.25 * 3f64.sqrt() * target_faces)).sqrt();
     let t = Instant::now();
-    let surface = discretize(&tris, &DiscretizeOptions { target_edge: Some(edge), ..Default::default() }).expect("remesh").mesh;
+    let surface =
+        discretize(&tris, &DiscretizeOptions { target_edge: Some(edge), ..Default::default() })
+            .expect("remesh")
+            .mesh;
     let t_remesh = t.elapsed().as_secs_f64();
     let oracle = OracleSource::new(&quad, 130.0).expect("oracle").with_densify(1);
     let t = Instant::now();
@@ -64,7 +70,16 @@ fn main() {
         x.layout.mesh.num_faces(),
         x.layout.mesh.is_all_quad()
     );
-    let refined = ExtractOptions { discretize: None, refine: Some(RefineOptions::default()), ..Default::default() };
+    let refined = ExtractOptions {
+        discretize: None,
+        refine: Some(RefineOptions::default()),
+        ..Default::default()
+    };
     let x = extract_quad_mesh(&surface, &fields, &refined).expect("extract + refine");
-    println!("refinement: {:.3}s, {} quads after {} levels", x.seconds.refine, x.mesh.num_faces(), x.levels);
+    println!(
+        "refinement: {:.3}s, {} quads after {} levels",
+        x.seconds.refine,
+        x.mesh.num_faces(),
+        x.levels
+    );
 }

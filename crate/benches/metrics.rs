@@ -2,8 +2,8 @@
 //! 200k-quad meshes: a 448 × 448 torus and a 183 × 183-per-side cube. Prints per-phase times
 //! and the median of several full runs. Run with `cargo bench -p squadgen --bench metrics`.
 
-use squadgen::metrics::{analyze, scores, BaseComplex, ComplexMode, LoopSet};
 use squadgen::mesh::{shapes, HalfEdgeMesh, PolyMesh};
+use squadgen::metrics::{analyze, scores, BaseComplex, ComplexMode, LoopSet};
 use std::time::Instant;
 
 mod common;
@@ -32,7 +32,8 @@ fn bench(name: &str, mesh: &PolyMesh, mode: ComplexMode, reps: usize) {
     let mut last = None;
     let cpu_start = cpu_seconds();
     for _ in 0..reps {
-        let (m, t) = time(|| analyze(mesh, mode).expect("analysis").metrics(None, 0).expect("metrics"));
+        let (m, t) =
+            time(|| analyze(mesh, mode).expect("analysis").metrics(None, 0).expect("metrics"));
         runs.push(t);
         last = Some(m);
     }

@@ -9,14 +9,14 @@
 //! `SQUADGEN_DIAG_OUT` (default: the system's temporary directory).
 
 use glam::DVec3;
+use rand::SeedableRng;
+use squadgen::discretize::{discretize, DiscretizeOptions};
 use squadgen::extract::DiscretizeTarget;
+use squadgen::extract::{cluster_faces, trace_layout, ClusterOptions, FieldSource, OracleSource};
 use squadgen::extract::{roundtrip, RoundTripOptions};
 use squadgen::mesh::bvh::Bvh;
-use squadgen::discretize::{discretize, DiscretizeOptions};
-use squadgen::extract::{cluster_faces, trace_layout, ClusterOptions, FieldSource, OracleSource};
 use squadgen::mesh::{HalfEdgeMesh, PolyMesh, TriMesh};
 use squadgen::metrics::{analyze, ComplexMode, ComponentMetrics};
-use rand::SeedableRng;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -38,12 +38,19 @@ fn tri_bvh(m: &TriMesh) -> Bvh<[DVec3; 3]> {
 
 fn diagnose_mesh() {
     let path = required_var("SQUADGEN_DIAG_MESH");
-    let out_dir = std::env::var("SQUADGEN_DIAG_OUT").unwrap_or_else(|_| std::env::temp_dir().display().to_string());
+    let out_dir = std::env::var("SQUADGEN_DIAG_OUT")
+        .unwrap_or_else(|_| std::env::temp_dir().display().to_string());
     let mesh: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
-    let mut options = RoundTripOptions { target: DiscretizeTarget::ChartSide(0.025), ..RoundTripOptions::default() };
+    let mut options = RoundTripOptions {
+        target: DiscretizeTarget::ChartSide(0.025),
+        ..RoundTripOptions::default()
+    };
     // SQUADGEN_RT_ACROSS=N: N target edges across each chart (default 8; 0: uniform).
     if let Some(n) = std::env::var("SQUADGEN_RT_ACROSS").ok().and_then(|s| s.parse::<f64>().ok()) {
-        options.grading = (n > 0.0).then_some(squadgen::extract::chart_size::ChartGrading { edges_across: n, ..Default::default() });
+        options.grading = (n > 0.0).then_some(squadgen::extract::chart_size::ChartGrading {
+            edges_across: n,
+            ..Default::default()
+        });
     }
     let levels = std::env::var("SQUADGEN_RT_LEVELS").ok().and_then(|s| s.parse().ok()).unwrap_or(8);
     options.extract.refine.as_mut().unwrap().levels = levels;
@@ -54,7 +61,14 @@ fn diagnose_mesh() {
     let x = &r.extraction;
     println!(
         "charts {} → {}, irregular {} → {}, S_l {:.3} → {:.3}, Hausdorff {:.5}, levels {}",
-        r.input.charts, r.output.charts, r.input.irregular_vertices, r.output.irregular_vertices, r.input.s_l, r.output.s_l, r.output.hausdorff, x.levels
+        r.input.charts,
+        r.output.charts,
+        r.input.irregular_vertices,
+        r.output.irregular_vertices,
+        r.input.s_l,
+        r.output.s_l,
+        r.output.hausdorff,
+        x.levels
     );
     if !r.component_densify.is_empty() {
         println!("  densification factor per input component: {:?}", r.component_densify);
@@ -104,11 +118,24 @@ fn diagnose_mesh() {
     }
     let (ta, tc): (f64, f64) = (out_area.iter().sum(), cl_area.iter().sum());
     println!("  area out {ta:.5} vs surface {tc:.5}");
-    let mut ratio: Vec<(f64, usize)> = (0..lm.num_faces()).map(|f| (out_area[f] / cl_area[x.layout.face_cluster[f] as usize], f)).collect();
+    let mut ratio: Vec<(f64, usize)> = (0..lm.num_faces())
+        .map(|f| (out_area[f] / cl_area[x.layout.face_cluster[f] as usize], f))
+        .collect();
     ratio.sort_by(|a, b| (a.0 - 1.0).abs().total_cmp(&(b.0 - 1.0).abs()).reverse());
-    println!("  area ratios farthest from 1: {:?}", &ratio[..ratio.len().min(12)].iter().map(|(r, f)| format!("{f}:{r:.3}")).collect::<Vec<_>>());
+    println!(
+        "  area ratios farthest from 1: {:?}",
+        &ratio[..ratio.len().min(12)]
+            .iter()
+            .map(|(r, f)| format!("{f}:{r:.3}"))
+            .collect::<Vec<_>>()
+    );
     let surf = tri_bvh(&x.surface);
-    let vd: Vec<f64> = x.mesh.positions.iter().map(|&p| surf.closest(p).map_or(f64::INFINITY, |h| h.dist2.sqrt()) / diag).collect();
+    let vd: Vec<f64> = x
+        .mesh
+        .positions
+        .iter()
+        .map(|&p| surf.closest(p).map_or(f64::INFINITY, |h| h.dist2.sqrt()) / diag)
+        .collect();
     let mut face_max = vec![(0.0f64, 0u32); lm.num_faces()];
     for (f, face) in x.mesh.faces().enumerate() {
         for &v in face {
@@ -202,16 +229,26 @@ fn diagnose_parts() {
     let path = required_var("SQUADGEN_DIAG_MESH");
     let mesh: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
     let (lo, hi) = mesh.bounding_box().unwrap();
-    let whole = squadgen::extract::chart_size::median_chart_side(&mesh).map_or(0.0, |s| 0.025 * s).max(0.002 * (hi - lo).length());
+    let whole = squadgen::extract::chart_size::median_chart_side(&mesh)
+        .map_or(0.0, |s| 0.025 * s)
+        .max(0.002 * (hi - lo).length());
     let all_faces: Vec<&[u32]> = mesh.faces().collect();
     let (part_of, parts) = squadgen::mesh::face_components(mesh.num_vertices(), all_faces.iter());
-    let grading = match std::env::var("SQUADGEN_RT_ACROSS").ok().and_then(|s| s.parse::<f64>().ok()) {
-        Some(n) => (n > 0.0).then_some(squadgen::extract::chart_size::ChartGrading { edges_across: n, ..Default::default() }),
+    let grading = match std::env::var("SQUADGEN_RT_ACROSS").ok().and_then(|s| s.parse::<f64>().ok())
+    {
+        Some(n) => (n > 0.0).then_some(squadgen::extract::chart_size::ChartGrading {
+            edges_across: n,
+            ..Default::default()
+        }),
         None => Some(Default::default()),
     };
     // SQUADGEN_DIAG_PARTS=a,b: only these parts; SQUADGEN_RT_DENSIFY=0,1: the factors to try.
-    let only: Vec<u32> = std::env::var("SQUADGEN_DIAG_PARTS").map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect()).unwrap_or_default();
-    let densify: Vec<u32> = std::env::var("SQUADGEN_RT_DENSIFY").map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect()).unwrap_or(vec![0, 1, 2]);
+    let only: Vec<u32> = std::env::var("SQUADGEN_DIAG_PARTS")
+        .map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect())
+        .unwrap_or_default();
+    let densify: Vec<u32> = std::env::var("SQUADGEN_RT_DENSIFY")
+        .map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect())
+        .unwrap_or(vec![0, 1, 2]);
     for part in (0..parts as u32).filter(|p| only.is_empty() || only.contains(p)) {
         let mut index = vec![u32::MAX; mesh.num_vertices()];
         let mut positions = Vec::new();
@@ -233,7 +270,13 @@ fn diagnose_parts() {
             .collect();
         let sub = PolyMesh::from_faces(positions, faces.iter());
         let (lo, hi) = sub.bounding_box().unwrap();
-        let options = RoundTripOptions { target: DiscretizeTarget::BboxFraction(whole / (hi - lo).length()), grading, hausdorff_samples: 20_000, densify: densify.clone(), ..RoundTripOptions::default() };
+        let options = RoundTripOptions {
+            target: DiscretizeTarget::BboxFraction(whole / (hi - lo).length()),
+            grading,
+            hausdorff_samples: 20_000,
+            densify: densify.clone(),
+            ..RoundTripOptions::default()
+        };
         match roundtrip(&sub, &options) {
             Ok(r) => println!(
                 "part {part}: {} faces, charts {} → {}, irregular {} → {}, S_l {:.3} → {:.3}, densify {}, layout faces {} ({} non-quad), triangles {}, Hausdorff {:.5}",
@@ -264,15 +307,19 @@ fn spiral_loops() {
     let he = squadgen::mesh::HalfEdgeMesh::new(&m).unwrap();
     let loops = squadgen::metrics::LoopSet::trace(&he);
     let pos = &m.positions;
-    let min_index: f64 = std::env::var("SQUADGEN_DIAG_MIN_INDEX").ok().and_then(|s| s.parse().ok()).unwrap_or(1.1);
+    let min_index: f64 =
+        std::env::var("SQUADGEN_DIAG_MIN_INDEX").ok().and_then(|s| s.parse().ok()).unwrap_or(1.1);
     let mut pts = Vec::new();
     for (i, l) in loops.edge_loops.iter().enumerate() {
         l.points_into(&he, pos, &mut pts);
         let r = rotation_index(&pts, l.closed);
         if r >= min_index {
-            let (lo, hi) = pts.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), p| (a.min(*p), b.max(*p)));
+            let (lo, hi) = pts
+                .iter()
+                .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(a, b), p| (a.min(*p), b.max(*p)));
             if let Ok(dir) = std::env::var("SQUADGEN_DIAG_LOOP_POINTS") {
-                let body: String = pts.iter().map(|p| format!("{} {} {}\n", p.x, p.y, p.z)).collect();
+                let body: String =
+                    pts.iter().map(|p| format!("{} {} {}\n", p.x, p.y, p.z)).collect();
                 std::fs::write(format!("{dir}/loop_{i}.xyz"), body).unwrap();
             }
             println!(
@@ -289,8 +336,15 @@ fn spiral_loops() {
 fn unclustered_charts() {
     let path = required_var("SQUADGEN_DIAG_MESH");
     let mesh: PolyMesh = squadgen::io::read_mesh_path(std::path::Path::new(&path)).unwrap();
-    let quad = if mesh.is_all_quad() { mesh } else { squadgen::cdf::prepare_quad_mesh(&mesh, true).unwrap().mesh };
-    let options = RoundTripOptions { target: DiscretizeTarget::ChartSide(0.025), ..RoundTripOptions::default() };
+    let quad = if mesh.is_all_quad() {
+        mesh
+    } else {
+        squadgen::cdf::prepare_quad_mesh(&mesh, true).unwrap().mesh
+    };
+    let options = RoundTripOptions {
+        target: DiscretizeTarget::ChartSide(0.025),
+        ..RoundTripOptions::default()
+    };
     let r = roundtrip(&quad, &options).unwrap();
     let x = &r.extraction;
     let split = squadgen::cdf::ChartSplit::from_quad_mesh(&quad, 130.0).unwrap();
@@ -299,9 +353,11 @@ fn unclustered_charts() {
     // The input chart under a surface triangle (closest input face).
     let chart_under = |t: usize| {
         let [a, b, c] = x.surface.triangle_positions(t);
-        split.face_chart[origin[bvh.closest((a + b + c) / 3.0).unwrap().index as usize] as usize] as usize
+        split.face_chart[origin[bvh.closest((a + b + c) / 3.0).unwrap().index as usize] as usize]
+            as usize
     };
-    let seed_chart: Vec<usize> = x.clustering.seeds.iter().map(|&sd| chart_under(sd as usize)).collect();
+    let seed_chart: Vec<usize> =
+        x.clustering.seeds.iter().map(|&sd| chart_under(sd as usize)).collect();
     let n = split.charts.len();
     // Per chart: cluster → covered area; and the chart's area.
     let mut cover: Vec<std::collections::HashMap<u32, f64>> = vec![Default::default(); n];
@@ -333,33 +389,50 @@ fn unclustered_charts() {
     for &(chart, _) in home.values() {
         homed[chart] += 1;
     }
-    println!("charts {n}, clusters {}, charts without a cluster of their own {}, with several {}", x.clustering.count, homed.iter().filter(|&&h| h == 0).count(), homed.iter().filter(|&&h| h > 1).count());
+    println!(
+        "charts {n}, clusters {}, charts without a cluster of their own {}, with several {}",
+        x.clustering.count,
+        homed.iter().filter(|&&h| h == 0).count(),
+        homed.iter().filter(|&&h| h > 1).count()
+    );
     for chart in 0..n {
         if homed[chart] != 1 {
             let c = &split.charts[chart];
-            let centre = c.vertices.iter().map(|v| quad.positions[v.idx()]).sum::<DVec3>() / c.vertices.len() as f64;
-            let mut by: Vec<(u32, f64)> = cover[chart].iter().map(|(&k, &w)| (k, w / chart_area[chart])).collect();
+            let centre = c.vertices.iter().map(|v| quad.positions[v.idx()]).sum::<DVec3>()
+                / c.vertices.len() as f64;
+            let mut by: Vec<(u32, f64)> =
+                cover[chart].iter().map(|(&k, &w)| (k, w / chart_area[chart])).collect();
             by.sort_by(|a, b| b.1.total_cmp(&a.1));
             println!(
                 "chart {chart}: {} clusters homed here, {}×{} faces, area {:.5}, centre {:.4?}, covered by {:.2?}",
                 homed[chart], c.size[0], c.size[1], chart_area[chart], centre, &by[..by.len().min(4)]
             );
             // Seeds that fell on this chart, and the charts beside it.
-            for (&sd, _) in x.clustering.seeds.iter().zip(&seed_chart).filter(|(_, &ch)| ch == chart) {
-                println!("  seed {sd} lies on it, now in cluster {}", x.clustering.face_cluster[sd as usize]);
+            for (&sd, _) in
+                x.clustering.seeds.iter().zip(&seed_chart).filter(|(_, &ch)| ch == chart)
+            {
+                println!(
+                    "  seed {sd} lies on it, now in cluster {}",
+                    x.clustering.face_cluster[sd as usize]
+                );
             }
             let faces: std::collections::HashSet<u32> = c.faces.iter().map(|f| f.0).collect();
             let verts: std::collections::HashSet<u32> = c.vertices.iter().map(|v| v.0).collect();
             let mut beside = std::collections::BTreeMap::new();
             for (f, face) in quad.faces().enumerate() {
-                if !faces.contains(&(f as u32)) && face.iter().filter(|v| verts.contains(v)).count() >= 2 {
+                if !faces.contains(&(f as u32))
+                    && face.iter().filter(|v| verts.contains(v)).count() >= 2
+                {
                     let ch = split.face_chart[f];
                     let d = &split.charts[ch as usize];
                     beside.insert(ch, (d.size, cover[ch as usize].len()));
                 }
             }
             let seeds_on = |ch: usize| seed_chart.iter().filter(|&&s| s == ch).count();
-            let beside: std::collections::BTreeMap<u32, ([usize; 2], usize, usize)> = beside.into_iter().map(|(ch, (size, n))| (ch, (size, n, seeds_on(ch as usize)))).collect();
+            let beside: std::collections::BTreeMap<u32, ([usize; 2], usize, usize)> = beside
+                .into_iter()
+                .map(|(ch, (size, n))| (ch, (size, n, seeds_on(ch as usize))))
+                .collect();
             println!("  charts beside it (size, clusters covering, seeds): {beside:?}");
             for &(k, _) in by.iter().take(4) {
                 let (h, w) = home[&k];
@@ -414,7 +487,8 @@ struct Trip {
 fn round_trip(quad: &PolyMesh, edge: f64, feature_deg: f64, noise: f64) -> Result<Trip, String> {
     let input = eval_counts(quad).ok_or("input not analysable")?;
     let (tris, _) = quad.triangulated();
-    let r = discretize(&tris, &DiscretizeOptions { target_edge: Some(edge), ..Default::default() }).map_err(|e| e.to_string())?;
+    let r = discretize(&tris, &DiscretizeOptions { target_edge: Some(edge), ..Default::default() })
+        .map_err(|e| e.to_string())?;
     let oracle = OracleSource::new(quad, 130.0).map_err(|e| e.to_string())?;
     let c = squadgen::extract::triangle_centres(&r.mesh);
     let mut fields = oracle.fields(&c).map_err(|e| e.to_string())?;
@@ -429,11 +503,16 @@ fn round_trip(quad: &PolyMesh, edge: f64, feature_deg: f64, noise: f64) -> Resul
     // Ground truth: the oracle chart of every triangle centre.
     let (qt, origin) = quad.triangulated();
     let bvh = Bvh::new((0..qt.num_triangles()).map(|t| qt.triangle_positions(t)).collect());
-    let truth: Vec<u32> =
-        c.iter().map(|&p| oracle.split().face_chart[origin[bvh.closest(p).unwrap().index as usize] as usize]).collect();
+    let truth: Vec<u32> = c
+        .iter()
+        .map(|&p| {
+            oracle.split().face_chart[origin[bvh.closest(p).unwrap().index as usize] as usize]
+        })
+        .collect();
     let features = squadgen::discretize::feature_edges(&r.mesh, feature_deg);
     let t0 = Instant::now();
-    let cl = cluster_faces(&r.mesh, &fields, &features, &ClusterOptions::default()).map_err(|e| e.to_string())?;
+    let cl = cluster_faces(&r.mesh, &fields, &features, &ClusterOptions::default())
+        .map_err(|e| e.to_string())?;
     let t1 = Instant::now();
     let traced = trace_layout(&r.mesh, &cl, &features);
     let t2 = Instant::now();
@@ -442,8 +521,12 @@ fn round_trip(quad: &PolyMesh, edge: f64, feature_deg: f64, noise: f64) -> Resul
     for (t, &k) in cl.face_cluster.iter().enumerate() {
         count[truth[t] as usize * cl.count + k as usize] += 1;
     }
-    let best_of_chart: Vec<usize> = (0..nc).map(|ch| (0..cl.count).max_by_key(|&k| count[ch * cl.count + k]).unwrap()).collect();
-    let best_of_cluster: Vec<usize> = (0..cl.count).map(|k| (0..nc).max_by_key(|&ch| count[ch * cl.count + k]).unwrap()).collect();
+    let best_of_chart: Vec<usize> = (0..nc)
+        .map(|ch| (0..cl.count).max_by_key(|&k| count[ch * cl.count + k]).unwrap())
+        .collect();
+    let best_of_cluster: Vec<usize> = (0..cl.count)
+        .map(|k| (0..nc).max_by_key(|&ch| count[ch * cl.count + k]).unwrap())
+        .collect();
     let matched = (0..nc).filter(|&ch| best_of_cluster[best_of_chart[ch]] == ch).count();
     if std::env::var_os("SQUADGEN_DIAG_VERBOSE").is_some() {
         let mut size = vec![0usize; cl.count];
@@ -455,16 +538,34 @@ fn round_trip(quad: &PolyMesh, edge: f64, feature_deg: f64, noise: f64) -> Resul
         for k in 0..cl.count {
             let ch = best_of_cluster[k];
             if best_of_chart[ch] != k {
-                let sv: Vec<(u32, f64, f64)> = cl.seeds.iter().filter(|&&sd| truth[sd as usize] as usize == ch).map(|&sd| (sd, fields[sd as usize].cdf, (c[sd as usize] + fields[sd as usize].to_centre).x)).collect();
-                let vals: Vec<f64> = (0..truth.len()).filter(|&t| truth[t] as usize == ch).map(|t| (fields[t].cdf * 100.0).round() / 100.0).collect();
+                let sv: Vec<(u32, f64, f64)> = cl
+                    .seeds
+                    .iter()
+                    .filter(|&&sd| truth[sd as usize] as usize == ch)
+                    .map(|&sd| {
+                        (
+                            sd,
+                            fields[sd as usize].cdf,
+                            (c[sd as usize] + fields[sd as usize].to_centre).x,
+                        )
+                    })
+                    .collect();
+                let vals: Vec<f64> = (0..truth.len())
+                    .filter(|&t| truth[t] as usize == ch)
+                    .map(|t| (fields[t].cdf * 100.0).round() / 100.0)
+                    .collect();
                 eprintln!("  seeds in chart: {sv:?} cdf values {vals:?}");
                 eprintln!("  extra cluster {k}: {} tris, mostly chart {ch} ({} of its {} tris; that chart's cluster {})", size[k], count[ch * cl.count + k], chart_size[ch], best_of_chart[ch]);
             }
         }
         for ch in 0..nc {
             if best_of_cluster[best_of_chart[ch]] != ch {
-                let mx = (0..truth.len()).filter(|&t| truth[t] as usize == ch).map(|t| fields[t].cdf).fold(0.0, f64::max);
-                let nseeds = cl.seeds.iter().filter(|&&sd| truth[sd as usize] as usize == ch).count();
+                let mx = (0..truth.len())
+                    .filter(|&t| truth[t] as usize == ch)
+                    .map(|t| fields[t].cdf)
+                    .fold(0.0, f64::max);
+                let nseeds =
+                    cl.seeds.iter().filter(|&&sd| truth[sd as usize] as usize == ch).count();
                 eprintln!("  lost chart {ch}: {} tris, max cdf {mx:.3}, {nseeds} seeds, best cluster {} holds {}", chart_size[ch], best_of_chart[ch], count[ch * cl.count + best_of_chart[ch]]);
             }
         }
@@ -499,9 +600,12 @@ fn round_trip(quad: &PolyMesh, edge: f64, feature_deg: f64, noise: f64) -> Resul
 fn trace_dir() {
     let dir = std::path::PathBuf::from(required_var("SQUADGEN_DIAG_DIR"));
     let entries = std::fs::read_dir(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
-    let div: f64 = std::env::var("SQUADGEN_DIAG_DIV").ok().and_then(|s| s.parse().ok()).unwrap_or(4.0);
-    let feature: f64 = std::env::var("SQUADGEN_DIAG_FEATURE").ok().and_then(|s| s.parse().ok()).unwrap_or(50.0);
-    let noise: f64 = std::env::var("SQUADGEN_DIAG_NOISE").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
+    let div: f64 =
+        std::env::var("SQUADGEN_DIAG_DIV").ok().and_then(|s| s.parse().ok()).unwrap_or(4.0);
+    let feature: f64 =
+        std::env::var("SQUADGEN_DIAG_FEATURE").ok().and_then(|s| s.parse().ok()).unwrap_or(50.0);
+    let noise: f64 =
+        std::env::var("SQUADGEN_DIAG_NOISE").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
     let only = std::env::var("SQUADGEN_DIAG_ONLY").ok();
     let mut paths: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
     paths.sort();
@@ -512,13 +616,14 @@ fn trace_dir() {
             continue;
         }
         total += 1;
-        let quad = match squadgen::io::read_mesh_path(p).map_err(|e| e.to_string()).and_then(pure_quad) {
-            Ok(q) => q,
-            Err(e) => {
-                eprintln!("{name:28} prepare: {e}");
-                continue;
-            }
-        };
+        let quad =
+            match squadgen::io::read_mesh_path(p).map_err(|e| e.to_string()).and_then(pure_quad) {
+                Ok(q) => q,
+                Err(e) => {
+                    eprintln!("{name:28} prepare: {e}");
+                    continue;
+                }
+            };
         let edge = median_edge(&quad) / div;
         match round_trip(&quad, edge, feature, noise) {
             Ok(t) => {

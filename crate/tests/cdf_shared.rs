@@ -8,12 +8,12 @@
 //! The shared folder is `$SQUADGEN_SHARED` or `CARGO_MANIFEST_DIR/../../shared`.
 
 use glam::DVec3;
+use squadgen::cdf::check::continuity_defect;
 use squadgen::cdf::render::{render, RenderField, RenderOptions};
 use squadgen::cdf::write::{vertex_attributes, ColorField};
-use squadgen::cdf::check::continuity_defect;
 use squadgen::cdf::{ChartSplit, DEFAULT_SHARP_ANGLE_DEG};
-use squadgen::mesh::HalfEdgeMesh;
 use squadgen::io::{read_mesh_path, write_mesh_path};
+use squadgen::mesh::HalfEdgeMesh;
 use std::path::PathBuf;
 
 mod common;
@@ -26,7 +26,10 @@ fn cdf_fields_on_every_pure_quad_mesh_of_b_quad() {
     let shared = shared_dir();
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cdf");
     std::fs::create_dir_all(&out).unwrap();
-    let mut files: Vec<PathBuf> = std::fs::read_dir(shared.join("meshes/B_quad")).unwrap().map(|e| e.unwrap().path()).collect();
+    let mut files: Vec<PathBuf> = std::fs::read_dir(shared.join("meshes/B_quad"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
     files.sort();
     let mut done = 0;
     for path in files {
@@ -35,11 +38,17 @@ fn cdf_fields_on_every_pure_quad_mesh_of_b_quad() {
         if !mesh.is_all_quad() {
             continue;
         }
-        let split = ChartSplit::from_quad_mesh(&mesh, DEFAULT_SHARP_ANGLE_DEG).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let split = ChartSplit::from_quad_mesh(&mesh, DEFAULT_SHARP_ANGLE_DEG)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(!split.charts.is_empty());
         let s = split.sample(4000, 0, 0).unwrap();
         for i in 0..s.len() {
-            assert!((0.0..=1.0).contains(&s.cdf[i]) && (0.0..=1.0).contains(&s.dcdf[i]), "{name}: {} {}", s.cdf[i], s.dcdf[i]);
+            assert!(
+                (0.0..=1.0).contains(&s.cdf[i]) && (0.0..=1.0).contains(&s.dcdf[i]),
+                "{name}: {} {}",
+                s.cdf[i],
+                s.dcdf[i]
+            );
             for g in [s.gcdf[i], s.gdcdf[i], s.normal[i]] {
                 let l = DVec3::from(g.map(|v| v as f64)).length();
                 assert!((l - 1.0).abs() < 1e-4 || l == 0.0, "{name}: gradient length {l}");
@@ -52,7 +61,12 @@ fn cdf_fields_on_every_pure_quad_mesh_of_b_quad() {
             let p = split.point_at(c, q[0], q[1]);
             assert!(p.distance(centre) < 1e-12);
             let f = split.evaluate(split.triangle_at(c, q[0], q[1]), p, 0);
-            assert!((f.cdf - 1.0).abs() < 1e-9 && f.dcdf.abs() < 1e-9, "{name} chart {c}: {} {}", f.cdf, f.dcdf);
+            assert!(
+                (f.cdf - 1.0).abs() < 1e-9 && f.dcdf.abs() < 1e-9,
+                "{name} chart {c}: {} {}",
+                f.cdf,
+                f.dcdf
+            );
         }
         // The dual complex covers every subchart once.
         let duals = split.dual_charts();
@@ -61,19 +75,35 @@ fn cdf_fields_on_every_pure_quad_mesh_of_b_quad() {
         if mesh.num_faces() <= 2500 {
             let he = HalfEdgeMesh::new(&mesh).unwrap();
             let r = continuity_defect(&he, &split, 0);
-            assert!(r.checked > 0 && r.max_cdf_jump < 1e-7 && r.max_dcdf_jump < 1e-7, "{name}: {r:?}");
+            assert!(
+                r.checked > 0 && r.max_cdf_jump < 1e-7 && r.max_dcdf_jump < 1e-7,
+                "{name}: {r:?}"
+            );
         }
         let (vc, vd) = split.vertex_fields(0);
         assert!(vc.iter().chain(&vd).all(|v| (0.0..=1.0).contains(v)));
-        println!("{name}: {} quads, {} charts, {} sub-quads", mesh.num_faces(), split.charts.len(), split.cells.len());
+        println!(
+            "{name}: {} quads, {} charts, {} sub-quads",
+            mesh.num_faces(),
+            split.charts.len(),
+            split.cells.len()
+        );
         if PICTURES.contains(&name.as_str()) {
             let stem = name.trim_end_matches(".obj");
-            write_mesh_path(out.join(format!("{stem}_cdf.ply")), &mesh, &vertex_attributes(&split, 0, ColorField::Cdf)).unwrap();
+            write_mesh_path(
+                out.join(format!("{stem}_cdf.ply")),
+                &mesh,
+                &vertex_attributes(&split, 0, ColorField::Cdf),
+            )
+            .unwrap();
             for (field, tag) in [(RenderField::Cdf, "cdf"), (RenderField::Dcdf, "dcdf")] {
                 let img = render(&split, &RenderOptions { field, ..Default::default() });
                 // Something was drawn: not all background, and both ends of the colour map occur.
                 let painted = img.rgb.chunks(3).filter(|c| c != &[255, 255, 255]).count();
-                assert!(painted > img.width * img.height / 10, "{name}: only {painted} pixels painted");
+                assert!(
+                    painted > img.width * img.height / 10,
+                    "{name}: only {painted} pixels painted"
+                );
                 let png = img.to_png();
                 assert_eq!(&png[1..4], b"PNG");
                 std::fs::write(out.join(format!("{stem}_{tag}.png")), png).unwrap();
@@ -86,7 +116,10 @@ fn cdf_fields_on_every_pure_quad_mesh_of_b_quad() {
 }
 
 fn squadgen(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_squadgen")).args(args).output().expect("run squadgen")
+    std::process::Command::new(env!("CARGO_BIN_EXE_squadgen"))
+        .args(args)
+        .output()
+        .expect("run squadgen")
 }
 
 #[test]
@@ -104,18 +137,40 @@ fn cdf_cli_writes_ply_csv_and_safetensors_and_rejects_bad_input() {
     assert!(attrs.vertex_scalars.iter().any(|(n, v)| n == "cdf" && v.len() == 56));
     assert!(attrs.vertex_colors.is_some());
 
-    let out = squadgen(&["cdf", c, "-o", &path("cube.csv"), "--samples", "500", "--fps", "64", "--seed", "4"]);
+    let out = squadgen(&[
+        "cdf",
+        c,
+        "-o",
+        &path("cube.csv"),
+        "--samples",
+        "500",
+        "--fps",
+        "64",
+        "--seed",
+        "4",
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = std::fs::read_to_string(dir.join("cube.csv")).unwrap();
     assert_eq!(text.lines().next(), Some(squadgen::cdf::write::CSV_HEADER));
     assert_eq!(text.lines().count(), 65);
 
-    let out = squadgen(&["cdf", c, "-o", &path("cube.safetensors"), "--samples", "500", "--fps", "16,64"]);
+    let out = squadgen(&[
+        "cdf",
+        c,
+        "-o",
+        &path("cube.safetensors"),
+        "--samples",
+        "500",
+        "--fps",
+        "16,64",
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let bytes = std::fs::read(dir.join("cube.safetensors")).unwrap();
     let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
     let header = std::str::from_utf8(&bytes[8..8 + n]).unwrap();
-    for key in ["\"xyz\"", "\"offsetc\"", "\"offset3\"", "\"gdcdf\"", "\"xyz_fps_16\"", "\"cdf_fps_64\""] {
+    for key in
+        ["\"xyz\"", "\"offsetc\"", "\"offset3\"", "\"gdcdf\"", "\"xyz_fps_16\"", "\"cdf_fps_64\""]
+    {
         assert!(header.contains(key), "{key} missing");
     }
 

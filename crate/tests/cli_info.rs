@@ -40,7 +40,9 @@ fn info_json_matches_manifest_for_every_shared_mesh() {
             continue;
         }
         assert_eq!(get("faces"), faces.parse::<i64>().unwrap(), "{file}: faces");
-        for (key, note) in [("vertices", "V"), ("triangles", "tri"), ("quads", "quad"), ("polygons", "ngon")] {
+        for (key, note) in
+            [("vertices", "V"), ("triangles", "tri"), ("quads", "quad"), ("polygons", "ngon")]
+        {
             if let Some(want) = note_value(notes, note) {
                 assert_eq!(get(key), want, "{file}: {key}");
             }
@@ -52,7 +54,11 @@ fn info_json_matches_manifest_for_every_shared_mesh() {
             assert_eq!(get("boundary_edges"), want, "{file}: boundary_edges");
         }
         if let Some(want) = note_value(notes, "V-E+F") {
-            assert_eq!(get("vertices") - get("unreferenced_vertices") - get("edges") + get("faces"), want, "{file}: Euler characteristic");
+            assert_eq!(
+                get("vertices") - get("unreferenced_vertices") - get("edges") + get("faces"),
+                want,
+                "{file}: Euler characteristic"
+            );
         }
         for key in ["boundary_loops", "components", "bbox", "genus"] {
             assert!(j.get(key).is_some(), "{file}: key {key}");
@@ -72,7 +78,10 @@ fn known_topology_of_shared_meshes() {
     assert_eq!(info("A_tri/fertility.off")["genus"], 4);
     assert_eq!(info("B_quad/hexbnd_smf2019_torus.obj")["genus"], 1);
     let spot = info("A_tri/spot.obj");
-    assert_eq!((spot["genus"].as_i64(), spot["components"].as_i64(), spot["boundary_loops"].as_i64()), (Some(0), Some(1), Some(0)));
+    assert_eq!(
+        (spot["genus"].as_i64(), spot["components"].as_i64(), spot["boundary_loops"].as_i64()),
+        (Some(0), Some(1), Some(0))
+    );
 }
 
 #[test]
@@ -123,7 +132,10 @@ fn non_finite_degenerate_and_unsupported_input_is_named() {
     assert!(err.contains("nan.obj:2: vertex 1: coordinate nan is not a finite number"), "{err}");
     let short = write("short.off", b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2 0 1\n");
     let out = squadgen(&["info", &short]);
-    assert!(String::from_utf8_lossy(&out.stderr).contains("short.off:6: face 0 has 2 vertices"), "{out:?}");
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("short.off:6: face 0 has 2 vertices"),
+        "{out:?}"
+    );
 
     // Collinear and single-point meshes: info describes them and says why, the others refuse.
     let line = write("line.obj", b"v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n");
@@ -134,8 +146,13 @@ fn non_finite_degenerate_and_unsupported_input_is_named() {
     assert_eq!(j["degenerate"], "all 1 faces have zero area: the mesh has no surface");
     assert_eq!(j["faces"], 1);
     let out = squadgen(&["info", &point]);
-    assert!(String::from_utf8_lossy(&out.stdout).contains("degenerate          all 3 vertices of the faces are at one point"), "{out:?}");
-    let cube = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/io/cube_quads.obj");
+    assert!(
+        String::from_utf8_lossy(&out.stdout)
+            .contains("degenerate          all 3 vertices of the faces are at one point"),
+        "{out:?}"
+    );
+    let cube =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/io/cube_quads.obj");
     let cube = cube.to_str().unwrap();
     let out_obj = dir.join("out.obj");
     let out_obj = out_obj.to_str().unwrap();
@@ -150,7 +167,11 @@ fn non_finite_degenerate_and_unsupported_input_is_named() {
         let out = squadgen(&args);
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains("the mesh has no surface") && (err.contains("line.obj") || err.contains("point.obj")), "{args:?}: {err}");
+        assert!(
+            err.contains("the mesh has no surface")
+                && (err.contains("line.obj") || err.contains("point.obj")),
+            "{args:?}: {err}"
+        );
     }
 
     // A glTF that needs Draco is refused by name, curate included.
@@ -168,8 +189,14 @@ fn non_finite_degenerate_and_unsupported_input_is_named() {
 
     // Numeric options are refused when parsed, before any file is read.
     for (args, wrong) in [
-        (vec!["cdf", cube, "-o", "x.ply", "--sharp-angle", "nan"], "invalid value 'nan' for '--sharp-angle <SHARP_ANGLE>': nan is not a finite number"),
-        (vec!["cdf", cube, "-o", "x.ply", "--samples", "1000000000000"], "1000000000000 is not in 1..=10000000"),
+        (
+            vec!["cdf", cube, "-o", "x.ply", "--sharp-angle", "nan"],
+            "invalid value 'nan' for '--sharp-angle <SHARP_ANGLE>': nan is not a finite number",
+        ),
+        (
+            vec!["cdf", cube, "-o", "x.ply", "--samples", "1000000000000"],
+            "1000000000000 is not in 1..=10000000",
+        ),
     ] {
         let out = squadgen(&args);
         let err = String::from_utf8_lossy(&out.stderr);

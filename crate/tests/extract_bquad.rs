@@ -5,9 +5,9 @@
 //! hexbnd_plos2017_cube recovers its layout exactly; the others do not yet (no feature-aware
 //! edge collapse, remeshing coarse against small charts): see the printed table.
 
+use squadgen::discretize::{discretize, DiscretizeOptions};
 use squadgen::extract::{cluster_faces, trace_layout, ClusterOptions, FieldSource, OracleSource};
 use squadgen::metrics::{analyze, ComplexMode};
-use squadgen::discretize::{discretize, DiscretizeOptions};
 use std::path::PathBuf;
 
 mod common;
@@ -15,7 +15,9 @@ use common::shared_dir as shared;
 
 fn counts(mesh: &squadgen::mesh::PolyMesh) -> Option<(usize, usize)> {
     let a = analyze(mesh, ComplexMode::Layout).ok()?;
-    let m = squadgen::metrics::ComponentMetrics::pooled(&a.components.iter().map(|c| c.metrics()).collect::<Vec<_>>());
+    let m = squadgen::metrics::ComponentMetrics::pooled(
+        &a.components.iter().map(|c| c.metrics()).collect::<Vec<_>>(),
+    );
     Some((m.charts, m.irregular_vertices))
 }
 
@@ -26,12 +28,16 @@ fn round_trip(path: &std::path::Path) -> Result<(Counts, Counts), String> {
     let quad = squadgen::io::read_mesh_path(path).map_err(|e| e.to_string())?;
     let input = counts(&quad).ok_or("input not analysable")?;
     let (tris, _) = quad.triangulated();
-    let r = discretize(&tris, &DiscretizeOptions { target_fraction: 0.01, ..Default::default() }).map_err(|e| e.to_string())?;
+    let r = discretize(&tris, &DiscretizeOptions { target_fraction: 0.01, ..Default::default() })
+        .map_err(|e| e.to_string())?;
     let oracle = OracleSource::new(&quad, 130.0).map_err(|e| e.to_string())?;
-    let centres: Vec<_> = (0..r.mesh.num_triangles()).map(|t| r.mesh.triangle_positions(t).iter().sum::<glam::DVec3>() / 3.0).collect();
+    let centres: Vec<_> = (0..r.mesh.num_triangles())
+        .map(|t| r.mesh.triangle_positions(t).iter().sum::<glam::DVec3>() / 3.0)
+        .collect();
     let fields = oracle.fields(&centres).map_err(|e| e.to_string())?;
     let features = squadgen::discretize::feature_edges(&r.mesh, 30.0);
-    let c = cluster_faces(&r.mesh, &fields, &features, &ClusterOptions::default()).map_err(|e| e.to_string())?;
+    let c = cluster_faces(&r.mesh, &fields, &features, &ClusterOptions::default())
+        .map_err(|e| e.to_string())?;
     let layout = trace_layout(&r.mesh, &c, &features).map_err(|e| e.to_string())?;
     let output = counts(&layout.mesh).ok_or("layout not analysable")?;
     Ok((input, output))
@@ -55,7 +61,10 @@ fn b_quad_oracle_round_trip() {
                 if i == o {
                     same += 1;
                 }
-                eprintln!("{name}: input charts {} irregular {} | layout charts {} irregular {}", i.0, i.1, o.0, o.1);
+                eprintln!(
+                    "{name}: input charts {} irregular {} | layout charts {} irregular {}",
+                    i.0, i.1, o.0, o.1
+                );
                 if name == "hexbnd_plos2017_cube.obj" {
                     assert_eq!(i, o, "{name}");
                 }

@@ -53,7 +53,8 @@ fn b_quad() -> Vec<(String, PolyMesh)> {
         .into_iter()
         .map(|p| {
             let name = p.file_stem().unwrap().to_string_lossy().into_owned();
-            let mesh = squadgen::io::read_mesh_path(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            let mesh =
+                squadgen::io::read_mesh_path(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
             (name, mesh)
         })
         .collect()
@@ -62,7 +63,8 @@ fn b_quad() -> Vec<(String, PolyMesh)> {
 #[test]
 #[ignore]
 fn roundtrip_table() {
-    let noise: f64 = std::env::var("SQUADGEN_RT_NOISE").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
+    let noise: f64 =
+        std::env::var("SQUADGEN_RT_NOISE").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
     let target = match std::env::var("SQUADGEN_RT_CHART_SIDE").ok().and_then(|s| s.parse().ok()) {
         Some(f) => DiscretizeTarget::ChartSide(f),
         None => DiscretizeTarget::BboxFraction(0.002),
@@ -87,7 +89,10 @@ fn roundtrip_table() {
     // across (default 8; 0: uniform); SQUADGEN_RT_FINEST: the smallest target as a fraction of
     // the uniform one (default 1/8).
     if let Some(n) = std::env::var("SQUADGEN_RT_ACROSS").ok().and_then(|s| s.parse::<f64>().ok()) {
-        let finest = std::env::var("SQUADGEN_RT_FINEST").ok().and_then(|s| s.parse().ok()).unwrap_or(ChartGrading::default().finest);
+        let finest = std::env::var("SQUADGEN_RT_FINEST")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(ChartGrading::default().finest);
         options.grading = (n > 0.0).then_some(ChartGrading { edges_across: n, finest });
     }
     let target = options.target;
@@ -97,7 +102,9 @@ fn roundtrip_table() {
     // Tallies per group: [pure quad (the acceptance set: primitives and pure-quad B_quad), mixed].
     let mut tally = [Tally::default(); 2];
     // SQUADGEN_RT_ONLY=a,b: only the meshes whose name contains one of these.
-    let only: Vec<String> = std::env::var("SQUADGEN_RT_ONLY").map(|s| s.split(',').map(str::to_owned).collect()).unwrap_or_default();
+    let only: Vec<String> = std::env::var("SQUADGEN_RT_ONLY")
+        .map(|s| s.split(',').map(str::to_owned).collect())
+        .unwrap_or_default();
     let verbose = std::env::var_os("SQUADGEN_RT_VERBOSE").is_some();
     for (name, mesh) in primitives().into_iter().chain(b_quad()) {
         if !only.is_empty() && !only.iter().any(|o| name.contains(o.as_str())) {
@@ -162,7 +169,8 @@ fn roundtrip_table() {
             }
         }
     }
-    for (label, t) in ["pure quad (acceptance set)", "mixed (split into quads)"].iter().zip(&tally) {
+    for (label, t) in ["pure quad (acceptance set)", "mixed (split into quads)"].iter().zip(&tally)
+    {
         if t.total > 0 {
             println!(
                 "{label}: same charts and irregular vertices {} of {}; all-quad {}; S_l kept {}; Hausdorff < 0.01 {}; accepted (all four criteria) {}; charts in {}, out {} (meshes that extracted); report only: S_l kept against the input at the output's resolution {}",
@@ -172,7 +180,12 @@ fn roundtrip_table() {
     }
     let t = tally[0];
     if noise == 0.0 {
-        assert!(10 * t.same >= 9 * t.total, "only {} of {} pure-quad meshes keep charts and irregular vertices", t.same, t.total);
+        assert!(
+            10 * t.same >= 9 * t.total,
+            "only {} of {} pure-quad meshes keep charts and irregular vertices",
+            t.same,
+            t.total
+        );
         assert_eq!(t.all_quad, t.total, "pure-quad meshes whose output is all-quad");
     }
 }
@@ -209,7 +222,9 @@ struct Tally {
 /// charts, the seeds and clusters found, and the traced layout's face sizes and vertex valences.
 fn diagnose(mesh: &PolyMesh, r: &squadgen::extract::RoundTrip) -> String {
     let x = &r.extraction;
-    let oracle = squadgen::extract::OracleSource::new(mesh, 130.0).map(|o| o.split().charts.len()).unwrap_or(0);
+    let oracle = squadgen::extract::OracleSource::new(mesh, 130.0)
+        .map(|o| o.split().charts.len())
+        .unwrap_or(0);
     let lm = &x.layout.mesh;
     let mut sides = std::collections::BTreeMap::new();
     for f in 0..lm.num_faces() {
@@ -239,7 +254,8 @@ fn diagnose(mesh: &PolyMesh, r: &squadgen::extract::RoundTrip) -> String {
         let o = squadgen::extract::OracleSource::new(mesh, 130.0).unwrap().with_densify(r.densify);
         let fields = o.fields(&centres).unwrap();
         let n = x.clustering.count;
-        let (mut sum, mut sq, mut area, mut cmax) = (vec![glam::DVec3::ZERO; n], vec![0.0; n], vec![0.0; n], vec![0.0f64; n]);
+        let (mut sum, mut sq, mut area, mut cmax) =
+            (vec![glam::DVec3::ZERO; n], vec![0.0; n], vec![0.0; n], vec![0.0f64; n]);
         for (f, &k) in x.clustering.face_cluster.iter().enumerate() {
             let [a, b, c] = x.surface.triangle_positions(f);
             let w = 0.5 * (b - a).cross(c - a).length();
@@ -257,7 +273,9 @@ fn diagnose(mesh: &PolyMesh, r: &squadgen::extract::RoundTrip) -> String {
                 if let Some(g) = owner.insert((a.min(b), a.max(b)), f) {
                     let (kf, kg) = (x.clustering.face_cluster[f], x.clustering.face_cluster[g]);
                     if kf != kg {
-                        let e = pairs.entry((kf.min(kg), kf.max(kg))).or_insert((0usize, 0usize, 0.0f64));
+                        let e = pairs
+                            .entry((kf.min(kg), kf.max(kg)))
+                            .or_insert((0usize, 0usize, 0.0f64));
                         e.0 += 1;
                         e.1 += (fields[f].cdf > 0.5 && fields[g].cdf > 0.5) as usize;
                         e.2 = e.2.max(fields[f].cdf.min(fields[g].cdf));
@@ -266,10 +284,16 @@ fn diagnose(mesh: &PolyMesh, r: &squadgen::extract::RoundTrip) -> String {
             }
         }
         for ((a, b), (t, c, m)) in pairs {
-            detail += &format!("\n      pair {a}-{b}: shared {t}, confused {c}, max min-cdf {m:.3}");
+            detail +=
+                &format!("\n      pair {a}-{b}: shared {t}, confused {c}, max min-cdf {m:.3}");
         }
         for &sd in &x.clustering.seeds {
-            detail += &format!("\n      seed {sd}: cdf {:.3} at {:.4?} predicted {:.4?}", fields[sd as usize].cdf, centres[sd as usize], centres[sd as usize] + fields[sd as usize].to_centre);
+            detail += &format!(
+                "\n      seed {sd}: cdf {:.3} at {:.4?} predicted {:.4?}",
+                fields[sd as usize].cdf,
+                centres[sd as usize],
+                centres[sd as usize] + fields[sd as usize].to_centre
+            );
         }
         // Per cluster, faces predicting a centre far from the one its highest face predicts.
         let mut top = vec![(f64::NEG_INFINITY, glam::DVec3::ZERO); n];
@@ -278,7 +302,16 @@ fn diagnose(mesh: &PolyMesh, r: &squadgen::extract::RoundTrip) -> String {
                 top[k as usize] = (fields[f].cdf, centres[f] + fields[f].to_centre);
             }
         }
-        let mut foreign = vec![(0usize, 0usize, glam::DVec3::splat(f64::INFINITY), glam::DVec3::splat(f64::NEG_INFINITY), 0.0f64); n];
+        let mut foreign = vec![
+            (
+                0usize,
+                0usize,
+                glam::DVec3::splat(f64::INFINITY),
+                glam::DVec3::splat(f64::NEG_INFINITY),
+                0.0f64
+            );
+            n
+        ];
         for (f, &k) in x.clustering.face_cluster.iter().enumerate() {
             let k = k as usize;
             let p = centres[f] + fields[f].to_centre;
@@ -314,7 +347,10 @@ fn diagnose(mesh: &PolyMesh, r: &squadgen::extract::RoundTrip) -> String {
         let (out_tris, _) = x.mesh.triangulated();
         let outb = tri(&out_tris);
         let worst = |pts: &[glam::DVec3], b: &Bvh<[glam::DVec3; 3]>| {
-            pts.iter().enumerate().map(|(i, &p)| (b.closest(p).map_or(f64::INFINITY, |h| h.dist2.sqrt()), i)).fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a })
+            pts.iter()
+                .enumerate()
+                .map(|(i, &p)| (b.closest(p).map_or(f64::INFINITY, |h| h.dist2.sqrt()), i))
+                .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a })
         };
         let (d1, i1) = worst(&x.mesh.positions, &surf);
         let (d2, i2) = worst(&x.surface.positions, &outb);
@@ -340,16 +376,31 @@ fn diagnose(mesh: &PolyMesh, r: &squadgen::extract::RoundTrip) -> String {
 /// than one boundary loop, with their seeds and neighbours (`SQUADGEN_RT_VERBOSE`).
 fn diagnose_error(mesh: &PolyMesh) -> String {
     use squadgen::extract::FieldSource;
-    let quad = if mesh.is_all_quad() { mesh.clone() } else { squadgen::cdf::prepare_quad_mesh(mesh, true).unwrap().mesh };
+    let quad = if mesh.is_all_quad() {
+        mesh.clone()
+    } else {
+        squadgen::cdf::prepare_quad_mesh(mesh, true).unwrap().mesh
+    };
     let (tris, _) = quad.triangulated();
     let (lo, hi) = tris.bounding_box().unwrap();
     let published = 0.002 * (hi - lo).length();
-    let target = squadgen::extract::chart_size::median_chart_side(&quad).map_or(published, |s| (0.025 * s).max(published));
-    let surface = squadgen::discretize::discretize(&tris, &squadgen::discretize::DiscretizeOptions { target_edge: Some(target), ..Default::default() }).unwrap().mesh;
+    let target = squadgen::extract::chart_size::median_chart_side(&quad)
+        .map_or(published, |s| (0.025 * s).max(published));
+    let surface = squadgen::discretize::discretize(
+        &tris,
+        &squadgen::discretize::DiscretizeOptions {
+            target_edge: Some(target),
+            ..Default::default()
+        },
+    )
+    .unwrap()
+    .mesh;
     let centres = squadgen::extract::triangle_centres(&surface);
-    let fields = squadgen::extract::OracleSource::new(&quad, 130.0).unwrap().fields(&centres).unwrap();
+    let fields =
+        squadgen::extract::OracleSource::new(&quad, 130.0).unwrap().fields(&centres).unwrap();
     let features = squadgen::extract::sharp_edges(&surface, 30.0);
-    let c = squadgen::extract::cluster_faces(&surface, &fields, &features, &Default::default()).unwrap();
+    let c = squadgen::extract::cluster_faces(&surface, &fields, &features, &Default::default())
+        .unwrap();
     // Boundary edges per cluster, components by union-find over their vertices.
     let mut owner = std::collections::HashMap::new();
     let mut bedges: Vec<Vec<(u32, u32, u32)>> = vec![Vec::new(); c.count];
@@ -395,9 +446,18 @@ fn diagnose_error(mesh: &PolyMesh) -> String {
         }
         if roots.len() > 1 && shown < 3 {
             shown += 1;
-            let faces: Vec<usize> = (0..c.face_cluster.len()).filter(|&f| c.face_cluster[f] == k as u32).collect();
-            let seeds: Vec<u32> = c.seeds.iter().copied().filter(|&s| c.face_cluster[s as usize] == k as u32).collect();
-            let mut per_loop: std::collections::BTreeMap<u32, std::collections::BTreeMap<u32, usize>> = Default::default();
+            let faces: Vec<usize> =
+                (0..c.face_cluster.len()).filter(|&f| c.face_cluster[f] == k as u32).collect();
+            let seeds: Vec<u32> = c
+                .seeds
+                .iter()
+                .copied()
+                .filter(|&s| c.face_cluster[s as usize] == k as u32)
+                .collect();
+            let mut per_loop: std::collections::BTreeMap<
+                u32,
+                std::collections::BTreeMap<u32, usize>,
+            > = Default::default();
             for &(a, _, n) in &bedges[k] {
                 let r = find(&mut parent, a);
                 *per_loop.entry(r).or_default().entry(n).or_insert(0) += 1;
@@ -427,11 +487,28 @@ fn roundtrip_cli_json_and_errors() {
     let input = dir.join("cube.obj");
     write_obj(&input, &cube(4));
     let out = dir.join("out.obj");
-    let o = squadgen(&["roundtrip", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--chart-side", "0.025", "--json", "--progress"]);
+    let o = squadgen(&[
+        "roundtrip",
+        input.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--chart-side",
+        "0.025",
+        "--json",
+        "--progress",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // --progress: one stderr line per stage, in order; stdout stays the JSON object alone.
     let log = String::from_utf8_lossy(&o.stderr);
-    let order = ["remeshing 192 triangles", "trial layouts", "fields at", "clustering", "layout of 6 clusters", "refining a layout of 6 faces", "measuring"];
+    let order = [
+        "remeshing 192 triangles",
+        "trial layouts",
+        "fields at",
+        "clustering",
+        "layout of 6 clusters",
+        "refining a layout of 6 faces",
+        "measuring",
+    ];
     let lines: Vec<&str> = log.lines().collect();
     assert_eq!(lines.len(), order.len(), "{log}");
     for (line, what) in lines.iter().zip(order) {
@@ -457,19 +534,52 @@ fn roundtrip_cli_json_and_errors() {
     assert_eq!(written.num_faces(), 384);
     assert!(written.is_all_quad());
     // Noise runs and is reproducible; bad arguments and inputs are exit 2, never a panic.
-    let noisy = |seed: &str| squadgen(&["roundtrip", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--chart-side", "0.025", "--noise", "0.1", "--seed", seed, "--json"]);
+    let noisy = |seed: &str| {
+        squadgen(&[
+            "roundtrip",
+            input.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--chart-side",
+            "0.025",
+            "--noise",
+            "0.1",
+            "--seed",
+            seed,
+            "--json",
+        ])
+    };
     let (a, b) = (noisy("5"), noisy("5"));
     assert_eq!(a.status.code(), b.status.code());
     // Without --progress, and stderr not a terminal, no stage lines.
-    assert!(!String::from_utf8_lossy(&a.stderr).contains("clustering"), "{}", String::from_utf8_lossy(&a.stderr));
+    assert!(
+        !String::from_utf8_lossy(&a.stderr).contains("clustering"),
+        "{}",
+        String::from_utf8_lossy(&a.stderr)
+    );
     assert!(a.status.code() == Some(0) || a.status.code() == Some(2), "{:?}", a.status);
     if a.status.success() {
-        let (ja, jb): (serde_json::Value, serde_json::Value) = (serde_json::from_slice(&a.stdout).unwrap(), serde_json::from_slice(&b.stdout).unwrap());
+        let (ja, jb): (serde_json::Value, serde_json::Value) = (
+            serde_json::from_slice(&a.stdout).unwrap(),
+            serde_json::from_slice(&b.stdout).unwrap(),
+        );
         assert_eq!(ja["output"], jb["output"]);
     }
-    let bad = squadgen(&["roundtrip", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--noise=-1"]);
+    let bad = squadgen(&[
+        "roundtrip",
+        input.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--noise=-1",
+    ]);
     assert_eq!(bad.status.code(), Some(2));
-    let bad_grading = squadgen(&["roundtrip", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--edges-across=-1"]);
+    let bad_grading = squadgen(&[
+        "roundtrip",
+        input.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--edges-across=-1",
+    ]);
     assert_eq!(bad_grading.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad_grading.stderr).contains("--edges-across"));
     let broken = dir.join("broken.obj");
@@ -477,7 +587,12 @@ fn roundtrip_cli_json_and_errors() {
     let bad_file = squadgen(&["roundtrip", broken.to_str().unwrap(), "-o", out.to_str().unwrap()]);
     assert_eq!(bad_file.status.code(), Some(2), "{}", String::from_utf8_lossy(&bad_file.stderr));
     assert!(String::from_utf8_lossy(&bad_file.stderr).contains("broken.obj"));
-    let missing = squadgen(&["roundtrip", dir.join("nope.obj").to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    let missing = squadgen(&[
+        "roundtrip",
+        dir.join("nope.obj").to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(missing.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -488,7 +603,11 @@ fn write_field_file(dir: &Path, quad: &PolyMesh, edge: f64) -> (PathBuf, PathBuf
     use safetensors::tensor::TensorView;
     use safetensors::Dtype;
     use squadgen::extract::{FieldSource, OracleSource};
-    let r = squadgen::discretize::discretize(&quad.triangulated().0, &squadgen::discretize::DiscretizeOptions { target_edge: Some(edge), ..Default::default() }).unwrap();
+    let r = squadgen::discretize::discretize(
+        &quad.triangulated().0,
+        &squadgen::discretize::DiscretizeOptions { target_edge: Some(edge), ..Default::default() },
+    )
+    .unwrap();
     let centres = squadgen::extract::triangle_centres(&r.mesh);
     let f = OracleSource::new(quad, 130.0).unwrap().fields(&centres).unwrap();
     let bytes = |v: Vec<f32>| v.into_iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
@@ -521,7 +640,14 @@ fn extract_cli_one_chart_band_is_a_clean_error() {
     std::fs::create_dir_all(&dir).unwrap();
     let (mesh, fields) = write_field_file(&dir, &cylinder(32, 8, 1.0, 2.0), 0.06);
     let out = dir.join("quads.obj");
-    let o = squadgen(&["extract", mesh.to_str().unwrap(), "--fields", fields.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    let o = squadgen(&[
+        "extract",
+        mesh.to_str().unwrap(),
+        "--fields",
+        fields.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("tri.obj") && err.contains("layout"), "{err}");
@@ -536,11 +662,25 @@ fn extract_cli_reads_safetensors_fields() {
     let quad = cube(4);
     let (mesh, fields) = write_field_file(&dir, &quad, 0.08);
     let out = dir.join("quads.ply");
-    let o = squadgen(&["extract", mesh.to_str().unwrap(), "--fields", fields.to_str().unwrap(), "-o", out.to_str().unwrap(), "--json", "--progress"]);
+    let o = squadgen(&[
+        "extract",
+        mesh.to_str().unwrap(),
+        "--fields",
+        fields.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--json",
+        "--progress",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // The file's mesh is used as is: no remeshing line.
     let log = String::from_utf8_lossy(&o.stderr);
-    assert!(!log.contains("remeshing") && log.contains("layout of 6 clusters") && log.contains("refining"), "{log}");
+    assert!(
+        !log.contains("remeshing")
+            && log.contains("layout of 6 clusters")
+            && log.contains("refining"),
+        "{log}"
+    );
     assert_eq!(log.lines().count(), 4, "{log}");
     let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(j["clusters"], 6);
@@ -554,14 +694,45 @@ fn extract_cli_reads_safetensors_fields() {
     // Fields for another mesh, an unknown extension, a quad input: exit 2 with the file named.
     let other = dir.join("other.obj");
     write_obj(&other, &cube(3).triangulated().0.to_poly());
-    let wrong = squadgen(&["extract", other.to_str().unwrap(), "--fields", fields.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    let wrong = squadgen(&[
+        "extract",
+        other.to_str().unwrap(),
+        "--fields",
+        fields.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(wrong.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&wrong.stderr).contains("fields.safetensors"));
     let txt = dir.join("fields.txt");
     std::fs::write(&txt, b"cdf").unwrap();
-    assert_eq!(squadgen(&["extract", mesh.to_str().unwrap(), "--fields", txt.to_str().unwrap(), "-o", out.to_str().unwrap()]).status.code(), Some(2));
+    assert_eq!(
+        squadgen(&[
+            "extract",
+            mesh.to_str().unwrap(),
+            "--fields",
+            txt.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap()
+        ])
+        .status
+        .code(),
+        Some(2)
+    );
     let quads = dir.join("quads.obj");
     write_obj(&quads, &quad);
-    assert_eq!(squadgen(&["extract", quads.to_str().unwrap(), "--fields", fields.to_str().unwrap(), "-o", out.to_str().unwrap()]).status.code(), Some(2));
+    assert_eq!(
+        squadgen(&[
+            "extract",
+            quads.to_str().unwrap(),
+            "--fields",
+            fields.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap()
+        ])
+        .status
+        .code(),
+        Some(2)
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

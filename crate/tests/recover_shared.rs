@@ -45,7 +45,12 @@ fn face_set(faces: impl Iterator<Item = Vec<u32>>) -> BTreeSet<Vec<u32>> {
 
 /// The recovered faces in input vertex numbering, as vertex sets.
 fn recovered_faces(r: &Recovery) -> BTreeSet<Vec<u32>> {
-    face_set(r.components.iter().flat_map(|c| c.mesh.faces().map(|f| f.iter().map(|&v| c.vertex_map[v as usize]).collect()).collect::<Vec<_>>()))
+    face_set(r.components.iter().flat_map(|c| {
+        c.mesh
+            .faces()
+            .map(|f| f.iter().map(|&v| c.vertex_map[v as usize]).collect())
+            .collect::<Vec<_>>()
+    }))
 }
 
 /// Surface of a union of unit cells, each cell side split into k × k quads, faces outward.
@@ -82,7 +87,12 @@ fn polycube(cells: &[[i32; 3]], k: i32) -> PolyMesh {
                 };
                 for b in 0..k {
                     for a in 0..k {
-                        faces.push([vertex(at(a, b)), vertex(at(a + 1, b)), vertex(at(a + 1, b + 1)), vertex(at(a, b + 1))]);
+                        faces.push([
+                            vertex(at(a, b)),
+                            vertex(at(a + 1, b)),
+                            vertex(at(a + 1, b + 1)),
+                            vertex(at(a, b + 1)),
+                        ]);
                     }
                 }
             }
@@ -137,7 +147,10 @@ fn recover_split_quad_meshes_come_back_identical() {
         for &seed in &seeds {
             let tris = split_quads(quads, &mut StdRng::seed_from_u64(seed));
             let r = recover(&tris, &RecoverOptions::default()).expect("recoverable");
-            let want_mapped = face_set(want.iter().map(|f| f.iter().map(|&v| r.vertex_representative[v as usize]).collect()));
+            let want_mapped = face_set(
+                want.iter()
+                    .map(|f| f.iter().map(|&v| r.vertex_representative[v as usize]).collect()),
+            );
             let got = recovered_faces(&r);
             total += 1;
             let same = got == want_mapped;
@@ -173,7 +186,13 @@ fn recover_bad_inputs_do_not_panic() {
     assert!(!r.all_quad());
     // Degenerate faces: collinear, repeated index, out of range, NaN corner.
     let mut bad = PolyMesh::from_faces(
-        vec![DVec3::ZERO, DVec3::X, DVec3::new(2.0, 0.0, 0.0), DVec3::new(f64::NAN, 0.0, 0.0), DVec3::Y],
+        vec![
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::new(f64::NAN, 0.0, 0.0),
+            DVec3::Y,
+        ],
         [[0u32, 1, 2], [0, 0, 1], [0, 1, 9], [0, 3, 4], [0, 1, 4]],
     );
     bad.push_face(&[1, 2]);
@@ -235,10 +254,18 @@ fn recover_c_artist_assets_report() {
     for path in &assets {
         let mesh = read_mesh_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let [a, b, c] = [full, strict, growing].map(|o| recover(&mesh, &o).expect("recoverable"));
-        let share = |r: &Recovery| r.components.iter().filter(|c| c.all_quad()).count() as f64 / r.components.len().max(1) as f64;
+        let share = |r: &Recovery| {
+            r.components.iter().filter(|c| c.all_quad()).count() as f64
+                / r.components.len().max(1) as f64
+        };
         // Each added step may only remove triangles.
-        assert!(a.triangles_left() <= b.triangles_left() && b.triangles_left() <= c.triangles_left(), "{}", path.display());
-        let mut methods: Vec<String> = a.components.iter().map(|c| format!("{:?}", c.method)).collect();
+        assert!(
+            a.triangles_left() <= b.triangles_left() && b.triangles_left() <= c.triangles_left(),
+            "{}",
+            path.display()
+        );
+        let mut methods: Vec<String> =
+            a.components.iter().map(|c| format!("{:?}", c.method)).collect();
         methods.sort();
         methods.dedup();
         eprintln!(

@@ -9,8 +9,9 @@
 //! [`GltfInstancing::Once`] to compare with the manifest and checks that the default reading
 //! has at least as many vertices and faces.
 
-
-use squadgen::io::{read_mesh_path, read_mesh_path_with_options, GltfInstancing, GltfOptions, MeshFormat};
+use squadgen::io::{
+    read_mesh_path, read_mesh_path_with_options, GltfInstancing, GltfOptions, MeshFormat,
+};
 
 mod common;
 use common::shared_dir;
@@ -30,7 +31,9 @@ fn every_shared_mesh_loads_with_manifest_counts() {
     let manifest = std::fs::read_to_string(meshes.join("MANIFEST.tsv")).expect("read MANIFEST.tsv");
     let mut lines = manifest.lines();
     let header: Vec<&str> = lines.next().expect("manifest header").split('\t').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no {name} column"));
+    let col = |name: &str| {
+        header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no {name} column"))
+    };
     let (file_col, faces_col, notes_col) = (col("file"), col("faces"), col("notes"));
     let mut checked = 0;
     let mut failures = Vec::new();
@@ -41,15 +44,27 @@ fn every_shared_mesh_loads_with_manifest_counts() {
         let expect = |k: &str| note(notes, k).unwrap_or_else(|| panic!("{file}: notes lack {k}="));
         let (v, tri, quad, ngon) = (expect("V"), expect("tri"), expect("quad"), expect("ngon"));
         let faces: usize = fields[faces_col].parse().expect("faces column");
-        assert_eq!(faces, tri + quad + ngon, "{file}: manifest faces column disagrees with its notes");
+        assert_eq!(
+            faces,
+            tri + quad + ngon,
+            "{file}: manifest faces column disagrees with its notes"
+        );
         let path = meshes.join(file);
-        let is_gltf = matches!(MeshFormat::from_extension(file), Some(MeshFormat::Gltf | MeshFormat::Glb));
+        let is_gltf =
+            matches!(MeshFormat::from_extension(file), Some(MeshFormat::Gltf | MeshFormat::Glb));
         let once = GltfOptions { instancing: GltfInstancing::Once };
-        let read = if is_gltf { read_mesh_path_with_options(&path, once).map(|(m, _)| m) } else { read_mesh_path(&path) };
+        let read = if is_gltf {
+            read_mesh_path_with_options(&path, once).map(|(m, _)| m)
+        } else {
+            read_mesh_path(&path)
+        };
         if is_gltf {
             match read_mesh_path(&path) {
                 Ok(m) if m.num_vertices() >= v && m.num_faces() >= faces => {}
-                Ok(m) => failures.push(format!("{file}: per-node instancing gives fewer elements ({} V)", m.num_vertices())),
+                Ok(m) => failures.push(format!(
+                    "{file}: per-node instancing gives fewer elements ({} V)",
+                    m.num_vertices()
+                )),
                 Err(e) => failures.push(format!("{file}: {e}")),
             }
         }
@@ -59,13 +74,20 @@ fn every_shared_mesh_loads_with_manifest_counts() {
                 let got = (mesh.num_vertices(), mesh.num_faces(), c.triangles, c.quads, c.polygons);
                 let want = (v, faces, tri, quad, ngon);
                 if got != want {
-                    failures.push(format!("{file}: (V, F, tri, quad, ngon) = {got:?}, manifest says {want:?}"));
+                    failures.push(format!(
+                        "{file}: (V, F, tri, quad, ngon) = {got:?}, manifest says {want:?}"
+                    ));
                 }
             }
             Err(e) => failures.push(format!("{file}: {e}")),
         }
         checked += 1;
     }
-    assert!(failures.is_empty(), "{} of {checked} meshes disagree:\n{}", failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} of {checked} meshes disagree:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
     assert!(checked >= 30, "only {checked} meshes in the manifest");
 }

@@ -110,7 +110,12 @@ fn cube(k: u32) -> Raw {
                         c
                     };
                     // (u, w, axis) is right-handed, so this order faces +axis; flip it at 0.
-                    let mut f = vec![vertex(at(0, 0)), vertex(at(1, 0)), vertex(at(1, 1)), vertex(at(0, 1))];
+                    let mut f = vec![
+                        vertex(at(0, 0)),
+                        vertex(at(1, 0)),
+                        vertex(at(1, 1)),
+                        vertex(at(0, 1)),
+                    ];
                     if side == 0 {
                         f.reverse();
                     }
@@ -124,10 +129,13 @@ fn cube(k: u32) -> Raw {
 
 /// A flat nx × ny grid of unit quads in the z = 0 plane, counter-clockwise.
 fn grid(nx: u32, ny: u32) -> Raw {
-    let positions = (0..=ny).flat_map(|j| (0..=nx).map(move |i| [i as f64, j as f64, 0.0])).collect();
+    let positions =
+        (0..=ny).flat_map(|j| (0..=nx).map(move |i| [i as f64, j as f64, 0.0])).collect();
     let id = |i: u32, j: u32| j * (nx + 1) + i;
     let faces = (0..ny)
-        .flat_map(|j| (0..nx).map(move |i| vec![id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]))
+        .flat_map(|j| {
+            (0..nx).map(move |i| vec![id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)])
+        })
         .collect();
     Raw { positions, faces }
 }
@@ -180,7 +188,8 @@ fn to_json(v: JsValue) -> Value {
 
 /// `name`, `kind` and `message` of a thrown value, which must be a JS `Error`.
 fn error_parts(e: JsValue) -> (String, String, String) {
-    let kind = js_sys::Reflect::get(&e, &JsValue::from_str("kind")).ok().and_then(|k| k.as_string());
+    let kind =
+        js_sys::Reflect::get(&e, &JsValue::from_str("kind")).ok().and_then(|k| k.as_string());
     let e: js_sys::Error = e.dyn_into().expect("the API throws JS Error objects");
     (e.name().into(), kind.unwrap_or_default(), e.message().into())
 }
@@ -208,7 +217,8 @@ fn obj_face_keys(text: &str) -> BTreeSet<Vec<[i64; 3]>> {
                 positions.push([c[0], c[1], c[2]]);
             }
             Some("f") => faces.push(
-                it.map(|t| t.split('/').next().unwrap().parse::<u32>().expect("index") - 1).collect::<Vec<_>>(),
+                it.map(|t| t.split('/').next().unwrap().parse::<u32>().expect("index") - 1)
+                    .collect::<Vec<_>>(),
             ),
             _ => {}
         }
@@ -220,7 +230,8 @@ fn obj_face_keys(text: &str) -> BTreeSet<Vec<[i64; 3]>> {
 fn module_reports_version_and_formats() {
     assert_eq!(version(), env!("CARGO_PKG_VERSION"));
     let formats: BTreeSet<String> = supported_formats().into_iter().collect();
-    let expected: BTreeSet<String> = ["obj", "ply", "stl", "off", "gltf", "glb"].map(String::from).into();
+    let expected: BTreeSet<String> =
+        ["obj", "ply", "stl", "off", "gltf", "glb"].map(String::from).into();
     assert_eq!(formats, expected);
 }
 
@@ -228,17 +239,24 @@ fn module_reports_version_and_formats() {
 fn obj_cube_loads_with_counts_and_render_buffers() {
     let raw = cube(2);
     let mesh = load("cube.obj", &raw.obj());
-    assert_eq!((mesh.name(), mesh.num_vertices(), mesh.num_faces()), ("cube.obj".to_owned(), 26, 24));
+    assert_eq!(
+        (mesh.name(), mesh.num_vertices(), mesh.num_faces()),
+        ("cube.obj".to_owned(), 26, 24)
+    );
     let info = to_json(mesh.info().unwrap());
     assert_eq!(info["file"], "cube.obj");
-    for (k, v) in [("vertices", 26), ("faces", 24), ("quads", 24), ("triangles", 0), ("edges", 48)] {
+    for (k, v) in [("vertices", 26), ("faces", 24), ("quads", 24), ("triangles", 0), ("edges", 48)]
+    {
         assert_eq!(info[k], v, "info.{k}");
     }
-    for (k, v) in [("boundary_edges", 0), ("non_manifold_edges", 0), ("components", 1), ("genus", 0)] {
+    for (k, v) in
+        [("boundary_edges", 0), ("non_manifold_edges", 0), ("components", 1), ("genus", 0)]
+    {
         assert_eq!(info[k], v, "info.{k}");
     }
     // JS has one number type, so 0.0 comes back as the integer 0: compare as f64.
-    let bbox: Vec<Vec<f64>> = serde_json::from_value(info["bbox"].clone()).expect("bbox [[min], [max]]");
+    let bbox: Vec<Vec<f64>> =
+        serde_json::from_value(info["bbox"].clone()).expect("bbox [[min], [max]]");
     assert_eq!(bbox, vec![vec![0.0; 3], vec![1.0; 3]]);
     // Render buffers: xyz per vertex, two triangles per quad, each polygon edge once.
     let positions = mesh.positions();
@@ -262,7 +280,9 @@ fn binary_stl_loads_welded() {
     // The soup's 36 corners weld to the cube's 8 vertices: a closed genus-0 surface.
     assert_eq!((mesh.num_vertices(), mesh.num_faces()), (8, 12));
     let info = to_json(mesh.info().unwrap());
-    for (k, v) in [("triangles", 12), ("edges", 18), ("boundary_edges", 0), ("components", 1), ("genus", 0)] {
+    for (k, v) in
+        [("triangles", 12), ("edges", 18), ("boundary_edges", 0), ("components", 1), ("genus", 0)]
+    {
         assert_eq!(info[k], v, "info.{k}");
     }
     // The format comes from the bytes when the name has no known extension.
@@ -281,16 +301,20 @@ fn glb_and_gltf_with_buffer_load_the_avocado() {
     // The .gltf with its .bin dropped beside it, passed as a Map and as a plain object.
     let files = js_sys::Map::new();
     files.set(&"Avocado.bin".into(), &js_sys::Uint8Array::from(AVOCADO_BIN));
-    let from_map = load_mesh("Avocado.gltf", AVOCADO_GLTF, Some(files.into())).map_err(error_parts).unwrap();
+    let from_map =
+        load_mesh("Avocado.gltf", AVOCADO_GLTF, Some(files.into())).map_err(error_parts).unwrap();
     assert_eq!((from_map.num_vertices(), from_map.num_faces()), (406, 682));
     assert_eq!(from_map.positions(), mesh.positions());
     let object = js_sys::Object::new();
-    js_sys::Reflect::set(&object, &"Avocado.bin".into(), &js_sys::Uint8Array::from(AVOCADO_BIN)).unwrap();
-    let from_object = load_mesh("Avocado.gltf", AVOCADO_GLTF, Some(object)).map_err(error_parts).unwrap();
+    js_sys::Reflect::set(&object, &"Avocado.bin".into(), &js_sys::Uint8Array::from(AVOCADO_BIN))
+        .unwrap();
+    let from_object =
+        load_mesh("Avocado.gltf", AVOCADO_GLTF, Some(object)).map_err(error_parts).unwrap();
     assert_eq!(from_object.triangles(), mesh.triangles());
 
     // Without the buffer the error names the file and the missing URI.
-    let (name, kind, message) = expect_err(load_mesh("Avocado.gltf", AVOCADO_GLTF, None), "gltf without .bin");
+    let (name, kind, message) =
+        expect_err(load_mesh("Avocado.gltf", AVOCADO_GLTF, None), "gltf without .bin");
     assert_eq!((name.as_str(), kind.as_str()), ("MeshIoError", "MissingResource"));
     assert!(message.starts_with("Avocado.gltf: missing resource \"Avocado.bin\""), "{message}");
 }
@@ -299,7 +323,9 @@ fn glb_and_gltf_with_buffer_load_the_avocado() {
 fn cube_metrics_and_layout() {
     let mesh = load("cube3.obj", &cube(3).obj());
     let m = to_json(mesh.metrics(None).unwrap());
-    for (k, v) in [("faces", 54), ("quads", 54), ("non_quads", 0), ("charts", 6), ("irregular_vertices", 8)] {
+    for (k, v) in
+        [("faces", 54), ("quads", 54), ("non_quads", 0), ("charts", 6), ("irregular_vertices", 8)]
+    {
         assert_eq!(m[k], v, "metrics.{k}: {m}");
     }
     for k in ["s_l", "s_fl", "s_el", "sj_mean", "sj_min"] {
@@ -329,7 +355,10 @@ fn cube_metrics_and_layout() {
         let chart = charts[tri_faces[t] as usize];
         // The axis and side this triangle lies on: the coordinate its three corners share.
         let p = |v: u32, a: usize| positions[v as usize * 3 + a];
-        let axis = (0..3).find(|&a| tri.iter().all(|&v| p(v, a) == p(tri[0], a)) && (p(tri[0], a) == 0.0 || p(tri[0], a) == 1.0));
+        let axis = (0..3).find(|&a| {
+            tri.iter().all(|&v| p(v, a) == p(tri[0], a))
+                && (p(tri[0], a) == 0.0 || p(tri[0], a) == 1.0)
+        });
         let axis = axis.expect("every cube face lies on a side");
         sides.entry(chart).or_default().insert((axis, p(tri[0], axis) as i32));
     }
@@ -341,7 +370,10 @@ fn cube_metrics_and_layout() {
         .iter()
         .map(|&v| {
             let c = [0, 1, 2].map(|a| positions[v as usize * 3 + a]);
-            assert!(c.iter().all(|&x| x == 0.0 || x == 1.0), "irregular vertex {v} at {c:?} is not a corner");
+            assert!(
+                c.iter().all(|&x| x == 0.0 || x == 1.0),
+                "irregular vertex {v} at {c:?} is not a corner"
+            );
             c.map(|x| x as i32)
         })
         .collect();
@@ -366,7 +398,11 @@ fn recovery_gives_back_the_quads() {
         // The very quads the triangles came from, whatever the output's vertex order.
         let obj = out.export_mesh("obj").map_err(error_parts).unwrap();
         let got = obj_face_keys(std::str::from_utf8(&obj).expect("OBJ is text"));
-        assert_eq!(got, quads.face_keys(), "{name}: recovered faces differ from the original quads");
+        assert_eq!(
+            got,
+            quads.face_keys(),
+            "{name}: recovered faces differ from the original quads"
+        );
         // The mesh moves out once.
         let (name2, kind, _) = expect_err(recovered.take_mesh(), "second takeMesh");
         assert_eq!((name2.as_str(), kind.as_str()), ("ArgumentError", "InvalidArgument"));
@@ -378,24 +414,46 @@ fn cdf_on_the_cube() {
     let mesh = load("cube3.obj", &cube(3).obj());
     let mut result = mesh.cdf(false, 0, None).map_err(error_parts).unwrap();
     let report = to_json(result.report().unwrap());
-    assert_eq!((report["charts"].clone(), report["vertices"].clone(), report["faces"].clone()), (json!(6), json!(56), json!(54)));
+    assert_eq!(
+        (report["charts"].clone(), report["vertices"].clone(), report["faces"].clone()),
+        (json!(6), json!(56), json!(54))
+    );
     assert_eq!(report["repairs"], json!([]));
     let fields = result.take_mesh().map_err(error_parts).unwrap();
     let colors = fields.vertex_colors();
     assert_eq!(colors.len(), 56 * 3);
     // The colour map spans the field: chart borders and chart centres get different colours.
     assert!(colors.chunks(3).collect::<BTreeSet<_>>().len() > 1);
-    let (name, kind, _) = expect_err(mesh.cdf(false, 0, Some("hue".into())), "unknown colour field");
+    let (name, kind, _) =
+        expect_err(mesh.cdf(false, 0, Some("hue".into())), "unknown colour field");
     assert_eq!((name.as_str(), kind.as_str()), ("ArgumentError", "InvalidArgument"));
 }
 
 #[wasm_bindgen_test]
 fn bad_input_gives_typed_errors() {
     let cases: [(&str, &[u8], &str, &str, &str); 5] = [
-        ("bad.obj", b"v 0 0 0\nv 1 0 0\nf 1 2 5\n", "MeshIoError", "IndexOutOfRange", "bad.obj:3: face index 5 out of range (mesh has 2 vertices)"),
-        ("notes.xyz", b"\x00\x01 not a mesh", "MeshIoError", "UnknownFormat", "notes.xyz: unknown mesh format"),
+        (
+            "bad.obj",
+            b"v 0 0 0\nv 1 0 0\nf 1 2 5\n",
+            "MeshIoError",
+            "IndexOutOfRange",
+            "bad.obj:3: face index 5 out of range (mesh has 2 vertices)",
+        ),
+        (
+            "notes.xyz",
+            b"\x00\x01 not a mesh",
+            "MeshIoError",
+            "UnknownFormat",
+            "notes.xyz: unknown mesh format",
+        ),
         ("two.obj", b"v 0 0 0\nv 1 0\n", "MeshIoError", "Syntax", "two.obj:2: "),
-        ("broken.glb", b"glTF\x02\x00\x00\x00\xff\x00\x00\x00junk", "MeshIoError", "", "broken.glb"),
+        (
+            "broken.glb",
+            b"glTF\x02\x00\x00\x00\xff\x00\x00\x00junk",
+            "MeshIoError",
+            "",
+            "broken.glb",
+        ),
         ("points.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\n", "MeshError", "Empty", "points.obj: "),
     ];
     for (file, bytes, name, kind, message) in cases {
@@ -427,7 +485,8 @@ fn bad_input_gives_typed_errors() {
     assert_eq!(n, "ExtractError", "{m}");
     assert!(m.starts_with("cube.obj: "), "{m}");
     let tris = load("tris.obj", &triangulated(&cube(1)).obj());
-    let (n, _, m) = expect_err(tris.extract("fields.npz", b"not a zip"), "extract with a bad field file");
+    let (n, _, m) =
+        expect_err(tris.extract("fields.npz", b"not a zip"), "extract with a bad field file");
     assert_eq!(n, "ExtractError", "{m}");
     assert!(m.starts_with("fields.npz: "), "{m}");
 }

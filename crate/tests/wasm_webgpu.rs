@@ -89,7 +89,14 @@ extern "C" {
     async fn gpu_adapter_info() -> Result<JsValue, JsValue>;
 
     #[wasm_bindgen(catch, js_name = gpuDense)]
-    async fn gpu_dense(w: &[f32], x: &[f32], b: &[f32], n_in: u32, n_out: u32, batch: u32) -> Result<JsValue, JsValue>;
+    async fn gpu_dense(
+        w: &[f32],
+        x: &[f32],
+        b: &[f32],
+        n_in: u32,
+        n_out: u32,
+        batch: u32,
+    ) -> Result<JsValue, JsValue>;
 }
 
 /// Deterministic values in [-1, 1) (a 32-bit LCG), so a failure reproduces.
@@ -116,7 +123,10 @@ async fn webgpu_adapter_computes_a_dense_layer() {
     let w = values(n_out * n_in, 1);
     let x = values(batch * n_in, 2);
     let b = values(n_out, 3);
-    let got = gpu_dense(&w, &x, &b, n_in as u32, n_out as u32, batch as u32).await.map_err(message).unwrap();
+    let got = gpu_dense(&w, &x, &b, n_in as u32, n_out as u32, batch as u32)
+        .await
+        .map_err(message)
+        .unwrap();
     let got = js_sys::Float32Array::new(&got).to_vec();
     assert_eq!(got.len(), batch * n_out);
     let mut positive = 0;
@@ -133,5 +143,9 @@ async fn webgpu_adapter_computes_a_dense_layer() {
         }
     }
     // Both sides of the ReLU are exercised, so a shader that skipped it would fail.
-    assert!(positive > 0 && positive < batch * n_out, "{positive} of {} outputs positive", batch * n_out);
+    assert!(
+        positive > 0 && positive < batch * n_out,
+        "{positive} of {} outputs positive",
+        batch * n_out
+    );
 }

@@ -9,7 +9,13 @@ use squadgen::io::npz::{read_npy, Array, NpzArchive, MAX_ENTRY_BYTES};
 /// The values a shape describes (1 for a scalar's empty shape).
 fn check(array: &Array) {
     let n = array.shape.iter().try_fold(1usize, |n, &d| n.checked_mul(d));
-    assert_eq!(n, Some(array.data.len()), "shape {:?} for {} values", array.shape, array.data.len());
+    assert_eq!(
+        n,
+        Some(array.data.len()),
+        "shape {:?} for {} values",
+        array.shape,
+        array.data.len()
+    );
 }
 
 fuzz_target!(|data: &[u8]| {
@@ -20,7 +26,11 @@ fuzz_target!(|data: &[u8]| {
     let names: Vec<String> = archive.names().map(str::to_owned).collect();
     for name in &names {
         if let Ok(Some(bytes)) = archive.entry(name) {
-            assert!(bytes.len() as u64 <= MAX_ENTRY_BYTES.max(data.len() as u64), "{name}: {} bytes", bytes.len());
+            assert!(
+                bytes.len() as u64 <= MAX_ENTRY_BYTES.max(data.len() as u64),
+                "{name}: {} bytes",
+                bytes.len()
+            );
             if let Ok(array) = read_npy(&bytes) {
                 check(&array);
             }

@@ -10,7 +10,10 @@ use squadgen::mesh::PolyMesh;
 fn same(a: &PolyMesh, b: &PolyMesh) -> bool {
     a.faces().eq(b.faces())
         && a.positions.len() == b.positions.len()
-        && a.positions.iter().zip(&b.positions).all(|(p, q)| p.to_array().map(f64::to_bits) == q.to_array().map(f64::to_bits))
+        && a.positions
+            .iter()
+            .zip(&b.positions)
+            .all(|(p, q)| p.to_array().map(f64::to_bits) == q.to_array().map(f64::to_bits))
 }
 
 fuzz_target!(|data: &[u8]| {
@@ -18,7 +21,10 @@ fuzz_target!(|data: &[u8]| {
     if let Ok((mesh, attrs)) = read_ply_with_attributes("fuzz.ply", data) {
         assert!(mesh.positions.iter().all(|p| p.is_finite()), "non-finite coordinate read");
         assert!(mesh.faces().all(|f| f.len() >= 3), "face of fewer than 3 vertices read");
-        assert!(plain.as_ref().is_ok_and(|p| same(p, &mesh)), "read_ply and read_ply_with_attributes differ");
+        assert!(
+            plain.as_ref().is_ok_and(|p| same(p, &mesh)),
+            "read_ply and read_ply_with_attributes differ"
+        );
         // Attribute names from the file may be unwritable (reserved, duplicate); positions and
         // faces always are.
         let bytes = write_ply("fuzz.ply", &mesh, &attrs)

@@ -69,23 +69,30 @@ pub async fn check_layer_webgpu(dim: usize, tokens: usize, seed: u32) -> Result<
     let seed = seed as u64;
     let x = squadgen_nets::noise::gaussian(&[1, tokens, dim], seed);
     let mut outs = Vec::new();
-    for device in [squadgen_nets::device(BackendKind::Ndarray).map_err(err("ndarray"))?, wgpu_device().await?] {
+    for device in
+        [squadgen_nets::device(BackendKind::Ndarray).map_err(err("ndarray"))?, wgpu_device().await?]
+    {
         let ctx = Ctx::new(device);
         let mut w = squadgen_nets::Weights::random(&specs, seed, &ctx);
         let norm = LayerNorm::take(&mut w, "norm", 1e-6).map_err(err("layer"))?;
         let fc1 = Linear::take(&mut w, "fc1", true).map_err(err("layer"))?;
         let fc2 = Linear::take(&mut w, "fc2", true).map_err(err("layer"))?;
-        let y = fc2.forward(gelu(fc1.forward(norm.forward(ctx.upload("x", &x).map_err(err("input"))?))));
+        let y = fc2
+            .forward(gelu(fc1.forward(norm.forward(ctx.upload("x", &x).map_err(err("input"))?))));
         outs.push(read_back(y).await?);
     }
     let (cpu, gpu) = (&outs[0], &outs[1]);
     let max_abs = cpu.iter().zip(gpu).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
     let scale = cpu.iter().map(|a| a.abs()).fold(0.0f32, f32::max).max(1e-12);
     let o = Object::new();
-    Reflect::set(&o, &"maxAbs".into(), &JsValue::from_f64(max_abs as f64)).map_err(|_| JsError::new("result"))?;
-    Reflect::set(&o, &"maxRel".into(), &JsValue::from_f64((max_abs / scale) as f64)).map_err(|_| JsError::new("result"))?;
-    Reflect::set(&o, &"count".into(), &JsValue::from_f64(cpu.len() as f64)).map_err(|_| JsError::new("result"))?;
-    Reflect::set(&o, &"finite".into(), &JsValue::from_bool(gpu.iter().all(|v| v.is_finite()))).map_err(|_| JsError::new("result"))?;
+    Reflect::set(&o, &"maxAbs".into(), &JsValue::from_f64(max_abs as f64))
+        .map_err(|_| JsError::new("result"))?;
+    Reflect::set(&o, &"maxRel".into(), &JsValue::from_f64((max_abs / scale) as f64))
+        .map_err(|_| JsError::new("result"))?;
+    Reflect::set(&o, &"count".into(), &JsValue::from_f64(cpu.len() as f64))
+        .map_err(|_| JsError::new("result"))?;
+    Reflect::set(&o, &"finite".into(), &JsValue::from_bool(gpu.iter().all(|v| v.is_finite())))
+        .map_err(|_| JsError::new("result"))?;
     Ok(o.into())
 }
 
@@ -150,13 +157,10 @@ impl NetsSession {
     /// the tensors to supply as `[[name, begin, end], ...]` (absolute byte offsets, file order).
     pub fn begin(&self, checkpoint: &str, header: &[u8]) -> Result<JsValue, JsError> {
         let vae = which(checkpoint)?;
-        let specs = if vae {
-            JointVae::spec(&self.cfg.sqvae)
-        } else {
-            Sit::spec(&self.cfg.sit)
-        }
-        .map_err(err(checkpoint))?;
-        let b = WeightsBuilder::new(header, &specs, Precision::F32, &self.ctx).map_err(err(checkpoint))?;
+        let specs = if vae { JointVae::spec(&self.cfg.sqvae) } else { Sit::spec(&self.cfg.sit) }
+            .map_err(err(checkpoint))?;
+        let b = WeightsBuilder::new(header, &specs, Precision::F32, &self.ctx)
+            .map_err(err(checkpoint))?;
         let pending = js_sys::Array::new();
         for (k, [lo, hi]) in b.pending() {
             let row = js_sys::Array::new();
@@ -196,9 +200,12 @@ impl NetsSession {
             .ok_or_else(|| JsError::new(&format!("{checkpoint}: finish before begin")))?;
         let w = loader.finish().map_err(err(checkpoint))?;
         if vae {
-            inner.vae = Some(Rc::new(JointVae::from_weights(w, &self.cfg.sqvae).map_err(err(checkpoint))?));
+            inner.vae =
+                Some(Rc::new(JointVae::from_weights(w, &self.cfg.sqvae).map_err(err(checkpoint))?));
         } else {
-            inner.sit = Some(Rc::new(Sit::from_weights(w, &self.cfg.sit, &self.ctx).map_err(err(checkpoint))?));
+            inner.sit = Some(Rc::new(
+                Sit::from_weights(w, &self.cfg.sit, &self.ctx).map_err(err(checkpoint))?,
+            ));
         }
         Ok(())
     }
@@ -224,23 +231,30 @@ impl NetsSession {
         let opt: Options = if options.is_undefined() || options.is_null() {
             Options::default()
         } else {
-            serde_wasm_bindgen::from_value(options).map_err(|e| JsError::new(&format!("options: {e}")))?
+            serde_wasm_bindgen::from_value(options)
+                .map_err(|e| JsError::new(&format!("options: {e}")))?
         };
         let opt = opt
             .resolve(self.backend == BackendKind::Wgpu)
             .map_err(|e| JsError::new(&format!("options: {e}")))?;
         let rows = |name: &str, v: &[f32]| -> Result<Vec<[f32; 3]>, JsError> {
             if v.len() % 3 != 0 {
-                return Err(JsError::new(&format!("{name}: {} values is not a multiple of 3", v.len())));
+                return Err(JsError::new(&format!(
+                    "{name}: {} values is not a multiple of 3",
+                    v.len()
+                )));
             }
             Ok(v.chunks_exact(3).map(|r| [r[0], r[1], r[2]]).collect())
         };
-        let (p, n, q) = (rows("points", &points)?, rows("normals", &normals)?, rows("queries", &queries)?);
+        let (p, n, q) =
+            (rows("points", &points)?, rows("normals", &normals)?, rows("queries", &queries)?);
         let (vae, sit) = {
             let inner = self.inner.borrow();
             match (&inner.vae, &inner.sit) {
                 (Some(v), Some(s)) => (v.clone(), s.clone()),
-                _ => return Err(JsError::new("load both checkpoints (vae and sit) before generate")),
+                _ => {
+                    return Err(JsError::new("load both checkpoints (vae and sit) before generate"))
+                }
             }
         };
         let ctx = self.ctx.clone();

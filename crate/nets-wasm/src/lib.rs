@@ -36,15 +36,21 @@ pub struct Options {
 
 impl Options {
     /// The library's options; errors name the bad setting.
-    pub fn resolve(&self, webgpu: bool) -> Result<squadgen_nets::pipeline::GenerateOptions, String> {
+    pub fn resolve(
+        &self,
+        webgpu: bool,
+    ) -> Result<squadgen_nets::pipeline::GenerateOptions, String> {
         use squadgen_nets::pipeline::GenerateOptions;
         use squadgen_nets::sampler::Sampler;
         use squadgen_nets::taubin::TaubinParams;
         let steps = self.steps.unwrap_or(25);
-        let name = self
-            .sampler
-            .clone()
-            .unwrap_or_else(|| if webgpu { "heun".into() } else { "dopri5".into() });
+        let name = self.sampler.clone().unwrap_or_else(|| {
+            if webgpu {
+                "heun".into()
+            } else {
+                "dopri5".into()
+            }
+        });
         let sampler = match Sampler::from_name(&name, steps) {
             Some(Sampler::Dopri5 { .. }) if webgpu => {
                 return Err("dopri5 needs blocking read-backs for its step control, which WebGPU \
@@ -67,11 +73,7 @@ impl Options {
             num_latents,
             seed: self.seed.unwrap_or(0),
             sampler,
-            taubin: if self.taubin.unwrap_or(true) {
-                Some(TaubinParams::default())
-            } else {
-                None
-            },
+            taubin: if self.taubin.unwrap_or(true) { Some(TaubinParams::default()) } else { None },
             query_chunk: self.query_chunk.unwrap_or(100_000).max(1),
         })
     }
@@ -88,7 +90,8 @@ mod tests {
 
     #[test]
     fn options_resolve_and_reject() {
-        let o: Options = serde_json::from_str(r#"{"numLatents": 16, "sampler": "euler", "steps": 3}"#).unwrap();
+        let o: Options =
+            serde_json::from_str(r#"{"numLatents": 16, "sampler": "euler", "steps": 3}"#).unwrap();
         let g = o.resolve(true).unwrap();
         assert_eq!(g.num_latents, 16);
         assert!(matches!(g.sampler, squadgen_nets::sampler::Sampler::Euler { steps: 3 }));

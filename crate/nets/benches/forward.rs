@@ -40,9 +40,8 @@ fn sit_flops(cfg: &squadgen_nets::SitConfig, n: usize) -> f64 {
 }
 
 fn main() {
-    let shared = std::env::var_os("SQUADGEN_SHARED")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| {
+    let shared =
+        std::env::var_os("SQUADGEN_SHARED").map(std::path::PathBuf::from).unwrap_or_else(|| {
             std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared")
         });
     let text = std::fs::read_to_string(shared.join("parity/reduced_config.json"))
@@ -58,12 +57,9 @@ fn main() {
         &cfg.sqvae,
     )
     .unwrap();
-    let sit = Sit::from_weights(
-        Weights::random(&Sit::spec(&cfg.sit).unwrap(), 2, &ctx),
-        &cfg.sit,
-        &ctx,
-    )
-    .unwrap();
+    let sit =
+        Sit::from_weights(Weights::random(&Sit::spec(&cfg.sit).unwrap(), 2, &ctx), &cfg.sit, &ctx)
+            .unwrap();
     let lat = vae.latent.as_ref().unwrap();
     println!("| stage (reduced config, {kind}) | tokens | median ms |\n|---|---|---|");
     for &n in &[64usize, 1024] {
@@ -88,9 +84,7 @@ fn main() {
         let (_, code) = vae.geometry_code(&fps, &kv).unwrap();
         let sfps = set(n, &lat.cfg.in_keys, 30);
         let skv = set(m, &lat.cfg.in_keys, 40);
-        let t = median_ms(reps, || {
-            sync(lat.encode(&sfps, &skv, Some(code.clone())).unwrap().mean)
-        });
+        let t = median_ms(reps, || sync(lat.encode(&sfps, &skv, Some(code.clone())).unwrap().mean));
         println!("| SQ-VAE encode ({m} context pts) | {n} | {t:.1} |");
         let z = lat.encode(&sfps, &skv, Some(code.clone())).unwrap().mode();
         let mut qs = BTreeMap::new();
@@ -109,21 +103,14 @@ fn main() {
         let prep = sit.prepare(&cond).unwrap();
         let x = up(&[1, n, cfg.sit.in_channels], 60);
         let tt = ctx.tensor::<1>(vec![0.3], vec![1]);
-        let t = median_ms(reps, || {
-            sync(sit.forward(x.clone(), tt.clone(), &prep).unwrap())
-        });
+        let t = median_ms(reps, || sync(sit.forward(x.clone(), tt.clone(), &prep).unwrap()));
         println!("| SiT velocity (1 evaluation) | {n} | {t:.1} |");
         let mut evals = 0;
         let t = median_ms(if n > 256 { 1 } else { 3 }, || {
             let mut v = |x: &Tensor<3>, t: f64| -> squadgen_nets::Result<Tensor<3>> {
                 sit.forward(x.clone(), ctx.tensor(vec![t as f32], vec![1]), &prep)
             };
-            let Sampler::Dopri5 {
-                atol,
-                rtol,
-                max_steps,
-            } = Sampler::default()
-            else {
+            let Sampler::Dopri5 { atol, rtol, max_steps } = Sampler::default() else {
                 unreachable!()
             };
             let (y, st) = dopri5(&mut v, x.clone(), 0.0, 1.0, atol, rtol, max_steps).unwrap();
@@ -141,12 +128,9 @@ fn main() {
     }
     // The released SiT (802M parameters, random weights): meant for a GPU (wgpu) run.
     if std::env::var("SQUADGEN_BENCH_RELEASED").ok().as_deref() == Some("1") {
-        let sit = Sit::from_weights(
-            Weights::random(&Sit::spec(&rel).unwrap(), 3, &ctx),
-            &rel,
-            &ctx,
-        )
-        .unwrap();
+        let sit =
+            Sit::from_weights(Weights::random(&Sit::spec(&rel).unwrap(), 3, &ctx), &rel, &ctx)
+                .unwrap();
         println!(
             "| released SiT velocity ({kind}) | tokens | median ms | TFLOP/s |\n|---|---|---|---|"
         );
@@ -161,9 +145,7 @@ fn main() {
             let prep = sit.prepare(&cond).unwrap();
             let x = up(&[1, n, rel.in_channels], 4);
             let tt = ctx.tensor::<1>(vec![0.3], vec![1]);
-            let t = median_ms(5, || {
-                sync(sit.forward(x.clone(), tt.clone(), &prep).unwrap())
-            });
+            let t = median_ms(5, || sync(sit.forward(x.clone(), tt.clone(), &prep).unwrap()));
             println!(
                 "| 1 evaluation | {n} | {t:.1} | {:.1} |",
                 sit_flops(&rel, n) / (t * 1e-3) / 1e12

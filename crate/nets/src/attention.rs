@@ -21,9 +21,7 @@ pub fn scaled_dot_product(
     let m = k.dims()[1];
     let d = inner / heads;
     let split = |t: Tensor<3>, len: usize| t.reshape([b, len, heads, d]).swap_dims(1, 2);
-    split4(split(q, n), split(k, m), split(v, m), scale)
-        .swap_dims(1, 2)
-        .reshape([b, n, inner])
+    split4(split(q, n), split(k, m), split(v, m), scale).swap_dims(1, 2).reshape([b, n, inner])
 }
 
 /// Attention on head-split tensors [B, h, N, d].
@@ -76,8 +74,7 @@ impl Attention {
         let inner = kv.dims()[2] / 2;
         // First half is k, second v (`chunk(2, dim=-1)`).
         let (k, v) = (kv.clone().narrow(2, 0, inner), kv.narrow(2, inner, inner));
-        self.to_out
-            .forward(scaled_dot_product(q, k, v, self.heads, self.scale))
+        self.to_out.forward(scaled_dot_product(q, k, v, self.heads, self.scale))
     }
 }
 
@@ -122,29 +119,16 @@ impl SitAttention {
             (None, None)
         };
         let proj = Linear::take(w, &format!("{prefix}.proj"), true)?;
-        Ok(Self {
-            qkv,
-            q_norm,
-            k_norm,
-            proj,
-            heads,
-            head_dim,
-        })
+        Ok(Self { qkv, q_norm, k_norm, proj, heads, head_dim })
     }
 
     /// Self-attention over [B, N, H].
     pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
         let [b, n, h] = x.dims();
         // (B, N, 3, heads, d) → three [B, heads, N, d]
-        let qkv = self
-            .qkv
-            .forward(x)
-            .reshape([b, n, 3, self.heads * self.head_dim]);
+        let qkv = self.qkv.forward(x).reshape([b, n, 3, self.heads * self.head_dim]);
         let part = |i: usize| {
-            qkv.clone()
-                .narrow(2, i, 1)
-                .reshape([b, n, self.heads, self.head_dim])
-                .swap_dims(1, 2)
+            qkv.clone().narrow(2, i, 1).reshape([b, n, self.heads, self.head_dim]).swap_dims(1, 2)
         };
         let (mut q, mut k, v) = (part(0), part(1), part(2));
         if let Some(nq) = &self.q_norm {

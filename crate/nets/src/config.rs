@@ -20,11 +20,9 @@ pub fn feature_dim(key: &str) -> Option<usize> {
 
 /// Output key → (head name, query-set name) by the official suffix rules.
 pub fn split_out_key(key: &str) -> (&str, &'static str) {
-    for (suffix, set) in [
-        ("_near", "xyz_near"),
-        ("_global", "xyz_global"),
-        ("_edge", "xyz_queryedge"),
-    ] {
+    for (suffix, set) in
+        [("_near", "xyz_near"), ("_global", "xyz_global"), ("_edge", "xyz_queryedge")]
+    {
         if let Some(head) = key.strip_suffix(suffix) {
             return (head, set);
         }
@@ -62,11 +60,8 @@ pub struct VaeConfig {
 impl VaeConfig {
     /// The `to_outputs` head names: sorted set of output keys without their query-set suffix.
     pub fn heads_out(&self) -> Vec<String> {
-        let mut v: Vec<String> = self
-            .out_keys
-            .iter()
-            .map(|k| split_out_key(k).0.to_string())
-            .collect();
+        let mut v: Vec<String> =
+            self.out_keys.iter().map(|k| split_out_key(k).0.to_string()).collect();
         v.sort();
         v.dedup();
         v
@@ -143,9 +138,8 @@ pub const SQVAE_IN_KEYS: [&str; 12] = [
     "offsetc", "offsetd",
 ];
 /// SQ-VAE outputs of the released config.
-pub const SQVAE_OUT_KEYS: [&str; 9] = [
-    "dcdf", "cdf", "offset", "offset1", "offset2", "offset3", "offsetb", "offsetc", "offsetd",
-];
+pub const SQVAE_OUT_KEYS: [&str; 9] =
+    ["dcdf", "cdf", "offset", "offset1", "offset2", "offset3", "offsetb", "offsetc", "offsetd"];
 
 /// Published latent mean (sqdiffuse.yaml `target_mu`).
 // The digits are the yaml's, as published; f32 rounds them.
@@ -276,14 +270,8 @@ impl NetsConfig {
         };
         Self {
             name: name.into(),
-            geom_ae: JointConfig {
-                cond: geom("udf_near"),
-                latent: None,
-            },
-            sqvae: JointConfig {
-                cond: geom("udf"),
-                latent: Some(sq),
-            },
+            geom_ae: JointConfig { cond: geom("udf_near"), latent: None },
+            sqvae: JointConfig { cond: geom("udf"), latent: Some(sq) },
             sit: SitConfig {
                 depth: sit_depth,
                 heads: sit_heads,
@@ -319,13 +307,7 @@ impl NetsConfig {
             .and_then(Value::as_u64)
             .map(|n| n as usize)
             .unwrap_or(1024);
-        Ok(Self {
-            name: name.into(),
-            geom_ae,
-            sqvae,
-            sit,
-            num_latents,
-        })
+        Ok(Self { name: name.into(), geom_ae, sqvae, sit, num_latents })
     }
 
     /// Looks up a named preset (`released`, `small`).
@@ -341,8 +323,7 @@ impl NetsConfig {
 }
 
 fn get<'a>(v: &'a Value, key: &str) -> Result<&'a Value> {
-    v.get(key)
-        .ok_or_else(|| NetsError::Config(format!("missing `{key}`")))
+    v.get(key).ok_or_else(|| NetsError::Config(format!("missing `{key}`")))
 }
 
 fn get_usize(v: &Value, key: &str) -> Result<usize> {
@@ -442,14 +423,9 @@ fn parse_sit(v: &Value, in_channels: usize, cond_dim: usize) -> Result<SitConfig
             "only is_last_feature = 1 (Geom-AE last features) is supported".into(),
         ));
     }
-    if let Some(list) = v
-        .get("condition_global_keys_list")
-        .and_then(Value::as_array)
-    {
+    if let Some(list) = v.get("condition_global_keys_list").and_then(Value::as_array) {
         if !list.is_empty() {
-            return Err(NetsError::Config(
-                "global conditioning keys are not supported".into(),
-            ));
+            return Err(NetsError::Config("global conditioning keys are not supported".into()));
         }
     }
     let floats = |key: &str| -> Result<Vec<f32>> {

@@ -23,9 +23,7 @@ impl FromStr for BackendKind {
         match s {
             "ndarray" | "cpu" => Ok(Self::Ndarray),
             "wgpu" => Ok(Self::Wgpu),
-            other => Err(NetsError::Backend(format!(
-                "unknown backend `{other}` (ndarray, wgpu)"
-            ))),
+            other => Err(NetsError::Backend(format!("unknown backend `{other}` (ndarray, wgpu)"))),
         }
     }
 }
@@ -55,9 +53,7 @@ fn ndarray_device() -> Result<Device> {
 
 #[cfg(not(feature = "ndarray"))]
 fn ndarray_device() -> Result<Device> {
-    Err(NetsError::Backend(
-        "squadgen-nets was built without the `ndarray` feature".into(),
-    ))
+    Err(NetsError::Backend("squadgen-nets was built without the `ndarray` feature".into()))
 }
 
 #[cfg(all(feature = "wgpu", not(target_family = "wasm")))]
@@ -65,13 +61,9 @@ fn wgpu_device() -> Result<Device> {
     use std::sync::OnceLock;
     // The runtime can be initialised only once per process; keep the outcome.
     static DEV: OnceLock<std::result::Result<Device, String>> = OnceLock::new();
-    DEV.get_or_init(|| {
-        Device::wgpu_options()
-            .init()
-            .map_err(|e| format!("no wgpu adapter: {e}"))
-    })
-    .clone()
-    .map_err(NetsError::Backend)
+    DEV.get_or_init(|| Device::wgpu_options().init().map_err(|e| format!("no wgpu adapter: {e}")))
+        .clone()
+        .map_err(NetsError::Backend)
 }
 
 #[cfg(all(feature = "wgpu", target_family = "wasm"))]
@@ -85,7 +77,5 @@ fn wgpu_device() -> Result<Device> {
 
 #[cfg(not(feature = "wgpu"))]
 fn wgpu_device() -> Result<Device> {
-    Err(NetsError::Backend(
-        "squadgen-nets was built without the `wgpu` feature".into(),
-    ))
+    Err(NetsError::Backend("squadgen-nets was built without the `wgpu` feature".into()))
 }

@@ -44,22 +44,11 @@ impl PointEmbed {
         let mlp_pos_post = Linear::take(w, &key(prefix, "mlp_pos_post"), true)?;
         let mut features = Vec::with_capacity(keys.len());
         for k in keys {
-            features.push((
-                k.clone(),
-                Linear::take(w, &key(prefix, &format!("mlp_{k}.0")), true)?,
-            ));
+            features.push((k.clone(), Linear::take(w, &key(prefix, &format!("mlp_{k}.0")), true)?));
         }
-        let mlp = if keys.is_empty() {
-            None
-        } else {
-            Some(Linear::take(w, &key(prefix, "mlp"), true)?)
-        };
-        Ok(Self {
-            mlp_pos,
-            mlp_pos_post,
-            features,
-            mlp,
-        })
+        let mlp =
+            if keys.is_empty() { None } else { Some(Linear::take(w, &key(prefix, "mlp"), true)?) };
+        Ok(Self { mlp_pos, mlp_pos_post, features, mlp })
     }
 
     /// Feature names in concat order.
@@ -126,9 +115,8 @@ pub fn check_points(name: &str, xyz: &Tensor<3>) -> Result<()> {
 /// f_i = exp(−ln(10000)·i/half), t NOT scaled by 1000.
 pub fn timestep_features(ctx: &Ctx, t: Tensor<1>, dim: usize) -> Tensor<2> {
     let half = dim / 2;
-    let freqs: Vec<f32> = (0..half)
-        .map(|i| (-(10000f32.ln()) * i as f32 / half as f32).exp())
-        .collect();
+    let freqs: Vec<f32> =
+        (0..half).map(|i| (-(10000f32.ln()) * i as f32 / half as f32).exp()).collect();
     let freqs: Tensor<2> = ctx.tensor(freqs, vec![1, half]);
     let args = t.unsqueeze_dim::<2>(1) * freqs;
     let mut parts = vec![args.clone().cos(), args.sin()];

@@ -83,11 +83,7 @@ impl std::fmt::Display for KeyMismatch {
         }
         let mut parts = Vec::new();
         if !self.missing.is_empty() {
-            parts.push(format!(
-                "{} missing key(s): {}",
-                self.missing.len(),
-                list(&self.missing)
-            ));
+            parts.push(format!("{} missing key(s): {}", self.missing.len(), list(&self.missing)));
         }
         if !self.unexpected.is_empty() {
             parts.push(format!(

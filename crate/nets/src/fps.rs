@@ -11,7 +11,8 @@ use squadgen_sampling::farthest_point_sampling;
 pub fn farthest_points(points: &[[f32; 3]], n: usize) -> Vec<usize> {
     let n = n.min(points.len());
     // n ≤ points.len(), so the sampler cannot refuse.
-    farthest_point_sampling(points, n).map_or_else(|_| Vec::new(), |idx| idx.into_iter().map(|i| i as usize).collect())
+    farthest_point_sampling(points, n)
+        .map_or_else(|_| Vec::new(), |idx| idx.into_iter().map(|i| i as usize).collect())
 }
 
 /// Exactly `n` indices: FPS, then (if there are fewer points) seeded random repeats.
@@ -40,10 +41,6 @@ mod tests {
         assert_eq!(farthest_points(&pts, 50).len(), 11);
         let padded = farthest_points_padded(&pts, 15, 1);
         assert_eq!(padded.len(), 15);
-        assert_eq!(
-            padded,
-            farthest_points_padded(&pts, 15, 1),
-            "padding must follow the seed"
-        );
+        assert_eq!(padded, farthest_points_padded(&pts, 15, 1), "padding must follow the seed");
     }
 }

@@ -63,19 +63,13 @@ pub struct Ctx {
 impl Ctx {
     /// An f32 context on `device`.
     pub fn new(device: Device) -> Self {
-        Self {
-            device,
-            dtype: DType::F32,
-        }
+        Self { device, dtype: DType::F32 }
     }
 
     /// A context whose tensors use the dtype of `precision`; load weights with the same precision
     /// (f16 halves GPU memory and bandwidth; CPU backends may not support it).
     pub fn with_precision(device: Device, precision: crate::load::Precision) -> Self {
-        Self {
-            device,
-            dtype: precision.dtype(),
-        }
+        Self { device, dtype: precision.dtype() }
     }
 
     /// Uploads host data as a rank-`D` tensor, checking the rank.

@@ -42,11 +42,8 @@ pub struct NetsInfo {
 
 fn group_path(key: &str) -> String {
     let parts: Vec<&str> = key.split('.').collect();
-    let depth = if matches!(parts.first(), Some(&"cond_vae") | Some(&"latent_vae")) {
-        2
-    } else {
-        1
-    };
+    let depth =
+        if matches!(parts.first(), Some(&"cond_vae") | Some(&"latent_vae")) { 2 } else { 1 };
     let mut out = Vec::new();
     for p in parts.iter().take(parts.len().saturating_sub(1)) {
         let numeric = p.chars().all(|c| c.is_ascii_digit());
@@ -74,11 +71,7 @@ fn model_info(name: &str, specs: &SpecList) -> ModelInfo {
                 g.tensors += 1;
                 g.params += s.numel();
             }
-            None => groups.push(GroupInfo {
-                path,
-                tensors: 1,
-                params: s.numel(),
-            }),
+            None => groups.push(GroupInfo { path, tensors: 1, params: s.numel() }),
         }
     }
     let mut parts: Vec<(String, usize)> = Vec::new();
@@ -88,12 +81,7 @@ fn model_info(name: &str, specs: &SpecList) -> ModelInfo {
             parts.push((p.to_string(), n));
         }
     }
-    ModelInfo {
-        name: name.into(),
-        params: specs.numel(),
-        parts,
-        groups,
-    }
+    ModelInfo { name: name.into(), params: specs.numel(), parts, groups }
 }
 
 /// Specs of the three checkpoints of a config: (name, specs).
@@ -107,14 +95,8 @@ pub fn all_specs(cfg: &NetsConfig) -> Result<Vec<(String, SpecList)>> {
 
 /// Summaries of every model of `cfg`.
 pub fn nets_info(cfg: &NetsConfig) -> Result<NetsInfo> {
-    let models = all_specs(cfg)?
-        .iter()
-        .map(|(n, s)| model_info(n, s))
-        .collect();
-    Ok(NetsInfo {
-        config: cfg.name.clone(),
-        models,
-    })
+    let models = all_specs(cfg)?.iter().map(|(n, s)| model_info(n, s)).collect();
+    Ok(NetsInfo { config: cfg.name.clone(), models })
 }
 
 #[cfg(test)]
@@ -129,10 +111,7 @@ mod tests {
         let sq = get("sqvae_geomae");
         assert_eq!(
             sq.parts,
-            vec![
-                ("cond_vae".into(), 107_505_537),
-                ("latent_vae".into(), 114_834_775)
-            ]
+            vec![("cond_vae".into(), 107_505_537), ("latent_vae".into(), 114_834_775)]
         );
         assert_eq!(get("sqdiffuse").params, 802_034_528);
         assert!(get("geom_ae")
@@ -143,15 +122,9 @@ mod tests {
 
     #[test]
     fn group_paths() {
-        assert_eq!(
-            group_path("cond_vae.layers.3.0.fn.to_q.weight"),
-            "cond_vae.layers.*"
-        );
+        assert_eq!(group_path("cond_vae.layers.3.0.fn.to_q.weight"), "cond_vae.layers.*");
         assert_eq!(group_path("blocks.7.attn.qkv.weight"), "blocks.*");
-        assert_eq!(
-            group_path("cond_vae.point_embed.mlp.weight"),
-            "cond_vae.point_embed"
-        );
+        assert_eq!(group_path("cond_vae.point_embed.mlp.weight"), "cond_vae.point_embed");
         assert_eq!(group_path("input_proj.weight"), "input_proj");
     }
 }

@@ -86,10 +86,7 @@ impl Posterior {
     pub fn kl(&self) -> Tensor<1> {
         let [b, _, _] = self.mean.dims();
         let t = self.mean.clone().square() + self.logvar.clone().exp() - self.logvar.clone();
-        t.sub_scalar(1.0)
-            .mean_dims(&[1, 2])
-            .reshape([b])
-            .mul_scalar(0.5)
+        t.sub_scalar(1.0).mean_dims(&[1, 2]).reshape([b]).mul_scalar(0.5)
     }
 }
 
@@ -172,11 +169,8 @@ impl KlAutoEncoder {
         let ln = |w: &mut Weights, p: String| LayerNorm::take(w, &p, LN_EPS);
         let point_embed = PointEmbed::take(w, &format!("{prefix}.point_embed"), &cfg.in_keys)?;
         let enc_norm = ln(w, format!("{cab}.0.norm"))?;
-        let enc_norm_ctx = if cfg.context_norm {
-            Some(ln(w, format!("{cab}.0.norm_context"))?)
-        } else {
-            None
-        };
+        let enc_norm_ctx =
+            if cfg.context_norm { Some(ln(w, format!("{cab}.0.norm_context"))?) } else { None };
         let enc_attn = Attention::take(w, &format!("{cab}.0.fn"), 1, d)?;
         let enc_ff_norm = ln(w, format!("{cab}.1.norm"))?;
         let enc_ff = FeedForward::take(w, &format!("{cab}.1.fn"))?;
@@ -191,11 +185,8 @@ impl KlAutoEncoder {
             });
         }
         let dec_norm = ln(w, format!("{dca}.norm"))?;
-        let dec_norm_ctx = if cfg.context_norm {
-            Some(ln(w, format!("{dca}.norm_context"))?)
-        } else {
-            None
-        };
+        let dec_norm_ctx =
+            if cfg.context_norm { Some(ln(w, format!("{dca}.norm_context"))?) } else { None };
         let dec_attn = Attention::take(w, &format!("{dca}.fn"), 1, d)?;
         let mut heads = Vec::new();
         for k in cfg.heads_out() {
@@ -213,11 +204,7 @@ impl KlAutoEncoder {
         let mean_fc = Linear::take(w, &format!("{prefix}.mean_fc"), true)?;
         let logvar_fc = Linear::take(w, &format!("{prefix}.logvar_fc"), true)?;
         let proj_geom = match cfg.geom_code_dim {
-            Some(_) => Some(Linear::take(
-                w,
-                &format!("{prefix}.proj_geom_code_fps"),
-                true,
-            )?),
+            Some(_) => Some(Linear::take(w, &format!("{prefix}.proj_geom_code_fps"), true)?),
             None => None,
         };
         Ok(Self {
@@ -250,11 +237,7 @@ impl KlAutoEncoder {
     pub fn embed_set(&self, set: &PointSet) -> Result<Tensor<3>> {
         let mut feats = Vec::with_capacity(self.cfg.in_keys.len());
         for k in &self.cfg.in_keys {
-            let f = set
-                .features
-                .get(k)
-                .ok_or_else(|| NetsError::MissingTensor(k.clone()))?
-                .clone();
+            let f = set.features.get(k).ok_or_else(|| NetsError::MissingTensor(k.clone()))?.clone();
             let f = if self.cfg.grad_norm_in && (k == "gcdf" || k == "gdcdf") {
                 let norm = f.clone().square().sum_dim(2).sqrt();
                 f / norm.add_scalar(1e-6)
@@ -282,9 +265,9 @@ impl KlAutoEncoder {
                     Ok(g)
                 }
             }
-            (Some(_), None) => Err(NetsError::MissingTensor(
-                "geometry code for the SQ-VAE queries".into(),
-            )),
+            (Some(_), None) => {
+                Err(NetsError::MissingTensor("geometry code for the SQ-VAE queries".into()))
+            }
             (None, _) => self.embed_set(fps),
         }
     }
@@ -295,10 +278,7 @@ impl KlAutoEncoder {
             Some(n) => n.forward(context),
             None => context,
         };
-        let x = self
-            .enc_attn
-            .forward(self.enc_norm.forward(queries.clone()), ctx)
-            + queries;
+        let x = self.enc_attn.forward(self.enc_norm.forward(queries.clone()), ctx) + queries;
         let x = self.enc_ff.forward(self.enc_ff_norm.forward(x.clone())) + x;
         let mean = self.mean_fc.forward(x.clone());
         let logvar = self.logvar_fc.forward(x).clamp(-10.0, 10.0);
@@ -367,9 +347,8 @@ impl KlAutoEncoder {
         for key in &self.cfg.out_keys {
             let (head, set) = split_out_key(key);
             if !per_set.contains_key(set) {
-                let q = query_sets
-                    .get(set)
-                    .ok_or_else(|| NetsError::MissingTensor(set.to_string()))?;
+                let q =
+                    query_sets.get(set).ok_or_else(|| NetsError::MissingTensor(set.to_string()))?;
                 crate::embed::check_points(set, q)?;
                 if q.dims()[0] != last.dims()[0] {
                     return Err(NetsError::Shape {
@@ -380,9 +359,8 @@ impl KlAutoEncoder {
                 }
                 per_set.insert(set, self.query_heads(last.clone(), q.clone()));
             }
-            let t = per_set[set]
-                .get(head)
-                .ok_or_else(|| NetsError::MissingTensor(head.to_string()))?;
+            let t =
+                per_set[set].get(head).ok_or_else(|| NetsError::MissingTensor(head.to_string()))?;
             out.insert(key.clone(), t.clone());
         }
         Ok(out)
@@ -473,10 +451,7 @@ mod tests {
         let mut features = BTreeMap::new();
         features.insert("cdf".into(), ctx.upload::<3>("cdf", cdf).unwrap());
         features.insert("normal".into(), ctx.upload::<3>("normal", nrm).unwrap());
-        PointSet {
-            xyz: ctx.upload("xyz", xyz).unwrap(),
-            features,
-        }
+        PointSet { xyz: ctx.upload("xyz", xyz).unwrap(), features }
     }
 
     fn model(ctx: &Ctx) -> KlAutoEncoder {
@@ -485,11 +460,7 @@ mod tests {
         KlAutoEncoder::spec(&mut s, "m", &cfg).unwrap();
         let mut w = Weights::random(&s, 7, ctx);
         let m = KlAutoEncoder::take(&mut w, "m", &cfg).unwrap();
-        assert!(
-            w.remaining().is_empty(),
-            "spec and take disagree: {:?}",
-            w.remaining()
-        );
+        assert!(w.remaining().is_empty(), "spec and take disagree: {:?}", w.remaining());
         m
     }
 
@@ -504,10 +475,7 @@ mod tests {
         assert_eq!(post.kl().dims(), [1]);
         assert_eq!(m.last_features(post.mode()).dims(), [1, 8, 16]);
         let mut qs = BTreeMap::new();
-        qs.insert(
-            "xyz_near".to_string(),
-            ctx.upload::<3>("q", &rand_host(&[1, 5, 3], 3)).unwrap(),
-        );
+        qs.insert("xyz_near".to_string(), ctx.upload::<3>("q", &rand_host(&[1, 5, 3], 3)).unwrap());
         qs.insert(
             "xyz_query".to_string(),
             ctx.upload::<3>("q", &rand_host(&[1, 6, 3], 4)).unwrap(),
@@ -518,15 +486,9 @@ mod tests {
         let bad = ctx.upload::<3>("q", &rand_host(&[1, 5, 2], 3)).unwrap();
         let mut bad_qs = qs.clone();
         bad_qs.insert("xyz_near".to_string(), bad);
-        assert!(
-            m.decode(post.mode(), &bad_qs).is_err(),
-            "2-D query points must be rejected"
-        );
+        assert!(m.decode(post.mode(), &bad_qs).is_err(), "2-D query points must be rejected");
         qs.remove("xyz_near");
-        assert!(
-            m.decode(post.mode(), &qs).is_err(),
-            "a missing query set must be an error"
-        );
+        assert!(m.decode(post.mode(), &qs).is_err(), "a missing query set must be an error");
     }
 
     #[test]
@@ -578,10 +540,8 @@ mod tests {
         };
         let kl = HostTensor::from_tensor(p.kl()).unwrap();
         assert!(kl.data[0].abs() < 1e-7);
-        let p2 = Posterior {
-            mean: ctx.tensor(vec![1.0; 12], vec![1, 3, 4]),
-            logvar: p.logvar.clone(),
-        };
+        let p2 =
+            Posterior { mean: ctx.tensor(vec![1.0; 12], vec![1, 3, 4]), logvar: p.logvar.clone() };
         assert!((HostTensor::from_tensor(p2.kl()).unwrap().data[0] - 0.5).abs() < 1e-6);
     }
 }

@@ -27,15 +27,8 @@ impl Linear {
     /// Takes the parameters declared by [`Linear::spec`].
     pub fn take(w: &mut Weights, prefix: &str, bias: bool) -> Result<Self> {
         let weight: Tensor<2> = w.take(&format!("{prefix}.weight"))?;
-        let bias = if bias {
-            Some(w.take(&format!("{prefix}.bias"))?)
-        } else {
-            None
-        };
-        Ok(Self {
-            wt: weight.transpose(),
-            bias,
-        })
+        let bias = if bias { Some(w.take(&format!("{prefix}.bias"))?) } else { None };
+        Ok(Self { wt: weight.transpose(), bias })
     }
 
     /// Input width.
@@ -83,10 +76,7 @@ impl LayerNorm {
     pub fn take(w: &mut Weights, prefix: &str, eps: f64) -> Result<Self> {
         let g = w.take(&format!("{prefix}.weight"))?;
         let b = w.take(&format!("{prefix}.bias"))?;
-        Ok(Self {
-            affine: Some((g, b)),
-            eps,
-        })
+        Ok(Self { affine: Some((g, b)), eps })
     }
 
     /// A LayerNorm without learnable parameters (`elementwise_affine=False`).
@@ -127,10 +117,7 @@ impl RmsNorm {
 
     /// Takes the scale.
     pub fn take(w: &mut Weights, prefix: &str) -> Result<Self> {
-        Ok(Self {
-            weight: w.take(&format!("{prefix}.weight"))?,
-            eps: RMS_EPS_F32,
-        })
+        Ok(Self { weight: w.take(&format!("{prefix}.weight"))?, eps: RMS_EPS_F32 })
     }
 
     /// Normalises [B, H, N, D] over D.

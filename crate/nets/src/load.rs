@@ -10,8 +10,8 @@ use std::io::Read;
 
 use burn::tensor::{DType, Tensor};
 use rand::{rngs::StdRng, SeedableRng};
-use squadgen_sampling::standard_normals;
 use serde::Deserialize;
+use squadgen_sampling::standard_normals;
 
 use crate::error::{KeyMismatch, NetsError, Result};
 use crate::host::{Ctx, HostTensor};
@@ -52,11 +52,7 @@ impl SpecList {
 
     /// Scalar count of the keys starting with `prefix`.
     pub fn numel_under(&self, prefix: &str) -> usize {
-        self.specs
-            .iter()
-            .filter(|s| s.key.starts_with(prefix))
-            .map(ParamSpec::numel)
-            .sum()
+        self.specs.iter().filter(|s| s.key.starts_with(prefix)).map(ParamSpec::numel).sum()
     }
 }
 
@@ -126,13 +122,10 @@ pub fn read_header<R: Read>(r: &mut R) -> Result<Header> {
         .map_err(|e| NetsError::Format(format!("reading header length: {e}")))?;
     let n = u64::from_le_bytes(len8);
     if n > MAX_HEADER {
-        return Err(NetsError::Format(format!(
-            "header length {n} is implausible"
-        )));
+        return Err(NetsError::Format(format!("header length {n} is implausible")));
     }
     let mut buf = vec![0u8; n as usize];
-    r.read_exact(&mut buf)
-        .map_err(|e| NetsError::Format(format!("reading header: {e}")))?;
+    r.read_exact(&mut buf).map_err(|e| NetsError::Format(format!("reading header: {e}")))?;
     let raw: BTreeMap<String, serde_json::Value> =
         serde_json::from_slice(&buf).map_err(|e| NetsError::Format(format!("header JSON: {e}")))?;
     let mut tensors = BTreeMap::new();
@@ -153,17 +146,11 @@ pub fn read_header<R: Read>(r: &mut R) -> Result<Header> {
         let e: HeaderEntry = serde_json::from_value(v)
             .map_err(|e| NetsError::Format(format!("header entry `{k}`: {e}")))?;
         if e.data_offsets[1] < e.data_offsets[0] {
-            return Err(NetsError::Format(format!(
-                "tensor `{k}` has reversed offsets"
-            )));
+            return Err(NetsError::Format(format!("tensor `{k}` has reversed offsets")));
         }
         tensors.insert(k, (e.dtype, e.shape, e.data_offsets));
     }
-    Ok(Header {
-        tensors,
-        metadata,
-        header_len: n as usize,
-    })
+    Ok(Header { tensors, metadata, header_len: n as usize })
 }
 
 fn dtype_size(dtype: &str) -> Option<usize> {
@@ -178,14 +165,12 @@ fn dtype_size(dtype: &str) -> Option<usize> {
 /// Decodes little-endian bytes of a supported dtype to f32.
 fn decode_f32(key: &str, dtype: &str, bytes: &[u8]) -> Result<Vec<f32>> {
     Ok(match dtype {
-        "F32" => bytes
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect(),
-        "F16" => bytes
-            .chunks_exact(2)
-            .map(|c| half::f16::from_le_bytes([c[0], c[1]]).to_f32())
-            .collect(),
+        "F32" => {
+            bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()
+        }
+        "F16" => {
+            bytes.chunks_exact(2).map(|c| half::f16::from_le_bytes([c[0], c[1]]).to_f32()).collect()
+        }
         "BF16" => bytes
             .chunks_exact(2)
             .map(|c| half::bf16::from_le_bytes([c[0], c[1]]).to_f32())
@@ -202,29 +187,20 @@ fn decode_f32(key: &str, dtype: &str, bytes: &[u8]) -> Result<Vec<f32>> {
             .chunks_exact(4)
             .map(|c| i32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f32)
             .collect(),
-        other => {
-            return Err(NetsError::Dtype {
-                key: key.into(),
-                dtype: other.into(),
-            })
-        }
+        other => return Err(NetsError::Dtype { key: key.into(), dtype: other.into() }),
     })
 }
 
 /// Compares a header with the specs; empty when they agree key for key.
 pub fn match_specs(header: &Header, specs: &SpecList) -> KeyMismatch {
     let mut m = KeyMismatch::default();
-    let want: HashMap<&str, &Vec<usize>> = specs
-        .specs
-        .iter()
-        .map(|s| (s.key.as_str(), &s.shape))
-        .collect();
+    let want: HashMap<&str, &Vec<usize>> =
+        specs.specs.iter().map(|s| (s.key.as_str(), &s.shape)).collect();
     for s in &specs.specs {
         match header.tensors.get(&s.key) {
             None => m.missing.push(s.key.clone()),
             Some((_, shape, _)) if shape != &s.shape => {
-                m.misshaped
-                    .push((s.key.clone(), shape.clone(), s.shape.clone()))
+                m.misshaped.push((s.key.clone(), shape.clone(), s.shape.clone()))
             }
             Some(_) => {}
         }
@@ -243,16 +219,13 @@ fn stream_tensors<R: Read>(
     header: &Header,
     mut visit: impl FnMut(&str, &str, &[usize], &[u8]) -> Result<()>,
 ) -> Result<()> {
-    let mut order: Vec<(&String, &TensorEntry)> =
-        header.tensors.iter().collect();
+    let mut order: Vec<(&String, &TensorEntry)> = header.tensors.iter().collect();
     order.sort_by_key(|(_, (_, _, off))| off[0]);
     let mut pos = 0usize;
     let mut buf = Vec::new();
     for (key, (dtype, shape, off)) in order {
         if off[0] < pos {
-            return Err(NetsError::Format(format!(
-                "tensor `{key}` overlaps the previous one"
-            )));
+            return Err(NetsError::Format(format!("tensor `{key}` overlaps the previous one")));
         }
         if off[0] > pos {
             let gap = (off[0] - pos) as u64;
@@ -272,8 +245,7 @@ fn stream_tensors<R: Read>(
             }
         }
         buf.resize(n, 0);
-        r.read_exact(&mut buf)
-            .map_err(|e| NetsError::Format(format!("reading `{key}`: {e}")))?;
+        r.read_exact(&mut buf).map_err(|e| NetsError::Format(format!("reading `{key}`: {e}")))?;
         visit(key, dtype, shape, &buf)?;
         pos = off[1];
     }
@@ -295,17 +267,11 @@ impl Weights {
             return Err(NetsError::KeyMismatch(mismatch));
         }
         let mut map = HashMap::with_capacity(specs.specs.len());
-        let ctx = Ctx {
-            device: ctx.device.clone(),
-            dtype: precision.dtype(),
-        };
+        let ctx = Ctx { device: ctx.device.clone(), dtype: precision.dtype() };
         stream_tensors(&mut r, &header, |key, dtype, shape, bytes| {
             let data = decode_f32(key, dtype, bytes)?;
             let n = data.len();
-            map.insert(
-                key.to_string(),
-                (ctx.tensor::<1>(data, vec![n]), shape.to_vec()),
-            );
+            map.insert(key.to_string(), (ctx.tensor::<1>(data, vec![n]), shape.to_vec()));
             Ok(())
         })?;
         Ok(Self { map })
@@ -337,10 +303,7 @@ impl Weights {
             } else {
                 z.iter().map(|v| 0.05 * v).collect()
             };
-            map.insert(
-                s.key.clone(),
-                (ctx.tensor::<1>(data, vec![n]), s.shape.clone()),
-            );
+            map.insert(s.key.clone(), (ctx.tensor::<1>(data, vec![n]), s.shape.clone()));
         }
         Self { map }
     }
@@ -377,10 +340,7 @@ impl Weights {
         if rest.is_empty() {
             Ok(())
         } else {
-            Err(NetsError::KeyMismatch(KeyMismatch {
-                unexpected: rest,
-                ..Default::default()
-            }))
+            Err(NetsError::KeyMismatch(KeyMismatch { unexpected: rest, ..Default::default() }))
         }
     }
 }
@@ -400,7 +360,12 @@ pub struct WeightsBuilder {
 impl WeightsBuilder {
     /// Parses a header (the file's first `8 + header_len` bytes, or more) and checks it against
     /// `specs` strictly, as [`Weights::load`] does.
-    pub fn new(header_bytes: &[u8], specs: &SpecList, precision: Precision, ctx: &Ctx) -> Result<Self> {
+    pub fn new(
+        header_bytes: &[u8],
+        specs: &SpecList,
+        precision: Precision,
+        ctx: &Ctx,
+    ) -> Result<Self> {
         let mut r = header_bytes;
         let header = read_header(&mut r)?;
         let mismatch = match_specs(&header, specs);
@@ -409,10 +374,7 @@ impl WeightsBuilder {
         }
         Ok(Self {
             header,
-            ctx: Ctx {
-                device: ctx.device.clone(),
-                dtype: precision.dtype(),
-            },
+            ctx: Ctx { device: ctx.device.clone(), dtype: precision.dtype() },
             map: HashMap::with_capacity(specs.specs.len()),
         })
     }
@@ -461,27 +423,16 @@ impl WeightsBuilder {
         }
         let data = decode_f32(key, dtype, bytes)?;
         let n = data.len();
-        self.map.insert(
-            key.to_string(),
-            (self.ctx.tensor::<1>(data, vec![n]), shape.clone()),
-        );
+        self.map.insert(key.to_string(), (self.ctx.tensor::<1>(data, vec![n]), shape.clone()));
         Ok(())
     }
 
     /// The loaded weights; errors naming the tensors never supplied.
     pub fn finish(self) -> Result<Weights> {
-        let missing: Vec<String> = self
-            .header
-            .tensors
-            .keys()
-            .filter(|k| !self.map.contains_key(*k))
-            .cloned()
-            .collect();
+        let missing: Vec<String> =
+            self.header.tensors.keys().filter(|k| !self.map.contains_key(*k)).cloned().collect();
         if !missing.is_empty() {
-            return Err(NetsError::KeyMismatch(KeyMismatch {
-                missing,
-                ..Default::default()
-            }));
+            return Err(NetsError::KeyMismatch(KeyMismatch { missing, ..Default::default() }));
         }
         Ok(Weights { map: self.map })
     }
@@ -496,13 +447,7 @@ pub fn read_host_tensors(
     let mut out = BTreeMap::new();
     stream_tensors(&mut r, &header, |key, dtype, shape, b| {
         let data = decode_f32(key, dtype, b)?;
-        out.insert(
-            key.to_string(),
-            HostTensor {
-                shape: shape.to_vec(),
-                data,
-            },
-        );
+        out.insert(key.to_string(), HostTensor { shape: shape.to_vec(), data });
         Ok(())
     })?;
     Ok((out, header.metadata))
@@ -621,10 +566,7 @@ mod tests {
         let (k, [lo, hi]) = pending[0].clone();
         b.put(&k, &bytes[lo..hi]).unwrap();
         assert!(b.put(&k, &bytes[lo..hi]).is_err());
-        match WeightsBuilder::new(&bytes, &specs, Precision::F32, &ctx)
-            .unwrap()
-            .finish()
-        {
+        match WeightsBuilder::new(&bytes, &specs, Precision::F32, &ctx).unwrap().finish() {
             Err(NetsError::KeyMismatch(m)) => assert_eq!(m.missing.len(), 2),
             other => panic!("expected missing tensors, got {other:?}"),
         }

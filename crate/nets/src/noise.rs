@@ -11,10 +11,7 @@ use squadgen_sampling::standard_normals;
 pub fn gaussian(shape: &[usize], seed: u64) -> HostTensor {
     let mut rng = StdRng::seed_from_u64(seed);
     let n = shape.iter().product();
-    HostTensor {
-        shape: shape.to_vec(),
-        data: standard_normals(&mut rng, n),
-    }
+    HostTensor { shape: shape.to_vec(), data: standard_normals(&mut rng, n) }
 }
 
 #[cfg(test)]

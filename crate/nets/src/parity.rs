@@ -65,9 +65,7 @@ impl ParityReport {
 
     /// Entry by group and name.
     pub fn get(&self, group: &str, name: &str) -> Option<&ParityEntry> {
-        self.entries
-            .iter()
-            .find(|e| e.group == group && e.name == name)
+        self.entries.iter().find(|e| e.group == group && e.name == name)
     }
 }
 
@@ -81,10 +79,7 @@ pub struct Fixtures {
 impl Fixtures {
     /// Reads the `*.safetensors` files and `reduced_config.json` of a directory.
     pub fn from_dir(dir: &Path) -> Result<Self> {
-        let io = |p: &Path, e| NetsError::Io {
-            path: p.display().to_string(),
-            source: e,
-        };
+        let io = |p: &Path, e| NetsError::Io { path: p.display().to_string(), source: e };
         let mut files = BTreeMap::new();
         for entry in std::fs::read_dir(dir).map_err(|e| io(dir, e))? {
             let entry = entry.map_err(|e| io(dir, e))?;
@@ -95,10 +90,7 @@ impl Fixtures {
             }
         }
         if !files.contains_key("reduced_config.json") {
-            return Err(NetsError::Config(format!(
-                "{} has no reduced_config.json",
-                dir.display()
-            )));
+            return Err(NetsError::Config(format!("{} has no reduced_config.json", dir.display())));
         }
         Ok(Self { files })
     }
@@ -112,11 +104,7 @@ impl Fixtures {
 
     fn tensors(&self, name: &str) -> Result<Tensors> {
         let (t, meta) = read_host_tensors(self.bytes(name)?)?;
-        Ok(Tensors {
-            file: name.to_string(),
-            t,
-            meta,
-        })
+        Ok(Tensors { file: name.to_string(), t, meta })
     }
 
     /// The parsed `reduced_config.json`.
@@ -135,9 +123,7 @@ struct Tensors {
 
 impl Tensors {
     fn get(&self, k: &str) -> Result<&HostTensor> {
-        self.t
-            .get(k)
-            .ok_or_else(|| NetsError::MissingTensor(format!("{k} in {}", self.file)))
+        self.t.get(k).ok_or_else(|| NetsError::MissingTensor(format!("{k} in {}", self.file)))
     }
 
     fn up<const D: usize>(&self, ctx: &Ctx, k: &str) -> Result<Tensor<D>> {
@@ -167,10 +153,7 @@ impl Tensors {
         for k in keys {
             features.insert(k.clone(), self.up::<3>(ctx, &format!("{k}_fps_{n}"))?);
         }
-        Ok(PointSet {
-            xyz: self.up(ctx, &format!("xyz_fps_{n}"))?,
-            features,
-        })
+        Ok(PointSet { xyz: self.up(ctx, &format!("xyz_fps_{n}"))?, features })
     }
 }
 
@@ -184,22 +167,15 @@ pub fn compare(ours: &HostTensor, reference: &HostTensor) -> Option<(f64, f64)> 
     if ours.shape != reference.shape {
         return None;
     }
-    let scale = reference
-        .data
-        .iter()
-        .fold(0.0f64, |m, v| m.max((*v as f64).abs()));
-    let abs = ours
-        .data
-        .iter()
-        .zip(&reference.data)
-        .fold(0.0f64, |m, (a, b)| {
-            let d = (*a as f64 - *b as f64).abs();
-            if d.is_nan() {
-                f64::INFINITY
-            } else {
-                m.max(d)
-            }
-        });
+    let scale = reference.data.iter().fold(0.0f64, |m, v| m.max((*v as f64).abs()));
+    let abs = ours.data.iter().zip(&reference.data).fold(0.0f64, |m, (a, b)| {
+        let d = (*a as f64 - *b as f64).abs();
+        if d.is_nan() {
+            f64::INFINITY
+        } else {
+            m.max(d)
+        }
+    });
     Some((if scale > 0.0 { abs / scale } else { abs }, abs))
 }
 
@@ -242,14 +218,7 @@ impl Run<'_> {
         tol: f64,
     ) -> Result<()> {
         let r = out.get(name)?;
-        self.record(
-            group,
-            name,
-            HostTensor::from_tensor(ours)?,
-            r,
-            tol,
-            String::new(),
-        );
+        self.record(group, name, HostTensor::from_tensor(ours)?, r, tol, String::new());
         Ok(())
     }
 
@@ -275,10 +244,7 @@ impl Run<'_> {
 /// computation fails shows up as a failed entry (the run itself fails only on an unreadable config).
 pub fn run_parity(fx: &Fixtures, ctx: &Ctx, backend: &str) -> Result<ParityReport> {
     let cfg = fx.config()?;
-    let mut run = Run {
-        ctx,
-        entries: Vec::new(),
-    };
+    let mut run = Run { ctx, entries: Vec::new() };
     type Group = fn(&mut Run, &Fixtures, &NetsConfig) -> Result<()>;
     let groups: [(&str, Group); 6] = [
         ("point_embed", point_embed_group),
@@ -293,10 +259,7 @@ pub fn run_parity(fx: &Fixtures, ctx: &Ctx, backend: &str) -> Result<ParityRepor
             run.fail(name, e);
         }
     }
-    Ok(ParityReport {
-        backend: backend.into(),
-        entries: run.entries,
-    })
+    Ok(ParityReport { backend: backend.into(), entries: run.entries })
 }
 
 fn point_embed_group(run: &mut Run, fx: &Fixtures, _cfg: &NetsConfig) -> Result<()> {
@@ -304,9 +267,8 @@ fn point_embed_group(run: &mut Run, fx: &Fixtures, _cfg: &NetsConfig) -> Result<
         .map_err(|e| NetsError::Config(e.to_string()))?;
     let v: serde_json::Value =
         serde_json::from_str(text).map_err(|e| NetsError::Config(e.to_string()))?;
-    let pe = v
-        .get("point_embed")
-        .ok_or_else(|| NetsError::Config("missing `point_embed`".into()))?;
+    let pe =
+        v.get("point_embed").ok_or_else(|| NetsError::Config("missing `point_embed`".into()))?;
     let dim = pe
         .get("dim")
         .and_then(|d| d.as_u64())
@@ -314,11 +276,7 @@ fn point_embed_group(run: &mut Run, fx: &Fixtures, _cfg: &NetsConfig) -> Result<
     let mut keys: Vec<String> = pe
         .get("in_keys_list")
         .and_then(|l| l.as_array())
-        .map(|l| {
-            l.iter()
-                .filter_map(|s| s.as_str().map(String::from))
-                .collect()
-        })
+        .map(|l| l.iter().filter_map(|s| s.as_str().map(String::from)).collect())
         .unwrap_or_default();
     keys.sort();
     let mut specs = SpecList::default();
@@ -329,17 +287,8 @@ fn point_embed_group(run: &mut Run, fx: &Fixtures, _cfg: &NetsConfig) -> Result<
     let inp = fx.tensors("point_embed_inputs.safetensors")?;
     let out = fx.tensors("point_embed_outputs.safetensors")?;
     let xyz: Tensor<3> = inp.up(run.ctx, "xyz")?;
-    let feats = keys
-        .iter()
-        .map(|k| inp.up::<3>(run.ctx, k))
-        .collect::<Result<Vec<_>>>()?;
-    run.cmp(
-        "point_embed",
-        "forward",
-        pe.forward(xyz.clone(), feats)?,
-        &out,
-        TOL_FORWARD,
-    )?;
+    let feats = keys.iter().map(|k| inp.up::<3>(run.ctx, k)).collect::<Result<Vec<_>>>()?;
+    run.cmp("point_embed", "forward", pe.forward(xyz.clone(), feats)?, &out, TOL_FORWARD)?;
     run.cmp("point_embed", "query", pe.query(xyz), &out, TOL_FORWARD)
 }
 
@@ -364,20 +313,8 @@ fn geom_ae_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()> {
     run.cmp(g, "logvar_clamped", post.logvar.clone(), &out, TOL_FORWARD)?;
     run.cmp(g, "latent_mode", post.mode(), &out, TOL_FORWARD)?;
     run.cmp(g, "kl", post.kl(), &out, TOL_FORWARD)?;
-    run.cmp(
-        g,
-        "last_features",
-        ae.last_features(post.mode()),
-        &out,
-        TOL_FORWARD,
-    )?;
-    run.cmp(
-        g,
-        "last_features_normed",
-        ae.last_features_and_norm(post.mode()),
-        &out,
-        TOL_FORWARD,
-    )?;
+    run.cmp(g, "last_features", ae.last_features(post.mode()), &out, TOL_FORWARD)?;
+    run.cmp(g, "last_features_normed", ae.last_features_and_norm(post.mode()), &out, TOL_FORWARD)?;
     let sets = query_sets(run.ctx, &inp, &jc.cond.out_keys)?;
     for (k, t) in ae.decode(post.mode(), &sets)? {
         run.cmp(g, &k, t, &out, TOL_FORWARD)?;
@@ -427,42 +364,18 @@ fn sqvae_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()> {
     let cond_kv = inp.point_set(run.ctx, m, &jc.cond.in_keys)?;
     let (cpost, code) = vae.geometry_code(&cond_fps, &cond_kv)?;
     run.cmp(g, "cond_latent_mode", cpost.mode(), &out, TOL_FORWARD)?;
-    run.cmp(
-        g,
-        "cond_last_feature_normed",
-        code.clone(),
-        &out,
-        TOL_FORWARD,
-    )?;
+    run.cmp(g, "cond_last_feature_normed", code.clone(), &out, TOL_FORWARD)?;
     let fps = inp.point_set(run.ctx, n, &lat.cfg.in_keys)?;
     let kv = inp.point_set(run.ctx, m, &lat.cfg.in_keys)?;
-    run.cmp(
-        g,
-        "fps_point_embed",
-        lat.embed_set(&fps)?,
-        &out,
-        TOL_FORWARD,
-    )?;
-    run.cmp(
-        g,
-        "fps_queries",
-        lat.latent_queries(&fps, Some(code.clone()))?,
-        &out,
-        TOL_FORWARD,
-    )?;
+    run.cmp(g, "fps_point_embed", lat.embed_set(&fps)?, &out, TOL_FORWARD)?;
+    run.cmp(g, "fps_queries", lat.latent_queries(&fps, Some(code.clone()))?, &out, TOL_FORWARD)?;
     run.cmp(g, "pc_embed", lat.embed_set(&kv)?, &out, TOL_FORWARD)?;
     let post = lat.encode(&fps, &kv, Some(code))?;
     run.cmp(g, "mean", post.mean.clone(), &out, TOL_FORWARD)?;
     run.cmp(g, "logvar_clamped", post.logvar.clone(), &out, TOL_FORWARD)?;
     run.cmp(g, "latent_mode", post.mode(), &out, TOL_FORWARD)?;
     run.cmp(g, "kl", post.kl(), &out, TOL_FORWARD)?;
-    run.cmp(
-        g,
-        "dec_last_features",
-        lat.last_features(post.mode()),
-        &out,
-        TOL_FORWARD,
-    )?;
+    run.cmp(g, "dec_last_features", lat.last_features(post.mode()), &out, TOL_FORWARD)?;
     let sets = query_sets(run.ctx, &inp, &jc.cond.out_keys)?;
     for (k, t) in vae.cond.decode(cpost.mode(), &sets)? {
         run.cmp(g, &format!("out_cond_{k}"), t, &out, TOL_FORWARD)?;
@@ -512,13 +425,7 @@ fn sqdiffuse_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()>
     let prep = sit.prepare(&cond)?;
     let x_t: Tensor<3> = inp.up(ctx, "x_t")?;
     let b = x_t.dims()[0];
-    run.cmp(
-        g,
-        "velocity",
-        sit.forward(x_t, inp.up(ctx, "t")?, &prep)?,
-        &out,
-        TOL_FORWARD,
-    )?;
+    run.cmp(g, "velocity", sit.forward(x_t, inp.up(ctx, "t")?, &prep)?, &out, TOL_FORWARD)?;
     let t_list: Tensor<1> = inp.up(ctx, "t_list")?;
     run.cmp(
         g,
@@ -555,9 +462,8 @@ fn sqdiffuse_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()>
         sit.forward(x.clone(), ctx.tensor(vec![t as f32; b], vec![b]), &prep)
     };
     let (_, _, traj) = fixed(&mut velocity, x0.clone(), 0.0, 1.0, steps, false)?;
-    let our_ts: Vec<f32> = (0..=steps)
-        .map(|i| crate::sampler::linspace_at(0.0, 1.0, steps + 1, i) as f32)
-        .collect();
+    let our_ts: Vec<f32> =
+        (0..=steps).map(|i| crate::sampler::linspace_at(0.0, 1.0, steps + 1, i) as f32).collect();
     run.record(
         g,
         "euler_ts",
@@ -573,10 +479,7 @@ fn sqdiffuse_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()>
     run.cmp(
         g,
         "euler_x",
-        Tensor::cat(
-            traj.into_iter().map(|x| x.unsqueeze_dim::<4>(0)).collect(),
-            0,
-        ),
+        Tensor::cat(traj.into_iter().map(|x| x.unsqueeze_dim::<4>(0)).collect(), 0),
         &out,
         TOL_FORWARD,
     )?;
@@ -598,14 +501,7 @@ fn sqdiffuse_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()>
     );
     let mu = HostTensor::new(vec![cfg.sit.target_mu.len()], cfg.sit.target_mu.clone())?;
     let sd = HostTensor::new(vec![cfg.sit.target_std.len()], cfg.sit.target_std.clone())?;
-    run.record(
-        g,
-        "target_mu",
-        mu,
-        out.get("target_mu")?,
-        TOL_FORWARD,
-        "config vs fixture".into(),
-    );
+    run.record(g, "target_mu", mu, out.get("target_mu")?, TOL_FORWARD, "config vs fixture".into());
     run.record(
         g,
         "target_std",
@@ -620,10 +516,7 @@ fn sqdiffuse_group(run: &mut Run, fx: &Fixtures, cfg: &NetsConfig) -> Result<()>
         run.weights(fx, "sqvae_weights.safetensors", &JointVae::spec(jc)?)?,
         jc,
     )?;
-    let dec = vae
-        .latent
-        .as_ref()
-        .ok_or_else(|| NetsError::Config("no latent_vae".into()))?;
+    let dec = vae.latent.as_ref().ok_or_else(|| NetsError::Config("no latent_vae".into()))?;
     let sets = query_sets(ctx, &inp, &dec.cfg.out_keys)?;
     let ref_lat: Tensor<3> = out.up(ctx, "dopri5_latent_denorm")?;
     for (k, t) in dec.decode(ref_lat, &sets)? {
@@ -648,12 +541,7 @@ fn taubin_group(run: &mut Run, fx: &Fixtures, _cfg: &NetsConfig) -> Result<()> {
     let g = "taubin";
     let inp = fx.tensors("taubin_inputs.safetensors")?;
     let out = fx.tensors("taubin_outputs.safetensors")?;
-    let meta = |k: &str, d: f64| {
-        inp.meta
-            .get(k)
-            .and_then(|v| v.parse::<f64>().ok())
-            .unwrap_or(d)
-    };
+    let meta = |k: &str, d: f64| inp.meta.get(k).and_then(|v| v.parse::<f64>().ok()).unwrap_or(d);
     let p = TaubinParams {
         k: meta("k", 32.0) as usize,
         ring_size: meta("ring_size", 2.0) as f32,
@@ -680,36 +568,15 @@ fn taubin_group(run: &mut Run, fx: &Fixtures, _cfg: &NetsConfig) -> Result<()> {
         String::new(),
     );
     // k-NN tables of the first batch element.
-    let n = pts
-        .shape
-        .get(pts.shape.len().saturating_sub(2))
-        .copied()
-        .unwrap_or(0);
-    let p6: Vec<[f32; 6]> = pts.data[..n * 6]
-        .chunks_exact(6)
-        .map(|r| [r[0], r[1], r[2], r[3], r[4], r[5]])
-        .collect();
+    let n = pts.shape.get(pts.shape.len().saturating_sub(2)).copied().unwrap_or(0);
+    let p6: Vec<[f32; 6]> =
+        pts.data[..n * 6].chunks_exact(6).map(|r| [r[0], r[1], r[2], r[3], r[4], r[5]]).collect();
     let nn = knn(&p6, p.k);
     let shape = vec![1, n, nn.k];
     let idx_ref = out.get("knn_indices")?;
-    let idx = HostTensor::new(
-        shape.clone(),
-        nn.indices.iter().map(|i| *i as f32).collect(),
-    )?;
-    let mismatched = idx
-        .data
-        .iter()
-        .zip(&idx_ref.data)
-        .filter(|(a, b)| a != b)
-        .count();
-    run.record(
-        g,
-        "knn_indices",
-        idx,
-        idx_ref,
-        0.0,
-        format!("{mismatched} differing indices"),
-    );
+    let idx = HostTensor::new(shape.clone(), nn.indices.iter().map(|i| *i as f32).collect())?;
+    let mismatched = idx.data.iter().zip(&idx_ref.data).filter(|(a, b)| a != b).count();
+    run.record(g, "knn_indices", idx, idx_ref, 0.0, format!("{mismatched} differing indices"));
     run.record(
         g,
         "knn_sq_dist",
@@ -732,30 +599,15 @@ fn taubin_group(run: &mut Run, fx: &Fixtures, _cfg: &NetsConfig) -> Result<()> {
 
 fn fps_group(run: &mut Run, fx: &Fixtures, _cfg: &NetsConfig) -> Result<()> {
     let f = fx.tensors("fps_reference.safetensors")?;
-    let pts: Vec<[f32; 3]> = f
-        .get("points_all")?
-        .data
-        .chunks_exact(3)
-        .map(|r| [r[0], r[1], r[2]])
-        .collect();
-    let names: Vec<String> =
-        f.t.keys()
-            .filter(|k| k.starts_with("fps_idx_"))
-            .cloned()
-            .collect();
+    let pts: Vec<[f32; 3]> =
+        f.get("points_all")?.data.chunks_exact(3).map(|r| [r[0], r[1], r[2]]).collect();
+    let names: Vec<String> = f.t.keys().filter(|k| k.starts_with("fps_idx_")).cloned().collect();
     for name in names {
         let r = f.get(&name)?;
         let ours = farthest_points(&pts, r.len());
         let h = HostTensor::new(r.shape.clone(), ours.iter().map(|i| *i as f32).collect())?;
         let mismatched = h.data.iter().zip(&r.data).filter(|(a, b)| a != b).count();
-        run.record(
-            "fps",
-            &name,
-            h,
-            r,
-            0.0,
-            format!("{mismatched} differing indices"),
-        );
+        run.record("fps", &name, h, r, 0.0, format!("{mismatched} differing indices"));
     }
     Ok(())
 }

@@ -139,10 +139,7 @@ pub fn generate_on_device(
         return Err(NetsError::Shape {
             name: "normals".into(),
             got: vec![normals.len()],
-            expected: format!(
-                "{} normals (one per point, at least one point)",
-                points.len()
-            ),
+            expected: format!("{} normals (one per point, at least one point)", points.len()),
         });
     }
     let dec = vae
@@ -155,10 +152,7 @@ pub fn generate_on_device(
     let set = |idx: &[usize]| {
         let mut features = BTreeMap::new();
         features.insert("normal".to_string(), gather(ctx, normals, idx));
-        PointSet {
-            xyz: gather(ctx, points, idx),
-            features,
-        }
+        PointSet { xyz: gather(ctx, points, idx), features }
     };
     let (fps, kv) = (set(idx_lat), set(&idx_ctx));
     let (_, code) = vae.geometry_code(&fps, &kv)?;
@@ -171,11 +165,7 @@ pub fn generate_on_device(
         let p6 = HostTensor::new(vec![1, n, 6], p6.into_iter().flatten().collect())?;
         noise = taubin_smooth(&p6, &noise, tp)?;
     }
-    let cond = SitCondition {
-        code,
-        xyz: fps.xyz.clone(),
-        normal: fps.features["normal"].clone(),
-    };
+    let cond = SitCondition { code, xyz: fps.xyz.clone(), normal: fps.features["normal"].clone() };
     let prep = sit.prepare(&cond)?;
     let mut v = |x: &Tensor<3>, t: f64| -> Result<Tensor<3>> {
         sit.forward(x.clone(), ctx.tensor(vec![t as f32], vec![1]), &prep)
@@ -190,11 +180,7 @@ pub fn generate_on_device(
             dec.query_heads(last.clone(), q)
         })
         .collect();
-    Ok(DeviceGeneration {
-        chunks,
-        latent: z,
-        stats,
-    })
+    Ok(DeviceGeneration { chunks, latent: z, stats })
 }
 
 #[cfg(test)]
@@ -248,12 +234,8 @@ mod tests {
     fn generate_is_seeded_and_shaped() {
         let ctx = cpu_ctx();
         let (vae, sit) = models(&ctx);
-        let rows = |h: HostTensor| {
-            h.data
-                .chunks_exact(3)
-                .map(|r| [r[0], r[1], r[2]])
-                .collect::<Vec<_>>()
-        };
+        let rows =
+            |h: HostTensor| h.data.chunks_exact(3).map(|r| [r[0], r[1], r[2]]).collect::<Vec<_>>();
         let pts = rows(rand_host(&[200, 3], 1));
         let nrm = rows(rand_host(&[200, 3], 2));
         let q = rows(rand_host(&[7, 3], 3));
@@ -271,19 +253,9 @@ mod tests {
         assert_eq!(a.stats.evaluations, 6);
         let b = generate(&ctx, &vae, &sit, &pts, &nrm, &q, &opt).unwrap();
         assert_eq!(a.latent, b.latent);
-        let c = generate(
-            &ctx,
-            &vae,
-            &sit,
-            &pts,
-            &nrm,
-            &q,
-            &GenerateOptions {
-                seed: 6,
-                ..opt.clone()
-            },
-        )
-        .unwrap();
+        let c =
+            generate(&ctx, &vae, &sit, &pts, &nrm, &q, &GenerateOptions { seed: 6, ..opt.clone() })
+                .unwrap();
         assert_ne!(a.latent, c.latent);
         assert!(generate(&ctx, &vae, &sit, &pts, &nrm[..10], &q, &opt).is_err());
     }

@@ -35,11 +35,7 @@ pub enum Sampler {
 
 impl Default for Sampler {
     fn default() -> Self {
-        Sampler::Dopri5 {
-            atol: 1e-6,
-            rtol: 1e-3,
-            max_steps: 10_000,
-        }
+        Sampler::Dopri5 { atol: 1e-6, rtol: 1e-3, max_steps: 10_000 }
     }
 }
 
@@ -99,11 +95,7 @@ pub fn integrate(
     s: &Sampler,
 ) -> Result<(Tensor<3>, SolveStats)> {
     match *s {
-        Sampler::Dopri5 {
-            atol,
-            rtol,
-            max_steps,
-        } => dopri5(f, x0, t0, t1, atol, rtol, max_steps),
+        Sampler::Dopri5 { atol, rtol, max_steps } => dopri5(f, x0, t0, t1, atol, rtol, max_steps),
         Sampler::Euler { steps } => fixed(f, x0, t0, t1, steps, false).map(|(x, st, _)| (x, st)),
         Sampler::Heun { steps } => fixed(f, x0, t0, t1, steps, true).map(|(x, st, _)| (x, st)),
     }
@@ -119,13 +111,9 @@ pub fn fixed(
     heun: bool,
 ) -> Result<(Tensor<3>, SolveStats, Vec<Tensor<3>>)> {
     if steps == 0 {
-        return Err(NetsError::Numeric(
-            "a fixed-step sampler needs at least one step".into(),
-        ));
+        return Err(NetsError::Numeric("a fixed-step sampler needs at least one step".into()));
     }
-    let ts: Vec<f64> = (0..=steps)
-        .map(|i| linspace_at(t0, t1, steps + 1, i))
-        .collect();
+    let ts: Vec<f64> = (0..=steps).map(|i| linspace_at(t0, t1, steps + 1, i)).collect();
     let mut stats = SolveStats::default();
     let mut x = x0;
     let mut traj = vec![x.clone()];
@@ -166,27 +154,9 @@ const BETA: [&[f64]; 6] = [
     &[1.0 / 5.0],
     &[3.0 / 40.0, 9.0 / 40.0],
     &[44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0],
-    &[
-        19372.0 / 6561.0,
-        -25360.0 / 2187.0,
-        64448.0 / 6561.0,
-        -212.0 / 729.0,
-    ],
-    &[
-        9017.0 / 3168.0,
-        -355.0 / 33.0,
-        46732.0 / 5247.0,
-        49.0 / 176.0,
-        -5103.0 / 18656.0,
-    ],
-    &[
-        35.0 / 384.0,
-        0.0,
-        500.0 / 1113.0,
-        125.0 / 192.0,
-        -2187.0 / 6784.0,
-        11.0 / 84.0,
-    ],
+    &[19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0],
+    &[9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0],
+    &[35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
 ];
 const C_ERROR: [f64; 7] = [
     35.0 / 384.0 - 1951.0 / 21600.0,
@@ -245,11 +215,7 @@ fn initial_step(
     let scale = y0.clone().abs().mul_scalar(rtol).add_scalar(atol);
     let d0 = rms(y0.clone() / scale.clone());
     let d1 = rms(f0.clone() / scale.clone());
-    let h0 = if d0 < 1e-5 || d1 < 1e-5 {
-        1e-6
-    } else {
-        0.01 * d0 / d1
-    };
+    let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
     let y1 = y0.clone() + f0.clone().mul_scalar(h0);
     let f1 = f.velocity(&y1, t0 + h0)?;
     let d2 = rms((f1 - f0.clone()) / scale) / h0;
@@ -302,17 +268,10 @@ pub fn dopri5(
         // FSAL: the last stage state is the 5th-order solution.
         let y1 = yi;
         let err = weighted(&k, &C_ERROR, dt);
-        let tol = y
-            .clone()
-            .abs()
-            .max_pair(y1.clone().abs())
-            .mul_scalar(rtol)
-            .add_scalar(atol);
+        let tol = y.clone().abs().max_pair(y1.clone().abs()).mul_scalar(rtol).add_scalar(atol);
         let ratio = rms(err / tol);
         if !ratio.is_finite() {
-            return Err(NetsError::Numeric(format!(
-                "non-finite error estimate at t = {t}"
-            )));
+            return Err(NetsError::Numeric(format!("non-finite error estimate at t = {t}")));
         }
         let accept = ratio <= 1.0;
         let dt_new = if ratio == 0.0 {
@@ -391,11 +350,7 @@ mod tests {
         let (x, st) = dopri5(&mut f, x0, 0.0, 1.0, 1e-8, 1e-7, 10_000).unwrap();
         let h = HostTensor::from_tensor(x).unwrap();
         for (v, x0) in h.data.iter().zip([1.0, -0.5, 2.0]) {
-            assert!(
-                (*v as f64 - exact(x0, 1.0)).abs() < 1e-5,
-                "{v} vs {}",
-                exact(x0, 1.0)
-            );
+            assert!((*v as f64 - exact(x0, 1.0)).abs() < 1e-5, "{v} vs {}", exact(x0, 1.0));
         }
         assert!(st.accepted > 3 && st.evaluations == 2 + 6 * (st.accepted + st.rejected));
     }

@@ -25,10 +25,7 @@ fn modulate(x: Tensor<3>, shift: &Tensor<3>, scale: &Tensor<3>) -> Tensor<3> {
 
 /// Splits [B, k·H] into k tensors [B, 1, H].
 fn chunks(m: Tensor<2>, k: usize) -> Vec<Tensor<3>> {
-    m.chunk(k, 1)
-        .into_iter()
-        .map(|t| t.unsqueeze_dim::<3>(1))
-        .collect()
+    m.chunk(k, 1).into_iter().map(|t| t.unsqueeze_dim::<3>(1)).collect()
 }
 
 /// One adaLN-Zero SiT block.
@@ -43,13 +40,7 @@ pub struct SitBlock {
 impl SitBlock {
     fn spec(s: &mut SpecList, p: &str, cfg: &SitConfig) {
         let h = cfg.hidden();
-        SitAttention::spec(
-            s,
-            &format!("{p}.attn"),
-            cfg.heads,
-            cfg.head_dim,
-            cfg.qk_norm,
-        );
+        SitAttention::spec(s, &format!("{p}.attn"), cfg.heads, cfg.head_dim, cfg.qk_norm);
         Linear::spec(s, &format!("{p}.mlp.fc1"), h, h * cfg.mlp_ratio, true);
         Linear::spec(s, &format!("{p}.mlp.fc2"), h * cfg.mlp_ratio, h, true);
         Linear::spec(s, &format!("{p}.adaLN_modulation.1"), h, 6 * h, true);
@@ -76,9 +67,7 @@ impl SitBlock {
         let (shift_msa, scale_msa, gate_msa, shift_mlp, scale_mlp, gate_mlp) =
             (&m[0], &m[1], &m[2], &m[3], &m[4], &m[5]);
         let ln = LayerNorm::plain(LN_EPS);
-        let h = self
-            .attn
-            .forward(modulate(ln.forward(x.clone()), shift_msa, scale_msa));
+        let h = self.attn.forward(modulate(ln.forward(x.clone()), shift_msa, scale_msa));
         let x = x + gate_msa.clone() * h;
         let h = self.fc2.forward(gelu_tanh(self.fc1.forward(modulate(
             ln.forward(x.clone()),
@@ -135,13 +124,7 @@ impl Sit {
         Linear::spec(&mut s, "final_layer.adaLN_modulation.1", h, 2 * h, true);
         if cfg.pecode {
             for i in 0..cfg.depth {
-                Linear::spec(
-                    &mut s,
-                    &format!("pe_embed_list.{i}"),
-                    cfg.cond_dim,
-                    h,
-                    false,
-                );
+                Linear::spec(&mut s, &format!("pe_embed_list.{i}"), cfg.cond_dim, h, false);
             }
         }
         if cfg.pecode_pe {
@@ -231,9 +214,8 @@ impl Sit {
                 ),
             });
         }
-        let per_block = (0..self.cfg.depth)
-            .map(|i| self.injection(i, cond))
-            .collect::<Result<_>>()?;
+        let per_block =
+            (0..self.cfg.depth).map(|i| self.injection(i, cond)).collect::<Result<_>>()?;
         Ok(PreparedCondition { per_block })
     }
 
@@ -368,12 +350,9 @@ mod tests {
     fn normalisation_roundtrip() {
         let ctx = cpu_ctx();
         let cfg = tiny();
-        let sit = Sit::from_weights(
-            Weights::random(&Sit::spec(&cfg).unwrap(), 3, &ctx),
-            &cfg,
-            &ctx,
-        )
-        .unwrap();
+        let sit =
+            Sit::from_weights(Weights::random(&Sit::spec(&cfg).unwrap(), 3, &ctx), &cfg, &ctx)
+                .unwrap();
         let z = rand_host(&[1, 3, 4], 9);
         let zt = ctx.upload::<3>("z", &z).unwrap();
         let back = HostTensor::from_tensor(sit.denormalize(sit.normalize(zt.clone()))).unwrap();

@@ -33,12 +33,7 @@ pub struct TaubinParams {
 
 impl Default for TaubinParams {
     fn default() -> Self {
-        Self {
-            k: 32,
-            ring_size: 2.0,
-            iterations: 10,
-            normal_weight: 0.1,
-        }
+        Self { k: 32, ring_size: 2.0, iterations: 10, normal_weight: 0.1 }
     }
 }
 
@@ -55,10 +50,7 @@ pub struct Knn {
 
 /// Concatenates xyz and `w`·normal into 6-D points.
 pub fn points6(xyz: &[[f32; 3]], normal: &[[f32; 3]], w: f32) -> Vec<[f32; 6]> {
-    xyz.iter()
-        .zip(normal)
-        .map(|(p, n)| [p[0], p[1], p[2], w * n[0], w * n[1], w * n[2]])
-        .collect()
+    xyz.iter().zip(normal).map(|(p, n)| [p[0], p[1], p[2], w * n[0], w * n[1], w * n[2]]).collect()
 }
 
 fn sq(a: &[f32; 6], b: &[f32; 6]) -> f32 {
@@ -80,11 +72,7 @@ pub fn knn_brute(points: &[[f32; 6]], k: usize) -> Knn {
             sq_dist.push(d);
         }
     }
-    Knn {
-        k,
-        indices,
-        sq_dist,
-    }
+    Knn { k, indices, sq_dist }
 }
 
 const BUCKET: usize = 64;
@@ -116,20 +104,14 @@ pub fn knn(points: &[[f32; 6]], k: usize) -> Knn {
             .collect();
         // Put self first on distance ties with duplicates, as topk of a zero diagonal does.
         nn.sort_by(|a, b| {
-            a.0.total_cmp(&b.0)
-                .then((a.1 != i).cmp(&(b.1 != i)))
-                .then(a.1.cmp(&b.1))
+            a.0.total_cmp(&b.0).then((a.1 != i).cmp(&(b.1 != i))).then(a.1.cmp(&b.1))
         });
         for (d, j) in nn {
             indices.push(j);
             sq_dist.push(d);
         }
     }
-    Knn {
-        k,
-        indices,
-        sq_dist,
-    }
+    Knn { k, indices, sq_dist }
 }
 
 /// Normalised Gaussian weights [n, k] of a k-NN table: w = exp(−d²/(2σ²)), σ² = ring²·d²[:, 1].
@@ -171,11 +153,7 @@ pub fn smooth_signal(
     let mut x = signal.to_vec();
     let mut avg = vec![0.0f32; n * c];
     for it in 0..iterations {
-        let lam = if it % 2 == 0 {
-            TAUBIN_LAMBDA
-        } else {
-            TAUBIN_MU
-        };
+        let lam = if it % 2 == 0 { TAUBIN_LAMBDA } else { TAUBIN_MU };
         avg.iter_mut().for_each(|v| *v = 0.0);
         for p in 0..n {
             let a = &mut avg[p * c..(p + 1) * c];
@@ -259,10 +237,7 @@ mod tests {
         for (x, y) in a.sq_dist.iter().zip(&b.sq_dist) {
             assert!((x - y).abs() <= 1e-6 * y.max(1.0));
         }
-        assert!(
-            (0..300).all(|i| a.indices[i * 16] == i),
-            "self must come first"
-        );
+        assert!((0..300).all(|i| a.indices[i * 16] == i), "self must come first");
     }
 
     #[test]
@@ -283,11 +258,7 @@ mod tests {
         }
         let mut x: Vec<f64> = sig.iter().map(|v| *v as f64).collect();
         for it in 0..10 {
-            let lam = if it % 2 == 0 {
-                TAUBIN_LAMBDA
-            } else {
-                TAUBIN_MU
-            } as f64;
+            let lam = if it % 2 == 0 { TAUBIN_LAMBDA } else { TAUBIN_MU } as f64;
             let mut y = vec![0.0f64; n * c];
             for p in 0..n {
                 for q in 0..n {
@@ -303,11 +274,7 @@ mod tests {
                 x[i] = lam * y[i] + (1.0 - lam) * x[i];
             }
         }
-        let err = fast
-            .iter()
-            .zip(&x)
-            .map(|(a, b)| (*a as f64 - b).abs())
-            .fold(0.0, f64::max);
+        let err = fast.iter().zip(&x).map(|(a, b)| (*a as f64 - b).abs()).fold(0.0, f64::max);
         assert!(err < 1e-5, "max err {err}");
         // rows of W sum to one, and the smoothing really changed the signal
         for p in 0..n {

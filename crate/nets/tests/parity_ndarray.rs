@@ -29,23 +29,9 @@ fn shared_parity_fixtures_pass_on_ndarray() {
         .collect();
     assert!(failed.is_empty(), "failed: {failed:?}");
     // every group of the README is present
-    for g in [
-        "point_embed",
-        "geom_ae",
-        "sqvae",
-        "sqdiffuse",
-        "taubin",
-        "fps",
-    ] {
-        assert!(
-            report.entries.iter().any(|e| e.group == g),
-            "group {g} missing"
-        );
+    for g in ["point_embed", "geom_ae", "sqvae", "sqdiffuse", "taubin", "fps"] {
+        assert!(report.entries.iter().any(|e| e.group == g), "group {g} missing");
     }
     assert!(report.get("sqdiffuse", "dopri5_latent_denorm").is_some());
-    assert!(
-        report.entries.len() > 60,
-        "only {} tensors compared",
-        report.entries.len()
-    );
+    assert!(report.entries.len() > 60, "only {} tensors compared", report.entries.len());
 }

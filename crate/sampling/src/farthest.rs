@@ -31,7 +31,10 @@ fn d2(p: [f32; 3], c: [f32; 3]) -> f32 {
 }
 
 /// The plain loop: indices of `k` farthest-point samples of `points`, the first being 0.
-pub fn farthest_point_sampling_reference(points: &[[f32; 3]], k: usize) -> Result<Vec<u32>, TooFewPoints> {
+pub fn farthest_point_sampling_reference(
+    points: &[[f32; 3]],
+    k: usize,
+) -> Result<Vec<u32>, TooFewPoints> {
     if k > points.len() {
         return Err(TooFewPoints { requested: k, available: points.len() });
     }
@@ -95,10 +98,20 @@ impl Grid {
         let ext: [f32; 3] = std::array::from_fn(|a| (hi[a] - lo[a]).max(0.0));
         let diag = (ext[0] * ext[0] + ext[1] * ext[1] + ext[2] * ext[2]).sqrt();
         // Samples lie on a surface: about 8 per cell at spacing diag / √(n / 8).
-        let h = if diag > 0.0 && diag.is_finite() { diag / ((points.len() as f32 / 8.0).sqrt().max(1.0)) } else { 1.0 };
+        let h = if diag > 0.0 && diag.is_finite() {
+            diag / ((points.len() as f32 / 8.0).sqrt().max(1.0))
+        } else {
+            1.0
+        };
         let dims: [usize; 3] = std::array::from_fn(|a| ((ext[a] / h) as usize + 1).min(1024));
         let h = (0..3).map(|a| ext[a] / dims[a] as f32).fold(h, f32::max).max(f32::MIN_POSITIVE);
-        let mut g = Grid { lo, h, dims, start: vec![0; dims[0] * dims[1] * dims[2] + 1], order: vec![0; points.len()] };
+        let mut g = Grid {
+            lo,
+            h,
+            dims,
+            start: vec![0; dims[0] * dims[1] * dims[2] + 1],
+            order: vec![0; points.len()],
+        };
         let cells: Vec<usize> = points.iter().map(|p| g.cell(*p)).collect();
         for &c in &cells {
             g.start[c + 1] += 1;
@@ -165,7 +178,8 @@ pub fn farthest_point_sampling(points: &[[f32; 3]], k: usize) -> Result<Vec<u32>
             for z in lo[2]..=hi[2] {
                 for y in lo[1]..=hi[1] {
                     let row = (z * grid.dims[1] + y) * grid.dims[0];
-                    let (s, e) = (grid.start[row + lo[0]] as usize, grid.start[row + hi[0] + 1] as usize);
+                    let (s, e) =
+                        (grid.start[row + lo[0]] as usize, grid.start[row + hi[0] + 1] as usize);
                     for &i in &grid.order[s..e] {
                         visit(i, &mut min_d2, &mut heap);
                     }
@@ -213,7 +227,9 @@ mod tests {
         let pts: Vec<[f32; 3]> = (0..300).map(|_| [r(), r(), r()]).collect();
         let idx = farthest_point_sampling_reference(&pts, 40).unwrap();
         for s in 1..idx.len() {
-            let dist = |i: usize| idx[..s].iter().map(|&j| d2(pts[i], pts[j as usize])).fold(f32::INFINITY, f32::min);
+            let dist = |i: usize| {
+                idx[..s].iter().map(|&j| d2(pts[i], pts[j as usize])).fold(f32::INFINITY, f32::min)
+            };
             let best = (0..pts.len()).map(dist).fold(0.0, f32::max);
             assert_eq!(dist(idx[s] as usize), best);
         }
@@ -236,12 +252,18 @@ mod tests {
                 }
             })
             .collect();
-        let lattice: Vec<[f32; 3]> = (0..1000).map(|i| [(i % 10) as f32, ((i / 10) % 10) as f32, (i / 100) as f32]).collect();
+        let lattice: Vec<[f32; 3]> = (0..1000)
+            .map(|i| [(i % 10) as f32, ((i / 10) % 10) as f32, (i / 100) as f32])
+            .collect();
         let mut dups = lattice.clone();
         dups.extend_from_slice(&lattice[..200]);
         for pts in [cloud, cube, lattice, dups] {
             for k in [1, 2, 17, 300, pts.len()] {
-                assert_eq!(farthest_point_sampling(&pts, k).unwrap(), farthest_point_sampling_reference(&pts, k).unwrap(), "k = {k}");
+                assert_eq!(
+                    farthest_point_sampling(&pts, k).unwrap(),
+                    farthest_point_sampling_reference(&pts, k).unwrap(),
+                    "k = {k}"
+                );
             }
         }
     }

@@ -4,8 +4,8 @@
 //! and extra loops until every chart is a four-sided disk).
 
 use super::CdfError;
-use crate::metrics::{BaseComplex, ChartGrid, LoopSet};
 use crate::mesh::{FaceId, HalfEdgeMesh, HalfedgeId, VertexId};
+use crate::metrics::{BaseComplex, ChartGrid, LoopSet};
 use glam::DVec3;
 
 /// One chart as an m × n grid: column i runs along side 0, row j away from it.
@@ -39,18 +39,32 @@ impl ChartDesc {
         let [m, n] = size;
         let bad = |reason: String| CdfError::BadChart { chart, reason };
         if m == 0 || n == 0 || cells.len() != m * n || bottoms.len() != m * n {
-            return Err(bad(format!("{} cells and {} bottoms for a {m} × {n} grid", cells.len(), bottoms.len())));
+            return Err(bad(format!(
+                "{} cells and {} bottoms for a {m} × {n} grid",
+                cells.len(),
+                bottoms.len()
+            )));
         }
         let mut vertices = vec![VertexId(u32::MAX); (m + 1) * (n + 1)];
         for j in 0..n {
             for i in 0..m {
                 let (f, h) = (cells[j * m + i], bottoms[j * m + i]);
-                if h.idx() >= mesh.num_halfedges() || mesh.face(h) != Some(f) || mesh.face_degree(f) != 4 {
-                    return Err(bad(format!("cell ({i}, {j}) is not a quad left of its bottom half-edge")));
+                if h.idx() >= mesh.num_halfedges()
+                    || mesh.face(h) != Some(f)
+                    || mesh.face_degree(f) != 4
+                {
+                    return Err(bad(format!(
+                        "cell ({i}, {j}) is not a quad left of its bottom half-edge"
+                    )));
                 }
                 let h1 = mesh.next(h);
                 let h2 = mesh.next(h1);
-                let corners = [(i, j, mesh.tail(h)), (i + 1, j, mesh.tail(h1)), (i + 1, j + 1, mesh.tail(h2)), (i, j + 1, mesh.head(h2))];
+                let corners = [
+                    (i, j, mesh.tail(h)),
+                    (i + 1, j, mesh.tail(h1)),
+                    (i + 1, j + 1, mesh.tail(h2)),
+                    (i, j + 1, mesh.head(h2)),
+                ];
                 for (a, b, v) in corners {
                     let slot = &mut vertices[b * (m + 1) + a];
                     if slot.0 != u32::MAX && *slot != v {
@@ -64,7 +78,11 @@ impl ChartDesc {
     }
 
     /// The description of a base-complex chart grid.
-    pub fn from_chart_grid(mesh: &HalfEdgeMesh, chart: usize, grid: &ChartGrid) -> Result<Self, CdfError> {
+    pub fn from_chart_grid(
+        mesh: &HalfEdgeMesh,
+        chart: usize,
+        grid: &ChartGrid,
+    ) -> Result<Self, CdfError> {
         Self::from_cells(mesh, chart, grid.size, &grid.cells, &grid.cell_bottoms)
     }
 
@@ -109,7 +127,10 @@ pub fn charts_sharing_corners(charts: &[ChartDesc]) -> Vec<bool> {
 }
 
 /// Descriptions of every chart of a base complex; fails on a chart that is not a grid.
-pub fn charts_from_complex(mesh: &HalfEdgeMesh, complex: &BaseComplex) -> Result<Vec<ChartDesc>, CdfError> {
+pub fn charts_from_complex(
+    mesh: &HalfEdgeMesh,
+    complex: &BaseComplex,
+) -> Result<Vec<ChartDesc>, CdfError> {
     complex
         .charts
         .iter()
@@ -123,7 +144,11 @@ pub fn charts_from_complex(mesh: &HalfEdgeMesh, complex: &BaseComplex) -> Result
 
 /// The layout-mode base complex of a pure-quad mesh (sharp edges below `sharp_angle_deg`
 /// dihedral cut charts, as CDFGen's `-a`) as chart descriptions.
-pub fn layout_charts(mesh: &HalfEdgeMesh, positions: &[DVec3], sharp_angle_deg: f64) -> Result<Vec<ChartDesc>, CdfError> {
+pub fn layout_charts(
+    mesh: &HalfEdgeMesh,
+    positions: &[DVec3],
+    sharp_angle_deg: f64,
+) -> Result<Vec<ChartDesc>, CdfError> {
     let loops = LoopSet::trace(mesh);
     let complex = BaseComplex::layout_with_sharp_angle(mesh, positions, &loops, sharp_angle_deg);
     charts_from_complex(mesh, &complex)

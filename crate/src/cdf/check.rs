@@ -19,14 +19,19 @@ pub struct ContinuityReport {
 }
 
 /// Compares the fields on both sides of every split-triangle edge (at 37 % along it).
-pub fn continuity_defect(mesh: &HalfEdgeMesh, split: &ChartSplit, densify_n: u32) -> ContinuityReport {
+pub fn continuity_defect(
+    mesh: &HalfEdgeMesh,
+    split: &ChartSplit,
+    densify_n: u32,
+) -> ContinuityReport {
     let mut r = ContinuityReport { checked: 0, max_cdf_jump: 0.0, max_dcdf_jump: 0.0 };
     let tris_of = |g: FaceId| {
         let (a, n) = split.face_cells[g.idx()];
         2 * a..2 * (a + n)
     };
     for f in mesh.faces() {
-        let near: Vec<u32> = std::iter::once(f).chain(mesh.face_neighbors(f)).flat_map(tris_of).collect();
+        let near: Vec<u32> =
+            std::iter::once(f).chain(mesh.face_neighbors(f)).flat_map(tris_of).collect();
         for t in tris_of(f) {
             let pts = split.triangle_corners(t);
             for e in 0..3 {

@@ -68,7 +68,11 @@ fn perp(v: DVec2) -> DVec2 {
 
 /// Ratio num/den, 0 when the triangle is degenerate (den = 0).
 fn ratio(num: f64, den: f64) -> f64 {
-    if den != 0.0 { num / den } else { 0.0 }
+    if den != 0.0 {
+        num / den
+    } else {
+        0.0
+    }
 }
 
 impl SubQuad {
@@ -87,7 +91,8 @@ impl SubQuad {
         match half {
             TriangleHalf::Lower => {
                 let f = PlaneFrame::new(q00, q10, q11);
-                let (p, q00, q10, q11) = (f.to_plane(p), f.to_plane(q00), f.to_plane(q10), f.to_plane(q11));
+                let (p, q00, q10, q11) =
+                    (f.to_plane(p), f.to_plane(q00), f.to_plane(q10), f.to_plane(q11));
                 // Ray from p parallel to the y-edge q10→q11 meets q00→q10 at t_x, and the ray
                 // parallel to the x-edge q00→q10 meets q10→q11 at t_y.
                 let wy = perp(q11 - q10);
@@ -99,7 +104,8 @@ impl SubQuad {
             }
             TriangleHalf::Upper => {
                 let f = PlaneFrame::new(q00, q11, q01);
-                let (p, q00, q11, q01) = (f.to_plane(p), f.to_plane(q00), f.to_plane(q11), f.to_plane(q01));
+                let (p, q00, q11, q01) =
+                    (f.to_plane(p), f.to_plane(q00), f.to_plane(q11), f.to_plane(q01));
                 let wy = perp(q01 - q00);
                 let wx = perp(q11 - q01);
                 let (dx, dy) = ((q11 - q01).dot(wy), (q01 - q00).dot(wx));
@@ -116,7 +122,10 @@ impl SubQuad {
         let (t, g) = self.fractions(half, p);
         let (tx, ty) = (t[0].clamp(0.0, 1.0), t[1].clamp(0.0, 1.0));
         let (da, db) = (self.a[1] - self.a[0], self.b[1] - self.b[0]);
-        SubchartCoords { p: [self.a[0] + tx * da, self.b[0] + ty * db], grad: [g[0] * da, g[1] * db] }
+        SubchartCoords {
+            p: [self.a[0] + tx * da, self.b[0] + ty * db],
+            grad: [g[0] * da, g[1] * db],
+        }
     }
 
     /// The inverse map: the point of the sub-quad's triangulation at fractions (t_x, t_y).
@@ -131,7 +140,11 @@ impl SubQuad {
 
     /// The half whose triangle holds fractions (t_x, t_y).
     pub fn half_at(tx: f64, ty: f64) -> TriangleHalf {
-        if ty <= tx { TriangleHalf::Lower } else { TriangleHalf::Upper }
+        if ty <= tx {
+            TriangleHalf::Lower
+        } else {
+            TriangleHalf::Upper
+        }
     }
 }
 
@@ -142,7 +155,12 @@ mod tests {
     fn skew_quad() -> SubQuad {
         // A non-planar, non-parallelogram quad.
         SubQuad {
-            q: [DVec3::new(0.0, 0.0, 0.0), DVec3::new(2.0, 0.3, 0.1), DVec3::new(2.4, 1.9, -0.2), DVec3::new(-0.3, 1.5, 0.3)],
+            q: [
+                DVec3::new(0.0, 0.0, 0.0),
+                DVec3::new(2.0, 0.3, 0.1),
+                DVec3::new(2.4, 1.9, -0.2),
+                DVec3::new(-0.3, 1.5, 0.3),
+            ],
             a: [0.2, 0.5],
             b: [0.9, 0.6],
         }
@@ -157,7 +175,12 @@ mod tests {
             let idx: [usize; 3] = if half == TriangleHalf::Lower { [0, 1, 2] } else { [0, 2, 3] };
             for (k, &p) in tri.iter().enumerate() {
                 let c = s.coords(half, p);
-                assert!((c.p[0] - want[idx[k]][0]).abs() < 1e-12 && (c.p[1] - want[idx[k]][1]).abs() < 1e-12, "{half:?} {k}: {:?}", c.p);
+                assert!(
+                    (c.p[0] - want[idx[k]][0]).abs() < 1e-12
+                        && (c.p[1] - want[idx[k]][1]).abs() < 1e-12,
+                    "{half:?} {k}: {:?}",
+                    c.p
+                );
             }
         }
     }

@@ -48,7 +48,8 @@ pub struct PointFields {
 /// corner (the dual-chart centre), `offset1..3` to the next, opposite and previous corner
 /// (counter-clockwise), `offsetb` to the midpoint of the side towards the next corner, `offsetc`
 /// to the chart centre, `offsetd` to the midpoint of the side from the previous corner.
-pub const OFFSET_NAMES: [&str; 7] = ["offset", "offset1", "offset2", "offset3", "offsetb", "offsetc", "offsetd"];
+pub const OFFSET_NAMES: [&str; 7] =
+    ["offset", "offset1", "offset2", "offset3", "offsetb", "offsetc", "offsetd"];
 
 /// Index of `offset` (to the dual-chart centre) in [`PointFields::offsets`].
 pub const OFFSET_DUAL: usize = 0;
@@ -56,7 +57,15 @@ pub const OFFSET_DUAL: usize = 0;
 pub const OFFSET_CENTRE: usize = 5;
 
 fn offsets(lp: &LayoutPoints, p: DVec3) -> [DVec3; 7] {
-    [lp.corners[0] - p, lp.corners[1] - p, lp.corners[2] - p, lp.corners[3] - p, lp.mid_next - p, lp.centre - p, lp.mid_prev - p]
+    [
+        lp.corners[0] - p,
+        lp.corners[1] - p,
+        lp.corners[2] - p,
+        lp.corners[3] - p,
+        lp.mid_next - p,
+        lp.centre - p,
+        lp.mid_prev - p,
+    ]
 }
 
 impl ChartSplit {
@@ -103,7 +112,14 @@ impl ChartSplit {
             [false, true] => 3,
         };
         let lp = self.layout_points(chart, rect, k);
-        PointFields { coords: sc.p, cdf: ds.cdf, dcdf: ds.dcdf, gcdf: ds.gcdf, gdcdf: ds.gdcdf, offsets: offsets(&lp, p) }
+        PointFields {
+            coords: sc.p,
+            cdf: ds.cdf,
+            dcdf: ds.dcdf,
+            gcdf: ds.gcdf,
+            gdcdf: ds.gdcdf,
+            offsets: offsets(&lp, p),
+        }
     }
 
     /// CDF and DCDF at every mesh vertex (0 where no chart holds a vertex), densified if asked.

@@ -4,8 +4,8 @@
 //! (QuadQuality's SplitQuad, [`crate::metrics::quadify`]), reporting what it did.
 
 use super::CdfError;
-use crate::metrics::quadify::split_into_quads;
 use crate::mesh::{HalfEdgeMesh, PolyMesh, Validation};
+use crate::metrics::quadify::split_into_quads;
 
 /// A mesh ready for [`super::ChartSplit::from_quad_mesh`], with what repair changed.
 #[derive(Clone, Debug)]
@@ -29,7 +29,8 @@ pub fn prepare_quad_mesh(mesh: &PolyMesh, repair: bool) -> Result<PreparedMesh, 
         return Ok(PreparedMesh { mesh: checked.mesh, repairs: Vec::new() });
     }
     let checked = Validation::repair().check(mesh)?;
-    let mut repairs: Vec<String> = checked.report.problems().into_iter().map(|p| format!("repaired: {p}")).collect();
+    let mut repairs: Vec<String> =
+        checked.report.problems().into_iter().map(|p| format!("repaired: {p}")).collect();
     let mut out = checked.mesh;
     let non_quads = out.faces().filter(|f| f.len() != 4).count();
     if non_quads > 0 {
@@ -52,10 +53,19 @@ mod tests {
     #[test]
     fn strict_rejects_triangles_and_repair_splits_them() {
         let m = PolyMesh::from_faces(
-            vec![DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y, DVec3::new(2.0, 0.5, 0.0)],
+            vec![
+                DVec3::ZERO,
+                DVec3::X,
+                DVec3::new(1.0, 1.0, 0.0),
+                DVec3::Y,
+                DVec3::new(2.0, 0.5, 0.0),
+            ],
             vec![vec![0u32, 1, 2, 3], vec![1, 4, 2]],
         );
-        assert_eq!(prepare_quad_mesh(&m, false).unwrap_err(), CdfError::NotQuad { face: 1, degree: 3 });
+        assert_eq!(
+            prepare_quad_mesh(&m, false).unwrap_err(),
+            CdfError::NotQuad { face: 1, degree: 3 }
+        );
         let p = prepare_quad_mesh(&m, true).unwrap();
         assert!(p.mesh.is_all_quad());
         assert_eq!(p.mesh.num_faces(), 7);

@@ -65,17 +65,17 @@ pub mod render;
 pub mod ring;
 mod sampling;
 mod split;
-pub mod write;
 #[cfg(test)]
 mod tests;
+pub mod write;
 
 pub use chart::{charts_from_complex, charts_sharing_corners, layout_charts, ChartDesc};
 pub use error::CdfError;
 pub use fields::{uv_branches, PointFields, OFFSET_CENTRE, OFFSET_DUAL, OFFSET_NAMES};
-pub use squadgen_sampling::{farthest_point_sampling, farthest_point_sampling_reference};
 pub use input::{prepare_quad_mesh, PreparedMesh};
 pub use sampling::FieldSamples;
 pub use split::{ChartSplit, LayoutPoints};
+pub use squadgen_sampling::{farthest_point_sampling, farthest_point_sampling_reference};
 
 use crate::mesh::{HalfEdgeMesh, PolyMesh};
 

@@ -37,7 +37,14 @@ pub struct RenderOptions {
 
 impl Default for RenderOptions {
     fn default() -> Self {
-        Self { width: 512, height: 512, azimuth_deg: 35.0, elevation_deg: 25.0, field: RenderField::Cdf, densify: 0 }
+        Self {
+            width: 512,
+            height: 512,
+            azimuth_deg: 35.0,
+            elevation_deg: 25.0,
+            field: RenderField::Cdf,
+            densify: 0,
+        }
     }
 }
 
@@ -63,7 +70,9 @@ pub fn render(split: &ChartSplit, opts: &RenderOptions) -> Image {
     let right = DVec3::Z.cross(view).normalize_or(DVec3::X);
     let up = view.cross(right);
     let corners: Vec<DVec3> = split.cells.iter().flat_map(|c| c.quad.q).collect();
-    let Some((lo, hi)) = crate::mesh::bounding_box(&corners) else { return Image { width: w, height: h, rgb } };
+    let Some((lo, hi)) = crate::mesh::bounding_box(&corners) else {
+        return Image { width: w, height: h, rgb };
+    };
     let centre = (lo + hi) * 0.5;
     let radius = corners.iter().map(|p| p.distance(centre)).fold(0.0, f64::max).max(1e-300);
     let scale = 0.95 * 0.5 * w.min(h) as f64 / radius;
@@ -83,9 +92,11 @@ pub fn render(split: &ChartSplit, opts: &RenderOptions) -> Image {
             continue;
         }
         let x0 = s.iter().map(|p| p.0).fold(f64::INFINITY, f64::min).floor().max(0.0) as usize;
-        let x1 = (s.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max).ceil() as isize).min(w as isize - 1);
+        let x1 = (s.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max).ceil() as isize)
+            .min(w as isize - 1);
         let y0 = s.iter().map(|p| p.1).fold(f64::INFINITY, f64::min).floor().max(0.0) as usize;
-        let y1 = (s.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max).ceil() as isize).min(h as isize - 1);
+        let y1 = (s.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max).ceil() as isize)
+            .min(h as isize - 1);
         if x1 < 0 || y1 < 0 {
             continue;
         }
@@ -93,7 +104,9 @@ pub fn render(split: &ChartSplit, opts: &RenderOptions) -> Image {
         for py in y0..=y1 as usize {
             for px in x0..=x1 as usize {
                 let (cx, cy) = (px as f64 + 0.5, py as f64 + 0.5);
-                let e = |a: (f64, f64, f64), b: (f64, f64, f64)| (b.0 - a.0) * (cy - a.1) - (cx - a.0) * (b.1 - a.1);
+                let e = |a: (f64, f64, f64), b: (f64, f64, f64)| {
+                    (b.0 - a.0) * (cy - a.1) - (cx - a.0) * (b.1 - a.1)
+                };
                 let l = [e(s[1], s[2]) / area2, e(s[2], s[0]) / area2, e(s[0], s[1]) / area2];
                 if l.iter().any(|&x| x < -1e-9) {
                     continue;

@@ -90,13 +90,21 @@ mod tests {
             let (pa, pb) = (m.positions[a.idx()], m.positions[b.idx()]);
             let vertical = (pa.x - pb.x).abs() < 1e-12;
             let want = if vertical {
-                if pa.y.min(pb.y) > 0.5 { 1.25 } else { 1.0 }
+                if pa.y.min(pb.y) > 0.5 {
+                    1.25
+                } else {
+                    1.0
+                }
             } else if pa.x.min(pb.x) > 1.5 {
                 (2.0 + 2f64.sqrt()) / 3.0
             } else {
                 1.0
             };
-            assert!((r.length(e) - want).abs() < 1e-12, "edge {pa} {pb}: {} want {want}", r.length(e));
+            assert!(
+                (r.length(e) - want).abs() < 1e-12,
+                "edge {pa} {pb}: {} want {want}",
+                r.length(e)
+            );
         }
         // 3 columns of horizontal edges + 2 rows of vertical edges = 5 rings.
         assert_eq!(*r.ring_of.iter().max().unwrap(), 4);

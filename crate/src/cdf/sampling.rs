@@ -96,8 +96,12 @@ impl FieldSamples {
 
     /// The 3-vector features by published name (`xyz`, `normal`, `gcdf`, `gdcdf`, offsets).
     pub fn vectors(&self) -> Vec<(&'static str, &[[f32; 3]])> {
-        let mut out: Vec<(&'static str, &[[f32; 3]])> =
-            vec![("xyz", &self.position), ("normal", &self.normal), ("gcdf", &self.gcdf), ("gdcdf", &self.gdcdf)];
+        let mut out: Vec<(&'static str, &[[f32; 3]])> = vec![
+            ("xyz", &self.position),
+            ("normal", &self.normal),
+            ("gcdf", &self.gcdf),
+            ("gdcdf", &self.gdcdf),
+        ];
         for (k, name) in OFFSET_NAMES.iter().enumerate() {
             out.push((name, &self.offsets[k]));
         }

@@ -44,7 +44,10 @@ pub struct ChartMetric {
 impl ChartMetric {
     /// Subchart coordinates of metric position (X, Y).
     pub fn coords(&self, x: f64, y: f64) -> [f64; 2] {
-        [((x - self.mid[0]).abs() / self.mid[0]).min(1.0), ((y - self.mid[1]).abs() / self.mid[1]).min(1.0)]
+        [
+            ((x - self.mid[0]).abs() / self.mid[0]).min(1.0),
+            ((y - self.mid[1]).abs() / self.mid[1]).min(1.0),
+        ]
     }
 }
 
@@ -159,7 +162,11 @@ fn corner_of(hi: [bool; 2]) -> u8 {
 
 impl ChartSplit {
     /// Splits every chart of a pure-quad mesh. `positions` are the mesh's vertex positions.
-    pub fn new(mesh: &HalfEdgeMesh, positions: &[DVec3], charts: Vec<ChartDesc>) -> Result<Self, CdfError> {
+    pub fn new(
+        mesh: &HalfEdgeMesh,
+        positions: &[DVec3],
+        charts: Vec<ChartDesc>,
+    ) -> Result<Self, CdfError> {
         let rings = RingLengths::compute(mesh, positions);
         let nf = mesh.num_faces();
         let mut s = ChartSplit {
@@ -176,7 +183,10 @@ impl ChartSplit {
             s.split_chart(mesh, positions, &rings, c, chart)?;
         }
         if let Some(f) = s.face_chart.iter().position(|&c| c == u32::MAX) {
-            return Err(CdfError::BadChart { chart: charts.len(), reason: format!("face {f} is in no chart") });
+            return Err(CdfError::BadChart {
+                chart: charts.len(),
+                reason: format!("face {f} is in no chart"),
+            });
         }
         s.charts = charts;
         for c in 0..s.charts.len() {
@@ -222,7 +232,10 @@ impl ChartSplit {
             for i in 0..m {
                 let f = chart.face(i, j);
                 if self.face_chart[f.idx()] != u32::MAX {
-                    return Err(CdfError::BadChart { chart: c, reason: format!("face {} is in two charts", f.0) });
+                    return Err(CdfError::BadChart {
+                        chart: c,
+                        reason: format!("face {} is in two charts", f.0),
+                    });
                 }
                 self.face_chart[f.idx()] = c as u32;
                 let first = self.cells.len() as u32;
@@ -235,12 +248,19 @@ impl ChartSplit {
                 for py in (0..npy).filter(|&p| rowy[p] == j) {
                     for px in (0..npx).filter(|&p| colx[p] == i) {
                         let (x0, x1, y0, y1) = (bx[px], bx[px + 1], by[py], by[py + 1]);
-                        let u = [x0, x1].map(|x| ((x - xs[i]) / (xs[i + 1] - xs[i])).clamp(0.0, 1.0));
-                        let v = [y0, y1].map(|y| ((y - ys[j]) / (ys[j + 1] - ys[j])).clamp(0.0, 1.0));
+                        let u =
+                            [x0, x1].map(|x| ((x - xs[i]) / (xs[i + 1] - xs[i])).clamp(0.0, 1.0));
+                        let v =
+                            [y0, y1].map(|y| ((y - ys[j]) / (ys[j + 1] - ys[j])).clamp(0.0, 1.0));
                         let hi = [0.5 * (x0 + x1) > mid[0], 0.5 * (y0 + y1) > mid[1]];
                         let flip = [!hi[0], !hi[1]];
                         let g = |xhi: bool, yhi: bool| bilinear(u[xhi as usize], v[yhi as usize]);
-                        let q = [g(flip[0], flip[1]), g(!flip[0], flip[1]), g(!flip[0], !flip[1]), g(flip[0], !flip[1])];
+                        let q = [
+                            g(flip[0], flip[1]),
+                            g(!flip[0], flip[1]),
+                            g(!flip[0], !flip[1]),
+                            g(flip[0], !flip[1]),
+                        ];
                         let pxf = |x: f64| ((x - mid[0]).abs() / mid[0]).min(1.0);
                         let pyf = |y: f64| ((y - mid[1]).abs() / mid[1]).min(1.0);
                         let a = if flip[0] { [pxf(x1), pxf(x0)] } else { [pxf(x0), pxf(x1)] };
@@ -261,7 +281,12 @@ impl ChartSplit {
                         for half in [TriangleHalf::Lower, TriangleHalf::Upper] {
                             let [t0, t1, t2] = quad.triangle(half);
                             let cr = (t1 - t0).cross(t2 - t0) * sign;
-                            self.triangles.push(SplitTriangle { cell: id, half, normal: cr.normalize_or_zero(), area: 0.5 * cr.length() });
+                            self.triangles.push(SplitTriangle {
+                                cell: id,
+                                half,
+                                normal: cr.normalize_or_zero(),
+                                area: 0.5 * cr.length(),
+                            });
                         }
                     }
                 }
@@ -297,7 +322,8 @@ impl ChartSplit {
     /// The sub-quad at metric position (X, Y) and A.1's fractions (t_x, t_y) there.
     fn cell_at(&self, c: usize, x: f64, y: f64) -> (u32, f64, f64) {
         let m = &self.metrics[c];
-        let piece = |b: &[f64], x: f64| b.partition_point(|&v| v <= x).saturating_sub(1).min(b.len() - 2);
+        let piece =
+            |b: &[f64], x: f64| b.partition_point(|&v| v <= x).saturating_sub(1).min(b.len() - 2);
         let (px, py) = (piece(&m.breaks[0], x), piece(&m.breaks[1], y));
         let npx = m.breaks[0].len() - 1;
         let id = m.cell_index[py * npx + px];
@@ -344,7 +370,11 @@ impl ChartSplit {
         for (c, chart) in self.charts.iter().enumerate() {
             for (k, v) in chart.corners().into_iter().enumerate() {
                 let centre = self.subcharts[c][k].corners[0];
-                by_vertex.entry(v).or_insert_with(|| DualChart { vertex: v, centre, subcharts: Vec::new() }).subcharts.push((c as u32, k as u8));
+                by_vertex
+                    .entry(v)
+                    .or_insert_with(|| DualChart { vertex: v, centre, subcharts: Vec::new() })
+                    .subcharts
+                    .push((c as u32, k as u8));
             }
         }
         by_vertex.into_values().collect()

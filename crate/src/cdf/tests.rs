@@ -32,10 +32,24 @@ fn planar_grid_is_the_flipped_linf_distance() {
         let mut rng = StdRng::seed_from_u64(7);
         for _ in 0..500 {
             let (x, y): (f64, f64) = (rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0));
-            let (i, j) = (((x + 1.0) * 0.5 * n as f64) as usize, ((y + 1.0) * 0.5 * n as f64) as usize);
-            let f = at(&split, j.min(n as usize - 1) * n as usize + i.min(n as usize - 1), DVec3::new(x, y, 0.0), 0);
-            assert!((f.cdf - (1.0 - x.abs().max(y.abs()))).abs() < 1e-6, "n {n} ({x}, {y}): cdf {}", f.cdf);
-            assert!((f.dcdf - x.abs().min(y.abs())).abs() < 1e-6, "n {n} ({x}, {y}): dcdf {}", f.dcdf);
+            let (i, j) =
+                (((x + 1.0) * 0.5 * n as f64) as usize, ((y + 1.0) * 0.5 * n as f64) as usize);
+            let f = at(
+                &split,
+                j.min(n as usize - 1) * n as usize + i.min(n as usize - 1),
+                DVec3::new(x, y, 0.0),
+                0,
+            );
+            assert!(
+                (f.cdf - (1.0 - x.abs().max(y.abs()))).abs() < 1e-6,
+                "n {n} ({x}, {y}): cdf {}",
+                f.cdf
+            );
+            assert!(
+                (f.dcdf - x.abs().min(y.abs())).abs() < 1e-6,
+                "n {n} ({x}, {y}): dcdf {}",
+                f.dcdf
+            );
         }
         // The sampler's points obey the same formula, and all values lie in [0, 1].
         let s = split.sample(2000, 3, 0).unwrap();
@@ -62,7 +76,10 @@ fn stretched_grid_uses_ring_lengths_and_splits_inside_a_face() {
     let si = split.metrics[0].split_index;
     // The flow lines sit at 2.5 columns (inside a face) and exactly on row line 1 (or 2 from the
     // other end: the grid's corner 0 is the corner with the lowest vertex id).
-    assert!((si[0] - 2.5).abs() < 1e-12 && ((si[1] - 1.0).abs() < 1e-12 || (si[1] - 2.0).abs() < 1e-12), "{si:?}");
+    assert!(
+        (si[0] - 2.5).abs() < 1e-12 && ((si[1] - 1.0).abs() < 1e-12 || (si[1] - 2.0).abs() < 1e-12),
+        "{si:?}"
+    );
     let mut rng = StdRng::seed_from_u64(11);
     for _ in 0..300 {
         let (x, y): (f64, f64) = (rng.gen_range(0.0..7.0), rng.gen_range(0.0..4.0));
@@ -87,7 +104,12 @@ fn centres_are_one_boundaries_zero_and_offsets_point_at_the_layout() {
     // Chart sides: the mesh boundary.
     for k in 0..=20 {
         let t = -1.0 + 0.1 * k as f64;
-        for p in [DVec3::new(t, -1.0, 0.0), DVec3::new(1.0, t, 0.0), DVec3::new(t, 1.0, 0.0), DVec3::new(-1.0, t, 0.0)] {
+        for p in [
+            DVec3::new(t, -1.0, 0.0),
+            DVec3::new(1.0, t, 0.0),
+            DVec3::new(t, 1.0, 0.0),
+            DVec3::new(-1.0, t, 0.0),
+        ] {
             let i = (((p.x + 1.0) * 2.5) as usize).min(4);
             let j = (((p.y + 1.0) * 2.5) as usize).min(4);
             let f = at(&split, j * 5 + i, p, 0);
@@ -97,16 +119,27 @@ fn centres_are_one_boundaries_zero_and_offsets_point_at_the_layout() {
     // Offsets of a point in the (+, +) subchart: own corner (1, 1), then counter-clockwise.
     let p = DVec3::new(0.3, 0.6, 0.0);
     let f = at(&split, 3 * 5 + 3, p, 0);
-    let want = [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0), (0.0, 1.0), (0.0, 0.0), (1.0, 0.0)];
+    let want =
+        [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0), (0.0, 1.0), (0.0, 0.0), (1.0, 0.0)];
     for (k, (x, y)) in want.iter().enumerate() {
-        assert!((f.offsets[k] + p).distance(DVec3::new(*x, *y, 0.0)) < 1e-12, "{}: {}", OFFSET_NAMES[k], f.offsets[k] + p);
+        assert!(
+            (f.offsets[k] + p).distance(DVec3::new(*x, *y, 0.0)) < 1e-12,
+            "{}: {}",
+            OFFSET_NAMES[k],
+            f.offsets[k] + p
+        );
     }
     // Densified once, the subchart is the chart: centre (0.5, 0.5), own corner (0, 1) (nearest
     // to p), then (0, 0), (1, 0), (1, 1).
     let f = at(&split, 3 * 5 + 3, p, 1);
     let want = [(0.0, 1.0), (0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 0.5), (0.5, 0.5), (0.5, 1.0)];
     for (k, (x, y)) in want.iter().enumerate() {
-        assert!((f.offsets[k] + p).distance(DVec3::new(*x, *y, 0.0)) < 1e-12, "N=1 {}: {}", OFFSET_NAMES[k], f.offsets[k] + p);
+        assert!(
+            (f.offsets[k] + p).distance(DVec3::new(*x, *y, 0.0)) < 1e-12,
+            "N=1 {}: {}",
+            OFFSET_NAMES[k],
+            f.offsets[k] + p
+        );
     }
 }
 
@@ -129,13 +162,24 @@ fn cube_has_six_cdf_maxima_at_face_centres_and_eight_dcdf_maxima_at_corners() {
         let mesh = shapes::cube(k);
         let split = ChartSplit::from_quad_mesh(&mesh, DEFAULT_SHARP_ANGLE_DEG).unwrap();
         assert_eq!(split.charts.len(), 6, "k = {k}");
-        let face_centres: Vec<DVec3> = [DVec3::X, -DVec3::X, DVec3::Y, -DVec3::Y, DVec3::Z, -DVec3::Z].into();
-        let cube_corners: Vec<DVec3> =
-            (0..8).map(|i| DVec3::new(if i & 1 == 0 { -1.0 } else { 1.0 }, if i & 2 == 0 { -1.0 } else { 1.0 }, if i & 4 == 0 { -1.0 } else { 1.0 })).collect();
+        let face_centres: Vec<DVec3> =
+            [DVec3::X, -DVec3::X, DVec3::Y, -DVec3::Y, DVec3::Z, -DVec3::Z].into();
+        let cube_corners: Vec<DVec3> = (0..8)
+            .map(|i| {
+                DVec3::new(
+                    if i & 1 == 0 { -1.0 } else { 1.0 },
+                    if i & 2 == 0 { -1.0 } else { 1.0 },
+                    if i & 4 == 0 { -1.0 } else { 1.0 },
+                )
+            })
+            .collect();
         // Chart centres are the face centres, one each.
         let mut centres = split.chart_centres();
         for c in &face_centres {
-            let i = centres.iter().position(|p| p.distance(*c) < 1e-12).unwrap_or_else(|| panic!("no centre at {c}"));
+            let i = centres
+                .iter()
+                .position(|p| p.distance(*c) < 1e-12)
+                .unwrap_or_else(|| panic!("no centre at {c}"));
             centres.remove(i);
         }
         // Near-maximal samples cluster at exactly those points (and nowhere else).
@@ -145,18 +189,27 @@ fn cube_has_six_cdf_maxima_at_face_centres_and_eight_dcdf_maxima_at_corners() {
         for i in 0..s.len() {
             let p = DVec3::from(s.position[i].map(|v| v as f64));
             if s.cdf[i] > 0.9 {
-                let j = face_centres.iter().position(|c| c.distance(p) < 0.15).unwrap_or_else(|| panic!("cdf {} at {p}", s.cdf[i]));
+                let j = face_centres
+                    .iter()
+                    .position(|c| c.distance(p) < 0.15)
+                    .unwrap_or_else(|| panic!("cdf {} at {p}", s.cdf[i]));
                 hit_c[j] = true;
             }
             if s.dcdf[i] > 0.9 {
-                let j = cube_corners.iter().position(|c| c.distance(p) < 0.15).unwrap_or_else(|| panic!("dcdf {} at {p}", s.dcdf[i]));
+                let j = cube_corners
+                    .iter()
+                    .position(|c| c.distance(p) < 0.15)
+                    .unwrap_or_else(|| panic!("dcdf {} at {p}", s.dcdf[i]));
                 hit_d[j] = true;
             }
         }
         assert!(hit_c.iter().all(|&h| h) && hit_d.iter().all(|&h| h), "{hit_c:?} {hit_d:?}");
         // Normals keep the mesh's outward orientation in mirrored subcharts too.
         for i in 0..s.len() {
-            let (p, n) = (DVec3::from(s.position[i].map(|v| v as f64)), DVec3::from(s.normal[i].map(|v| v as f64)));
+            let (p, n) = (
+                DVec3::from(s.position[i].map(|v| v as f64)),
+                DVec3::from(s.normal[i].map(|v| v as f64)),
+            );
             assert!(p.dot(n) > 0.99, "inward normal {n} at {p}");
         }
         // Vertex values: DCDF = 1 exactly at the 8 corners; CDF = 1 at the 6 centre vertices (k even).
@@ -166,10 +219,14 @@ fn cube_has_six_cdf_maxima_at_face_centres_and_eight_dcdf_maxima_at_corners() {
         for v in corners_at_one {
             assert!(cube_corners.iter().any(|c| c.distance(mesh.positions[v]) < 1e-12));
         }
-        assert_eq!(vc.iter().filter(|&&c| (c - 1.0).abs() < 1e-12).count(), if k % 2 == 0 { 6 } else { 0 });
+        assert_eq!(
+            vc.iter().filter(|&&c| (c - 1.0).abs() < 1e-12).count(),
+            if k % 2 == 0 { 6 } else { 0 }
+        );
         // Chart boundaries are the cube's edges: CDF 0 at every vertex on them, > 0 elsewhere.
         for (v, p) in mesh.positions.iter().enumerate() {
-            let on_edge = [p.x, p.y, p.z].iter().filter(|c| (c.abs() - 1.0).abs() < 1e-12).count() >= 2;
+            let on_edge =
+                [p.x, p.y, p.z].iter().filter(|c| (c.abs() - 1.0).abs() < 1e-12).count() >= 2;
             assert_eq!(vc[v] == 0.0, on_edge, "vertex {p}: cdf {}", vc[v]);
         }
     }
@@ -188,7 +245,9 @@ fn uv_recovered_from_cdf_and_dcdf_up_to_the_branch() {
         let p = a * (1.0 - s) + b * (s * (1.0 - r2)) + c * (s * r2);
         let f = split.evaluate(t as u32, p, 0);
         let br = uv_branches(f.cdf, f.dcdf);
-        let ok = br.iter().any(|uv| (uv[0] - f.coords[0]).abs() < 1e-12 && (uv[1] - f.coords[1]).abs() < 1e-12);
+        let ok = br
+            .iter()
+            .any(|uv| (uv[0] - f.coords[0]).abs() < 1e-12 && (uv[1] - f.coords[1]).abs() < 1e-12);
         assert!(ok, "coords {:?} vs branches {br:?}", f.coords);
         // Off the diagonal the branch is decided by which coordinate is larger.
         if (f.coords[0] - f.coords[1]).abs() > 1e-9 {
@@ -209,8 +268,10 @@ fn densification_multiplies_cdf_maxima() {
         let mut c = 0;
         for a in 0..=steps {
             for b in 0..=steps {
-                let (x, y) = (-1.0 + 2.0 * a as f64 / steps as f64, -1.0 + 2.0 * b as f64 / steps as f64);
-                let (i, j) = ((((x + 1.0) * 2.0) as usize).min(3), (((y + 1.0) * 2.0) as usize).min(3));
+                let (x, y) =
+                    (-1.0 + 2.0 * a as f64 / steps as f64, -1.0 + 2.0 * b as f64 / steps as f64);
+                let (i, j) =
+                    ((((x + 1.0) * 2.0) as usize).min(3), (((y + 1.0) * 2.0) as usize).min(3));
                 if at(&split, j * 4 + i, DVec3::new(x, y, 0.0), n).cdf > 1.0 - 1e-9 {
                     c += 1;
                 }
@@ -257,7 +318,13 @@ fn offsets_of_samples_reach_centres_and_corners() {
         assert!((k.abs() - DVec3::ONE).length() < 1e-5, "corner {k}");
         // The own corner is, of the four corners of that cube face, the one nearest to p.
         let face_corners: Vec<DVec3> = (0..8)
-            .map(|b| DVec3::new(if b & 1 == 0 { -1.0 } else { 1.0 }, if b & 2 == 0 { -1.0 } else { 1.0 }, if b & 4 == 0 { -1.0 } else { 1.0 }))
+            .map(|b| {
+                DVec3::new(
+                    if b & 1 == 0 { -1.0 } else { 1.0 },
+                    if b & 2 == 0 { -1.0 } else { 1.0 },
+                    if b & 4 == 0 { -1.0 } else { 1.0 },
+                )
+            })
             .filter(|q| q.dot(c) > 0.5)
             .collect();
         assert_eq!(face_corners.len(), 4);
@@ -292,7 +359,10 @@ fn sampling_is_deterministic_and_fps_starts_at_zero() {
 #[test]
 fn non_quad_input_is_a_typed_error() {
     let tri = PolyMesh::from_faces(vec![DVec3::ZERO, DVec3::X, DVec3::Y], [[0u32, 1, 2]]);
-    assert_eq!(ChartSplit::from_quad_mesh(&tri, 130.0).unwrap_err(), CdfError::NotQuad { face: 0, degree: 3 });
+    assert_eq!(
+        ChartSplit::from_quad_mesh(&tri, 130.0).unwrap_err(),
+        CdfError::NotQuad { face: 0, degree: 3 }
+    );
     assert_eq!(ChartSplit::from_quad_mesh(&PolyMesh::new(), 130.0).unwrap_err(), CdfError::Empty);
 }
 
@@ -319,12 +389,20 @@ fn charts_sharing_corners_are_the_ones_plain_fields_cannot_describe() {
     // Distinct corner sets: a grid, a cube, an L-shaped polycube.
     for mesh in [square(3), shapes::cube(2), shapes::l_polycube(2)] {
         let split = ChartSplit::from_quad_mesh(&mesh, DEFAULT_SHARP_ANGLE_DEG).unwrap();
-        assert!(charts_sharing_corners(&split.charts).iter().all(|&s| !s), "{} charts", split.charts.len());
+        assert!(
+            charts_sharing_corners(&split.charts).iter().all(|&s| !s),
+            "{} charts",
+            split.charts.len()
+        );
     }
     // A one-chart band and a one-chart torus repeat their own corners.
     for mesh in [shapes::cylinder(16, 4, 1.0, 2.0), shapes::torus(16, 8, 1.0, 0.3)] {
         let split = ChartSplit::from_quad_mesh(&mesh, DEFAULT_SHARP_ANGLE_DEG).unwrap();
         let shares = charts_sharing_corners(&split.charts);
-        assert!(!shares.is_empty() && shares.iter().all(|&s| s), "{} charts: {shares:?}", split.charts.len());
+        assert!(
+            !shares.is_empty() && shares.iter().all(|&s| s),
+            "{} charts: {shares:?}",
+            split.charts.len()
+        );
     }
 }

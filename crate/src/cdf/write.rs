@@ -86,16 +86,17 @@ pub fn to_safetensors(
     metadata: HashMap<String, String>,
 ) -> Result<Vec<u8>, CdfError> {
     let mut owned: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = Vec::new();
-    let add_all = |suffix: &str, s: &FieldSamples, owned: &mut Vec<(String, Dtype, Vec<usize>, Vec<u8>)>| {
-        let n = s.len();
-        owned.push((format!("cdf{suffix}"), Dtype::F32, vec![n, 1], bytes1(&s.cdf)));
-        owned.push((format!("dcdf{suffix}"), Dtype::F32, vec![n, 1], bytes1(&s.dcdf)));
-        for (name, v) in s.vectors() {
-            owned.push((format!("{name}{suffix}"), Dtype::F32, vec![n, 3], bytes3(v)));
-        }
-        let face: Vec<u8> = s.face.iter().flat_map(|&f| (f as i64).to_le_bytes()).collect();
-        owned.push((format!("face{suffix}"), Dtype::I64, vec![n], face));
-    };
+    let add_all =
+        |suffix: &str, s: &FieldSamples, owned: &mut Vec<(String, Dtype, Vec<usize>, Vec<u8>)>| {
+            let n = s.len();
+            owned.push((format!("cdf{suffix}"), Dtype::F32, vec![n, 1], bytes1(&s.cdf)));
+            owned.push((format!("dcdf{suffix}"), Dtype::F32, vec![n, 1], bytes1(&s.dcdf)));
+            for (name, v) in s.vectors() {
+                owned.push((format!("{name}{suffix}"), Dtype::F32, vec![n, 3], bytes3(v)));
+            }
+            let face: Vec<u8> = s.face.iter().flat_map(|&f| (f as i64).to_le_bytes()).collect();
+            owned.push((format!("face{suffix}"), Dtype::I64, vec![n], face));
+        };
     add_all("", s, &mut owned);
     let mut sizes = fps_sizes.to_vec();
     sizes.sort_unstable();
@@ -111,7 +112,8 @@ pub fn to_safetensors(
     }
     let mut views = Vec::with_capacity(owned.len());
     for (name, dtype, shape, data) in &owned {
-        let view = TensorView::new(*dtype, shape.clone(), data).map_err(|e| CdfError::Write(format!("safetensors: {e:?}")))?;
+        let view = TensorView::new(*dtype, shape.clone(), data)
+            .map_err(|e| CdfError::Write(format!("safetensors: {e:?}")))?;
         views.push((name.clone(), view));
     }
     let meta = if metadata.is_empty() { None } else { Some(metadata) };
@@ -153,7 +155,13 @@ mod tests {
     fn safetensors_carry_the_published_feature_names() {
         let (_, s) = samples();
         let idx = farthest_point_sampling(&s.position, 16).unwrap();
-        let bytes = to_safetensors(&s, &idx, &[16, 4], HashMap::from([("seed".to_owned(), "0".to_owned())])).unwrap();
+        let bytes = to_safetensors(
+            &s,
+            &idx,
+            &[16, 4],
+            HashMap::from([("seed".to_owned(), "0".to_owned())]),
+        )
+        .unwrap();
         let st = SafeTensors::deserialize(&bytes).unwrap();
         let mut names = vec!["xyz", "normal", "cdf", "dcdf", "gcdf", "gdcdf", "face"];
         names.extend(OFFSET_NAMES);
@@ -177,7 +185,8 @@ mod tests {
         assert_eq!(st.tensor("fps_index_16").unwrap().shape(), &[16]);
         // The 4-point set is the prefix of the 16-point ordering, i.e. the 4-point FPS.
         let four = st.tensor("fps_index_4").unwrap();
-        let got: Vec<i64> = four.data().chunks(8).map(|b| i64::from_le_bytes(b.try_into().unwrap())).collect();
+        let got: Vec<i64> =
+            four.data().chunks(8).map(|b| i64::from_le_bytes(b.try_into().unwrap())).collect();
         let want = farthest_point_sampling(&s.position, 4).unwrap();
         assert_eq!(got, want.iter().map(|&i| i as i64).collect::<Vec<_>>());
         assert!(to_safetensors(&s, &idx, &[17], HashMap::new()).is_err());

@@ -103,7 +103,8 @@ impl Real {
 impl std::fmt::Display for Real {
     /// Interval notation: `(0, 180]`.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let (open, close) = (if self.lo_open { '(' } else { '[' }, if self.hi_open { ')' } else { ']' });
+        let (open, close) =
+            (if self.lo_open { '(' } else { '[' }, if self.hi_open { ')' } else { ']' });
         write!(f, "{open}{}, {}{close}", self.lo, self.hi)
     }
 }
@@ -113,7 +114,12 @@ impl TypedValueParser for Real {
 
     /// Delegates to clap's parser of plain functions, so the message names the option and the
     /// value the way every other clap error does.
-    fn parse_ref(&self, cmd: &clap::Command, arg: Option<&clap::Arg>, value: &OsStr) -> Result<f64, clap::Error> {
+    fn parse_ref(
+        &self,
+        cmd: &clap::Command,
+        arg: Option<&clap::Arg>,
+        value: &OsStr,
+    ) -> Result<f64, clap::Error> {
         let real = *self;
         let parse = move |text: &str| real.parse(text);
         parse.parse_ref(cmd, arg, value)
@@ -152,16 +158,28 @@ mod tests {
 
     #[test]
     fn counts_are_bounded_when_parsed() {
-        let cmd = clap::Command::new("t").arg(clap::Arg::new("n").long("n").value_parser(count(1, MAX_SAMPLES)));
-        let get = |v: &str| cmd.clone().try_get_matches_from(["t", &format!("--n={v}")]).map(|m| *m.get_one::<usize>("n").unwrap());
+        let cmd = clap::Command::new("t")
+            .arg(clap::Arg::new("n").long("n").value_parser(count(1, MAX_SAMPLES)));
+        let get = |v: &str| {
+            cmd.clone()
+                .try_get_matches_from(["t", &format!("--n={v}")])
+                .map(|m| *m.get_one::<usize>("n").unwrap())
+        };
         assert_eq!(get("10000000").unwrap(), 10_000_000);
         for bad in ["0", "10000001", "1000000000000", "1e12", "-1", "nan"] {
             let e = get(bad).unwrap_err();
             assert_eq!(e.kind(), clap::error::ErrorKind::ValueValidation, "{bad}");
-            assert!(e.to_string().contains(&format!("invalid value '{bad}' for '--n <n>'")), "{bad}: {e}");
+            assert!(
+                e.to_string().contains(&format!("invalid value '{bad}' for '--n <n>'")),
+                "{bad}: {e}"
+            );
         }
-        let cmd = clap::Command::new("t").arg(clap::Arg::new("a").long("a").value_parser(ANGLE_DEG));
+        let cmd =
+            clap::Command::new("t").arg(clap::Arg::new("a").long("a").value_parser(ANGLE_DEG));
         let e = cmd.try_get_matches_from(["t", "--a", "nan"]).unwrap_err();
-        assert!(e.to_string().contains("invalid value 'nan' for '--a <a>': nan is not a finite number"), "{e}");
+        assert!(
+            e.to_string().contains("invalid value 'nan' for '--a <a>': nan is not a finite number"),
+            "{e}"
+        );
     }
 }

@@ -5,11 +5,14 @@
 //! sample under the published feature names, plus `_fps_K` subsets for each K of `--fps`.
 
 use super::args::{self, MAX_SAMPLES};
-use super::UserError;
-use squadgen::cdf::write::{to_csv, to_safetensors, vertex_attributes, ColorField};
-use squadgen::cdf::densify::MAX_DENSIFY;
-use squadgen::cdf::{farthest_point_sampling, prepare_quad_mesh, ChartSplit, DEFAULT_SAMPLES, DEFAULT_SHARP_ANGLE_DEG};
 use super::input::read_surface;
+use super::UserError;
+use squadgen::cdf::densify::MAX_DENSIFY;
+use squadgen::cdf::write::{to_csv, to_safetensors, vertex_attributes, ColorField};
+use squadgen::cdf::{
+    farthest_point_sampling, prepare_quad_mesh, ChartSplit, DEFAULT_SAMPLES,
+    DEFAULT_SHARP_ANGLE_DEG,
+};
 use squadgen::io::write_mesh_path;
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -71,7 +74,11 @@ pub fn run(args: &CdfArgs) -> Result<ExitCode, UserError> {
         Some("ply") => Output::Ply,
         Some("csv") => Output::Csv,
         Some("safetensors") => Output::Safetensors,
-        _ => return Err(UserError(format!("{out_name}: output must end in .ply, .csv or .safetensors"))),
+        _ => {
+            return Err(UserError(format!(
+                "{out_name}: output must end in .ply, .csv or .safetensors"
+            )))
+        }
     };
     let fps_max = args.fps.iter().copied().max();
     if let Some(k) = fps_max {
@@ -81,20 +88,29 @@ pub fn run(args: &CdfArgs) -> Result<ExitCode, UserError> {
     }
     let file = args.mesh.display().to_string();
     let input = read_surface(&args.mesh)?;
-    let prepared = prepare_quad_mesh(&input, args.repair).map_err(|e| UserError(format!("{file}: {e}")))?;
+    let prepared =
+        prepare_quad_mesh(&input, args.repair).map_err(|e| UserError(format!("{file}: {e}")))?;
     for line in &prepared.repairs {
         eprintln!("squadgen: {file}: {line}");
     }
     let mesh = prepared.mesh;
-    let split = ChartSplit::from_quad_mesh(&mesh, args.sharp_angle).map_err(|e| UserError(format!("{file}: {e}")))?;
+    let split = ChartSplit::from_quad_mesh(&mesh, args.sharp_angle)
+        .map_err(|e| UserError(format!("{file}: {e}")))?;
     match kind {
         Output::Ply => {
-            let color = if args.color == ColorArg::Cdf { ColorField::Cdf } else { ColorField::Dcdf };
+            let color =
+                if args.color == ColorArg::Cdf { ColorField::Cdf } else { ColorField::Dcdf };
             write_mesh_path(&args.output, &mesh, &vertex_attributes(&split, args.densify, color))?;
-            println!("{file}: {} charts; {} vertices with cdf/dcdf written to {out_name}", split.charts.len(), mesh.num_vertices());
+            println!(
+                "{file}: {} charts; {} vertices with cdf/dcdf written to {out_name}",
+                split.charts.len(),
+                mesh.num_vertices()
+            );
         }
         Output::Csv | Output::Safetensors => {
-            let samples = split.sample(args.samples, args.seed, args.densify).map_err(|e| UserError(format!("{file}: {e}")))?;
+            let samples = split
+                .sample(args.samples, args.seed, args.densify)
+                .map_err(|e| UserError(format!("{file}: {e}")))?;
             let fps = match fps_max {
                 Some(k) => Some(farthest_point_sampling(&samples.position, k)?),
                 None => None,
@@ -113,9 +129,14 @@ pub fn run(args: &CdfArgs) -> Result<ExitCode, UserError> {
                 ]);
                 to_safetensors(&samples, fps.as_deref().unwrap_or(&[]), &args.fps, meta)?
             };
-            std::fs::write(&args.output, bytes).map_err(|e| UserError(format!("{out_name}: {e}")))?;
+            std::fs::write(&args.output, bytes)
+                .map_err(|e| UserError(format!("{out_name}: {e}")))?;
             let rows = fps.as_ref().map_or(samples.len(), |f| f.len());
-            let what = if matches!(kind, Output::Csv) { format!("{rows} rows") } else { format!("{} samples", samples.len()) };
+            let what = if matches!(kind, Output::Csv) {
+                format!("{rows} rows")
+            } else {
+                format!("{} samples", samples.len())
+            };
             println!("{file}: {} charts; {what} written to {out_name}", split.charts.len());
         }
     }

@@ -2,9 +2,9 @@
 //! defaults): recovers quads in every input, judges each component, writes the accepted ones as
 //! normalised OBJ files and one `DIR/manifest.tsv` row per component.
 
-use super::{print_json, UserError};
 use super::args::{self, MAX_MESH_FACES};
 use super::input::read_surface;
+use super::{print_json, UserError};
 use squadgen::io::{write_mesh_path, MeshAttributes};
 use squadgen::recover::curate::{judge, CurateOptions, Deduplicator, Reason};
 use squadgen::recover::{recover, RecoverOptions};
@@ -56,15 +56,23 @@ struct CurateJson {
 
 /// Runs `curate`.
 pub fn run(args: &CurateArgs) -> Result<ExitCode, UserError> {
-    let opts = CurateOptions { min_faces: args.min_faces, min_loop_simplicity: args.min_loop_simplicity, ..CurateOptions::default() };
-    std::fs::create_dir_all(&args.output).map_err(|e| UserError(format!("{}: {e}", args.output.display())))?;
+    let opts = CurateOptions {
+        min_faces: args.min_faces,
+        min_loop_simplicity: args.min_loop_simplicity,
+        ..CurateOptions::default()
+    };
+    std::fs::create_dir_all(&args.output)
+        .map_err(|e| UserError(format!("{}: {e}", args.output.display())))?;
     let mut dedup = Deduplicator::default();
     let mut rows = Vec::new();
     for input in &args.inputs {
         let source = input.display().to_string();
         let mesh = read_surface(input)?;
-        let r = recover(&mesh, &RecoverOptions::default()).map_err(|e| UserError(format!("{source}: {e}")))?;
-        let stem = input.file_stem().map_or_else(|| "mesh".to_owned(), |s| s.to_string_lossy().into_owned());
+        let r = recover(&mesh, &RecoverOptions::default())
+            .map_err(|e| UserError(format!("{source}: {e}")))?;
+        let stem = input
+            .file_stem()
+            .map_or_else(|| "mesh".to_owned(), |s| s.to_string_lossy().into_owned());
         for (i, comp) in r.components.iter().enumerate() {
             let mut v = judge(comp, &opts);
             dedup.check(&mut v);
@@ -74,7 +82,15 @@ pub fn run(args: &CurateArgs) -> Result<ExitCode, UserError> {
                     write_mesh_path(&path, m, &MeshAttributes::default())?;
                 }
             }
-            rows.push(Row { source: source.clone(), component: i, accepted: v.accepted(), reason: v.reason.as_str(), faces: v.faces, charts: v.charts, s_l: v.s_l });
+            rows.push(Row {
+                source: source.clone(),
+                component: i,
+                accepted: v.accepted(),
+                reason: v.reason.as_str(),
+                faces: v.faces,
+                charts: v.charts,
+                s_l: v.s_l,
+            });
         }
         // Submeshes preprocessing discarded are numbered after the kept ones.
         for (k, d) in r.preprocess.dropped.iter().enumerate() {
@@ -93,15 +109,32 @@ pub fn run(args: &CurateArgs) -> Result<ExitCode, UserError> {
     for r in &rows {
         let charts = r.charts.map_or(String::new(), |c| c.to_string());
         let s_l = r.s_l.map_or(String::new(), |s| format!("{s:.6}"));
-        let _ = writeln!(tsv, "{}\t{}\t{}\t{}\t{}\t{}\t{}", r.source, r.component, r.accepted, r.reason, r.faces, charts, s_l);
+        let _ = writeln!(
+            tsv,
+            "{}\t{}\t{}\t{}\t{}\t{}\t{}",
+            r.source, r.component, r.accepted, r.reason, r.faces, charts, s_l
+        );
     }
     let manifest = args.output.join("manifest.tsv");
-    std::fs::write(&manifest, tsv).map_err(|e| UserError(format!("{}: {e}", manifest.display())))?;
+    std::fs::write(&manifest, tsv)
+        .map_err(|e| UserError(format!("{}: {e}", manifest.display())))?;
     let accepted = rows.iter().filter(|r| r.accepted).count();
     if args.json {
-        print_json(&CurateJson { inputs: args.inputs.len(), components: rows.len(), accepted, manifest: manifest.display().to_string(), rows })?;
+        print_json(&CurateJson {
+            inputs: args.inputs.len(),
+            components: rows.len(),
+            accepted,
+            manifest: manifest.display().to_string(),
+            rows,
+        })?;
     } else {
-        println!("{} inputs, {} components, {} accepted -> {}", args.inputs.len(), rows.len(), accepted, manifest.display());
+        println!(
+            "{} inputs, {} components, {} accepted -> {}",
+            args.inputs.len(),
+            rows.len(),
+            accepted,
+            manifest.display()
+        );
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -4,11 +4,13 @@
 //! safetensors). TRI_MESH is used as the discretisation as is (the fields belong to its faces);
 //! the work is in `squadgen::extract::pipeline`.
 
-use super::{print_json, UserError};
-use squadgen::extract::StageSeconds;
-use squadgen::extract::{extract_quad_mesh_reporting, ExtractOptions, ExtractReport, FileFields, Stage};
 use super::args::{self, MAX_LEVELS, MAX_REFINED_FACES, MAX_RING_SIZE, MAX_SMOOTH};
 use super::input::read_surface;
+use super::{print_json, UserError};
+use squadgen::extract::StageSeconds;
+use squadgen::extract::{
+    extract_quad_mesh_reporting, ExtractOptions, ExtractReport, FileFields, Stage,
+};
 use squadgen::io::{write_mesh_path, MeshAttributes};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -112,13 +114,20 @@ pub fn run(args: &ExtractArgs) -> Result<ExitCode, UserError> {
         return Err(at(&"not a triangle mesh (the fields are read per triangle)"));
     }
     let (tri, _) = poly.triangulated();
-    let bytes = std::fs::read(&args.fields).map_err(|e| UserError(format!("{}: {e}", args.fields.display())))?;
-    let fat = |e: squadgen::extract::ExtractError| UserError(format!("{}: {e}", args.fields.display()));
-    let name = args.fields.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let fields = FileFields::from_named_bytes(&name, &bytes, tri.num_triangles(), tri.num_vertices()).map_err(fat)?;
+    let bytes = std::fs::read(&args.fields)
+        .map_err(|e| UserError(format!("{}: {e}", args.fields.display())))?;
+    let fat =
+        |e: squadgen::extract::ExtractError| UserError(format!("{}: {e}", args.fields.display()));
+    let name =
+        args.fields.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let fields =
+        FileFields::from_named_bytes(&name, &bytes, tri.num_triangles(), tri.num_vertices())
+            .map_err(fat)?;
     let options = ExtractOptions { discretize: None, ..options };
     let log = args.stages.stage_log();
-    let (x, densify) = extract_with_retries(&tri, &fields, &options, &|stage: Stage| log.line(stage)).map_err(|e| at(&e))?;
+    let (x, densify) =
+        extract_with_retries(&tri, &fields, &options, &|stage: Stage| log.line(stage))
+            .map_err(|e| at(&e))?;
     write_mesh_path(&args.output, &x.mesh, &MeshAttributes::default())?;
     let out = ExtractReport::new(&tri, &x).map_err(|e| at(&e))?;
     if args.json {
@@ -128,7 +137,10 @@ pub fn run(args: &ExtractArgs) -> Result<ExitCode, UserError> {
     println!("{} + {} -> {}", args.mesh.display(), args.fields.display(), args.output.display());
     println!("  triangles           {}", out.triangles);
     println!("  clusters            {} (layout faces {})", out.clusters, out.layout_faces);
-    println!("  refinement levels   {} (folded charts re-placed: {})", out.levels, out.unfolded_charts);
+    println!(
+        "  refinement levels   {} (folded charts re-placed: {})",
+        out.levels, out.unfolded_charts
+    );
     if densify > 0 {
         println!("  densified fields    factor {densify} (the plain fields' clusters form no polygon layout)");
     }
@@ -158,7 +170,8 @@ fn extract_with_retries(
         Err(e @ ExtractError::Layout(_)) => e,
         other => return other.map(|x| (x, 0)),
     };
-    let dense_options = ExtractOptions { cluster: densified_options(&options.cluster), ..options.clone() };
+    let dense_options =
+        ExtractOptions { cluster: densified_options(&options.cluster), ..options.clone() };
     for n in [1, 2] {
         let dense = FileFields { values: densify_fields(&fields.values, n), inv_t: fields.inv_t };
         if let Ok(x) = extract_quad_mesh_reporting(tri, &dense, &dense_options, report) {

@@ -37,13 +37,22 @@ pub fn run(args: &InfoArgs) -> Result<ExitCode, UserError> {
 fn print_text(file: &str, s: &MeshSummary) {
     println!("{file}");
     println!("  vertices            {} ({} unreferenced)", s.vertices, s.unreferenced_vertices);
-    println!("  faces               {} ({} triangles, {} quads, {} polygons)", s.faces, s.triangles, s.quads, s.polygons);
-    println!("  edges               {} ({} boundary, {} non-manifold)", s.edges, s.boundary_edges, s.non_manifold_edges);
+    println!(
+        "  faces               {} ({} triangles, {} quads, {} polygons)",
+        s.faces, s.triangles, s.quads, s.polygons
+    );
+    println!(
+        "  edges               {} ({} boundary, {} non-manifold)",
+        s.edges, s.boundary_edges, s.non_manifold_edges
+    );
     println!("  boundary loops      {}", s.boundary_loops);
     println!("  components          {}", s.components);
     let genus = match MeshInfo::new(file, s).genus {
         serde_json::Value::Array(per) => {
-            let per: Vec<String> = per.iter().map(|g| if g.is_null() { "undefined".into() } else { g.to_string() }).collect();
+            let per: Vec<String> = per
+                .iter()
+                .map(|g| if g.is_null() { "undefined".into() } else { g.to_string() })
+                .collect();
             format!("per component {}", per.join(", "))
         }
         serde_json::Value::Null => "undefined (not an orientable manifold surface)".to_owned(),

@@ -2,8 +2,8 @@
 //! the paper's section 8 layout metrics (S_l, N_c, N_I, SJ, d_h) with QuadQuality's conventions.
 //! Argument parsing and printing only; the work is in `squadgen::metrics`.
 
-use super::{print_json, UserError};
 use super::input::read_surface;
+use super::{print_json, UserError};
 use squadgen::io::{write_ply, MeshAttributes};
 use squadgen::metrics::{analyze, ComplexMode, ComponentMetrics, MetricsOptions};
 use std::path::PathBuf;
@@ -60,7 +60,10 @@ pub fn run(args: &MetricsArgs) -> Result<ExitCode, UserError> {
         return Ok(ExitCode::SUCCESS);
     }
     println!("file: {}", args.mesh.display());
-    println!("chart mode: {}", if args.layout_mode { "layout (4-sided disks)" } else { "evaluation (QuadQuality)" });
+    println!(
+        "chart mode: {}",
+        if args.layout_mode { "layout (4-sided disks)" } else { "evaluation (QuadQuality)" }
+    );
     print_metrics(&metrics.totals);
     match metrics.hausdorff {
         Some(d) => println!("hausdorff (ref bbox diagonals): {d:.6}"),
@@ -79,7 +82,10 @@ fn print_metrics(m: &ComponentMetrics) {
     println!("faces: {} (quads {}, non-quads {})", m.faces, m.quads, m.non_quads);
     println!("irregular vertices (N_I): {}", m.irregular_vertices);
     println!("charts (N_c): {}", m.charts);
-    println!("S_fl {:.6}  S_el {:.6}  S_l {:.6}   (simple: no self-intersection, rotation index <= 1.1)", m.s_fl, m.s_el, m.s_l);
+    println!(
+        "S_fl {:.6}  S_el {:.6}  S_l {:.6}   (simple: no self-intersection, rotation index <= 1.1)",
+        m.s_fl, m.s_el, m.s_l
+    );
     println!(
         "paper variant (rotation index <= 1): S_fl {:.6}  S_el {:.6}  S_l {:.6}",
         m.paper.s_fl, m.paper.s_el, m.paper.s_l

@@ -11,12 +11,12 @@ mod extract;
 mod info;
 mod input;
 mod metrics;
-mod recover;
-mod roundtrip;
 #[cfg(feature = "nets")]
 mod nets;
+mod recover;
 #[cfg(feature = "nets")]
 mod remesh;
+mod roundtrip;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -141,19 +141,52 @@ mod tests {
     #[test]
     fn numeric_options_are_checked_when_parsed() {
         for (args, wrong) in [
-            (&["cdf", "m.obj", "-o", "o.ply", "--sharp-angle", "nan"][..], "nan is not a finite number"),
+            (
+                &["cdf", "m.obj", "-o", "o.ply", "--sharp-angle", "nan"][..],
+                "nan is not a finite number",
+            ),
             (&["cdf", "m.obj", "-o", "o.ply", "--sharp-angle", "0"], "0 is not in (0, 180]"),
-            (&["cdf", "m.obj", "-o", "o.ply", "--samples", "1000000000000"], "1000000000000 is not in 1..=10000000"),
+            (
+                &["cdf", "m.obj", "-o", "o.ply", "--samples", "1000000000000"],
+                "1000000000000 is not in 1..=10000000",
+            ),
             (&["cdf", "m.obj", "-o", "o.ply", "--fps", "16,0"], "0 is not in 1..=10000000"),
             (&["cdf", "m.obj", "-o", "o.ply", "--densify", "65"], "65 is not in 0..=64"),
-            (&["curate", "m.obj", "-o", "d", "--min-loop-simplicity", "1.5"], "1.5 is not in [0, 1]"),
+            (
+                &["curate", "m.obj", "-o", "d", "--min-loop-simplicity", "1.5"],
+                "1.5 is not in [0, 1]",
+            ),
             (&["curate", "m.obj", "-o", "d", "--min-faces", "0"], "0 is not in 1..=4294967295"),
-            (&["extract", "m.obj", "--fields", "f.npz", "-o", "o.obj", "--threshold", "1"], "1 is not in [0, 1)"),
-            (&["extract", "m.obj", "--fields", "f.npz", "-o", "o.obj", "--ring-size", "0"], "0 is not in 1..=64"),
-            (&["extract", "m.obj", "--fields", "f.npz", "-o", "o.obj", "--max-faces", "99999999999"], "is not in 1..=10000000"),
-            (&["roundtrip", "m.obj", "-o", "o.obj", "--noise", "inf"], "inf is not a finite number"),
+            (
+                &["extract", "m.obj", "--fields", "f.npz", "-o", "o.obj", "--threshold", "1"],
+                "1 is not in [0, 1)",
+            ),
+            (
+                &["extract", "m.obj", "--fields", "f.npz", "-o", "o.obj", "--ring-size", "0"],
+                "0 is not in 1..=64",
+            ),
+            (
+                &[
+                    "extract",
+                    "m.obj",
+                    "--fields",
+                    "f.npz",
+                    "-o",
+                    "o.obj",
+                    "--max-faces",
+                    "99999999999",
+                ],
+                "is not in 1..=10000000",
+            ),
+            (
+                &["roundtrip", "m.obj", "-o", "o.obj", "--noise", "inf"],
+                "inf is not a finite number",
+            ),
             (&["roundtrip", "m.obj", "-o", "o.obj", "--chart-side=-1"], "-1 is not in (0, 1]"),
-            (&["roundtrip", "m.obj", "-o", "o.obj", "--edges-across", "1e400"], "1e400 is not a finite number"),
+            (
+                &["roundtrip", "m.obj", "-o", "o.obj", "--edges-across", "1e400"],
+                "1e400 is not a finite number",
+            ),
             (&["roundtrip", "m.obj", "-o", "o.obj", "--levels", "17"], "17 is not in 0..=16"),
         ] {
             let e = parse(args).err().unwrap_or_else(|| panic!("{args:?} parsed"));

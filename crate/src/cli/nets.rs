@@ -67,10 +67,7 @@ fn info(config: &str, json: bool) -> Result<ExitCode, String> {
     let cfg = NetsConfig::resolve(config).map_err(|e| e.to_string())?;
     let info = nets_info(&cfg).map_err(|e| e.to_string())?;
     if json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&info).map_err(|e| e.to_string())?
-        );
+        println!("{}", serde_json::to_string_pretty(&info).map_err(|e| e.to_string())?);
         return Ok(ExitCode::SUCCESS);
     }
     println!("config: {}", info.config);
@@ -80,34 +77,21 @@ fn info(config: &str, json: bool) -> Result<ExitCode, String> {
             println!("  {p}: {}", thousands(*n));
         }
         for g in &m.groups {
-            println!(
-                "    {:<40} {:>5} tensors {:>14}",
-                g.path,
-                g.tensors,
-                thousands(g.params)
-            );
+            println!("    {:<40} {:>5} tensors {:>14}", g.path, g.tensors, thousands(g.params));
         }
     }
     Ok(ExitCode::SUCCESS)
 }
 
 fn check(dir: &std::path::Path, backend: &str, json: bool) -> Result<ExitCode, String> {
-    let kind: BackendKind = backend
-        .parse()
-        .map_err(|e: squadgen_nets::NetsError| e.to_string())?;
+    let kind: BackendKind = backend.parse().map_err(|e: squadgen_nets::NetsError| e.to_string())?;
     let dev = device(kind).map_err(|e| e.to_string())?;
     let fx = Fixtures::from_dir(dir).map_err(|e| e.to_string())?;
     let report = run_parity(&fx, &Ctx::new(dev), backend).map_err(|e| e.to_string())?;
     if json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?
-        );
+        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
     } else {
-        println!(
-            "{:<12} {:<44} {:>11} {:>7}  result",
-            "group", "tensor", "max rel err", "tol"
-        );
+        println!("{:<12} {:<44} {:>11} {:>7}  result", "group", "tensor", "max rel err", "tol");
         for e in &report.entries {
             println!(
                 "{:<12} {:<44} {:>11.3e} {:>7.0e}  {}{}",
@@ -116,11 +100,7 @@ fn check(dir: &std::path::Path, backend: &str, json: bool) -> Result<ExitCode, S
                 e.max_rel,
                 e.tol,
                 if e.pass { "ok" } else { "FAIL" },
-                if e.note.is_empty() {
-                    String::new()
-                } else {
-                    format!("  ({})", e.note)
-                }
+                if e.note.is_empty() { String::new() } else { format!("  ({})", e.note) }
             );
         }
         let failed = report.entries.iter().filter(|e| !e.pass).count();
@@ -132,9 +112,5 @@ fn check(dir: &std::path::Path, backend: &str, json: bool) -> Result<ExitCode, S
             failed
         );
     }
-    Ok(if report.passed() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::FAILURE
-    })
+    Ok(if report.passed() { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }

@@ -1,8 +1,8 @@
 //! `squadgen recover MESH -o OUT.obj [--json]`: loop-aware triangle-to-quad recovery (paper
 //! section 7.1) of any supported mesh file; writes the merged mesh and reports what is left.
 
-use super::{print_json, UserError};
 use super::input::read_surface;
+use super::{print_json, UserError};
 use squadgen::io::{write_mesh_path, MeshAttributes};
 use squadgen::recover::{recover, RecoverOptions, RecoverySummary};
 use std::path::PathBuf;
@@ -34,7 +34,8 @@ struct RecoverJson {
 pub fn run(args: &RecoverArgs) -> Result<ExitCode, UserError> {
     let mesh = read_surface(&args.mesh)?;
     let start = Instant::now();
-    let r = recover(&mesh, &RecoverOptions::default()).map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;
+    let r = recover(&mesh, &RecoverOptions::default())
+        .map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;
     let seconds = start.elapsed().as_secs_f64();
     r.ensure_recovered().map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;
     write_mesh_path(&args.output, &r.mesh(), &MeshAttributes::default())?;
@@ -46,7 +47,10 @@ pub fn run(args: &RecoverArgs) -> Result<ExitCode, UserError> {
         println!("  triangles in        {}", out.summary.triangles_in);
         println!("  quads out           {}", out.summary.quads_out);
         println!("  triangles left      {}", out.summary.triangles_left);
-        println!("  components          {} ({} all-quad)", out.summary.components, out.summary.components_all_quad);
+        println!(
+            "  components          {} ({} all-quad)",
+            out.summary.components, out.summary.components_all_quad
+        );
         for d in &r.preprocess.dropped {
             println!("  dropped submesh     {} faces: {}", d.faces, d.reason);
         }

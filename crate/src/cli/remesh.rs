@@ -12,7 +12,9 @@ use serde::Serialize;
 use squadgen::extract::{extract_quad_mesh_reporting, ExtractOptions, ExtractReport};
 use squadgen::io::{write_mesh_path, MeshAttributes};
 use squadgen::remesh::generate::{generate, Models};
-use squadgen::remesh::{field_safetensors, field_source, prepare, summarize_fields, FieldSummary, Frame, PrepareOptions};
+use squadgen::remesh::{
+    field_safetensors, field_source, prepare, summarize_fields, FieldSummary, Frame, PrepareOptions,
+};
 use squadgen_nets::pipeline::GenerateOptions;
 use squadgen_nets::sampler::Sampler;
 use squadgen_nets::taubin::TaubinParams;
@@ -113,7 +115,10 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
     let (tri, _) = poly.triangulated();
     let log = args.stages.stage_log();
 
-    log.line(format_args!("preparing {} triangles (remeshing, surface samples)", tri.num_triangles()));
+    log.line(format_args!(
+        "preparing {} triangles (remeshing, surface samples)",
+        tri.num_triangles()
+    ));
     let t = Instant::now();
     let mut prep = PrepareOptions { samples: args.samples, ..PrepareOptions::default() };
     prep.discretize.target_fraction = args.target_fraction;
@@ -123,7 +128,8 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
     log.line("loading the networks");
     let t = Instant::now();
     let cfg = NetsConfig::resolve(&args.config).map_err(|e| UserError(format!("--config: {e}")))?;
-    let kind: BackendKind = args.backend.parse().map_err(|e: squadgen_nets::NetsError| UserError(e.to_string()))?;
+    let kind: BackendKind =
+        args.backend.parse().map_err(|e: squadgen_nets::NetsError| UserError(e.to_string()))?;
     let ctx = Ctx::new(squadgen_nets::device(kind).map_err(|e| UserError(e.to_string()))?);
     let models = Models::load(&cfg, &args.vae, &args.sit, &ctx)?;
     let load_s = t.elapsed().as_secs_f64();
@@ -136,18 +142,23 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
         taubin: (!args.no_taubin).then(TaubinParams::default),
         ..GenerateOptions::default()
     };
-    log.line(format_args!("generating fields ({} latents, {} sampler steps)", args.latents, args.steps));
+    log.line(format_args!(
+        "generating fields ({} latents, {} sampler steps)",
+        args.latents, args.steps
+    ));
     let (fields, stats) = generate(&ctx, &models, &inputs, &options)?;
     let generate_s = t.elapsed().as_secs_f64();
     if let Some(path) = &args.fields_out {
-        let bytes = field_safetensors(&inputs.frame, &fields, inputs.queries.len()).map_err(|e| at(&e))?;
+        let bytes =
+            field_safetensors(&inputs.frame, &fields, inputs.queries.len()).map_err(|e| at(&e))?;
         std::fs::write(path, bytes).map_err(|e| UserError(format!("{}: {e}", path.display())))?;
     }
 
     let t = Instant::now();
     let source = field_source(&inputs.frame, &fields, &inputs.surface).map_err(|e| at(&e))?;
     let options = ExtractOptions { discretize: None, ..stage_options };
-    let extracted = extract_quad_mesh_reporting(&inputs.surface, &source, &options, &|stage| log.line(stage));
+    let extracted =
+        extract_quad_mesh_reporting(&inputs.surface, &source, &options, &|stage| log.line(stage));
     let (extraction, extract_error) = match extracted {
         Ok(x) => {
             write_mesh_path(&args.output, &x.mesh, &MeshAttributes::default())?;
@@ -170,31 +181,54 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
         fields: summarize_fields(&fields),
         extraction,
         extract_error,
-        seconds: Seconds { prepare: prepare_s, load: load_s, generate: generate_s, extract: extract_s },
+        seconds: Seconds {
+            prepare: prepare_s,
+            load: load_s,
+            generate: generate_s,
+            extract: extract_s,
+        },
     };
     if args.json {
         print_json(&report)?;
     } else {
         println!("{} -> {}", report.input, args.output.display());
         println!("  config / backend    {} / {}", report.config, report.backend);
-        println!("  samples, queries    {}, {} (remesh: {} vertices)", report.samples, report.queries, report.remeshed_vertices);
-        println!("  sampler             {} ({} velocity evaluations)", report.sampler, report.evaluations);
+        println!(
+            "  samples, queries    {}, {} (remesh: {} vertices)",
+            report.samples, report.queries, report.remeshed_vertices
+        );
+        println!(
+            "  sampler             {} ({} velocity evaluations)",
+            report.sampler, report.evaluations
+        );
         for (k, s) in &report.fields {
-            println!("  field {k:<13} mean {:>10.5}  min {:>10.5}  max {:>10.5}", s.mean, s.min, s.max);
+            println!(
+                "  field {k:<13} mean {:>10.5}  min {:>10.5}  max {:>10.5}",
+                s.mean, s.min, s.max
+            );
         }
         if let Some(x) = &report.extraction {
             let o = &x.output;
-            println!("  faces               {} (quads {}, non-quads {})", o.faces, o.quads, o.non_quads);
+            println!(
+                "  faces               {} (quads {}, non-quads {})",
+                o.faces, o.quads, o.non_quads
+            );
             println!("  charts (N_c)        {}", o.charts);
             println!("  irregular (N_I)     {}", o.irregular_vertices);
         }
         let s = &report.seconds;
-        println!("  seconds             prepare {:.3}  load {:.3}  generate {:.3}  extract {:.3}", s.prepare, s.load, s.generate, s.extract);
+        println!(
+            "  seconds             prepare {:.3}  load {:.3}  generate {:.3}  extract {:.3}",
+            s.prepare, s.load, s.generate, s.extract
+        );
     }
     match &report.extract_error {
         // The fields came out (and were written with --fields-out), but no layout could be
         // extracted from them: the user's weights or settings, not a bug.
-        Some(e) => Err(UserError(format!("{}: extraction from the generated fields: {e}", args.mesh.display()))),
+        Some(e) => Err(UserError(format!(
+            "{}: extraction from the generated fields: {e}",
+            args.mesh.display()
+        ))),
         None => Ok(ExitCode::SUCCESS),
     }
 }

@@ -6,13 +6,13 @@
 
 use super::args;
 use super::extract::{print_seconds, StageArgs};
+use super::input::read_surface;
 use super::{print_json, UserError};
 use squadgen::extract::chart_size::ChartGrading;
-use squadgen::extract::StageSeconds;
-use squadgen::extract::{InputAtOutputFaces, InputSummary, OutputSummary};
 use squadgen::extract::DiscretizeTarget;
+use squadgen::extract::StageSeconds;
 use squadgen::extract::{roundtrip_reporting, RoundTripOptions};
-use super::input::read_surface;
+use squadgen::extract::{InputAtOutputFaces, InputSummary, OutputSummary};
 use squadgen::io::{write_mesh_path, MeshAttributes};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -74,12 +74,21 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
         Some(f) => DiscretizeTarget::ChartSide(f),
         None => DiscretizeTarget::BboxFraction(args.target_fraction),
     };
-    let grading = (args.edges_across > 0.0).then(|| ChartGrading { edges_across: args.edges_across, ..ChartGrading::default() });
+    let grading = (args.edges_across > 0.0)
+        .then(|| ChartGrading { edges_across: args.edges_across, ..ChartGrading::default() });
     let extract = args.stages.options();
     let quad = read_surface(&args.mesh)?;
-    let options = RoundTripOptions { extract, target, grading, noise: args.noise, seed: args.seed, ..RoundTripOptions::default() };
+    let options = RoundTripOptions {
+        extract,
+        target,
+        grading,
+        noise: args.noise,
+        seed: args.seed,
+        ..RoundTripOptions::default()
+    };
     let log = args.stages.stage_log();
-    let r = roundtrip_reporting(&quad, &options, &|stage| log.line(stage)).map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;
+    let r = roundtrip_reporting(&quad, &options, &|stage| log.line(stage))
+        .map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;
     write_mesh_path(&args.output, &r.extraction.mesh, &MeshAttributes::default())?;
     let out = RoundTripJson {
         input: r.input,
@@ -98,14 +107,24 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
     }
     let (i, o) = (&out.input, &out.output);
     println!("{} -> {}", args.mesh.display(), args.output.display());
-    let densify = if out.component_densify.is_empty() { out.densify.to_string() } else { format!("{:?} per part", out.component_densify) };
-    println!("  remeshed triangles  {} (target edge {:.5}, densify {densify})", out.triangles, out.target_edge);
+    let densify = if out.component_densify.is_empty() {
+        out.densify.to_string()
+    } else {
+        format!("{:?} per part", out.component_densify)
+    };
+    println!(
+        "  remeshed triangles  {} (target edge {:.5}, densify {densify})",
+        out.triangles, out.target_edge
+    );
     println!("                      input   output");
     println!("  charts (N_c)        {:<7} {}", i.charts, o.charts);
     println!("  irregular (N_I)     {:<7} {}", i.irregular_vertices, o.irregular_vertices);
     println!("  S_l                 {:<7.4} {:.4}", i.s_l, o.s_l);
     let m = &out.input_at_output_faces;
-    println!("  S_l of the input at the output's resolution: {:.4} ({} levels, {} faces; report only)", m.s_l, m.levels, m.faces);
+    println!(
+        "  S_l of the input at the output's resolution: {:.4} ({} levels, {} faces; report only)",
+        m.s_l, m.levels, m.faces
+    );
     println!("  faces                       {} quads, {} non-quads", o.quads, o.non_quads);
     println!("  hausdorff                   {:.6} (input bbox diagonals)", o.hausdorff);
     println!("  accepted            {}", out.accepted);

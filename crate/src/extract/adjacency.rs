@@ -98,7 +98,9 @@ impl TriAdjacency {
         }
         let nv = mesh.positions.len();
         if let Some(t) = mesh.triangles.iter().position(|t| t.iter().any(|&v| v as usize >= nv)) {
-            return Err(ExtractError::Mesh(format!("triangle {t} has a vertex index out of range")));
+            return Err(ExtractError::Mesh(format!(
+                "triangle {t} has a vertex index out of range"
+            )));
         }
         Ok(Self::new(mesh))
     }
@@ -106,7 +108,8 @@ impl TriAdjacency {
     /// Whether this adjacency was built for a mesh of `mesh`'s size (a cheap guard for
     /// adjacencies handed in by the caller).
     pub fn fits(&self, mesh: &TriMesh) -> bool {
-        self.twin.len() == 3 * mesh.triangles.len() && self.star_start.len() == mesh.positions.len() + 1
+        self.twin.len() == 3 * mesh.triangles.len()
+            && self.star_start.len() == mesh.positions.len() + 1
     }
 
     /// Half-edges leaving `v`.
@@ -118,7 +121,11 @@ impl TriAdjacency {
     /// Faces sharing a vertex with face `f` (with repetition, `f` itself included): the face
     /// neighbourhood that vertex-ring searches step through.
     #[inline]
-    pub fn vertex_neighbours<'a>(&'a self, tris: &'a [[u32; 3]], f: u32) -> impl Iterator<Item = u32> + 'a {
+    pub fn vertex_neighbours<'a>(
+        &'a self,
+        tris: &'a [[u32; 3]],
+        f: u32,
+    ) -> impl Iterator<Item = u32> + 'a {
         tris[f as usize].iter().flat_map(move |&v| self.out(v).iter().map(|&h| h / 3))
     }
 
@@ -144,7 +151,8 @@ impl TriAdjacency {
                 if t != NONE && t < h {
                     return None;
                 }
-                let sharp = t == NONE || normals[(h / 3) as usize].dot(normals[(t / 3) as usize]) < cos_max;
+                let sharp =
+                    t == NONE || normals[(h / 3) as usize].dot(normals[(t / 3) as usize]) < cos_max;
                 sharp.then(|| {
                     let (a, b) = (tail(tris, h), head(tris, h));
                     edge_key(a, b)
@@ -220,7 +228,8 @@ mod tests {
         let adj = TriAdjacency::new(&mesh);
         assert_eq!(adj.twin, reference_twins(&tris));
         for v in 0..11u32 {
-            let mut expected: Vec<u32> = (0..3 * tris.len() as u32).filter(|&h| tail(&tris, h) == v).collect();
+            let mut expected: Vec<u32> =
+                (0..3 * tris.len() as u32).filter(|&h| tail(&tris, h) == v).collect();
             expected.sort();
             assert_eq!(adj.out(v), &expected[..]);
         }

@@ -43,7 +43,13 @@ pub struct Boundaries {
 
 impl Boundaries {
     /// Boundaries of the labelling `label` (values < `count`) of the triangles `tris`.
-    pub fn new(tris: &[[u32; 3]], positions: &[DVec3], adj: &TriAdjacency, label: &[u32], count: usize) -> Self {
+    pub fn new(
+        tris: &[[u32; 3]],
+        positions: &[DVec3],
+        adj: &TriAdjacency,
+        label: &[u32],
+        count: usize,
+    ) -> Self {
         let nh = adj.twin.len();
         let nv = positions.len();
         let is_bnd = |h: u32| {

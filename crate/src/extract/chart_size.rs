@@ -4,8 +4,8 @@
 //! because a seed needs a CDF peak several rings wide. A graded target ([`ChartGrading`]) keeps
 //! every chart some triangles across and leaves the rest of the surface at the published size.
 
-use crate::metrics::{analyze, ComplexMode};
 use crate::mesh::PolyMesh;
+use crate::metrics::{analyze, ComplexMode};
 
 /// Grading of the round trip's discretisation by chart size.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -37,7 +37,12 @@ fn chart_extents(quad: &PolyMesh) -> Vec<(f64, Vec<u32>)> {
         let pos = &c.mesh.positions;
         for chart in &c.complex.charts {
             let Some(grid) = &chart.grid else { continue };
-            let len = |i: usize| -> f64 { grid.sides[i].iter().map(|&h| (pos[he.head(h).idx()] - pos[he.tail(h).idx()]).length()).sum() };
+            let len = |i: usize| -> f64 {
+                grid.sides[i]
+                    .iter()
+                    .map(|&h| (pos[he.head(h).idx()] - pos[he.tail(h).idx()]).length())
+                    .sum()
+            };
             let extent = (0.5 * (len(0) + len(2))).min(0.5 * (len(1) + len(3)));
             if extent > 0.0 && extent.is_finite() {
                 out.push((extent, chart.faces.iter().map(|f| c.source_faces[f.idx()]).collect()));

@@ -25,11 +25,11 @@
 //! encloses, and disks with fewer than three corners.
 
 use super::adjacency::TriAdjacency;
-use crate::mesh::{find_root, packed_edge_key, NONE};
-use super::min_queue::MinQueue;
 use super::boundary::Boundaries;
+use super::min_queue::MinQueue;
 use super::{ExtractError, FieldValue};
 use crate::mesh::TriMesh;
+use crate::mesh::{find_root, packed_edge_key, NONE};
 use glam::DVec3;
 use rayon::prelude::*;
 use std::cmp::Reverse;
@@ -53,7 +53,13 @@ pub struct ClusterOptions {
 
 impl Default for ClusterOptions {
     fn default() -> Self {
-        Self { ring_size: 8, threshold: 0.1, merge_cdf: 0.5, min_persistence: 0.3, dual_priority: false }
+        Self {
+            ring_size: 8,
+            threshold: 0.1,
+            merge_cdf: 0.5,
+            min_persistence: 0.3,
+            dual_priority: false,
+        }
     }
 }
 
@@ -67,7 +73,6 @@ pub struct Clustering {
     /// Seed faces found (before merging).
     pub seeds: Vec<u32>,
 }
-
 
 /// Clusters the faces of `mesh` from per-face fields; `features` are sharp edges as vertex pairs.
 pub fn cluster_faces(
@@ -97,7 +102,8 @@ pub fn cluster_faces_with(
     let tris = &mesh.triangles;
     let sharp = adj.mark_edges(tris, features);
     // Non-finite values (a broken field source) count as walls, not as panics.
-    let cdf: Vec<f64> = fields.par_iter().map(|v| if v.cdf.is_finite() { v.cdf } else { 0.0 }).collect();
+    let cdf: Vec<f64> =
+        fields.par_iter().map(|v| if v.cdf.is_finite() { v.cdf } else { 0.0 }).collect();
     // Connected parts of the surface are clustered independently: their own mean edge sets the
     // growth band, and seeds on another part (a tyre inside its wheel arch) do not narrow it.
     // Labelling the parts is a sequential union-find, so it runs beside the seed search.
@@ -109,15 +115,29 @@ pub fn cluster_faces_with(
         },
         || {
             let faces = FacePredictions::new(mesh, fields, options.dual_priority);
-            let seeds = find_seeds(tris, adj, &cdf, &faces.centres, &faces.predicted(options), options);
+            let seeds =
+                find_seeds(tris, adj, &cdf, &faces.centres, &faces.predicted(options), options);
             (faces, seeds)
         },
     );
     let predicted = faces.predicted(options);
     if seeds.is_empty() {
-        return Err(ExtractError::Mesh("no CDF maximum above the threshold: no chart seeds".into()));
+        return Err(ExtractError::Mesh(
+            "no CDF maximum above the threshold: no chart seeds".into(),
+        ));
     }
-    let mut cluster = grown_clusters(tris, adj, &sharp, &cdf, &faces.centres, &predicted, &seeds, &part, &part_edge, options);
+    let mut cluster = grown_clusters(
+        tris,
+        adj,
+        &sharp,
+        &cdf,
+        &faces.centres,
+        &predicted,
+        &seeds,
+        &part,
+        &part_edge,
+        options,
+    );
     let extra = label_unseeded(adj, &mut cluster, seeds.len() as u32);
     let shared = shared_boundaries(adj, &cluster, &cdf, options.merge_cdf);
     let mut parent: Vec<u32> = (0..extra).collect();
@@ -152,14 +172,19 @@ impl FacePredictions {
             .map(|f| {
                 let [a, b, c] = mesh.triangle_positions(f);
                 let centre = (a + b + c) / 3.0;
-                (centre, (0.5 * (b - a).cross(c - a).length(), centre + finite(fields[f].to_centre)))
+                (
+                    centre,
+                    (0.5 * (b - a).cross(c - a).length(), centre + finite(fields[f].to_centre)),
+                )
             })
             .unzip();
         // Dual centres apart: region growing reads only the chart centres unless the
         // priority is the densified one, and half the bytes per face is half the cache
         // misses there.
         let predicted_dual: Vec<DVec3> = match dual_priority {
-            true => centres.par_iter().zip(fields).map(|(&c, v)| c + finite(v.to_dual_centre)).collect(),
+            true => {
+                centres.par_iter().zip(fields).map(|(&c, v)| c + finite(v.to_dual_centre)).collect()
+            }
             false => Vec::new(),
         };
         Self { centres, areas, centre: predicted_centre, dual: predicted_dual }
@@ -195,7 +220,8 @@ fn grown_clusters(
     let wall: Vec<bool> = cdf.par_iter().map(|&v| v < options.threshold).collect();
     let seed_position: Vec<DVec3> = seeds.iter().map(|&s| centres[s as usize]).collect();
     let seed_part: Vec<u32> = seeds.iter().map(|&s| part[s as usize]).collect();
-    let widths: Vec<f64> = seed_part.iter().map(|&p| GROWTH_BAND_EDGES * part_edge[p as usize]).collect();
+    let widths: Vec<f64> =
+        seed_part.iter().map(|&p| GROWTH_BAND_EDGES * part_edge[p as usize]).collect();
     let band = growth_bands(&seed_centre, &seed_position, &seed_part, &widths);
     grow(tris, adj, sharp, &wall, predicted, &seed_centre, &band, &mut cluster);
     cluster
@@ -228,7 +254,12 @@ fn label_unseeded(adj: &TriAdjacency, cluster: &mut [u32], first: u32) -> u32 {
 
 /// Every edge between two clusters as (cluster pair key, smaller in the high half; whether
 /// both its faces have CDF above `merge_cdf`), sorted.
-fn shared_boundaries(adj: &TriAdjacency, cluster: &[u32], cdf: &[f64], merge_cdf: f64) -> Vec<(u64, bool)> {
+fn shared_boundaries(
+    adj: &TriAdjacency,
+    cluster: &[u32],
+    cdf: &[f64],
+    merge_cdf: f64,
+) -> Vec<(u64, bool)> {
     let mut shared: Vec<(u64, bool)> = (0..3 * cluster.len() as u32)
         .into_par_iter()
         .filter_map(|h| {
@@ -340,7 +371,12 @@ fn dense_roots(parent: &mut [u32]) -> (Vec<u32>, u32) {
 /// the same chart (predicted centres closer than [`SAME_CHART`] × the seeds' distance, a noisy
 /// peak) does not count: it is merged later, and would shrink the band to nothing. Nor do seeds
 /// on another connected part (`seed_part`).
-fn growth_bands(seed_centre: &[[DVec3; 2]], seed_position: &[DVec3], seed_part: &[u32], width: &[f64]) -> Vec<f64> {
+fn growth_bands(
+    seed_centre: &[[DVec3; 2]],
+    seed_position: &[DVec3],
+    seed_part: &[u32],
+    width: &[f64],
+) -> Vec<f64> {
     let widest = width.iter().copied().fold(0.0, f64::max);
     if !(widest > 0.0) || !widest.is_finite() {
         return width.to_vec();
@@ -351,7 +387,8 @@ fn growth_bands(seed_centre: &[[DVec3; 2]], seed_position: &[DVec3], seed_part: 
         let q = (p / cell).floor();
         (q.x as i64, q.y as i64, q.z as i64)
     };
-    let mut grid: std::collections::HashMap<(i64, i64, i64), Vec<u32>> = std::collections::HashMap::new();
+    let mut grid: std::collections::HashMap<(i64, i64, i64), Vec<u32>> =
+        std::collections::HashMap::new();
     for (k, c) in seed_centre.iter().enumerate() {
         if c[0].is_finite() {
             grid.entry(key(c[0])).or_default().push(k as u32);
@@ -370,10 +407,14 @@ fn growth_bands(seed_centre: &[[DVec3; 2]], seed_position: &[DVec3], seed_part: 
             for dx in -1..=1 {
                 for dy in -1..=1 {
                     for dz in -1..=1 {
-                        for &j in grid.get(&(x + dx, y + dy, z + dz)).map_or(&[][..], Vec::as_slice) {
+                        for &j in grid.get(&(x + dx, y + dy, z + dz)).map_or(&[][..], Vec::as_slice)
+                        {
                             let d = (seed_centre[j as usize][0] - c[0]).length();
                             let apart = (seed_position[j as usize] - seed_position[k]).length();
-                            if j as usize != k && seed_part[j as usize] == seed_part[k] && d >= SAME_CHART * apart {
+                            if j as usize != k
+                                && seed_part[j as usize] == seed_part[k]
+                                && d >= SAME_CHART * apart
+                            {
                                 nearest = nearest.min(d);
                             }
                         }
@@ -419,7 +460,12 @@ const SAME_CHART: f64 = 0.3;
 /// (a cluster whose whole boundary borders one other cluster) join that cluster, and disks with
 /// fewer than three corners join the neighbour they share most boundary with. Returns the new
 /// cluster count; labels are renumbered densely.
-fn repair_topology(mesh: &TriMesh, adj: &TriAdjacency, label: &mut [u32], mut count: usize) -> usize {
+fn repair_topology(
+    mesh: &TriMesh,
+    adj: &TriAdjacency,
+    label: &mut [u32],
+    mut count: usize,
+) -> usize {
     let tris = &mesh.triangles;
     for _round in 0..16 {
         let b = Boundaries::new(tris, &mesh.positions, adj, label, count);
@@ -445,7 +491,9 @@ fn repair_topology(mesh: &TriMesh, adj: &TriAdjacency, label: &mut [u32], mut co
             }
             let island = tally.len() == 1 && tally[0].0 != NONE;
             if island || b.loops[loops[0] as usize].corners < 3 {
-                if let Some(&(n, _)) = tally.iter().filter(|e| e.0 != NONE).max_by_key(|e| (e.1, Reverse(e.0))) {
+                if let Some(&(n, _)) =
+                    tally.iter().filter(|e| e.0 != NONE).max_by_key(|e| (e.1, Reverse(e.0)))
+                {
                     into[k] = n;
                 }
             }
@@ -517,7 +565,9 @@ fn absorb_enclosed(adj: &TriAdjacency, b: &Boundaries, label: &mut [u32], count:
             .collect();
         for (i, start) in across.iter().enumerate().take(64) {
             let id = (k as usize * 64 + i) as u32;
-            if start.is_empty() || start.iter().any(|&f| stamp[f as usize] != NONE && stamp[f as usize] / 64 == k) {
+            if start.is_empty()
+                || start.iter().any(|&f| stamp[f as usize] != NONE && stamp[f as usize] / 64 == k)
+            {
                 continue;
             }
             region.clear();
@@ -547,7 +597,10 @@ fn absorb_enclosed(adj: &TriAdjacency, b: &Boundaries, label: &mut [u32], count:
                     }
                 }
             }
-            let reaches_other = across.iter().enumerate().any(|(j, a)| j != i && a.iter().any(|&f| stamp[f as usize] == id));
+            let reaches_other = across
+                .iter()
+                .enumerate()
+                .any(|(j, a)| j != i && a.iter().any(|&f| stamp[f as usize] == id));
             if bounded && !reaches_other {
                 for &f in &region {
                     dirty[label[f as usize] as usize] = true;
@@ -632,13 +685,19 @@ fn find_seeds(
     let rings = options.ring_size.max(1);
     let vmax: Vec<f64> = (0..nv as u32)
         .into_par_iter()
-        .map(|v| adj.out(v).iter().map(|&h| value[(h / 3) as usize]).fold(f64::NEG_INFINITY, f64::max))
+        .map(|v| {
+            adj.out(v).iter().map(|&h| value[(h / 3) as usize]).fold(f64::NEG_INFINITY, f64::max)
+        })
         .collect();
-    let one_ring: Vec<f64> =
-        (0..nf).into_par_iter().map(|f| tris[f].iter().map(|&v| vmax[v as usize]).fold(value[f], f64::max)).collect();
+    let one_ring: Vec<f64> = (0..nf)
+        .into_par_iter()
+        .map(|f| tris[f].iter().map(|&v| vmax[v as usize]).fold(value[f], f64::max))
+        .collect();
     let local: Vec<u32> = (0..nf as u32)
         .into_par_iter()
-        .filter(|&f| value[f as usize] >= one_ring[f as usize] && cdf[f as usize] >= options.threshold)
+        .filter(|&f| {
+            value[f as usize] >= one_ring[f as usize] && cdf[f as usize] >= options.threshold
+        })
         .collect();
     let mut seed = if local.len() <= nf / 32 {
         ring_maxima_searched(tris, adj, &value, &local, centres, predicted, rings)
@@ -717,7 +776,11 @@ fn ring_maxima_filtered(
     let mut vmax = vmax;
     for _ in 1..rings {
         vmax.par_iter_mut().enumerate().for_each(|(v, m)| {
-            *m = adj.out(v as u32).iter().map(|&h| ring_max[(h / 3) as usize]).fold(f64::NEG_INFINITY, f64::max);
+            *m = adj
+                .out(v as u32)
+                .iter()
+                .map(|&h| ring_max[(h / 3) as usize])
+                .fold(f64::NEG_INFINITY, f64::max);
         });
         ring_max.par_iter_mut().enumerate().for_each(|(f, m)| {
             *m = tris[f].iter().map(|&v| vmax[v as usize]).fold(*m, f64::max);
@@ -812,7 +875,9 @@ fn grow(
                 continue;
             }
             let level = sharp[h as usize] as u64 + 2 * wall[g as usize] as u64;
-            heap.push(((key(g as usize, k, level) as u128) << 64) | ((g as u128) << 32) | k as u128);
+            heap.push(
+                ((key(g as usize, k, level) as u128) << 64) | ((g as u128) << 32) | k as u128,
+            );
         }
     };
     // Adding face g to cluster k keeps k manifold at g's vertices when, at every vertex of g that

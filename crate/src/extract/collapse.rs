@@ -70,7 +70,9 @@ impl CollapsingLayout<'_> {
             }
             let mut cands: Vec<(f64, (u32, u32))> = uses
                 .iter()
-                .filter(|(e, u)| !rejected.contains(e) && u.iter().all(|&(f, _)| self.faces[f].len() != 4))
+                .filter(|(e, u)| {
+                    !rejected.contains(e) && u.iter().all(|&(f, _)| self.faces[f].len() != 4)
+                })
                 .map(|(&e, u)| (path_length(self.positions, &self.sides[u[0].0][u[0].1]), e))
                 .collect();
             cands.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
@@ -104,7 +106,8 @@ impl CollapsingLayout<'_> {
             return None;
         }
         // Keep the constrained end: feature corner, then feature line, else the first.
-        let rank = |v: u32| 2 * self.feature_corner[v as usize] as u8 + self.on_feature[v as usize] as u8;
+        let rank =
+            |v: u32| 2 * self.feature_corner[v as usize] as u8 + self.on_feature[v as usize] as u8;
         let (keep, gone) = if rank(b) > rank(a) { (b, a) } else { (a, b) };
         // Path keep → gone.
         let (f0, i0) = uses[0];
@@ -112,7 +115,8 @@ impl CollapsingLayout<'_> {
         if self.faces[f0][i0] != keep {
             e_kg.reverse();
         }
-        let touched: Vec<usize> = (0..self.faces.len()).filter(|&f| self.faces[f].contains(&gone)).collect();
+        let touched: Vec<usize> =
+            (0..self.faces.len()).filter(|&f| self.faces[f].contains(&gone)).collect();
         let new_faces: Vec<NewFace> = touched
             .iter()
             .map(|&f| {
@@ -173,7 +177,9 @@ impl CollapsingLayout<'_> {
         if new_faces.iter().any(|(_, nf, _)| (0..nf.len()).any(|i| nf[i + 1..].contains(&nf[i]))) {
             return None;
         }
-        if faces.iter().filter(|f| !f.is_empty()).count() == 0 || HalfEdgeMesh::new(&self.poly(&faces)).is_err() {
+        if faces.iter().filter(|f| !f.is_empty()).count() == 0
+            || HalfEdgeMesh::new(&self.poly(&faces)).is_err()
+        {
             return None;
         }
         Some(dissolved)
@@ -205,7 +211,13 @@ impl CollapsingLayout<'_> {
 /// Corners and side paths of `face` (with `sides`) after corner `gone` merges into `keep`
 /// along the path `e_kg` (keep → gone): the edge's own faces drop `gone` and join the two sides
 /// around it, the others rename it and extend their sides by the path.
-fn collapsed_face(face: &[u32], sides: &[Vec<u32>], keep: u32, gone: u32, e_kg: &[u32]) -> (Vec<u32>, Vec<Vec<u32>>) {
+fn collapsed_face(
+    face: &[u32],
+    sides: &[Vec<u32>],
+    keep: u32,
+    gone: u32,
+    e_kg: &[u32],
+) -> (Vec<u32>, Vec<Vec<u32>>) {
     let n = face.len();
     let edge_side = (0..n).find(|&i| {
         let (u, w) = (face[i], face[(i + 1) % n]);

@@ -25,7 +25,8 @@ pub fn densify_fields(fields: &[FieldValue], n: u32) -> Vec<FieldValue> {
             let u = (1.0 - f.cdf).clamp(0.0, 1.0);
             let v = f.dcdf.clamp(0.0, 1.0);
             let d = crate::cdf::densify::densify(u, v, DVec3::ZERO, DVec3::ZERO, n);
-            let to_centre = if n == 1 { 0.5 * (f.to_centre + f.to_dual_centre) } else { f.to_centre };
+            let to_centre =
+                if n == 1 { 0.5 * (f.to_centre + f.to_dual_centre) } else { f.to_centre };
             FieldValue { cdf: d.cdf, dcdf: d.dcdf, to_centre, to_dual_centre: f.to_dual_centre }
         })
         .collect()

@@ -4,11 +4,11 @@
 //! to a clean quad layout. [`super::roundtrip`](mod@super::roundtrip) runs the trials;
 //! [`super::densify`] is the densified path for fields that come as values.
 
-use crate::mesh::edge_key;
 use super::noise::NoisySource;
 use super::pipeline::{extract_quad_mesh, ExtractOptions};
 use super::roundtrip::RoundTripOptions;
 use super::OracleSource;
+use crate::mesh::edge_key;
 use crate::mesh::{PolyMesh, TriMesh};
 use crate::metrics::{analyze, ComplexMode};
 use glam::DVec3;
@@ -26,11 +26,14 @@ pub(super) fn component_densify_factors(
     options: &RoundTripOptions,
 ) -> Vec<u32> {
     let trial = ExtractOptions { refine: None, ..extract.clone() };
-    let (part_of, parts) = crate::mesh::face_components(surface.num_vertices(), surface.triangles.iter());
+    let (part_of, parts) =
+        crate::mesh::face_components(surface.num_vertices(), surface.triangles.iter());
     let mut per_component = vec![0u32; oracle.num_components()];
     let needs_densify = oracle.components_needing_densify();
     for sub in part_meshes(surface, &part_of, parts) {
-        let Some(component) = sub.triangles.first().and_then(|_| oracle.component_at(sub.triangle_positions(0).iter().sum::<DVec3>() / 3.0)) else {
+        let Some(component) = sub.triangles.first().and_then(|_| {
+            oracle.component_at(sub.triangle_positions(0).iter().sum::<DVec3>() / 3.0)
+        }) else {
             continue;
         };
         // The first factor whose layout is a clean quad layout, else the one with the fewest

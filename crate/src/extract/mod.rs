@@ -21,7 +21,6 @@ mod cluster;
 mod collapse;
 pub mod densify;
 mod densify_choice;
-mod trace;
 mod min_queue;
 mod noise;
 mod pipeline;
@@ -32,14 +31,22 @@ mod source;
 mod tests;
 #[cfg(test)]
 mod tests_trace;
+mod trace;
 
 pub use cluster::{cluster_faces, ClusterOptions, Clustering};
-pub use trace::{trace_layout, TracedLayout};
 pub use noise::NoisySource;
-pub use pipeline::{extract_quad_mesh, extract_quad_mesh_reporting, sharp_edges, triangle_centres, ExtractOptions, Extraction, Stage, StageSeconds};
-pub use report::{input_at_output_faces, ExtractReport, InputAtOutputFaces, InputSummary, OutputSummary};
-pub use roundtrip::{roundtrip, roundtrip_reporting, DiscretizeTarget, RoundTrip, RoundTripOptions};
+pub use pipeline::{
+    extract_quad_mesh, extract_quad_mesh_reporting, sharp_edges, triangle_centres, ExtractOptions,
+    Extraction, Stage, StageSeconds,
+};
+pub use report::{
+    input_at_output_faces, ExtractReport, InputAtOutputFaces, InputSummary, OutputSummary,
+};
+pub use roundtrip::{
+    roundtrip, roundtrip_reporting, DiscretizeTarget, RoundTrip, RoundTripOptions,
+};
 pub use source::{FileFields, OracleSource};
+pub use trace::{trace_layout, TracedLayout};
 
 use glam::DVec3;
 

@@ -34,4 +34,3 @@ impl FieldSource for NoisySource<'_> {
         Ok(values)
     }
 }
-

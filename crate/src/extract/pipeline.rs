@@ -9,14 +9,14 @@
 //! [`super::report`]. Everything here also runs in the browser: no file system, and the clock is
 //! `Date.now()` on wasm32.
 
-use crate::mesh::{edge_key, NONE};
 use super::adjacency::TriAdjacency;
 use super::cluster::cluster_faces_with;
 use super::trace::trace_layout_with;
 use super::{ClusterOptions, Clustering, ExtractError, FieldSource, TracedLayout};
+use crate::discretize::{discretize, DiscretizeOptions};
+use crate::mesh::{edge_key, NONE};
 use crate::mesh::{PolyMesh, TriMesh};
 use crate::refine::{refine, LayoutInput, RefineOptions, Target};
-use crate::discretize::{discretize, DiscretizeOptions};
 use glam::DVec3;
 use serde::Serialize;
 use std::collections::VecDeque;
@@ -86,10 +86,16 @@ pub enum Stage {
 impl std::fmt::Display for Stage {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match *self {
-            Stage::Remesh { triangles, target_edge } => write!(f, "remeshing {triangles} triangles at edge {target_edge:.3e}"),
+            Stage::Remesh { triangles, target_edge } => {
+                write!(f, "remeshing {triangles} triangles at edge {target_edge:.3e}")
+            }
             Stage::DensifyTrials => write!(f, "tracing trial layouts to choose the densification"),
-            Stage::Fields { points, densify: 0 } => write!(f, "fields at {points} triangle centres"),
-            Stage::Fields { points, densify } => write!(f, "fields at {points} triangle centres, densified by {densify}"),
+            Stage::Fields { points, densify: 0 } => {
+                write!(f, "fields at {points} triangle centres")
+            }
+            Stage::Fields { points, densify } => {
+                write!(f, "fields at {points} triangle centres, densified by {densify}")
+            }
             Stage::Cluster { triangles } => write!(f, "clustering {triangles} triangles"),
             Stage::Layout { clusters } => write!(f, "tracing the layout of {clusters} clusters"),
             Stage::Refine { faces } => write!(f, "refining a layout of {faces} faces"),
@@ -145,12 +151,18 @@ pub(super) fn timed<T>(seconds: &mut f64, f: impl FnOnce() -> T) -> T {
 
 /// Centres of the triangles of `mesh`, where the fields are queried.
 pub fn triangle_centres(mesh: &TriMesh) -> Vec<DVec3> {
-    (0..mesh.num_triangles()).map(|t| mesh.triangle_positions(t).iter().sum::<DVec3>() / 3.0).collect()
+    (0..mesh.num_triangles())
+        .map(|t| mesh.triangle_positions(t).iter().sum::<DVec3>() / 3.0)
+        .collect()
 }
 
 /// Extracts a quad mesh from `tri` and the fields `source` gives at its (remeshed) triangle
 /// centres.
-pub fn extract_quad_mesh(tri: &TriMesh, source: &dyn FieldSource, options: &ExtractOptions) -> Result<Extraction, ExtractError> {
+pub fn extract_quad_mesh(
+    tri: &TriMesh,
+    source: &dyn FieldSource,
+    options: &ExtractOptions,
+) -> Result<Extraction, ExtractError> {
     extract_quad_mesh_reporting(tri, source, options, &|_| {})
 }
 
@@ -173,12 +185,18 @@ pub(super) fn extract_stages(
     report: &dyn Fn(Stage),
 ) -> Result<Extraction, ExtractError> {
     if !(options.sharp_angle_deg > 0.0 && options.sharp_angle_deg <= 180.0) {
-        return Err(ExtractError::Mesh(format!("sharp angle {} must be in (0, 180]", options.sharp_angle_deg)));
+        return Err(ExtractError::Mesh(format!(
+            "sharp angle {} must be in (0, 180]",
+            options.sharp_angle_deg
+        )));
     }
     let mut seconds = StageSeconds::default();
     let surface = match &options.discretize {
         Some(o) => {
-            report(Stage::Remesh { triangles: tri.num_triangles(), target_edge: o.target_edge_on(tri).unwrap_or(f64::NAN) });
+            report(Stage::Remesh {
+                triangles: tri.num_triangles(),
+                target_edge: o.target_edge_on(tri).unwrap_or(f64::NAN),
+            });
             timed(&mut seconds.remesh, || discretize(tri, o))?.mesh
         }
         None => {
@@ -198,17 +216,31 @@ pub(super) fn extract_stages(
     });
     let (surface_features, clustering, adjacency) = clustering?;
     report(Stage::Layout { clusters: clustering.count });
-    let layout = timed(&mut seconds.layout, || trace_layout_with(&surface, &adjacency, &clustering, &surface_features))?;
+    let layout = timed(&mut seconds.layout, || {
+        trace_layout_with(&surface, &adjacency, &clustering, &surface_features)
+    })?;
     drop(adjacency);
     let (mesh, mesh_features, levels, unfolded_charts) = match &options.refine {
         None => (layout.mesh.clone(), layout.feature_edges.clone(), 0, 0),
         Some(o) => {
             report(Stage::Refine { faces: layout.mesh.num_faces() });
-            let r = timed(&mut seconds.refine, || refine_layout(&layout, &surface, &surface_features, &clustering, o))?;
+            let r = timed(&mut seconds.refine, || {
+                refine_layout(&layout, &surface, &surface_features, &clustering, o)
+            })?;
             (r.mesh, r.feature_edges, r.levels, r.unfolded_charts)
         }
     };
-    Ok(Extraction { mesh, mesh_features, levels, unfolded_charts, layout, surface, surface_features, clustering, seconds })
+    Ok(Extraction {
+        mesh,
+        mesh_features,
+        levels,
+        unfolded_charts,
+        layout,
+        surface,
+        surface_features,
+        clustering,
+        seconds,
+    })
 }
 
 /// Sharp edges of `mesh`: interior edges whose face normals differ by more than
@@ -217,7 +249,8 @@ pub(super) fn extract_stages(
 /// [`TriAdjacency`] (no hashing or sorting of every edge, which matters at half a million
 /// triangles). Empty when the mesh has no faces or an index out of range.
 pub fn sharp_edges(mesh: &TriMesh, deviation_deg: f64) -> Vec<[u32; 2]> {
-    TriAdjacency::checked(mesh).map_or_else(|_| Vec::new(), |adj| adj.sharp_edges(mesh, deviation_deg))
+    TriAdjacency::checked(mesh)
+        .map_or_else(|_| Vec::new(), |adj| adj.sharp_edges(mesh, deviation_deg))
 }
 
 fn check_triangles(tri: &TriMesh) -> Result<(), ExtractError> {
@@ -226,7 +259,9 @@ fn check_triangles(tri: &TriMesh) -> Result<(), ExtractError> {
     }
     let n = tri.positions.len();
     if let Some(t) = tri.triangles.iter().position(|t| t.iter().any(|&v| v as usize >= n)) {
-        return Err(ExtractError::Mesh(format!("triangle {t} refers to a vertex that does not exist")));
+        return Err(ExtractError::Mesh(format!(
+            "triangle {t} refers to a vertex that does not exist"
+        )));
     }
     if let Some(v) = tri.positions.iter().position(|p| !p.is_finite()) {
         return Err(ExtractError::Mesh(format!("vertex {v} has a non-finite position")));
@@ -244,7 +279,11 @@ fn refine_layout(
     let side_paths: Vec<Vec<Vec<DVec3>>> = layout
         .sides
         .iter()
-        .map(|face| face.iter().map(|side| side.iter().map(|&v| surface.positions[v as usize]).collect()).collect())
+        .map(|face| {
+            face.iter()
+                .map(|side| side.iter().map(|&v| surface.positions[v as usize]).collect())
+                .collect()
+        })
         .collect();
     let side_paths = (side_paths.len() == layout.mesh.num_faces()).then_some(side_paths);
     let triangle_face = triangle_layout_faces(surface, clustering, &layout.face_cluster);
@@ -254,22 +293,30 @@ fn refine_layout(
         fixed: &layout.feature_vertices,
         side_paths: side_paths.as_deref(),
     };
-    let target = Target { surface, surface_features: features, triangle_face: Some(&triangle_face) };
+    let target =
+        Target { surface, surface_features: features, triangle_face: Some(&triangle_face) };
     Ok(refine(&input, &target, options)?)
 }
 
 /// Per surface triangle, the layout face of its cluster; triangles whose cluster has no layout
 /// face (dropped while tracing) take the face of the nearest triangle across edges, so that
 /// refinement projects them somewhere sensible rather than nowhere.
-pub fn triangle_layout_faces(surface: &TriMesh, clustering: &Clustering, face_cluster: &[u32]) -> Vec<u32> {
+pub fn triangle_layout_faces(
+    surface: &TriMesh,
+    clustering: &Clustering,
+    face_cluster: &[u32],
+) -> Vec<u32> {
     let mut of_cluster = vec![NONE; clustering.count];
     for (f, &k) in face_cluster.iter().enumerate() {
         if let Some(slot) = of_cluster.get_mut(k as usize) {
             *slot = f as u32;
         }
     }
-    let mut out: Vec<u32> =
-        clustering.face_cluster.iter().map(|&k| of_cluster.get(k as usize).copied().unwrap_or(NONE)).collect();
+    let mut out: Vec<u32> = clustering
+        .face_cluster
+        .iter()
+        .map(|&k| of_cluster.get(k as usize).copied().unwrap_or(NONE))
+        .collect();
     if out.iter().all(|&f| f != NONE) {
         return out;
     }
@@ -290,7 +337,8 @@ pub fn triangle_layout_faces(surface: &TriMesh, clustering: &Clustering, face_cl
             }
         }
     }
-    let mut queue: VecDeque<u32> = (0..out.len() as u32).filter(|&t| out[t as usize] != NONE).collect();
+    let mut queue: VecDeque<u32> =
+        (0..out.len() as u32).filter(|&t| out[t as usize] != NONE).collect();
     while let Some(t) = queue.pop_front() {
         for &u in &adj[t as usize] {
             if out[u as usize] == NONE {

@@ -38,7 +38,10 @@ const MAX_MATCH_LEVELS: u32 = 6;
 
 /// S_l of the pure-quad `quad` subdivided by edge midpoints and face centroids (straight edges,
 /// no smoothing) to the level whose face count is nearest `faces` in ratio.
-pub fn input_at_output_faces(quad: &PolyMesh, faces: usize) -> Result<InputAtOutputFaces, crate::metrics::LayoutError> {
+pub fn input_at_output_faces(
+    quad: &PolyMesh,
+    faces: usize,
+) -> Result<InputAtOutputFaces, crate::metrics::LayoutError> {
     let ratio = faces.max(1) as f64 / quad.num_faces().max(1) as f64;
     let levels = (ratio.ln() / 4f64.ln()).round().clamp(0.0, MAX_MATCH_LEVELS as f64) as u32;
     let mut mesh = quad.clone();
@@ -72,8 +75,13 @@ pub struct OutputSummary {
 impl OutputSummary {
     /// Measures an extracted `mesh` against the `reference` surface it was extracted from
     /// (Hausdorff over `hausdorff_samples` samples).
-    pub fn measure(mesh: &PolyMesh, reference: &TriMesh, hausdorff_samples: usize) -> Result<Self, crate::metrics::LayoutError> {
-        let m = analyze(mesh, ComplexMode::Evaluation)?.metrics(Some(reference), hausdorff_samples)?;
+    pub fn measure(
+        mesh: &PolyMesh,
+        reference: &TriMesh,
+        hausdorff_samples: usize,
+    ) -> Result<Self, crate::metrics::LayoutError> {
+        let m =
+            analyze(mesh, ComplexMode::Evaluation)?.metrics(Some(reference), hausdorff_samples)?;
         let t = m.totals;
         Ok(Self {
             charts: t.charts,
@@ -109,7 +117,10 @@ pub struct ExtractReport {
 
 impl ExtractReport {
     /// Measures `extraction`, made from fields on `tri`.
-    pub fn new(tri: &TriMesh, extraction: &Extraction) -> Result<Self, crate::metrics::LayoutError> {
+    pub fn new(
+        tri: &TriMesh,
+        extraction: &Extraction,
+    ) -> Result<Self, crate::metrics::LayoutError> {
         Ok(Self {
             triangles: tri.num_triangles(),
             clusters: extraction.clustering.count,

@@ -110,7 +110,11 @@ pub fn roundtrip(quad: &PolyMesh, options: &RoundTripOptions) -> Result<RoundTri
 }
 
 /// [`roundtrip`], telling `report` each stage as it starts (trial extractions as one stage).
-pub fn roundtrip_reporting(quad: &PolyMesh, options: &RoundTripOptions, report: &dyn Fn(Stage)) -> Result<RoundTrip, ExtractError> {
+pub fn roundtrip_reporting(
+    quad: &PolyMesh,
+    options: &RoundTripOptions,
+    report: &dyn Fn(Stage),
+) -> Result<RoundTrip, ExtractError> {
     // A quad-dominant input is split into quads first (edge midpoints and centroids), the mesh
     // QuadQuality and `squadgen metrics` measure for it, so input figures are unchanged.
     let split;
@@ -141,18 +145,33 @@ pub fn roundtrip_reporting(quad: &PolyMesh, options: &RoundTripOptions, report: 
     };
     // The report figure is computed once, for the extraction returned, and never decides which
     // attempt succeeds.
-    let finished = |extraction: Extraction, output: OutputSummary, densify: u32, component_densify: Vec<u32>| {
-        let matched = input_at_output_faces(quad, output.faces).map_err(|e| layout_err("input at the output's resolution", e))?;
-        Ok(RoundTrip { input, output, extraction, target_edge, densify, component_densify, input_at_output_faces: matched })
+    let finished = |extraction: Extraction,
+                    output: OutputSummary,
+                    densify: u32,
+                    component_densify: Vec<u32>| {
+        let matched = input_at_output_faces(quad, output.faces)
+            .map_err(|e| layout_err("input at the output's resolution", e))?;
+        Ok(RoundTrip {
+            input,
+            output,
+            extraction,
+            target_edge,
+            densify,
+            component_densify,
+            input_at_output_faces: matched,
+        })
     };
     // Several parts (a car body and its wheels): each part gets the first factor that traces it,
     // so that a one-chart wheel is densified and the body keeps its plain, larger charts.
     if factors.len() > 1 && oracle.num_components() > 1 {
         report(Stage::DensifyTrials);
-        let per_component = component_densify_factors(&surface, &mut oracle, factors, &extract, options);
+        let per_component =
+            component_densify_factors(&surface, &mut oracle, factors, &extract, options);
         oracle.set_component_densify(per_component.clone());
         let noisy = NoisySource { inner: &oracle, sigma: options.noise, seed: options.seed };
-        if let Ok((extraction, output)) = measured(extract_stages(&surface, &noisy, &extract, 0, report)) {
+        if let Ok((extraction, output)) =
+            measured(extract_stages(&surface, &noisy, &extract, 0, report))
+        {
             let densify = per_component.iter().copied().max().unwrap_or(0);
             return finished(extraction, output, densify, per_component);
         }
@@ -164,7 +183,9 @@ pub fn roundtrip_reporting(quad: &PolyMesh, options: &RoundTripOptions, report: 
     let mut order = factors.to_vec();
     if factors.len() > 1 && oracle.num_components() == 1 {
         report(Stage::DensifyTrials);
-        if let Some(&best) = component_densify_factors(&surface, &mut oracle, factors, &extract, options).first() {
+        if let Some(&best) =
+            component_densify_factors(&surface, &mut oracle, factors, &extract, options).first()
+        {
             order.retain(|&n| n != best);
             order.insert(0, best);
         }
@@ -192,17 +213,28 @@ fn input_summary(quad: &PolyMesh) -> Result<InputSummary, ExtractError> {
         .and_then(|a| a.metrics(None, 0))
         .map_err(|e| layout_err("input layout", e))?
         .totals;
-    Ok(InputSummary { charts: input_metrics.charts, irregular_vertices: input_metrics.irregular_vertices, s_l: input_metrics.s_l })
+    Ok(InputSummary {
+        charts: input_metrics.charts,
+        irregular_vertices: input_metrics.irregular_vertices,
+        s_l: input_metrics.s_l,
+    })
 }
 
 /// The remeshing target edge `target` gives for `quad` (triangulated: `tris`).
-fn remesh_target_edge(quad: &PolyMesh, tris: &TriMesh, target: DiscretizeTarget) -> Result<f64, ExtractError> {
-    let (lo, hi) = tris.bounding_box().ok_or_else(|| ExtractError::Mesh("the mesh has no vertices".into()))?;
+fn remesh_target_edge(
+    quad: &PolyMesh,
+    tris: &TriMesh,
+    target: DiscretizeTarget,
+) -> Result<f64, ExtractError> {
+    let (lo, hi) =
+        tris.bounding_box().ok_or_else(|| ExtractError::Mesh("the mesh has no vertices".into()))?;
     let diagonal = (hi - lo).length();
     let published = 0.002 * diagonal;
     Ok(match target {
         DiscretizeTarget::BboxFraction(f) => f * diagonal,
-        DiscretizeTarget::ChartSide(f) => median_chart_side(quad).map_or(published, |s| (f * s).max(published)),
+        DiscretizeTarget::ChartSide(f) => {
+            median_chart_side(quad).map_or(published, |s| (f * s).max(published))
+        }
     })
 }
 
@@ -221,7 +253,16 @@ fn remeshed_surface(
             report(Stage::Remesh { triangles: tris.num_triangles(), target_edge });
             let r = DiscretizeOptions { target_edge: Some(target_edge), ..*r };
             match &options.grading {
-                Some(g) => timed(seconds, || discretize_graded(tris, &r, &super::chart_size::chart_sizing(quad, target_edge, g)))?.mesh,
+                Some(g) => {
+                    timed(seconds, || {
+                        discretize_graded(
+                            tris,
+                            &r,
+                            &super::chart_size::chart_sizing(quad, target_edge, g),
+                        )
+                    })?
+                    .mesh
+                }
                 None => timed(seconds, || discretize(tris, &r))?.mesh,
             }
         }

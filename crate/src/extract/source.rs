@@ -6,11 +6,11 @@
 //! same keys in safetensors.
 
 use super::{ExtractError, FieldSource, FieldValue};
-use crate::cdf::{OFFSET_CENTRE, OFFSET_DUAL};
 use crate::cdf::ChartSplit;
+use crate::cdf::{OFFSET_CENTRE, OFFSET_DUAL};
 use crate::io::npz::{Array, NpzArchive};
-use crate::mesh::{FaceId, PolyMesh};
 use crate::mesh::bvh::Bvh;
+use crate::mesh::{FaceId, PolyMesh};
 use glam::DVec3;
 
 /// Exact fields of a pure-quad layout, transferred to query points by closest point.
@@ -36,8 +36,19 @@ impl OracleSource {
         let split = ChartSplit::from_quad_mesh(quad, sharp_angle_deg)?;
         let (tris, origin) = quad.triangulated();
         let bvh = Bvh::new((0..tris.num_triangles()).map(|t| tris.triangle_positions(t)).collect());
-        let (face_component, components) = crate::mesh::face_components(quad.num_vertices(), (0..quad.num_faces()).map(|f| quad.face(f)));
-        Ok(Self { split, bvh, origin, densify: 0, face_component, components, component_densify: Vec::new() })
+        let (face_component, components) = crate::mesh::face_components(
+            quad.num_vertices(),
+            (0..quad.num_faces()).map(|f| quad.face(f)),
+        );
+        Ok(Self {
+            split,
+            bvh,
+            origin,
+            densify: 0,
+            face_component,
+            components,
+            component_densify: Vec::new(),
+        })
     }
 
     /// Number of connected components of the quad mesh.
@@ -77,7 +88,8 @@ impl OracleSource {
     /// Sets the per-component factors in place ([`Self::with_component_densify`]; empty: the one
     /// factor everywhere), so that trying several costs no rebuild of the chart split and tree.
     pub fn set_component_densify(&mut self, factors: Vec<u32>) {
-        self.component_densify = factors.into_iter().map(|n| n.min(crate::cdf::densify::MAX_DENSIFY)).collect();
+        self.component_densify =
+            factors.into_iter().map(|n| n.min(crate::cdf::densify::MAX_DENSIFY)).collect();
     }
 
     /// The same oracle giving the densified fields of appendix A.2 (each chart split into
@@ -110,7 +122,10 @@ impl OracleSource {
         let densify = if self.component_densify.is_empty() {
             self.densify
         } else {
-            self.component_densify.get(self.face_component[face as usize] as usize).copied().unwrap_or(0)
+            self.component_densify
+                .get(self.face_component[face as usize] as usize)
+                .copied()
+                .unwrap_or(0)
         };
         let f = self.split.evaluate(t, hit.point, densify);
         // Offsets are relative to the evaluated point; re-anchor them at the query.
@@ -130,7 +145,10 @@ impl FieldSource for OracleSource {
         // Closest-point queries are independent; half a million of them are worth the threads.
         points
             .par_iter()
-            .map(|&p| self.field_at(p).ok_or_else(|| ExtractError::Mesh("oracle mesh has no faces".into())))
+            .map(|&p| {
+                self.field_at(p)
+                    .ok_or_else(|| ExtractError::Mesh("oracle mesh has no faces".into()))
+            })
             .collect()
     }
 }
@@ -151,7 +169,11 @@ pub struct FileFields {
 fn finite_rows(key: &str, data: &[f64], width: usize) -> Result<(), ExtractError> {
     match data.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
-        Some(i) => Err(ExtractError::File(format!("`{key}` row {} is not finite ({})", i / width, data[i]))),
+        Some(i) => Err(ExtractError::File(format!(
+            "`{key}` row {} is not finite ({})",
+            i / width,
+            data[i]
+        ))),
     }
 }
 
@@ -172,37 +194,74 @@ impl FileFields {
                 return Err(ExtractError::RowCount { key: name, found: rows, faces, vertices });
             }
             if a.data.len() != width * rows {
-                let expected = if width == 1 { "have one value per row".to_owned() } else { format!("be [N, {width}]") };
-                return Err(ExtractError::File(format!("`{name}` must {expected}, shape {:?}", a.shape)));
+                let expected = if width == 1 {
+                    "have one value per row".to_owned()
+                } else {
+                    format!("be [N, {width}]")
+                };
+                return Err(ExtractError::File(format!(
+                    "`{name}` must {expected}, shape {:?}",
+                    a.shape
+                )));
             }
             let data = &a.data[..width * faces];
             finite_rows(name, data, width)?;
             Ok(data)
         };
         // QuadExtraction clamps both fields to [0, 1].
-        let scalar = |name| face_rows(name, 1).map(|d| d.iter().map(|v| v.clamp(0.0, 1.0)).collect::<Vec<f64>>());
-        let vector = |name| face_rows(name, 3).map(|d| d.chunks_exact(3).map(DVec3::from_slice).collect::<Vec<DVec3>>());
+        let scalar = |name| {
+            face_rows(name, 1).map(|d| d.iter().map(|v| v.clamp(0.0, 1.0)).collect::<Vec<f64>>())
+        };
+        let vector = |name| {
+            face_rows(name, 3)
+                .map(|d| d.chunks_exact(3).map(DVec3::from_slice).collect::<Vec<DVec3>>())
+        };
         let (cdf, dcdf) = (scalar("cdf")?, scalar("dcdf")?);
         let (dual, centre) = (vector("offset")?, vector("offsetc")?);
         let inv_t = match get("invT") {
             None => None,
-            Some(a) if a.data.len() == 12 => Some(std::array::from_fn(|r| std::array::from_fn(|c| a.data[4 * r + c]))),
-            Some(a) => return Err(ExtractError::File(format!("`invT` must be 3 × 4, shape {:?}", a.shape))),
+            Some(a) if a.data.len() == 12 => {
+                Some(std::array::from_fn(|r| std::array::from_fn(|c| a.data[4 * r + c])))
+            }
+            Some(a) => {
+                return Err(ExtractError::File(format!(
+                    "`invT` must be 3 × 4, shape {:?}",
+                    a.shape
+                )))
+            }
         };
         let values = (0..faces)
-            .map(|i| FieldValue { cdf: cdf[i], dcdf: dcdf[i], to_centre: centre[i], to_dual_centre: dual[i] })
+            .map(|i| FieldValue {
+                cdf: cdf[i],
+                dcdf: dcdf[i],
+                to_centre: centre[i],
+                to_dual_centre: dual[i],
+            })
             .collect();
         Ok(Self { values, inv_t })
     }
 
     /// [`Self::from_arrays`] over arrays a reader has parsed, by key.
-    fn from_named(arrays: &[(&str, Array)], faces: usize, vertices: usize) -> Result<Self, ExtractError> {
-        Self::from_arrays(|name| arrays.iter().find(|(k, _)| *k == name).map(|(_, a)| a), faces, vertices)
+    fn from_named(
+        arrays: &[(&str, Array)],
+        faces: usize,
+        vertices: usize,
+    ) -> Result<Self, ExtractError> {
+        Self::from_arrays(
+            |name| arrays.iter().find(|(k, _)| *k == name).map(|(_, a)| a),
+            faces,
+            vertices,
+        )
     }
 
     /// Reads a field file named `name`, its extension (`.npz` or `.safetensors`) picking the
     /// reader, for a mesh of the given size.
-    pub fn from_named_bytes(name: &str, bytes: &[u8], faces: usize, vertices: usize) -> Result<Self, ExtractError> {
+    pub fn from_named_bytes(
+        name: &str,
+        bytes: &[u8],
+        faces: usize,
+        vertices: usize,
+    ) -> Result<Self, ExtractError> {
         let ext = name.rsplit_once('.').map(|(_, e)| e.to_ascii_lowercase());
         match ext.as_deref() {
             Some("npz") => Self::from_npz(bytes, faces, vertices),
@@ -227,13 +286,21 @@ impl FileFields {
     }
 
     /// Reads a safetensors file with the same keys for a mesh of the given size.
-    pub fn from_safetensors(bytes: &[u8], faces: usize, vertices: usize) -> Result<Self, ExtractError> {
-        let st = safetensors::SafeTensors::deserialize(bytes).map_err(|e| ExtractError::File(format!("safetensors: {e}")))?;
+    pub fn from_safetensors(
+        bytes: &[u8],
+        faces: usize,
+        vertices: usize,
+    ) -> Result<Self, ExtractError> {
+        let st = safetensors::SafeTensors::deserialize(bytes)
+            .map_err(|e| ExtractError::File(format!("safetensors: {e}")))?;
         let mut arrays = Vec::new();
         for key in FIELD_KEYS {
             if let Ok(t) = st.tensor(key) {
                 let data = decode(t.dtype(), t.data()).ok_or_else(|| {
-                    ExtractError::File(format!("safetensors: `{key}` has dtype {:?}; F32 or F64 expected", t.dtype()))
+                    ExtractError::File(format!(
+                        "safetensors: `{key}` has dtype {:?}; F32 or F64 expected",
+                        t.dtype()
+                    ))
                 })?;
                 arrays.push((key, Array { shape: t.shape().to_vec(), data }));
             }
@@ -246,7 +313,10 @@ impl FieldSource for FileFields {
     /// Query points must be the face centres of the mesh the file was written for, in order.
     fn fields(&self, points: &[DVec3]) -> Result<Vec<FieldValue>, ExtractError> {
         if points.len() != self.values.len() {
-            return Err(ExtractError::FieldCount { values: self.values.len(), faces: points.len() });
+            return Err(ExtractError::FieldCount {
+                values: self.values.len(),
+                faces: points.len(),
+            });
         }
         Ok(self.values.clone())
     }
@@ -257,8 +327,14 @@ impl FieldSource for FileFields {
 fn decode(dtype: safetensors::Dtype, bytes: &[u8]) -> Option<Vec<f64>> {
     use safetensors::Dtype;
     Some(match dtype {
-        Dtype::F32 => bytes.chunks_exact(4).map(|c| f64::from(f32::from_le_bytes([c[0], c[1], c[2], c[3]]))).collect(),
-        Dtype::F64 => bytes.chunks_exact(8).map(|c| f64::from_le_bytes(std::array::from_fn(|i| c[i]))).collect(),
+        Dtype::F32 => bytes
+            .chunks_exact(4)
+            .map(|c| f64::from(f32::from_le_bytes([c[0], c[1], c[2], c[3]])))
+            .collect(),
+        Dtype::F64 => bytes
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(std::array::from_fn(|i| c[i])))
+            .collect(),
         _ => return None,
     })
 }

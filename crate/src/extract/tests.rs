@@ -2,9 +2,9 @@
 //! pipeline's round trip on small primitives.
 
 use super::*;
+use crate::discretize::{discretize, DiscretizeOptions};
 use crate::io::npz::test_files::{npy, npy_raw, zip_stored};
 use crate::mesh::shapes::cube;
-use crate::discretize::{discretize, DiscretizeOptions};
 
 fn centres(m: &crate::mesh::TriMesh) -> Vec<DVec3> {
     (0..m.num_triangles()).map(|t| m.triangle_positions(t).iter().sum::<DVec3>() / 3.0).collect()
@@ -32,7 +32,8 @@ fn oracle_matches_the_cube_charts() {
 fn cube_round_trip_clusters_six_charts() {
     let quad = cube(4);
     let (tris, _) = quad.triangulated();
-    let r = discretize(&tris, &DiscretizeOptions { target_edge: Some(0.08), ..Default::default() }).unwrap();
+    let r = discretize(&tris, &DiscretizeOptions { target_edge: Some(0.08), ..Default::default() })
+        .unwrap();
     let oracle = OracleSource::new(&quad, 130.0).unwrap();
     let fields = oracle.fields(&centres(&r.mesh)).unwrap();
     let c = cluster_faces(&r.mesh, &fields, &r.feature_edges, &ClusterOptions::default()).unwrap();
@@ -57,14 +58,18 @@ fn cube_round_trip_clusters_six_charts() {
     for p in &layout.mesh.positions {
         assert!((p.abs() - DVec3::ONE).length() < 1e-9, "corner {p}");
     }
-    let analysis = crate::metrics::analyze(&layout.mesh, crate::metrics::ComplexMode::Layout).unwrap();
+    let analysis =
+        crate::metrics::analyze(&layout.mesh, crate::metrics::ComplexMode::Layout).unwrap();
     let m = analysis.components[0].metrics();
     assert_eq!((m.charts, m.irregular_vertices), (6, 8));
     // Sides follow the cube edges: every traced vertex has two coordinates at ±1.
     for side in layout.sides.iter().flatten() {
         for &v in side {
             let p = r.mesh.positions[v as usize];
-            assert!(p.to_array().iter().filter(|x| (x.abs() - 1.0).abs() < 1e-9).count() >= 2, "{p}");
+            assert!(
+                p.to_array().iter().filter(|x| (x.abs() - 1.0).abs() < 1e-9).count() >= 2,
+                "{p}"
+            );
         }
     }
 }
@@ -81,7 +86,8 @@ fn noisy_threshold_still_clusters_without_features() {
     // No feature edges passed: growth must stop at the CDF walls and predicted centres alone.
     let quad = cube(4);
     let (tris, _) = quad.triangulated();
-    let r = discretize(&tris, &DiscretizeOptions { target_edge: Some(0.1), ..Default::default() }).unwrap();
+    let r = discretize(&tris, &DiscretizeOptions { target_edge: Some(0.1), ..Default::default() })
+        .unwrap();
     let oracle = OracleSource::new(&quad, 130.0).unwrap();
     let fields = oracle.fields(&centres(&r.mesh)).unwrap();
     let c = cluster_faces(&r.mesh, &fields, &[], &ClusterOptions::default()).unwrap();
@@ -98,7 +104,13 @@ fn npz_faces_then_vertices() {
     let off = npy(&[3, 3], &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 0.0, 0.0, 0.0]);
     let offc = npy(&[3, 3], &[-1.0, -2.0, -3.0, -4.0, -5.0, -6.0, 0.0, 0.0, 0.0]);
     let inv = npy(&[3, 4], &[1.0, 0.0, 0.0, 9.0, 0.0, 1.0, 0.0, 8.0, 0.0, 0.0, 1.0, 7.0]);
-    let zip = zip_stored(&[("cdf.npy", cdf), ("dcdf.npy", dcdf), ("offset.npy", off), ("offsetc.npy", offc), ("invT.npy", inv)]);
+    let zip = zip_stored(&[
+        ("cdf.npy", cdf),
+        ("dcdf.npy", dcdf),
+        ("offset.npy", off),
+        ("offsetc.npy", offc),
+        ("invT.npy", inv),
+    ]);
     let f = FileFields::from_npz(&zip, 2, 1).unwrap();
     assert_eq!(f.values.len(), 2);
     assert_eq!(f.values[1].cdf, 1.0);
@@ -118,7 +130,8 @@ fn safetensors_same_keys() {
     use safetensors::tensor::TensorView;
     use safetensors::Dtype;
     let bytes = |v: &[f32]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
-    let (c, d, o, oc) = (bytes(&[0.7, 0.2]), bytes(&[0.1, 0.3]), bytes(&[1.0; 6]), bytes(&[2.0; 6]));
+    let (c, d, o, oc) =
+        (bytes(&[0.7, 0.2]), bytes(&[0.1, 0.3]), bytes(&[1.0; 6]), bytes(&[2.0; 6]));
     let views = vec![
         ("cdf", TensorView::new(Dtype::F32, vec![2], &c).unwrap()),
         ("dcdf", TensorView::new(Dtype::F32, vec![2], &d).unwrap()),
@@ -166,7 +179,10 @@ fn field_file_errors_name_the_array_and_the_problem() {
     assert!(err.contains("dcdf.npy") && err.contains("<i8"), "{err}");
     let zip = zip_stored(&[("cdf.npy", npy(&[3], &[0.5; 3]))]);
     let err = FileFields::from_npz(&zip, 2, 0).unwrap_err();
-    assert!(matches!(err, ExtractError::RowCount { key: "cdf", found: 3, faces: 2, vertices: 0 }), "{err}");
+    assert!(
+        matches!(err, ExtractError::RowCount { key: "cdf", found: 3, faces: 2, vertices: 0 }),
+        "{err}"
+    );
     assert!(err.to_string().contains("`cdf` has 3 rows"), "{err}");
 
     use safetensors::tensor::TensorView;
@@ -187,8 +203,13 @@ fn field_file_errors_name_the_array_and_the_problem() {
             ("offsetc.npy", npy(&[3, 3], &offsetc)),
         ])
     };
-    for (bad, why) in [(f32::INFINITY, "`cdf` row 1 is not finite (inf)"), (f32::NEG_INFINITY, "`cdf` row 1 is not finite (-inf)"), (f32::NAN, "`cdf` row 1 is not finite (NaN)")] {
-        let err = FileFields::from_npz(&fields([0.5, bad, 0.5], [0.0; 9]), 3, 0).unwrap_err().to_string();
+    for (bad, why) in [
+        (f32::INFINITY, "`cdf` row 1 is not finite (inf)"),
+        (f32::NEG_INFINITY, "`cdf` row 1 is not finite (-inf)"),
+        (f32::NAN, "`cdf` row 1 is not finite (NaN)"),
+    ] {
+        let err =
+            FileFields::from_npz(&fields([0.5, bad, 0.5], [0.0; 9]), 3, 0).unwrap_err().to_string();
         assert!(err.contains(why), "{err}");
     }
     let mut offsetc = [0.0; 9];
@@ -216,13 +237,19 @@ mod pipeline_tests {
 
     /// Coarse discretisation (1/40 of the median chart extent) so debug tests stay quick.
     fn quick(noise: f64) -> RoundTripOptions {
-        RoundTripOptions { target: DiscretizeTarget::ChartSide(1.0 / 40.0), noise, hausdorff_samples: 20_000, ..Default::default() }
+        RoundTripOptions {
+            target: DiscretizeTarget::ChartSide(1.0 / 40.0),
+            noise,
+            hausdorff_samples: 20_000,
+            ..Default::default()
+        }
     }
 
     #[test]
     fn cube_round_trip_is_exact() {
         let stages = std::cell::RefCell::new(Vec::new());
-        let r = roundtrip_reporting(&cube(4), &quick(0.0), &|s| stages.borrow_mut().push(s)).unwrap();
+        let r =
+            roundtrip_reporting(&cube(4), &quick(0.0), &|s| stages.borrow_mut().push(s)).unwrap();
         // Every stage once, in order: one part, so one round of trials, and the plain fields trace.
         let n = r.extraction.surface.num_triangles();
         assert_eq!(
@@ -260,7 +287,8 @@ mod pipeline_tests {
         // corners joining two faces) that refines into an all-quad mesh whose loops spiral (S_l 0
         // with `densify: vec![0]` at this resolution); the densified fields trace a clean quad
         // layout, and the round trip takes them although the plain ones trace first.
-        let options = RoundTripOptions { target: DiscretizeTarget::BboxFraction(0.005), ..quick(0.0) };
+        let options =
+            RoundTripOptions { target: DiscretizeTarget::BboxFraction(0.005), ..quick(0.0) };
         let r = roundtrip(&torus(12, 5, 1.0, 0.2), &options).unwrap();
         assert!(r.densify >= 1, "densify {}", r.densify);
         assert_eq!((r.output.charts, r.output.irregular_vertices), (1, 0));
@@ -287,16 +315,27 @@ mod pipeline_tests {
         // each part gets its own factor, and the cube's charts stay plain.
         let (c, t) = (cube(4), torus(32, 16, 3.0, 1.0));
         let shift = DVec3::new(10.0, 0.0, 0.0);
-        let positions: Vec<DVec3> = c.positions.iter().copied().chain(t.positions.iter().map(|&p| p + shift)).collect();
+        let positions: Vec<DVec3> =
+            c.positions.iter().copied().chain(t.positions.iter().map(|&p| p + shift)).collect();
         let base = c.num_vertices() as u32;
-        let faces: Vec<Vec<u32>> =
-            c.faces().map(<[u32]>::to_vec).chain(t.faces().map(|f| f.iter().map(|&v| v + base).collect())).collect();
+        let faces: Vec<Vec<u32>> = c
+            .faces()
+            .map(<[u32]>::to_vec)
+            .chain(t.faces().map(|f| f.iter().map(|&v| v + base).collect()))
+            .collect();
         let both = PolyMesh::from_faces(positions, faces);
         let r = roundtrip(&both, &quick(0.0)).unwrap();
         assert_eq!(r.component_densify.len(), 2, "{:?}", r.component_densify);
         assert_eq!(r.component_densify[0], 0, "the cube needs no densification");
-        assert!(r.component_densify[1] >= 1, "the torus needs densification: {:?}", r.component_densify);
-        assert_eq!((r.input.charts, r.input.irregular_vertices), (r.output.charts, r.output.irregular_vertices));
+        assert!(
+            r.component_densify[1] >= 1,
+            "the torus needs densification: {:?}",
+            r.component_densify
+        );
+        assert_eq!(
+            (r.input.charts, r.input.irregular_vertices),
+            (r.output.charts, r.output.irregular_vertices)
+        );
         assert_eq!(r.output.non_quads, 0);
     }
 
@@ -307,8 +346,16 @@ mod pipeline_tests {
         assert_eq!((r.output.charts, r.output.irregular_vertices), (1, 4));
         assert_eq!(r.output.non_quads, 0);
         // The four grid corners are layout corners and stay exactly where they were.
-        for c in [DVec3::ZERO, DVec3::new(6.0, 0.0, 0.0), DVec3::new(6.0, 4.0, 0.0), DVec3::new(0.0, 4.0, 0.0)] {
-            assert!(r.extraction.mesh.positions.iter().any(|p| (*p - c).length() < 1e-9), "corner {c}");
+        for c in [
+            DVec3::ZERO,
+            DVec3::new(6.0, 0.0, 0.0),
+            DVec3::new(6.0, 4.0, 0.0),
+            DVec3::new(0.0, 4.0, 0.0),
+        ] {
+            assert!(
+                r.extraction.mesh.positions.iter().any(|p| (*p - c).length() < 1e-9),
+                "corner {c}"
+            );
         }
         assert!(r.accepted());
     }
@@ -340,11 +387,21 @@ mod pipeline_tests {
         // bounding-box diagonals, which the rotation changes, so compare positions instead).
         assert_eq!(a.output.quads, b.output.quads);
         let inverse = rotation.inverse();
-        let back: Vec<DVec3> =
-            b.extraction.mesh.positions.iter().map(|p| inverse * (*p - DVec3::new(10.0, -4.0, 2.5)) / 3.0).collect();
+        let back: Vec<DVec3> = b
+            .extraction
+            .mesh
+            .positions
+            .iter()
+            .map(|p| inverse * (*p - DVec3::new(10.0, -4.0, 2.5)) / 3.0)
+            .collect();
         let on_l = |p: &DVec3| {
             // The L's surface: within the union of its cells' boxes and on one of its lattice planes.
-            let inside = p.z > -1e-6 && p.z < 1.0 + 1e-6 && p.x > -1e-6 && p.y > -1e-6 && p.x < 2.0 + 1e-6 && p.y < 2.0 + 1e-6
+            let inside = p.z > -1e-6
+                && p.z < 1.0 + 1e-6
+                && p.x > -1e-6
+                && p.y > -1e-6
+                && p.x < 2.0 + 1e-6
+                && p.y < 2.0 + 1e-6
                 && !(p.x > 1.0 + 1e-6 && p.y > 1.0 + 1e-6);
             let plane = [p.x, p.y, p.z].iter().any(|c| (c - c.round()).abs() < 1e-6);
             inside && plane
@@ -373,7 +430,15 @@ mod pipeline_tests {
 
     impl FieldSource for Constant {
         fn fields(&self, points: &[DVec3]) -> Result<Vec<FieldValue>, ExtractError> {
-            Ok(vec![FieldValue { cdf: self.0, dcdf: self.0, to_centre: DVec3::X, to_dual_centre: DVec3::Y }; points.len()])
+            Ok(vec![
+                FieldValue {
+                    cdf: self.0,
+                    dcdf: self.0,
+                    to_centre: DVec3::X,
+                    to_dual_centre: DVec3::Y
+                };
+                points.len()
+            ])
         }
     }
 
@@ -412,7 +477,11 @@ mod pipeline_tests {
             positions: (0..6).map(|i| DVec3::new((i / 2) as f64, (i % 2) as f64, 0.0)).collect(),
             triangles: vec![[0, 2, 1], [1, 2, 3], [2, 4, 3], [3, 4, 5]],
         };
-        let c = super::super::Clustering { face_cluster: vec![0, 0, 1, 2], count: 3, seeds: vec![0, 2, 3] };
+        let c = super::super::Clustering {
+            face_cluster: vec![0, 0, 1, 2],
+            count: 3,
+            seeds: vec![0, 2, 3],
+        };
         // Layout face 0 is cluster 2, face 1 is cluster 0.
         let tf = triangle_layout_faces(&mesh, &c, &[2, 0]);
         assert_eq!(tf[0], 1);
@@ -445,7 +514,13 @@ mod pipeline_tests {
 
     #[test]
     fn sharp_edges_match_the_remesher_feature_edges() {
-        for (m, angle) in [(cube(3), 30.0), (l_polycube(2), 30.0), (cylinder(12, 3, 1.0, 1.0), 20.0), (grid(3, 2), 10.0), (torus(8, 6, 2.0, 0.5), 50.0)] {
+        for (m, angle) in [
+            (cube(3), 30.0),
+            (l_polycube(2), 30.0),
+            (cylinder(12, 3, 1.0, 1.0), 20.0),
+            (grid(3, 2), 10.0),
+            (torus(8, 6, 2.0, 0.5), 50.0),
+        ] {
             let (tris, _) = m.triangulated();
             assert_eq!(sharp_edges(&tris, angle), crate::discretize::feature_edges(&tris, angle));
         }
@@ -479,7 +554,12 @@ mod pipeline_tests {
         for (p, s) in m.positions.iter().zip(&size) {
             // Rim vertices belong to a side chart 0.1 wide: 0.1 / 8 is below the floor 0.5 / 8.
             // Inner vertices of the square faces: 2 / 8.
-            let expected = if p.z.abs() < 0.05 - 1e-12 || p.x.abs() > 1.0 - 1e-12 || p.y.abs() > 1.0 - 1e-12 { 0.0625 } else { 0.25 };
+            let expected =
+                if p.z.abs() < 0.05 - 1e-12 || p.x.abs() > 1.0 - 1e-12 || p.y.abs() > 1.0 - 1e-12 {
+                    0.0625
+                } else {
+                    0.25
+                };
             assert!((s - expected).abs() < 1e-12, "vertex {p}: {s}, expected {expected}");
         }
         // Charts wider than eight targets keep the uniform target.
@@ -490,11 +570,16 @@ mod pipeline_tests {
     fn graded_round_trip_keeps_narrow_charts() {
         // At 2 % of the diagonal the slab's sides are under two triangles wide; graded, they get
         // at least 8 target edges (down to 1/8 of the target) and all six charts come back.
-        let coarse = RoundTripOptions { target: DiscretizeTarget::BboxFraction(0.02), hausdorff_samples: 20_000, ..Default::default() };
+        let coarse = RoundTripOptions {
+            target: DiscretizeTarget::BboxFraction(0.02),
+            hausdorff_samples: 20_000,
+            ..Default::default()
+        };
         let graded = roundtrip(&slab(), &coarse).unwrap();
         assert_eq!((graded.output.charts, graded.output.irregular_vertices), (6, 8));
         assert_eq!(graded.output.non_quads, 0);
-        let uniform = roundtrip(&slab(), &RoundTripOptions { grading: None, densify: vec![0], ..coarse });
+        let uniform =
+            roundtrip(&slab(), &RoundTripOptions { grading: None, densify: vec![0], ..coarse });
         let n = |r: &RoundTrip| r.extraction.surface.num_triangles();
         if let Ok(u) = &uniform {
             assert!(n(&graded) > 2 * n(u), "graded {} vs uniform {} triangles", n(&graded), n(u));

@@ -5,8 +5,8 @@
 
 use super::*;
 use crate::discretize::{discretize, DiscretizeOptions};
-use crate::metrics::{analyze, ComplexMode, ComponentMetrics};
 use crate::mesh::{PolyMesh, TriMesh};
+use crate::metrics::{analyze, ComplexMode, ComponentMetrics};
 
 /// Evaluation-mode (charts, irregular vertices), pooled over components.
 pub(super) fn eval_counts(mesh: &PolyMesh) -> Option<(usize, usize)> {
@@ -31,7 +31,10 @@ fn assert_sides_consistent(l: &TracedLayout) {
         assert_eq!(l.sides[f].len(), face.len());
         for (i, side) in l.sides[f].iter().enumerate() {
             let (a, b) = (face[i], face[(i + 1) % face.len()]);
-            assert_eq!((side[0], *side.last().unwrap()), (l.corner_vertex[a as usize], l.corner_vertex[b as usize]));
+            assert_eq!(
+                (side[0], *side.last().unwrap()),
+                (l.corner_vertex[a as usize], l.corner_vertex[b as usize])
+            );
             if let Some(other) = seen.insert((b, a), side.clone()) {
                 panic!("edge {a}-{b} traced twice the same way: {other:?}");
             }
@@ -71,7 +74,10 @@ fn split_junction_collapses_to_quads() {
     assert_eq!(clusters, vec![0, 1, 2, 3]);
     // The open boundary is a feature line: its 8 layout edges, corners kept at the 4 turns.
     assert_eq!(l.feature_edges.len(), 8);
-    let kept: Vec<glam::DVec3> = (0..l.mesh.num_vertices()).filter(|&v| l.feature_vertices[v]).map(|v| l.mesh.positions[v]).collect();
+    let kept: Vec<glam::DVec3> = (0..l.mesh.num_vertices())
+        .filter(|&v| l.feature_vertices[v])
+        .map(|v| l.mesh.positions[v])
+        .collect();
     assert_eq!(kept.len(), 4, "{kept:?}");
     assert!(kept.iter().all(|p| (p.x == 0.0 || p.x == 8.0) && (p.y == 0.0 || p.y == 8.0)));
 }
@@ -98,7 +104,8 @@ fn bands_and_tori_are_not_polygons() {
     let band = cylinder(16, 4, 1.0, 2.0);
     let side = |q: usize| {
         let f = band.face(q);
-        let c: glam::DVec3 = f.iter().map(|&v| band.positions[v as usize]).sum::<glam::DVec3>() / 4.0;
+        let c: glam::DVec3 =
+            f.iter().map(|&v| band.positions[v as usize]).sum::<glam::DVec3>() / 4.0;
         (c.y.atan2(c.x) > 0.0) as u32
     };
     let (t, c) = clusters_per_quad(&band, side);
@@ -107,8 +114,10 @@ fn bands_and_tori_are_not_polygons() {
     // In four patches it is a ring of four quads.
     let quarter = |q: usize| {
         let f = band.face(q);
-        let c: glam::DVec3 = f.iter().map(|&v| band.positions[v as usize]).sum::<glam::DVec3>() / 4.0;
-        ((c.y.atan2(c.x) + std::f64::consts::PI) / std::f64::consts::FRAC_PI_2).floor().min(3.0) as u32
+        let c: glam::DVec3 =
+            f.iter().map(|&v| band.positions[v as usize]).sum::<glam::DVec3>() / 4.0;
+        ((c.y.atan2(c.x) + std::f64::consts::PI) / std::f64::consts::FRAC_PI_2).floor().min(3.0)
+            as u32
     };
     let (t, c) = clusters_per_quad(&band, quarter);
     let l = trace_layout(&t, &c, &crate::discretize::feature_edges(&t, 30.0)).unwrap();
@@ -122,9 +131,11 @@ fn bands_and_tori_are_not_polygons() {
 fn densified_cube_fields_give_24_quads() {
     let quad = crate::mesh::shapes::cube(4);
     let (tris, _) = quad.triangulated();
-    let r = discretize(&tris, &DiscretizeOptions { target_edge: Some(0.08), ..Default::default() }).unwrap();
+    let r = discretize(&tris, &DiscretizeOptions { target_edge: Some(0.08), ..Default::default() })
+        .unwrap();
     let oracle = OracleSource::new(&quad, 130.0).unwrap();
-    let fields = densify::densify_fields(&oracle.fields(&pipeline::triangle_centres(&r.mesh)).unwrap(), 1);
+    let fields =
+        densify::densify_fields(&oracle.fields(&pipeline::triangle_centres(&r.mesh)).unwrap(), 1);
     let options = densify::densified_options(&ClusterOptions::default());
     let c = cluster_faces(&r.mesh, &fields, &r.feature_edges, &options).unwrap();
     assert_eq!(c.count, 24);

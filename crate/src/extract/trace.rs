@@ -14,10 +14,10 @@
 //! splits every chart in four; the caller retries with them.
 
 use super::adjacency::TriAdjacency;
-use crate::mesh::{edge_key, head, packed_edge_key, tail, NONE};
 use super::boundary::Boundaries;
 use super::collapse::CollapsingLayout;
 use super::{Clustering, ExtractError};
+use crate::mesh::{edge_key, head, packed_edge_key, tail, NONE};
 use crate::mesh::{HalfEdgeMesh, PolyMesh, TriMesh};
 use rayon::prelude::*;
 
@@ -45,12 +45,21 @@ const FEATURE_CORNER_DEG: f64 = 45.0;
 
 /// Traces the clusters of `mesh` into a polygon layout and collapses it towards quads;
 /// `features` are the sharp edges (vertex pairs) of `mesh`.
-pub fn trace_layout(mesh: &TriMesh, clustering: &Clustering, features: &[[u32; 2]]) -> Result<TracedLayout, ExtractError> {
+pub fn trace_layout(
+    mesh: &TriMesh,
+    clustering: &Clustering,
+    features: &[[u32; 2]],
+) -> Result<TracedLayout, ExtractError> {
     trace_layout_with(mesh, &TriAdjacency::checked(mesh)?, clustering, features)
 }
 
 /// [`trace_layout`] on the adjacency `adj` of `mesh`, built once by a caller that also clusters.
-pub fn trace_layout_with(mesh: &TriMesh, adj: &TriAdjacency, clustering: &Clustering, features: &[[u32; 2]]) -> Result<TracedLayout, ExtractError> {
+pub fn trace_layout_with(
+    mesh: &TriMesh,
+    adj: &TriAdjacency,
+    clustering: &Clustering,
+    features: &[[u32; 2]],
+) -> Result<TracedLayout, ExtractError> {
     let nf = mesh.triangles.len();
     let label = &clustering.face_cluster;
     if label.len() != nf {
@@ -60,13 +69,17 @@ pub fn trace_layout_with(mesh: &TriMesh, adj: &TriAdjacency, clustering: &Cluste
         return Err(ExtractError::Mesh("the adjacency does not belong to this mesh".into()));
     }
     if let Some(f) = label.iter().position(|&k| k as usize >= clustering.count) {
-        return Err(ExtractError::Mesh(format!("face {f} has cluster {} of {}", label[f], clustering.count)));
+        return Err(ExtractError::Mesh(format!(
+            "face {f} has cluster {} of {}",
+            label[f], clustering.count
+        )));
     }
     let b = Boundaries::new(&mesh.triangles, &mesh.positions, adj, label, clustering.count);
     let faces_of = disk_cluster_faces(adj, &b, label, clustering.count)?;
     let mut polygons = Polygons::traced(mesh, &b, &faces_of)?;
     check_arcs(adj, &mut polygons.arcs)?;
-    let positions: Vec<_> = polygons.corner_vertex.iter().map(|&v| mesh.positions[v as usize]).collect();
+    let positions: Vec<_> =
+        polygons.corner_vertex.iter().map(|&v| mesh.positions[v as usize]).collect();
     if let Err(e) = HalfEdgeMesh::new(&PolyMesh::from_faces(positions, polygons.faces.iter())) {
         return Err(ExtractError::Layout(format!("traced polygons are not a manifold mesh: {e}")));
     }
@@ -88,7 +101,12 @@ pub fn trace_layout_with(mesh: &TriMesh, adj: &TriAdjacency, clustering: &Cluste
 
 /// Faces per cluster, once every cluster with faces is checked to be a disk (Euler
 /// characteristic 1, one boundary loop) with at least three corners.
-fn disk_cluster_faces(adj: &TriAdjacency, b: &Boundaries, label: &[u32], count: usize) -> Result<Vec<i64>, ExtractError> {
+fn disk_cluster_faces(
+    adj: &TriAdjacency,
+    b: &Boundaries,
+    label: &[u32],
+    count: usize,
+) -> Result<Vec<i64>, ExtractError> {
     // Euler characteristic per cluster: a disk has χ = 1 (and one boundary loop).
     let mut faces_of = vec![0i64; count];
     let mut half_of = vec![0i64; count]; // interior half-edges count 1/2 each, boundary 1
@@ -119,11 +137,15 @@ fn disk_cluster_faces(adj: &TriAdjacency, b: &Boundaries, label: &[u32], count: 
         let edges = half_of[k] / 2 + bnd_of[k];
         let chi = verts_of[k] - edges + faces_of[k];
         if chi != 1 {
-            return Err(ExtractError::Layout(format!("cluster {k} is not a disk (Euler characteristic {chi})")));
+            return Err(ExtractError::Layout(format!(
+                "cluster {k} is not a disk (Euler characteristic {chi})"
+            )));
         }
         let corners = b.loops[loops[0] as usize].corners;
         if corners < 3 {
-            return Err(ExtractError::Layout(format!("cluster {k} has {corners} corners; a polygon needs 3")));
+            return Err(ExtractError::Layout(format!(
+                "cluster {k} has {corners} corners; a polygon needs 3"
+            )));
         }
     }
     Ok(faces_of)
@@ -151,8 +173,13 @@ impl Polygons {
         let tris = &mesh.triangles;
         // Arcs: each loop cut at its corners. Layout vertices in order of first use.
         let mut index = vec![NONE; mesh.positions.len()];
-        let mut out =
-            Self { corner_vertex: Vec::new(), faces: Vec::new(), sides: Vec::new(), face_cluster: Vec::new(), arcs: Vec::new() };
+        let mut out = Self {
+            corner_vertex: Vec::new(),
+            faces: Vec::new(),
+            sides: Vec::new(),
+            face_cluster: Vec::new(),
+            arcs: Vec::new(),
+        };
         for k in 0..faces_of.len() {
             if faces_of[k] == 0 {
                 continue;
@@ -218,7 +245,9 @@ fn check_arcs(adj: &TriAdjacency, arcs: &mut [(u32, u32, u32, u32)]) -> Result<(
         )));
     }
     if arcs.iter().any(|a| a.2 == a.3) {
-        return Err(ExtractError::Layout("a boundary arc closes on one corner (densify the fields)".into()));
+        return Err(ExtractError::Layout(
+            "a boundary arc closes on one corner (densify the fields)".into(),
+        ));
     }
     Ok(())
 }
@@ -286,7 +315,12 @@ impl FeatureLines {
 
 /// The collapsed layout `work` compacted (dissolved faces and unused vertices dropped), with its
 /// feature edges and the vertices whose positions must be kept.
-fn compacted(mesh: &TriMesh, work: &CollapsingLayout, face_cluster: &[u32], lines: &FeatureLines) -> TracedLayout {
+fn compacted(
+    mesh: &TriMesh,
+    work: &CollapsingLayout,
+    face_cluster: &[u32],
+    lines: &FeatureLines,
+) -> TracedLayout {
     // Compact: drop dissolved faces and unused vertices.
     let mut used = vec![NONE; work.corner_vertex.len()];
     let mut out = PolyMesh::new();
@@ -327,9 +361,18 @@ fn compacted(mesh: &TriMesh, work: &CollapsingLayout, face_cluster: &[u32], line
         line_degree[e[1] as usize] += 1;
     }
     let feature_vertices = (0..corner_vertex.len())
-        .map(|i| lines.is_corner(mesh, corner_vertex[i]) || (line_degree[i] > 0 && line_degree[i] != 2))
+        .map(|i| {
+            lines.is_corner(mesh, corner_vertex[i]) || (line_degree[i] > 0 && line_degree[i] != 2)
+        })
         .collect();
-    TracedLayout { mesh: out, corner_vertex, sides: out_sides, face_cluster: out_cluster, feature_edges, feature_vertices }
+    TracedLayout {
+        mesh: out,
+        corner_vertex,
+        sides: out_sides,
+        face_cluster: out_cluster,
+        feature_edges,
+        feature_vertices,
+    }
 }
 
 /// Number of distinct vertices each cluster touches.

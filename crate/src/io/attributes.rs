@@ -61,18 +61,21 @@ impl MeshAttributes {
         }
         let mut vertex_names: Vec<&str> = Vec::new();
         for (name, values) in &self.vertex_scalars {
-            check_name("vertex", name, &RESERVED_VERTEX, &vertex_names).map_err(|m| err("vertex", name, m))?;
+            check_name("vertex", name, &RESERVED_VERTEX, &vertex_names)
+                .map_err(|m| err("vertex", name, m))?;
             check_len("vertex", name, values.len(), nv)?;
             vertex_names.push(name);
         }
         let mut face_names: Vec<&str> = Vec::new();
         for (name, values) in &self.face_scalars {
-            check_name("face", name, &RESERVED_FACE, &face_names).map_err(|m| err("face", name, m))?;
+            check_name("face", name, &RESERVED_FACE, &face_names)
+                .map_err(|m| err("face", name, m))?;
             check_len("face", name, values.len(), nf)?;
             face_names.push(name);
         }
         for (name, values) in &self.face_ints {
-            check_name("face", name, &RESERVED_FACE, &face_names).map_err(|m| err("face", name, m))?;
+            check_name("face", name, &RESERVED_FACE, &face_names)
+                .map_err(|m| err("face", name, m))?;
             check_len("face", name, values.len(), nf)?;
             face_names.push(name);
         }

@@ -288,8 +288,18 @@ impl MeshIoError {
         MeshIoError::IndexOutOfRange { file: file.to_owned(), at, index, vertices }
     }
 
-    pub(crate) fn non_finite(file: &str, at: Location, element: impl Into<String>, value: impl Into<String>) -> Self {
-        MeshIoError::NonFiniteCoordinate { file: file.to_owned(), at, element: element.into(), value: value.into() }
+    pub(crate) fn non_finite(
+        file: &str,
+        at: Location,
+        element: impl Into<String>,
+        value: impl Into<String>,
+    ) -> Self {
+        MeshIoError::NonFiniteCoordinate {
+            file: file.to_owned(),
+            at,
+            element: element.into(),
+            value: value.into(),
+        }
     }
 
     pub(crate) fn short_face(file: &str, at: Location, face: usize, corners: usize) -> Self {
@@ -318,7 +328,10 @@ mod tests {
             Location::Byte(84),
             "binary STL: expected 50 bytes per triangle",
         );
-        assert_eq!(e.to_string(), "part.stl: byte 84: truncated binary STL: expected 50 bytes per triangle");
+        assert_eq!(
+            e.to_string(),
+            "part.stl: byte 84: truncated binary STL: expected 50 bytes per triangle"
+        );
         assert_eq!(e.byte_offset(), Some(84));
         assert_eq!(e.file(), "part.stl");
     }

@@ -76,8 +76,8 @@ pub fn read_gltf_with_options(
     };
     // The document is used as deserialised, without the crate's validation pass: every index
     // and range is checked where it is used, and slightly off-spec files still load.
-    let root: json::Root =
-        json::deserialize::from_slice(json_bytes).map_err(|e| MeshIoError::gltf(name, format!("JSON: {e}")))?;
+    let root: json::Root = json::deserialize::from_slice(json_bytes)
+        .map_err(|e| MeshIoError::gltf(name, format!("JSON: {e}")))?;
     check_required_extensions(name, &root)?;
     let mut reader = Reader {
         file: name,
@@ -101,13 +101,25 @@ fn split_glb<'b>(file: &str, bytes: &'b [u8]) -> Result<(&'b [u8], Option<&'b [u
         Some(u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
     };
     let (Some(version), Some(length)) = (u32_at(4), u32_at(8)) else {
-        return Err(MeshIoError::truncated(file, Location::Byte(bytes.len() as u64), "GLB header: 12 bytes needed"));
+        return Err(MeshIoError::truncated(
+            file,
+            Location::Byte(bytes.len() as u64),
+            "GLB header: 12 bytes needed",
+        ));
     };
     if version != 2 {
-        return Err(MeshIoError::unsupported(file, Location::Byte(4), format!("GLB version {version} (only 2)")));
+        return Err(MeshIoError::unsupported(
+            file,
+            Location::Byte(4),
+            format!("GLB version {version} (only 2)"),
+        ));
     }
     if length < 12 {
-        return Err(MeshIoError::header(file, Location::Byte(8), format!("GLB length {length} is below the header size")));
+        return Err(MeshIoError::header(
+            file,
+            Location::Byte(8),
+            format!("GLB length {length} is below the header size"),
+        ));
     }
     if length > bytes.len() {
         return Err(MeshIoError::truncated(
@@ -121,17 +133,32 @@ fn split_glb<'b>(file: &str, bytes: &'b [u8]) -> Result<(&'b [u8], Option<&'b [u
     let mut json = None;
     let mut bin = None;
     while at < data.len() {
-        let (Some(len), Some(ty)) = (u32_at(at).filter(|_| at + 8 <= data.len()), data.get(at + 4..at + 8)) else {
-            return Err(MeshIoError::truncated(file, Location::Byte(at as u64), "GLB chunk header: 8 bytes needed"));
+        let (Some(len), Some(ty)) =
+            (u32_at(at).filter(|_| at + 8 <= data.len()), data.get(at + 4..at + 8))
+        else {
+            return Err(MeshIoError::truncated(
+                file,
+                Location::Byte(at as u64),
+                "GLB chunk header: 8 bytes needed",
+            ));
         };
         let start = at + 8;
-        let chunk = start.checked_add(len).and_then(|end| data.get(start..end)).ok_or_else(|| {
-            MeshIoError::truncated(file, Location::Byte(start as u64), format!("GLB chunk of {len} bytes"))
-        })?;
+        let chunk =
+            start.checked_add(len).and_then(|end| data.get(start..end)).ok_or_else(|| {
+                MeshIoError::truncated(
+                    file,
+                    Location::Byte(start as u64),
+                    format!("GLB chunk of {len} bytes"),
+                )
+            })?;
         match ty {
             b"JSON" if json.is_none() && at == 12 => json = Some(chunk),
             _ if at == 12 => {
-                return Err(MeshIoError::header(file, Location::Byte(16), "the first GLB chunk must be JSON"));
+                return Err(MeshIoError::header(
+                    file,
+                    Location::Byte(16),
+                    "the first GLB chunk must be JSON",
+                ));
             }
             b"BIN\0" if bin.is_none() => bin = Some(chunk),
             // Unknown chunk types are skipped, as the specification asks.
@@ -139,7 +166,8 @@ fn split_glb<'b>(file: &str, bytes: &'b [u8]) -> Result<(&'b [u8], Option<&'b [u
         }
         at = (start + len + 3) & !3;
     }
-    let json = json.ok_or_else(|| MeshIoError::truncated(file, Location::Byte(12), "GLB: no JSON chunk"))?;
+    let json =
+        json.ok_or_else(|| MeshIoError::truncated(file, Location::Byte(12), "GLB: no JSON chunk"))?;
     Ok((json, bin))
 }
 
@@ -148,15 +176,18 @@ const IMPLEMENTED_EXTENSIONS: [&str; 1] = ["KHR_mesh_quantization"];
 
 /// Prefixes of extensions that change only how an asset looks (materials, textures, lights,
 /// metadata): the geometry reads the same without them, so requiring one is no reason to refuse.
-const APPEARANCE_EXTENSION_PREFIXES: [&str; 5] = ["KHR_materials_", "KHR_texture_", "EXT_texture_", "KHR_lights_", "KHR_xmp"];
+const APPEARANCE_EXTENSION_PREFIXES: [&str; 5] =
+    ["KHR_materials_", "KHR_texture_", "EXT_texture_", "KHR_lights_", "KHR_xmp"];
 
 /// Extensions that compress a primitive or a buffer view: their data cannot be read as plain
 /// accessors.
-const COMPRESSION_EXTENSIONS: [&str; 3] = ["KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_meshopt_compression"];
+const COMPRESSION_EXTENSIONS: [&str; 3] =
+    ["KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_meshopt_compression"];
 
 /// Whether geometry can be read correctly from an asset that requires `extension`.
 fn extension_supported(extension: &str) -> bool {
-    IMPLEMENTED_EXTENSIONS.contains(&extension) || APPEARANCE_EXTENSION_PREFIXES.iter().any(|p| extension.starts_with(p))
+    IMPLEMENTED_EXTENSIONS.contains(&extension)
+        || APPEARANCE_EXTENSION_PREFIXES.iter().any(|p| extension.starts_with(p))
 }
 
 /// Refuses an asset whose `extensionsRequired` lists an extension the reader cannot honour: read
@@ -206,7 +237,9 @@ impl<'a> Reader<'a> {
     /// while a few kilobytes cannot ask for gigabytes.
     fn limit(&self) -> usize {
         let loaded: usize = self.buffers.values().map(Vec::len).sum();
-        (1usize << 22).saturating_add(self.input_bytes.saturating_add(loaded).saturating_mul(256)).min(MAX_ELEMENTS)
+        (1usize << 22)
+            .saturating_add(self.input_bytes.saturating_add(loaded).saturating_mul(256))
+            .min(MAX_ELEMENTS)
     }
 
     fn charge(&mut self, n: usize, what: &str) -> Result<(), MeshIoError> {
@@ -224,10 +257,13 @@ impl<'a> Reader<'a> {
 
     fn read_scene(&mut self) -> Result<PolyMesh, MeshIoError> {
         let root = self.root;
-        let scene = match root.scene {
-            Some(i) => Some(root.scenes.get(i.value()).ok_or_else(|| self.err(format!("default scene {} does not exist", i.value())))?),
-            None => root.scenes.first(),
-        };
+        let scene =
+            match root.scene {
+                Some(i) => Some(root.scenes.get(i.value()).ok_or_else(|| {
+                    self.err(format!("default scene {} does not exist", i.value()))
+                })?),
+                None => root.scenes.first(),
+            };
         let roots: Vec<usize> = match scene {
             Some(scene) => scene.nodes.iter().map(|n| n.value()).collect(),
             None => {
@@ -255,9 +291,11 @@ impl<'a> Reader<'a> {
         // Depth-first in document order; a node is visited once even if the (invalid) hierarchy
         // has cycles or shared children.
         let mut visited = vec![false; root.nodes.len()];
-        let mut stack: Vec<(usize, DMat4)> = roots.iter().rev().map(|&n| (n, DMat4::IDENTITY)).collect();
+        let mut stack: Vec<(usize, DMat4)> =
+            roots.iter().rev().map(|&n| (n, DMat4::IDENTITY)).collect();
         while let Some((n, parent)) = stack.pop() {
-            let node = root.nodes.get(n).ok_or_else(|| self.err(format!("node {n} does not exist")))?;
+            let node =
+                root.nodes.get(n).ok_or_else(|| self.err(format!("node {n} does not exist")))?;
             if std::mem::replace(&mut visited[n], true) {
                 continue;
             }
@@ -265,7 +303,9 @@ impl<'a> Reader<'a> {
             if let Some(m) = node.mesh {
                 let m = m.value();
                 let prims = match cache.get(&m) {
-                    Some(_) if self.options.instancing == GltfInstancing::Once => std::rc::Rc::new(Vec::new()),
+                    Some(_) if self.options.instancing == GltfInstancing::Once => {
+                        std::rc::Rc::new(Vec::new())
+                    }
                     Some(p) => p.clone(),
                     None => {
                         let p = std::rc::Rc::new(self.mesh_primitives(m)?);
@@ -284,7 +324,13 @@ impl<'a> Reader<'a> {
 
     /// Appends `prims` transformed by `world`, the transform of `node` (none: a mesh without
     /// nodes).
-    fn emit(&mut self, out: &mut PolyMesh, prims: &[Primitive], world: DMat4, node: Option<usize>) -> Result<(), MeshIoError> {
+    fn emit(
+        &mut self,
+        out: &mut PolyMesh,
+        prims: &[Primitive],
+        world: DMat4,
+        node: Option<usize>,
+    ) -> Result<(), MeshIoError> {
         // A mirroring transform turns counter-clockwise triangles clockwise (glTF 2.0 §3.7.4).
         let flip = world.determinant() < 0.0;
         for p in prims {
@@ -297,7 +343,12 @@ impl<'a> Reader<'a> {
                 let value = q.to_array().into_iter().find(|c| !c.is_finite()).unwrap_or(f64::NAN);
                 let under = node.map_or(String::new(), |n| format!(" under node {n}"));
                 let element = format!("mesh {} primitive {} POSITION {i}{under}", p.mesh, p.index);
-                return Err(MeshIoError::non_finite(self.file, Location::File, element, value.to_string()));
+                return Err(MeshIoError::non_finite(
+                    self.file,
+                    Location::File,
+                    element,
+                    value.to_string(),
+                ));
             }
             for t in &p.triangles {
                 let [a, b, c] = t.map(|i| base + i);
@@ -308,17 +359,22 @@ impl<'a> Reader<'a> {
     }
 
     fn mesh_primitives(&mut self, m: usize) -> Result<Vec<Primitive>, MeshIoError> {
-        let mesh = self.root.meshes.get(m).ok_or_else(|| self.err(format!("mesh {m} does not exist")))?;
+        let mesh =
+            self.root.meshes.get(m).ok_or_else(|| self.err(format!("mesh {m} does not exist")))?;
         let mut prims = Vec::new();
         for (k, prim) in mesh.primitives.iter().enumerate() {
             let mode = match prim.mode {
                 Checked::Valid(mode) => mode,
-                Checked::Invalid => return Err(self.err(format!("mesh {m} primitive {k}: invalid mode"))),
+                Checked::Invalid => {
+                    return Err(self.err(format!("mesh {m} primitive {k}: invalid mode")))
+                }
             };
             if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
                 continue;
             }
-            let Some(pos) = prim.attributes.get(&Checked::Valid(Semantic::Positions)) else { continue };
+            let Some(pos) = prim.attributes.get(&Checked::Valid(Semantic::Positions)) else {
+                continue;
+            };
             self.check_compression(m, k, prim, pos.value())?;
             let what = format!("mesh {m} primitive {k} POSITION");
             let (flat, dims) = self.read_accessor(pos.value(), &what)?;
@@ -326,21 +382,34 @@ impl<'a> Reader<'a> {
                 return Err(self.err(format!("{what}: accessor {} is not VEC3", pos.value())));
             }
             if let Some(i) = flat.iter().position(|c| !c.is_finite()) {
-                return Err(MeshIoError::non_finite(self.file, Location::File, format!("{what} {}", i / 3), flat[i].to_string()));
+                return Err(MeshIoError::non_finite(
+                    self.file,
+                    Location::File,
+                    format!("{what} {}", i / 3),
+                    flat[i].to_string(),
+                ));
             }
-            let positions: Vec<DVec3> = flat.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])).collect();
+            let positions: Vec<DVec3> =
+                flat.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])).collect();
             let nv = positions.len();
             let indices: Vec<u32> = match prim.indices {
                 Some(acc) => {
                     let what = format!("mesh {m} primitive {k} indices");
                     let (flat, dims) = self.read_accessor(acc.value(), &what)?;
                     if dims != 1 {
-                        return Err(self.err(format!("{what}: accessor {} is not SCALAR", acc.value())));
+                        return Err(
+                            self.err(format!("{what}: accessor {} is not SCALAR", acc.value()))
+                        );
                     }
                     let mut v = Vec::with_capacity(flat.len());
                     for x in flat {
                         if !(x >= 0.0 && x < nv as f64) || x.fract() != 0.0 {
-                            return Err(MeshIoError::index(self.file, Location::File, x as i64, nv));
+                            return Err(MeshIoError::index(
+                                self.file,
+                                Location::File,
+                                x as i64,
+                                nv,
+                            ));
                         }
                         v.push(x as u32);
                     }
@@ -373,12 +442,24 @@ impl<'a> Reader<'a> {
     /// Refuses primitive `k` of mesh `m` when it is compressed (Draco) and its POSITION accessor
     /// (`position`) has no uncompressed fallback: such an accessor has no buffer view, and would
     /// read as zeros.
-    fn check_compression(&self, m: usize, k: usize, prim: &json::mesh::Primitive, position: usize) -> Result<(), MeshIoError> {
+    fn check_compression(
+        &self,
+        m: usize,
+        k: usize,
+        prim: &json::mesh::Primitive,
+        position: usize,
+    ) -> Result<(), MeshIoError> {
         let Some(extensions) = &prim.extensions else { return Ok(()) };
-        let Some(extension) = COMPRESSION_EXTENSIONS.iter().find(|e| extensions.others.contains_key(**e)) else {
+        let Some(extension) =
+            COMPRESSION_EXTENSIONS.iter().find(|e| extensions.others.contains_key(**e))
+        else {
             return Ok(());
         };
-        let fallback = self.root.accessors.get(position).is_some_and(|a| a.buffer_view.is_some() || a.sparse.is_some());
+        let fallback = self
+            .root
+            .accessors
+            .get(position)
+            .is_some_and(|a| a.buffer_view.is_some() || a.sparse.is_some());
         if fallback {
             return Ok(());
         }
@@ -391,14 +472,26 @@ impl<'a> Reader<'a> {
 
     /// Refuses buffer view `v` when it is meshopt-compressed and its buffer is only a placeholder
     /// (`"fallback": true`): the bytes there are not the data.
-    fn check_view_compression(&self, v: usize, view: &json::buffer::View) -> Result<(), MeshIoError> {
+    fn check_view_compression(
+        &self,
+        v: usize,
+        view: &json::buffer::View,
+    ) -> Result<(), MeshIoError> {
         let Some(extensions) = &view.extensions else { return Ok(()) };
-        let Some(extension) = COMPRESSION_EXTENSIONS.iter().find(|e| extensions.others.contains_key(**e)) else {
+        let Some(extension) =
+            COMPRESSION_EXTENSIONS.iter().find(|e| extensions.others.contains_key(**e))
+        else {
             return Ok(());
         };
-        let buffer_extensions = self.root.buffers.get(view.buffer.value()).and_then(|b| b.extensions.as_ref());
+        let buffer_extensions =
+            self.root.buffers.get(view.buffer.value()).and_then(|b| b.extensions.as_ref());
         let placeholder = buffer_extensions.is_some_and(|e| {
-            let fallback = |x: &&str| e.others.get(*x).and_then(|o| o.get("fallback")).and_then(serde_json::Value::as_bool);
+            let fallback = |x: &&str| {
+                e.others
+                    .get(*x)
+                    .and_then(|o| o.get("fallback"))
+                    .and_then(serde_json::Value::as_bool)
+            };
             COMPRESSION_EXTENSIONS.iter().any(|x| fallback(x) == Some(true))
         });
         if !placeholder {
@@ -416,25 +509,40 @@ impl<'a> Reader<'a> {
         if self.buffers.contains_key(&b) {
             return Ok(());
         }
-        let buffer = self.root.buffers.get(b).ok_or_else(|| self.err(format!("buffer {b} does not exist")))?;
+        let buffer = self
+            .root
+            .buffers
+            .get(b)
+            .ok_or_else(|| self.err(format!("buffer {b} does not exist")))?;
         let declared = buffer.byte_length.0;
         let data = match buffer.uri.as_deref() {
             None => self
                 .blob
-                .ok_or_else(|| self.err(format!("buffer {b} has no URI and the file has no GLB BIN chunk")))?
+                .ok_or_else(|| {
+                    self.err(format!("buffer {b} has no URI and the file has no GLB BIN chunk"))
+                })?
                 .to_vec(),
             Some(uri) => match uri.strip_prefix("data:") {
                 Some(rest) => decode_data_uri(rest).ok_or_else(|| {
-                    MeshIoError::unsupported(self.file, Location::File, format!("buffer {b}: data URI that is not base64"))
+                    MeshIoError::unsupported(
+                        self.file,
+                        Location::File,
+                        format!("buffer {b}: data URI that is not base64"),
+                    )
                 })?,
                 None if uri.contains("://") => {
-                    return Err(MeshIoError::unsupported(self.file, Location::File, format!("buffer {b}: URI {uri:?}")));
+                    return Err(MeshIoError::unsupported(
+                        self.file,
+                        Location::File,
+                        format!("buffer {b}: URI {uri:?}"),
+                    ));
                 }
                 None => self.external_buffer(uri, declared)?,
             },
         };
         if (data.len() as u64) < declared {
-            return Err(self.err(format!("buffer {b} declares {declared} bytes, {} are present", data.len())));
+            return Err(self
+                .err(format!("buffer {b} declares {declared} bytes, {} are present", data.len())));
         }
         self.buffers.insert(b, data);
         Ok(())
@@ -443,16 +551,28 @@ impl<'a> Reader<'a> {
     /// An external buffer from the resolver: the URI percent-decoded, then as written, each
     /// normalised inside the glTF's folder; one that leaves the folder is never asked for.
     fn external_buffer(&self, uri: &str, declared: u64) -> Result<Vec<u8>, MeshIoError> {
-        let decoded = folder_relative(&percent_decode(uri))
-            .ok_or_else(|| MeshIoError::ResourceOutsideFolder { file: self.file.to_owned(), uri: uri.to_owned() })?;
+        let decoded = folder_relative(&percent_decode(uri)).ok_or_else(|| {
+            MeshIoError::ResourceOutsideFolder { file: self.file.to_owned(), uri: uri.to_owned() }
+        })?;
         (self.resolve)(&decoded, declared)
-            .or_else(|| folder_relative(uri).filter(|raw| *raw != decoded).and_then(|raw| (self.resolve)(&raw, declared)))
-            .ok_or_else(|| MeshIoError::MissingResource { file: self.file.to_owned(), uri: uri.to_owned() })
+            .or_else(|| {
+                folder_relative(uri)
+                    .filter(|raw| *raw != decoded)
+                    .and_then(|raw| (self.resolve)(&raw, declared))
+            })
+            .ok_or_else(|| MeshIoError::MissingResource {
+                file: self.file.to_owned(),
+                uri: uri.to_owned(),
+            })
     }
 
     /// The bytes of buffer view `v`, bounds-checked against its buffer.
     fn view(&mut self, v: usize, what: &str) -> Result<(&[u8], Option<usize>), MeshIoError> {
-        let view = self.root.buffer_views.get(v).ok_or_else(|| self.err(format!("{what}: buffer view {v} does not exist")))?;
+        let view = self
+            .root
+            .buffer_views
+            .get(v)
+            .ok_or_else(|| self.err(format!("{what}: buffer view {v} does not exist")))?;
         self.check_view_compression(v, view)?;
         let b = view.buffer.value();
         self.load_buffer(b)?;
@@ -475,9 +595,15 @@ impl<'a> Reader<'a> {
     /// [-1, 1]); returns the flat values and the number of components per element.
     fn read_accessor(&mut self, a: usize, what: &str) -> Result<(Vec<f64>, usize), MeshIoError> {
         let file = self.file;
-        let acc = self.root.accessors.get(a).ok_or_else(|| self.err(format!("{what}: accessor {a} does not exist")))?;
+        let acc = self
+            .root
+            .accessors
+            .get(a)
+            .ok_or_else(|| self.err(format!("{what}: accessor {a} does not exist")))?;
         let (Checked::Valid(ty), Checked::Valid(ct)) = (acc.type_, acc.component_type) else {
-            return Err(self.err(format!("{what}: accessor {a} has an invalid type or component type")));
+            return Err(
+                self.err(format!("{what}: accessor {a} has an invalid type or component type"))
+            );
         };
         let dims = match ty {
             Type::Scalar => 1,
@@ -495,7 +621,13 @@ impl<'a> Reader<'a> {
         let total = count
             .checked_mul(dims)
             .filter(|&n| self.decoded.saturating_add(n) <= self.limit())
-            .ok_or_else(|| MeshIoError::too_large(file, Location::File, format!("{what}: accessor {a} has {count} elements")))?;
+            .ok_or_else(|| {
+                MeshIoError::too_large(
+                    file,
+                    Location::File,
+                    format!("{what}: accessor {a} has {count} elements"),
+                )
+            })?;
         self.decoded += total;
         let mut out = Vec::new();
         match acc.buffer_view {
@@ -504,7 +636,10 @@ impl<'a> Reader<'a> {
                 let (data, stride) = self.view(v.value(), what)?;
                 let stride = stride.unwrap_or(elem) as u64;
                 if stride < elem as u64 {
-                    return Err(MeshIoError::gltf(file, format!("{what}: stride {stride} is below the element size {elem}")));
+                    return Err(MeshIoError::gltf(
+                        file,
+                        format!("{what}: stride {stride} is below the element size {elem}"),
+                    ));
                 }
                 if count > 0 {
                     let end = (count as u64 - 1)
@@ -536,7 +671,9 @@ impl<'a> Reader<'a> {
             let n = usize::try_from(sparse.count.0).unwrap_or(usize::MAX);
             let index_type = match sparse.indices.component_type {
                 Checked::Valid(t) => t.0,
-                Checked::Invalid => return Err(self.err(format!("{what}: sparse indices have an invalid type"))),
+                Checked::Invalid => {
+                    return Err(self.err(format!("{what}: sparse indices have an invalid type")))
+                }
             };
             let isize_ = index_type.size();
             let (idata, _) = self.view(sparse.indices.buffer_view.value(), what)?;
@@ -544,18 +681,30 @@ impl<'a> Reader<'a> {
             let ibytes = idata
                 .get(ioff as usize..)
                 .and_then(|d| d.get(..n.checked_mul(isize_)?))
-                .ok_or_else(|| MeshIoError::gltf(file, format!("{what}: sparse indices reach past their buffer view")))?
+                .ok_or_else(|| {
+                    MeshIoError::gltf(
+                        file,
+                        format!("{what}: sparse indices reach past their buffer view"),
+                    )
+                })?
                 .to_vec();
             let (vdata, _) = self.view(sparse.values.buffer_view.value(), what)?;
             let voff = sparse.values.byte_offset.0;
             let vbytes = vdata
                 .get(voff as usize..)
                 .and_then(|d| d.get(..n.checked_mul(elem)?))
-                .ok_or_else(|| MeshIoError::gltf(file, format!("{what}: sparse values reach past their buffer view")))?;
+                .ok_or_else(|| {
+                    MeshIoError::gltf(
+                        file,
+                        format!("{what}: sparse values reach past their buffer view"),
+                    )
+                })?;
             for (i, value) in ibytes.chunks_exact(isize_).zip(vbytes.chunks_exact(elem)) {
                 let target = decode(index_type, false, i);
                 if !(target >= 0.0 && target < count as f64) {
-                    return Err(self.err(format!("{what}: sparse index {target} out of range ({count} elements)")));
+                    return Err(self.err(format!(
+                        "{what}: sparse index {target} out of range ({count} elements)"
+                    )));
                 }
                 let base = target as usize * dims;
                 for (c, bytes) in value.chunks_exact(ct.size()).enumerate() {
@@ -574,19 +723,35 @@ fn decode(ct: ComponentType, normalized: bool, b: &[u8]) -> f64 {
     match ct {
         ComponentType::I8 => {
             let v = f64::from(byte(0) as i8);
-            if normalized { (v / 127.0).max(-1.0) } else { v }
+            if normalized {
+                (v / 127.0).max(-1.0)
+            } else {
+                v
+            }
         }
         ComponentType::U8 => {
             let v = f64::from(byte(0));
-            if normalized { v / 255.0 } else { v }
+            if normalized {
+                v / 255.0
+            } else {
+                v
+            }
         }
         ComponentType::I16 => {
             let v = f64::from(i16::from_le_bytes([byte(0), byte(1)]));
-            if normalized { (v / 32767.0).max(-1.0) } else { v }
+            if normalized {
+                (v / 32767.0).max(-1.0)
+            } else {
+                v
+            }
         }
         ComponentType::U16 => {
             let v = f64::from(u16::from_le_bytes([byte(0), byte(1)]));
-            if normalized { v / 65535.0 } else { v }
+            if normalized {
+                v / 65535.0
+            } else {
+                v
+            }
         }
         ComponentType::U32 => f64::from(u32::from_le_bytes([byte(0), byte(1), byte(2), byte(3)])),
         ComponentType::F32 => f64::from(f32::from_le_bytes([byte(0), byte(1), byte(2), byte(3)])),
@@ -603,7 +768,11 @@ fn local_transform(node: &json::Node) -> DMat4 {
         let q = DQuat::from_array(q.0.map(f64::from));
         // Exporters round quaternions; a zero or broken one means "no rotation".
         let len = q.length();
-        if len.is_finite() && len > 0.0 { q / len } else { DQuat::IDENTITY }
+        if len.is_finite() && len > 0.0 {
+            q / len
+        } else {
+            DQuat::IDENTITY
+        }
     });
     DMat4::from_scale_rotation_translation(s, r, t)
 }
@@ -616,7 +785,8 @@ fn decode_data_uri(rest: &str) -> Option<Vec<u8>> {
     }
     let engine = base64::engine::GeneralPurpose::new(
         &base64::alphabet::STANDARD,
-        base64::engine::GeneralPurposeConfig::new().with_decode_padding_mode(base64::engine::DecodePaddingMode::Indifferent),
+        base64::engine::GeneralPurposeConfig::new()
+            .with_decode_padding_mode(base64::engine::DecodePaddingMode::Indifferent),
     );
     let compact: Vec<u8> = payload.bytes().filter(|b| !b.is_ascii_whitespace()).collect();
     engine.decode(compact).ok()
@@ -627,7 +797,8 @@ fn decode_data_uri(rest: &str) -> Option<Vec<u8>> {
 /// folder, the folder itself, or a NUL byte. Backslashes count as separators, as Windows reads them.
 fn folder_relative(uri: &str) -> Option<String> {
     let uri = uri.replace('\\', "/");
-    let drive = uri.len() >= 2 && uri.as_bytes()[0].is_ascii_alphabetic() && uri.as_bytes()[1] == b':';
+    let drive =
+        uri.len() >= 2 && uri.as_bytes()[0].is_ascii_alphabetic() && uri.as_bytes()[1] == b':';
     if uri.starts_with('/') || drive || uri.contains('\0') {
         return None;
     }
@@ -652,7 +823,9 @@ fn percent_decode(uri: &str) -> String {
     while i < b.len() {
         let hex = |c: u8| (c as char).to_digit(16);
         if b[i] == b'%' {
-            if let (Some(h), Some(l)) = (b.get(i + 1).and_then(|&c| hex(c)), b.get(i + 2).and_then(|&c| hex(c))) {
+            if let (Some(h), Some(l)) =
+                (b.get(i + 1).and_then(|&c| hex(c)), b.get(i + 2).and_then(|&c| hex(c)))
+            {
                 out.push((h * 16 + l) as u8);
                 i += 3;
                 continue;
@@ -676,7 +849,12 @@ const ELEMENT_ARRAY_BUFFER: u32 = 34963;
 /// Turns the binary buffer into a `data:` URI for embedded `.gltf` output.
 type UriEncoder<'f> = &'f dyn Fn(&[u8]) -> String;
 
-fn build(name: &str, mesh: &PolyMesh, attributes: &MeshAttributes, uri: Option<UriEncoder<'_>>) -> Result<Payload, MeshIoError> {
+fn build(
+    name: &str,
+    mesh: &PolyMesh,
+    attributes: &MeshAttributes,
+    uri: Option<UriEncoder<'_>>,
+) -> Result<Payload, MeshIoError> {
     check_faces_for_write(name, mesh)?;
     attributes.validate(name, mesh)?;
     let corners = Corners::of(name, mesh, attributes)?;
@@ -728,7 +906,10 @@ impl Corners {
             if q.iter().all(|c| c.is_finite()) {
                 Ok(q)
             } else {
-                Err(MeshIoError::invalid_mesh(name, format!("vertex {v} at {p} is not finite as f32")))
+                Err(MeshIoError::invalid_mesh(
+                    name,
+                    format!("vertex {v} at {p} is not finite as f32"),
+                ))
             }
         };
         let mut out = Corners { positions: Vec::new(), colors: Vec::new(), indices: Vec::new() };
@@ -768,7 +949,8 @@ impl Corners {
     /// Lays the corners out in one buffer: positions (with their bounds, which glTF requires),
     /// indices, then colours.
     fn pack(&self) -> Packed {
-        let mut bin: Vec<u8> = Vec::with_capacity(self.positions.len() * 16 + self.indices.len() * 4);
+        let mut bin: Vec<u8> =
+            Vec::with_capacity(self.positions.len() * 16 + self.indices.len() * 4);
         let mut lo = [f32::INFINITY; 3];
         let mut hi = [f32::NEG_INFINITY; 3];
         for p in &self.positions {
@@ -803,8 +985,10 @@ impl Corners {
             }
             views.push(serde_json::json!({ "buffer": 0, "byteOffset": col_off, "byteLength": bin.len() - col_off,
                                            "byteStride": 4, "target": ARRAY_BUFFER }));
-            accessors.push(serde_json::json!({ "bufferView": 2, "componentType": 5121, "normalized": true,
-                                               "count": self.colors.len(), "type": "VEC3" }));
+            accessors.push(
+                serde_json::json!({ "bufferView": 2, "componentType": 5121, "normalized": true,
+                                               "count": self.colors.len(), "type": "VEC3" }),
+            );
             attributes["COLOR_0"] = serde_json::json!(2);
         }
         Packed { bin, views, accessors, attributes }
@@ -813,9 +997,14 @@ impl Corners {
 
 /// Writes a GLB: faces fan-triangulated, positions as f32, `COLOR_0` (normalised u8) from the
 /// vertex colours, or from the face colours with corners split per face.
-pub fn write_glb(name: &str, mesh: &PolyMesh, attributes: &MeshAttributes) -> Result<Vec<u8>, MeshIoError> {
+pub fn write_glb(
+    name: &str,
+    mesh: &PolyMesh,
+    attributes: &MeshAttributes,
+) -> Result<Vec<u8>, MeshIoError> {
     let payload = build(name, mesh, attributes, None)?;
-    let mut json = serde_json::to_vec(&payload.json).map_err(|e| MeshIoError::invalid_mesh(name, e.to_string()))?;
+    let mut json = serde_json::to_vec(&payload.json)
+        .map_err(|e| MeshIoError::invalid_mesh(name, e.to_string()))?;
     while json.len() % 4 != 0 {
         json.push(b' ');
     }
@@ -824,7 +1013,8 @@ pub fn write_glb(name: &str, mesh: &PolyMesh, attributes: &MeshAttributes) -> Re
         bin.push(0);
     }
     let total = 12 + 8 + json.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
-    let total = u32::try_from(total).map_err(|_| MeshIoError::invalid_mesh(name, "GLB larger than 4 GiB"))?;
+    let total = u32::try_from(total)
+        .map_err(|_| MeshIoError::invalid_mesh(name, "GLB larger than 4 GiB"))?;
     let mut out = Vec::with_capacity(total as usize);
     out.extend_from_slice(b"glTF");
     out.extend_from_slice(&2u32.to_le_bytes());
@@ -842,12 +1032,20 @@ pub fn write_glb(name: &str, mesh: &PolyMesh, attributes: &MeshAttributes) -> Re
 
 /// Writes a self-contained `.gltf` (JSON with the buffer as a base64 `data:` URI); same
 /// content as [`write_glb`].
-pub fn write_gltf_embedded(name: &str, mesh: &PolyMesh, attributes: &MeshAttributes) -> Result<Vec<u8>, MeshIoError> {
+pub fn write_gltf_embedded(
+    name: &str,
+    mesh: &PolyMesh,
+    attributes: &MeshAttributes,
+) -> Result<Vec<u8>, MeshIoError> {
     let to_uri = |bin: &[u8]| {
-        format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(bin))
+        format!(
+            "data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(bin)
+        )
     };
     let payload = build(name, mesh, attributes, Some(&to_uri))?;
-    serde_json::to_vec_pretty(&payload.json).map_err(|e| MeshIoError::invalid_mesh(name, e.to_string()))
+    serde_json::to_vec_pretty(&payload.json)
+        .map_err(|e| MeshIoError::invalid_mesh(name, e.to_string()))
 }
 
 #[cfg(test)]
@@ -855,14 +1053,23 @@ mod tests {
     use super::*;
 
     fn quad_mesh() -> PolyMesh {
-        let p = vec![DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y, DVec3::new(0.5, 2.0, 0.0)];
+        let p = vec![
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::Y,
+            DVec3::new(0.5, 2.0, 0.0),
+        ];
         PolyMesh::from_faces(p, [vec![0u32, 1, 2, 3], vec![3, 2, 4]])
     }
 
     #[test]
     fn glb_round_trip_and_validates_with_gltf_crate() {
         let m = quad_mesh();
-        let a = MeshAttributes { vertex_colors: Some(vec![[255, 0, 0], [0, 255, 0], [0, 0, 255], [1, 2, 3], [9, 9, 9]]), ..Default::default() };
+        let a = MeshAttributes {
+            vertex_colors: Some(vec![[255, 0, 0], [0, 255, 0], [0, 0, 255], [1, 2, 3], [9, 9, 9]]),
+            ..Default::default()
+        };
         let glb = write_glb("q.glb", &m, &a).unwrap();
         // The gltf crate validates the document and decodes it with its own reader.
         let g = ::gltf::Gltf::from_slice(&glb).unwrap();
@@ -884,13 +1091,20 @@ mod tests {
         assert_eq!(back, m.triangulated().0.to_poly());
         // Triangle meshes round-trip exactly.
         let tri = back.clone();
-        assert_eq!(read_gltf("t.glb", &write_glb("t.glb", &tri, &MeshAttributes::default()).unwrap()).unwrap(), tri);
+        assert_eq!(
+            read_gltf("t.glb", &write_glb("t.glb", &tri, &MeshAttributes::default()).unwrap())
+                .unwrap(),
+            tri
+        );
     }
 
     #[test]
     fn face_colours_split_corners_and_embedded_gltf_reads_back() {
         let m = quad_mesh();
-        let a = MeshAttributes { face_colors: Some(vec![[10, 20, 30], [40, 50, 60]]), ..Default::default() };
+        let a = MeshAttributes {
+            face_colors: Some(vec![[10, 20, 30], [40, 50, 60]]),
+            ..Default::default()
+        };
         let glb = write_glb("f.glb", &m, &a).unwrap();
         let back = read_gltf("f.glb", &glb).unwrap();
         assert_eq!(back.num_vertices(), 7);
@@ -934,7 +1148,16 @@ mod tests {
     fn resource_uris_stay_inside_the_folder() {
         assert_eq!(folder_relative("a/./b/../c.bin").as_deref(), Some("a/c.bin"));
         assert_eq!(folder_relative("sub\\x.bin").as_deref(), Some("sub/x.bin"));
-        for uri in ["../x.bin", "a/../../x.bin", "/etc/passwd", "C:x.bin", "\\\\host\\x", ".", "a/..", "x\0.bin"] {
+        for uri in [
+            "../x.bin",
+            "a/../../x.bin",
+            "/etc/passwd",
+            "C:x.bin",
+            "\\\\host\\x",
+            ".",
+            "a/..",
+            "x\0.bin",
+        ] {
             assert_eq!(folder_relative(uri), None, "{uri}");
         }
         // The reader refuses before asking the resolver, also when the escape is percent-encoded.
@@ -944,17 +1167,25 @@ mod tests {
             asked.set(asked.get() + 1);
             Some(bin.clone())
         };
-        for uri in ["../x.bin", "%2e%2e/x.bin", "%2E%2E%2Fx.bin", "/dev/zero", "sub/%2e%2e/%2e%2e/x.bin"] {
+        for uri in
+            ["../x.bin", "%2e%2e/x.bin", "%2E%2E%2Fx.bin", "/dev/zero", "sub/%2e%2e/%2e%2e/x.bin"]
+        {
             let doc = doc_with(r#"[{"mesh":0}]"#, "", uri);
             let e = read_gltf_with_resources("s.gltf", doc.as_bytes(), &resolve).unwrap_err();
-            assert!(matches!(&e, MeshIoError::ResourceOutsideFolder { uri: u, .. } if u == uri), "{uri}: {e}");
+            assert!(
+                matches!(&e, MeshIoError::ResourceOutsideFolder { uri: u, .. } if u == uri),
+                "{uri}: {e}"
+            );
             assert!(e.to_string().contains("outside the folder"), "{e}");
         }
         assert_eq!(asked.get(), 0);
         // The resolver is told the declared length.
         let doc = doc_with(r#"[{"mesh":0}]"#, "", "sub/../t.bin");
         let resolve = |uri: &str, max: u64| (uri == "t.bin" && max == 44).then(|| bin.clone());
-        assert_eq!(read_gltf_with_resources("s.gltf", doc.as_bytes(), &resolve).unwrap().num_faces(), 1);
+        assert_eq!(
+            read_gltf_with_resources("s.gltf", doc.as_bytes(), &resolve).unwrap().num_faces(),
+            1
+        );
     }
 
     #[test]
@@ -976,9 +1207,15 @@ mod tests {
         // The mirrored instance has its winding flipped.
         assert_eq!(m.face(1), &[3, 5, 4]);
         let e = read_gltf("s.gltf", doc.as_bytes()).unwrap_err();
-        assert!(matches!(&e, MeshIoError::MissingResource { uri, .. } if uri == "tri%20angle.bin"), "{e}");
+        assert!(
+            matches!(&e, MeshIoError::MissingResource { uri, .. } if uri == "tri%20angle.bin"),
+            "{e}"
+        );
         // Data URI, no scene: root nodes are taken.
-        let uri = format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bin));
+        let uri = format!(
+            "data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(&bin)
+        );
         let doc = doc_with(r#"[{"mesh":0}]"#, "", &uri);
         assert_eq!(read_gltf("d.gltf", doc.as_bytes()).unwrap().num_faces(), 1);
     }
@@ -989,15 +1226,26 @@ mod tests {
         for v in [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0] {
             b.extend_from_slice(&v.to_le_bytes());
         }
-        let uri = format!("data:application/gltf-buffer;base64,{}", base64::engine::general_purpose::STANDARD.encode(&b));
-        for (mode, faces) in [(5, vec![[0u32, 1, 2], [1, 3, 2]]), (6, vec![[1, 2, 0], [2, 3, 0]]), (4, vec![[0, 1, 2]])] {
+        let uri = format!(
+            "data:application/gltf-buffer;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(&b)
+        );
+        for (mode, faces) in [
+            (5, vec![[0u32, 1, 2], [1, 3, 2]]),
+            (6, vec![[1, 2, 0], [2, 3, 0]]),
+            (4, vec![[0, 1, 2]]),
+        ] {
             let doc = format!(
                 r#"{{"asset":{{"version":"2.0"}},"nodes":[{{"mesh":0}}],"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"mode":{mode}}}]}}],
                 "buffers":[{{"byteLength":48,"uri":"{uri}"}}],"bufferViews":[{{"buffer":0,"byteLength":48}}],
                 "accessors":[{{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3"}}]}}"#
             );
             let m = read_gltf("m.gltf", doc.as_bytes()).unwrap();
-            assert_eq!(m.faces().map(|f| [f[0], f[1], f[2]]).collect::<Vec<_>>(), faces, "mode {mode}");
+            assert_eq!(
+                m.faces().map(|f| [f[0], f[1], f[2]]).collect::<Vec<_>>(),
+                faces,
+                "mode {mode}"
+            );
         }
     }
 
@@ -1005,7 +1253,10 @@ mod tests {
     fn malformed_assets_give_typed_errors() {
         let e = read_gltf("x.glb", b"glTF\x02\0\0\0\x10\0\0\0").unwrap_err();
         assert!(matches!(e, MeshIoError::Truncated { at: Location::Byte(12), .. }), "{e}");
-        assert!(e.to_string().starts_with("x.glb: byte 12: truncated GLB: header declares 16 bytes"), "{e}");
+        assert!(
+            e.to_string().starts_with("x.glb: byte 12: truncated GLB: header declares 16 bytes"),
+            "{e}"
+        );
         // Declared length below the header size (overflows the gltf crate's own parser).
         let e = read_gltf("x.glb", b"glTF\x02\0\0\0\x04\0\0\0").unwrap_err();
         assert!(matches!(e, MeshIoError::Truncated { .. } | MeshIoError::Header { .. }), "{e}");
@@ -1021,14 +1272,20 @@ mod tests {
         let e = read_gltf("x.gltf", b"{ not json").unwrap_err();
         assert!(matches!(e, MeshIoError::Gltf { .. }), "{e}");
         let bin = triangle_bin();
-        let uri = format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bin[..20]));
+        let uri = format!(
+            "data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(&bin[..20])
+        );
         let doc = doc_with(r#"[{"mesh":0}]"#, "", &uri);
         let e = read_gltf("x.gltf", doc.as_bytes()).unwrap_err();
         assert!(matches!(e, MeshIoError::Gltf { .. }), "{e}");
         // Index past the positions.
         let mut bad = bin.clone();
         bad[38..40].copy_from_slice(&7u16.to_le_bytes());
-        let uri = format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bad));
+        let uri = format!(
+            "data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(&bad)
+        );
         let doc = doc_with(r#"[{"mesh":0}]"#, "", &uri);
         let e = read_gltf("x.gltf", doc.as_bytes()).unwrap_err();
         assert!(matches!(e, MeshIoError::IndexOutOfRange { index: 7, vertices: 3, .. }), "{e}");
@@ -1036,15 +1293,26 @@ mod tests {
         let e = read_gltf("x.gltf", doc.as_bytes()).unwrap_err();
         assert!(matches!(e, MeshIoError::Unsupported { .. }), "{e}");
         // A cyclic hierarchy terminates.
-        let uri = format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bin));
-        let doc = doc_with(r#"[{"mesh":0,"children":[1]},{"children":[0]}]"#, r#""scene":0,"scenes":[{"nodes":[0]}],"#, &uri);
+        let uri = format!(
+            "data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(&bin)
+        );
+        let doc = doc_with(
+            r#"[{"mesh":0,"children":[1]},{"children":[0]}]"#,
+            r#""scene":0,"scenes":[{"nodes":[0]}],"#,
+            &uri,
+        );
         assert_eq!(read_gltf("c.gltf", doc.as_bytes()).unwrap().num_faces(), 1);
     }
 
     /// [`doc_with`] for one node and an embedded buffer of `bin`, edited by `edit`.
     fn edited_doc(bin: &[u8], edit: impl FnOnce(&mut serde_json::Value)) -> Vec<u8> {
-        let uri = format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(bin));
-        let mut doc: serde_json::Value = serde_json::from_str(&doc_with(r#"[{"mesh":0}]"#, "", &uri)).unwrap();
+        let uri = format!(
+            "data:application/octet-stream;base64,{}",
+            base64::engine::general_purpose::STANDARD.encode(bin)
+        );
+        let mut doc: serde_json::Value =
+            serde_json::from_str(&doc_with(r#"[{"mesh":0}]"#, "", &uri)).unwrap();
         edit(&mut doc);
         serde_json::to_vec(&doc).unwrap()
     }
@@ -1064,7 +1332,9 @@ mod tests {
         }
         // A translation beyond the f32 range (1e39 reads as infinity) moves finite positions to
         // infinity.
-        let doc = edited_doc(&triangle_bin(), |d| d["nodes"][0]["translation"] = serde_json::json!([1e39, 0, 0]));
+        let doc = edited_doc(&triangle_bin(), |d| {
+            d["nodes"][0]["translation"] = serde_json::json!([1e39, 0, 0])
+        });
         let e = read_gltf("t.gltf", &doc).unwrap_err();
         assert!(
             matches!(&e, MeshIoError::NonFiniteCoordinate { element, .. } if element == "mesh 0 primitive 0 POSITION 0 under node 0"),
@@ -1077,9 +1347,14 @@ mod tests {
         let bin = triangle_bin();
         let required = |names: &[&str]| {
             let names = names.to_vec();
-            read_gltf("r.gltf", &edited_doc(&bin, |d| d["extensionsRequired"] = serde_json::json!(names)))
+            read_gltf(
+                "r.gltf",
+                &edited_doc(&bin, |d| d["extensionsRequired"] = serde_json::json!(names)),
+            )
         };
-        for ext in ["KHR_draco_mesh_compression", "EXT_meshopt_compression", "EXT_mesh_gpu_instancing"] {
+        for ext in
+            ["KHR_draco_mesh_compression", "EXT_meshopt_compression", "EXT_mesh_gpu_instancing"]
+        {
             let e = required(&["KHR_materials_unlit", ext]).unwrap_err();
             assert!(
                 matches!(&e, MeshIoError::UnsupportedExtension { extension, user, .. }
@@ -1089,7 +1364,12 @@ mod tests {
             assert!(e.to_string().contains(ext), "{e}");
         }
         // Quantized attributes are implemented; materials and textures do not change geometry.
-        assert_eq!(required(&["KHR_mesh_quantization", "KHR_materials_unlit", "KHR_texture_transform"]).unwrap().num_faces(), 1);
+        assert_eq!(
+            required(&["KHR_mesh_quantization", "KHR_materials_unlit", "KHR_texture_transform"])
+                .unwrap()
+                .num_faces(),
+            1
+        );
     }
 
     #[test]
@@ -1109,12 +1389,15 @@ mod tests {
             "{e}"
         );
         // With an uncompressed fallback the plain accessors are read.
-        let doc = edited_doc(&bin, |d| d["meshes"][0]["primitives"][0]["extensions"] = draco.clone());
+        let doc =
+            edited_doc(&bin, |d| d["meshes"][0]["primitives"][0]["extensions"] = draco.clone());
         assert_eq!(read_gltf("d.gltf", &doc).unwrap().positions[1], DVec3::X);
         // A meshopt view over a placeholder buffer holds no plain data.
         let doc = edited_doc(&bin, |d| {
-            d["bufferViews"][0]["extensions"] = serde_json::json!({ "EXT_meshopt_compression": { "buffer": 0, "byteLength": 36 } });
-            d["buffers"][0]["extensions"] = serde_json::json!({ "EXT_meshopt_compression": { "fallback": true } });
+            d["bufferViews"][0]["extensions"] =
+                serde_json::json!({ "EXT_meshopt_compression": { "buffer": 0, "byteLength": 36 } });
+            d["buffers"][0]["extensions"] =
+                serde_json::json!({ "EXT_meshopt_compression": { "fallback": true } });
         });
         let e = read_gltf("m.gltf", &doc).unwrap_err();
         assert!(
@@ -1126,7 +1409,13 @@ mod tests {
 
     #[test]
     fn writer_rejects_non_finite_positions() {
-        let m = PolyMesh::from_faces(vec![DVec3::ZERO, DVec3::X, DVec3::new(1e300, 0.0, 0.0)], [[0u32, 1, 2]]);
-        assert!(matches!(write_glb("o.glb", &m, &MeshAttributes::default()), Err(MeshIoError::InvalidMesh { .. })));
+        let m = PolyMesh::from_faces(
+            vec![DVec3::ZERO, DVec3::X, DVec3::new(1e300, 0.0, 0.0)],
+            [[0u32, 1, 2]],
+        );
+        assert!(matches!(
+            write_glb("o.glb", &m, &MeshAttributes::default()),
+            Err(MeshIoError::InvalidMesh { .. })
+        ));
     }
 }

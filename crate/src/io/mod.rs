@@ -27,8 +27,8 @@ use std::str::FromStr;
 pub use self::attributes::MeshAttributes;
 pub use self::error::{Location, MeshIoError};
 pub use self::gltf::{
-    read_gltf, read_gltf_with_options, read_gltf_with_resources, write_glb, write_gltf_embedded, GltfInstancing,
-    GltfOptions,
+    read_gltf, read_gltf_with_options, read_gltf_with_resources, write_glb, write_gltf_embedded,
+    GltfInstancing, GltfOptions,
 };
 pub use self::obj::{read_obj, write_obj};
 pub use self::off::{read_off, write_off};
@@ -65,8 +65,14 @@ pub enum MeshFormat {
 
 impl MeshFormat {
     /// Every format, in the order of the enum.
-    pub const ALL: [MeshFormat; 6] =
-        [MeshFormat::Obj, MeshFormat::Ply, MeshFormat::Stl, MeshFormat::Off, MeshFormat::Gltf, MeshFormat::Glb];
+    pub const ALL: [MeshFormat; 6] = [
+        MeshFormat::Obj,
+        MeshFormat::Ply,
+        MeshFormat::Stl,
+        MeshFormat::Off,
+        MeshFormat::Gltf,
+        MeshFormat::Glb,
+    ];
 
     /// The usual file extension, without the dot.
     pub fn extension(self) -> &'static str {
@@ -106,14 +112,17 @@ impl MeshFormat {
             return Some(MeshFormat::Stl);
         }
         // The first statement of a text file, skipping blank and comment lines.
-        let first = text::lines(head).map(|(_, l)| l.trim_ascii()).find(|l| !l.is_empty() && !l.starts_with(b"#"))?;
+        let first = text::lines(head)
+            .map(|(_, l)| l.trim_ascii())
+            .find(|l| !l.is_empty() && !l.starts_with(b"#"))?;
         let keyword = text::words(first).next()?;
         // OFF starts with its header keyword, or (header omitted) with two or three counts.
         let counts = text::words(first).map(text::parse_i64).collect::<Option<Vec<_>>>();
         if keyword.ends_with(b"OFF") || counts.is_some_and(|c| (2..=3).contains(&c.len())) {
             return Some(MeshFormat::Off);
         }
-        const OBJ: [&[u8]; 12] = [b"v", b"vt", b"vn", b"vp", b"f", b"o", b"g", b"s", b"l", b"p", b"usemtl", b"mtllib"];
+        const OBJ: [&[u8]; 12] =
+            [b"v", b"vt", b"vn", b"vp", b"f", b"o", b"g", b"s", b"l", b"p", b"usemtl", b"mtllib"];
         OBJ.contains(&keyword).then_some(MeshFormat::Obj)
     }
 
@@ -147,17 +156,20 @@ impl FromStr for MeshFormat {
     /// Parses an extension or format name (`obj`, `.PLY`, `glb`, ...).
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let s = s.strip_prefix('.').unwrap_or(s);
-        MeshFormat::ALL
-            .into_iter()
-            .find(|f| f.extension().eq_ignore_ascii_case(s))
-            .ok_or_else(|| format!("unknown mesh format {s:?} (expected obj, ply, stl, off, gltf or glb)"))
+        MeshFormat::ALL.into_iter().find(|f| f.extension().eq_ignore_ascii_case(s)).ok_or_else(
+            || format!("unknown mesh format {s:?} (expected obj, ply, stl, off, gltf or glb)"),
+        )
     }
 }
 
 /// Reads a mesh from bytes; `name` (a file name or path) picks the format when `format` is
 /// `None` and names the file in errors. A `.gltf` with external buffers needs
 /// [`read_gltf_with_resources`].
-pub fn read_mesh_bytes(name: &str, bytes: &[u8], format: Option<MeshFormat>) -> Result<PolyMesh, MeshIoError> {
+pub fn read_mesh_bytes(
+    name: &str,
+    bytes: &[u8],
+    format: Option<MeshFormat>,
+) -> Result<PolyMesh, MeshIoError> {
     read_mesh_bytes_with_attributes(name, bytes, format).map(|(mesh, _)| mesh)
 }
 
@@ -222,12 +234,14 @@ pub fn read_mesh_path_with_options(
 ) -> Result<(PolyMesh, MeshAttributes), MeshIoError> {
     let path = path.as_ref();
     let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| MeshIoError::Io { file: name.clone(), source })?;
+    let bytes =
+        std::fs::read(path).map_err(|source| MeshIoError::Io { file: name.clone(), source })?;
     match MeshFormat::detect(&name, &bytes) {
         Some(MeshFormat::Gltf | MeshFormat::Glb) => {
             let dir = path.parent().map(std::path::Path::to_path_buf).unwrap_or_default();
             let resolve = |relative: &str, max: u64| read_resource_in(&dir, relative, max);
-            read_gltf_with_options(&name, &bytes, &resolve, gltf_options).map(|m| (m, MeshAttributes::default()))
+            read_gltf_with_options(&name, &bytes, &resolve, gltf_options)
+                .map(|m| (m, MeshAttributes::default()))
         }
         Some(format) => read_mesh_bytes_with_attributes(&name, &bytes, Some(format)),
         None => Err(MeshIoError::UnknownFormat { file: name }),
@@ -240,7 +254,12 @@ pub fn read_mesh_path_with_options(
 #[cfg(not(target_arch = "wasm32"))]
 fn read_resource_in(dir: &std::path::Path, relative: &str, max: u64) -> Option<Vec<u8>> {
     use std::io::Read;
-    let root = std::fs::canonicalize(if dir.as_os_str().is_empty() { std::path::Path::new(".") } else { dir }).ok()?;
+    let root = std::fs::canonicalize(if dir.as_os_str().is_empty() {
+        std::path::Path::new(".")
+    } else {
+        dir
+    })
+    .ok()?;
     let file = std::fs::canonicalize(root.join(relative)).ok()?;
     if !file.starts_with(&root) || !std::fs::metadata(&file).ok()?.is_file() {
         return None;
@@ -259,7 +278,8 @@ pub fn write_mesh_path(
 ) -> Result<(), MeshIoError> {
     let path = path.as_ref();
     let name = path.display().to_string();
-    let format = MeshFormat::from_extension(&name).ok_or_else(|| MeshIoError::UnknownFormat { file: name.clone() })?;
+    let format = MeshFormat::from_extension(&name)
+        .ok_or_else(|| MeshIoError::UnknownFormat { file: name.clone() })?;
     let bytes = write_mesh_bytes(&name, format, mesh, attributes)?;
     std::fs::write(path, bytes).map_err(|source| MeshIoError::Io { file: name, source })
 }
@@ -269,7 +289,10 @@ pub(crate) fn check_faces_for_write(name: &str, mesh: &PolyMesh) -> Result<(), M
     let nv = mesh.num_vertices();
     for (f, face) in mesh.faces().enumerate() {
         if let Some(&v) = face.iter().find(|&&v| v as usize >= nv) {
-            return Err(MeshIoError::invalid_mesh(name, format!("face {f} refers to vertex {v}, mesh has {nv} vertices")));
+            return Err(MeshIoError::invalid_mesh(
+                name,
+                format!("face {f} refers to vertex {v}, mesh has {nv} vertices"),
+            ));
         }
     }
     Ok(())
@@ -292,7 +315,10 @@ mod tests {
         assert_eq!(MeshFormat::from_magic(b"solid cube\nfacet normal"), Some(MeshFormat::Stl));
         assert_eq!(MeshFormat::from_magic(b"# c\nOFF\n"), Some(MeshFormat::Off));
         assert_eq!(MeshFormat::from_magic(b"COFF 1 0 0\n"), Some(MeshFormat::Off));
-        assert_eq!(MeshFormat::from_magic(b"# blender\nmtllib x.mtl\nv 0 0 0\n"), Some(MeshFormat::Obj));
+        assert_eq!(
+            MeshFormat::from_magic(b"# blender\nmtllib x.mtl\nv 0 0 0\n"),
+            Some(MeshFormat::Obj)
+        );
         assert_eq!(MeshFormat::from_magic(b"hello"), None);
         let mut stl = vec![0u8; 84 + 50];
         stl[..5].copy_from_slice(b"solid");
@@ -314,7 +340,12 @@ mod tests {
             let bytes = write_mesh_bytes("o", format, &m, &MeshAttributes::default()).unwrap();
             let back = read_mesh_bytes("o", &bytes, Some(format)).unwrap();
             assert_eq!(back, m, "{format}");
-            assert_eq!(MeshFormat::detect("o", &bytes).map(|f| f == format || (format == MeshFormat::Gltf)), Some(true), "{format}");
+            assert_eq!(
+                MeshFormat::detect("o", &bytes)
+                    .map(|f| f == format || (format == MeshFormat::Gltf)),
+                Some(true),
+                "{format}"
+            );
         }
     }
 
@@ -335,9 +366,14 @@ mod tests {
             ("external_buffer.gltf", 6, 2, 0, 0),
         ];
         for (file, v, tri, quad, ngon) in cases {
-            let (m, attrs) = read_mesh_path_with_attributes(dir.join(file)).unwrap_or_else(|e| panic!("{e}"));
+            let (m, attrs) =
+                read_mesh_path_with_attributes(dir.join(file)).unwrap_or_else(|e| panic!("{e}"));
             let c = m.face_kind_counts();
-            assert_eq!((m.num_vertices(), c.triangles, c.quads, c.polygons), (v, tri, quad, ngon), "{file}");
+            assert_eq!(
+                (m.num_vertices(), c.triangles, c.quads, c.polygons),
+                (v, tri, quad, ngon),
+                "{file}"
+            );
             if file == "cube_extras.ply" {
                 assert_eq!(attrs.face_int("chart").unwrap(), &[0, 1, 2, 3, 4, 5]);
                 assert_eq!(attrs.vertex_scalar("cdf").unwrap()[7], 0.7);
@@ -345,13 +381,23 @@ mod tests {
             }
         }
         let e = read_mesh_path(dir.join("bad_index.obj")).unwrap_err();
-        assert!(matches!(e, MeshIoError::IndexOutOfRange { index: 9, at: Location::Line(5), .. }), "{e}");
-        assert!(e.to_string().ends_with("bad_index.obj:5: face index 9 out of range (mesh has 3 vertices)"), "{e}");
+        assert!(
+            matches!(e, MeshIoError::IndexOutOfRange { index: 9, at: Location::Line(5), .. }),
+            "{e}"
+        );
+        assert!(
+            e.to_string()
+                .ends_with("bad_index.obj:5: face index 9 out of range (mesh has 3 vertices)"),
+            "{e}"
+        );
         // The same .gltf read from bytes: the resolver supplies the dropped .bin file.
         let gltf = std::fs::read(dir.join("external_buffer.gltf")).unwrap();
         let bin = std::fs::read(dir.join("triangle data.bin")).unwrap();
         let resolve = |uri: &str, _: u64| (uri == "triangle data.bin").then(|| bin.clone());
-        assert_eq!(read_gltf_with_resources("external_buffer.gltf", &gltf, &resolve).unwrap().num_faces(), 2);
+        assert_eq!(
+            read_gltf_with_resources("external_buffer.gltf", &gltf, &resolve).unwrap().num_faces(),
+            2
+        );
         let e = read_mesh_bytes("external_buffer.gltf", &gltf, None).unwrap_err();
         assert!(matches!(e, MeshIoError::MissingResource { .. }), "{e}");
     }
@@ -361,12 +407,19 @@ mod tests {
     fn path_api_round_trips_and_reports_io_errors() {
         let dir = std::env::temp_dir().join(format!("squadgen-io-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let m = PolyMesh::from_faces(vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::ONE], [vec![0u32, 1, 3, 2]]);
+        let m = PolyMesh::from_faces(
+            vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::ONE],
+            [vec![0u32, 1, 3, 2]],
+        );
         for ext in ["obj", "ply", "off", "glb", "gltf", "stl"] {
             let path = dir.join(format!("quad.{ext}"));
             write_mesh_path(&path, &m, &MeshAttributes::default()).unwrap();
             let back = read_mesh_path(&path).unwrap();
-            let expected = if matches!(ext, "obj" | "ply" | "off") { m.clone() } else { m.triangulated().0.to_poly() };
+            let expected = if matches!(ext, "obj" | "ply" | "off") {
+                m.clone()
+            } else {
+                m.triangulated().0.to_poly()
+            };
             assert_eq!(back.num_faces(), expected.num_faces(), "{ext}");
             if ext != "stl" {
                 assert_eq!(back, expected, "{ext}");
@@ -384,7 +437,8 @@ mod tests {
     #[cfg(unix)]
     #[test]
     fn gltf_files_read_only_regular_files_inside_their_folder() {
-        let root = std::env::temp_dir().join(format!("squadgen-gltf-folder-{}", std::process::id()));
+        let root =
+            std::env::temp_dir().join(format!("squadgen-gltf-folder-{}", std::process::id()));
         let model = root.join("model");
         std::fs::create_dir_all(model.join("sub")).unwrap();
         let mut bin = Vec::new();
@@ -411,12 +465,18 @@ mod tests {
         assert_eq!(gltf("link_in.bin").unwrap().num_faces(), 1);
         for uri in ["../outside.bin", "%2e%2e/outside.bin", "/etc/passwd"] {
             let e = gltf(uri).unwrap_err();
-            assert!(matches!(&e, MeshIoError::ResourceOutsideFolder { uri: u, .. } if u == uri), "{uri}: {e}");
+            assert!(
+                matches!(&e, MeshIoError::ResourceOutsideFolder { uri: u, .. } if u == uri),
+                "{uri}: {e}"
+            );
         }
         // A link out of the folder, or to a device, is not a regular file inside it.
         for uri in ["link_out.bin", "zero.bin", "sub"] {
             let e = gltf(uri).unwrap_err();
-            assert!(matches!(&e, MeshIoError::MissingResource { uri: u, .. } if u == uri), "{uri}: {e}");
+            assert!(
+                matches!(&e, MeshIoError::MissingResource { uri: u, .. } if u == uri),
+                "{uri}: {e}"
+            );
         }
         std::fs::remove_dir_all(&root).ok();
     }

@@ -92,7 +92,9 @@ pub enum NpzError {
         method: u16,
     },
     /// An entry declares more uncompressed bytes than [`MAX_ENTRY_BYTES`].
-    #[error("zip: entry {entry} declares {declared} bytes uncompressed, above the limit of {limit}")]
+    #[error(
+        "zip: entry {entry} declares {declared} bytes uncompressed, above the limit of {limit}"
+    )]
     EntryTooLarge {
         /// The entry name.
         entry: String,
@@ -147,7 +149,11 @@ pub fn read_npy(bytes: &[u8]) -> Result<Array, NpyError> {
         })),
         Dtype::F64 { little } => out.extend(data.chunks_exact(8).map(|c| {
             let b = std::array::from_fn(|i| c[i]);
-            if little { f64::from_le_bytes(b) } else { f64::from_be_bytes(b) }
+            if little {
+                f64::from_le_bytes(b)
+            } else {
+                f64::from_be_bytes(b)
+            }
         })),
     }
     Ok(Array { shape, data: out })
@@ -176,12 +182,18 @@ fn split_npy(bytes: &[u8]) -> Result<(&str, &[u8]), NpyError> {
     }
     let (hlen, start): (usize, usize) = match bytes[6] {
         1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
-        2 | 3 if bytes.len() >= 12 => (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12),
+        2 | 3 if bytes.len() >= 12 => {
+            (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12)
+        }
         v => return Err(NpyError::Version(v)),
     };
     // On wasm32 a 32-bit header length can overflow `usize` once the offset is added.
-    let end = start.checked_add(hlen).filter(|&end| end <= bytes.len()).ok_or(NpyError::TruncatedHeader)?;
-    let header = std::str::from_utf8(&bytes[start..end]).map_err(|_| NpyError::Header("header is not text".into()))?;
+    let end = start
+        .checked_add(hlen)
+        .filter(|&end| end <= bytes.len())
+        .ok_or(NpyError::TruncatedHeader)?;
+    let header = std::str::from_utf8(&bytes[start..end])
+        .map_err(|_| NpyError::Header("header is not text".into()))?;
     Ok((header, &bytes[end..]))
 }
 
@@ -198,7 +210,8 @@ fn parse_header(header: &str) -> Result<(Dtype, Vec<usize>), NpyError> {
     if field("fortran_order").is_some_and(|v| v.starts_with("True")) {
         return Err(NpyError::FortranOrder);
     }
-    let shape_txt = field("shape").and_then(|s| s.strip_prefix('(')).ok_or_else(|| bad("no shape"))?;
+    let shape_txt =
+        field("shape").and_then(|s| s.strip_prefix('(')).ok_or_else(|| bad("no shape"))?;
     let shape_txt = &shape_txt[..shape_txt.find(')').ok_or_else(|| bad("bad shape"))?];
     let shape: Vec<usize> = shape_txt
         .split(',')
@@ -285,21 +298,33 @@ impl<'a> NpzArchive<'a> {
 /// past it are an error (a deflate bomb stops there).
 fn inflate(e: &Entry, raw: &[u8]) -> Result<Vec<u8>, NpzError> {
     if e.declared > MAX_ENTRY_BYTES {
-        return Err(NpzError::EntryTooLarge { entry: e.name.clone(), declared: e.declared, limit: MAX_ENTRY_BYTES });
+        return Err(NpzError::EntryTooLarge {
+            entry: e.name.clone(),
+            declared: e.declared,
+            limit: MAX_ENTRY_BYTES,
+        });
     }
     // At most MAX_ENTRY_BYTES, so the size fits `usize` on every platform.
     let size = e.declared as usize;
     let mut out = Vec::new();
-    out.try_reserve_exact(size).map_err(|_| NpzError::OutOfMemory { entry: e.name.clone(), bytes: e.declared })?;
+    out.try_reserve_exact(size)
+        .map_err(|_| NpzError::OutOfMemory { entry: e.name.clone(), bytes: e.declared })?;
     out.resize(size, 0);
-    let written = miniz_oxide::inflate::decompress_slice_iter_to_slice(&mut out, std::iter::once(raw), false, true)
-        .map_err(|status| {
-            let message = match status {
-                miniz_oxide::inflate::TINFLStatus::HasMoreOutput => format!("more data than the {size} bytes declared"),
-                other => format!("{other:?}"),
-            };
-            NpzError::Inflate { entry: e.name.clone(), message }
-        })?;
+    let written = miniz_oxide::inflate::decompress_slice_iter_to_slice(
+        &mut out,
+        std::iter::once(raw),
+        false,
+        true,
+    )
+    .map_err(|status| {
+        let message = match status {
+            miniz_oxide::inflate::TINFLStatus::HasMoreOutput => {
+                format!("more data than the {size} bytes declared")
+            }
+            other => format!("{other:?}"),
+        };
+        NpzError::Inflate { entry: e.name.clone(), message }
+    })?;
     out.truncate(written);
     Ok(out)
 }
@@ -334,18 +359,24 @@ impl ZipBytes<'_> {
         }
         // `at` points at a signature inside the archive, so `at + 46` cannot overflow.
         let method = self.u16(at + 10)? as u16;
-        let mut sizes = [self.u32(at + 24)? as u64, self.u32(at + 20)? as u64, self.u32(at + 42)? as u64];
+        let mut sizes =
+            [self.u32(at + 24)? as u64, self.u32(at + 20)? as u64, self.u32(at + 42)? as u64];
         let (nlen, xlen, clen) = (self.u16(at + 28)?, self.u16(at + 30)?, self.u16(at + 32)?);
-        let name = self.0.get(at + 46..at + 46 + nlen).ok_or(NpzError::Directory("truncated name"))?;
+        let name =
+            self.0.get(at + 46..at + 46 + nlen).ok_or(NpzError::Directory("truncated name"))?;
         let name = String::from_utf8_lossy(name).into_owned();
         self.zip64_sizes(at + 46 + nlen, xlen, &mut sizes)?;
         let [declared, compressed, local] = sizes;
-        let local = usize::try_from(local).map_err(|_| NpzError::Directory("zip64 offset beyond this platform"))?;
+        let local = usize::try_from(local)
+            .map_err(|_| NpzError::Directory("zip64 offset beyond this platform"))?;
         if self.u32(local).ok() != Some(0x0403_4b50) {
             return Err(NpzError::LocalHeader { entry: name });
         }
         let data_at = local + 30 + self.u16(local + 26)? + self.u16(local + 28)?;
-        let end = usize::try_from(compressed).ok().and_then(|c| data_at.checked_add(c)).filter(|&end| end <= self.0.len());
+        let end = usize::try_from(compressed)
+            .ok()
+            .and_then(|c| data_at.checked_add(c))
+            .filter(|&end| end <= self.0.len());
         let Some(end) = end else { return Err(NpzError::EntryTruncated { entry: name }) };
         let entry = Entry { name, method, data: data_at..end, declared };
         Ok((entry, at + 46 + nlen + xlen + clen))
@@ -363,7 +394,9 @@ impl ZipBytes<'_> {
                 let mut p = x + 4;
                 for cur in sizes.iter_mut() {
                     if *cur == 0xFFFF_FFFF {
-                        *cur = self.u64(p).map_err(|_| NpzError::Directory("truncated zip64 field"))?;
+                        *cur = self
+                            .u64(p)
+                            .map_err(|_| NpzError::Directory("truncated zip64 field"))?;
                         p += 8;
                     }
                 }
@@ -380,9 +413,16 @@ pub(crate) mod test_files {
     /// A little-endian float32 npy file of `shape`.
     pub(crate) fn npy(shape: &[usize], data: &[f32]) -> Vec<u8> {
         let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
-        let shape_txt = if dims.len() == 1 { format!("({},)", dims[0]) } else { format!("({})", dims.join(", ")) };
+        let shape_txt = if dims.len() == 1 {
+            format!("({},)", dims[0])
+        } else {
+            format!("({})", dims.join(", "))
+        };
         let body: Vec<u8> = data.iter().flat_map(|v| v.to_le_bytes()).collect();
-        npy_raw(&format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {shape_txt}, }}"), &body)
+        npy_raw(
+            &format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {shape_txt}, }}"),
+            &body,
+        )
     }
 
     /// An npy file with a hand-written header (padded as numpy pads it) and raw body bytes.
@@ -409,7 +449,8 @@ pub(crate) mod test_files {
         let mut out = Vec::new();
         let mut central = Vec::new();
         for (name, data) in entries {
-            let packed = if deflate { miniz_oxide::deflate::compress_to_vec(data, 6) } else { data.clone() };
+            let packed =
+                if deflate { miniz_oxide::deflate::compress_to_vec(data, 6) } else { data.clone() };
             let method: u16 = if deflate { 8 } else { 0 };
             let off = out.len() as u32;
             let mut local = vec![0x50, 0x4b, 0x03, 0x04, 20, 0, 0, 0];
@@ -459,12 +500,18 @@ mod tests {
     #[test]
     fn arrays_read_from_stored_and_deflated_archives() {
         let cdf = npy(&[2, 1], &[0.25, 0.5]);
-        let big_endian = npy_raw("{'descr': '>f8', 'fortran_order': False, 'shape': (2,), }", &[&1.5f64.to_be_bytes()[..], &(-2.0f64).to_be_bytes()].concat());
+        let big_endian = npy_raw(
+            "{'descr': '>f8', 'fortran_order': False, 'shape': (2,), }",
+            &[&1.5f64.to_be_bytes()[..], &(-2.0f64).to_be_bytes()].concat(),
+        );
         for deflate in [false, true] {
             let z = zip(&[("cdf.npy", cdf.clone()), ("w.npy", big_endian.clone())], deflate);
             let archive = NpzArchive::open(&z).unwrap();
             assert_eq!(archive.names().collect::<Vec<_>>(), ["cdf.npy", "w.npy"]);
-            assert_eq!(archive.array("cdf").unwrap(), Some(Array { shape: vec![2, 1], data: vec![0.25, 0.5] }));
+            assert_eq!(
+                archive.array("cdf").unwrap(),
+                Some(Array { shape: vec![2, 1], data: vec![0.25, 0.5] })
+            );
             assert_eq!(archive.array("w").unwrap().unwrap().data, vec![1.5, -2.0]);
             assert_eq!(archive.array("dcdf").unwrap(), None);
             assert!(matches!(archive.entry("cdf.npy").unwrap(), Some(Cow::Borrowed(_))) != deflate);
@@ -479,8 +526,19 @@ mod tests {
         let cd = directory(&z);
         z[cd + 24..cd + 28].copy_from_slice(&0xFFFF_FFF0u32.to_le_bytes());
         let e = NpzArchive::open(&z).unwrap().array("cdf").unwrap_err();
-        assert_eq!(e, NpzError::EntryTooLarge { entry: "cdf.npy".into(), declared: 0xFFFF_FFF0, limit: MAX_ENTRY_BYTES });
-        assert!(e.to_string().contains("declares 4294967280 bytes uncompressed, above the limit of 1073741824"), "{e}");
+        assert_eq!(
+            e,
+            NpzError::EntryTooLarge {
+                entry: "cdf.npy".into(),
+                declared: 0xFFFF_FFF0,
+                limit: MAX_ENTRY_BYTES
+            }
+        );
+        assert!(
+            e.to_string()
+                .contains("declares 4294967280 bytes uncompressed, above the limit of 1073741824"),
+            "{e}"
+        );
         // Zip64: the size in the extra field counts the same way.
         let mut z64 = zip(&[("cdf.npy", npy(&[4], &[0.5; 4]))], true);
         let cd = directory(&z64);
@@ -491,19 +549,33 @@ mod tests {
         z64[cd + 30..cd + 32].copy_from_slice(&(extra.len() as u16).to_le_bytes());
         z64.splice(name_end..name_end, extra.iter().copied());
         let e = NpzArchive::open(&z64).unwrap().entry("cdf.npy").unwrap_err();
-        assert!(matches!(e, NpzError::EntryTooLarge { declared, .. } if declared == 6 << 30), "{e}");
+        assert!(
+            matches!(e, NpzError::EntryTooLarge { declared, .. } if declared == 6 << 30),
+            "{e}"
+        );
         // A megabyte of zeros that claims 100 bytes stops inflating at 100.
         let bomb = zip(&[("cdf.npy", vec![0u8; 1 << 20])], true);
         let mut small = bomb.clone();
         let cd = directory(&small);
         small[cd + 24..cd + 28].copy_from_slice(&100u32.to_le_bytes());
         let e = NpzArchive::open(&small).unwrap().entry("cdf.npy").unwrap_err();
-        assert!(matches!(&e, NpzError::Inflate { entry, message } if entry == "cdf.npy" && message.contains("100 bytes declared")), "{e}");
+        assert!(
+            matches!(&e, NpzError::Inflate { entry, message } if entry == "cdf.npy" && message.contains("100 bytes declared")),
+            "{e}"
+        );
         // A header whose shape claims more than its entry holds is refused before the values
         // are allocated.
-        let claims = npy_raw("{'descr': '<f8', 'fortran_order': False, 'shape': (1000000000,), }", &[0; 16]);
-        let e = NpzArchive::open(&zip(&[("cdf.npy", claims)], true)).unwrap().array("cdf").unwrap_err();
-        assert_eq!(e, NpzError::Array { entry: "cdf.npy".into(), source: NpyError::TruncatedData { shape: vec![1_000_000_000], present: 16 } });
+        let claims =
+            npy_raw("{'descr': '<f8', 'fortran_order': False, 'shape': (1000000000,), }", &[0; 16]);
+        let e =
+            NpzArchive::open(&zip(&[("cdf.npy", claims)], true)).unwrap().array("cdf").unwrap_err();
+        assert_eq!(
+            e,
+            NpzError::Array {
+                entry: "cdf.npy".into(),
+                source: NpyError::TruncatedData { shape: vec![1_000_000_000], present: 16 }
+            }
+        );
     }
 
     #[test]
@@ -523,7 +595,10 @@ mod tests {
                 "{'descr': '<f4', 'shape': (1099511627776, 1099511627776, 16777216), }",
                 NpyError::TruncatedData { shape: vec![1 << 40, 1 << 40, 1 << 24], present: 8 },
             ),
-            ("{'descr': '<f4', 'shape': (3,), }", NpyError::TruncatedData { shape: vec![3], present: 8 }),
+            (
+                "{'descr': '<f4', 'shape': (3,), }",
+                NpyError::TruncatedData { shape: vec![3], present: 8 },
+            ),
             ("{'descr': '<i8', 'shape': (1,), }", NpyError::Dtype("<i8".into())),
         ] {
             assert_eq!(read_npy(&npy_raw(dict, &[0; 8])), Err(why), "{dict}");
@@ -549,20 +624,35 @@ mod tests {
         let entry = || "cdf.npy".to_owned();
         for (z, why) in [
             // Central directory offset past the end.
-            (patched(good.len() - 6, &0xFFFF_FFF0u32.to_le_bytes()), NpzError::Directory("bad central directory entry")),
+            (
+                patched(good.len() - 6, &0xFFFF_FFF0u32.to_le_bytes()),
+                NpzError::Directory("bad central directory entry"),
+            ),
             // Local header offset past the end.
-            (patched(cd + 42, &0x7FFF_FFFFu32.to_le_bytes()), NpzError::LocalHeader { entry: entry() }),
+            (
+                patched(cd + 42, &0x7FFF_FFFFu32.to_le_bytes()),
+                NpzError::LocalHeader { entry: entry() },
+            ),
             // Compressed size far past the end.
-            (patched(cd + 20, &0xFFFF_FFF0u32.to_le_bytes()), NpzError::EntryTruncated { entry: entry() }),
+            (
+                patched(cd + 20, &0xFFFF_FFF0u32.to_le_bytes()),
+                NpzError::EntryTruncated { entry: entry() },
+            ),
             // Zip64 markers with no zip64 field to read them from: sizes stay as declared.
-            (patched(cd + 20, &0xFFFF_FFFFu32.to_le_bytes()), NpzError::EntryTruncated { entry: entry() }),
+            (
+                patched(cd + 20, &0xFFFF_FFFFu32.to_le_bytes()),
+                NpzError::EntryTruncated { entry: entry() },
+            ),
             (good[..good.len() - 30].to_vec(), NpzError::NoDirectory),
         ] {
             assert_eq!(NpzArchive::open(&z).unwrap_err(), why);
         }
         // An unknown compression method is found when the entry is read.
         let z = patched(cd + 10, &[12, 0]);
-        assert_eq!(NpzArchive::open(&z).unwrap().entry("cdf.npy"), Err(NpzError::Method { entry: entry(), method: 12 }));
+        assert_eq!(
+            NpzArchive::open(&z).unwrap().entry("cdf.npy"),
+            Err(NpzError::Method { entry: entry(), method: 12 })
+        );
         assert_eq!(
             NpzError::Method { entry: entry(), method: 12 }.to_string(),
             "zip: entry cdf.npy: compression method 12 is not supported"

@@ -15,7 +15,8 @@ use glam::DVec3;
 
 /// Reads an OBJ file; `name` is used in error messages.
 pub fn read_obj(name: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
-    let mut reader = ObjReader { file: name, mesh: PolyMesh::new(), forward: Vec::new(), face: Vec::new() };
+    let mut reader =
+        ObjReader { file: name, mesh: PolyMesh::new(), forward: Vec::new(), face: Vec::new() };
     let mut joined: Vec<u8> = Vec::new();
     let mut lines = text::lines(bytes);
     while let Some((line_no, first)) = lines.next() {
@@ -72,20 +73,36 @@ impl ObjReader<'_> {
             // vt, vn, vp, l, p, o, g, s, usemtl, mtllib, curves and other statements carry
             // nothing the layout pipeline uses.
             _ if keyword.iter().all(|b| b.is_ascii_alphanumeric() || *b == b'_') => Ok(()),
-            _ => Err(MeshIoError::syntax(self.file, at, format!("unrecognised statement {:?}", show(keyword)))),
+            _ => Err(MeshIoError::syntax(
+                self.file,
+                at,
+                format!("unrecognised statement {:?}", show(keyword)),
+            )),
         }
     }
 
     /// A `v x y z [w | r g b]` statement: three finite coordinates, the rest ignored.
-    fn vertex<'w>(&mut self, at: Location, mut words: impl Iterator<Item = &'w [u8]>) -> Result<(), MeshIoError> {
+    fn vertex<'w>(
+        &mut self,
+        at: Location,
+        mut words: impl Iterator<Item = &'w [u8]>,
+    ) -> Result<(), MeshIoError> {
         let name = self.file;
         let mut xyz = [0.0f64; 3];
         for c in &mut xyz {
-            let w = words.next().ok_or_else(|| MeshIoError::syntax(name, at, "vertex needs three coordinates"))?;
-            *c = parse_f64(w)
-                .ok_or_else(|| MeshIoError::syntax(name, at, format!("bad vertex coordinate {:?}", show(w))))?;
+            let w = words
+                .next()
+                .ok_or_else(|| MeshIoError::syntax(name, at, "vertex needs three coordinates"))?;
+            *c = parse_f64(w).ok_or_else(|| {
+                MeshIoError::syntax(name, at, format!("bad vertex coordinate {:?}", show(w)))
+            })?;
             if !c.is_finite() {
-                return Err(MeshIoError::non_finite(name, at, format!("vertex {}", self.mesh.positions.len()), show(w)));
+                return Err(MeshIoError::non_finite(
+                    name,
+                    at,
+                    format!("vertex {}", self.mesh.positions.len()),
+                    show(w),
+                ));
             }
         }
         if exceeds_element_limit(self.mesh.positions.len(), 1) {
@@ -96,15 +113,20 @@ impl ObjReader<'_> {
     }
 
     /// An `f i j k ...` statement (`i/t/n` forms, negative indices relative to the end).
-    fn face<'w>(&mut self, line_no: usize, words: impl Iterator<Item = &'w [u8]>) -> Result<(), MeshIoError> {
+    fn face<'w>(
+        &mut self,
+        line_no: usize,
+        words: impl Iterator<Item = &'w [u8]>,
+    ) -> Result<(), MeshIoError> {
         let name = self.file;
         let at = Location::Line(line_no);
         self.face.clear();
         let nv = self.mesh.positions.len();
         for w in words {
             let index_text = w.split(|&b| b == b'/').next().unwrap_or(w);
-            let index =
-                parse_i64(index_text).ok_or_else(|| MeshIoError::syntax(name, at, format!("bad face index {:?}", show(w))))?;
+            let index = parse_i64(index_text).ok_or_else(|| {
+                MeshIoError::syntax(name, at, format!("bad face index {:?}", show(w)))
+            })?;
             let resolved = match index {
                 0 => return Err(MeshIoError::index(name, at, 0, nv)),
                 i if i > 0 => {
@@ -151,7 +173,8 @@ impl ObjReader<'_> {
 pub fn write_obj(name: &str, mesh: &PolyMesh) -> Result<Vec<u8>, MeshIoError> {
     check_faces_for_write(name, mesh)?;
     let mut out = String::with_capacity(mesh.num_vertices() * 40 + mesh.num_corners() * 8);
-    let _ = writeln!(out, "# squadgen: {} vertices, {} faces", mesh.num_vertices(), mesh.num_faces());
+    let _ =
+        writeln!(out, "# squadgen: {} vertices, {} faces", mesh.num_vertices(), mesh.num_faces());
     for p in &mesh.positions {
         let _ = writeln!(out, "v {} {} {}", fmt_f64(p.x), fmt_f64(p.y), fmt_f64(p.z));
     }
@@ -182,7 +205,10 @@ mod tests {
         )
         .unwrap();
         assert_eq!(m.num_vertices(), 5);
-        assert_eq!(m.faces().collect::<Vec<_>>(), vec![&[0, 1, 2, 3][..], &[0, 1, 2], &[2, 3, 4], &[0, 1, 2, 3, 4]]);
+        assert_eq!(
+            m.faces().collect::<Vec<_>>(),
+            vec![&[0, 1, 2, 3][..], &[0, 1, 2], &[2, 3, 4], &[0, 1, 2, 3, 4]]
+        );
         assert_eq!(m.positions[4], DVec3::new(2.0, 0.0, 0.0));
     }
 
@@ -197,7 +223,10 @@ mod tests {
     fn a_byte_order_mark_is_not_a_statement() {
         let text = "\u{FEFF}v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
         assert_eq!(read(text).unwrap().num_faces(), 1);
-        assert_eq!(crate::io::MeshFormat::detect("noext", text.as_bytes()), Some(crate::io::MeshFormat::Obj));
+        assert_eq!(
+            crate::io::MeshFormat::detect("noext", text.as_bytes()),
+            Some(crate::io::MeshFormat::Obj)
+        );
         let e = read("\u{FEFF}v 0 0 0\nv 1 0\n").unwrap_err();
         assert!(matches!(e, MeshIoError::Syntax { at: Location::Line(2), .. }), "{e}");
     }
@@ -205,12 +234,18 @@ mod tests {
     #[test]
     fn bad_indices_are_typed_errors_with_lines() {
         let e = read("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 0\n").unwrap_err();
-        assert!(matches!(e, MeshIoError::IndexOutOfRange { index: 0, at: Location::Line(4), .. }), "{e}");
+        assert!(
+            matches!(e, MeshIoError::IndexOutOfRange { index: 0, at: Location::Line(4), .. }),
+            "{e}"
+        );
         assert_eq!(e.to_string(), "t.obj:4: face index 0 out of range (mesh has 3 vertices)");
         let e = read("v 0 0 0\nv 1 0 0\nv 0 1 0\n\nf 1 2 12\n").unwrap_err();
         assert_eq!(e.to_string(), "t.obj:5: face index 12 out of range (mesh has 3 vertices)");
         let e = read("v 0 0 0\nf -1 -2 -3\n").unwrap_err();
-        assert!(matches!(e, MeshIoError::IndexOutOfRange { index: -2, at: Location::Line(2), .. }), "{e}");
+        assert!(
+            matches!(e, MeshIoError::IndexOutOfRange { index: -2, at: Location::Line(2), .. }),
+            "{e}"
+        );
         let e = read("v 0 0 0\nf 1 99999999999 1\n").unwrap_err();
         assert!(matches!(e, MeshIoError::IndexOutOfRange { .. }), "{e}");
     }

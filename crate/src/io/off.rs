@@ -52,7 +52,10 @@ fn read_header_keyword(name: &str, tokens: &mut Tokens<'_>) -> Result<(), MeshIo
         return Err(MeshIoError::unsupported(
             name,
             Location::Line(first_line),
-            format!("OFF variant {:?} (only OFF, STOFF, COFF, NOFF and their combinations)", show(first)),
+            format!(
+                "OFF variant {:?} (only OFF, STOFF, COFF, NOFF and their combinations)",
+                show(first)
+            ),
         ));
     }
     let mut peek = tokens.clone();
@@ -69,10 +72,18 @@ fn read_header_keyword(name: &str, tokens: &mut Tokens<'_>) -> Result<(), MeshIo
 fn read_counts(name: &str, tokens: &mut Tokens<'_>) -> Result<(usize, usize), MeshIoError> {
     let count = |what: &str, tokens: &mut Tokens<'_>| -> Result<(u64, usize), MeshIoError> {
         let Some((t, line)) = tokens.next_token() else {
-            return Err(MeshIoError::truncated(name, Location::Line(tokens.line()), "OFF: missing counts"));
+            return Err(MeshIoError::truncated(
+                name,
+                Location::Line(tokens.line()),
+                "OFF: missing counts",
+            ));
         };
         let n = parse_i64(t).and_then(|n| u64::try_from(n).ok()).ok_or_else(|| {
-            MeshIoError::header(name, Location::Line(line), format!("bad {what} count {:?}", show(t)))
+            MeshIoError::header(
+                name,
+                Location::Line(line),
+                format!("bad {what} count {:?}", show(t)),
+            )
         })?;
         Ok((n, line))
     };
@@ -86,13 +97,22 @@ fn read_counts(name: &str, tokens: &mut Tokens<'_>) -> Result<(usize, usize), Me
     }
     tokens.skip_line();
     if nv > MAX_ELEMENTS as u64 || nf > MAX_ELEMENTS as u64 {
-        return Err(MeshIoError::too_large(name, Location::Line(counts_line), format!("{nv} vertices, {nf} faces")));
+        return Err(MeshIoError::too_large(
+            name,
+            Location::Line(counts_line),
+            format!("{nv} vertices, {nf} faces"),
+        ));
     }
     Ok((nv as usize, nf as usize))
 }
 
 /// Reads `nv` vertex lines; what follows the three coordinates on a line is skipped.
-fn read_vertices(name: &str, tokens: &mut Tokens<'_>, nv: usize, mesh: &mut PolyMesh) -> Result<(), MeshIoError> {
+fn read_vertices(
+    name: &str,
+    tokens: &mut Tokens<'_>,
+    nv: usize,
+    mesh: &mut PolyMesh,
+) -> Result<(), MeshIoError> {
     for v in 0..nv {
         let mut p = [0.0; 3];
         for c in &mut p {
@@ -104,10 +124,19 @@ fn read_vertices(name: &str, tokens: &mut Tokens<'_>, nv: usize, mesh: &mut Poly
                 ));
             };
             *c = parse_f64(t).ok_or_else(|| {
-                MeshIoError::syntax(name, Location::Line(line), format!("bad coordinate {:?} in vertex {v}", show(t)))
+                MeshIoError::syntax(
+                    name,
+                    Location::Line(line),
+                    format!("bad coordinate {:?} in vertex {v}", show(t)),
+                )
             })?;
             if !c.is_finite() {
-                return Err(MeshIoError::non_finite(name, Location::Line(line), format!("vertex {v}"), show(t)));
+                return Err(MeshIoError::non_finite(
+                    name,
+                    Location::Line(line),
+                    format!("vertex {v}"),
+                    show(t),
+                ));
             }
         }
         // Normals, colours and texture coordinates follow on the same line.
@@ -118,7 +147,12 @@ fn read_vertices(name: &str, tokens: &mut Tokens<'_>, nv: usize, mesh: &mut Poly
 }
 
 /// Reads `nf` faces (a size, then that many indices; colours after them are skipped).
-fn read_faces(name: &str, tokens: &mut Tokens<'_>, nf: usize, mesh: &mut PolyMesh) -> Result<(), MeshIoError> {
+fn read_faces(
+    name: &str,
+    tokens: &mut Tokens<'_>,
+    nf: usize,
+    mesh: &mut PolyMesh,
+) -> Result<(), MeshIoError> {
     let nv = mesh.num_vertices();
     let mut face: Vec<u32> = Vec::new();
     for f in 0..nf {
@@ -130,9 +164,13 @@ fn read_faces(name: &str, tokens: &mut Tokens<'_>, nf: usize, mesh: &mut PolyMes
             )
         };
         let (t, line) = tokens.next_token().ok_or_else(|| ended(tokens))?;
-        let n = parse_i64(t)
-            .filter(|&n| n >= 0)
-            .ok_or_else(|| MeshIoError::syntax(name, Location::Line(line), format!("bad size {:?} of face {f}", show(t))))?;
+        let n = parse_i64(t).filter(|&n| n >= 0).ok_or_else(|| {
+            MeshIoError::syntax(
+                name,
+                Location::Line(line),
+                format!("bad size {:?} of face {f}", show(t)),
+            )
+        })?;
         if n < 3 {
             return Err(MeshIoError::short_face(name, Location::Line(line), f, n as usize));
         }
@@ -140,7 +178,11 @@ fn read_faces(name: &str, tokens: &mut Tokens<'_>, nf: usize, mesh: &mut PolyMes
         for _ in 0..n {
             let (t, line) = tokens.next_token().ok_or_else(|| ended(tokens))?;
             let i = parse_i64(t).ok_or_else(|| {
-                MeshIoError::syntax(name, Location::Line(line), format!("bad index {:?} in face {f}", show(t)))
+                MeshIoError::syntax(
+                    name,
+                    Location::Line(line),
+                    format!("bad index {:?} in face {f}", show(t)),
+                )
             })?;
             if i < 0 || i >= nv as i64 {
                 return Err(MeshIoError::index(name, Location::Line(line), i, nv));
@@ -148,7 +190,11 @@ fn read_faces(name: &str, tokens: &mut Tokens<'_>, nf: usize, mesh: &mut PolyMes
             face.push(i as u32);
         }
         if exceeds_element_limit(mesh.num_corners(), face.len()) {
-            return Err(MeshIoError::too_large(name, Location::Line(line), "more than 2^32-1 face corners"));
+            return Err(MeshIoError::too_large(
+                name,
+                Location::Line(line),
+                "more than 2^32-1 face corners",
+            ));
         }
         // Face colours follow the indices.
         tokens.skip_line();
@@ -195,10 +241,17 @@ mod tests {
         )
         .unwrap();
         assert_eq!(m.num_vertices(), 5);
-        assert_eq!(m.faces().collect::<Vec<_>>(), vec![&[0, 1, 2, 3][..], &[1, 4, 2], &[0, 1, 4, 2, 3]]);
+        assert_eq!(
+            m.faces().collect::<Vec<_>>(),
+            vec![&[0, 1, 2, 3][..], &[1, 4, 2], &[0, 1, 4, 2, 3]]
+        );
         let m2 = read_off("n.off", b"OFF 3 1\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").unwrap();
         assert_eq!(m2.num_faces(), 1);
-        let m3 = read_off("n.off", b"NOFF\r\n3 1 3\r\n0 0 0 0 0 1\r\n1 0 0 0 0 1\r\n0 1 0 0 0 1\r\n3 0 1 2\r\n").unwrap();
+        let m3 = read_off(
+            "n.off",
+            b"NOFF\r\n3 1 3\r\n0 0 0 0 0 1\r\n1 0 0 0 0 1\r\n0 1 0 0 0 1\r\n3 0 1 2\r\n",
+        )
+        .unwrap();
         assert_eq!(m3.positions[1], DVec3::X);
         let m4 = read_off("h.off", b"3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").unwrap();
         assert_eq!(m4.face(0), &[0, 1, 2]);
@@ -206,7 +259,12 @@ mod tests {
 
     #[test]
     fn round_trip() {
-        let p = vec![DVec3::new(0.1, 0.2, 0.3), DVec3::new(1e-9, -3.0, 1e20), DVec3::ONE, DVec3::NEG_ONE];
+        let p = vec![
+            DVec3::new(0.1, 0.2, 0.3),
+            DVec3::new(1e-9, -3.0, 1e20),
+            DVec3::ONE,
+            DVec3::NEG_ONE,
+        ];
         let m = PolyMesh::from_faces(p, [vec![0u32, 1, 2, 3], vec![0, 2, 1]]);
         let text = write_off("o.off", &m).unwrap();
         assert!(text.starts_with(b"OFF\n4 2 5\n"));

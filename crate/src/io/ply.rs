@@ -121,7 +121,11 @@ fn parse_header(file: &str, bytes: &[u8]) -> Result<Header, MeshIoError> {
         offset += raw.len() + 1;
         if line_no == 1 {
             if line.trim_ascii_end() != b"ply" {
-                return Err(MeshIoError::header(file, at, "missing \"ply\" magic on the first line"));
+                return Err(MeshIoError::header(
+                    file,
+                    at,
+                    "missing \"ply\" magic on the first line",
+                ));
             }
             continue;
         }
@@ -135,7 +139,11 @@ fn parse_header(file: &str, bytes: &[u8]) -> Result<Header, MeshIoError> {
                     b"binary_little_endian" => Encoding::BinaryLe,
                     b"binary_big_endian" => Encoding::BinaryBe,
                     other => {
-                        return Err(MeshIoError::unsupported(file, at, format!("PLY format {:?}", show(other))));
+                        return Err(MeshIoError::unsupported(
+                            file,
+                            at,
+                            format!("PLY format {:?}", show(other)),
+                        ));
                     }
                 });
             }
@@ -144,43 +152,78 @@ fn parse_header(file: &str, bytes: &[u8]) -> Result<Header, MeshIoError> {
                 let (Some(name), Some(count)) = (words.next(), words.next()) else {
                     return Err(MeshIoError::header(file, at, "element needs a name and a count"));
                 };
-                let count = text::parse_i64(count)
-                    .and_then(|c| u64::try_from(c).ok())
-                    .ok_or_else(|| MeshIoError::header(file, at, format!("bad element count {:?}", show(count))))?;
-                elements.push(Element { name: String::from_utf8_lossy(name).into_owned(), count, props: Vec::new(), line: line_no });
+                let count = text::parse_i64(count).and_then(|c| u64::try_from(c).ok()).ok_or_else(
+                    || {
+                        MeshIoError::header(
+                            file,
+                            at,
+                            format!("bad element count {:?}", show(count)),
+                        )
+                    },
+                )?;
+                elements.push(Element {
+                    name: String::from_utf8_lossy(name).into_owned(),
+                    count,
+                    props: Vec::new(),
+                    line: line_no,
+                });
             }
             b"property" => {
                 let element = elements
                     .last_mut()
                     .ok_or_else(|| MeshIoError::header(file, at, "property before any element"))?;
                 let ty_word = words.next().unwrap_or(b"");
-                let bad_type = |w: &[u8]| MeshIoError::header(file, at, format!("unknown property type {:?}", show(w)));
+                let bad_type = |w: &[u8]| {
+                    MeshIoError::header(file, at, format!("unknown property type {:?}", show(w)))
+                };
                 let kind = if ty_word == b"list" {
                     let c = words.next().unwrap_or(b"");
                     let count = Scalar::parse(c).ok_or_else(|| bad_type(c))?;
                     let i = words.next().unwrap_or(b"");
                     let item = Scalar::parse(i).ok_or_else(|| bad_type(i))?;
                     if !count.is_int() {
-                        return Err(MeshIoError::header(file, at, "list count type must be an integer type"));
+                        return Err(MeshIoError::header(
+                            file,
+                            at,
+                            "list count type must be an integer type",
+                        ));
                     }
                     Kind::List { count, item }
                 } else {
                     Kind::Scalar(Scalar::parse(ty_word).ok_or_else(|| bad_type(ty_word))?)
                 };
-                let name = words.next().ok_or_else(|| MeshIoError::header(file, at, "property without a name"))?;
-                element.props.push(Property { name: String::from_utf8_lossy(name).into_owned(), kind });
+                let name = words
+                    .next()
+                    .ok_or_else(|| MeshIoError::header(file, at, "property without a name"))?;
+                element
+                    .props
+                    .push(Property { name: String::from_utf8_lossy(name).into_owned(), kind });
             }
             b"end_header" => {
-                let encoding =
-                    encoding.ok_or_else(|| MeshIoError::header(file, at, "no format line before end_header"))?;
-                return Ok(Header { encoding, elements, data_start: offset.min(bytes.len()), data_line: line_no + 1 });
+                let encoding = encoding.ok_or_else(|| {
+                    MeshIoError::header(file, at, "no format line before end_header")
+                })?;
+                return Ok(Header {
+                    encoding,
+                    elements,
+                    data_start: offset.min(bytes.len()),
+                    data_line: line_no + 1,
+                });
             }
             other => {
-                return Err(MeshIoError::header(file, at, format!("unknown header keyword {:?}", show(other))));
+                return Err(MeshIoError::header(
+                    file,
+                    at,
+                    format!("unknown header keyword {:?}", show(other)),
+                ));
             }
         }
     }
-    Err(MeshIoError::truncated(file, Location::Line(bytes.split(|&b| b == b'\n').count()), "PLY header: no end_header"))
+    Err(MeshIoError::truncated(
+        file,
+        Location::Line(bytes.split(|&b| b == b'\n').count()),
+        "PLY header: no end_header",
+    ))
 }
 
 /// Which value is being read: one property of one row of an element.
@@ -194,7 +237,10 @@ struct Slot<'e> {
 impl Slot<'_> {
     /// The slot in words, for messages.
     fn describe(&self) -> String {
-        format!("property {:?} of {} {} of {}", self.property.name, self.element.name, self.row, self.element.count)
+        format!(
+            "property {:?} of {} {} of {}",
+            self.property.name, self.element.name, self.row, self.element.count
+        )
     }
 
     /// The error of a row that ends before this slot's value.
@@ -219,14 +265,23 @@ enum Body<'a> {
         /// The last token read, to quote it in messages.
         last: &'a [u8],
     },
-    Binary { data: &'a [u8], pos: usize, base: usize, big: bool },
+    Binary {
+        data: &'a [u8],
+        pos: usize,
+        base: usize,
+        big: bool,
+    },
 }
 
 impl<'a> Body<'a> {
     /// The body of `data`, the bytes after the header.
     fn new(header: &Header, data: &'a [u8]) -> Self {
         match header.encoding {
-            Encoding::Ascii => Body::Ascii { tokens: Tokens::new(data, header.data_line, None), row_line: None, last: b"" },
+            Encoding::Ascii => Body::Ascii {
+                tokens: Tokens::new(data, header.data_line, None),
+                row_line: None,
+                last: b"",
+            },
             Encoding::BinaryLe | Encoding::BinaryBe => Body::Binary {
                 data,
                 pos: 0,
@@ -265,7 +320,11 @@ impl<'a> Body<'a> {
             Some((t, line)) if line == *row_line => Err(MeshIoError::syntax(
                 file,
                 Location::Line(line),
-                format!("{} {row} has more values than its properties (from {:?} on)", element.name, show(t)),
+                format!(
+                    "{} {row} has more values than its properties (from {:?} on)",
+                    element.name,
+                    show(t)
+                ),
             )),
             _ => Ok(()),
         }
@@ -277,25 +336,39 @@ impl<'a> Body<'a> {
     }
 
     /// [`Self::read`], also returning where the value is (its line, or its first byte).
-    fn read_at(&mut self, file: &str, ty: Scalar, slot: Slot<'_>) -> Result<(f64, Location), MeshIoError> {
+    fn read_at(
+        &mut self,
+        file: &str,
+        ty: Scalar,
+        slot: Slot<'_>,
+    ) -> Result<(f64, Location), MeshIoError> {
         match self {
             Body::Ascii { tokens, row_line, last } => {
                 let mut peek = tokens.clone();
-                let next = peek.next_token().filter(|&(_, line)| row_line.is_none_or(|row| row == line));
+                let next =
+                    peek.next_token().filter(|&(_, line)| row_line.is_none_or(|row| row == line));
                 let Some((token, line)) = next else {
-                    return Err(slot.missing(file, Location::Line(row_line.unwrap_or(tokens.line()))));
+                    return Err(
+                        slot.missing(file, Location::Line(row_line.unwrap_or(tokens.line())))
+                    );
                 };
                 (*tokens, *row_line, *last) = (peek, Some(line), token);
                 let at = Location::Line(line);
                 let value = parse_f64(token).ok_or_else(|| {
-                    MeshIoError::syntax(file, at, format!("bad number {:?} in {}", show(token), slot.describe()))
+                    MeshIoError::syntax(
+                        file,
+                        at,
+                        format!("bad number {:?} in {}", show(token), slot.describe()),
+                    )
                 })?;
                 Ok((value, at))
             }
             Body::Binary { data, pos, base, big } => {
                 let at = Location::Byte((*base + *pos) as u64);
                 let size = ty.size();
-                let Some(b) = data.get(*pos..*pos + size) else { return Err(slot.missing(file, at)) };
+                let Some(b) = data.get(*pos..*pos + size) else {
+                    return Err(slot.missing(file, at));
+                };
                 *pos += size;
                 let mut a = [0u8; 8];
                 a[..size].copy_from_slice(b);
@@ -365,16 +438,27 @@ pub fn read_ply(name: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
 /// Reads a PLY file and the vertex and face properties beyond positions and indices: float and
 /// integer vertex properties as `vertex_scalars`, float face properties as `face_scalars`,
 /// integer face properties as `face_ints`, `red`/`green`/`blue` as colours.
-pub fn read_ply_with_attributes(name: &str, bytes: &[u8]) -> Result<(PolyMesh, MeshAttributes), MeshIoError> {
+pub fn read_ply_with_attributes(
+    name: &str,
+    bytes: &[u8],
+) -> Result<(PolyMesh, MeshAttributes), MeshIoError> {
     read(name, bytes, true)
 }
 
-fn read(file: &str, bytes: &[u8], want_attributes: bool) -> Result<(PolyMesh, MeshAttributes), MeshIoError> {
+fn read(
+    file: &str,
+    bytes: &[u8],
+    want_attributes: bool,
+) -> Result<(PolyMesh, MeshAttributes), MeshIoError> {
     let header = parse_header(file, bytes)?;
     let data = bytes.get(header.data_start..).unwrap_or(&[]);
     let num_vertices = header.elements.iter().find(|e| e.name == "vertex").map_or(0, |e| e.count);
     if num_vertices > MAX_ELEMENTS as u64 {
-        return Err(MeshIoError::too_large(file, Location::Line(1), format!("{num_vertices} vertices")));
+        return Err(MeshIoError::too_large(
+            file,
+            Location::Line(1),
+            format!("{num_vertices} vertices"),
+        ));
     }
     let mut reader = Reader {
         file,
@@ -393,7 +477,8 @@ fn read(file: &str, bytes: &[u8], want_attributes: bool) -> Result<(PolyMesh, Me
         reader.check_binary_fits(element)?;
         // Ascii tokens take at least two bytes each, so this caps reservations by the input size.
         let min_size = element.min_binary_size();
-        let capacity = (element.count as usize).min(data.len() / (2 * element.props.len()).max(min_size).max(1));
+        let capacity = (element.count as usize)
+            .min(data.len() / (2 * element.props.len()).max(min_size).max(1));
         if element.name == "vertex" && !seen_vertex {
             seen_vertex = true;
             reader.vertices(element, capacity)?;
@@ -407,7 +492,11 @@ fn read(file: &str, bytes: &[u8], want_attributes: bool) -> Result<(PolyMesh, Me
     if !seen_vertex && reader.nv > 0 {
         // A vertex element with a count but no properties was skipped, yet faces were checked
         // against its count.
-        return Err(MeshIoError::header(file, Location::Line(1), "vertex element without properties"));
+        return Err(MeshIoError::header(
+            file,
+            Location::Line(1),
+            "vertex element without properties",
+        ));
     }
     Ok((reader.mesh, reader.attrs))
 }
@@ -455,15 +544,27 @@ impl Reader<'_> {
     }
 
     /// What each vertex property is used for; registers the attribute arrays it will fill.
-    fn vertex_roles(&mut self, element: &Element, capacity: usize) -> Result<Vec<VertexRole>, MeshIoError> {
+    fn vertex_roles(
+        &mut self,
+        element: &Element,
+        capacity: usize,
+    ) -> Result<Vec<VertexRole>, MeshIoError> {
         let element_at = Location::Line(element.line);
         let mut roles = vec![VertexRole::Skip; element.props.len()];
         for (axis, n) in ["x", "y", "z"].iter().enumerate() {
-            let i = element
-                .find(n)
-                .ok_or_else(|| MeshIoError::header(self.file, element_at, format!("vertex element has no property {n}")))?;
+            let i = element.find(n).ok_or_else(|| {
+                MeshIoError::header(
+                    self.file,
+                    element_at,
+                    format!("vertex element has no property {n}"),
+                )
+            })?;
             if !matches!(element.props[i].kind, Kind::Scalar(_)) {
-                return Err(MeshIoError::header(self.file, element_at, format!("vertex property {n} is a list")));
+                return Err(MeshIoError::header(
+                    self.file,
+                    element_at,
+                    format!("vertex property {n} is a list"),
+                ));
             }
             roles[i] = VertexRole::Coord(axis);
         }
@@ -506,15 +607,24 @@ impl Reader<'_> {
                         let (value, at) = self.body.read_at(file, ty, slot)?;
                         match role {
                             VertexRole::Coord(_) if !value.is_finite() => {
-                                return Err(MeshIoError::non_finite(file, at, format!("vertex {v}"), self.body.shown(value)));
+                                return Err(MeshIoError::non_finite(
+                                    file,
+                                    at,
+                                    format!("vertex {v}"),
+                                    self.body.shown(value),
+                                ));
                             }
                             VertexRole::Coord(axis) => xyz[axis] = value,
                             VertexRole::Color(c) => rgb[c] = color_byte(ty, value),
-                            VertexRole::Scalar(s) => self.attrs.vertex_scalars[s].1.push(value as f32),
+                            VertexRole::Scalar(s) => {
+                                self.attrs.vertex_scalars[s].1.push(value as f32)
+                            }
                             VertexRole::Skip => {}
                         }
                     }
-                    (Kind::List { count, item }, _) => skip_list(file, &mut self.body, count, item, slot)?,
+                    (Kind::List { count, item }, _) => {
+                        skip_list(file, &mut self.body, count, item, slot)?
+                    }
                 }
             }
             self.body.end_row(file, element, v)?;
@@ -530,17 +640,31 @@ impl Reader<'_> {
     }
 
     /// What each face property is used for; registers the attribute arrays it will fill.
-    fn face_roles(&mut self, element: &Element, capacity: usize) -> Result<Vec<FaceRole>, MeshIoError> {
+    fn face_roles(
+        &mut self,
+        element: &Element,
+        capacity: usize,
+    ) -> Result<Vec<FaceRole>, MeshIoError> {
         let element_at = Location::Line(element.line);
         let list = ["vertex_indices", "vertex_index"]
             .iter()
-            .find_map(|n| element.find(n).filter(|&i| matches!(element.props[i].kind, Kind::List { .. })))
+            .find_map(|n| {
+                element.find(n).filter(|&i| matches!(element.props[i].kind, Kind::List { .. }))
+            })
             .ok_or_else(|| {
-                MeshIoError::header(self.file, element_at, "face element has no vertex_indices (or vertex_index) list")
+                MeshIoError::header(
+                    self.file,
+                    element_at,
+                    "face element has no vertex_indices (or vertex_index) list",
+                )
             })?;
         if let Kind::List { item, .. } = element.props[list].kind {
             if !item.is_int() {
-                return Err(MeshIoError::header(self.file, element_at, "face indices must have an integer type"));
+                return Err(MeshIoError::header(
+                    self.file,
+                    element_at,
+                    "face indices must have an integer type",
+                ));
             }
         }
         let mut roles = vec![FaceRole::Skip; element.props.len()];
@@ -583,11 +707,17 @@ impl Reader<'_> {
                     (Kind::List { count, item }, FaceRole::Indices) => {
                         self.face_indices(count, item, slot, &mut face)?;
                         if exceeds_element_limit(self.mesh.num_corners(), face.len()) {
-                            return Err(MeshIoError::too_large(file, self.body.location(), "more than 2^32-1 face corners"));
+                            return Err(MeshIoError::too_large(
+                                file,
+                                self.body.location(),
+                                "more than 2^32-1 face corners",
+                            ));
                         }
                         self.mesh.push_face(&face);
                     }
-                    (Kind::List { count, item }, _) => skip_list(file, &mut self.body, count, item, slot)?,
+                    (Kind::List { count, item }, _) => {
+                        skip_list(file, &mut self.body, count, item, slot)?
+                    }
                     (Kind::Scalar(ty), role) => {
                         let value = self.body.read(file, ty, slot)?;
                         match role {
@@ -612,7 +742,13 @@ impl Reader<'_> {
 
     /// Reads one face's index list into `face`: at least three indices, each checked against
     /// the vertex count.
-    fn face_indices(&mut self, count: Scalar, item: Scalar, slot: Slot<'_>, face: &mut Vec<u32>) -> Result<(), MeshIoError> {
+    fn face_indices(
+        &mut self,
+        count: Scalar,
+        item: Scalar,
+        slot: Slot<'_>,
+        face: &mut Vec<u32>,
+    ) -> Result<(), MeshIoError> {
         let file = self.file;
         let count_at = self.body.location();
         let n = read_count(file, &mut self.body, count, item, slot)?;
@@ -645,7 +781,9 @@ impl Reader<'_> {
                     Kind::Scalar(ty) => {
                         self.body.read(self.file, ty, slot)?;
                     }
-                    Kind::List { count, item } => skip_list(self.file, &mut self.body, count, item, slot)?,
+                    Kind::List { count, item } => {
+                        skip_list(self.file, &mut self.body, count, item, slot)?
+                    }
                 }
             }
             self.body.end_row(self.file, element, i)?;
@@ -655,10 +793,20 @@ impl Reader<'_> {
 }
 
 /// Reads a list length and checks the list can fit in what remains of a binary body.
-fn read_count(file: &str, body: &mut Body<'_>, count: Scalar, item: Scalar, slot: Slot<'_>) -> Result<usize, MeshIoError> {
+fn read_count(
+    file: &str,
+    body: &mut Body<'_>,
+    count: Scalar,
+    item: Scalar,
+    slot: Slot<'_>,
+) -> Result<usize, MeshIoError> {
     let (n, at) = body.read_at(file, count, slot)?;
     if n.is_nan() || n < 0.0 || n.fract() != 0.0 || n > u32::MAX as f64 {
-        return Err(MeshIoError::syntax(file, at, format!("bad list length {n} in {}", slot.describe())));
+        return Err(MeshIoError::syntax(
+            file,
+            at,
+            format!("bad list length {n} in {}", slot.describe()),
+        ));
     }
     let n = n as usize;
     if let Body::Binary { .. } = body {
@@ -670,7 +818,13 @@ fn read_count(file: &str, body: &mut Body<'_>, count: Scalar, item: Scalar, slot
 }
 
 /// Reads past a list the mesh does not use.
-fn skip_list(file: &str, body: &mut Body<'_>, count: Scalar, item: Scalar, slot: Slot<'_>) -> Result<(), MeshIoError> {
+fn skip_list(
+    file: &str,
+    body: &mut Body<'_>,
+    count: Scalar,
+    item: Scalar,
+    slot: Slot<'_>,
+) -> Result<(), MeshIoError> {
     let n = read_count(file, body, count, item, slot)?;
     if let Body::Binary { pos, .. } = body {
         *pos += n * item.size();
@@ -684,7 +838,11 @@ fn skip_list(file: &str, body: &mut Body<'_>, count: Scalar, item: Scalar, slot:
 
 /// Writes a binary little-endian PLY with the given attributes; positions are `float` when
 /// every coordinate is exactly an f32 and `double` otherwise, so the file reads back exactly.
-pub fn write_ply(name: &str, mesh: &PolyMesh, attributes: &MeshAttributes) -> Result<Vec<u8>, MeshIoError> {
+pub fn write_ply(
+    name: &str,
+    mesh: &PolyMesh,
+    attributes: &MeshAttributes,
+) -> Result<Vec<u8>, MeshIoError> {
     check_faces_for_write(name, mesh)?;
     attributes.validate(name, mesh)?;
     let single = mesh
@@ -804,7 +962,8 @@ mod tests {
     #[test]
     fn binary_round_trip_with_doubles_colours_and_big_faces() {
         let n = 300;
-        let positions: Vec<DVec3> = (0..n).map(|i| DVec3::new(0.1 * i as f64, (i as f64).sin(), 1.0 / 3.0)).collect();
+        let positions: Vec<DVec3> =
+            (0..n).map(|i| DVec3::new(0.1 * i as f64, (i as f64).sin(), 1.0 / 3.0)).collect();
         let big: Vec<u32> = (0..n as u32).collect();
         let m = PolyMesh::from_faces(positions, [big.clone(), vec![0, 1, 2]]);
         let a = MeshAttributes {
@@ -837,7 +996,14 @@ mod tests {
             bytes.extend_from_slice(&i.to_be_bytes());
         }
         let m = read_ply("be.ply", &bytes).unwrap();
-        assert_eq!(m.positions, vec![DVec3::new(-1.0, 0.0, 0.5), DVec3::new(2.0, 1.0, 0.0), DVec3::new(0.0, 255.0, -2.0)]);
+        assert_eq!(
+            m.positions,
+            vec![
+                DVec3::new(-1.0, 0.0, 0.5),
+                DVec3::new(2.0, 1.0, 0.0),
+                DVec3::new(0.0, 255.0, -2.0)
+            ]
+        );
         assert_eq!(m.face(0), &[2, 1, 0]);
     }
 
@@ -845,13 +1011,23 @@ mod tests {
     fn malformed_files_give_typed_errors() {
         let e = read_ply("x.ply", b"plx\nformat ascii 1.0\nend_header\n").unwrap_err();
         assert!(matches!(e, MeshIoError::Header { at: Location::Line(1), .. }), "{e}");
-        let e = read_ply("x.ply", b"ply\nformat binary_middle_endian 1.0\nend_header\n").unwrap_err();
+        let e =
+            read_ply("x.ply", b"ply\nformat binary_middle_endian 1.0\nend_header\n").unwrap_err();
         assert!(matches!(e, MeshIoError::Unsupported { at: Location::Line(2), .. }), "{e}");
-        let e = read_ply("x.ply", b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n").unwrap_err();
+        let e = read_ply("x.ply", b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n")
+            .unwrap_err();
         assert!(matches!(e, MeshIoError::Truncated { .. }), "{e}");
-        let e = read_ply("x.ply", b"ply\nformat ascii 1.0\nelement vertex 1\nproperty quux x\nend_header\n").unwrap_err();
+        let e = read_ply(
+            "x.ply",
+            b"ply\nformat ascii 1.0\nelement vertex 1\nproperty quux x\nend_header\n",
+        )
+        .unwrap_err();
         assert!(matches!(e, MeshIoError::Header { at: Location::Line(4), .. }), "{e}");
-        let e = read_ply("x.ply", b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n").unwrap_err();
+        let e = read_ply(
+            "x.ply",
+            b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n",
+        )
+        .unwrap_err();
         assert!(matches!(e, MeshIoError::Header { at: Location::Line(3), .. }), "{e}");
         // Out-of-range face index, ascii: the line is named.
         let s = b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
@@ -897,7 +1073,10 @@ mod tests {
         let (_, a) = read_ply_with_attributes("a.ply", text.as_bytes()).unwrap();
         assert!(a.vertex_scalar("quality").unwrap()[0].is_nan());
         for value in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
-            let (s, start) = binary_triangle([[0.0; 3], [1.0, 0.0, 0.0], [0.0, value, 0.0]], &[3, 0, 0, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0]);
+            let (s, start) = binary_triangle(
+                [[0.0; 3], [1.0, 0.0, 0.0], [0.0, value, 0.0]],
+                &[3, 0, 0, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0],
+            );
             let e = read_ply("b.ply", &s).unwrap_err();
             let at = (start + 24 + 4) as u64;
             assert!(
@@ -918,17 +1097,27 @@ mod tests {
                 "{list}: {e}"
             );
         }
-        let (s, start) = binary_triangle([[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], &[2, 0, 0, 0, 0, 1, 0, 0, 0]);
+        let (s, start) = binary_triangle(
+            [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            &[2, 0, 0, 0, 0, 1, 0, 0, 0],
+        );
         let e = read_ply("b.ply", &s).unwrap_err();
         let at = (start + 36) as u64;
-        assert!(matches!(e, MeshIoError::ShortFace { at: Location::Byte(b), face: 0, corners: 2, .. } if b == at), "{e}");
-        assert_eq!(e.to_string(), format!("b.ply: byte {at}: face 0 has 2 vertices; a face needs at least 3"));
+        assert!(
+            matches!(e, MeshIoError::ShortFace { at: Location::Byte(b), face: 0, corners: 2, .. } if b == at),
+            "{e}"
+        );
+        assert_eq!(
+            e.to_string(),
+            format!("b.ply: byte {at}: face 0 has 2 vertices; a face needs at least 3")
+        );
     }
 
     #[test]
     fn rows_with_missing_values_name_element_row_and_property() {
         // An ascii row is one line: a short row does not borrow values from the next one.
-        let missing = |text: &str| read_ply("a.ply", format!("{ASCII_HEADER}{text}").as_bytes()).unwrap_err();
+        let missing =
+            |text: &str| read_ply("a.ply", format!("{ASCII_HEADER}{text}").as_bytes()).unwrap_err();
         let e = missing("0 0 0 1\n1 0 0\n0 1 0 1\n3 0 1 2 0\n");
         assert!(
             matches!(&e, MeshIoError::MissingValue { at: Location::Line(13), element, row: 1, property, .. }
@@ -950,12 +1139,18 @@ mod tests {
         );
         // Rows missing at the end of the file.
         let e = missing("0 0 0 1\n1 0 0 1\n");
-        assert!(matches!(&e, MeshIoError::MissingValue { element, row: 2, property, .. } if element == "vertex" && property == "x"), "{e}");
+        assert!(
+            matches!(&e, MeshIoError::MissingValue { element, row: 2, property, .. } if element == "vertex" && property == "x"),
+            "{e}"
+        );
         // Values beyond the declared properties belong to no property.
         let e = missing("0 0 0 1\n1 0 0 1 7\n0 1 0 1\n3 0 1 2 0\n");
         assert!(matches!(e, MeshIoError::Syntax { at: Location::Line(13), .. }), "{e}");
         // Binary: fixed-size rows are checked before reading, naming the row and property cut.
-        let (s, start) = binary_triangle([[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], &[3, 0, 0, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0]);
+        let (s, start) = binary_triangle(
+            [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            &[3, 0, 0, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0],
+        );
         let e = read_ply("b.ply", &s[..start + 24 + 6]).unwrap_err();
         let at = (start + 24 + 4) as u64;
         assert!(
@@ -980,14 +1175,23 @@ mod tests {
         let s = b"ply\nformat binary_little_endian 1.0\nelement vertex 100000000\nproperty float x\nproperty float y\n\
             property float z\nend_header\n\0\0\0\0";
         let e = read_ply("huge.ply", s).unwrap_err();
-        assert!(matches!(&e, MeshIoError::MissingValue { at: Location::Byte(b), row: 0, property, .. } if *b == s.len() as u64 && property == "y"), "{e}");
-        assert!(e.to_string().starts_with(&format!("huge.ply: byte {}: vertex 0: no value", s.len())), "{e}");
+        assert!(
+            matches!(&e, MeshIoError::MissingValue { at: Location::Byte(b), row: 0, property, .. } if *b == s.len() as u64 && property == "y"),
+            "{e}"
+        );
+        assert!(
+            e.to_string().starts_with(&format!("huge.ply: byte {}: vertex 0: no value", s.len())),
+            "{e}"
+        );
         let mut s = b"ply\nformat binary_little_endian 1.0\nelement vertex 0\nproperty float x\nproperty float y\n\
             property float z\nelement face 1\nproperty list int int vertex_indices\nend_header\n"
             .to_vec();
         s.extend_from_slice(&i32::MAX.to_le_bytes());
         let e = read_ply("huge.ply", &s).unwrap_err();
-        assert!(matches!(&e, MeshIoError::MissingValue { at: Location::Byte(b), row: 0, .. } if *b == s.len() as u64), "{e}");
+        assert!(
+            matches!(&e, MeshIoError::MissingValue { at: Location::Byte(b), row: 0, .. } if *b == s.len() as u64),
+            "{e}"
+        );
         let mut s = b"ply\nformat binary_little_endian 1.0\nelement face 1\nproperty list int int vertex_indices\nend_header\n"
             .to_vec();
         s.extend_from_slice(&(-5i32).to_le_bytes());
@@ -999,7 +1203,10 @@ mod tests {
         assert!(matches!(e, MeshIoError::IndexOutOfRange { .. }), "{e}");
         let s = b"ply\nformat ascii 1.0\nelement face 1\nproperty list uint int junk\nproperty list uint int vertex_indices\nend_header\n4000000000 1 2\n";
         let e = read_ply("big.ply", s).unwrap_err();
-        assert!(matches!(&e, MeshIoError::MissingValue { at: Location::Line(7), property, .. } if property == "junk"), "{e}");
+        assert!(
+            matches!(&e, MeshIoError::MissingValue { at: Location::Line(7), property, .. } if property == "junk"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -1015,14 +1222,20 @@ mod tests {
         }
         let e = read_ply("b.ply", &s).unwrap_err();
         let at = (start + 12 + 1 + 8) as u64;
-        assert!(matches!(e, MeshIoError::IndexOutOfRange { index: 5, vertices: 1, at: Location::Byte(b), .. } if b == at), "{e}");
+        assert!(
+            matches!(e, MeshIoError::IndexOutOfRange { index: 5, vertices: 1, at: Location::Byte(b), .. } if b == at),
+            "{e}"
+        );
     }
 
     #[test]
     fn writer_validates_attributes() {
         let m = PolyMesh::from_faces(vec![DVec3::ZERO, DVec3::X, DVec3::Y], [[0u32, 1, 2]]);
         let a = MeshAttributes { face_colors: Some(vec![]), ..Default::default() };
-        assert!(matches!(write_ply("o.ply", &m, &a), Err(MeshIoError::Attribute { element: "face", .. })));
+        assert!(matches!(
+            write_ply("o.ply", &m, &a),
+            Err(MeshIoError::Attribute { element: "face", .. })
+        ));
     }
 
     #[test]
@@ -1039,6 +1252,12 @@ mod tests {
         let mut finite = data.to_vec();
         finite[178..186].copy_from_slice(&1.0f64.to_be_bytes());
         let e = read_ply("f.ply", &finite).unwrap_err();
-        assert!(matches!(e, MeshIoError::ShortFace { at: Location::Byte(266), face: 0, corners: 0, .. }), "{e}");
+        assert!(
+            matches!(
+                e,
+                MeshIoError::ShortFace { at: Location::Byte(266), face: 0, corners: 0, .. }
+            ),
+            "{e}"
+        );
     }
 }

@@ -16,7 +16,9 @@ use glam::DVec3;
 /// True when `bytes` have exactly the size a binary STL with the triangle count in its header has.
 pub(crate) fn is_binary_stl_size(bytes: &[u8]) -> bool {
     match bytes.get(80..84) {
-        Some(&[a, b, c, d]) => 84 + 50 * u64::from(u32::from_le_bytes([a, b, c, d])) == bytes.len() as u64,
+        Some(&[a, b, c, d]) => {
+            84 + 50 * u64::from(u32::from_le_bytes([a, b, c, d])) == bytes.len() as u64
+        }
         _ => false,
     }
 }
@@ -24,7 +26,9 @@ pub(crate) fn is_binary_stl_size(bytes: &[u8]) -> bool {
 /// True when the text starts (after whitespace) with the `solid` keyword.
 pub(crate) fn starts_with_solid(bytes: &[u8]) -> bool {
     let t = bytes.trim_ascii_start();
-    t.len() >= 5 && t[..5].eq_ignore_ascii_case(b"solid") && t.get(5).is_none_or(|b| b.is_ascii_whitespace())
+    t.len() >= 5
+        && t[..5].eq_ignore_ascii_case(b"solid")
+        && t.get(5).is_none_or(|b| b.is_ascii_whitespace())
 }
 
 /// Reads an ascii or binary STL, welding exactly coincident corners; `name` is used in errors.
@@ -93,7 +97,12 @@ fn read_binary(file: &str, bytes: &[u8]) -> Result<PolyMesh, MeshIoError> {
                 p[i] = f64::from(f32::from_le_bytes([c[0], c[1], c[2], c[3]]));
                 if !p[i].is_finite() {
                     let at = Location::Byte((start + 12 * k + 4 * i) as u64);
-                    return Err(MeshIoError::non_finite(file, at, format!("facet {t} vertex {k}"), p[i].to_string()));
+                    return Err(MeshIoError::non_finite(
+                        file,
+                        at,
+                        format!("facet {t} vertex {k}"),
+                        p[i].to_string(),
+                    ));
                 }
             }
             face[k] = w.vertex(p);
@@ -163,14 +172,25 @@ impl AsciiFacet<'_, '_> {
             match self.tokens.next_token() {
                 Some((t, _)) if keyword(t, "vertex") => {
                     let p = self.numbers(Some(face.len()))?;
-                    if exceeds_element_limit(w.mesh.positions.len(), 1) || exceeds_element_limit(w.mesh.num_corners(), face.len() + 1) {
-                        return Err(MeshIoError::too_large(self.file, Location::Line(self.line), "more than 2^32-1 vertices"));
+                    if exceeds_element_limit(w.mesh.positions.len(), 1)
+                        || exceeds_element_limit(w.mesh.num_corners(), face.len() + 1)
+                    {
+                        return Err(MeshIoError::too_large(
+                            self.file,
+                            Location::Line(self.line),
+                            "more than 2^32-1 vertices",
+                        ));
                     }
                     face.push(w.vertex(p));
                 }
                 Some((t, line)) if keyword(t, "endloop") => {
                     if face.len() < 3 {
-                        return Err(MeshIoError::short_face(self.file, Location::Line(line), self.index, face.len()));
+                        return Err(MeshIoError::short_face(
+                            self.file,
+                            Location::Line(line),
+                            self.index,
+                            face.len(),
+                        ));
                     }
                     break;
                 }
@@ -178,7 +198,11 @@ impl AsciiFacet<'_, '_> {
                     return Err(MeshIoError::syntax(
                         self.file,
                         Location::Line(line),
-                        format!("facet {}: expected \"vertex\" or \"endloop\", found {:?}", self.index, show(t)),
+                        format!(
+                            "facet {}: expected \"vertex\" or \"endloop\", found {:?}",
+                            self.index,
+                            show(t)
+                        ),
                     ));
                 }
                 None => return Err(self.ended()),
@@ -189,7 +213,11 @@ impl AsciiFacet<'_, '_> {
     }
 
     fn ended(&self) -> MeshIoError {
-        MeshIoError::truncated(self.file, Location::Line(self.tokens.line()), format!("ascii STL: facet {}", self.index))
+        MeshIoError::truncated(
+            self.file,
+            Location::Line(self.tokens.line()),
+            format!("ascii STL: facet {}", self.index),
+        )
     }
 
     /// Consumes the keyword `word`.
@@ -211,10 +239,20 @@ impl AsciiFacet<'_, '_> {
         for c in &mut p {
             let Some((t, line)) = self.tokens.next_token() else { return Err(self.ended()) };
             let at = Location::Line(line);
-            *c = parse_f64(t)
-                .ok_or_else(|| MeshIoError::syntax(self.file, at, format!("facet {}: bad number {:?}", self.index, show(t))))?;
+            *c = parse_f64(t).ok_or_else(|| {
+                MeshIoError::syntax(
+                    self.file,
+                    at,
+                    format!("facet {}: bad number {:?}", self.index, show(t)),
+                )
+            })?;
             if let (Some(k), false) = (corner, c.is_finite()) {
-                return Err(MeshIoError::non_finite(self.file, at, format!("facet {} vertex {k}", self.index), show(t)));
+                return Err(MeshIoError::non_finite(
+                    self.file,
+                    at,
+                    format!("facet {} vertex {k}", self.index),
+                    show(t),
+                ));
             }
         }
         Ok(p)
@@ -225,8 +263,9 @@ impl AsciiFacet<'_, '_> {
 pub fn write_stl(name: &str, mesh: &PolyMesh) -> Result<Vec<u8>, MeshIoError> {
     check_faces_for_write(name, mesh)?;
     let (tri, _) = mesh.triangulated();
-    let n = u32::try_from(tri.num_triangles())
-        .map_err(|_| MeshIoError::invalid_mesh(name, "more than 2^32-1 triangles for binary STL"))?;
+    let n = u32::try_from(tri.num_triangles()).map_err(|_| {
+        MeshIoError::invalid_mesh(name, "more than 2^32-1 triangles for binary STL")
+    })?;
     let mut out = Vec::with_capacity(84 + 50 * tri.num_triangles());
     let mut header = [b' '; 80];
     header[..19].copy_from_slice(b"binary STL squadgen");
@@ -237,7 +276,10 @@ pub fn write_stl(name: &str, mesh: &PolyMesh) -> Result<Vec<u8>, MeshIoError> {
         // Binary STL stores f32: a coordinate beyond its range would be written as infinity,
         // which no reader accepts back.
         if let Some(p) = [a, b, c].into_iter().find(|p| !p.as_vec3().is_finite()) {
-            return Err(MeshIoError::invalid_mesh(name, format!("triangle {t} has a corner at {p}, not finite as f32")));
+            return Err(MeshIoError::invalid_mesh(
+                name,
+                format!("triangle {t} has a corner at {p}, not finite as f32"),
+            ));
         }
         let normal = (b - a).cross(c - a).normalize_or_zero();
         for p in [normal, a, b, c] {
@@ -281,9 +323,13 @@ mod tests {
     #[test]
     fn writer_refuses_coordinates_beyond_f32() {
         // Read fine from ascii (finite as f64), but binary STL would store infinity.
-        let m = read_stl("t.stl", TETRA.replacen("vertex 0 1 0", "vertex 0 1e300 0", 1).as_bytes()).unwrap();
+        let m = read_stl("t.stl", TETRA.replacen("vertex 0 1 0", "vertex 0 1e300 0", 1).as_bytes())
+            .unwrap();
         let e = write_stl("o.stl", &m).unwrap_err();
-        assert!(matches!(&e, MeshIoError::InvalidMesh { message, .. } if message.starts_with("triangle 0 has a corner at")), "{e}");
+        assert!(
+            matches!(&e, MeshIoError::InvalidMesh { message, .. } if message.starts_with("triangle 0 has a corner at")),
+            "{e}"
+        );
     }
 
     #[test]
@@ -292,7 +338,12 @@ mod tests {
         let bin = write_stl("t.stl", &m).unwrap();
         let e = read_stl("p.stl", &bin[..84 + 50 + 20]).unwrap_err();
         assert!(matches!(e, MeshIoError::Truncated { at: Location::Byte(134), .. }), "{e}");
-        assert!(e.to_string().starts_with("p.stl: byte 134: truncated binary STL: expected 50 bytes per triangle"), "{e}");
+        assert!(
+            e.to_string().starts_with(
+                "p.stl: byte 134: truncated binary STL: expected 50 bytes per triangle"
+            ),
+            "{e}"
+        );
         let e = read_stl("p.stl", &bin[..84]).unwrap_err();
         assert!(matches!(e, MeshIoError::Truncated { at: Location::Byte(84), .. }), "{e}");
         let e = read_stl("p.stl", b"short").unwrap_err();
@@ -335,10 +386,18 @@ mod tests {
         let e = read_stl("t.stl", bad.as_bytes()).unwrap_err();
         assert!(matches!(e, MeshIoError::Syntax { at: Location::Line(6), .. }), "{e}");
         assert!(e.to_string().contains("facet 0: bad number"), "{e}");
-        let e = read_stl("t.stl", b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n").unwrap_err();
+        let e = read_stl("t.stl", b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n")
+            .unwrap_err();
         assert!(matches!(e, MeshIoError::Truncated { .. }), "{e}");
-        let e = read_stl("t.stl", b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nendloop\nendfacet\n").unwrap_err();
-        assert!(matches!(e, MeshIoError::ShortFace { at: Location::Line(5), face: 0, corners: 1, .. }), "{e}");
+        let e = read_stl(
+            "t.stl",
+            b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nendloop\nendfacet\n",
+        )
+        .unwrap_err();
+        assert!(
+            matches!(e, MeshIoError::ShortFace { at: Location::Line(5), face: 0, corners: 1, .. }),
+            "{e}"
+        );
         let e = read_stl("t.stl", b"solid x\nfacet normal 0 0 1\ninner loop\n").unwrap_err();
         assert!(matches!(e, MeshIoError::Syntax { at: Location::Line(3), .. }), "{e}");
         let e = read_stl("t.stl", b"solid x\nbanana\n").unwrap_err();

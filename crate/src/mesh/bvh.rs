@@ -91,8 +91,12 @@ pub fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
     let denom = va + vb + vc;
     if !(denom.abs() > 0.0) || !denom.is_finite() {
         // Degenerate (collinear) triangle: nearest of its three edges.
-        let cands = [closest_on_segment(p, a, b), closest_on_segment(p, b, c), closest_on_segment(p, c, a)];
-        return cands.into_iter().min_by(|x, y| (*x - p).length_squared().total_cmp(&(*y - p).length_squared())).unwrap_or(a);
+        let cands =
+            [closest_on_segment(p, a, b), closest_on_segment(p, b, c), closest_on_segment(p, c, a)];
+        return cands
+            .into_iter()
+            .min_by(|x, y| (*x - p).length_squared().total_cmp(&(*y - p).length_squared()))
+            .unwrap_or(a);
     }
     let v = vb / denom;
     let w = vc / denom;
@@ -147,7 +151,8 @@ impl<P: Primitive> Bvh<P> {
             // Explicit stack of (node, start, end) so deep trees cannot overflow the call stack.
             let mut stack = vec![(0usize, 0usize, prims.len())];
             while let Some((ni, s, e)) = stack.pop() {
-                let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+                let (mut lo, mut hi) =
+                    (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
                 let (mut clo, mut chi) = (lo, hi);
                 for &i in &order[s..e] {
                     let (a, b) = bounds[i as usize];
@@ -165,7 +170,13 @@ impl<P: Primitive> Bvh<P> {
                     continue;
                 }
                 let ext = chi - clo;
-                let axis = if ext.x >= ext.y && ext.x >= ext.z { 0 } else if ext.y >= ext.z { 1 } else { 2 };
+                let axis = if ext.x >= ext.y && ext.x >= ext.z {
+                    0
+                } else if ext.y >= ext.z {
+                    1
+                } else {
+                    2
+                };
                 let mid = (s + e) / 2;
                 // Ties on the split axis (a flat face meeting a wall along it: every triangle of
                 // the face has the same coordinate) go by the other axes, then the index, so each
@@ -177,7 +188,10 @@ impl<P: Primitive> Bvh<P> {
                 };
                 order[s..e].select_nth_unstable_by(mid - s, |x, y| {
                     let (kx, ky) = (key(x), key(y));
-                    kx.0.total_cmp(&ky.0).then(kx.1.total_cmp(&ky.1)).then(kx.2.total_cmp(&ky.2)).then(kx.3.cmp(&ky.3))
+                    kx.0.total_cmp(&ky.0)
+                        .then(kx.1.total_cmp(&ky.1))
+                        .then(kx.2.total_cmp(&ky.2))
+                        .then(kx.3.cmp(&ky.3))
                 });
                 let left = nodes.len();
                 nodes.push(Node { lo: DVec3::ZERO, hi: DVec3::ZERO, start: 0, count: 0 });
@@ -225,7 +239,8 @@ impl<P: Primitive> Bvh<P> {
         }
         let mut best: Option<Hit> = None;
         let mut best_d2 = f64::INFINITY;
-        let mut stack: Vec<(u32, f64)> = vec![(0, box_dist2(self.nodes[0].lo, self.nodes[0].hi, p))];
+        let mut stack: Vec<(u32, f64)> =
+            vec![(0, box_dist2(self.nodes[0].lo, self.nodes[0].hi, p))];
         while let Some((ni, d2)) = stack.pop() {
             if d2 >= best_d2 {
                 continue;
@@ -281,9 +296,16 @@ mod tests {
         let bvh = Bvh::new(tris.clone());
         for k in 0..200 {
             let t = k as f64;
-            let q = DVec3::new((t * 0.37).sin() * 4.0 + 2.5, (t * 0.71).cos() * 4.0 + 2.5, (t * 0.13).sin() * 1.5);
+            let q = DVec3::new(
+                (t * 0.37).sin() * 4.0 + 2.5,
+                (t * 0.71).cos() * 4.0 + 2.5,
+                (t * 0.13).sin() * 1.5,
+            );
             let hit = bvh.closest(q).unwrap();
-            let brute = tris.iter().map(|t| (t.closest(q) - q).length_squared()).fold(f64::INFINITY, f64::min);
+            let brute = tris
+                .iter()
+                .map(|t| (t.closest(q) - q).length_squared())
+                .fold(f64::INFINITY, f64::min);
             assert!((hit.dist2 - brute).abs() < 1e-12, "query {k}: {} vs {}", hit.dist2, brute);
             assert!(((hit.point - q).length_squared() - hit.dist2).abs() < 1e-12);
         }
@@ -292,9 +314,17 @@ mod tests {
     #[test]
     fn triangle_regions() {
         let (a, b, c) = (DVec3::ZERO, DVec3::X, DVec3::Y);
-        assert!((closest_on_triangle(DVec3::new(0.2, 0.2, 1.0), a, b, c) - DVec3::new(0.2, 0.2, 0.0)).length() < 1e-12);
+        assert!(
+            (closest_on_triangle(DVec3::new(0.2, 0.2, 1.0), a, b, c) - DVec3::new(0.2, 0.2, 0.0))
+                .length()
+                < 1e-12
+        );
         assert_eq!(closest_on_triangle(DVec3::new(-1.0, -1.0, 0.0), a, b, c), a);
-        assert!((closest_on_triangle(DVec3::new(0.5, -1.0, 0.0), a, b, c) - DVec3::new(0.5, 0.0, 0.0)).length() < 1e-12);
+        assert!(
+            (closest_on_triangle(DVec3::new(0.5, -1.0, 0.0), a, b, c) - DVec3::new(0.5, 0.0, 0.0))
+                .length()
+                < 1e-12
+        );
         let q = closest_on_triangle(DVec3::new(1.0, 1.0, 0.0), a, b, c);
         assert!((q - DVec3::new(0.5, 0.5, 0.0)).length() < 1e-12);
         // Degenerate triangle behaves as a segment.

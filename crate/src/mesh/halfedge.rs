@@ -425,7 +425,10 @@ struct DirectedHalfedges {
 impl DirectedHalfedges {
     /// The half-edges of `faces`; faces with fewer than three corners, a repeated vertex or a
     /// vertex out of range are errors.
-    fn new<'a>(num_vertices: usize, faces: impl IntoIterator<Item = &'a [u32]>) -> Result<Self, TopologyError> {
+    fn new<'a>(
+        num_vertices: usize,
+        faces: impl IntoIterator<Item = &'a [u32]>,
+    ) -> Result<Self, TopologyError> {
         // Directed face half-edges in face order; their edge slots are decided after sorting.
         let mut dir_tail = Vec::new();
         let mut dir_head = Vec::new();
@@ -438,7 +441,11 @@ impl DirectedHalfedges {
             }
             for (i, &a) in face.iter().enumerate() {
                 if a as usize >= num_vertices {
-                    return Err(TopologyError::IndexOutOfRange { face: f, vertex: a, num_vertices });
+                    return Err(TopologyError::IndexOutOfRange {
+                        face: f,
+                        vertex: a,
+                        num_vertices,
+                    });
                 }
                 if face[..i].contains(&a) {
                     return Err(TopologyError::DegenerateFace { face: f });
@@ -479,7 +486,10 @@ impl DirectedHalfedges {
         for w in bucket.windows(2) {
             order[w[0] as usize..w[1] as usize].sort_unstable_by_key(|&d| (hi(d as usize), d));
         }
-        let keys: Vec<u64> = order.iter().map(|&d| ((lo(d as usize) as u64) << 32) | hi(d as usize) as u64).collect();
+        let keys: Vec<u64> = order
+            .iter()
+            .map(|&d| ((lo(d as usize) as u64) << 32) | hi(d as usize) as u64)
+            .collect();
         let key = |i: usize| ((keys[i] >> 32) as u32, keys[i] as u32);
 
         // slot[d] = half-edge index of directed face half-edge d.
@@ -622,9 +632,15 @@ mod tests {
         let m = PolyMesh::from_faces(p.clone(), [[0, 1, 2], [1, 0, 3], [0, 1, 4]]);
         assert!(matches!(HalfEdgeMesh::new(&m), Err(TopologyError::NonManifoldEdge { .. })));
         let m = PolyMesh::from_faces(p.clone(), [[0, 1, 2], [0, 1, 3]]);
-        assert!(matches!(HalfEdgeMesh::new(&m), Err(TopologyError::InconsistentOrientation { .. })));
+        assert!(matches!(
+            HalfEdgeMesh::new(&m),
+            Err(TopologyError::InconsistentOrientation { .. })
+        ));
         // bowtie: two triangles sharing only vertex 0
         let m = PolyMesh::from_faces(p, [[0, 1, 2], [0, 3, 4]]);
-        assert!(matches!(HalfEdgeMesh::new(&m), Err(TopologyError::NonManifoldVertex { vertex: 0 })));
+        assert!(matches!(
+            HalfEdgeMesh::new(&m),
+            Err(TopologyError::NonManifoldVertex { vertex: 0 })
+        ));
     }
 }

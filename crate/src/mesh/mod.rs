@@ -6,22 +6,28 @@
 pub mod bvh;
 mod poly;
 
-pub use poly::{bounding_box, face_components, polygon_vector_area, FaceKindCounts, PolyMesh, TriMesh};
+pub use poly::{
+    bounding_box, face_components, polygon_vector_area, FaceKindCounts, PolyMesh, TriMesh,
+};
 mod halfedge;
 
-pub use halfedge::{EdgeId, FaceId, HalfEdgeMesh, HalfedgeId, OutgoingIter, TopologyError, VertexId};
+pub use halfedge::{
+    EdgeId, FaceId, HalfEdgeMesh, HalfedgeId, OutgoingIter, TopologyError, VertexId,
+};
 mod validate;
 
-pub use validate::{check_has_area, MeshError, ValidatedMesh, Validation, ValidationMode, ValidationReport};
+pub use validate::{
+    check_has_area, MeshError, ValidatedMesh, Validation, ValidationMode, ValidationReport,
+};
 mod normalize;
 
-pub use normalize::{Normalization, RADIUS_FACTOR};
 pub(crate) use normalize::symmetric_eigen;
+pub use normalize::{Normalization, RADIUS_FACTOR};
 mod summary;
 
 pub use summary::{summarize, ComponentTopology, MeshInfo, MeshSummary};
-pub mod shapes;
 mod index;
+pub mod shapes;
 mod spatial_order;
 
 pub use index::{edge_key, find_root, head, next, packed_edge_key, prev, tail, ForestIndex, NONE};

@@ -127,7 +127,13 @@ fn pca_basis(m: DMat3) -> DMat3 {
     let mut cols = order.map(|i| vecs.col(i));
     for c in &mut cols {
         let a = c.abs();
-        let big = if a.x >= a.y && a.x >= a.z { c.x } else if a.y >= a.z { c.y } else { c.z };
+        let big = if a.x >= a.y && a.x >= a.z {
+            c.x
+        } else if a.y >= a.z {
+            c.y
+        } else {
+            c.z
+        };
         if big < 0.0 {
             *c = -*c;
         }
@@ -208,7 +214,10 @@ mod tests {
         for i in 0..10 {
             for j in 0..4 {
                 for k in 0..2 {
-                    pts.push(rot * DVec3::new(i as f64 * 1.0, j as f64 * 0.5, k as f64 * 0.3) + DVec3::new(5.0, -2.0, 7.0));
+                    pts.push(
+                        rot * DVec3::new(i as f64 * 1.0, j as f64 * 0.5, k as f64 * 0.3)
+                            + DVec3::new(5.0, -2.0, 7.0),
+                    );
                 }
             }
         }
@@ -235,7 +244,12 @@ mod tests {
 
     #[test]
     fn surface_fit_of_a_square_is_its_centre() {
-        let p = vec![DVec3::new(1.0, 1.0, 0.0), DVec3::new(3.0, 1.0, 0.0), DVec3::new(3.0, 2.0, 0.0), DVec3::new(1.0, 2.0, 0.0)];
+        let p = vec![
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::new(3.0, 1.0, 0.0),
+            DVec3::new(3.0, 2.0, 0.0),
+            DVec3::new(1.0, 2.0, 0.0),
+        ];
         let m = PolyMesh::from_faces(p, [[0, 1, 2, 3]]);
         let n = Normalization::fit_poly_surface(&m);
         assert!((n.center - DVec3::new(2.0, 1.5, 0.0)).length() < 1e-12);

@@ -44,7 +44,10 @@ impl PolyMesh {
     }
 
     /// A mesh from positions and faces given as index lists.
-    pub fn from_faces<F: AsRef<[u32]>>(positions: Vec<DVec3>, faces: impl IntoIterator<Item = F>) -> Self {
+    pub fn from_faces<F: AsRef<[u32]>>(
+        positions: Vec<DVec3>,
+        faces: impl IntoIterator<Item = F>,
+    ) -> Self {
         let mut mesh = Self { positions, ..Self::new() };
         for face in faces {
             mesh.push_face(face.as_ref());
@@ -132,7 +135,8 @@ impl PolyMesh {
     /// Fan-triangulates every face (n-gons from their first vertex); returns the triangle mesh
     /// and, per triangle, the polygon it came from.
     pub fn triangulated(&self) -> (TriMesh, Vec<u32>) {
-        let mut triangles = Vec::with_capacity(self.num_corners().saturating_sub(2 * self.num_faces()));
+        let mut triangles =
+            Vec::with_capacity(self.num_corners().saturating_sub(2 * self.num_faces()));
         let mut origin = Vec::with_capacity(triangles.capacity());
         for (f, face) in self.faces().enumerate() {
             for i in 1..face.len().saturating_sub(1) {
@@ -209,10 +213,12 @@ pub fn polygon_vector_area(positions: &[DVec3], face: &[u32]) -> DVec3 {
     area * 0.5
 }
 
-
 /// Vertex-connected component of each face, numbered in order of first face, and their count.
 /// Indices must be below `num_vertices` (a validated mesh).
-pub fn face_components<F: AsRef<[u32]>>(num_vertices: usize, faces: impl Iterator<Item = F> + Clone) -> (Vec<u32>, usize) {
+pub fn face_components<F: AsRef<[u32]>>(
+    num_vertices: usize,
+    faces: impl Iterator<Item = F> + Clone,
+) -> (Vec<u32>, usize) {
     let mut parent: Vec<u32> = (0..num_vertices as u32).collect();
     for face in faces.clone() {
         for w in face.as_ref().windows(2) {
@@ -251,7 +257,13 @@ mod tests {
 
     #[test]
     fn face_storage_and_counts() {
-        let p = vec![DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y, DVec3::new(2.0, 0.5, 0.0)];
+        let p = vec![
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::Y,
+            DVec3::new(2.0, 0.5, 0.0),
+        ];
         let m = PolyMesh::from_faces(p, [vec![0, 1, 2, 3], vec![1, 4, 2]]);
         assert_eq!(m.num_faces(), 2);
         assert_eq!(m.face(1), &[1, 4, 2]);

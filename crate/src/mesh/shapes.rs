@@ -37,7 +37,9 @@ pub fn cube(k: u32) -> PolyMesh {
     // Lattice coordinates are integers in [0, k], so vertices on shared cube edges weld exactly.
     let mut vertex = |c: [u32; 3]| -> u32 {
         *index.entry(c).or_insert_with(|| {
-            positions.push(DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) * (2.0 / k as f64) - DVec3::ONE);
+            positions.push(
+                DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) * (2.0 / k as f64) - DVec3::ONE,
+            );
             (positions.len() - 1) as u32
         })
     };
@@ -112,7 +114,12 @@ pub fn l_polycube(k: u32) -> PolyMesh {
                 };
                 for b in 0..ki {
                     for a in 0..ki {
-                        faces.push([vertex(at(a, b)), vertex(at(a + 1, b)), vertex(at(a + 1, b + 1)), vertex(at(a, b + 1))]);
+                        faces.push([
+                            vertex(at(a, b)),
+                            vertex(at(a + 1, b)),
+                            vertex(at(a + 1, b + 1)),
+                            vertex(at(a, b + 1)),
+                        ]);
                     }
                 }
             }
@@ -152,7 +159,11 @@ pub fn cylinder(n_around: u32, n_rows: u32, radius: f64, height: f64) -> PolyMes
     for j in 0..=h {
         for i in 0..n {
             let a = TAU * i as f64 / n as f64;
-            positions.push(DVec3::new(radius * a.cos(), radius * a.sin(), height * j as f64 / h as f64));
+            positions.push(DVec3::new(
+                radius * a.cos(),
+                radius * a.sin(),
+                height * j as f64 / h as f64,
+            ));
         }
     }
     let id = |i: u32, j: u32| j * n + (i % n);
@@ -168,7 +179,13 @@ pub fn cylinder(n_around: u32, n_rows: u32, radius: f64, height: f64) -> PolyMes
 /// An open tube of radius `radius` bent along a circular arc of radius `bend_radius` through
 /// `angle` radians in the xy-plane: `n_around` × `n_along` quads, two boundary circles, no
 /// irregular vertex. The tube's cross-section circles stay perpendicular to the arc.
-pub fn bent_tube(n_around: u32, n_along: u32, radius: f64, bend_radius: f64, angle: f64) -> PolyMesh {
+pub fn bent_tube(
+    n_around: u32,
+    n_along: u32,
+    radius: f64,
+    bend_radius: f64,
+    angle: f64,
+) -> PolyMesh {
     let (n, m) = (n_around.max(3), n_along.max(1));
     let mut positions = Vec::with_capacity((n * (m + 1)) as usize);
     for j in 0..=m {
@@ -177,7 +194,8 @@ pub fn bent_tube(n_around: u32, n_along: u32, radius: f64, bend_radius: f64, ang
         let radial = DVec3::new(a.cos(), a.sin(), 0.0);
         for i in 0..n {
             let b = TAU * i as f64 / n as f64;
-            positions.push(radial * (bend_radius + radius * b.cos()) + DVec3::Z * (radius * b.sin()));
+            positions
+                .push(radial * (bend_radius + radius * b.cos()) + DVec3::Z * (radius * b.sin()));
         }
     }
     let id = |i: u32, j: u32| j * n + (i % n);
@@ -217,14 +235,24 @@ pub fn figure_eight_ribbon(k: u32) -> PolyMesh {
     let k = k.max(4);
     // Central square A B C D; the first loop leaves through B C (going +x), turns clockwise
     // around `o` and comes back in through A B (going +y); the second is its point reflection.
-    let (a, b, c, d) = (DVec3::new(-1.0, -1.0, 0.0), DVec3::new(1.0, -1.0, 0.0), DVec3::new(1.0, 1.0, 0.0), DVec3::new(-1.0, 1.0, 0.0));
+    let (a, b, c, d) = (
+        DVec3::new(-1.0, -1.0, 0.0),
+        DVec3::new(1.0, -1.0, 0.0),
+        DVec3::new(1.0, 1.0, 0.0),
+        DVec3::new(-1.0, 1.0, 0.0),
+    );
     let mut positions = vec![a, b, c, d];
     let mut faces: Vec<[u32; 4]> = vec![[0, 1, 2, 3]];
     for sign in [1.0, -1.0] {
         let (ia, ib, ic) = if sign > 0.0 { (0u32, 1u32, 2u32) } else { (2, 3, 0) };
         let o = DVec3::new(3.0, -3.0, 0.0) * sign;
-        let start = (DVec3::new(1.0, 0.0, 0.0) * sign - o).y.atan2((DVec3::new(1.0, 0.0, 0.0) * sign - o).x);
-        let end = (DVec3::new(0.0, -1.0, 0.0) * sign - o).y.atan2((DVec3::new(0.0, -1.0, 0.0) * sign - o).x) - TAU;
+        let start = (DVec3::new(1.0, 0.0, 0.0) * sign - o)
+            .y
+            .atan2((DVec3::new(1.0, 0.0, 0.0) * sign - o).x);
+        let end = (DVec3::new(0.0, -1.0, 0.0) * sign - o)
+            .y
+            .atan2((DVec3::new(0.0, -1.0, 0.0) * sign - o).x)
+            - TAU;
         // Rungs 1..k-1 on circles of radius 2 (inner) and 4 (outer) around `o`.
         let mut rungs = vec![(ib, ic)];
         for r in 1..k {
@@ -258,7 +286,10 @@ mod tests {
         assert_eq!(HalfEdgeMesh::new(&g).unwrap().euler_characteristic(), 1);
         let c = cube(3);
         let he = HalfEdgeMesh::new(&c).unwrap();
-        assert_eq!((he.num_faces(), he.euler_characteristic(), he.boundary_loops().len()), (54, 2, 0));
+        assert_eq!(
+            (he.num_faces(), he.euler_characteristic(), he.boundary_loops().len()),
+            (54, 2, 0)
+        );
         let t = torus(8, 5, 3.0, 1.0);
         let he = HalfEdgeMesh::new(&t).unwrap();
         assert_eq!((he.euler_characteristic(), he.boundary_loops().len()), (0, 0));
@@ -267,7 +298,10 @@ mod tests {
         assert_eq!((he.euler_characteristic(), he.boundary_loops().len()), (0, 2));
         let h = helix_strip(16, 4);
         let he = HalfEdgeMesh::new(&h).unwrap();
-        assert_eq!((he.num_faces(), he.euler_characteristic(), he.boundary_loops().len()), (64, 0, 2));
+        assert_eq!(
+            (he.num_faces(), he.euler_characteristic(), he.boundary_loops().len()),
+            (64, 0, 2)
+        );
         let r = figure_eight_ribbon(8);
         let he = HalfEdgeMesh::new(&r).unwrap();
         assert_eq!(he.num_faces(), 17);

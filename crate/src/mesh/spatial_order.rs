@@ -12,9 +12,11 @@ const BITS: u32 = 21;
 /// non-finite points keep their input order; non-finite points go last).
 pub fn morton_order(points: &[DVec3]) -> Vec<u32> {
     let finite = points.iter().filter(|p| p.is_finite());
-    let (lo, hi) = finite.fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+    let (lo, hi) =
+        finite.fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &p| (lo.min(p), hi.max(p)));
     let extent = (hi - lo).max_element();
-    let scale = if extent > 0.0 && extent.is_finite() { ((1u64 << BITS) - 1) as f64 / extent } else { 0.0 };
+    let scale =
+        if extent > 0.0 && extent.is_finite() { ((1u64 << BITS) - 1) as f64 / extent } else { 0.0 };
     let mut keyed: Vec<(u64, u32)> = points
         .iter()
         .enumerate()
@@ -63,10 +65,13 @@ mod tests {
             corners.push(DVec3::new((i & 1) as f64, (i >> 1 & 1) as f64, (i >> 2 & 1) as f64));
         }
         let order = morton_order(&corners);
-        let visited: Vec<usize> = order.iter().map(|&k| {
-            let p = corners[k as usize];
-            p.x as usize | (p.y as usize) << 1 | (p.z as usize) << 2
-        }).collect();
+        let visited: Vec<usize> = order
+            .iter()
+            .map(|&k| {
+                let p = corners[k as usize];
+                p.x as usize | (p.y as usize) << 1 | (p.z as usize) << 2
+            })
+            .collect();
         assert_eq!(visited, (0..8).collect::<Vec<_>>());
     }
 

@@ -94,7 +94,11 @@ impl<'a> MeshInfo<'a> {
         let genus = if distinct.len() <= 1 {
             serde_json::json!(distinct.first().copied().flatten())
         } else {
-            serde_json::json!(summary.component_topology.iter().map(|c| c.genus).collect::<Vec<_>>())
+            serde_json::json!(summary
+                .component_topology
+                .iter()
+                .map(|c| c.genus)
+                .collect::<Vec<_>>())
         };
         Self { file, summary, genus }
     }
@@ -142,7 +146,10 @@ pub fn summarize(mesh: &PolyMesh) -> MeshSummary {
 
 /// Undirected edges (sorted vertex pairs, sorted) of the `valid_face`s of `mesh`, with their
 /// face counts.
-fn edge_face_counts(mesh: &PolyMesh, valid_face: &dyn Fn(&[u32]) -> bool) -> Vec<((u32, u32), u32)> {
+fn edge_face_counts(
+    mesh: &PolyMesh,
+    valid_face: &dyn Fn(&[u32]) -> bool,
+) -> Vec<((u32, u32), u32)> {
     let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(mesh.num_corners());
     for face in mesh.faces().filter(|f| valid_face(f)) {
         for i in 0..face.len() {
@@ -162,7 +169,6 @@ fn edge_face_counts(mesh: &PolyMesh, valid_face: &dyn Fn(&[u32]) -> bool) -> Vec
     }
     edges
 }
-
 
 /// Vertex-connected components through faces.
 struct VertexComponents {
@@ -205,7 +211,11 @@ impl VertexComponents {
 
 /// Adds each component's edges and boundary loops to `topo` (V, E, F, b per component);
 /// returns the numbers of boundary and non-manifold edges.
-fn count_edges_and_loops(edges: &[((u32, u32), u32)], comp_of: &[u32], topo: &mut [(usize, usize, usize, usize)]) -> (usize, usize) {
+fn count_edges_and_loops(
+    edges: &[((u32, u32), u32)],
+    comp_of: &[u32],
+    topo: &mut [(usize, usize, usize, usize)],
+) -> (usize, usize) {
     let nv = comp_of.len();
     // Boundary graph: a loop per component of it, plus one more per extra pair of boundary edges
     // at a vertex where several loops touch.
@@ -263,8 +273,13 @@ mod tests {
     use super::*;
 
     fn cube() -> PolyMesh {
-        let p = (0..8).map(|i| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64)).collect();
-        PolyMesh::from_faces(p, [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]])
+        let p = (0..8)
+            .map(|i| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64))
+            .collect();
+        PolyMesh::from_faces(
+            p,
+            [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]],
+        )
     }
 
     #[test]
@@ -279,9 +294,15 @@ mod tests {
     #[test]
     fn states_when_there_is_no_surface() {
         assert_eq!(summarize(&cube()).degenerate, None);
-        let line = PolyMesh::from_faces(vec![DVec3::ZERO, DVec3::X, DVec3::new(2.0, 0.0, 0.0)], [[0u32, 1, 2]]);
+        let line = PolyMesh::from_faces(
+            vec![DVec3::ZERO, DVec3::X, DVec3::new(2.0, 0.0, 0.0)],
+            [[0u32, 1, 2]],
+        );
         let s = summarize(&line);
-        assert_eq!(s.degenerate.as_deref(), Some("all 1 faces have zero area: the mesh has no surface"));
+        assert_eq!(
+            s.degenerate.as_deref(),
+            Some("all 1 faces have zero area: the mesh has no surface")
+        );
         // Still described: counts and topology as for any mesh.
         assert_eq!((s.faces, s.edges, s.boundary_loops), (1, 3, 1));
     }
@@ -295,7 +316,11 @@ mod tests {
         assert_eq!(s.component_topology[0].genus, Some(0));
         // append a disjoint triangle
         let base = m.num_vertices() as u32;
-        m.positions.extend([DVec3::new(5.0, 0.0, 0.0), DVec3::new(6.0, 0.0, 0.0), DVec3::new(5.0, 1.0, 0.0)]);
+        m.positions.extend([
+            DVec3::new(5.0, 0.0, 0.0),
+            DVec3::new(6.0, 0.0, 0.0),
+            DVec3::new(5.0, 1.0, 0.0),
+        ]);
         m.push_face(&[base, base + 1, base + 2]);
         let s = summarize(&m);
         assert_eq!((s.components, s.boundary_loops, s.triangles), (2, 2, 1));
@@ -305,7 +330,8 @@ mod tests {
     #[test]
     fn counts_non_manifold_edges_and_ignores_bad_indices() {
         let p = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z, DVec3::ONE];
-        let m = PolyMesh::from_faces(p, [vec![0, 1, 2], vec![1, 0, 3], vec![0, 1, 4], vec![0, 1, 99]]);
+        let m =
+            PolyMesh::from_faces(p, [vec![0, 1, 2], vec![1, 0, 3], vec![0, 1, 4], vec![0, 1, 99]]);
         let s = summarize(&m);
         assert_eq!(s.non_manifold_edges, 1);
         assert_eq!(s.faces, 4);

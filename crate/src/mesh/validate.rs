@@ -59,18 +59,42 @@ impl ValidationReport {
             }
         };
         let first = |v: &[u32]| v.first().map(|x| x.to_string());
-        list(self.non_finite_vertices.len(), "vertices with NaN/inf coordinates", first(&self.non_finite_vertices));
-        list(self.out_of_range_faces.len(), "faces with out-of-range indices", first(&self.out_of_range_faces));
-        list(self.repeated_index_faces.len(), "faces with repeated indices", first(&self.repeated_index_faces));
-        list(self.degenerate_faces.len(), "faces with fewer than 3 distinct corners", first(&self.degenerate_faces));
+        list(
+            self.non_finite_vertices.len(),
+            "vertices with NaN/inf coordinates",
+            first(&self.non_finite_vertices),
+        );
+        list(
+            self.out_of_range_faces.len(),
+            "faces with out-of-range indices",
+            first(&self.out_of_range_faces),
+        );
+        list(
+            self.repeated_index_faces.len(),
+            "faces with repeated indices",
+            first(&self.repeated_index_faces),
+        );
+        list(
+            self.degenerate_faces.len(),
+            "faces with fewer than 3 distinct corners",
+            first(&self.degenerate_faces),
+        );
         list(self.zero_area_faces.len(), "zero-area faces", first(&self.zero_area_faces));
         list(
             self.non_manifold_edges.len(),
             "non-manifold edges (more than 2 faces)",
             self.non_manifold_edges.first().map(|[a, b]| format!("{a}-{b}")),
         );
-        list(self.non_manifold_vertices.len(), "non-manifold vertices", first(&self.non_manifold_vertices));
-        list(self.reoriented_faces.len(), "faces with inconsistent orientation", first(&self.reoriented_faces));
+        list(
+            self.non_manifold_vertices.len(),
+            "non-manifold vertices",
+            first(&self.non_manifold_vertices),
+        );
+        list(
+            self.reoriented_faces.len(),
+            "faces with inconsistent orientation",
+            first(&self.reoriented_faces),
+        );
         list(self.non_orientable_components, "non-orientable components", None);
         list(self.unreferenced_vertices, "unreferenced vertices", None);
         list(self.duplicate_vertices, "duplicated vertices", None);
@@ -116,7 +140,8 @@ pub fn check_has_area(mesh: &PolyMesh) -> Result<(), MeshError> {
 /// [`check_has_area`] with an explicit zero-area ratio.
 fn check_has_area_with(mesh: &PolyMesh, zero_area_ratio: f64) -> Result<(), MeshError> {
     let nv = mesh.num_vertices();
-    let usable = |f: &[u32]| f.iter().all(|&v| (v as usize) < nv && mesh.positions[v as usize].is_finite());
+    let usable =
+        |f: &[u32]| f.iter().all(|&v| (v as usize) < nv && mesh.positions[v as usize].is_finite());
     let mut used = vec![false; nv];
     let mut faces = 0;
     for face in mesh.faces().filter(|f| usable(f)) {
@@ -132,7 +157,10 @@ fn check_has_area_with(mesh: &PolyMesh, zero_area_ratio: f64) -> Result<(), Mesh
     }
     let diag = (hi - lo).length();
     let min_area = zero_area_ratio * diag * diag;
-    let has_area = mesh.faces().filter(|f| usable(f)).any(|f| polygon_vector_area(&mesh.positions, f).length() > min_area);
+    let has_area = mesh
+        .faces()
+        .filter(|f| usable(f))
+        .any(|f| polygon_vector_area(&mesh.positions, f).length() > min_area);
     if has_area {
         Ok(())
     } else {
@@ -217,13 +245,18 @@ impl Validation {
             }
             used
         };
-        report.unreferenced_vertices = (0..nv).filter(|&v| !used[v] && remap[v] == v as u32 && finite[v]).count();
+        report.unreferenced_vertices =
+            (0..nv).filter(|&v| !used[v] && remap[v] == v as u32 && finite[v]).count();
 
         if self.mode == ValidationMode::Strict {
             if !report.is_clean() {
                 return Err(MeshError::Invalid(Box::new(report)));
             }
-            return Ok(ValidatedMesh { mesh: mesh.clone(), report, vertex_map: (0..nv as u32).collect() });
+            return Ok(ValidatedMesh {
+                mesh: mesh.clone(),
+                report,
+                vertex_map: (0..nv as u32).collect(),
+            });
         }
 
         // Compact vertices; vertex_map sends input vertices to output ones.
@@ -236,7 +269,8 @@ impl Validation {
             }
         }
         let vertex_map = (0..nv).map(|v| new_index[remap[v] as usize]).collect();
-        let faces = kept.iter().map(|(_, f)| f.iter().map(|&v| new_index[v as usize]).collect::<Vec<_>>());
+        let faces =
+            kept.iter().map(|(_, f)| f.iter().map(|&v| new_index[v as usize]).collect::<Vec<_>>());
         let out = PolyMesh::from_faces(out_positions, faces);
         if out.num_faces() == 0 {
             return Err(MeshError::Empty { vertices: out.num_vertices(), faces: 0 });
@@ -262,7 +296,13 @@ pub struct ValidatedMesh {
 /// Per-face cleanup: drops and reports faces with out-of-range indices or non-finite corners,
 /// repeated or too few distinct corners (after welding by `remap`), or area at most `min_area`;
 /// returns the others, welded, with their input index.
-fn clean_faces(mesh: &PolyMesh, finite: &[bool], remap: &[u32], min_area: f64, report: &mut ValidationReport) -> Vec<(u32, Vec<u32>)> {
+fn clean_faces(
+    mesh: &PolyMesh,
+    finite: &[bool],
+    remap: &[u32],
+    min_area: f64,
+    report: &mut ValidationReport,
+) -> Vec<(u32, Vec<u32>)> {
     let nv = mesh.num_vertices();
     let mut kept: Vec<(u32, Vec<u32>)> = Vec::with_capacity(mesh.num_faces());
     for (f, face) in mesh.faces().enumerate() {
@@ -334,7 +374,9 @@ fn weld_map(positions: &[DVec3], finite: &[bool], tol: f64) -> (Vec<u32>, usize)
             for dy in -1..=1 {
                 for dz in -1..=1 {
                     if let Some(list) = grid.get(&(c + glam::I64Vec3::new(dx, dy, dz))) {
-                        if let Some(&r) = list.iter().find(|&&r| positions[r as usize].distance(*p) <= tol) {
+                        if let Some(&r) =
+                            list.iter().find(|&&r| positions[r as usize].distance(*p) <= tol)
+                        {
                             rep = Some(r);
                             break 'search;
                         }
@@ -451,7 +493,11 @@ fn orient_consistently(faces: &mut [(u32, Vec<u32>)], report: &mut ValidationRep
 }
 
 /// Gives each extra fan of a pinched vertex its own copy of the vertex.
-fn split_pinched_vertices(faces: &mut [(u32, Vec<u32>)], positions: &mut Vec<DVec3>, report: &mut ValidationReport) {
+fn split_pinched_vertices(
+    faces: &mut [(u32, Vec<u32>)],
+    positions: &mut Vec<DVec3>,
+    report: &mut ValidationReport,
+) {
     // Corners are numbered in face order; union corners of the same vertex across shared edges.
     let mut corner_start = Vec::with_capacity(faces.len() + 1);
     let mut total = 0usize;
@@ -531,11 +577,17 @@ mod tests {
     #[test]
     fn meshes_without_a_surface_are_typed_errors() {
         // Two collinear triangles, and two triangles with every corner at one point.
-        let line = PolyMesh::from_faces(vec![DVec3::ZERO, DVec3::X, DVec3::new(2.0, 0.0, 0.0), DVec3::new(3.0, 0.0, 0.0)], [[0u32, 1, 2], [1, 2, 3]]);
+        let line = PolyMesh::from_faces(
+            vec![DVec3::ZERO, DVec3::X, DVec3::new(2.0, 0.0, 0.0), DVec3::new(3.0, 0.0, 0.0)],
+            [[0u32, 1, 2], [1, 2, 3]],
+        );
         assert_eq!(check_has_area(&line), Err(MeshError::NoArea { faces: 2 }));
         let point = PolyMesh::from_faces(vec![DVec3::ONE; 4], [[0u32, 1, 2], [1, 2, 3]]);
         assert_eq!(check_has_area(&point), Err(MeshError::SinglePoint { vertices: 4 }));
-        assert_eq!(check_has_area(&point).unwrap_err().to_string(), "all 4 vertices of the faces are at one point: the mesh has no surface");
+        assert_eq!(
+            check_has_area(&point).unwrap_err().to_string(),
+            "all 4 vertices of the faces are at one point: the mesh has no surface"
+        );
         for mode in [Validation::strict(), Validation::repair()] {
             assert_eq!(mode.check(&line).unwrap_err(), MeshError::NoArea { faces: 2 });
             assert_eq!(mode.check(&point).unwrap_err(), MeshError::SinglePoint { vertices: 4 });
@@ -555,7 +607,10 @@ mod tests {
 
     #[test]
     fn empty_is_an_error() {
-        assert!(matches!(Validation::repair().check(&PolyMesh::new()), Err(MeshError::Empty { .. })));
+        assert!(matches!(
+            Validation::repair().check(&PolyMesh::new()),
+            Err(MeshError::Empty { .. })
+        ));
     }
 
     #[test]

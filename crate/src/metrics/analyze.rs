@@ -217,7 +217,8 @@ impl AnalyzedComponent {
     pub fn metrics(&self) -> ComponentMetrics {
         let he = &self.halfedges;
         let positions = &self.mesh.positions;
-        let (areas, sj) = rayon::join(|| face_areas(he, positions), || scaled_jacobians(he, positions));
+        let (areas, sj) =
+            rayon::join(|| face_areas(he, positions), || scaled_jacobians(he, positions));
         let scores = loop_scores(he, positions, &self.loops, &areas);
         let sj_sum = (sj.iter().sum::<f64>(), sj.len());
         let sj_min = sj.iter().copied().fold(f64::INFINITY, f64::min);
@@ -235,7 +236,13 @@ impl AnalyzedComponent {
 
 impl ComponentMetrics {
     /// Metrics from counts `[faces, quads, non_quads, irregular, charts]` and weight sums.
-    fn from_sums(counts: [usize; 5], face: RatioSums, edge: RatioSums, sj_sum: (f64, usize), sj_min: f64) -> Self {
+    fn from_sums(
+        counts: [usize; 5],
+        face: RatioSums,
+        edge: RatioSums,
+        sj_sum: (f64, usize),
+        sj_min: f64,
+    ) -> Self {
         let s_fl = face.ratio(face.simple);
         let s_el = edge.ratio(edge.simple);
         let paper_fl = face.ratio(face.simple_paper);
@@ -268,7 +275,13 @@ impl ComponentMetrics {
         let (mut face, mut edge) = (RatioSums::default(), RatioSums::default());
         let (mut sj_sum, mut sj_min) = ((0.0, 0usize), f64::INFINITY);
         for c in components {
-            for (acc, v) in counts.iter_mut().zip([c.faces, c.quads, c.non_quads, c.irregular_vertices, c.charts]) {
+            for (acc, v) in counts.iter_mut().zip([
+                c.faces,
+                c.quads,
+                c.non_quads,
+                c.irregular_vertices,
+                c.charts,
+            ]) {
                 *acc += v;
             }
             face = face.merged(c.face_sums);
@@ -283,14 +296,24 @@ impl ComponentMetrics {
 impl LayoutAnalysis {
     /// Section 8 metrics of every component and pooled; the Hausdorff distance when a
     /// reference triangle mesh is given.
-    pub fn metrics(&self, reference: Option<&TriMesh>, hausdorff_samples: usize) -> Result<LayoutMetrics, LayoutError> {
-        let components: Vec<ComponentMetrics> = self.components.iter().map(AnalyzedComponent::metrics).collect();
+    pub fn metrics(
+        &self,
+        reference: Option<&TriMesh>,
+        hausdorff_samples: usize,
+    ) -> Result<LayoutMetrics, LayoutError> {
+        let components: Vec<ComponentMetrics> =
+            self.components.iter().map(AnalyzedComponent::metrics).collect();
         let hausdorff = match reference {
             None => None,
             Some(r) => {
-                let surface: Vec<[DVec3; 3]> = self.components.iter().flat_map(|c| triangles_of(&c.mesh)).collect();
-                let reference: Vec<[DVec3; 3]> = (0..r.num_triangles()).map(|t| r.triangle_positions(t)).collect();
-                Some(hausdorff_distance(&surface, &reference, hausdorff_samples).ok_or(LayoutError::DegenerateReference)?)
+                let surface: Vec<[DVec3; 3]> =
+                    self.components.iter().flat_map(|c| triangles_of(&c.mesh)).collect();
+                let reference: Vec<[DVec3; 3]> =
+                    (0..r.num_triangles()).map(|t| r.triangle_positions(t)).collect();
+                Some(
+                    hausdorff_distance(&surface, &reference, hausdorff_samples)
+                        .ok_or(LayoutError::DegenerateReference)?,
+                )
             }
         };
         Ok(LayoutMetrics { totals: ComponentMetrics::pooled(&components), hausdorff, components })
@@ -323,7 +346,11 @@ fn triangles_of(mesh: &PolyMesh) -> Vec<[DVec3; 3]> {
 }
 
 /// Section 8 metrics of `mesh` (optionally against a reference triangle mesh).
-pub fn layout_metrics(mesh: &PolyMesh, reference: Option<&TriMesh>, options: &MetricsOptions) -> Result<LayoutMetrics, LayoutError> {
+pub fn layout_metrics(
+    mesh: &PolyMesh,
+    reference: Option<&TriMesh>,
+    options: &MetricsOptions,
+) -> Result<LayoutMetrics, LayoutError> {
     analyze(mesh, options.mode)?.metrics(reference, options.hausdorff_samples)
 }
 
@@ -385,8 +412,19 @@ mod tests {
         let m = shapes::helix_strip(32, 4);
         let a = analyze(&m, ComplexMode::Evaluation).unwrap();
         let c = &a.components[0];
-        let s = loop_scores(&c.halfedges, &c.mesh.positions, &c.loops, &face_areas(&c.halfedges, &c.mesh.positions));
-        let (long, stats) = c.loops.face_loops.iter().zip(&s.face_loops).max_by_key(|(l, _)| l.faces.len()).unwrap();
+        let s = loop_scores(
+            &c.halfedges,
+            &c.mesh.positions,
+            &c.loops,
+            &face_areas(&c.halfedges, &c.mesh.positions),
+        );
+        let (long, stats) = c
+            .loops
+            .face_loops
+            .iter()
+            .zip(&s.face_loops)
+            .max_by_key(|(l, _)| l.faces.len())
+            .unwrap();
         assert_eq!(long.faces.len(), 128);
         assert!((stats.rotation_index - 4.0).abs() < 0.1, "{}", stats.rotation_index);
         let t = metrics(&m).totals;
@@ -427,8 +465,22 @@ mod tests {
         let json = serde_json::to_value(&r).unwrap();
         let keys: Vec<&str> = json.as_object().unwrap().keys().map(|k| k.as_str()).collect();
         let expected = [
-            "faces", "quads", "non_quads", "irregular_vertices", "charts", "s_fl", "s_el", "s_l", "s_fl_si", "s_el_si",
-            "f_spiral", "e_spiral", "sj_mean", "sj_min", "hausdorff", "components",
+            "faces",
+            "quads",
+            "non_quads",
+            "irregular_vertices",
+            "charts",
+            "s_fl",
+            "s_el",
+            "s_l",
+            "s_fl_si",
+            "s_el_si",
+            "f_spiral",
+            "e_spiral",
+            "sj_mean",
+            "sj_min",
+            "hausdorff",
+            "components",
         ];
         let mut sorted_keys = keys.clone();
         sorted_keys.sort();
@@ -443,23 +495,43 @@ mod tests {
     fn non_manifold_input_is_a_typed_error() {
         let p = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z, DVec3::ONE];
         let m = PolyMesh::from_faces(p, [[0, 1, 2], [1, 0, 3], [0, 1, 4]]);
-        assert!(matches!(layout_metrics(&m, None, &MetricsOptions::default()), Err(LayoutError::Topology(_))));
-        assert_eq!(layout_metrics(&PolyMesh::new(), None, &MetricsOptions::default()), Err(LayoutError::Empty));
-        let bad = PolyMesh::from_faces(vec![DVec3::ZERO, DVec3::X, DVec3::splat(f64::NAN)], [[0, 1, 2]]);
-        assert!(matches!(layout_metrics(&bad, None, &MetricsOptions::default()), Err(LayoutError::NonFinitePosition { vertex: 2 })));
+        assert!(matches!(
+            layout_metrics(&m, None, &MetricsOptions::default()),
+            Err(LayoutError::Topology(_))
+        ));
+        assert_eq!(
+            layout_metrics(&PolyMesh::new(), None, &MetricsOptions::default()),
+            Err(LayoutError::Empty)
+        );
+        let bad =
+            PolyMesh::from_faces(vec![DVec3::ZERO, DVec3::X, DVec3::splat(f64::NAN)], [[0, 1, 2]]);
+        assert!(matches!(
+            layout_metrics(&bad, None, &MetricsOptions::default()),
+            Err(LayoutError::NonFinitePosition { vertex: 2 })
+        ));
     }
 
     #[test]
     fn hausdorff_against_itself_and_a_shifted_copy() {
         let m = shapes::cube(3);
         let (tri, _) = m.triangulated();
-        let same = layout_metrics(&m, Some(&tri), &MetricsOptions { hausdorff_samples: 5000, ..Default::default() }).unwrap();
+        let same = layout_metrics(
+            &m,
+            Some(&tri),
+            &MetricsOptions { hausdorff_samples: 5000, ..Default::default() },
+        )
+        .unwrap();
         assert!(same.hausdorff.unwrap() < 1e-12);
         let mut shifted = tri.clone();
         for p in &mut shifted.positions {
             *p += DVec3::new(0.0, 0.0, 0.1);
         }
-        let d = layout_metrics(&m, Some(&shifted), &MetricsOptions { hausdorff_samples: 5000, ..Default::default() }).unwrap();
+        let d = layout_metrics(
+            &m,
+            Some(&shifted),
+            &MetricsOptions { hausdorff_samples: 5000, ..Default::default() },
+        )
+        .unwrap();
         // Top and bottom faces are 0.1 apart; the reference bbox diagonal is √12.
         let expected = 0.1 / 12f64.sqrt();
         assert!((d.hausdorff.unwrap() - expected).abs() < 1e-9, "{:?} vs {expected}", d.hausdorff);
@@ -493,7 +565,12 @@ mod tests {
         for (i, p) in bumpy.positions.iter_mut().enumerate() {
             *p *= 1.0 + 0.05 * ((i * 7919) % 13) as f64 / 13.0;
         }
-        for m in [bumpy, shapes::helix_strip(20, 3), shapes::figure_eight_ribbon(7), shapes::torus(20, 12, 3.0, 1.0)] {
+        for m in [
+            bumpy,
+            shapes::helix_strip(20, 3),
+            shapes::figure_eight_ribbon(7),
+            shapes::torus(20, 12, 3.0, 1.0),
+        ] {
             let base = fingerprint(&m);
             let q = DQuat::from_euler(EulerRot::XYZ, 0.7, -0.3, 2.1);
             let moved = PolyMesh::from_faces(
@@ -507,7 +584,8 @@ mod tests {
             for (old, &new) in vperm.iter().enumerate() {
                 positions[new as usize] = m.positions[old];
             }
-            let mut faces: Vec<Vec<u32>> = m.faces().map(|f| f.iter().map(|&v| vperm[v as usize]).collect()).collect();
+            let mut faces: Vec<Vec<u32>> =
+                m.faces().map(|f| f.iter().map(|&v| vperm[v as usize]).collect()).collect();
             faces.shuffle(&mut rng);
             let renumbered = PolyMesh::from_faces(positions, faces);
             assert_eq!(fingerprint(&renumbered), base, "renumbering");

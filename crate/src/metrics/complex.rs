@@ -132,7 +132,8 @@ impl BaseComplex {
         }
         let cut: Vec<bool> = edge_cut.iter().map(|&k| k != CutKind::None).collect();
         let (face_chart, n) = flood_fill(mesh, &cut);
-        let mut charts: Vec<Chart> = (0..n).map(|_| Chart { faces: Vec::new(), grid: None }).collect();
+        let mut charts: Vec<Chart> =
+            (0..n).map(|_| Chart { faces: Vec::new(), grid: None }).collect();
         for f in mesh.faces() {
             charts[face_chart[f.idx()] as usize].faces.push(f);
         }
@@ -169,7 +170,12 @@ fn initial_cuts(mesh: &HalfEdgeMesh, loops: &LoopSet) -> Vec<CutKind> {
 }
 
 /// True when every edge of the loop is interior with a dihedral angle below the threshold.
-fn is_sharp_loop(mesh: &HalfEdgeMesh, positions: &[DVec3], halfedges: &[HalfedgeId], sharp_deg: f64) -> bool {
+fn is_sharp_loop(
+    mesh: &HalfEdgeMesh,
+    positions: &[DVec3],
+    halfedges: &[HalfedgeId],
+    sharp_deg: f64,
+) -> bool {
     let normal = |f: FaceId| {
         let verts: Vec<u32> = mesh.face_vertices(f).map(|v| v.0).collect();
         polygon_vector_area(positions, &verts).normalize_or_zero()
@@ -287,11 +293,10 @@ fn chart_grid(
     }
     // Rotate so the loop starts at the corner with the smallest vertex id.
     let corner_positions: Vec<usize> = (0..lp.len()).filter(|&i| lp[i].1 == 1).collect();
-    let start = corner_positions
-        .iter()
-        .map(|&i| (i + 1) % lp.len())
-        .min_by_key(|&i| mesh.tail(lp[i].0))?;
-    let ordered: Vec<(HalfedgeId, usize)> = lp[start..].iter().chain(&lp[..start]).copied().collect();
+    let start =
+        corner_positions.iter().map(|&i| (i + 1) % lp.len()).min_by_key(|&i| mesh.tail(lp[i].0))?;
+    let ordered: Vec<(HalfedgeId, usize)> =
+        lp[start..].iter().chain(&lp[..start]).copied().collect();
     let mut sides: [Vec<HalfedgeId>; 4] = Default::default();
     let mut corners = [VertexId(0); 4];
     let mut s = 0;
@@ -340,7 +345,12 @@ fn chart_grid(
 }
 
 /// Per chart: number of boundary loops and Euler characteristic of the chart cut open.
-fn chart_topology(mesh: &HalfEdgeMesh, cut: &[bool], face_chart: &[u32], n: usize) -> Vec<(usize, i64)> {
+fn chart_topology(
+    mesh: &HalfEdgeMesh,
+    cut: &[bool],
+    face_chart: &[u32],
+    n: usize,
+) -> Vec<(usize, i64)> {
     // χ = V − E + F of the chart cut open. Each boundary half-edge brings one edge copy and one
     // vertex copy (its head), which cancel; what is left are faces, uncut edges (counted at
     // their even half-edge) and vertices touching no cut.
@@ -423,7 +433,10 @@ fn insert_extra_loops(mesh: &HalfEdgeMesh, loops: &LoopSet, edge_cut: &mut [CutK
             return;
         }
         let n = state.need.len();
-        let touches_cut: Vec<bool> = mesh.vertices().map(|v| mesh.outgoing(v).any(|h| state.cut[mesh.edge(h).idx()])).collect();
+        let touches_cut: Vec<bool> = mesh
+            .vertices()
+            .map(|v| mesh.outgoing(v).any(|h| state.cut[mesh.edge(h).idx()]))
+            .collect();
         // Per failing chart, its best candidate loop: (arcs, length, loop index).
         let mut best: Vec<Option<(usize, usize, usize)>> = vec![None; n];
         let mut candidate_for: Vec<usize> = Vec::new();
@@ -442,7 +455,10 @@ fn insert_extra_loops(mesh: &HalfEdgeMesh, loops: &LoopSet, edge_cut: &mut [CutK
                 }
                 // A chart with boundary is opened by a loop reaching its boundary; a closed one
                 // by any loop inside it.
-                if state.need[c] > 0 && (state.topology[c].0 == 0 || t || hd) && !candidate_for.contains(&c) {
+                if state.need[c] > 0
+                    && (state.topology[c].0 == 0 || t || hd)
+                    && !candidate_for.contains(&c)
+                {
                     candidate_for.push(c);
                 }
             }
@@ -555,7 +571,10 @@ mod tests {
         for (c, chart) in bc.charts.iter().enumerate() {
             let g = chart.grid.as_ref().expect("4-sided chart");
             let [m, n] = g.size;
-            assert_eq!([g.sides[0].len(), g.sides[1].len(), g.sides[2].len(), g.sides[3].len()], [m, n, m, n]);
+            assert_eq!(
+                [g.sides[0].len(), g.sides[1].len(), g.sides[2].len(), g.sides[3].len()],
+                [m, n, m, n]
+            );
             for i in 0..4 {
                 assert_eq!(he.tail(g.sides[i][0]), g.corners[i]);
                 assert_eq!(he.head(*g.sides[i].last().unwrap()), g.corners[(i + 1) % 4]);

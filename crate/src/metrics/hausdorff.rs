@@ -14,7 +14,8 @@ pub fn surface_samples(triangles: &[[DVec3; 3]], spacing: f64) -> Vec<DVec3> {
     let mut out = Vec::new();
     for t in triangles {
         out.extend_from_slice(t);
-        let longest = (t[1] - t[0]).length().max((t[2] - t[1]).length()).max((t[0] - t[2]).length());
+        let longest =
+            (t[1] - t[0]).length().max((t[2] - t[1]).length()).max((t[0] - t[2]).length());
         let s = if spacing > 0.0 { ((longest / spacing).ceil() as usize).clamp(1, 256) } else { 1 };
         let (u, v) = ((t[1] - t[0]) / s as f64, (t[2] - t[0]) / s as f64);
         for i in 0..s {
@@ -32,14 +33,20 @@ pub fn surface_samples(triangles: &[[DVec3; 3]], spacing: f64) -> Vec<DVec3> {
 /// Symmetric Hausdorff distance between two triangle sets, divided by the bounding-box
 /// diagonal of `reference`; `samples` sets the sampling density (about that many per surface).
 /// `None` when either set is empty or the reference has zero extent.
-pub fn hausdorff_distance(surface: &[[DVec3; 3]], reference: &[[DVec3; 3]], samples: usize) -> Option<f64> {
+pub fn hausdorff_distance(
+    surface: &[[DVec3; 3]],
+    reference: &[[DVec3; 3]],
+    samples: usize,
+) -> Option<f64> {
     if surface.is_empty() || reference.is_empty() {
         return None;
     }
-    let (lo, hi) = reference.iter().flatten().fold(
-        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    );
+    let (lo, hi) = reference
+        .iter()
+        .flatten()
+        .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| {
+            (lo.min(*p), hi.max(*p))
+        });
     let diagonal = (hi - lo).length();
     if !(diagonal > 0.0 && diagonal.is_finite()) {
         return None;
@@ -61,7 +68,12 @@ mod tests {
     use super::*;
 
     fn square(z: f64, size: f64) -> Vec<[DVec3; 3]> {
-        let (a, b, c, d) = (DVec3::new(0.0, 0.0, z), DVec3::new(size, 0.0, z), DVec3::new(size, size, z), DVec3::new(0.0, size, z));
+        let (a, b, c, d) = (
+            DVec3::new(0.0, 0.0, z),
+            DVec3::new(size, 0.0, z),
+            DVec3::new(size, size, z),
+            DVec3::new(0.0, size, z),
+        );
         vec![[a, b, c], [a, c, d]]
     }
 

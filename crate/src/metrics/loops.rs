@@ -101,7 +101,11 @@ impl LoopSet {
 /// Number of vertices an edge loop passes more than once (QuadQuality: endpoint occurrences
 /// counted over all edges, more than 2 means a repeat). `scratch` holds one zero per vertex and
 /// is left zeroed.
-pub fn edge_loop_self_intersections(mesh: &HalfEdgeMesh, l: &EdgeLoop, scratch: &mut [u32]) -> usize {
+pub fn edge_loop_self_intersections(
+    mesh: &HalfEdgeMesh,
+    l: &EdgeLoop,
+    scratch: &mut [u32],
+) -> usize {
     for &h in &l.halfedges {
         scratch[mesh.tail(h).idx()] += 1;
         scratch[mesh.head(h).idx()] += 1;
@@ -269,7 +273,12 @@ fn trace_face_loops(mesh: &HalfEdgeMesh) -> Vec<FaceLoop> {
 
 /// QuadQuality's `face_travel`: crosses quads through face-opposite half-edges, tagging both,
 /// until a tagged half-edge, a boundary, a non-quad face or the start.
-fn face_travel(mesh: &HalfEdgeMesh, start: HalfedgeId, tagged: &mut [bool], out: &mut (Vec<FaceId>, Vec<HalfedgeId>)) {
+fn face_travel(
+    mesh: &HalfEdgeMesh,
+    start: HalfedgeId,
+    tagged: &mut [bool],
+    out: &mut (Vec<FaceId>, Vec<HalfedgeId>),
+) {
     out.0.clear();
     out.1.clear();
     let mut e = start;

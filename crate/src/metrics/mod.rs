@@ -9,18 +9,21 @@
 //! its [`BaseComplex`] and scores it ([`scores`], [`rotation`]); later stages call
 //! [`analyze_component`] or [`BaseComplex::layout`] directly.
 
+mod analyze;
 mod complex;
 mod error;
 pub mod hausdorff;
 mod loops;
-mod analyze;
 pub mod quadify;
 pub mod rotation;
 pub mod scores;
 mod singularity;
 
+pub use analyze::{
+    analyze, analyze_component, layout_metrics, AnalyzedComponent, ComponentMetrics,
+    LayoutAnalysis, LayoutMetrics, MetricsOptions, PaperScores,
+};
 pub use complex::{BaseComplex, Chart, ChartGrid, ComplexMode, CutKind, SHARP_DIHEDRAL_DEG};
 pub use error::LayoutError;
 pub use loops::{EdgeLoop, FaceLoop, LoopSet};
-pub use analyze::{analyze, analyze_component, layout_metrics, AnalyzedComponent, ComponentMetrics, LayoutAnalysis, LayoutMetrics, MetricsOptions, PaperScores};
 pub use singularity::{irregular_vertices, is_irregular};

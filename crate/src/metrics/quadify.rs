@@ -21,7 +21,8 @@ pub fn split_into_quads(mesh: &PolyMesh, he: &HalfEdgeMesh) -> PolyMesh {
     let mut faces = Vec::with_capacity(mesh.num_corners());
     for f in he.faces() {
         let corners: Vec<_> = he.face_halfedges(f).collect();
-        let centroid = corners.iter().map(|&h| mesh.positions[he.tail(h).idx()]).sum::<DVec3>() / corners.len() as f64;
+        let centroid = corners.iter().map(|&h| mesh.positions[he.tail(h).idx()]).sum::<DVec3>()
+            / corners.len() as f64;
         positions.push(centroid);
         let c = nv + ne + f.0;
         let k = corners.len();
@@ -53,7 +54,8 @@ mod tests {
         let q = split_into_quads(&m, &he);
         assert_eq!(q.num_faces(), 8);
         assert!(q.is_all_quad());
-        let area = |m: &PolyMesh| m.faces().map(|f| polygon_vector_area(&m.positions, f).z).sum::<f64>();
+        let area =
+            |m: &PolyMesh| m.faces().map(|f| polygon_vector_area(&m.positions, f).z).sum::<f64>();
         assert!((area(&q) - area(&m)).abs() < 1e-12);
         let qh = HalfEdgeMesh::new(&q).unwrap();
         assert_eq!(qh.euler_characteristic(), he.euler_characteristic());

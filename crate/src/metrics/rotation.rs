@@ -97,13 +97,19 @@ fn least_squares_normal(points: &[DVec3], origin: DVec3) -> DVec3 {
     let rows = [0, 1, 2].map(|i| DVec3::new(c[i][0], c[i][1], c[i][2]) - DVec3::AXES[i] * lambda);
     // The eigenvector is orthogonal to every row of C − λI: take the best-conditioned cross.
     let candidates = [rows[0].cross(rows[1]), rows[1].cross(rows[2]), rows[2].cross(rows[0])];
-    let best = candidates.into_iter().max_by(|a, b| a.length_squared().total_cmp(&b.length_squared())).unwrap_or(DVec3::Z);
+    let best = candidates
+        .into_iter()
+        .max_by(|a, b| a.length_squared().total_cmp(&b.length_squared()))
+        .unwrap_or(DVec3::Z);
     let scale = rows.iter().map(|r| r.length_squared()).fold(0.0, f64::max);
     if best.length_squared() > 1e-20 * scale * scale {
         return best.normalize();
     }
     // Rank one (collinear): any normal of the line direction, the largest row.
-    let line = rows.into_iter().max_by(|a, b| a.length_squared().total_cmp(&b.length_squared())).unwrap_or(DVec3::X);
+    let line = rows
+        .into_iter()
+        .max_by(|a, b| a.length_squared().total_cmp(&b.length_squared()))
+        .unwrap_or(DVec3::X);
     line.normalize_or(DVec3::X).any_orthonormal_vector()
 }
 
@@ -117,7 +123,8 @@ fn smallest_eigenvalue(a: &[[f64; 3]; 3]) -> f64 {
     let p2 = (a[0][0] - q).powi(2) + (a[1][1] - q).powi(2) + (a[2][2] - q).powi(2) + 2.0 * p1;
     let p = (p2 / 6.0).sqrt();
     let b = |i: usize, j: usize| (a[i][j] - if i == j { q } else { 0.0 }) / p;
-    let det = b(0, 0) * (b(1, 1) * b(2, 2) - b(1, 2) * b(2, 1)) - b(0, 1) * (b(1, 0) * b(2, 2) - b(1, 2) * b(2, 0))
+    let det = b(0, 0) * (b(1, 1) * b(2, 2) - b(1, 2) * b(2, 1))
+        - b(0, 1) * (b(1, 0) * b(2, 2) - b(1, 2) * b(2, 0))
         + b(0, 2) * (b(1, 0) * b(2, 1) - b(1, 1) * b(2, 0));
     let phi = (det / 2.0).clamp(-1.0, 1.0).acos() / 3.0;
     q + 2.0 * p * (phi + 2.0 * std::f64::consts::PI / 3.0).cos()
@@ -156,7 +163,11 @@ mod tests {
         // An open loop skips the last two turning angles: n·turns − 2 steps of 2π/n.
         let p = circle(4 * 32, 4.0, 3.0);
         let expected = (4.0 * 32.0 - 2.0) / 32.0;
-        assert!((rotation_index(&p, false) - expected).abs() < 1e-2, "{}", rotation_index(&p, false));
+        assert!(
+            (rotation_index(&p, false) - expected).abs() < 1e-2,
+            "{}",
+            rotation_index(&p, false)
+        );
     }
 
     #[test]
@@ -175,7 +186,10 @@ mod tests {
         let p = circle(50, 2.5, 1.0);
         let q: Vec<DVec3> = p
             .iter()
-            .map(|v| glam::DQuat::from_euler(glam::EulerRot::XYZ, 0.3, -1.1, 2.0) * (*v * 7.5) + DVec3::new(100.0, -3.0, 40.0))
+            .map(|v| {
+                glam::DQuat::from_euler(glam::EulerRot::XYZ, 0.3, -1.1, 2.0) * (*v * 7.5)
+                    + DVec3::new(100.0, -3.0, 40.0)
+            })
             .collect();
         for closed in [false, true] {
             assert!((rotation_index(&p, closed) - rotation_index(&q, closed)).abs() < 1e-9);

@@ -110,12 +110,19 @@ pub fn face_areas(mesh: &HalfEdgeMesh, positions: &[DVec3]) -> Vec<f64> {
 }
 
 fn face_centroid(mesh: &HalfEdgeMesh, positions: &[DVec3], f: FaceId) -> DVec3 {
-    let (sum, n) = mesh.face_vertices(f).fold((DVec3::ZERO, 0usize), |(s, n), v| (s + positions[v.idx()], n + 1));
+    let (sum, n) = mesh
+        .face_vertices(f)
+        .fold((DVec3::ZERO, 0usize), |(s, n), v| (s + positions[v.idx()], n + 1));
     sum / n.max(1) as f64
 }
 
 /// Self-intersections, rotation indices and weights of every loop in `loops`.
-pub fn loop_scores(mesh: &HalfEdgeMesh, positions: &[DVec3], loops: &LoopSet, areas: &[f64]) -> LoopScores {
+pub fn loop_scores(
+    mesh: &HalfEdgeMesh,
+    positions: &[DVec3],
+    loops: &LoopSet,
+    areas: &[f64],
+) -> LoopScores {
     let ((face_loops, face), (edge_loops, edge)) = rayon::join(
         || face_loop_stats(mesh, positions, loops, areas),
         || edge_loop_stats(mesh, positions, loops, areas),
@@ -123,7 +130,12 @@ pub fn loop_scores(mesh: &HalfEdgeMesh, positions: &[DVec3], loops: &LoopSet, ar
     LoopScores { face_loops, edge_loops, face, edge }
 }
 
-fn face_loop_stats(mesh: &HalfEdgeMesh, positions: &[DVec3], loops: &LoopSet, areas: &[f64]) -> (Vec<LoopStats>, RatioSums) {
+fn face_loop_stats(
+    mesh: &HalfEdgeMesh,
+    positions: &[DVec3],
+    loops: &LoopSet,
+    areas: &[f64],
+) -> (Vec<LoopStats>, RatioSums) {
     let centroids: Vec<DVec3> = mesh.faces().map(|f| face_centroid(mesh, positions, f)).collect();
     let mut face_scratch = vec![0u32; mesh.num_faces()];
     let mut points = Vec::new();
@@ -159,7 +171,12 @@ fn face_loop_stats(mesh: &HalfEdgeMesh, positions: &[DVec3], loops: &LoopSet, ar
     (stats, sums)
 }
 
-fn edge_loop_stats(mesh: &HalfEdgeMesh, positions: &[DVec3], loops: &LoopSet, areas: &[f64]) -> (Vec<LoopStats>, RatioSums) {
+fn edge_loop_stats(
+    mesh: &HalfEdgeMesh,
+    positions: &[DVec3],
+    loops: &LoopSet,
+    areas: &[f64],
+) -> (Vec<LoopStats>, RatioSums) {
     let mut vertex_scratch = vec![0u32; mesh.num_vertices()];
     let mut points = Vec::new();
     let mut sums = RatioSums::default();
@@ -243,7 +260,14 @@ mod tests {
 
     #[test]
     fn scaled_jacobian_of_square_and_rhombus() {
-        let p = vec![DVec3::ZERO, DVec3::X, DVec3::new(1.5, 0.866, 0.0), DVec3::new(0.5, 0.866, 0.0), DVec3::new(0.0, 1.0, 0.0), DVec3::new(1.0, 1.0, 0.0)];
+        let p = vec![
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::new(1.5, 0.866, 0.0),
+            DVec3::new(0.5, 0.866, 0.0),
+            DVec3::new(0.0, 1.0, 0.0),
+            DVec3::new(1.0, 1.0, 0.0),
+        ];
         let m = crate::mesh::PolyMesh::from_faces(p, [[0, 1, 2, 3]]);
         let he = HalfEdgeMesh::new(&m).unwrap();
         let sj = scaled_jacobians(&he, &m.positions);

@@ -1,7 +1,7 @@
 //! Input checks and the table of layout ("root") edges every refined edge descends from.
 
-use crate::mesh::edge_key;
 use super::{LayoutInput, RefineError, Target};
+use crate::mesh::edge_key;
 use glam::DVec3;
 use std::collections::HashMap;
 
@@ -120,15 +120,27 @@ fn check_sizes(layout: &LayoutInput, target: &Target) -> Result<(), RefineError>
     }
     if let Some(tf) = target.triangle_face {
         if tf.len() != surface.triangles.len() {
-            return Err(RefineError::LengthMismatch { what: "triangle_face", got: tf.len(), expected: surface.triangles.len() });
+            return Err(RefineError::LengthMismatch {
+                what: "triangle_face",
+                got: tf.len(),
+                expected: surface.triangles.len(),
+            });
         }
     }
     if layout.fixed.len() != nv {
-        return Err(RefineError::LengthMismatch { what: "fixed", got: layout.fixed.len(), expected: nv });
+        return Err(RefineError::LengthMismatch {
+            what: "fixed",
+            got: layout.fixed.len(),
+            expected: nv,
+        });
     }
     if let Some(paths) = layout.side_paths {
         if paths.len() != mesh.num_faces() {
-            return Err(RefineError::LengthMismatch { what: "side_paths", got: paths.len(), expected: mesh.num_faces() });
+            return Err(RefineError::LengthMismatch {
+                what: "side_paths",
+                got: paths.len(),
+                expected: mesh.num_faces(),
+            });
         }
     }
     Ok(())
@@ -165,7 +177,11 @@ fn root_edges(layout: &LayoutInput) -> Result<RootEdges, RefineError> {
         let side_paths = match layout.side_paths {
             Some(p) => {
                 if p[f].len() != face.len() {
-                    return Err(RefineError::LengthMismatch { what: "side_paths of a face", got: p[f].len(), expected: face.len() });
+                    return Err(RefineError::LengthMismatch {
+                        what: "side_paths of a face",
+                        got: p[f].len(),
+                        expected: face.len(),
+                    });
                 }
                 Some(&p[f])
             }
@@ -175,7 +191,12 @@ fn root_edges(layout: &LayoutInput) -> Result<RootEdges, RefineError> {
             let (a, b) = (face[i], face[(i + 1) % face.len()]);
             let k = edge_key(a, b);
             let r = *root_of.entry(k).or_insert_with(|| {
-                roots.push(RootEdge { faces: Vec::new(), feature: false, path: None, ends: [a, b] });
+                roots.push(RootEdge {
+                    faces: Vec::new(),
+                    feature: false,
+                    path: None,
+                    ends: [a, b],
+                });
                 (roots.len() - 1) as u32
             });
             let root = &mut roots[r as usize];
@@ -187,7 +208,11 @@ fn root_edges(layout: &LayoutInput) -> Result<RootEdges, RefineError> {
                 }
                 finite("side path", path)?;
                 if root.path.is_none() {
-                    let segs = if path.len() == 1 { vec![[path[0], path[0]]] } else { path.windows(2).map(|w| [w[0], w[1]]).collect() };
+                    let segs = if path.len() == 1 {
+                        vec![[path[0], path[0]]]
+                    } else {
+                        path.windows(2).map(|w| [w[0], w[1]]).collect()
+                    };
                     paths.push(segs);
                     root.path = Some((paths.len() - 1) as u32);
                 }

@@ -29,9 +29,9 @@ mod project;
 mod sheets;
 mod smooth;
 mod subdivide;
-mod unfold;
 #[cfg(test)]
 mod tests;
+mod unfold;
 
 use crate::mesh::{PolyMesh, TriMesh};
 use glam::DVec3;
@@ -55,7 +55,12 @@ pub struct RefineOptions {
 
 impl Default for RefineOptions {
     fn default() -> Self {
-        Self { levels: 3, smoothing_iterations: 15, max_faces: 20_000, smoothing: Smoothing::OneRing }
+        Self {
+            levels: 3,
+            smoothing_iterations: 15,
+            max_faces: 20_000,
+            smoothing: Smoothing::OneRing,
+        }
     }
 }
 
@@ -145,7 +150,11 @@ pub enum RefineError {
 }
 
 /// Refines `layout` into an all-quad mesh on `target.surface` (see the module docs).
-pub fn refine(layout: &LayoutInput, target: &Target, options: &RefineOptions) -> Result<Refined, RefineError> {
+pub fn refine(
+    layout: &LayoutInput,
+    target: &Target,
+    options: &RefineOptions,
+) -> Result<Refined, RefineError> {
     let checked = input::check(layout, target)?;
     let projector = project::Projector::new(target, &checked);
     let mut work = subdivide::RefiningMesh::from_layout(layout, &checked);
@@ -176,14 +185,19 @@ pub fn refine(layout: &LayoutInput, target: &Target, options: &RefineOptions) ->
     if capped && levels > 0 {
         for phase in [sheets::Phase::Rounds, sheets::Phase::Leftover] {
             for _ in 0..MAX_SHEET_ROUNDS {
-                let Some(next) = sheets::split(&work, &checked, &projector, options.max_faces, phase) else { break };
+                let Some(next) =
+                    sheets::split(&work, &checked, &projector, options.max_faces, phase)
+                else {
+                    break;
+                };
                 work = next;
                 rounds += 1;
                 relax(&mut work);
             }
         }
     }
-    let unfolded_charts = if levels > 0 { unfold::unfold_folded_charts(&mut work, target, layout.mesh) } else { 0 };
+    let unfolded_charts =
+        if levels > 0 { unfold::unfold_folded_charts(&mut work, target, layout.mesh) } else { 0 };
     let feature_edges = work.feature_edges(&checked);
     Ok(Refined { mesh: work.mesh, feature_edges, levels, sheet_rounds: rounds, unfolded_charts })
 }

@@ -10,15 +10,14 @@
 //! falls back to the whole surface. The side paths of interior layout edges are smoothed on
 //! the surface first (they follow triangle edges); feature and boundary sides stay exact.
 
-use crate::mesh::{edge_key, NONE};
 use super::input::Checked;
-use super::subdivide::{Owner, Role, RefiningMesh};
+use super::subdivide::{Owner, RefiningMesh, Role};
 use super::Target;
 use crate::mesh::bvh::Bvh;
+use crate::mesh::{edge_key, NONE};
 use glam::DVec3;
 use rayon::prelude::*;
 use std::collections::{HashMap, HashSet};
-
 
 #[derive(Clone, Debug)]
 enum Curve {
@@ -40,13 +39,21 @@ const PATH_SMOOTHING_ROUNDS: usize = 6;
 /// once, a 6-point one to a fifth) and barely move a smooth curve. Its ends are kept, and so
 /// are the points for which `pinned` holds (on a sharp feature: a side that crosses a crease or
 /// runs along one for a while must not round it off).
-pub(super) fn smoothed_path(segs: &[[DVec3; 2]], pinned: impl Fn(DVec3) -> bool, project: impl Fn(DVec3) -> DVec3) -> Vec<[DVec3; 2]> {
+pub(super) fn smoothed_path(
+    segs: &[[DVec3; 2]],
+    pinned: impl Fn(DVec3) -> bool,
+    project: impl Fn(DVec3) -> DVec3,
+) -> Vec<[DVec3; 2]> {
     let mut points: Vec<DVec3> = segs.iter().map(|s| s[0]).collect();
     points.extend(segs.last().map(|s| s[1]));
     if points.len() < 3 {
         return segs.to_vec();
     }
-    let free: Vec<bool> = points.iter().enumerate().map(|(i, &q)| i > 0 && i + 1 < points.len() && !pinned(q)).collect();
+    let free: Vec<bool> = points
+        .iter()
+        .enumerate()
+        .map(|(i, &q)| i > 0 && i + 1 < points.len() && !pinned(q))
+        .collect();
     let mut next = points.clone();
     for _ in 0..PATH_SMOOTHING_ROUNDS {
         for i in (1..points.len() - 1).filter(|&i| free[i]) {
@@ -80,9 +87,11 @@ impl<'a> Projector<'a> {
         let s = target.surface;
         let p = |v: u32| s.positions[v as usize];
         let triangles = Bvh::new(s.triangles.iter().map(|t| t.map(p)).collect());
-        let features = Bvh::new(target.surface_features.iter().map(|e| [p(e[0]), p(e[1])]).collect());
+        let features =
+            Bvh::new(target.surface_features.iter().map(|e| [p(e[0]), p(e[1])]).collect());
         // Surface edge → its first two triangles, and how many use it.
-        let mut edge_tris: HashMap<[u32; 2], ([u32; 2], u32)> = HashMap::with_capacity(3 * s.triangles.len());
+        let mut edge_tris: HashMap<[u32; 2], ([u32; 2], u32)> =
+            HashMap::with_capacity(3 * s.triangles.len());
         for (ti, t) in s.triangles.iter().enumerate() {
             for i in 0..3 {
                 let (a, b) = (t[i], t[(i + 1) % 3]);
@@ -95,12 +104,15 @@ impl<'a> Projector<'a> {
         }
         let faces_of = |e: &[u32; 2]| -> [u32; 2] {
             match (target.triangle_face, edge_tris.get(&edge_key(e[0], e[1]))) {
-                (Some(tf), Some((ts, _))) => ts.map(|t| if t == NONE { NONE } else { tf[t as usize] }),
+                (Some(tf), Some((ts, _))) => {
+                    ts.map(|t| if t == NONE { NONE } else { tf[t as usize] })
+                }
                 _ => [NONE; 2],
             }
         };
         let feature_faces = target.surface_features.iter().map(faces_of).collect();
-        let mut bnd: Vec<[u32; 2]> = edge_tris.iter().filter(|(_, (_, c))| *c == 1).map(|(e, _)| *e).collect();
+        let mut bnd: Vec<[u32; 2]> =
+            edge_tris.iter().filter(|(_, (_, c))| *c == 1).map(|(e, _)| *e).collect();
         // Sorted so the tree (and so any tie between equidistant segments) does not depend on hashing.
         bnd.sort_unstable();
         let boundary = Bvh::new(bnd.iter().map(|e| [p(e[0]), p(e[1])]).collect());
@@ -143,13 +155,18 @@ impl<'a> Projector<'a> {
         }
         // Side paths are copies of surface positions, so a feature vertex is found by its bits.
         let key_of = |q: DVec3| q.to_array().map(f64::to_bits);
-        let feature_points: HashSet<[u64; 3]> = target.surface_features.iter().flatten().map(|&v| key_of(p(v))).collect();
+        let feature_points: HashSet<[u64; 3]> =
+            target.surface_features.iter().flatten().map(|&v| key_of(p(v))).collect();
         let smoothed: Vec<Vec<[DVec3; 2]>> = checked
             .paths
             .par_iter()
             .zip(free_path_faces.par_iter())
             .map(|(segs, faces)| match faces {
-                Some(faces) => smoothed_path(segs, |q| feature_points.contains(&key_of(q)), |q| projector.on_surface(q, faces)),
+                Some(faces) => smoothed_path(
+                    segs,
+                    |q| feature_points.contains(&key_of(q)),
+                    |q| projector.on_surface(q, faces),
+                ),
                 None => segs.clone(),
             })
             .collect();
@@ -190,7 +207,13 @@ impl<'a> Projector<'a> {
     }
 
     /// Closest point on a segment tree, preferring segments next to one of `faces`.
-    fn on_curve(&self, q: DVec3, tree: &Bvh<[DVec3; 2]>, seg_faces: &[[u32; 2]], faces: &[u32]) -> DVec3 {
+    fn on_curve(
+        &self,
+        q: DVec3,
+        tree: &Bvh<[DVec3; 2]>,
+        seg_faces: &[[u32; 2]],
+        faces: &[u32],
+    ) -> DVec3 {
         if self.triangle_face.is_some() {
             let near = |s: u32| seg_faces[s as usize].iter().any(|f| faces.contains(f));
             if let Some(hit) = tree.closest_filtered(q, near) {
@@ -202,7 +225,9 @@ impl<'a> Projector<'a> {
 
     fn on_surface(&self, q: DVec3, faces: &[u32]) -> DVec3 {
         if let (Some(tf), false) = (self.triangle_face, faces.is_empty()) {
-            if let Some(hit) = self.triangles.closest_filtered(q, |t| faces.contains(&tf[t as usize])) {
+            if let Some(hit) =
+                self.triangles.closest_filtered(q, |t| faces.contains(&tf[t as usize]))
+            {
                 return hit.point;
             }
         }
@@ -219,7 +244,9 @@ impl<'a> Projector<'a> {
                 let (faces, curve) = &self.roots[r as usize];
                 match curve {
                     Curve::Path(i) => self.paths[*i as usize].closest(q).map_or(q, |h| h.point),
-                    Curve::Boundary => self.on_curve(q, &self.boundary, &self.boundary_faces, faces),
+                    Curve::Boundary => {
+                        self.on_curve(q, &self.boundary, &self.boundary_faces, faces)
+                    }
                     Curve::Feature => self.on_curve(q, &self.features, &self.feature_faces, faces),
                     Curve::Surface => self.on_surface(q, faces),
                 }
@@ -239,7 +266,9 @@ impl<'a> Projector<'a> {
         let (role, param) = (&work.role, &work.param);
         work.mesh.positions.par_iter_mut().enumerate().for_each(|(v, q)| {
             *q = match (role[v], param[v]) {
-                (Role::Line(r), t) if t.is_finite() => self.path_point(r, t).unwrap_or_else(|| self.project(*q, role[v])),
+                (Role::Line(r), t) if t.is_finite() => {
+                    self.path_point(r, t).unwrap_or_else(|| self.project(*q, role[v]))
+                }
                 (rv, _) => self.project(*q, rv),
             }
         });

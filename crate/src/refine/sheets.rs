@@ -6,11 +6,11 @@
 //! so the mesh stays all-quad and conforming and no irregular vertex appears. Sheets are chosen
 //! by how far their edges' midpoints lie from the surface, largest first, while the faces fit.
 
-use crate::mesh::find_root;
 use super::input::Checked;
-use crate::mesh::edge_key;
 use super::project::Projector;
-use super::subdivide::{Owner, Role, RefiningMesh};
+use super::subdivide::{Owner, RefiningMesh, Role};
+use crate::mesh::edge_key;
+use crate::mesh::find_root;
 use crate::mesh::PolyMesh;
 use glam::DVec3;
 use std::collections::HashMap;
@@ -34,7 +34,13 @@ pub(super) enum Phase {
 /// Splits the sheets of the all-quad `work` with the largest edge deviation from the surface
 /// whose faces fit under `max_faces`, as `phase` picks them; `None` when no sheet fits or every
 /// sheet lies flat.
-pub(super) fn split(work: &RefiningMesh, checked: &Checked, projector: &Projector, max_faces: usize, phase: Phase) -> Option<RefiningMesh> {
+pub(super) fn split(
+    work: &RefiningMesh,
+    checked: &Checked,
+    projector: &Projector,
+    max_faces: usize,
+    phase: Phase,
+) -> Option<RefiningMesh> {
     let mesh = &work.mesh;
     let nf = mesh.num_faces();
     if !mesh.is_all_quad() || nf >= max_faces {
@@ -113,7 +119,8 @@ impl Sheets {
                 }
             }
         }
-        let sheet_of: Vec<u32> = (0..edges.len() as u32).map(|e| find_root(&mut parent, e)).collect();
+        let sheet_of: Vec<u32> =
+            (0..edges.len() as u32).map(|e| find_root(&mut parent, e)).collect();
         let mut edge_face = vec![0u32; edges.len()];
         for (f, e) in quad_edges.iter().enumerate() {
             for &x in e {
@@ -134,7 +141,12 @@ impl Sheets {
     }
 
     /// Deviation of each edge: distance of its midpoint from the surface of its layout faces.
-    fn deviations(&self, work: &RefiningMesh, checked: &Checked, projector: &Projector) -> Vec<f64> {
+    fn deviations(
+        &self,
+        work: &RefiningMesh,
+        checked: &Checked,
+        projector: &Projector,
+    ) -> Vec<f64> {
         use rayon::prelude::*;
         let p = &work.mesh.positions;
         (0..self.edges.len())
@@ -149,7 +161,14 @@ impl Sheets {
 
     /// Greedy: sheets in `order` (largest deviation first, `top` the largest) while the faces
     /// stay under `max_faces`, from `nf`; a quad becomes (1 + a)(1 + b) quads.
-    fn cuts(&self, order: &[(f64, u32)], top: f64, nf: usize, max_faces: usize, phase: Phase) -> Cuts {
+    fn cuts(
+        &self,
+        order: &[(f64, u32)],
+        top: f64,
+        nf: usize,
+        max_faces: usize,
+        phase: Phase,
+    ) -> Cuts {
         // Quads of each sheet.
         let mut sheet_quads: HashMap<u32, Vec<u32>> = HashMap::new();
         for (f, e) in self.quad_edges.iter().enumerate() {
@@ -172,8 +191,12 @@ impl Sheets {
                 .map(|&f| {
                     let e = self.quad_edges[f as usize];
                     let c = cut[f as usize];
-                    let n = [c[0] || sheet_of[e[0] as usize] == s, c[1] || sheet_of[e[1] as usize] == s];
-                    (1 + n[0] as usize) * (1 + n[1] as usize) - (1 + c[0] as usize) * (1 + c[1] as usize)
+                    let n = [
+                        c[0] || sheet_of[e[0] as usize] == s,
+                        c[1] || sheet_of[e[1] as usize] == s,
+                    ];
+                    (1 + n[0] as usize) * (1 + n[1] as usize)
+                        - (1 + c[0] as usize) * (1 + c[1] as usize)
                 })
                 .sum();
             if faces + added > max_faces {
@@ -194,7 +217,13 @@ impl Sheets {
     /// `work` with the sheets of `cuts` split: split edges get their midpoint (arc-length
     /// midpoint on a side path), quads cut both ways their centroid, with the roles subdivision
     /// gives them.
-    fn split(&self, work: &RefiningMesh, checked: &Checked, projector: &Projector, cuts: &Cuts) -> RefiningMesh {
+    fn split(
+        &self,
+        work: &RefiningMesh,
+        checked: &Checked,
+        projector: &Projector,
+        cuts: &Cuts,
+    ) -> RefiningMesh {
         let mesh = &work.mesh;
         let p = &mesh.positions;
         let mut positions = p.clone();
@@ -211,7 +240,9 @@ impl Sheets {
             positions.push(0.5 * (p[a as usize] + p[b as usize]));
             let root = work.edge_root.get(&k).copied();
             role.push(self.role(work, checked, e));
-            param.push(root.map_or(f64::NAN, |r| work.midpoint_param(checked, r, a, b, &|r| projector.path_length(r))));
+            param.push(root.map_or(f64::NAN, |r| {
+                work.midpoint_param(checked, r, a, b, &|r| projector.path_length(r))
+            }));
             if let Some(r) = root {
                 edge_root.remove(&k);
                 edge_root.insert(edge_key(a, mid[e]), r);
@@ -248,6 +279,12 @@ impl Sheets {
             let n = (1 + cuts.cut[f][0] as usize) * (1 + cuts.cut[f][1] as usize);
             face_root.extend(std::iter::repeat_n(froot, n));
         }
-        RefiningMesh { mesh: PolyMesh::from_faces(positions, out_faces), role, face_root, edge_root, param }
+        RefiningMesh {
+            mesh: PolyMesh::from_faces(positions, out_faces),
+            role,
+            face_root,
+            edge_root,
+            param,
+        }
     }
 }

@@ -16,13 +16,12 @@
 //! handled by solving in 3-D and projecting afterwards. Irregular vertices fall back to the
 //! one-ring rule, which the discrete Winslow stencil does not cover.
 
-use crate::mesh::{edge_key, NONE};
-use super::subdivide::{Role, RefiningMesh};
+use super::subdivide::{RefiningMesh, Role};
 use super::Smoothing;
+use crate::mesh::{edge_key, NONE};
 use glam::DVec3;
 use rayon::prelude::*;
 use std::collections::HashMap;
-
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum RingKind {
@@ -73,8 +72,18 @@ impl Topology {
                 let v = v as u32;
                 let mut ring = order_fan(fan);
                 ring.line = match work.role[v as usize] {
-                    Role::Line(r) => ring.nbrs.iter().copied().filter(|&u| work.edge_root.get(&edge_key(v, u)) == Some(&r)).collect(),
-                    _ => ring.nbrs.iter().copied().filter(|&u| edge_faces.get(&edge_key(v, u)) == Some(&1)).collect(),
+                    Role::Line(r) => ring
+                        .nbrs
+                        .iter()
+                        .copied()
+                        .filter(|&u| work.edge_root.get(&edge_key(v, u)) == Some(&r))
+                        .collect(),
+                    _ => ring
+                        .nbrs
+                        .iter()
+                        .copied()
+                        .filter(|&u| edge_faces.get(&edge_key(v, u)) == Some(&1))
+                        .collect(),
                 };
                 ring
             })

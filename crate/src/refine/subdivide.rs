@@ -3,8 +3,8 @@
 //! that is how feature tags are inherited and how projection knows where a vertex may go.
 
 use super::input::Checked;
-use crate::mesh::edge_key;
 use super::LayoutInput;
+use crate::mesh::edge_key;
 use crate::mesh::PolyMesh;
 use glam::DVec3;
 use std::collections::HashMap;
@@ -52,7 +52,13 @@ impl RefiningMesh {
     /// The unrefined layout.
     pub fn from_layout(layout: &LayoutInput, checked: &Checked) -> Self {
         let role = (0..checked.pinned.len() as u32)
-            .map(|v| if checked.pinned[v as usize] { Role::Fixed } else { Role::Surface(Owner::Corner(v)) })
+            .map(|v| {
+                if checked.pinned[v as usize] {
+                    Role::Fixed
+                } else {
+                    Role::Surface(Owner::Corner(v))
+                }
+            })
             .collect();
         Self {
             mesh: layout.mesh.clone(),
@@ -66,14 +72,23 @@ impl RefiningMesh {
     /// Arc-length parameter of vertex `v` on layout edge `r` whose path is `length` long.
     fn param_on(&self, checked: &Checked, r: u32, v: u32, length: f64) -> Option<f64> {
         match self.role[v as usize] {
-            Role::Line(s) if s == r && self.param[v as usize].is_finite() => Some(self.param[v as usize]),
+            Role::Line(s) if s == r && self.param[v as usize].is_finite() => {
+                Some(self.param[v as usize])
+            }
             _ => checked.end_param(r, v, length),
         }
     }
 
     /// Arc-length parameter of the midpoint of edge `a`–`b` on layout edge `r`: the mean of its
     /// ends' parameters when `r` is a line with a side path, else NaN.
-    pub fn midpoint_param(&self, checked: &Checked, r: u32, a: u32, b: u32, path_length: &dyn Fn(u32) -> Option<f64>) -> f64 {
+    pub fn midpoint_param(
+        &self,
+        checked: &Checked,
+        r: u32,
+        a: u32,
+        b: u32,
+        path_length: &dyn Fn(u32) -> Option<f64>,
+    ) -> f64 {
         let t = (|| {
             let len = path_length(r).filter(|_| checked.roots[r as usize].is_line())?;
             Some(0.5 * (self.param_on(checked, r, a, len)? + self.param_on(checked, r, b, len)?))
@@ -96,7 +111,8 @@ impl RefiningMesh {
         for (f, face) in mesh.faces().enumerate() {
             let froot = self.face_root[f];
             let n = face.len();
-            let centroid = face.iter().map(|&v| mesh.positions[v as usize]).sum::<DVec3>() / n as f64;
+            let centroid =
+                face.iter().map(|&v| mesh.positions[v as usize]).sum::<DVec3>() / n as f64;
             let c = positions.len() as u32;
             positions.push(centroid);
             role.push(Role::Surface(Owner::Face(froot)));
@@ -113,7 +129,11 @@ impl RefiningMesh {
                         Some(&r) => Role::Surface(Owner::Edge(r)),
                         None => Role::Surface(Owner::Face(froot)),
                     });
-                    param.push(self.edge_root.get(&k).map_or(f64::NAN, |&r| self.midpoint_param(checked, r, a, b, path_length)));
+                    param.push(
+                        self.edge_root.get(&k).map_or(f64::NAN, |&r| {
+                            self.midpoint_param(checked, r, a, b, path_length)
+                        }),
+                    );
                     if let Some(&r) = self.edge_root.get(&k) {
                         edge_root.insert(edge_key(a, m), r);
                         edge_root.insert(edge_key(m, b), r);
@@ -132,8 +152,12 @@ impl RefiningMesh {
 
     /// Edges on layout feature edges, smaller index first, sorted.
     pub fn feature_edges(&self, checked: &Checked) -> Vec<[u32; 2]> {
-        let mut out: Vec<[u32; 2]> =
-            self.edge_root.iter().filter(|(_, &r)| checked.roots[r as usize].feature).map(|(k, _)| *k).collect();
+        let mut out: Vec<[u32; 2]> = self
+            .edge_root
+            .iter()
+            .filter(|(_, &r)| checked.roots[r as usize].feature)
+            .map(|(k, _)| *k)
+            .collect();
         out.sort_unstable();
         out
     }

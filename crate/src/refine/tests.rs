@@ -1,7 +1,7 @@
 use super::*;
-use crate::metrics::hausdorff::hausdorff_distance;
 use crate::mesh::bvh::{closest_on_segment, Bvh};
 use crate::mesh::shapes;
+use crate::metrics::hausdorff::hausdorff_distance;
 use glam::{DMat3, DQuat};
 use std::collections::{HashMap, HashSet};
 
@@ -32,7 +32,8 @@ fn tris(mesh: &PolyMesh) -> Vec<[DVec3; 3]> {
 
 /// Distance of each point to the surface.
 fn surface_distances(surface: &TriMesh, points: &[DVec3]) -> Vec<f64> {
-    let bvh = Bvh::new((0..surface.num_triangles()).map(|t| surface.triangle_positions(t)).collect());
+    let bvh =
+        Bvh::new((0..surface.num_triangles()).map(|t| surface.triangle_positions(t)).collect());
     points.iter().map(|&q| bvh.closest(q).unwrap().dist2.sqrt()).collect()
 }
 
@@ -58,7 +59,12 @@ fn cube(k: u32) -> Cube {
 
 impl Cube {
     fn run(&self, with_faces: bool, options: &RefineOptions) -> Refined {
-        let input = LayoutInput { mesh: &self.layout, feature_edges: &self.layout_features, fixed: &self.fixed, side_paths: None };
+        let input = LayoutInput {
+            mesh: &self.layout,
+            feature_edges: &self.layout_features,
+            fixed: &self.fixed,
+            side_paths: None,
+        };
         let target = Target {
             surface: &self.surface,
             surface_features: &self.surface_features,
@@ -89,18 +95,24 @@ fn cube_layout_refines_onto_the_cube() {
                 for p in &r.mesh.positions {
                     for x in p.to_array() {
                         let t = (x + 1.0) / h;
-                        assert!((t - t.round()).abs() < 1e-9, "{p} not on the {h} lattice ({smoothing:?}, {levels})");
+                        assert!(
+                            (t - t.round()).abs() < 1e-9,
+                            "{p} not on the {h} lattice ({smoothing:?}, {levels})"
+                        );
                     }
                 }
                 // Feature vertices on cube edges: two coordinates at ±1.
                 for e in &r.feature_edges {
                     for &v in e {
                         let p = r.mesh.positions[v as usize];
-                        let on = p.to_array().iter().filter(|x| (x.abs() - 1.0).abs() < 1e-9).count();
+                        let on =
+                            p.to_array().iter().filter(|x| (x.abs() - 1.0).abs() < 1e-9).count();
                         assert!(on >= 2, "feature vertex {p} off the cube edges");
                     }
                 }
-                let reference: Vec<[DVec3; 3]> = (0..c.surface.num_triangles()).map(|t| c.surface.triangle_positions(t)).collect();
+                let reference: Vec<[DVec3; 3]> = (0..c.surface.num_triangles())
+                    .map(|t| c.surface.triangle_positions(t))
+                    .collect();
                 let d = hausdorff_distance(&tris(&r.mesh), &reference, 5_000).unwrap();
                 assert!(d < 1e-9, "hausdorff {d}");
             }
@@ -111,8 +123,17 @@ fn cube_layout_refines_onto_the_cube() {
 /// A planar [0,2]² layout: a pentagon and two triangles; surface = triangulated 8×8 grid scaled to [0,2]².
 fn pentagon_layout() -> (PolyMesh, TriMesh) {
     let p = |x: f64, y: f64| DVec3::new(x, y, 0.0);
-    let positions = vec![p(0.0, 0.0), p(2.0, 0.0), p(2.0, 1.0), p(1.0, 2.0), p(0.0, 1.0), p(0.0, 2.0), p(2.0, 2.0)];
-    let layout = PolyMesh::from_faces(positions, [vec![0u32, 1, 2, 3, 4], vec![4, 3, 5], vec![2, 6, 3]]);
+    let positions = vec![
+        p(0.0, 0.0),
+        p(2.0, 0.0),
+        p(2.0, 1.0),
+        p(1.0, 2.0),
+        p(0.0, 1.0),
+        p(0.0, 2.0),
+        p(2.0, 2.0),
+    ];
+    let layout =
+        PolyMesh::from_faces(positions, [vec![0u32, 1, 2, 3, 4], vec![4, 3, 5], vec![2, 6, 3]]);
     let mut grid = shapes::grid(8, 8);
     for q in &mut grid.positions {
         *q *= 0.25;
@@ -128,7 +149,9 @@ fn triangle_and_pentagon_become_all_quad() {
     let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
     let target = Target { surface: &surface, surface_features: &feats, triangle_face: None };
     for smoothing in [Smoothing::OneRing, Smoothing::Winslow] {
-        let r = refine(&input, &target, &RefineOptions { levels: 2, smoothing, ..Default::default() }).unwrap();
+        let r =
+            refine(&input, &target, &RefineOptions { levels: 2, smoothing, ..Default::default() })
+                .unwrap();
         assert_eq!(r.levels, 2);
         assert!(r.mesh.is_all_quad());
         assert_eq!(r.mesh.num_faces(), 11 * 4);
@@ -142,7 +165,14 @@ fn triangle_and_pentagon_become_all_quad() {
             }
         }
         for p in &r.mesh.positions {
-            assert!(p.z.abs() < 1e-12 && p.x > -1e-12 && p.x < 2.0 + 1e-12 && p.y > -1e-12 && p.y < 2.0 + 1e-12, "{p}");
+            assert!(
+                p.z.abs() < 1e-12
+                    && p.x > -1e-12
+                    && p.x < 2.0 + 1e-12
+                    && p.y > -1e-12
+                    && p.y < 2.0 + 1e-12,
+                "{p}"
+            );
         }
         for (e, n) in count {
             if n == 1 {
@@ -188,12 +218,17 @@ fn smoothing_keeps_a_planar_regular_grid() {
     let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
     let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
     for smoothing in [Smoothing::OneRing, Smoothing::Winslow] {
-        let r = refine(&input, &target, &RefineOptions { levels: 2, smoothing, ..Default::default() }).unwrap();
+        let r =
+            refine(&input, &target, &RefineOptions { levels: 2, smoothing, ..Default::default() })
+                .unwrap();
         assert_eq!(r.mesh.num_faces(), 16 * 16);
         let mut seen = HashSet::new();
         for p in &r.mesh.positions {
             let (i, j) = ((p.x * 4.0).round(), (p.y * 4.0).round());
-            assert!((p.x * 4.0 - i).abs() < 1e-12 && (p.y * 4.0 - j).abs() < 1e-12 && p.z == 0.0, "{p}");
+            assert!(
+                (p.x * 4.0 - i).abs() < 1e-12 && (p.y * 4.0 - j).abs() < 1e-12 && p.z == 0.0,
+                "{p}"
+            );
             assert!(seen.insert((i as i64, j as i64)));
         }
         assert_eq!(seen.len(), 17 * 17);
@@ -215,9 +250,17 @@ fn smoothing_evens_out_a_perturbed_grid() {
     let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
     let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
     for smoothing in [Smoothing::OneRing, Smoothing::Winslow] {
-        let opts = RefineOptions { levels: 2, smoothing_iterations: 200, smoothing, ..Default::default() };
+        let opts =
+            RefineOptions { levels: 2, smoothing_iterations: 200, smoothing, ..Default::default() };
         let r = refine(&input, &target, &opts).unwrap();
-        let worst = r.mesh.positions.iter().map(|p| (p.x * 4.0 - (p.x * 4.0).round()).abs().max((p.y * 4.0 - (p.y * 4.0).round()).abs())).fold(0.0, f64::max);
+        let worst = r
+            .mesh
+            .positions
+            .iter()
+            .map(|p| {
+                (p.x * 4.0 - (p.x * 4.0).round()).abs().max((p.y * 4.0 - (p.y * 4.0).round()).abs())
+            })
+            .fold(0.0, f64::max);
         assert!(worst < 0.02, "{smoothing:?}: worst lattice offset {worst} (×1/4)");
     }
 }
@@ -231,7 +274,11 @@ fn invariant_under_rigid_motion() {
     for p in &mut torus_surface.positions {
         let (theta, rho) = (p.y.atan2(p.x) + 0.011, (p.x * p.x + p.y * p.y).sqrt() - 2.0);
         let phi = p.z.atan2(rho) + 0.093;
-        *p = DVec3::new((2.0 + 0.7 * phi.cos()) * theta.cos(), (2.0 + 0.7 * phi.cos()) * theta.sin(), 0.7 * phi.sin());
+        *p = DVec3::new(
+            (2.0 + 0.7 * phi.cos()) * theta.cos(),
+            (2.0 + 0.7 * phi.cos()) * theta.sin(),
+            0.7 * phi.sin(),
+        );
     }
     let rot = DMat3::from_quat(DQuat::from_euler(glam::EulerRot::XYZ, 0.3, -1.1, 2.0));
     let shift = DVec3::new(3.0, -7.5, 0.25);
@@ -240,8 +287,10 @@ fn invariant_under_rigid_motion() {
     for smoothing in [Smoothing::OneRing, Smoothing::Winslow] {
         let opts = RefineOptions { levels: 2, smoothing, ..Default::default() };
         let run = |layout: &PolyMesh, surface: &TriMesh| {
-            let input = LayoutInput { mesh: layout, feature_edges: &[], fixed: &fixed, side_paths: None };
-            refine(&input, &Target { surface, surface_features: &[], triangle_face: None }, &opts).unwrap()
+            let input =
+                LayoutInput { mesh: layout, feature_edges: &[], fixed: &fixed, side_paths: None };
+            refine(&input, &Target { surface, surface_features: &[], triangle_face: None }, &opts)
+                .unwrap()
         };
         let a = run(&torus_layout, &torus_surface);
         let mut l2 = torus_layout.clone();
@@ -263,14 +312,23 @@ fn invariant_under_rigid_motion() {
 fn side_paths_are_followed() {
     // One quad whose bottom side follows a bent polyline on a larger plane.
     let p = |x: f64, y: f64| DVec3::new(x, y, 0.0);
-    let layout = PolyMesh::from_faces(vec![p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)], [[0u32, 1, 2, 3]]);
+    let layout = PolyMesh::from_faces(
+        vec![p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)],
+        [[0u32, 1, 2, 3]],
+    );
     let mut big = shapes::grid(4, 4);
     big.positions.iter_mut().for_each(|q| *q -= DVec3::new(1.5, 1.5, 0.0));
     let surface = big.triangulated().0;
     let bent = vec![p(0.0, 0.0), p(0.5, 0.25), p(1.0, 0.0)];
-    let paths = vec![vec![bent.clone(), vec![p(1.0, 0.0), p(1.0, 1.0)], vec![p(1.0, 1.0), p(0.0, 1.0)], vec![p(0.0, 1.0), p(0.0, 0.0)]]];
+    let paths = vec![vec![
+        bent.clone(),
+        vec![p(1.0, 0.0), p(1.0, 1.0)],
+        vec![p(1.0, 1.0), p(0.0, 1.0)],
+        vec![p(0.0, 1.0), p(0.0, 0.0)],
+    ]];
     let fixed = vec![false; 4];
-    let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: Some(&paths) };
+    let input =
+        LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: Some(&paths) };
     let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
     let r = refine(&input, &target, &RefineOptions { levels: 3, ..Default::default() }).unwrap();
     assert_eq!(r.mesh.num_faces(), 64);
@@ -279,7 +337,12 @@ fn side_paths_are_followed() {
         .mesh
         .positions
         .iter()
-        .filter(|&&q| closest_on_segment(q, bent[0], bent[1]).distance(q).min(closest_on_segment(q, bent[1], bent[2]).distance(q)) < 1e-12)
+        .filter(|&&q| {
+            closest_on_segment(q, bent[0], bent[1])
+                .distance(q)
+                .min(closest_on_segment(q, bent[1], bent[2]).distance(q))
+                < 1e-12
+        })
         .count();
     assert_eq!(on_bent, 9);
 }
@@ -287,34 +350,79 @@ fn side_paths_are_followed() {
 #[test]
 fn bad_input_is_an_error() {
     let c = cube(2);
-    let ok = LayoutInput { mesh: &c.layout, feature_edges: &c.layout_features, fixed: &c.fixed, side_paths: None };
-    let tgt = Target { surface: &c.surface, surface_features: &c.surface_features, triangle_face: None };
+    let ok = LayoutInput {
+        mesh: &c.layout,
+        feature_edges: &c.layout_features,
+        fixed: &c.fixed,
+        side_paths: None,
+    };
+    let tgt =
+        Target { surface: &c.surface, surface_features: &c.surface_features, triangle_face: None };
     let o = RefineOptions::default();
     let empty = PolyMesh::new();
-    assert_eq!(refine(&LayoutInput { mesh: &empty, fixed: &[], feature_edges: &[], ..ok }, &tgt, &o), Err(RefineError::EmptyLayout));
-    assert!(matches!(refine(&LayoutInput { fixed: &[true; 3], ..ok }, &tgt, &o), Err(RefineError::LengthMismatch { .. })));
+    assert_eq!(
+        refine(&LayoutInput { mesh: &empty, fixed: &[], feature_edges: &[], ..ok }, &tgt, &o),
+        Err(RefineError::EmptyLayout)
+    );
+    assert!(matches!(
+        refine(&LayoutInput { fixed: &[true; 3], ..ok }, &tgt, &o),
+        Err(RefineError::LengthMismatch { .. })
+    ));
     let oob = PolyMesh::from_faces(c.layout.positions.clone(), [[0u32, 1, 9]]);
-    assert!(matches!(refine(&LayoutInput { mesh: &oob, feature_edges: &[], ..ok }, &tgt, &o), Err(RefineError::IndexOutOfRange { index: 9, .. })));
+    assert!(matches!(
+        refine(&LayoutInput { mesh: &oob, feature_edges: &[], ..ok }, &tgt, &o),
+        Err(RefineError::IndexOutOfRange { index: 9, .. })
+    ));
     let two = PolyMesh::from_faces(c.layout.positions.clone(), [[0u32, 1]]);
-    assert!(matches!(refine(&LayoutInput { mesh: &two, feature_edges: &[], ..ok }, &tgt, &o), Err(RefineError::DegenerateFace { .. })));
+    assert!(matches!(
+        refine(&LayoutInput { mesh: &two, feature_edges: &[], ..ok }, &tgt, &o),
+        Err(RefineError::DegenerateFace { .. })
+    ));
     let rep = PolyMesh::from_faces(c.layout.positions.clone(), [[0u32, 1, 0, 2]]);
-    assert!(matches!(refine(&LayoutInput { mesh: &rep, feature_edges: &[], ..ok }, &tgt, &o), Err(RefineError::RepeatedVertex { .. })));
+    assert!(matches!(
+        refine(&LayoutInput { mesh: &rep, feature_edges: &[], ..ok }, &tgt, &o),
+        Err(RefineError::RepeatedVertex { .. })
+    ));
     let diag = [[0u32, 7]];
-    assert!(matches!(refine(&LayoutInput { feature_edges: &diag, ..ok }, &tgt, &o), Err(RefineError::NotALayoutEdge { .. })));
+    assert!(matches!(
+        refine(&LayoutInput { feature_edges: &diag, ..ok }, &tgt, &o),
+        Err(RefineError::NotALayoutEdge { .. })
+    ));
     let far = [[0u32, 70]];
-    assert!(matches!(refine(&LayoutInput { feature_edges: &far, ..ok }, &tgt, &o), Err(RefineError::IndexOutOfRange { .. })));
+    assert!(matches!(
+        refine(&LayoutInput { feature_edges: &far, ..ok }, &tgt, &o),
+        Err(RefineError::IndexOutOfRange { .. })
+    ));
     let paths: Vec<Vec<Vec<DVec3>>> = vec![vec![]; 2];
-    assert!(matches!(refine(&LayoutInput { side_paths: Some(&paths), ..ok }, &tgt, &o), Err(RefineError::LengthMismatch { .. })));
+    assert!(matches!(
+        refine(&LayoutInput { side_paths: Some(&paths), ..ok }, &tgt, &o),
+        Err(RefineError::LengthMismatch { .. })
+    ));
     let paths: Vec<Vec<Vec<DVec3>>> = vec![vec![vec![]; 4]; 6];
-    assert!(matches!(refine(&LayoutInput { side_paths: Some(&paths), ..ok }, &tgt, &o), Err(RefineError::EmptySidePath { .. })));
-    assert!(matches!(refine(&ok, &Target { triangle_face: Some(&[0, 1]), ..tgt }, &o), Err(RefineError::LengthMismatch { .. })));
+    assert!(matches!(
+        refine(&LayoutInput { side_paths: Some(&paths), ..ok }, &tgt, &o),
+        Err(RefineError::EmptySidePath { .. })
+    ));
+    assert!(matches!(
+        refine(&ok, &Target { triangle_face: Some(&[0, 1]), ..tgt }, &o),
+        Err(RefineError::LengthMismatch { .. })
+    ));
     let no_tris = TriMesh::default();
-    assert_eq!(refine(&ok, &Target { surface: &no_tris, ..tgt }, &o), Err(RefineError::EmptySurface));
+    assert_eq!(
+        refine(&ok, &Target { surface: &no_tris, ..tgt }, &o),
+        Err(RefineError::EmptySurface)
+    );
     let bad_feat = [[0u32, 100_000]];
-    assert!(matches!(refine(&ok, &Target { surface_features: &bad_feat, ..tgt }, &o), Err(RefineError::IndexOutOfRange { .. })));
+    assert!(matches!(
+        refine(&ok, &Target { surface_features: &bad_feat, ..tgt }, &o),
+        Err(RefineError::IndexOutOfRange { .. })
+    ));
     let mut nan = c.layout.clone();
     nan.positions[3].y = f64::NAN;
-    assert!(matches!(refine(&LayoutInput { mesh: &nan, ..ok }, &tgt, &o), Err(RefineError::NonFinite { .. })));
+    assert!(matches!(
+        refine(&LayoutInput { mesh: &nan, ..ok }, &tgt, &o),
+        Err(RefineError::NonFinite { .. })
+    ));
 }
 
 #[test]
@@ -331,7 +439,8 @@ fn triangle_face_restricts_the_projection() {
     swapped.triangle_face.iter_mut().for_each(|f| *f = if *f < 2 { 1 - *f } else { *f });
     let r = swapped.run(true, &opts);
     let (side0, side1) = (c.layout.face(0).to_vec(), c.layout.face(1).to_vec());
-    let centre = |m: &PolyMesh, f: &[u32]| f.iter().map(|&v| m.positions[v as usize]).sum::<DVec3>() / 4.0;
+    let centre =
+        |m: &PolyMesh, f: &[u32]| f.iter().map(|&v| m.positions[v as usize]).sum::<DVec3>() / 4.0;
     let (c0, c1) = (centre(&c.layout, &side0), centre(&c.layout, &side1));
     // Level-1 face point of layout face 0 is vertex 8 (corners first, then each face's point).
     let p = r.mesh.positions[8];
@@ -344,32 +453,64 @@ fn a_side_bent_past_a_half_turn_is_spread_by_arc_length() {
     // The bottom side follows three quarters of a circle below the quad: its chord midpoint is
     // nearest to the path's ends, where nearest-point projection piled the side's vertices.
     let p = |x: f64, y: f64| DVec3::new(x, y, 0.0);
-    let layout = PolyMesh::from_faces(vec![p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)], [[0u32, 1, 2, 3]]);
+    let layout = PolyMesh::from_faces(
+        vec![p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)],
+        [[0u32, 1, 2, 3]],
+    );
     let mut big = shapes::grid(8, 8);
     big.positions.iter_mut().for_each(|q| *q = 0.5 * *q - DVec3::new(1.5, 2.0, 0.0));
     let surface = big.triangulated().0;
     let (c, r0) = (p(0.5, -0.5), 0.5f64.sqrt());
     // From angle 135° (the point (0, 0)) anticlockwise through 270° (the bottom) to 405° (1, 0).
-    let arc: Vec<DVec3> = (0..=64).map(|i| {
-        let a = (135.0 + 270.0 * i as f64 / 64.0).to_radians();
-        c + r0 * DVec3::new(a.cos(), a.sin(), 0.0)
-    }).collect();
-    let arc = { let mut a = arc; a[0] = p(0.0, 0.0); *a.last_mut().unwrap() = p(1.0, 0.0); a };
-    let paths = vec![vec![arc.clone(), vec![p(1.0, 0.0), p(1.0, 1.0)], vec![p(1.0, 1.0), p(0.0, 1.0)], vec![p(0.0, 1.0), p(0.0, 0.0)]]];
+    let arc: Vec<DVec3> = (0..=64)
+        .map(|i| {
+            let a = (135.0 + 270.0 * i as f64 / 64.0).to_radians();
+            c + r0 * DVec3::new(a.cos(), a.sin(), 0.0)
+        })
+        .collect();
+    let arc = {
+        let mut a = arc;
+        a[0] = p(0.0, 0.0);
+        *a.last_mut().unwrap() = p(1.0, 0.0);
+        a
+    };
+    let paths = vec![vec![
+        arc.clone(),
+        vec![p(1.0, 0.0), p(1.0, 1.0)],
+        vec![p(1.0, 1.0), p(0.0, 1.0)],
+        vec![p(0.0, 1.0), p(0.0, 0.0)],
+    ]];
     let fixed = vec![false; 4];
-    let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: Some(&paths) };
+    let input =
+        LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: Some(&paths) };
     let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
     let r = refine(&input, &target, &RefineOptions { levels: 3, ..Default::default() }).unwrap();
     // Arc length of every refined vertex on the path: 9 of them, at k/8 of its length.
-    let cum: Vec<f64> = std::iter::once(0.0).chain(arc.windows(2).scan(0.0, |t, w| { *t += (w[1] - w[0]).length(); Some(*t) })).collect();
+    let cum: Vec<f64> = std::iter::once(0.0)
+        .chain(arc.windows(2).scan(0.0, |t, w| {
+            *t += (w[1] - w[0]).length();
+            Some(*t)
+        }))
+        .collect();
     let total = *cum.last().unwrap();
-    let mut ts: Vec<f64> = r.mesh.positions.iter().filter_map(|&q| {
-        (0..arc.len() - 1).find(|&j| closest_on_segment(q, arc[j], arc[j + 1]).distance(q) < 1e-12).map(|j| cum[j] + (q - arc[j]).length())
-    }).collect();
+    let mut ts: Vec<f64> = r
+        .mesh
+        .positions
+        .iter()
+        .filter_map(|&q| {
+            (0..arc.len() - 1)
+                .find(|&j| closest_on_segment(q, arc[j], arc[j + 1]).distance(q) < 1e-12)
+                .map(|j| cum[j] + (q - arc[j]).length())
+        })
+        .collect();
     ts.sort_by(f64::total_cmp);
     assert_eq!(ts.len(), 9);
     for (k, t) in ts.iter().enumerate() {
-        assert!((t / total - k as f64 / 8.0).abs() < 1e-9, "vertex {k} at {} of the path", t / total);
+        assert!(
+            (t / total - k as f64 / 8.0).abs() < 1e-9,
+            "vertex {k} at {} of the path",
+            t / total
+        );
     }
 }
 
@@ -377,19 +518,32 @@ fn a_side_bent_past_a_half_turn_is_spread_by_arc_length() {
 fn the_cap_leaves_its_faces_to_the_curved_sheets() {
     // One quad on a 60° strip of a cylinder (axis x): curved across, straight along the axis.
     let on = |x: f64, a: f64| DVec3::new(x, a.to_radians().cos(), a.to_radians().sin());
-    let layout = PolyMesh::from_faces(vec![on(0.0, 60.0), on(1.0, 60.0), on(1.0, 120.0), on(0.0, 120.0)], [[0u32, 1, 2, 3]]);
+    let layout = PolyMesh::from_faces(
+        vec![on(0.0, 60.0), on(1.0, 60.0), on(1.0, 120.0), on(0.0, 120.0)],
+        [[0u32, 1, 2, 3]],
+    );
     let n = 64;
-    let positions: Vec<DVec3> = (0..=n).flat_map(|j| (0..=n).map(move |i| on(i as f64 / n as f64, 60.0 + 60.0 * j as f64 / n as f64))).collect();
-    let quads: Vec<[u32; 4]> = (0..n).flat_map(|j| (0..n).map(move |i| {
-        let v = |i: u32, j: u32| j * (n + 1) + i;
-        [v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)]
-    })).collect();
+    let positions: Vec<DVec3> = (0..=n)
+        .flat_map(|j| {
+            (0..=n).map(move |i| on(i as f64 / n as f64, 60.0 + 60.0 * j as f64 / n as f64))
+        })
+        .collect();
+    let quads: Vec<[u32; 4]> = (0..n)
+        .flat_map(|j| {
+            (0..n).map(move |i| {
+                let v = |i: u32, j: u32| j * (n + 1) + i;
+                [v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)]
+            })
+        })
+        .collect();
     let surface = PolyMesh::from_faces(positions, quads).triangulated().0;
     let fixed = vec![true; 4];
     let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
     let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
     // Level 3 (64 faces) passes the cap of 40: level 2's 16 faces plus sheet splits.
-    let r = refine(&input, &target, &RefineOptions { levels: 8, max_faces: 40, ..Default::default() }).unwrap();
+    let r =
+        refine(&input, &target, &RefineOptions { levels: 8, max_faces: 40, ..Default::default() })
+            .unwrap();
     assert_eq!(r.levels, 2);
     assert!(r.sheet_rounds > 0 && r.mesh.is_all_quad());
     assert!(r.mesh.num_faces() > 16 && r.mesh.num_faces() <= 40, "{}", r.mesh.num_faces());
@@ -407,30 +561,57 @@ fn the_budget_the_rounds_leave_goes_to_smaller_sheets() {
     // curved sheets adds 16 and does not fit under the cap of 90, and B's sheets (4 faces
     // each) deviate less than half as much, so the deviation rounds stop at 80 faces. The
     // leftover phase gives the rest to B.
-    let on = |r: f64, x: f64, a: f64, y0: f64| DVec3::new(x, y0 + r * a.to_radians().cos(), r * a.to_radians().sin());
+    let on = |r: f64, x: f64, a: f64, y0: f64| {
+        DVec3::new(x, y0 + r * a.to_radians().cos(), r * a.to_radians().sin())
+    };
     let strip = |r: f64, len: f64, y0: f64, n: u32| -> TriMesh {
-        let positions: Vec<DVec3> = (0..=n).flat_map(|j| (0..=n).map(move |i| on(r, len * i as f64 / n as f64, 60.0 + 60.0 * j as f64 / n as f64, y0))).collect();
-        let quads: Vec<[u32; 4]> = (0..n).flat_map(|j| (0..n).map(move |i| {
-            let v = |i: u32, j: u32| j * (n + 1) + i;
-            [v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)]
-        })).collect();
+        let positions: Vec<DVec3> = (0..=n)
+            .flat_map(|j| {
+                (0..=n).map(move |i| {
+                    on(r, len * i as f64 / n as f64, 60.0 + 60.0 * j as f64 / n as f64, y0)
+                })
+            })
+            .collect();
+        let quads: Vec<[u32; 4]> = (0..n)
+            .flat_map(|j| {
+                (0..n).map(move |i| {
+                    let v = |i: u32, j: u32| j * (n + 1) + i;
+                    [v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)]
+                })
+            })
+            .collect();
         PolyMesh::from_faces(positions, quads).triangulated().0
     };
     let (a, b) = (strip(1.0, 4.0, 0.0, 64), strip(0.2, 1.0, 5.0, 64));
     let offset = a.positions.len() as u32;
     let surface = TriMesh {
         positions: a.positions.iter().chain(&b.positions).copied().collect(),
-        triangles: a.triangles.iter().copied().chain(b.triangles.iter().map(|t| t.map(|v| v + offset))).collect(),
+        triangles: a
+            .triangles
+            .iter()
+            .copied()
+            .chain(b.triangles.iter().map(|t| t.map(|v| v + offset)))
+            .collect(),
     };
-    let mut corners: Vec<DVec3> = (0..=4).flat_map(|i| [on(1.0, i as f64, 60.0, 0.0), on(1.0, i as f64, 120.0, 0.0)]).collect();
-    corners.extend([on(0.2, 0.0, 60.0, 5.0), on(0.2, 1.0, 60.0, 5.0), on(0.2, 1.0, 120.0, 5.0), on(0.2, 0.0, 120.0, 5.0)]);
-    let mut faces: Vec<[u32; 4]> = (0..4).map(|i| [2 * i, 2 * i + 2, 2 * i + 3, 2 * i + 1]).collect();
+    let mut corners: Vec<DVec3> = (0..=4)
+        .flat_map(|i| [on(1.0, i as f64, 60.0, 0.0), on(1.0, i as f64, 120.0, 0.0)])
+        .collect();
+    corners.extend([
+        on(0.2, 0.0, 60.0, 5.0),
+        on(0.2, 1.0, 60.0, 5.0),
+        on(0.2, 1.0, 120.0, 5.0),
+        on(0.2, 0.0, 120.0, 5.0),
+    ]);
+    let mut faces: Vec<[u32; 4]> =
+        (0..4).map(|i| [2 * i, 2 * i + 2, 2 * i + 3, 2 * i + 1]).collect();
     faces.push([10, 11, 12, 13]);
     let layout = PolyMesh::from_faces(corners, faces);
     let fixed = vec![true; layout.num_vertices()];
     let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
     let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
-    let r = refine(&input, &target, &RefineOptions { levels: 8, max_faces: 90, ..Default::default() }).unwrap();
+    let r =
+        refine(&input, &target, &RefineOptions { levels: 8, max_faces: 90, ..Default::default() })
+            .unwrap();
     assert_eq!(r.levels, 2);
     assert!(r.mesh.is_all_quad());
     assert!(r.mesh.num_faces() > 80 && r.mesh.num_faces() <= 90, "{} faces", r.mesh.num_faces());
@@ -448,7 +629,8 @@ fn side_path_staircase_is_smoothed_on_the_surface() {
         let a = 0.3 + wobble;
         DVec3::new(0.1 * i as f64, a.cos(), a.sin())
     };
-    let pts: Vec<DVec3> = (0..=40).map(|i| point(i, if i % 2 == 0 { 0.05 } else { -0.05 })).collect();
+    let pts: Vec<DVec3> =
+        (0..=40).map(|i| point(i, if i % 2 == 0 { 0.05 } else { -0.05 })).collect();
     let segs: Vec<[DVec3; 2]> = pts.windows(2).map(|w| [w[0], w[1]]).collect();
     let out = project::smoothed_path(&segs, |_| false, on_cylinder);
     assert_eq!(out.len(), segs.len());
@@ -482,25 +664,67 @@ fn interior_side_paths_are_smoothed_and_feature_sides_kept() {
     // Two quads side by side; the shared side x = 1 follows a staircase (x alternating 1 ± 0.02,
     // a cluster boundary along triangle edges).
     let p = |x: f64, y: f64| DVec3::new(x, y, 0.0);
-    let layout = PolyMesh::from_faces(vec![p(0.0, 0.0), p(1.0, 0.0), p(2.0, 0.0), p(0.0, 1.0), p(1.0, 1.0), p(2.0, 1.0)], [[0u32, 1, 4, 3], [1, 2, 5, 4]]);
+    let layout = PolyMesh::from_faces(
+        vec![p(0.0, 0.0), p(1.0, 0.0), p(2.0, 0.0), p(0.0, 1.0), p(1.0, 1.0), p(2.0, 1.0)],
+        [[0u32, 1, 4, 3], [1, 2, 5, 4]],
+    );
     let mut big = shapes::grid(4, 4);
     big.positions.iter_mut().for_each(|q| *q = DVec3::new(q.x * 1.5 - 1.0, q.y * 1.5 - 1.0, 0.0));
     let surface = big.triangulated().0;
-    let stair: Vec<DVec3> = (0..=20).map(|i| p(if i == 0 || i == 20 { 1.0 } else if i % 2 == 0 { 1.02 } else { 0.98 }, i as f64 / 20.0)).collect();
+    let stair: Vec<DVec3> = (0..=20)
+        .map(|i| {
+            p(
+                if i == 0 || i == 20 {
+                    1.0
+                } else if i % 2 == 0 {
+                    1.02
+                } else {
+                    0.98
+                },
+                i as f64 / 20.0,
+            )
+        })
+        .collect();
     let back: Vec<DVec3> = stair.iter().rev().copied().collect();
     let line = |a: DVec3, b: DVec3| vec![a, b];
     let paths = vec![
-        vec![line(p(0.0, 0.0), p(1.0, 0.0)), stair.clone(), line(p(1.0, 1.0), p(0.0, 1.0)), line(p(0.0, 1.0), p(0.0, 0.0))],
-        vec![line(p(1.0, 0.0), p(2.0, 0.0)), line(p(2.0, 0.0), p(2.0, 1.0)), line(p(2.0, 1.0), p(1.0, 1.0)), back],
+        vec![
+            line(p(0.0, 0.0), p(1.0, 0.0)),
+            stair.clone(),
+            line(p(1.0, 1.0), p(0.0, 1.0)),
+            line(p(0.0, 1.0), p(0.0, 0.0)),
+        ],
+        vec![
+            line(p(1.0, 0.0), p(2.0, 0.0)),
+            line(p(2.0, 0.0), p(2.0, 1.0)),
+            line(p(2.0, 1.0), p(1.0, 1.0)),
+            back,
+        ],
     ];
     let fixed = vec![false; 6];
     let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
-    let on_stair = |q: DVec3| stair.windows(2).map(|w| closest_on_segment(q, w[0], w[1]).distance(q)).fold(f64::INFINITY, f64::min);
+    let on_stair = |q: DVec3| {
+        stair
+            .windows(2)
+            .map(|w| closest_on_segment(q, w[0], w[1]).distance(q))
+            .fold(f64::INFINITY, f64::min)
+    };
     let side_vertices = |features: &[[u32; 2]]| {
-        let input = LayoutInput { mesh: &layout, feature_edges: features, fixed: &fixed, side_paths: Some(&paths) };
-        let r = refine(&input, &target, &RefineOptions { levels: 3, ..Default::default() }).unwrap();
+        let input = LayoutInput {
+            mesh: &layout,
+            feature_edges: features,
+            fixed: &fixed,
+            side_paths: Some(&paths),
+        };
+        let r =
+            refine(&input, &target, &RefineOptions { levels: 3, ..Default::default() }).unwrap();
         // The refined vertices of the shared side: x near 1, strictly between its ends.
-        r.mesh.positions.iter().copied().filter(|q| (q.x - 1.0).abs() < 0.03 && q.y > 1e-9 && q.y < 1.0 - 1e-9).collect::<Vec<_>>()
+        r.mesh
+            .positions
+            .iter()
+            .copied()
+            .filter(|q| (q.x - 1.0).abs() < 0.03 && q.y > 1e-9 && q.y < 1.0 - 1e-9)
+            .collect::<Vec<_>>()
     };
     let smooth = side_vertices(&[]);
     assert_eq!(smooth.len(), 7);
@@ -512,7 +736,10 @@ fn interior_side_paths_are_smoothed_and_feature_sides_kept() {
     for q in &kept {
         assert!(on_stair(*q) < 1e-12, "feature side vertex {q} left its path");
     }
-    assert!(kept.iter().any(|q| (q.x - 1.0).abs() > 0.005), "the feature side follows the staircase");
+    assert!(
+        kept.iter().any(|q| (q.x - 1.0).abs() > 0.005),
+        "the feature side follows the staircase"
+    );
 }
 
 /// A thin plate over [0, 1] × [−1, 1], open along x = 0, thickness 2·c·(1 − x)(1 − y²): its two
@@ -554,7 +781,13 @@ fn thin_plate(n: usize, c: f64) -> (TriMesh, impl Fn(usize, usize, bool) -> u32)
             }
         }
     }
-    let at = move |i: usize, j: usize, on_top: bool| if on_top { top[j * (nx + 1) + i] } else { bottom[j * (nx + 1) + i] };
+    let at = move |i: usize, j: usize, on_top: bool| {
+        if on_top {
+            top[j * (nx + 1) + i]
+        } else {
+            bottom[j * (nx + 1) + i]
+        }
+    };
     (TriMesh { positions, triangles }, at)
 }
 
@@ -567,7 +800,10 @@ fn a_chart_wrapping_a_thin_plate_is_spread_over_all_of_it() {
     let (surface, at) = thin_plate(n, 0.05);
     let corners = [(n / 2, true), (3 * n / 2, true), (3 * n / 2, false), (n / 2, false)];
     let corner_ids: Vec<u32> = corners.iter().map(|&(j, t)| at(0, j, t)).collect();
-    let layout = PolyMesh::from_faces(corner_ids.iter().map(|&v| surface.positions[v as usize]).collect(), [[0u32, 1, 2, 3]]);
+    let layout = PolyMesh::from_faces(
+        corner_ids.iter().map(|&v| surface.positions[v as usize]).collect(),
+        [[0u32, 1, 2, 3]],
+    );
     // Side paths along the open edge, round the ends through the rim points (0, ±1, 0).
     let edge_path = |from: (usize, bool), to: (usize, bool)| -> Vec<DVec3> {
         let walk = |a: usize, b: usize, t: bool| -> Vec<DVec3> {
@@ -582,13 +818,19 @@ fn a_chart_wrapping_a_thin_plate_is_spread_over_all_of_it() {
         path.extend(walk(end, to.0, to.1).into_iter().skip(1));
         path
     };
-    let paths = vec![(0..4).map(|k| edge_path(corners[k], corners[(k + 1) % 4])).collect::<Vec<_>>()];
+    let paths =
+        vec![(0..4).map(|k| edge_path(corners[k], corners[(k + 1) % 4])).collect::<Vec<_>>()];
     let fixed = vec![true; 4];
-    let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: Some(&paths) };
+    let input =
+        LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: Some(&paths) };
     let triangle_face = vec![0u32; surface.triangles.len()];
-    let target = Target { surface: &surface, surface_features: &[], triangle_face: Some(&triangle_face) };
-    let area = |t: &[[DVec3; 3]]| t.iter().map(|t| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length()).sum::<f64>();
-    let surface_tris: Vec<[DVec3; 3]> = (0..surface.num_triangles()).map(|t| surface.triangle_positions(t)).collect();
+    let target =
+        Target { surface: &surface, surface_features: &[], triangle_face: Some(&triangle_face) };
+    let area = |t: &[[DVec3; 3]]| {
+        t.iter().map(|t| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length()).sum::<f64>()
+    };
+    let surface_tris: Vec<[DVec3; 3]> =
+        (0..surface.num_triangles()).map(|t| surface.triangle_positions(t)).collect();
     let r = refine(&input, &target, &RefineOptions::default()).unwrap();
     assert_eq!(r.unfolded_charts, 1);
     assert_eq!(r.mesh.num_faces(), 64);
@@ -598,7 +840,8 @@ fn a_chart_wrapping_a_thin_plate_is_spread_over_all_of_it() {
     // On the surface, not only near it.
     assert!(surface_distances(&surface, &r.mesh.positions).iter().all(|&x| x < 1e-9));
     // Finer grids reach the rim's corners (0.45 of the diagonal away without the repair).
-    let fine = refine(&input, &target, &RefineOptions { levels: 5, ..RefineOptions::default() }).unwrap();
+    let fine =
+        refine(&input, &target, &RefineOptions { levels: 5, ..RefineOptions::default() }).unwrap();
     let d = hausdorff_distance(&tris(&fine.mesh), &surface_tris, 20_000).unwrap();
     assert!(d < 0.03, "Hausdorff {d}");
 }

@@ -36,7 +36,11 @@ const MAX_CG_ROUNDS: usize = 5000;
 /// Re-places the interior vertices of the folded charts of `work` (see the module docs) and
 /// returns how many charts it re-placed. `layout` is the unrefined layout, whose face `f` is the
 /// chart of the refined faces with `face_root == f`.
-pub(super) fn unfold_folded_charts(work: &mut RefiningMesh, target: &Target, layout: &PolyMesh) -> usize {
+pub(super) fn unfold_folded_charts(
+    work: &mut RefiningMesh,
+    target: &Target,
+    layout: &PolyMesh,
+) -> usize {
     let Some(triangle_face) = target.triangle_face else { return 0 };
     let charts = layout.num_faces();
     let surface = target.surface;
@@ -45,7 +49,8 @@ pub(super) fn unfold_folded_charts(work: &mut RefiningMesh, target: &Target, lay
     for (t, &f) in triangle_face.iter().enumerate() {
         if let Some(list) = triangles.get_mut(f as usize) {
             list.push(surface.triangles[t]);
-            surface_area[f as usize] += fan_area(&surface.triangles[t][..], &|v| surface.positions[v as usize]);
+            surface_area[f as usize] +=
+                fan_area(&surface.triangles[t][..], &|v| surface.positions[v as usize]);
         }
     }
     let mut patches: Vec<Vec<usize>> = vec![Vec::new(); charts];
@@ -56,16 +61,24 @@ pub(super) fn unfold_folded_charts(work: &mut RefiningMesh, target: &Target, lay
         patches[root].push(f);
         patch_area[root] += fan_area(face, &at);
     }
-    let folded: Vec<usize> =
-        (0..charts).filter(|&f| surface_area[f] > 0.0 && patch_area[f] < MIN_COVER * surface_area[f]).collect();
+    let folded: Vec<usize> = (0..charts)
+        .filter(|&f| surface_area[f] > 0.0 && patch_area[f] < MIN_COVER * surface_area[f])
+        .collect();
     let moves: Vec<Vec<(u32, DVec3)>> = folded
         .par_iter()
         .filter_map(|&f| {
             let faces: Vec<&[u32]> = patches[f].iter().map(|&g| work.mesh.face(g)).collect();
-            let moved = unfolded_interior(&faces, &work.mesh.positions, &triangles[f], surface, layout.face(f))?;
+            let moved = unfolded_interior(
+                &faces,
+                &work.mesh.positions,
+                &triangles[f],
+                surface,
+                layout.face(f),
+            )?;
             // Keep the new placement only where it covers more of the chart than the old one.
             let moved_at: HashMap<u32, DVec3> = moved.iter().copied().collect();
-            let new_at = |v: u32| moved_at.get(&v).copied().unwrap_or(work.mesh.positions[v as usize]);
+            let new_at =
+                |v: u32| moved_at.get(&v).copied().unwrap_or(work.mesh.positions[v as usize]);
             let new_area: f64 = faces.iter().map(|face| fan_area(face, &new_at)).sum();
             (new_area > patch_area[f]).then_some(moved)
         })
@@ -79,7 +92,9 @@ pub(super) fn unfold_folded_charts(work: &mut RefiningMesh, target: &Target, lay
 /// Area of a polygon as the fan of triangles from its first vertex.
 fn fan_area(face: &[u32], at: &dyn Fn(u32) -> DVec3) -> f64 {
     let p0 = at(face[0]);
-    (1..face.len().saturating_sub(1)).map(|i| 0.5 * (at(face[i]) - p0).cross(at(face[i + 1]) - p0).length()).sum()
+    (1..face.len().saturating_sub(1))
+        .map(|i| 0.5 * (at(face[i]) - p0).cross(at(face[i + 1]) - p0).length())
+        .sum()
 }
 
 /// New positions of the interior vertices of one refined chart (`faces`, indices into
@@ -97,15 +112,19 @@ fn unfolded_interior(
     let patch_at = |v: u32| positions[v as usize];
     let surface_at = |v: u32| surface.positions[v as usize];
     // The corners are vertices of the refined chart; on the surface, the nearest boundary vertices.
-    let patch_corners: Vec<usize> =
-        corners.iter().map(|c| patch.boundary.iter().position(|&l| patch.vertices[l as usize] == *c)).collect::<Option<_>>()?;
+    let patch_corners: Vec<usize> = corners
+        .iter()
+        .map(|c| patch.boundary.iter().position(|&l| patch.vertices[l as usize] == *c))
+        .collect::<Option<_>>()?;
     let region_corners: Vec<usize> = corners
         .iter()
         .map(|&c| {
             let p = positions[c as usize];
             (0..region.boundary.len())
                 .min_by(|&a, &b| {
-                    let d = |i: usize| surface_at(region.vertices[region.boundary[i] as usize]).distance_squared(p);
+                    let d = |i: usize| {
+                        surface_at(region.vertices[region.boundary[i] as usize]).distance_squared(p)
+                    };
                     d(a).total_cmp(&d(b))
                 })
                 .unwrap_or(0)
@@ -121,8 +140,9 @@ fn unfolded_interior(
     let mut free = vec![true; patch.vertices.len()];
     patch.boundary.iter().for_each(|&l| free[l as usize] = false);
     let mut uv = patch_uv;
-    let mut xyz: Vec<DVec3> =
-        (0..uv.len()).map(|l| if free[l] { lift(uv[l]) } else { patch_at(patch.vertices[l]) }).collect();
+    let mut xyz: Vec<DVec3> = (0..uv.len())
+        .map(|l| if free[l] { lift(uv[l]) } else { patch_at(patch.vertices[l]) })
+        .collect();
     // The Tutte map of the surface crowds the parts of the chart far from its sides (a fin's
     // tip) into a corner of the polygon. Relaxing the grid in the polygon with weights of
     // surface length over polygon length moves it towards even edge lengths on the surface:
@@ -143,7 +163,11 @@ fn unfolded_interior(
                         weights += w;
                     }
                 }
-                if weights > 0.0 { uv[l].lerp(sum / weights, 0.5) } else { uv[l] }
+                if weights > 0.0 {
+                    uv[l].lerp(sum / weights, 0.5)
+                } else {
+                    uv[l]
+                }
             })
             .collect();
         uv = next;
@@ -188,7 +212,8 @@ impl Disk {
             return None;
         }
         let boundary = loops[0].iter().map(|&h| he.tail(h).0).collect();
-        let neighbours = he.vertices().map(|v| he.vertex_neighbors(v).map(|w| w.0).collect()).collect();
+        let neighbours =
+            he.vertices().map(|v| he.vertex_neighbors(v).map(|w| w.0).collect()).collect();
         Some(Self { vertices, neighbours, boundary })
     }
 
@@ -213,8 +238,9 @@ impl Disk {
                 return None;
             }
         }
-        let polygon: Vec<DVec2> =
-            (0..n).map(|k| DVec2::from_angle(std::f64::consts::TAU * k as f64 / n as f64)).collect();
+        let polygon: Vec<DVec2> = (0..n)
+            .map(|k| DVec2::from_angle(std::f64::consts::TAU * k as f64 / n as f64))
+            .collect();
         let mut uv = vec![DVec2::ZERO; self.vertices.len()];
         let mut fixed = vec![false; self.vertices.len()];
         for k in 0..n {
@@ -234,7 +260,8 @@ impl Disk {
             }
         }
         for axis in 0..2 {
-            let values = harmonic(&self.neighbours, &fixed, &uv.iter().map(|p| p[axis]).collect::<Vec<_>>());
+            let values =
+                harmonic(&self.neighbours, &fixed, &uv.iter().map(|p| p[axis]).collect::<Vec<_>>());
             for (p, x) in uv.iter_mut().zip(values) {
                 p[axis] = x;
             }
@@ -255,12 +282,27 @@ fn harmonic(neighbours: &[Vec<u32>], fixed: &[bool], values: &[f64]) -> Vec<f64>
             out[i] = if fixed[i] {
                 0.0
             } else {
-                degree[i] * x[i] - neighbours[i].iter().filter(|&&j| !fixed[j as usize]).map(|&j| x[j as usize]).sum::<f64>()
+                degree[i] * x[i]
+                    - neighbours[i]
+                        .iter()
+                        .filter(|&&j| !fixed[j as usize])
+                        .map(|&j| x[j as usize])
+                        .sum::<f64>()
             };
         }
     };
     let b: Vec<f64> = (0..n)
-        .map(|i| if fixed[i] { 0.0 } else { neighbours[i].iter().filter(|&&j| fixed[j as usize]).map(|&j| values[j as usize]).sum() })
+        .map(|i| {
+            if fixed[i] {
+                0.0
+            } else {
+                neighbours[i]
+                    .iter()
+                    .filter(|&&j| fixed[j as usize])
+                    .map(|&j| values[j as usize])
+                    .sum()
+            }
+        })
         .collect();
     for i in 0..n {
         if !fixed[i] {
@@ -311,8 +353,13 @@ struct PlanarLocator {
 impl PlanarLocator {
     /// The `triangles` of `disk` at their embedded positions `uv`.
     fn new(disk: &Disk, uv: &[DVec2], triangles: &[[u32; 3]]) -> Self {
-        let local: HashMap<u32, u32> = disk.vertices.iter().enumerate().map(|(l, &v)| (v, l as u32)).collect();
-        Self { tree: Bvh::new(triangles.iter().map(|t| t.map(|v| uv[local[&v] as usize].extend(0.0))).collect()) }
+        let local: HashMap<u32, u32> =
+            disk.vertices.iter().enumerate().map(|(l, &v)| (v, l as u32)).collect();
+        Self {
+            tree: Bvh::new(
+                triangles.iter().map(|t| t.map(|v| uv[local[&v] as usize].extend(0.0))).collect(),
+            ),
+        }
     }
 
     /// The triangle nearest `q` (containing it, unless rounding put it outside every one) and

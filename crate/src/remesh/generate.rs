@@ -45,7 +45,12 @@ pub struct Models {
 
 impl Models {
     /// Loads both files (strict key and shape check against `cfg` before any tensor is read).
-    pub fn load(cfg: &NetsConfig, vae: &Path, sit: &Path, ctx: &Ctx) -> Result<Self, GenerateError> {
+    pub fn load(
+        cfg: &NetsConfig,
+        vae: &Path,
+        sit: &Path,
+        ctx: &Ctx,
+    ) -> Result<Self, GenerateError> {
         let open = |p: &Path| {
             std::fs::File::open(p)
                 .map(std::io::BufReader::new)
@@ -72,8 +77,16 @@ pub fn generate(
     inputs: &NetInputs,
     options: &GenerateOptions,
 ) -> Result<(NetFields, SolveStats), GenerateError> {
-    let g = run_pipeline(ctx, &models.vae, &models.sit, &inputs.points, &inputs.normals, &inputs.queries, options)
-        .map_err(|source| GenerateError::Nets { context: "generation".into(), source })?;
+    let g = run_pipeline(
+        ctx,
+        &models.vae,
+        &models.sit,
+        &inputs.points,
+        &inputs.normals,
+        &inputs.queries,
+        options,
+    )
+    .map_err(|source| GenerateError::Nets { context: "generation".into(), source })?;
     let fields = g
         .fields
         .into_iter()

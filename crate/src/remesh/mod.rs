@@ -35,10 +35,10 @@ use glam::{DMat3, DVec3};
 use rand::{rngs::StdRng, Rng, SeedableRng};
 use serde::Serialize;
 
-use crate::io::npz::Array;
-use crate::extract::{ExtractError, FileFields};
-use crate::mesh::{symmetric_eigen, TriMesh};
 use crate::discretize::{discretize, DiscretizeError, DiscretizeOptions};
+use crate::extract::{ExtractError, FileFields};
+use crate::io::npz::Array;
+use crate::mesh::{symmetric_eigen, TriMesh};
 
 /// Why a mesh could not be turned into network inputs or fields back into a field file.
 #[derive(Debug, thiserror::Error)]
@@ -78,7 +78,13 @@ pub struct PrepareOptions {
 
 impl Default for PrepareOptions {
     fn default() -> Self {
-        Self { samples: 50_000, sample_seed: 0, pca_points: 16_384, pca_seed: 0, discretize: DiscretizeOptions::default() }
+        Self {
+            samples: 50_000,
+            sample_seed: 0,
+            pca_points: 16_384,
+            pca_seed: 0,
+            discretize: DiscretizeOptions::default(),
+        }
     }
 }
 
@@ -117,8 +123,9 @@ impl Frame {
         // Indices drawn as u64, not usize: a usize range draws 32-bit numbers on wasm32 and
         // 64-bit ones natively, and the browser must pick the same subset as the CLI.
         let n = points.len() as u64;
-        let subset: Vec<DVec3> =
-            (0..pca_points.max(1)).map(|_| (points[rng.gen_range(0..n) as usize] - centre) / scale).collect();
+        let subset: Vec<DVec3> = (0..pca_points.max(1))
+            .map(|_| (points[rng.gen_range(0..n) as usize] - centre) / scale)
+            .collect();
         Ok(Self { centre, scale, pca: pca_matrix(&subset) })
     }
 
@@ -180,7 +187,11 @@ pub fn pca_matrix(points: &[DVec3]) -> DMat3 {
 /// `n` surface points drawn with probability proportional to triangle area, uniform inside each
 /// triangle (trimesh's rule: two uniforms, reflected when they sum past 1), with the unit normal
 /// of the triangle each lies on.
-pub fn sample_surface(mesh: &TriMesh, n: usize, seed: u64) -> Result<(Vec<DVec3>, Vec<DVec3>), RemeshError> {
+pub fn sample_surface(
+    mesh: &TriMesh,
+    n: usize,
+    seed: u64,
+) -> Result<(Vec<DVec3>, Vec<DVec3>), RemeshError> {
     let mut cumulative = Vec::with_capacity(mesh.triangles.len());
     let mut total = 0.0;
     for t in &mesh.triangles {
@@ -251,9 +262,15 @@ pub type NetFields = BTreeMap<String, (usize, Vec<f32>)>;
 
 /// The published `extract_mesh` arrays for `rows` query points: `cdf`, `dcdf` as [rows], `offset`,
 /// `offsetc` mapped back to the mesh frame as [rows, 3], and `invT` [3, 4].
-pub fn field_arrays(frame: &Frame, fields: &NetFields, rows: usize) -> Result<BTreeMap<&'static str, Array>, RemeshError> {
+pub fn field_arrays(
+    frame: &Frame,
+    fields: &NetFields,
+    rows: usize,
+) -> Result<BTreeMap<&'static str, Array>, RemeshError> {
     let get = |name: &'static str, width: usize| -> Result<&Vec<f32>, RemeshError> {
-        let (w, data) = fields.get(name).ok_or_else(|| RemeshError::Fields(format!("no `{name}` among the outputs")))?;
+        let (w, data) = fields
+            .get(name)
+            .ok_or_else(|| RemeshError::Fields(format!("no `{name}` among the outputs")))?;
         if *w != width || data.len() != rows * width {
             return Err(RemeshError::Fields(format!(
                 "`{name}` has {} values of width {w}, expected {rows} rows of width {width}",
@@ -274,27 +291,42 @@ pub fn field_arrays(frame: &Frame, fields: &NetFields, rows: usize) -> Result<BT
         let d = get(name, 3)?;
         let data = d
             .chunks_exact(3)
-            .flat_map(|r| frame.offset_from_net(DVec3::new(r[0] as f64, r[1] as f64, r[2] as f64)).to_array())
+            .flat_map(|r| {
+                frame.offset_from_net(DVec3::new(r[0] as f64, r[1] as f64, r[2] as f64)).to_array()
+            })
             .collect();
         out.insert(name, Array { shape: vec![rows, 3], data });
     }
-    out.insert("invT", Array { shape: vec![3, 4], data: frame.inv_t().iter().flatten().copied().collect() });
+    out.insert(
+        "invT",
+        Array { shape: vec![3, 4], data: frame.inv_t().iter().flatten().copied().collect() },
+    );
     Ok(out)
 }
 
 /// The fields as the extraction stage reads them, for the faces of `surface`.
-pub fn field_source(frame: &Frame, fields: &NetFields, surface: &TriMesh) -> Result<FileFields, RemeshError> {
+pub fn field_source(
+    frame: &Frame,
+    fields: &NetFields,
+    surface: &TriMesh,
+) -> Result<FileFields, RemeshError> {
     let arrays = field_arrays(frame, fields, surface.num_triangles())?;
     Ok(FileFields::from_arrays(|k| arrays.get(k), surface.num_triangles(), surface.num_vertices())?)
 }
 
 /// The fields as a safetensors file (float32; keys cdf, dcdf, offset, offsetc, invT), readable by
 /// `squadgen extract --fields` and the browser's `Mesh.extract`.
-pub fn field_safetensors(frame: &Frame, fields: &NetFields, rows: usize) -> Result<Vec<u8>, RemeshError> {
+pub fn field_safetensors(
+    frame: &Frame,
+    fields: &NetFields,
+    rows: usize,
+) -> Result<Vec<u8>, RemeshError> {
     let arrays = field_arrays(frame, fields, rows)?;
     let bytes: Vec<(&str, Vec<usize>, Vec<u8>)> = arrays
         .iter()
-        .map(|(k, a)| (*k, a.shape.clone(), a.data.iter().flat_map(|&v| (v as f32).to_le_bytes()).collect()))
+        .map(|(k, a)| {
+            (*k, a.shape.clone(), a.data.iter().flat_map(|&v| (v as f32).to_le_bytes()).collect())
+        })
         .collect();
     let views: Vec<(&str, safetensors::tensor::TensorView<'_>)> = bytes
         .iter()
@@ -304,7 +336,8 @@ pub fn field_safetensors(frame: &Frame, fields: &NetFields, rows: usize) -> Resu
                 .map_err(|e| RemeshError::Fields(format!("`{k}`: {e:?}")))
         })
         .collect::<Result<_, _>>()?;
-    safetensors::serialize(views, &None).map_err(|e| RemeshError::Fields(format!("safetensors: {e:?}")))
+    safetensors::serialize(views, &None)
+        .map_err(|e| RemeshError::Fields(format!("safetensors: {e:?}")))
 }
 
 /// A short, reproducible summary of generated fields (per field: count, mean, mean |v|, min, max,
@@ -338,7 +371,12 @@ pub fn summarize_fields(fields: &NetFields) -> BTreeMap<String, FieldSummary> {
                 mean_abs: d.iter().map(|&v| (v as f64).abs()).sum::<f64>() / n,
                 min: d.iter().map(|&v| v as f64).fold(f64::INFINITY, f64::min),
                 max: d.iter().map(|&v| v as f64).fold(f64::NEG_INFINITY, f64::max),
-                weighted: d.iter().enumerate().map(|(i, &v)| v as f64 * ((i % 97) + 1) as f64).sum::<f64>() / n,
+                weighted: d
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &v)| v as f64 * ((i % 97) + 1) as f64)
+                    .sum::<f64>()
+                    / n,
             };
             (k.clone(), s)
         })

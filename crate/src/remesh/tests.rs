@@ -13,7 +13,11 @@ fn coarse() -> PrepareOptions {
     PrepareOptions {
         samples: 3000,
         pca_points: 3000,
-        discretize: DiscretizeOptions { target_fraction: 0.08, iterations: 3, ..DiscretizeOptions::default() },
+        discretize: DiscretizeOptions {
+            target_fraction: 0.08,
+            iterations: 3,
+            ..DiscretizeOptions::default()
+        },
         ..PrepareOptions::default()
     }
 }
@@ -25,7 +29,8 @@ fn d(p: &[f32; 3]) -> DVec3 {
 #[test]
 fn samples_lie_on_the_surface_with_face_normals() {
     let tri = box_mesh(DVec3::new(1.0, 2.0, 4.0));
-    let (lo, hi) = tri.positions.iter().fold((DVec3::MAX, DVec3::MIN), |(a, b), &p| (a.min(p), b.max(p)));
+    let (lo, hi) =
+        tri.positions.iter().fold((DVec3::MAX, DVec3::MIN), |(a, b), &p| (a.min(p), b.max(p)));
     let (pts, nrm) = sample_surface(&tri, 2000, 0).unwrap();
     for (p, n) in pts.iter().zip(&nrm) {
         // On a box every point is on a face: one coordinate at its bound, the normal along it.
@@ -66,7 +71,11 @@ fn frame_normalises_and_orders_axes_by_variance() {
     }
     // invT maps the network frame back: original = invT[:, :3] · v + invT[:, 3].
     let inv = inp.frame.inv_t();
-    let back = |v: DVec3| DVec3::from_array(std::array::from_fn(|r| inv[r][0] * v.x + inv[r][1] * v.y + inv[r][2] * v.z + inv[r][3]));
+    let back = |v: DVec3| {
+        DVec3::from_array(std::array::from_fn(|r| {
+            inv[r][0] * v.x + inv[r][1] * v.y + inv[r][2] * v.z + inv[r][3]
+        }))
+    };
     let (raw, _) = sample_surface(&moved, 5, 0).unwrap();
     for (q, p) in inp.points.iter().zip(&raw) {
         assert!((back(d(q)) - *p).length() < 1e-5, "{q:?} {p}");
@@ -84,12 +93,20 @@ fn inputs_do_not_change_under_rigid_motion_up_to_axis_signs() {
     for p in &mut moved.positions {
         *p = rot * *p + DVec3::new(-3.0, 1.0, 2.0);
     }
-    let opt = PrepareOptions { discretize: DiscretizeOptions { target_fraction: 0.2, iterations: 1, ..DiscretizeOptions::default() }, ..coarse() };
+    let opt = PrepareOptions {
+        discretize: DiscretizeOptions {
+            target_fraction: 0.2,
+            iterations: 1,
+            ..DiscretizeOptions::default()
+        },
+        ..coarse()
+    };
     let a = prepare(&tri, &opt).unwrap();
     let b = prepare(&moved, &opt).unwrap();
     // Same triangles, same seeds: the same surface points, so the network frame differs at most
     // by the sign of each principal axis (sklearn's sign rule looks at world coordinates).
-    let signs: Vec<f64> = (0..3).map(|k| (a.points[0][k] * b.points[0][k]).signum() as f64).collect();
+    let signs: Vec<f64> =
+        (0..3).map(|k| (a.points[0][k] * b.points[0][k]).signum() as f64).collect();
     for (set_a, set_b) in [(&a.points, &b.points), (&a.normals, &b.normals)] {
         for (p, q) in set_a.iter().zip(set_b.iter()) {
             for k in 0..3 {
@@ -111,7 +128,8 @@ fn fields_map_back_and_round_trip_through_safetensors() {
     fields.insert("offsetc".into(), (3, vec![0.02; 3 * rows]));
     let arrays = field_arrays(&inp.frame, &fields, rows).unwrap();
     let want = inp.frame.pca * DVec3::new(0.0, 0.01, 0.02) * inp.frame.scale;
-    let got = DVec3::new(arrays["offset"].data[0], arrays["offset"].data[1], arrays["offset"].data[2]);
+    let got =
+        DVec3::new(arrays["offset"].data[0], arrays["offset"].data[1], arrays["offset"].data[2]);
     assert!((got - want).length() < 1e-7, "{got} {want}");
     // Offsets scale with the mesh: |offset| in mesh units = scale · |offset| in net units.
     assert!((got.length() - inp.frame.scale * DVec3::new(0.0, 0.01, 0.02).length()).abs() < 1e-7);
@@ -120,7 +138,9 @@ fn fields_map_back_and_round_trip_through_safetensors() {
     let src = field_source(&inp.frame, &fields, &inp.surface).unwrap();
     assert_eq!(file.values.len(), rows);
     for (a, b) in file.values.iter().zip(&src.values) {
-        assert!((a.cdf - b.cdf).abs() < 1e-6 && (a.to_dual_centre - b.to_dual_centre).length() < 1e-6);
+        assert!(
+            (a.cdf - b.cdf).abs() < 1e-6 && (a.to_dual_centre - b.to_dual_centre).length() < 1e-6
+        );
     }
     let inv = file.inv_t.unwrap();
     assert!((inv[0][3] - inp.frame.centre.x).abs() < 1e-6);
@@ -169,16 +189,37 @@ mod with_nets {
     #[test]
     fn reduced_fixture_weights_generate_fields_of_the_right_shape() {
         let dir = parity();
-        assert!(dir.join("sqvae_weights.safetensors").is_file(), "no parity fixtures at {} (set SQUADGEN_SHARED)", dir.display());
+        assert!(
+            dir.join("sqvae_weights.safetensors").is_file(),
+            "no parity fixtures at {} (set SQUADGEN_SHARED)",
+            dir.display()
+        );
         let cfg = squadgen_nets::NetsConfig::resolve(dir.to_str().unwrap()).unwrap();
-        let ctx = squadgen_nets::Ctx::new(squadgen_nets::device(squadgen_nets::BackendKind::Ndarray).unwrap());
-        let models = Models::load(&cfg, &dir.join("sqvae_weights.safetensors"), &dir.join("sqdiffuse_weights.safetensors"), &ctx).unwrap();
+        let ctx = squadgen_nets::Ctx::new(
+            squadgen_nets::device(squadgen_nets::BackendKind::Ndarray).unwrap(),
+        );
+        let models = Models::load(
+            &cfg,
+            &dir.join("sqvae_weights.safetensors"),
+            &dir.join("sqdiffuse_weights.safetensors"),
+            &ctx,
+        )
+        .unwrap();
         // The Geom-AE-only checkpoint is not the joint one: a typed key mismatch, no panic.
-        let wrong = Models::load(&cfg, &dir.join("geom_ae_weights.safetensors"), &dir.join("sqdiffuse_weights.safetensors"), &ctx);
+        let wrong = Models::load(
+            &cfg,
+            &dir.join("geom_ae_weights.safetensors"),
+            &dir.join("sqdiffuse_weights.safetensors"),
+            &ctx,
+        );
         assert!(wrong.err().unwrap().to_string().contains("geom_ae_weights"));
         let tri = box_mesh(DVec3::new(1.0, 2.0, 4.0));
         let inp = prepare(&tri, &coarse()).unwrap();
-        let opt = GenerateOptions { num_latents: 64, sampler: Sampler::Euler { steps: 2 }, ..GenerateOptions::default() };
+        let opt = GenerateOptions {
+            num_latents: 64,
+            sampler: Sampler::Euler { steps: 2 },
+            ..GenerateOptions::default()
+        };
         let (fields, stats) = generate(&ctx, &models, &inp, &opt).unwrap();
         assert_eq!(stats.evaluations, 2);
         let rows = inp.queries.len();

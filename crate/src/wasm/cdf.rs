@@ -32,16 +32,28 @@ impl Mesh {
     /// splits non-quads instead of failing (the CLI's `--repair`); `densify` is appendix A.2's
     /// N (0 = none); `color` picks the field the vertex colours show (`cdf`, the default, or
     /// `dcdf`).
-    pub fn cdf(&self, repair: bool, densify: u32, color: Option<String>) -> Result<CdfResult, JsValue> {
+    pub fn cdf(
+        &self,
+        repair: bool,
+        densify: u32,
+        color: Option<String>,
+    ) -> Result<CdfResult, JsValue> {
         let color = match color.as_deref() {
             None | Some("cdf") => ColorField::Cdf,
             Some("dcdf") => ColorField::Dcdf,
-            Some(other) => return Err(argument_error(&format!("unknown colour field {other:?} (expected cdf or dcdf)"))),
+            Some(other) => {
+                return Err(argument_error(&format!(
+                    "unknown colour field {other:?} (expected cdf or dcdf)"
+                )))
+            }
         };
         let name = self.name();
-        let err = |e: crate::cdf::CdfError| js_error("CdfError", &variant_name(&e), &format!("{name}: {e}"));
+        let err = |e: crate::cdf::CdfError| {
+            js_error("CdfError", &variant_name(&e), &format!("{name}: {e}"))
+        };
         let prepared = prepare_quad_mesh(self.poly(), repair).map_err(err)?;
-        let split = ChartSplit::from_quad_mesh(&prepared.mesh, DEFAULT_SHARP_ANGLE_DEG).map_err(err)?;
+        let split =
+            ChartSplit::from_quad_mesh(&prepared.mesh, DEFAULT_SHARP_ANGLE_DEG).map_err(err)?;
         let attributes = vertex_attributes(&split, densify, color);
         let report = CdfReport {
             charts: split.charts.len(),
@@ -55,7 +67,10 @@ impl Mesh {
     /// Per-vertex colours as `r, g, b` bytes, or an empty array when the mesh has none.
     #[wasm_bindgen(js_name = vertexColors)]
     pub fn vertex_colors(&self) -> Vec<u8> {
-        self.attributes().vertex_colors.as_ref().map_or_else(Vec::new, |c| c.iter().flatten().copied().collect())
+        self.attributes()
+            .vertex_colors
+            .as_ref()
+            .map_or_else(Vec::new, |c| c.iter().flatten().copied().collect())
     }
 }
 

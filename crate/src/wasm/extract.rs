@@ -32,12 +32,18 @@ impl Mesh {
         let name = self.name();
         let poly = self.poly();
         if !poly.is_all_triangle() {
-            let e = ExtractError::Mesh("not a triangle mesh (the fields are read per triangle)".into());
+            let e =
+                ExtractError::Mesh("not a triangle mesh (the fields are read per triangle)".into());
             return Err(extract_error(&name, &e));
         }
         let (tri, _) = poly.triangulated();
-        let file = FileFields::from_named_bytes(fields_name, fields, tri.num_triangles(), tri.num_vertices())
-            .map_err(|e| extract_error(fields_name, &e))?;
+        let file = FileFields::from_named_bytes(
+            fields_name,
+            fields,
+            tri.num_triangles(),
+            tri.num_vertices(),
+        )
+        .map_err(|e| extract_error(fields_name, &e))?;
         let options = ExtractOptions { discretize: None, ..ExtractOptions::default() };
         let x = extract_quad_mesh(&tri, &file, &options).map_err(|e| extract_error(&name, &e))?;
         let report = ExtractReport::new(&tri, &x)

@@ -17,7 +17,9 @@ pub struct Mesh {
 /// Serialises a result as a plain JS object (maps as objects, integers as numbers) so it can be
 /// posted between worker and page unchanged.
 pub(crate) fn to_js_object<T: Serialize>(value: &T) -> Result<JsValue, JsValue> {
-    value.serialize(&serde_wasm_bindgen::Serializer::json_compatible()).map_err(to_js("SerializeError"))
+    value
+        .serialize(&serde_wasm_bindgen::Serializer::json_compatible())
+        .map_err(to_js("SerializeError"))
 }
 
 /// The bytes of one entry of `extraFiles` (a `Map` or plain object of name → bytes).
@@ -27,7 +29,8 @@ fn extra_file(files: &js_sys::Object, key: &str) -> Option<Vec<u8>> {
     } else {
         js_sys::Reflect::get(files, &JsValue::from_str(key)).ok()?
     };
-    if value.is_instance_of::<js_sys::Uint8Array>() || value.is_instance_of::<js_sys::ArrayBuffer>() {
+    if value.is_instance_of::<js_sys::Uint8Array>() || value.is_instance_of::<js_sys::ArrayBuffer>()
+    {
         Some(js_sys::Uint8Array::new(&value).to_vec())
     } else {
         None
@@ -39,16 +42,23 @@ fn extra_file(files: &js_sys::Object, key: &str) -> Option<Vec<u8>> {
 /// bytes, for a `.gltf` whose buffers are separate files; a URI is matched whole, then by its
 /// last path segment, since a browser drop gives only base names.
 #[wasm_bindgen(js_name = loadMesh)]
-pub fn load_mesh(name: &str, bytes: &[u8], extra_files: Option<js_sys::Object>) -> Result<Mesh, JsValue> {
-    let format = MeshFormat::detect(name, bytes)
-        .ok_or_else(|| to_js("MeshIoError")(io::MeshIoError::UnknownFormat { file: name.to_owned() }))?;
+pub fn load_mesh(
+    name: &str,
+    bytes: &[u8],
+    extra_files: Option<js_sys::Object>,
+) -> Result<Mesh, JsValue> {
+    let format = MeshFormat::detect(name, bytes).ok_or_else(|| {
+        to_js("MeshIoError")(io::MeshIoError::UnknownFormat { file: name.to_owned() })
+    })?;
     let (mesh, attributes) = match format {
         MeshFormat::Gltf | MeshFormat::Glb => {
             let resolve = |uri: &str, _: u64| {
                 let files = extra_files.as_ref()?;
-                extra_file(files, uri).or_else(|| extra_file(files, uri.rsplit('/').next().unwrap_or(uri)))
+                extra_file(files, uri)
+                    .or_else(|| extra_file(files, uri.rsplit('/').next().unwrap_or(uri)))
             };
-            io::read_gltf_with_resources(name, bytes, &resolve).map(|m| (m, MeshAttributes::default()))
+            io::read_gltf_with_resources(name, bytes, &resolve)
+                .map(|m| (m, MeshAttributes::default()))
         }
         _ => io::read_mesh_bytes_with_attributes(name, bytes, Some(format)),
     }
@@ -145,6 +155,7 @@ impl Mesh {
         let stem = self.name.rsplit(['/', '\\']).next().unwrap_or(&self.name);
         let stem = stem.rsplit_once('.').map_or(stem, |(s, _)| s);
         let out = format!("{stem}.{}", format.extension());
-        io::write_mesh_bytes(&out, format, &self.mesh, &self.attributes).map_err(to_js("MeshIoError"))
+        io::write_mesh_bytes(&out, format, &self.mesh, &self.attributes)
+            .map_err(to_js("MeshIoError"))
     }
 }

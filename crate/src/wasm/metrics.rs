@@ -18,7 +18,9 @@ fn parse_mode(mode: Option<String>) -> Result<ComplexMode, JsValue> {
     match mode.as_deref() {
         None | Some("evaluation") => Ok(ComplexMode::Evaluation),
         Some("layout") => Ok(ComplexMode::Layout),
-        Some(other) => Err(argument_error(&format!("unknown complex mode {other:?} (expected evaluation or layout)"))),
+        Some(other) => Err(argument_error(&format!(
+            "unknown complex mode {other:?} (expected evaluation or layout)"
+        ))),
     }
 }
 

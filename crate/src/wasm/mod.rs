@@ -13,15 +13,15 @@ mod cdf;
 // The typed JS errors, also for the remeshing bindings (crate::wasm::remesh).
 pub(crate) mod error;
 mod extract;
-mod metrics;
 mod mesh;
+mod metrics;
 mod recover;
 mod remesh;
 
 pub use self::cdf::CdfResult;
 pub use self::extract::Extracted;
-pub use self::metrics::Layout;
 pub use self::mesh::{load_mesh, Mesh};
+pub use self::metrics::Layout;
 pub use self::recover::Recovered;
 pub use self::remesh::RemeshInputs;
 

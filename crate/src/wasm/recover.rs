@@ -23,7 +23,8 @@ impl Mesh {
         let name = self.name();
         let r = recover(self.poly(), &RecoverOptions::default())
             .map_err(|e| js_error("RecoverError", &variant_name(&e), &format!("{name}: {e}")))?;
-        r.ensure_recovered().map_err(|e| js_error("RecoverError", &variant_name(&e), &format!("{name}: {e}")))?;
+        r.ensure_recovered()
+            .map_err(|e| js_error("RecoverError", &variant_name(&e), &format!("{name}: {e}")))?;
         let report = r.summary();
         let mesh = Mesh::from_parts(name, r.mesh(), MeshAttributes::default());
         Ok(Recovered { mesh: Some(mesh), report })

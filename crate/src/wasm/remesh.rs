@@ -7,10 +7,12 @@ use js_sys::{Float32Array, Object, Reflect};
 use wasm_bindgen::prelude::*;
 
 use super::error::{js_error, variant_name};
-use crate::remesh::{field_safetensors, prepare, summarize_fields, NetFields, NetInputs, PrepareOptions, RemeshError};
+use super::Mesh;
 use crate::io::MeshAttributes;
 use crate::mesh::PolyMesh;
-use super::Mesh;
+use crate::remesh::{
+    field_safetensors, prepare, summarize_fields, NetFields, NetInputs, PrepareOptions, RemeshError,
+};
 
 /// A thrown `RemeshError` of the given kind.
 fn error(kind: &str, message: &str) -> JsValue {
@@ -41,11 +43,18 @@ impl Mesh {
     /// `samples` and `targetFraction` override the sample count and the remesh's edge length
     /// (fraction of the diagonal), for quick runs and tests.
     #[wasm_bindgen(js_name = netInputs)]
-    pub fn net_inputs(&self, samples: Option<u32>, target_fraction: Option<f64>) -> Result<RemeshInputs, JsValue> {
+    pub fn net_inputs(
+        &self,
+        samples: Option<u32>,
+        target_fraction: Option<f64>,
+    ) -> Result<RemeshInputs, JsValue> {
         let name = self.name();
         let poly = self.poly();
         if !poly.is_all_triangle() {
-            return Err(error("NotTriangles", &format!("{name}: not a triangle mesh (remeshing reads triangles)")));
+            return Err(error(
+                "NotTriangles",
+                &format!("{name}: not a triangle mesh (remeshing reads triangles)"),
+            ));
         }
         let (tri, _) = poly.triangulated();
         let mut opt = PrepareOptions::default();
@@ -107,7 +116,8 @@ impl RemeshInputs {
     #[wasm_bindgen(js_name = fieldFile)]
     pub fn field_file(&self, generated: JsValue) -> Result<Vec<u8>, JsValue> {
         let fields = read_fields(&generated)?;
-        field_safetensors(&self.inputs.frame, &fields, self.inputs.queries.len()).map_err(remesh_error(&self.name))
+        field_safetensors(&self.inputs.frame, &fields, self.inputs.queries.len())
+            .map_err(remesh_error(&self.name))
     }
 
     /// Per-field summaries (count, mean, mean_abs, min, max, weighted) of generated fields in the
@@ -127,7 +137,10 @@ fn read_fields(generated: &JsValue) -> Result<NetFields, JsValue> {
     let fields = Reflect::get(generated, &"fields".into())?;
     let dims = Reflect::get(generated, &"dims".into())?;
     if !fields.is_object() || !dims.is_object() {
-        return Err(error("BadFields", "expected {fields: {name: Float32Array}, dims: {name: width}}"));
+        return Err(error(
+            "BadFields",
+            "expected {fields: {name: Float32Array}, dims: {name: width}}",
+        ));
     }
     let mut out = NetFields::new();
     for key in js_sys::Object::keys(fields.unchecked_ref::<Object>()).iter() {
