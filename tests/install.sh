@@ -16,6 +16,10 @@ wasm32() {
 
 toolchains() {
   wasm32
+  # The lint and format stages (tests/native.sh build, fmt).
+  for component in clippy rustfmt; do
+    rustup component list --installed | grep -q "^$component" || rustup component add "$component"
+  done
   # The threaded wasm build: wasm threads and build-std are unstable, so nightly with its std
   # sources (rust-src) and the wasm32 target.
   if ! rustup run "$NIGHTLY" rustc --version >/dev/null 2>&1; then

@@ -48,7 +48,11 @@ background apt bash tests/install.sh apt
 background wasm-bindgen-cli bash tests/install.sh wasm-bindgen-cli
 stage_end
 
-stage "native: build (geometry, nets, CLI: one feature set)"
+stage "format: rustfmt check"
+bash tests/native.sh fmt
+stage_end
+
+stage "native: build (geometry, nets, CLI: one feature set), clippy lints on the way"
 bash tests/native.sh build
 stage_end
 
