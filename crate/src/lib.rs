@@ -50,6 +50,7 @@
 //! ```
 
 pub mod cdf;
+mod clock;
 pub mod discretize;
 pub mod extract;
 pub mod io;

@@ -120,27 +120,7 @@ pub struct Extraction {
     pub seconds: StageSeconds,
 }
 
-/// Seconds since an arbitrary origin: std's monotonic clock natively, `Date.now()` in the
-/// browser (std's `Instant` panics on wasm32-unknown-unknown).
-fn now() -> f64 {
-    #[cfg(target_arch = "wasm32")]
-    {
-        js_sys::Date::now() / 1000.0
-    }
-    #[cfg(not(target_arch = "wasm32"))]
-    {
-        static ORIGIN: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
-        ORIGIN.get_or_init(std::time::Instant::now).elapsed().as_secs_f64()
-    }
-}
-
-/// Runs `f`, storing its wall-clock seconds in `seconds`.
-pub(super) fn timed<T>(seconds: &mut f64, f: impl FnOnce() -> T) -> T {
-    let start = now();
-    let out = f();
-    *seconds = now() - start;
-    out
-}
+pub(super) use crate::clock::timed;
 
 /// Centres of the triangles of `mesh`, where the fields are queried.
 pub fn triangle_centres(mesh: &TriMesh) -> Vec<DVec3> {

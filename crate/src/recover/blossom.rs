@@ -391,158 +391,197 @@ impl Matcher {
         }
     }
 
+    /// Runs stages until one finds no augmenting path; each stage that finds one grows the
+    /// matching by one edge, so there are at most `nv` of them.
     fn solve(&mut self) {
-        let nv = self.nv;
-        for _stage in 0..nv {
-            self.label.iter_mut().for_each(|l| *l = 0);
-            self.bestedge.iter_mut().for_each(|e| *e = NIL);
-            for b in nv..2 * nv {
-                self.blossombestedges[b] = None;
-            }
-            self.allowedge.iter_mut().for_each(|a| *a = false);
-            self.queue.clear();
-            for v in 0..nv {
-                if self.mate[v] == NIL && self.label[self.inblossom[v]] == 0 {
-                    self.assign_label(v, 1, NIL);
-                }
-            }
-            let mut augmented = false;
-            loop {
-                while let Some(v) = (!augmented).then(|| self.queue.pop()).flatten() {
-                    for idx in 0..self.neighbend[v].len() {
-                        let p = self.neighbend[v][idx];
-                        let k = p / 2;
-                        let w = self.endpoint[p];
-                        if self.inblossom[v] == self.inblossom[w] {
-                            continue;
-                        }
-                        let mut kslack = 0;
-                        if !self.allowedge[k] {
-                            kslack = self.slack(k);
-                            if kslack <= 0 {
-                                self.allowedge[k] = true;
-                            }
-                        }
-                        if self.allowedge[k] {
-                            let bw = self.inblossom[w];
-                            if self.label[bw] == 0 {
-                                self.assign_label(w, 2, p ^ 1);
-                            } else if self.label[bw] == 1 {
-                                let base = self.scan_blossom(v, w);
-                                if base != NIL {
-                                    self.add_blossom(base, k);
-                                } else {
-                                    self.augment_matching(k);
-                                    augmented = true;
-                                    break;
-                                }
-                            } else if self.label[w] == 0 {
-                                self.label[w] = 2;
-                                self.labelend[w] = p ^ 1;
-                            }
-                        } else if self.label[self.inblossom[w]] == 1 {
-                            let b = self.inblossom[v];
-                            if self.bestedge[b] == NIL || kslack < self.slack(self.bestedge[b]) {
-                                self.bestedge[b] = k;
-                            }
-                        } else if self.label[w] == 0 && (self.bestedge[w] == NIL || kslack < self.slack(self.bestedge[w])) {
-                            self.bestedge[w] = k;
-                        }
-                    }
-                }
-                if augmented {
-                    break;
-                }
-                // No augmenting path with tight edges: the dual update that keeps feasibility.
-                let mut deltatype = 0u8;
-                let mut delta = 0i64;
-                let mut deltaedge = NIL;
-                let mut deltablossom = NIL;
-                if !self.max_cardinality {
-                    deltatype = 1;
-                    delta = *self.dualvar[..nv].iter().min().expect("nv > 0");
-                }
-                for v in 0..nv {
-                    if self.label[self.inblossom[v]] == 0 && self.bestedge[v] != NIL {
-                        let d = self.slack(self.bestedge[v]);
-                        if deltatype == 0 || d < delta {
-                            delta = d;
-                            deltatype = 2;
-                            deltaedge = self.bestedge[v];
-                        }
-                    }
-                }
-                for b in 0..2 * nv {
-                    if self.blossomparent[b] == NIL && self.label[b] == 1 && self.bestedge[b] != NIL {
-                        let d = self.slack(self.bestedge[b]) / 2;
-                        if deltatype == 0 || d < delta {
-                            delta = d;
-                            deltatype = 3;
-                            deltaedge = self.bestedge[b];
-                        }
-                    }
-                }
-                for b in nv..2 * nv {
-                    if self.blossombase[b] != NIL
-                        && self.blossomparent[b] == NIL
-                        && self.label[b] == 2
-                        && (deltatype == 0 || self.dualvar[b] < delta)
-                    {
-                        delta = self.dualvar[b];
-                        deltatype = 4;
-                        deltablossom = b;
-                    }
-                }
-                if deltatype == 0 {
-                    // Maximum cardinality reached: one last update to reach optimality.
-                    deltatype = 1;
-                    delta = (*self.dualvar[..nv].iter().min().expect("nv > 0")).max(0);
-                }
-                for v in 0..nv {
-                    match self.label[self.inblossom[v]] {
-                        1 => self.dualvar[v] -= delta,
-                        2 => self.dualvar[v] += delta,
-                        _ => {}
-                    }
-                }
-                for b in nv..2 * nv {
-                    if self.blossombase[b] != NIL && self.blossomparent[b] == NIL {
-                        match self.label[b] {
-                            1 => self.dualvar[b] += delta,
-                            2 => self.dualvar[b] -= delta,
-                            _ => {}
-                        }
-                    }
-                }
-                match deltatype {
-                    1 => break,
-                    2 => {
-                        self.allowedge[deltaedge] = true;
-                        let (mut i, j, _) = self.edges[deltaedge];
-                        if self.label[self.inblossom[i]] == 0 {
-                            i = j;
-                        }
-                        self.queue.push(i);
-                    }
-                    3 => {
-                        self.allowedge[deltaedge] = true;
-                        let (i, _, _) = self.edges[deltaedge];
-                        self.queue.push(i);
-                    }
-                    _ => self.expand_blossom(deltablossom, false),
-                }
-            }
-            if !augmented {
+        for _stage in 0..self.nv {
+            self.start_stage();
+            if !self.grow_trees_until_augmented() {
                 break;
             }
-            // End of stage: expand S-blossoms whose dual reached zero.
-            for b in nv..2 * nv {
-                if self.blossomparent[b] == NIL && self.blossombase[b] != NIL && self.label[b] == 1 && self.dualvar[b] == 0 {
-                    self.expand_blossom(b, true);
+            self.expand_zero_dual_blossoms();
+        }
+    }
+
+    /// Clears the labels, least-slack edges and tight-edge marks of the last stage and labels
+    /// every exposed vertex S (the roots of this stage's alternating trees).
+    fn start_stage(&mut self) {
+        let nv = self.nv;
+        self.label.iter_mut().for_each(|l| *l = 0);
+        self.bestedge.iter_mut().for_each(|e| *e = NIL);
+        for b in nv..2 * nv {
+            self.blossombestedges[b] = None;
+        }
+        self.allowedge.iter_mut().for_each(|a| *a = false);
+        self.queue.clear();
+        for v in 0..nv {
+            if self.mate[v] == NIL && self.label[self.inblossom[v]] == 0 {
+                self.assign_label(v, 1, NIL);
+            }
+        }
+    }
+
+    /// Alternates scanning along tight edges with dual updates until an augmenting path is found
+    /// and used (true) or the duals show the matching is optimal (false).
+    fn grow_trees_until_augmented(&mut self) -> bool {
+        loop {
+            if self.scan_queue() {
+                return true;
+            }
+            // No augmenting path with tight edges: the dual update that keeps feasibility.
+            let (delta, step) = self.choose_dual_step();
+            self.update_duals(delta);
+            match step {
+                DualStep::Optimum => return false,
+                DualStep::FreeEdge(k) => {
+                    self.allowedge[k] = true;
+                    let (mut i, j, _) = self.edges[k];
+                    if self.label[self.inblossom[i]] == 0 {
+                        i = j;
+                    }
+                    self.queue.push(i);
+                }
+                DualStep::SEdge(k) => {
+                    self.allowedge[k] = true;
+                    let (i, _, _) = self.edges[k];
+                    self.queue.push(i);
+                }
+                DualStep::Expand(b) => self.expand_blossom(b, false),
+            }
+        }
+    }
+
+    /// Scans the queued S-vertices' edges; true as soon as one completes an augmenting path
+    /// (which is then applied).
+    fn scan_queue(&mut self) -> bool {
+        while let Some(v) = self.queue.pop() {
+            for idx in 0..self.neighbend[v].len() {
+                if self.scan_edge(v, self.neighbend[v][idx]) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// Looks at the edge from S-vertex `v` to the far endpoint `p`: a tight edge labels a free
+    /// blossom T, closes a new blossom, or augments (true); a loose one may become the least-
+    /// slack edge of its blossom or vertex.
+    fn scan_edge(&mut self, v: usize, p: usize) -> bool {
+        let k = p / 2;
+        let w = self.endpoint[p];
+        if self.inblossom[v] == self.inblossom[w] {
+            return false;
+        }
+        let mut kslack = 0;
+        if !self.allowedge[k] {
+            kslack = self.slack(k);
+            if kslack <= 0 {
+                self.allowedge[k] = true;
+            }
+        }
+        if self.allowedge[k] {
+            let bw = self.inblossom[w];
+            if self.label[bw] == 0 {
+                self.assign_label(w, 2, p ^ 1);
+            } else if self.label[bw] == 1 {
+                let base = self.scan_blossom(v, w);
+                if base == NIL {
+                    self.augment_matching(k);
+                    return true;
+                }
+                self.add_blossom(base, k);
+            } else if self.label[w] == 0 {
+                self.label[w] = 2;
+                self.labelend[w] = p ^ 1;
+            }
+        } else if self.label[self.inblossom[w]] == 1 {
+            let b = self.inblossom[v];
+            if self.bestedge[b] == NIL || kslack < self.slack(self.bestedge[b]) {
+                self.bestedge[b] = k;
+            }
+        } else if self.label[w] == 0 && (self.bestedge[w] == NIL || kslack < self.slack(self.bestedge[w])) {
+            self.bestedge[w] = k;
+        }
+        false
+    }
+
+    /// The largest dual change that keeps every slack non-negative and every blossom dual
+    /// non-negative, and what it makes tight (the four kinds of Galil's update, in his order).
+    fn choose_dual_step(&self) -> (i64, DualStep) {
+        let nv = self.nv;
+        let mut best: Option<(i64, DualStep)> = None;
+        let mut offer = |d: i64, step: DualStep| {
+            if best.as_ref().is_none_or(|b| d < b.0) {
+                best = Some((d, step));
+            }
+        };
+        if !self.max_cardinality {
+            offer(*self.dualvar[..nv].iter().min().expect("nv > 0"), DualStep::Optimum);
+        }
+        for v in 0..nv {
+            if self.label[self.inblossom[v]] == 0 && self.bestedge[v] != NIL {
+                offer(self.slack(self.bestedge[v]), DualStep::FreeEdge(self.bestedge[v]));
+            }
+        }
+        for b in 0..2 * nv {
+            if self.blossomparent[b] == NIL && self.label[b] == 1 && self.bestedge[b] != NIL {
+                offer(self.slack(self.bestedge[b]) / 2, DualStep::SEdge(self.bestedge[b]));
+            }
+        }
+        for b in nv..2 * nv {
+            if self.blossombase[b] != NIL && self.blossomparent[b] == NIL && self.label[b] == 2 {
+                offer(self.dualvar[b], DualStep::Expand(b));
+            }
+        }
+        // Nothing else bounds the update: maximum cardinality reached, one last update to reach
+        // optimality.
+        best.unwrap_or_else(|| ((*self.dualvar[..nv].iter().min().expect("nv > 0")).max(0), DualStep::Optimum))
+    }
+
+    /// Moves the duals by `delta`: S-vertices down and T-vertices up, top-level S-blossoms up
+    /// and T-blossoms down, which keeps tight tree edges tight.
+    fn update_duals(&mut self, delta: i64) {
+        let nv = self.nv;
+        for v in 0..nv {
+            match self.label[self.inblossom[v]] {
+                1 => self.dualvar[v] -= delta,
+                2 => self.dualvar[v] += delta,
+                _ => {}
+            }
+        }
+        for b in nv..2 * nv {
+            if self.blossombase[b] != NIL && self.blossomparent[b] == NIL {
+                match self.label[b] {
+                    1 => self.dualvar[b] += delta,
+                    2 => self.dualvar[b] -= delta,
+                    _ => {}
                 }
             }
         }
     }
+
+    /// End of stage: top-level S-blossoms whose dual reached zero are expanded.
+    fn expand_zero_dual_blossoms(&mut self) {
+        for b in self.nv..2 * self.nv {
+            if self.blossomparent[b] == NIL && self.blossombase[b] != NIL && self.label[b] == 1 && self.dualvar[b] == 0 {
+                self.expand_blossom(b, true);
+            }
+        }
+    }
+}
+
+/// What a dual update makes tight (Galil's four kinds of update).
+enum DualStep {
+    /// Kind 1: the S-vertices' duals reach zero (or nothing else bounds the update): the
+    /// matching is optimal.
+    Optimum,
+    /// Kind 2: an edge from an S-vertex to a free vertex.
+    FreeEdge(usize),
+    /// Kind 3: an edge between two S-blossoms.
+    SEdge(usize),
+    /// Kind 4: a T-blossom's dual reaches zero; it is expanded.
+    Expand(usize),
 }
 
 #[cfg(test)]

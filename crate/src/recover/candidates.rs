@@ -6,6 +6,7 @@
 use super::geometry::{convex_rectangularity, dihedral_deg};
 use crate::mesh::{polygon_vector_area, EdgeId, FaceId, HalfEdgeMesh, HalfedgeId, PolyMesh};
 use glam::DVec3;
+use rayon::prelude::*;
 
 pub(crate) const UNMATCHED: u32 = u32::MAX;
 
@@ -24,17 +25,18 @@ impl<'a> Candidates<'a> {
     /// Scores every edge of `he` whose two faces are triangles.
     pub fn new(he: &'a HalfEdgeMesh, positions: &'a [DVec3], min_dihedral_deg: f64, fallback_any_pair: bool) -> Self {
         let is_triangle: Vec<bool> = he.faces().map(|f| he.face_degree(f) == 3).collect();
-        let normals: Vec<DVec3> = he
-            .faces()
-            .map(|f| {
-                let vs: Vec<u32> = he.face_vertices(f).map(|v| v.0).collect();
-                polygon_vector_area(positions, &vs)
-            })
+        // Faces and edges are scored independently, so rayon may split them any way: the indexed
+        // collects give the same tables on any thread count.
+        let normals: Vec<DVec3> = (0..he.num_faces() as u32)
+            .into_par_iter()
+            .with_min_len(PAR_MIN_LEN)
+            .map(|f| face_normal(he, positions, FaceId(f)))
             .collect();
-        let rect = he
-            .edges()
+        let rect = (0..he.num_edges() as u32)
+            .into_par_iter()
+            .with_min_len(PAR_MIN_LEN)
             .map(|e| {
-                let h = he.edge_halfedge(e);
+                let h = he.edge_halfedge(EdgeId(e));
                 let (f1, f2) = (he.face(h)?, he.face(he.twin(h))?);
                 if !(is_triangle[f1.idx()] && is_triangle[f2.idx()]) {
                     return None;
@@ -56,9 +58,38 @@ impl<'a> Candidates<'a> {
 
     /// Mergeable edges, best (lowest rectangularity) first, ties by edge id.
     pub fn sorted(&self) -> Vec<EdgeId> {
-        let mut es: Vec<(f64, EdgeId)> = self.he.edges().filter_map(|e| self.rect[e.idx()].map(|r| (r, e))).collect();
-        es.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        es.into_iter().map(|(_, e)| e).collect()
+        // (rectangularity as an order key, edge) pairs are distinct, so the unstable parallel sort
+        // has one result.
+        let mut es: Vec<(u64, u32)> = self.rect.iter().enumerate().filter_map(|(e, r)| r.map(|r| (order_key(r), e as u32))).collect();
+        es.par_sort_unstable();
+        es.into_iter().map(|(_, e)| EdgeId(e)).collect()
+    }
+}
+
+/// Fewest faces or edges per rayon task: small components stay on one thread.
+const PAR_MIN_LEN: usize = 4096;
+
+/// The vector area of face `f` ([`polygon_vector_area`], without collecting its corners for
+/// faces of up to eight sides).
+fn face_normal(he: &HalfEdgeMesh, positions: &[DVec3], f: FaceId) -> DVec3 {
+    let n = he.face_degree(f);
+    if n > 8 {
+        return polygon_vector_area(positions, &he.face_vertices(f).map(|v| v.0).collect::<Vec<_>>());
+    }
+    let mut vs = [0u32; 8];
+    for (slot, v) in vs.iter_mut().zip(he.face_vertices(f)) {
+        *slot = v.0;
+    }
+    polygon_vector_area(positions, &vs[..n])
+}
+
+/// A key whose unsigned order is `f64::total_cmp`'s order.
+pub(crate) fn order_key(x: f64) -> u64 {
+    let b = x.to_bits();
+    if b >> 63 == 1 {
+        !b
+    } else {
+        b | 1 << 63
     }
 }
 
@@ -121,5 +152,18 @@ impl Pairing {
             }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn order_keys_sort_like_total_cmp() {
+        let xs = [f64::NEG_INFINITY, -2.5, -0.0, 0.0, 1e-300, 0.5, 90.0, 91.0, f64::INFINITY];
+        for w in xs.windows(2) {
+            assert!(order_key(w[0]) < order_key(w[1]), "{} < {}", w[0], w[1]);
+        }
     }
 }

@@ -3,47 +3,27 @@
 //! candidate whose sides continue the current quad's face-opposite sides most straightly (the
 //! misalignment score, figure "loopmerge" (a)), so merges follow face loops instead of scattering.
 
-use super::candidates::{quad_sides, quad_vertices, Candidates, Pairing};
+use super::candidates::{order_key, quad_sides, quad_vertices, Candidates, Pairing};
 use super::geometry::angle_deg;
 use crate::mesh::{EdgeId, HalfedgeId};
-use std::cmp::Ordering;
+use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-/// A candidate merge reached from a merged quad, ordered so the heap pops the best first.
-struct Step {
-    misalignment: f64,
-    rect: f64,
-    edge: EdgeId,
-}
-
-impl PartialEq for Step {
-    fn eq(&self, o: &Self) -> bool {
-        self.cmp(o) == Ordering::Equal
-    }
-}
-impl Eq for Step {}
-impl PartialOrd for Step {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Step {
-    fn cmp(&self, o: &Self) -> Ordering {
-        // Reversed: BinaryHeap is a max-heap and the lowest misalignment must come out first.
-        o.misalignment
-            .total_cmp(&self.misalignment)
-            .then(o.rect.total_cmp(&self.rect))
-            .then(o.edge.cmp(&self.edge))
-    }
-}
+/// A candidate merge reached from a merged quad: (misalignment, rectangularity, edge), the
+/// numbers as [`order_key`]s, so the heap compares integers and pops the least first.
+type Step = Reverse<(u64, u64, u32)>;
 
 /// Misalignment (degrees) of merging across `side` (a side of the quad `current`) into the quad
 /// of edge `cand`: at both ends of the side, the angle between the current quad's side that ends
 /// there, continued outward, and the candidate's side that starts there.
 pub(crate) fn misalignment(c: &Candidates, current: EdgeId, side: HalfedgeId, cand: EdgeId) -> f64 {
+    misalignment_from(c, &quad_vertices(c.he, c.he.edge_halfedge(current)), side, cand)
+}
+
+/// [`misalignment`] with the current quad given by its vertices `q` ([`quad_vertices`]).
+fn misalignment_from(c: &Candidates, q: &[u32; 4], side: HalfedgeId, cand: EdgeId) -> f64 {
     let he = c.he;
     let p = |v: u32| c.positions[v as usize];
-    let q = quad_vertices(he, he.edge_halfedge(current));
     let n = quad_vertices(he, he.edge_halfedge(cand));
     let (x, y) = (he.tail(side).0, he.head(side).0);
     let (Some(ix), Some(iy)) = (q.iter().position(|&v| v == x), n.iter().position(|&v| v == x)) else {
@@ -61,30 +41,41 @@ pub(crate) fn misalignment(c: &Candidates, current: EdgeId, side: HalfedgeId, ca
             a
         }
     };
-    let (qx, qy) = (other(&q, ix, y), other(&q, jy, x));
+    let (qx, qy) = (other(q, ix, y), other(q, jy, x));
     let (cx, cy) = (other(&n, iy, y), other(&n, ny, x));
     angle_deg(p(x) - p(qx), p(cx) - p(x)) + angle_deg(p(y) - p(qy), p(cy) - p(y))
 }
 
 /// Grows merges over the whole component; `max_misalignment` (degrees, summed over both ends)
 /// bounds how far a grown merge may turn away from the loop it continues.
+///
+/// Each seed's heap only holds merges whose two triangles were free when queued, and a merge
+/// that pops with both free is made at once, so while an edge's triangles are free every entry
+/// for it is still queued: an entry no better than one already queued for the same edge can
+/// never be the one that merges it, and is not queued at all (the result is that of queueing
+/// everything).
 pub(crate) fn grow_loops(c: &Candidates, pairing: &mut Pairing, max_misalignment: f64) {
     let he = c.he;
-    let mut heap = BinaryHeap::new();
-    for seed in c.sorted() {
+    let mut heap: BinaryHeap<Step> = BinaryHeap::new();
+    // Per edge, the seed (numbered from 1) whose heap last queued it, and the misalignment key.
+    let mut queued: Vec<(u32, u64)> = vec![(0, 0); he.num_edges()];
+    for (round, seed) in c.sorted().into_iter().enumerate() {
+        let round = round as u32 + 1;
         let (a, b) = c.faces(seed);
         if !(pairing.is_free(a) && pairing.is_free(b)) {
             continue;
         }
         heap.clear();
-        heap.push(Step { misalignment: 0.0, rect: c.rect[seed.idx()].unwrap_or(f64::INFINITY), edge: seed });
-        while let Some(step) = heap.pop() {
-            let (a, b) = c.faces(step.edge);
+        heap.push(Reverse((order_key(0.0), order_key(c.rect[seed.idx()].unwrap_or(f64::INFINITY)), seed.0)));
+        while let Some(Reverse((_, _, edge))) = heap.pop() {
+            let edge = EdgeId(edge);
+            let (a, b) = c.faces(edge);
             if !(pairing.is_free(a) && pairing.is_free(b)) {
                 continue;
             }
             pairing.merge(a, b);
-            for side in quad_sides(he, he.edge_halfedge(step.edge)) {
+            let q = quad_vertices(he, he.edge_halfedge(edge));
+            for side in quad_sides(he, he.edge_halfedge(edge)) {
                 let Some(g) = he.face(he.twin(side)) else { continue };
                 if !c.is_triangle[g.idx()] || !pairing.is_free(g) {
                     continue;
@@ -100,11 +91,137 @@ pub(crate) fn grow_loops(c: &Candidates, pairing: &mut Pairing, max_misalignment
                     if !pairing.is_free(g2) {
                         continue;
                     }
-                    let m = misalignment(c, step.edge, side, e);
-                    if m <= max_misalignment {
-                        heap.push(Step { misalignment: m, rect, edge: e });
+                    let m = misalignment_from(c, &q, side, e);
+                    let key = order_key(m);
+                    let prior = queued[e.idx()];
+                    if m <= max_misalignment && !(prior.0 == round && prior.1 <= key) {
+                        queued[e.idx()] = (round, key);
+                        heap.push(Reverse((key, order_key(rect), e.0)));
                     }
                 }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+#[path = "../../tests/common/shared.rs"]
+mod shared_data;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::read_mesh_path;
+    use super::super::preprocess::{diagonal, split_components};
+    use crate::mesh::{shapes, PolyMesh};
+    use rand::{rngs::StdRng, Rng, SeedableRng};
+    use std::cmp::Ordering;
+
+    /// A heap entry of the loop growing this module replaced.
+    struct Step {
+        misalignment: f64,
+        rect: f64,
+        edge: EdgeId,
+    }
+    impl PartialEq for Step {
+        fn eq(&self, o: &Self) -> bool {
+            self.cmp(o) == Ordering::Equal
+        }
+    }
+    impl Eq for Step {}
+    impl PartialOrd for Step {
+        fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+            Some(self.cmp(o))
+        }
+    }
+    impl Ord for Step {
+        fn cmp(&self, o: &Self) -> Ordering {
+            o.misalignment.total_cmp(&self.misalignment).then(o.rect.total_cmp(&self.rect)).then(o.edge.cmp(&self.edge))
+        }
+    }
+
+    /// The loop growing this module replaced: every reachable merge queued, floats compared.
+    fn reference_grow_loops(c: &Candidates, pairing: &mut Pairing, max_misalignment: f64) {
+        let he = c.he;
+        let mut heap = BinaryHeap::new();
+        let mut seeds: Vec<(f64, EdgeId)> = he.edges().filter_map(|e| c.rect[e.idx()].map(|r| (r, e))).collect();
+        seeds.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for (_, seed) in seeds {
+            let (a, b) = c.faces(seed);
+            if !(pairing.is_free(a) && pairing.is_free(b)) {
+                continue;
+            }
+            heap.clear();
+            heap.push(Step { misalignment: 0.0, rect: c.rect[seed.idx()].unwrap_or(f64::INFINITY), edge: seed });
+            while let Some(step) = heap.pop() {
+                let (a, b) = c.faces(step.edge);
+                if !(pairing.is_free(a) && pairing.is_free(b)) {
+                    continue;
+                }
+                pairing.merge(a, b);
+                for side in quad_sides(he, he.edge_halfedge(step.edge)) {
+                    let Some(g) = he.face(he.twin(side)) else { continue };
+                    if !c.is_triangle[g.idx()] || !pairing.is_free(g) {
+                        continue;
+                    }
+                    for h in he.face_halfedges(g) {
+                        let e = he.edge(h);
+                        if e == he.edge(side) {
+                            continue;
+                        }
+                        let Some(rect) = c.rect[e.idx()] else { continue };
+                        let Some(g2) = he.face(he.twin(h)) else { continue };
+                        if !pairing.is_free(g2) {
+                            continue;
+                        }
+                        let m = misalignment(c, step.edge, side, e);
+                        if m <= max_misalignment {
+                            heap.push(Step { misalignment: m, rect, edge: e });
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    fn split(mesh: &PolyMesh, seed: u64) -> PolyMesh {
+        let mut rng = StdRng::seed_from_u64(seed);
+        let mut out = PolyMesh::from_faces(mesh.positions.clone(), std::iter::empty::<[u32; 3]>());
+        for f in mesh.faces() {
+            match *f {
+                [a, b, c, d] if rng.gen_bool(0.5) => out.push_face(&[a, b, c]) + out.push_face(&[a, c, d]),
+                [a, b, c, d] => out.push_face(&[a, b, d]) + out.push_face(&[b, c, d]),
+                _ => out.push_face(f),
+            };
+        }
+        out
+    }
+
+    #[test]
+    fn pruned_queue_grows_the_same_pairing_as_the_full_queue() {
+        let shared = super::shared_data::shared_dir().join("meshes");
+        let read = |p: &str| read_mesh_path(shared.join(p)).unwrap_or_else(|e| panic!("{p}: {e}"));
+        let meshes = [
+            split(&shapes::torus(40, 25, 3.0, 1.0), 1),
+            split(&shapes::cube(6), 2),
+            split(&shapes::bent_tube(12, 30, 0.5, 2.0, 2.0), 3),
+            split(&read("B_quad/fandisk_quads.obj"), 4),
+            read("A_tri/goathead.obj"),
+            read("C_artist/Duck.glb"),
+            read("D_cad/fandisk.obj"),
+        ];
+        for (i, mesh) in meshes.iter().enumerate() {
+            // The largest component, as preprocessing hands it on.
+            let (built, _, _) = split_components(mesh, 1e-6 * diagonal(mesh));
+            let comp = built.into_iter().max_by_key(|b| b.component.mesh.num_faces()).expect("a component");
+            let (mesh, he) = (&comp.component.mesh, comp.halfedges.expect("connectivity"));
+            for (dihedral, max_mis) in [(120.0, 90.0), (60.0, 30.0), (150.0, 180.0)] {
+                let c = Candidates::new(&he, &mesh.positions, dihedral, true);
+                let (mut fast, mut reference) = (Pairing::new(he.num_faces()), Pairing::new(he.num_faces()));
+                grow_loops(&c, &mut fast, max_mis);
+                reference_grow_loops(&c, &mut reference, max_mis);
+                assert_eq!(fast.mate, reference.mate, "mesh {i}, dihedral {dihedral}, misalignment {max_mis}");
+                assert!(fast.free_triangles(&c) < he.num_faces() / 4, "mesh {i}: loop growing merged little");
             }
         }
     }

@@ -13,6 +13,7 @@
 pub mod blossom;
 mod candidates;
 pub mod curate;
+mod face_list;
 mod fallback;
 pub mod geometry;
 mod grow;
@@ -23,6 +24,7 @@ mod tests;
 
 pub use preprocess::{Component, DroppedComponent, PreprocessReport};
 
+use crate::clock::timed;
 use crate::mesh::{HalfEdgeMesh, PolyMesh};
 use candidates::{Candidates, Pairing};
 use rayon::prelude::*;
@@ -122,6 +124,44 @@ pub enum Method {
     Blossom,
 }
 
+/// Wall-clock seconds per phase of [`recover`]. In [`Recovery::seconds`] the per-component
+/// phases are summed over components, which run in parallel, so their sum may exceed the wall
+/// time.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct PhaseSeconds {
+    /// Cleaning, seam welding, component split and the manifold check ([`preprocess`]), whose
+    /// half-edge connectivity [`recover`] keeps.
+    pub preprocess: f64,
+    /// Half-edge connectivity, where [`recover_component`] builds it (0 in [`recover`]).
+    pub connectivity: f64,
+    /// Candidate scoring and sorting ([`candidates`]).
+    pub candidates: f64,
+    /// Loop growing ([`grow`]).
+    pub grow: f64,
+    /// Loop shifting ([`shift`]).
+    pub shift: f64,
+    /// The Blossom fallback ([`fallback`]).
+    pub fallback: f64,
+    /// Building the merged meshes.
+    pub output: f64,
+}
+
+impl PhaseSeconds {
+    /// The sum of all phases.
+    pub fn total(&self) -> f64 {
+        self.preprocess + self.connectivity + self.candidates + self.grow + self.shift + self.fallback + self.output
+    }
+    fn add(&mut self, o: &PhaseSeconds) {
+        self.preprocess += o.preprocess;
+        self.connectivity += o.connectivity;
+        self.candidates += o.candidates;
+        self.grow += o.grow;
+        self.shift += o.shift;
+        self.fallback += o.fallback;
+        self.output += o.output;
+    }
+}
+
 /// One component after merging.
 #[derive(Clone, Debug)]
 pub struct RecoveredComponent {
@@ -137,6 +177,8 @@ pub struct RecoveredComponent {
     pub shifts: usize,
     /// Which step's pairing was kept.
     pub method: Method,
+    /// Time per phase (`preprocess` is 0: it runs on the whole mesh).
+    pub seconds: PhaseSeconds,
 }
 
 impl RecoveredComponent {
@@ -158,6 +200,8 @@ pub struct Recovery {
     /// Per input vertex, the vertex it was welded to (itself when not welded); the components'
     /// `vertex_map` entries are these representatives, except where a weld had to be undone.
     pub vertex_representative: Vec<u32>,
+    /// Time per phase, the components' phases summed.
+    pub seconds: PhaseSeconds,
 }
 
 impl Recovery {
@@ -219,17 +263,29 @@ pub fn recover(mesh: &PolyMesh, opts: &RecoverOptions) -> Result<Recovery, Recov
     }
     let triangles_in = mesh.faces().filter(|f| f.len() == 3).count();
     let tol = if opts.weld_tolerance < 0.0 { -1.0 } else { opts.weld_tolerance * preprocess::diagonal(mesh) };
-    let (components, report, vertex_representative) = preprocess::preprocess(mesh, tol);
+    let mut seconds = PhaseSeconds::default();
+    let (components, report, vertex_representative) = timed(&mut seconds.preprocess, || preprocess::split_components(mesh, tol));
     // Components are independent: rayon spreads them over the threads (native, or the browser's
     // threaded build), and the indexed collect keeps them in input order, so the output does not
     // depend on the thread count.
-    let components = components.into_par_iter().map(|c| recover_component(c, opts)).collect();
-    Ok(Recovery { triangles_in, components, preprocess: report, vertex_representative })
+    let components: Vec<RecoveredComponent> = components.into_par_iter().map(|b| recover_built(b.component, b.halfedges, 0.0, opts)).collect();
+    for c in &components {
+        seconds.add(&c.seconds);
+    }
+    Ok(Recovery { triangles_in, components, preprocess: report, vertex_representative, seconds })
 }
 
 /// Merges one preprocessed (manifold) component.
 pub fn recover_component(comp: Component, opts: &RecoverOptions) -> RecoveredComponent {
-    let Ok(he) = HalfEdgeMesh::new(&comp.mesh) else {
+    let start = crate::clock::now();
+    let he = HalfEdgeMesh::new(&comp.mesh).ok();
+    recover_built(comp, he, crate::clock::now() - start, opts)
+}
+
+/// [`recover_component`] with the connectivity already built (in `connectivity` seconds).
+fn recover_built(comp: Component, he: Option<HalfEdgeMesh>, connectivity: f64, opts: &RecoverOptions) -> RecoveredComponent {
+    let mut seconds = PhaseSeconds { connectivity, ..Default::default() };
+    let Some(he) = he else {
         // Preprocessing only hands on meshes the half-edge structure accepts; keep it unmerged.
         let triangles_in = comp.mesh.face_kind_counts().triangles;
         return RecoveredComponent {
@@ -239,32 +295,36 @@ pub fn recover_component(comp: Component, opts: &RecoverOptions) -> RecoveredCom
             triangles_left: triangles_in,
             shifts: 0,
             method: Method::LoopGrowing,
+            seconds,
         };
     };
-    let c = Candidates::new(&he, &comp.mesh.positions, opts.min_dihedral_deg, opts.fallback_any_pair);
+    let c = timed(&mut seconds.candidates, || Candidates::new(&he, &comp.mesh.positions, opts.min_dihedral_deg, opts.fallback_any_pair));
     let triangles_in = c.is_triangle.iter().filter(|&&t| t).count();
     let mut p = Pairing::new(he.num_faces());
-    grow::grow_loops(&c, &mut p, opts.max_misalignment_deg);
-    let shifts = if opts.loop_shifting { shift::shift_loops(&c, &mut p, he.num_faces()) } else { 0 };
+    timed(&mut seconds.grow, || grow::grow_loops(&c, &mut p, opts.max_misalignment_deg));
+    let shifts = if opts.loop_shifting { timed(&mut seconds.shift, || shift::shift_loops(&c, &mut p, he.num_faces())) } else { 0 };
     let mut left = p.free_triangles(&c);
     let mut method = Method::LoopGrowing;
     if left > 0 && opts.blossom_fallback {
-        if triangles_in <= opts.full_blossom_limit {
-            let q = fallback::full_matching(&c);
-            let q_left = q.free_triangles(&c);
-            if q_left < left {
-                p = q;
-                left = q_left;
-                method = Method::Blossom;
+        timed(&mut seconds.fallback, || {
+            if triangles_in <= opts.full_blossom_limit {
+                let q = fallback::full_matching(&c);
+                let q_left = q.free_triangles(&c);
+                if q_left < left {
+                    p = q;
+                    left = q_left;
+                    method = Method::Blossom;
+                }
+            } else {
+                fallback::local_rematch(&c, &mut p, opts.local_blossom_limit);
+                let after = p.free_triangles(&c);
+                if after < left {
+                    left = after;
+                    method = Method::LocalBlossom;
+                }
             }
-        } else {
-            fallback::local_rematch(&c, &mut p, opts.local_blossom_limit);
-            let after = p.free_triangles(&c);
-            if after < left {
-                left = after;
-                method = Method::LocalBlossom;
-            }
-        }
+        });
     }
-    RecoveredComponent { mesh: p.to_mesh(&c), vertex_map: comp.vertex_map, triangles_in, triangles_left: left, shifts, method }
+    let mesh = timed(&mut seconds.output, || p.to_mesh(&c));
+    RecoveredComponent { mesh, vertex_map: comp.vertex_map, triangles_in, triangles_left: left, shifts, method, seconds }
 }

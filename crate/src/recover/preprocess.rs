@@ -4,6 +4,7 @@
 //! and normal seams), split into edge-connected components, and discard components that stay
 //! non-manifold; each discarded submesh is reported.
 
+use super::face_list::{boundary_vertices, edge_components, sorted_sides, FaceList};
 use crate::mesh::{bounding_box, HalfEdgeMesh, PolyMesh, TopologyError, Validation};
 use glam::DVec3;
 use std::collections::HashMap;
@@ -46,45 +47,49 @@ pub struct PreprocessReport {
 /// `weld_tolerance` (absolute; negative disables welding). Also returns per input vertex its
 /// weld representative.
 pub fn preprocess(mesh: &PolyMesh, weld_tolerance: f64) -> (Vec<Component>, PreprocessReport, Vec<u32>) {
+    let (built, report, remap) = split_components(mesh, weld_tolerance);
+    (built.into_iter().map(|b| b.component).collect(), report, remap)
+}
+
+/// A component with the half-edge connectivity its manifold check built (`None` only if the
+/// orientation repair handed on a mesh the half-edge structure rejects).
+pub(crate) struct Built {
+    pub component: Component,
+    pub halfedges: Option<HalfEdgeMesh>,
+}
+
+/// [`preprocess`], keeping each component's half-edge connectivity for recovery.
+pub(crate) fn split_components(mesh: &PolyMesh, weld_tolerance: f64) -> (Vec<Built>, PreprocessReport, Vec<u32>) {
     let mut report = PreprocessReport::default();
     let nv = mesh.num_vertices();
-    let finite: Vec<bool> = mesh.positions.iter().map(|p| p.is_finite()).collect();
-    let mut faces: Vec<(u32, Vec<u32>)> = Vec::with_capacity(mesh.num_faces());
-    for (f, face) in mesh.faces().enumerate() {
-        match clean_face(face, |v| (v as usize) < nv && finite[v as usize]) {
-            Some(vs) => faces.push((f as u32, vs)),
-            None => report.invalid_faces += 1,
-        }
-    }
-    let remap = if weld_tolerance >= 0.0 { weld_boundary(&mesh.positions, &faces, weld_tolerance) } else { (0..nv as u32).collect() };
+    let faces = valid_faces(mesh, &mut report);
+    let sides = sorted_sides(&face_slices(&faces), nv);
+    let remap = if weld_tolerance >= 0.0 { weld_boundary(&mesh.positions, &boundary_vertices(&sides, nv), weld_tolerance) } else { (0..nv as u32).collect() };
     report.welded_vertices = remap.iter().enumerate().filter(|(v, r)| **r as usize != *v).count();
-    let mut welded: Vec<(u32, Vec<u32>)> = Vec::with_capacity(faces.len());
-    let mut raw: Vec<Vec<u32>> = Vec::with_capacity(faces.len());
-    for (f, vs) in faces {
-        match clean_face(&vs.iter().map(|&v| remap[v as usize]).collect::<Vec<_>>(), |_| true) {
-            Some(w) => {
-                welded.push((f, w));
-                raw.push(vs);
-            }
-            None => report.invalid_faces += 1,
-        }
-    }
+    // Without a weld the welded faces are the cleaned ones, and so are their sorted sides.
+    let welded = (report.welded_vertices > 0).then(|| weld_faces(&faces, &remap, &mut report));
+    let (welded, raw, sides) = match &welded {
+        Some((w, raw)) => (w, raw, sorted_sides(&face_slices(w), nv)),
+        None => (&faces, &faces, sides),
+    };
     let mut out = Vec::new();
-    for group in edge_components(&welded.iter().map(|(_, f)| f.as_slice()).collect::<Vec<_>>()) {
-        let faces: Vec<(u32, &[u32])> = group.iter().map(|&i| (welded[i].0, welded[i].1.as_slice())).collect();
-        match build(mesh, &faces, &mut report) {
+    let mut local = vec![NONE; nv];
+    for group in edge_components(welded.len(), &sides) {
+        let faces: Vec<(u32, &[u32])> = group.iter().map(|&i| (welded.source(i), welded.face(i))).collect();
+        match build(mesh, &faces, &mut local, &mut report) {
             Ok(c) => out.push(c),
             Err(e) => {
                 // Welding may have made a manifold submesh non-manifold: retry its seams apart.
-                let raw_faces: Vec<(u32, &[u32])> = group.iter().map(|&i| (welded[i].0, raw[i].as_slice())).collect();
+                let raw_faces: Vec<(u32, &[u32])> = group.iter().map(|&i| (raw.source(i), raw.face(i))).collect();
                 let changed = raw_faces.iter().zip(&faces).any(|(a, b)| a.1 != b.1);
                 if !changed {
                     report.dropped.push(DroppedComponent { faces: faces.len(), reason: e.to_string() });
                     continue;
                 }
-                for sub in edge_components(&raw_faces.iter().map(|(_, f)| *f).collect::<Vec<_>>()) {
+                let raw_slices: Vec<&[u32]> = raw_faces.iter().map(|(_, f)| *f).collect();
+                for sub in edge_components(raw_slices.len(), &sorted_sides(&raw_slices, nv)) {
                     let sub_faces: Vec<(u32, &[u32])> = sub.iter().map(|&i| raw_faces[i]).collect();
-                    match build(mesh, &sub_faces, &mut report) {
+                    match build(mesh, &sub_faces, &mut local, &mut report) {
                         Ok(c) => out.push(c),
                         Err(e) => report.dropped.push(DroppedComponent { faces: sub_faces.len(), reason: e.to_string() }),
                     }
@@ -95,39 +100,45 @@ pub fn preprocess(mesh: &PolyMesh, weld_tolerance: f64) -> (Vec<Component>, Prep
     (out, report, remap)
 }
 
-/// The face without consecutive repeats; `None` if a corner is rejected by `ok`, or fewer than
-/// three distinct corners remain, or a corner repeats.
-fn clean_face(face: &[u32], ok: impl Fn(u32) -> bool) -> Option<Vec<u32>> {
-    if !face.iter().all(|&v| ok(v)) {
-        return None;
+const NONE: u32 = u32::MAX;
+
+/// The faces of `mesh` that can be meshed: corners in range and finite, consecutive repeats
+/// removed, at least three distinct corners; the rest are counted as invalid.
+fn valid_faces(mesh: &PolyMesh, report: &mut PreprocessReport) -> FaceList {
+    let nv = mesh.num_vertices();
+    let finite: Vec<bool> = mesh.positions.iter().map(|p| p.is_finite()).collect();
+    let mut faces = FaceList::with_capacity(mesh.num_faces(), mesh.num_corners());
+    for (f, face) in mesh.faces().enumerate() {
+        if !faces.push_clean(f as u32, face, |v| (v as usize) < nv && finite[v as usize], |v| v) {
+            report.invalid_faces += 1;
+        }
     }
-    let mut vs = face.to_vec();
-    vs.dedup();
-    while vs.len() > 1 && vs.first() == vs.last() {
-        vs.pop();
-    }
-    let repeat = vs.iter().enumerate().any(|(i, v)| vs[..i].contains(v));
-    (vs.len() >= 3 && !repeat).then_some(vs)
+    faces
 }
 
-/// Per vertex its representative: boundary vertices within `tol` of each other are clustered
+/// The faces after welding (`remap`), those that stay valid, and beside them the same faces
+/// unwelded.
+fn weld_faces(faces: &FaceList, remap: &[u32], report: &mut PreprocessReport) -> (FaceList, FaceList) {
+    let mut welded = FaceList::with_capacity(faces.len(), faces.corners().len());
+    let mut raw = FaceList::with_capacity(faces.len(), faces.corners().len());
+    for i in 0..faces.len() {
+        if welded.push_clean(faces.source(i), faces.face(i), |_| true, |v| remap[v as usize]) {
+            raw.push_clean(faces.source(i), faces.face(i), |_| true, |v| v);
+        } else {
+            report.invalid_faces += 1;
+        }
+    }
+    (welded, raw)
+}
+
+fn face_slices(faces: &FaceList) -> Vec<&[u32]> {
+    (0..faces.len()).map(|i| faces.face(i)).collect()
+}
+
+/// Per vertex its representative: `boundary` vertices within `tol` of each other are clustered
 /// (union-find over a hash grid of cell size `tol`) and take the cluster's smallest index.
-fn weld_boundary(positions: &[DVec3], faces: &[(u32, Vec<u32>)], tol: f64) -> Vec<u32> {
+fn weld_boundary(positions: &[DVec3], boundary: &[bool], tol: f64) -> Vec<u32> {
     let nv = positions.len();
-    let mut uses: HashMap<(u32, u32), u32> = HashMap::new();
-    for (_, f) in faces {
-        for i in 0..f.len() {
-            let (a, b) = (f[i], f[(i + 1) % f.len()]);
-            *uses.entry((a.min(b), a.max(b))).or_default() += 1;
-        }
-    }
-    let mut boundary = vec![false; nv];
-    for (&(a, b), &n) in &uses {
-        if n == 1 {
-            boundary[a as usize] = true;
-            boundary[b as usize] = true;
-        }
-    }
     let mut parent: Vec<u32> = (0..nv as u32).collect();
     fn find(p: &mut [u32], mut x: u32) -> u32 {
         while p[x as usize] != x {
@@ -181,71 +192,35 @@ const NEIGHBOUR_CELLS: [[i64; 3]; 27] = {
     out
 };
 
-/// Groups of face indices connected through shared edges (any number of faces per edge), each
-/// group in increasing order, groups ordered by their first face.
-fn edge_components(faces: &[&[u32]]) -> Vec<Vec<usize>> {
-    let mut parent: Vec<usize> = (0..faces.len()).collect();
-    fn find(p: &mut [usize], mut x: usize) -> usize {
-        while p[x] != x {
-            p[x] = p[p[x]];
-            x = p[x];
-        }
-        x
-    }
-    let mut first: HashMap<(u32, u32), usize> = HashMap::new();
-    for (i, f) in faces.iter().enumerate() {
-        for k in 0..f.len() {
-            let (a, b) = (f[k], f[(k + 1) % f.len()]);
-            match first.entry((a.min(b), a.max(b))) {
-                std::collections::hash_map::Entry::Occupied(o) => {
-                    let (ra, rb) = (find(&mut parent, *o.get()), find(&mut parent, i));
-                    if ra != rb {
-                        parent[ra.max(rb)] = ra.min(rb);
-                    }
-                }
-                std::collections::hash_map::Entry::Vacant(v) => {
-                    v.insert(i);
-                }
-            }
-        }
-    }
-    let mut groups: Vec<Vec<usize>> = Vec::new();
-    let mut slot: HashMap<usize, usize> = HashMap::new();
-    for i in 0..faces.len() {
-        let r = find(&mut parent, i);
-        let s = *slot.entry(r).or_insert_with(|| {
-            groups.push(Vec::new());
-            groups.len() - 1
-        });
-        groups[s].push(i);
-    }
-    groups
-}
-
-/// Builds a component with local vertex numbering; faces that disagree on orientation are
-/// flipped by the mesh module's repair, anything non-manifold is an error.
-fn build(input: &PolyMesh, faces: &[(u32, &[u32])], report: &mut PreprocessReport) -> Result<Component, TopologyError> {
-    let mut local: HashMap<u32, u32> = HashMap::new();
+/// Builds a component with local vertex numbering (`local`: per input vertex its local index,
+/// all [`NONE`] before and after); faces that disagree on orientation are flipped by the mesh
+/// module's repair, anything non-manifold is an error.
+fn build(input: &PolyMesh, faces: &[(u32, &[u32])], local: &mut [u32], report: &mut PreprocessReport) -> Result<Built, TopologyError> {
     let mut vertex_map = Vec::new();
     let mut positions = Vec::new();
-    let mut local_faces: Vec<Vec<u32>> = Vec::with_capacity(faces.len());
+    let mut corners: Vec<u32> = Vec::with_capacity(faces.iter().map(|(_, f)| f.len()).sum());
     for (_, f) in faces {
-        local_faces.push(
-            f.iter()
-                .map(|&v| {
-                    *local.entry(v).or_insert_with(|| {
-                        vertex_map.push(v);
-                        positions.push(input.positions[v as usize]);
-                        (positions.len() - 1) as u32
-                    })
-                })
-                .collect(),
-        );
+        for &v in *f {
+            if local[v as usize] == NONE {
+                local[v as usize] = vertex_map.len() as u32;
+                vertex_map.push(v);
+                positions.push(input.positions[v as usize]);
+            }
+            corners.push(local[v as usize]);
+        }
     }
-    let mesh = PolyMesh::from_faces(positions, &local_faces);
+    for &v in &vertex_map {
+        local[v as usize] = NONE;
+    }
+    let mut mesh = PolyMesh::from_faces(positions, std::iter::empty::<[u32; 3]>());
+    let mut at = 0;
+    for (_, f) in faces {
+        mesh.push_face(&corners[at..at + f.len()]);
+        at += f.len();
+    }
     let source_faces: Vec<u32> = faces.iter().map(|(f, _)| *f).collect();
     match HalfEdgeMesh::new(&mesh) {
-        Ok(_) => Ok(Component { mesh, source_faces, vertex_map }),
+        Ok(he) => Ok(Built { component: Component { mesh, source_faces, vertex_map }, halfedges: Some(he) }),
         Err(TopologyError::InconsistentOrientation { a, b }) => {
             // Only orientation is wrong: let validation flip faces, but keep every face and vertex.
             let repair = Validation { zero_area_ratio: -1.0, ..Validation::repair().with_weld_tolerance(None) };
@@ -262,7 +237,8 @@ fn build(input: &PolyMesh, faces: &[(u32, &[u32])], report: &mut PreprocessRepor
                 return Err(TopologyError::InconsistentOrientation { a, b });
             }
             report.reoriented_faces += r.reoriented_faces.len();
-            Ok(Component { mesh: fixed.mesh, source_faces, vertex_map })
+            let halfedges = HalfEdgeMesh::new(&fixed.mesh).ok();
+            Ok(Built { component: Component { mesh: fixed.mesh, source_faces, vertex_map }, halfedges })
         }
         Err(e) => Err(e),
     }
