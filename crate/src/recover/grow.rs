@@ -9,9 +9,10 @@ use crate::mesh::{EdgeId, HalfedgeId};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-/// A candidate merge reached from a merged quad: (misalignment, rectangularity, edge), the
-/// numbers as [`order_key`]s, so the heap compares integers and pops the least first.
-type Step = Reverse<(u64, u64, u32)>;
+/// A candidate merge reached from a merged quad: (misalignment as an [`order_key`], the edge's
+/// place among the seeds, the edge). The place orders like (rectangularity, edge), so the heap
+/// pops in the order of (misalignment, rectangularity, edge) and compares integers only.
+type Step = Reverse<(u64, u32, u32)>;
 
 /// Misalignment (degrees) of merging across `side` (a side of the quad `current`) into the quad
 /// of edge `cand`: at both ends of the side, the angle between the current quad's side that ends
@@ -49,24 +50,29 @@ fn misalignment_from(c: &Candidates, q: &[u32; 4], side: HalfedgeId, cand: EdgeI
 /// Grows merges over the whole component; `max_misalignment` (degrees, summed over both ends)
 /// bounds how far a grown merge may turn away from the loop it continues.
 ///
-/// Each seed's heap only holds merges whose two triangles were free when queued, and a merge
-/// that pops with both free is made at once, so while an edge's triangles are free every entry
-/// for it is still queued: an entry no better than one already queued for the same edge can
-/// never be the one that merges it, and is not queued at all (the result is that of queueing
-/// everything).
+/// Only merges whose two triangles are free are queued, and a merge that pops with both free is
+/// made at once. So while an edge's triangles are free, every entry queued for it is still in
+/// the heap (and none from an earlier seed exists: that heap ran empty), and an entry no better
+/// than one already queued for the same edge can never be the one that merges it: it is not
+/// queued at all, with the result of queueing everything.
 pub(crate) fn grow_loops(c: &Candidates, pairing: &mut Pairing, max_misalignment: f64) {
     let he = c.he;
+    let seeds = c.sorted();
+    // Per edge, its place in `seeds` (u32::MAX: not mergeable).
+    let mut place = vec![u32::MAX; he.num_edges()];
+    for (i, e) in seeds.iter().enumerate() {
+        place[e.idx()] = i as u32;
+    }
     let mut heap: BinaryHeap<Step> = BinaryHeap::new();
-    // Per edge, the seed (numbered from 1) whose heap last queued it, and the misalignment key.
-    let mut queued: Vec<(u32, u64)> = vec![(0, 0); he.num_edges()];
-    for (round, seed) in c.sorted().into_iter().enumerate() {
-        let round = round as u32 + 1;
+    // Per edge, the least misalignment key queued for it (u64::MAX: none).
+    let mut queued: Vec<u64> = vec![u64::MAX; he.num_edges()];
+    for (i, &seed) in seeds.iter().enumerate() {
         let (a, b) = c.faces(seed);
         if !(pairing.is_free(a) && pairing.is_free(b)) {
             continue;
         }
         heap.clear();
-        heap.push(Reverse((order_key(0.0), order_key(c.rect[seed.idx()].unwrap_or(f64::INFINITY)), seed.0)));
+        heap.push(Reverse((order_key(0.0), i as u32, seed.0)));
         while let Some(Reverse((_, _, edge))) = heap.pop() {
             let edge = EdgeId(edge);
             let (a, b) = c.faces(edge);
@@ -86,17 +92,19 @@ pub(crate) fn grow_loops(c: &Candidates, pairing: &mut Pairing, max_misalignment
                     if e == he.edge(side) {
                         continue;
                     }
-                    let Some(rect) = c.rect[e.idx()] else { continue };
+                    let rank = place[e.idx()];
+                    if rank == u32::MAX {
+                        continue;
+                    }
                     let Some(g2) = he.face(he.twin(h)) else { continue };
                     if !pairing.is_free(g2) {
                         continue;
                     }
                     let m = misalignment_from(c, &q, side, e);
                     let key = order_key(m);
-                    let prior = queued[e.idx()];
-                    if m <= max_misalignment && !(prior.0 == round && prior.1 <= key) {
-                        queued[e.idx()] = (round, key);
-                        heap.push(Reverse((key, order_key(rect), e.0)));
+                    if m <= max_misalignment && key < queued[e.idx()] {
+                        queued[e.idx()] = key;
+                        heap.push(Reverse((key, rank, e.0)));
                     }
                 }
             }
