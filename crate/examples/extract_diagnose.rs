@@ -509,7 +509,7 @@ fn round_trip(quad: &PolyMesh, edge: f64, feature_deg: f64, noise: f64) -> Resul
             oracle.split().face_chart[origin[bvh.closest(p).unwrap().index as usize] as usize]
         })
         .collect();
-    let features = squadgen::discretize::feature_edges(&r.mesh, feature_deg);
+    let features = squadgen::extract::sharp_edges(&r.mesh, feature_deg);
     let t0 = Instant::now();
     let cl = cluster_faces(&r.mesh, &fields, &features, &ClusterOptions::default())
         .map_err(|e| e.to_string())?;

@@ -35,7 +35,7 @@ fn round_trip(path: &std::path::Path) -> Result<(Counts, Counts), String> {
         .map(|t| r.mesh.triangle_positions(t).iter().sum::<glam::DVec3>() / 3.0)
         .collect();
     let fields = oracle.fields(&centres).map_err(|e| e.to_string())?;
-    let features = squadgen::discretize::feature_edges(&r.mesh, 30.0);
+    let features = squadgen::extract::sharp_edges(&r.mesh, 30.0);
     let c = cluster_faces(&r.mesh, &fields, &features, &ClusterOptions::default())
         .map_err(|e| e.to_string())?;
     let layout = trace_layout(&r.mesh, &c, &features).map_err(|e| e.to_string())?;

@@ -512,8 +512,31 @@ mod pipeline_tests {
         assert!(extract_quad_mesh(&tris, &oracle, &bad).is_err());
     }
 
+    /// The plain definition the flat-array [`sharp_edges`] must agree with: every edge whose
+    /// face normals differ by more than `deviation_deg`, and every edge without exactly two faces.
+    fn sharp_edges_by_definition(mesh: &TriMesh, deviation_deg: f64) -> Vec<[u32; 2]> {
+        let cos_max = deviation_deg.to_radians().cos();
+        let normal = |t: usize| {
+            let [a, b, c] = mesh.triangle_positions(t);
+            (b - a).cross(c - a).normalize_or_zero()
+        };
+        let mut faces_of: std::collections::HashMap<[u32; 2], Vec<usize>> = Default::default();
+        for (t, tri) in mesh.triangles.iter().enumerate() {
+            for i in 0..3 {
+                faces_of.entry(crate::mesh::edge_key(tri[i], tri[(i + 1) % 3])).or_default().push(t);
+            }
+        }
+        let mut out: Vec<[u32; 2]> = faces_of
+            .into_iter()
+            .filter(|(_, ts)| ts.len() != 2 || normal(ts[0]).dot(normal(ts[1])) < cos_max)
+            .map(|(e, _)| e)
+            .collect();
+        out.sort_unstable();
+        out
+    }
+
     #[test]
-    fn sharp_edges_match_the_remesher_feature_edges() {
+    fn sharp_edges_match_their_definition() {
         for (m, angle) in [
             (cube(3), 30.0),
             (l_polycube(2), 30.0),
@@ -522,7 +545,7 @@ mod pipeline_tests {
             (torus(8, 6, 2.0, 0.5), 50.0),
         ] {
             let (tris, _) = m.triangulated();
-            assert_eq!(sharp_edges(&tris, angle), crate::discretize::feature_edges(&tris, angle));
+            assert_eq!(sharp_edges(&tris, angle), sharp_edges_by_definition(&tris, angle));
         }
         // The cube's 12 edges of 3 segments each, and nothing on the sides.
         assert_eq!(sharp_edges(&cube(3).triangulated().0, 30.0).len(), 36);
@@ -531,7 +554,7 @@ mod pipeline_tests {
             positions: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z, DVec3::new(0.5, -1.0, 0.0)],
             triangles: vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]],
         };
-        assert_eq!(sharp_edges(&fan, 10.0), crate::discretize::feature_edges(&fan, 10.0));
+        assert_eq!(sharp_edges(&fan, 10.0), sharp_edges_by_definition(&fan, 10.0));
         assert_eq!(sharp_edges(&fan, 10.0).iter().filter(|e| **e == [0, 1]).count(), 1);
         assert!(sharp_edges(&TriMesh::default(), 10.0).is_empty());
     }

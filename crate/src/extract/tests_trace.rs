@@ -62,7 +62,7 @@ fn split_junction_collapses_to_quads() {
             (i >= 4) as u32 + 2 * (j >= 4) as u32
         }
     });
-    let features = crate::discretize::feature_edges(&t, 30.0);
+    let features = crate::extract::sharp_edges(&t, 30.0);
     let l = trace_layout(&t, &c, &features).unwrap();
     assert_eq!(l.mesh.num_faces(), 4);
     assert!(l.mesh.is_all_quad(), "{:?}", l.mesh.faces().collect::<Vec<_>>());
@@ -86,7 +86,7 @@ fn split_junction_collapses_to_quads() {
 fn one_chart_grid_is_one_quad() {
     let g = crate::mesh::shapes::grid(6, 4);
     let (t, c) = clusters_per_quad(&g, |_| 0);
-    let l = trace_layout(&t, &c, &crate::discretize::feature_edges(&t, 30.0)).unwrap();
+    let l = trace_layout(&t, &c, &crate::extract::sharp_edges(&t, 30.0)).unwrap();
     assert_eq!((l.mesh.num_faces(), l.mesh.num_vertices()), (1, 4));
     assert_sides_consistent(&l);
     assert_eq!(l.sides[0].iter().map(|s| s.len() - 1).sum::<usize>(), 20);
@@ -120,7 +120,7 @@ fn bands_and_tori_are_not_polygons() {
             as u32
     };
     let (t, c) = clusters_per_quad(&band, quarter);
-    let l = trace_layout(&t, &c, &crate::discretize::feature_edges(&t, 30.0)).unwrap();
+    let l = trace_layout(&t, &c, &crate::extract::sharp_edges(&t, 30.0)).unwrap();
     assert_eq!((l.mesh.num_faces(), l.mesh.num_vertices()), (4, 8));
     assert!(l.mesh.is_all_quad());
     assert_eq!(eval_counts(&l.mesh), Some((1, 0)));

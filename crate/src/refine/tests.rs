@@ -51,7 +51,7 @@ fn cube(k: u32) -> Cube {
     let layout = shapes::cube(1);
     let layout_features: Vec<[u32; 2]> = edges(&layout).into_iter().collect();
     let (surface, origin) = shapes::cube(k).triangulated();
-    let surface_features = crate::discretize::feature_edges(&surface, 30.0);
+    let surface_features = crate::extract::sharp_edges(&surface, 30.0);
     // shapes::cube emits the sides in the same order for every k, k² faces each.
     let triangle_face = origin.iter().map(|&f| f / (k * k)).collect();
     Cube { layout, layout_features, fixed: vec![true; 8], surface, surface_features, triangle_face }
@@ -144,7 +144,7 @@ fn pentagon_layout() -> (PolyMesh, TriMesh) {
 #[test]
 fn triangle_and_pentagon_become_all_quad() {
     let (layout, surface) = pentagon_layout();
-    let feats = crate::discretize::feature_edges(&surface, 30.0);
+    let feats = crate::extract::sharp_edges(&surface, 30.0);
     let fixed = vec![false; layout.num_vertices()];
     let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
     let target = Target { surface: &surface, surface_features: &feats, triangle_face: None };
