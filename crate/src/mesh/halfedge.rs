@@ -427,11 +427,14 @@ impl DirectedHalfedges {
     /// vertex out of range are errors.
     fn new<'a>(num_vertices: usize, faces: impl IntoIterator<Item = &'a [u32]>) -> Result<Self, TopologyError> {
         // Directed face half-edges in face order; their edge slots are decided after sorting.
-        let mut dir_tail = Vec::new();
-        let mut dir_head = Vec::new();
-        let mut dir_face = Vec::new();
-        let mut face_start = vec![0u32];
-        for (f, face) in faces.into_iter().enumerate() {
+        let faces = faces.into_iter();
+        // Room for triangles (most inputs): pushing into empty vectors copies them as they grow.
+        let guess = 3 * faces.size_hint().0;
+        let mut dir_tail = Vec::with_capacity(guess);
+        let mut dir_head = Vec::with_capacity(guess);
+        let mut face_start = Vec::with_capacity(faces.size_hint().0 + 1);
+        face_start.push(0u32);
+        for (f, face) in faces.enumerate() {
             let f = f as u32;
             if face.len() < 3 {
                 return Err(TopologyError::DegenerateFace { face: f });
@@ -445,7 +448,6 @@ impl DirectedHalfedges {
                 }
                 dir_tail.push(a);
                 dir_head.push(face[(i + 1) % face.len()]);
-                dir_face.push(f);
             }
             face_start.push(dir_tail.len() as u32);
         }
@@ -459,7 +461,8 @@ impl DirectedHalfedges {
         let (dir_tail, dir_head) = (&self.tail, &self.head);
         let nd = dir_tail.len();
         // Directed half-edges ordered by (smaller vertex, larger vertex, index): a counting sort
-        // on the smaller vertex, then a sort of each small bucket; linear, unlike a full sort.
+        // on the smaller vertex, then a sort of each small bucket of `larger << 32 | index`
+        // (integers, so the sort reads nothing else); linear, unlike a full sort.
         let lo = |d: usize| dir_tail[d].min(dir_head[d]);
         let hi = |d: usize| dir_tail[d].max(dir_head[d]);
         let mut bucket = vec![0u32; num_vertices + 1];
@@ -470,43 +473,35 @@ impl DirectedHalfedges {
             bucket[v + 1] += bucket[v];
         }
         let mut fill = bucket.clone();
-        let mut order = vec![0u32; nd];
+        let mut order = vec![0u64; nd];
         for d in 0..nd {
             let b = &mut fill[lo(d) as usize];
-            order[*b as usize] = d as u32;
+            order[*b as usize] = (u64::from(hi(d)) << 32) | d as u64;
             *b += 1;
         }
-        for w in bucket.windows(2) {
-            order[w[0] as usize..w[1] as usize].sort_unstable_by_key(|&d| (hi(d as usize), d));
-        }
-        let keys: Vec<u64> = order.iter().map(|&d| ((lo(d as usize) as u64) << 32) | hi(d as usize) as u64).collect();
-        let key = |i: usize| ((keys[i] >> 32) as u32, keys[i] as u32);
-
-        // slot[d] = half-edge index of directed face half-edge d.
+        // slot[d] = half-edge index of directed face half-edge d; edges numbered in key order.
         let mut slot = vec![NONE; nd];
         let mut num_edges = 0u32;
-        let mut i = 0;
-        while i < nd {
-            let k = key(i);
-            let mut j = i + 1;
-            while j < nd && keys[j] == keys[i] {
-                j += 1;
-            }
-            let e = num_edges;
-            num_edges += 1;
-            match j - i {
-                1 => slot[order[i] as usize] = 2 * e,
-                2 => {
-                    let (d0, d1) = (order[i] as usize, order[i + 1] as usize);
-                    if dir_tail[d0] == dir_tail[d1] {
-                        return Err(TopologyError::InconsistentOrientation { a: k.0, b: k.1 });
+        for (a, w) in bucket.windows(2).enumerate() {
+            let run = &mut order[w[0] as usize..w[1] as usize];
+            run.sort_unstable();
+            for same in run.chunk_by(|x, y| x >> 32 == y >> 32) {
+                let (a, b) = (a as u32, (same[0] >> 32) as u32);
+                let e = num_edges;
+                num_edges += 1;
+                match *same {
+                    [d] => slot[d as u32 as usize] = 2 * e,
+                    [d0, d1] => {
+                        let (d0, d1) = (d0 as u32 as usize, d1 as u32 as usize);
+                        if dir_tail[d0] == dir_tail[d1] {
+                            return Err(TopologyError::InconsistentOrientation { a, b });
+                        }
+                        slot[d0] = 2 * e;
+                        slot[d1] = 2 * e + 1;
                     }
-                    slot[d0] = 2 * e;
-                    slot[d1] = 2 * e + 1;
+                    _ => return Err(TopologyError::NonManifoldEdge { a, b }),
                 }
-                _ => return Err(TopologyError::NonManifoldEdge { a: k.0, b: k.1 }),
             }
-            i = j;
         }
         Ok((slot, num_edges))
     }
@@ -558,6 +553,73 @@ fn link_boundaries(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The edge numbering as computed before its bucket sort read packed integers.
+    fn reference_edge_slots(dir: &DirectedHalfedges, num_vertices: usize) -> Result<(Vec<u32>, u32), TopologyError> {
+        let (dir_tail, dir_head) = (&dir.tail, &dir.head);
+        let nd = dir_tail.len();
+        let lo = |d: usize| dir_tail[d].min(dir_head[d]);
+        let hi = |d: usize| dir_tail[d].max(dir_head[d]);
+        let mut order: Vec<u32> = (0..nd as u32).collect();
+        order.sort_by_key(|&d| (lo(d as usize), hi(d as usize), d));
+        let keys: Vec<(u32, u32)> = order.iter().map(|&d| (lo(d as usize), hi(d as usize))).collect();
+        let _ = num_vertices;
+        let mut slot = vec![NONE; nd];
+        let mut num_edges = 0u32;
+        let mut i = 0;
+        while i < nd {
+            let k = keys[i];
+            let mut j = i + 1;
+            while j < nd && keys[j] == k {
+                j += 1;
+            }
+            let e = num_edges;
+            num_edges += 1;
+            match j - i {
+                1 => slot[order[i] as usize] = 2 * e,
+                2 => {
+                    let (d0, d1) = (order[i] as usize, order[i + 1] as usize);
+                    if dir_tail[d0] == dir_tail[d1] {
+                        return Err(TopologyError::InconsistentOrientation { a: k.0, b: k.1 });
+                    }
+                    slot[d0] = 2 * e;
+                    slot[d1] = 2 * e + 1;
+                }
+                _ => return Err(TopologyError::NonManifoldEdge { a: k.0, b: k.1 }),
+            }
+            i = j;
+        }
+        Ok((slot, num_edges))
+    }
+
+    #[test]
+    fn edge_slots_agree_with_a_full_sort() {
+        use rand::{rngs::StdRng, seq::SliceRandom, Rng, SeedableRng};
+        let mut rng = StdRng::seed_from_u64(5);
+        let grid = crate::mesh::shapes::grid(7, 5);
+        let mut cases: Vec<(usize, Vec<Vec<u32>>)> = vec![(grid.num_vertices(), grid.faces().map(|f| f.to_vec()).collect())];
+        for _ in 0..300 {
+            // Random triangles on few vertices: shared, non-manifold and misoriented edges.
+            let nv = rng.gen_range(3..12);
+            let faces = (0..rng.gen_range(1..12))
+                .map(|_| {
+                    let mut vs: Vec<u32> = (0..nv as u32).collect();
+                    vs.shuffle(&mut rng);
+                    vs.truncate(rng.gen_range(3..=nv.min(5)));
+                    vs
+                })
+                .collect();
+            cases.push((nv, faces));
+        }
+        let mut errors = 0;
+        for (nv, faces) in &cases {
+            let dir = DirectedHalfedges::new(*nv, faces.iter().map(|f| f.as_slice())).unwrap();
+            let (got, want) = (dir.edge_slots(*nv), reference_edge_slots(&dir, *nv));
+            errors += usize::from(want.is_err());
+            assert_eq!(got, want, "faces {faces:?}");
+        }
+        assert!(errors > 50 && errors < cases.len() - 50, "{errors} of {} cases fail", cases.len());
+    }
     use glam::DVec3;
 
     /// An n×m grid of quads in the plane, vertices row-major.

@@ -51,6 +51,12 @@ impl PolyMesh {
         mesh
     }
 
+    /// Reserves room for `faces` more faces of `corners` corners in all.
+    pub fn reserve(&mut self, faces: usize, corners: usize) {
+        self.face_starts.reserve(faces);
+        self.face_indices.reserve(corners);
+    }
+
     /// Appends a face (vertex indices in order) and returns its index.
     pub fn push_face(&mut self, face: &[u32]) -> usize {
         self.face_indices.extend_from_slice(face);

@@ -3,7 +3,7 @@
 //! a dihedral angle below the threshold (120° by default) or a non-convex projected quad are
 //! never merged. [`Pairing`] holds which triangle is merged with which and builds the output.
 
-use super::geometry::{convex_rectangularity, dihedral_deg};
+use super::geometry::{convex_rectangularity, SharpTest};
 use crate::mesh::{polygon_vector_area, EdgeId, FaceId, HalfEdgeMesh, HalfedgeId, PolyMesh};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -32,6 +32,7 @@ impl<'a> Candidates<'a> {
             .with_min_len(PAR_MIN_LEN)
             .map(|f| face_normal(he, positions, FaceId(f)))
             .collect();
+        let sharp = SharpTest::new(min_dihedral_deg);
         let rect = (0..he.num_edges() as u32)
             .into_par_iter()
             .with_min_len(PAR_MIN_LEN)
@@ -41,7 +42,7 @@ impl<'a> Candidates<'a> {
                 if !(is_triangle[f1.idx()] && is_triangle[f2.idx()]) {
                     return None;
                 }
-                if dihedral_deg(normals[f1.idx()], normals[f2.idx()])? < min_dihedral_deg {
+                if sharp.is_sharp(normals[f1.idx()], normals[f2.idx()]) {
                     return None;
                 }
                 convex_rectangularity(quad_vertices(he, h).map(|v| positions[v as usize]))
@@ -58,12 +59,37 @@ impl<'a> Candidates<'a> {
 
     /// Mergeable edges, best (lowest rectangularity) first, ties by edge id.
     pub fn sorted(&self) -> Vec<EdgeId> {
-        // (rectangularity as an order key, edge) pairs are distinct, so the unstable parallel sort
-        // has one result.
-        let mut es: Vec<(u64, u32)> = self.rect.iter().enumerate().filter_map(|(e, r)| r.map(|r| (order_key(r), e as u32))).collect();
-        es.par_sort_unstable();
-        es.into_iter().map(|(_, e)| EdgeId(e)).collect()
+        let es: Vec<(u64, u32)> = self.rect.iter().enumerate().filter_map(|(e, r)| r.map(|r| (order_key(r), e as u32))).collect();
+        // Listed by edge id, so a stable sort by key alone breaks ties by edge id.
+        radix_sort(es).into_iter().map(|(_, e)| EdgeId(e)).collect()
     }
+}
+
+/// Stable sort by the `u64` key, least significant 16 bits first; a digit that is the same in
+/// every key is skipped (rectangularity keys share their top bits).
+fn radix_sort(mut v: Vec<(u64, u32)>) -> Vec<(u64, u32)> {
+    let mut buf = vec![(0u64, 0u32); v.len()];
+    let mut count = vec![0usize; 1 << 16];
+    for shift in (0..64).step_by(16) {
+        count.iter_mut().for_each(|c| *c = 0);
+        for &(k, _) in &v {
+            count[(k >> shift) as usize & 0xffff] += 1;
+        }
+        if count.iter().any(|&c| c == v.len()) {
+            continue;
+        }
+        let mut at = 0;
+        for c in count.iter_mut() {
+            (*c, at) = (at, at + *c);
+        }
+        for &x in &v {
+            let slot = &mut count[(x.0 >> shift) as usize & 0xffff];
+            buf[*slot] = x;
+            *slot += 1;
+        }
+        std::mem::swap(&mut v, &mut buf);
+    }
+    v
 }
 
 /// Fewest faces or edges per rayon task: small components stay on one thread.
@@ -141,6 +167,7 @@ impl Pairing {
     pub fn to_mesh(&self, c: &Candidates) -> PolyMesh {
         let he = c.he;
         let mut out = PolyMesh::from_faces(c.positions.to_vec(), std::iter::empty::<[u32; 3]>());
+        out.reserve(he.num_faces(), he.num_halfedges());
         for f in he.faces() {
             let m = self.mate[f.idx()];
             if m == UNMATCHED {
@@ -158,6 +185,19 @@ impl Pairing {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{rngs::StdRng, Rng, SeedableRng};
+
+    #[test]
+    fn radix_sort_is_the_stable_sort_by_key() {
+        let mut rng = StdRng::seed_from_u64(3);
+        for n in [0, 1, 2, 17, 1000] {
+            // Few distinct keys, so ties are common; some bytes vary, some do not.
+            let v: Vec<(u64, u32)> = (0..n).map(|i| (order_key(rng.gen_range(0..40) as f64 * 0.25), i)).collect();
+            let mut want = v.clone();
+            want.sort_by_key(|x| x.0);
+            assert_eq!(radix_sort(v), want);
+        }
+    }
 
     #[test]
     fn order_keys_sort_like_total_cmp() {

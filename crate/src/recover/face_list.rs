@@ -32,6 +32,10 @@ impl FaceList {
     pub fn corners(&self) -> &[u32] {
         &self.corners
     }
+    /// Each face's corners, in face order.
+    pub fn corners_by_face(&self) -> impl Iterator<Item = &[u32]> {
+        self.starts.windows(2).map(|w| &self.corners[w[0] as usize..w[1] as usize])
+    }
 
     /// Appends `face` with every corner replaced by `map(corner)`, without consecutive repeats;
     /// false (and nothing appended) if a corner is rejected by `ok` (before mapping), fewer than
@@ -39,6 +43,17 @@ impl FaceList {
     pub fn push_clean(&mut self, source: u32, face: &[u32], ok: impl Fn(u32) -> bool, map: impl Fn(u32) -> u32) -> bool {
         if !face.iter().all(|&v| ok(v)) {
             return false;
+        }
+        if let [a, b, c] = *face {
+            // Most faces: a triangle is kept exactly when its three corners differ.
+            let [a, b, c] = [map(a), map(b), map(c)];
+            if a == b || b == c || a == c {
+                return false;
+            }
+            self.corners.extend([a, b, c]);
+            self.starts.push(self.corners.len() as u32);
+            self.source.push(source);
+            return true;
         }
         let start = self.corners.len();
         for &v in face {
@@ -62,95 +77,111 @@ impl FaceList {
     }
 }
 
-/// Every face side as `(edge key, face)` with key `lo << 32 | hi` (`lo < hi` its endpoints),
-/// sorted by key and then face: the sides of one edge are consecutive.
-pub(crate) fn sorted_sides(faces: &[&[u32]], num_vertices: usize) -> Vec<(u64, u32)> {
-    let key = |f: &[u32], k: usize| {
-        let (a, b) = (f[k], f[(k + 1) % f.len()]);
-        (u64::from(a.min(b)) << 32) | u64::from(a.max(b))
-    };
-    let sides: usize = faces.iter().map(|f| f.len()).sum();
-    if 4 * sides < num_vertices {
-        // Few faces on many vertices (the retry of a small submesh): a comparison sort is cheaper
-        // than buckets for every vertex.
-        let mut out: Vec<(u64, u32)> = Vec::with_capacity(sides);
-        for (i, f) in faces.iter().enumerate() {
-            out.extend((0..f.len()).map(|k| (key(f, k), i as u32)));
-        }
-        out.sort_unstable();
-        return out;
-    }
-    // Counting sort on the smaller endpoint, then a sort of each (small) bucket; no side repeats
-    // (key, face), so the unstable sorts give one order.
-    let mut bucket = vec![0u32; num_vertices + 1];
-    for f in faces {
-        for k in 0..f.len() {
-            bucket[(key(f, k) >> 32) as usize + 1] += 1;
-        }
-    }
-    for v in 0..num_vertices {
-        bucket[v + 1] += bucket[v];
-    }
-    let mut fill = bucket.clone();
-    let mut out = vec![(0u64, 0u32); sides];
-    for (i, f) in faces.iter().enumerate() {
-        for k in 0..f.len() {
-            let s = key(f, k);
-            let slot = &mut fill[(s >> 32) as usize];
-            out[*slot as usize] = (s, i as u32);
-            *slot += 1;
-        }
-    }
-    for w in bucket.windows(2) {
-        out[w[0] as usize..w[1] as usize].sort_unstable();
-    }
-    out
+/// Every side of every face, grouped by its smaller endpoint `lo`: `entries[start[lo]..start[lo
+/// + 1]]` holds `hi << 32 | face` (`hi` the larger endpoint) in increasing order, so the sides of
+/// one edge are consecutive.
+pub(crate) struct Sides {
+    start: Vec<u32>,
+    entries: Vec<u64>,
 }
 
-/// Per vertex, whether it lies on an edge used by exactly one face of `sides`
-/// ([`sorted_sides`]).
-pub(crate) fn boundary_vertices(sides: &[(u64, u32)], num_vertices: usize) -> Vec<bool> {
-    let mut boundary = vec![false; num_vertices];
-    for run in sides.chunk_by(|a, b| a.0 == b.0) {
-        if run.len() == 1 {
-            boundary[(run[0].0 >> 32) as usize] = true;
-            boundary[run[0].0 as u32 as usize] = true;
+impl Sides {
+    /// The sides of `faces` (on vertices `0..num_vertices`): a counting sort on `lo`, then a sort
+    /// of each (small) bucket; no side repeats (edge, face), so the unstable sort has one order.
+    pub fn new(faces: &FaceList, num_vertices: usize) -> Self {
+        let mut start = vec![0u32; num_vertices + 1];
+        for f in faces.corners_by_face() {
+            for (lo, _) in sides(f) {
+                start[lo as usize + 1] += 1;
+            }
         }
+        for v in 0..num_vertices {
+            start[v + 1] += start[v];
+        }
+        let mut fill = start.clone();
+        let mut entries = vec![0u64; start[num_vertices] as usize];
+        for (i, f) in faces.corners_by_face().enumerate() {
+            for (lo, hi) in sides(f) {
+                let slot = &mut fill[lo as usize];
+                entries[*slot as usize] = (u64::from(hi) << 32) | i as u64;
+                *slot += 1;
+            }
+        }
+        for w in start.windows(2) {
+            entries[w[0] as usize..w[1] as usize].sort_unstable();
+        }
+        Self { start, entries }
     }
-    boundary
-}
 
-/// Groups of face indices connected through shared edges (any number of faces per edge), from
-/// the faces' `sides` ([`sorted_sides`]); each group in increasing order, groups ordered by
-/// their first face.
-pub(crate) fn edge_components(num_faces: usize, sides: &[(u64, u32)]) -> Vec<Vec<usize>> {
-    let mut parent: Vec<u32> = (0..num_faces as u32).collect();
-    fn find(p: &mut [u32], mut x: u32) -> u32 {
-        while p[x as usize] != x {
-            p[x as usize] = p[p[x as usize] as usize];
-            x = p[x as usize];
-        }
-        x
-    }
-    for run in sides.chunk_by(|a, b| a.0 == b.0) {
-        for s in &run[1..] {
-            let (ra, rb) = (find(&mut parent, run[0].1), find(&mut parent, s.1));
-            if ra != rb {
-                parent[ra.max(rb) as usize] = ra.min(rb);
+    /// Calls `f(lo, hi, run)` per edge in key order, `run` its sides (as `hi << 32 | face`).
+    fn for_each_edge(&self, mut f: impl FnMut(u32, u32, &[u64])) {
+        for (lo, w) in self.start.windows(2).enumerate() {
+            let bucket = &self.entries[w[0] as usize..w[1] as usize];
+            let mut i = 0;
+            while i < bucket.len() {
+                let hi = bucket[i] >> 32;
+                let mut j = i + 1;
+                while j < bucket.len() && bucket[j] >> 32 == hi {
+                    j += 1;
+                }
+                f(lo as u32, hi as u32, &bucket[i..j]);
+                i = j;
             }
         }
     }
-    let mut groups: Vec<Vec<usize>> = Vec::new();
-    let mut slot = vec![u32::MAX; num_faces];
-    for i in 0..num_faces {
-        let r = find(&mut parent, i as u32) as usize;
-        if slot[r] == u32::MAX {
-            slot[r] = groups.len() as u32;
-            groups.push(Vec::new());
-        }
-        groups[slot[r] as usize].push(i);
+
+    /// Per vertex, whether it lies on an edge used by exactly one face.
+    pub fn boundary_vertices(&self) -> Vec<bool> {
+        let mut boundary = vec![false; self.start.len() - 1];
+        self.for_each_edge(|lo, hi, run| {
+            if run.len() == 1 {
+                boundary[lo as usize] = true;
+                boundary[hi as usize] = true;
+            }
+        });
+        boundary
     }
-    groups
+
+    /// Groups of the `num_faces` faces connected through shared edges (any number of faces per
+    /// edge); each group in increasing order, groups ordered by their first face.
+    pub fn edge_components(&self, num_faces: usize) -> Vec<Vec<u32>> {
+        let mut parent: Vec<u32> = (0..num_faces as u32).collect();
+        fn find(p: &mut [u32], mut x: u32) -> u32 {
+            while p[x as usize] != x {
+                p[x as usize] = p[p[x as usize] as usize];
+                x = p[x as usize];
+            }
+            x
+        }
+        self.for_each_edge(|_, _, run| {
+            let first = run[0] as u32;
+            for &s in &run[1..] {
+                let (ra, rb) = (find(&mut parent, first), find(&mut parent, s as u32));
+                if ra != rb {
+                    parent[ra.max(rb) as usize] = ra.min(rb);
+                }
+            }
+        });
+        let mut groups: Vec<Vec<u32>> = Vec::new();
+        let mut slot = vec![u32::MAX; num_faces];
+        for i in 0..num_faces as u32 {
+            let r = find(&mut parent, i) as usize;
+            if slot[r] == u32::MAX {
+                slot[r] = groups.len() as u32;
+                groups.push(Vec::new());
+            }
+            groups[slot[r] as usize].push(i);
+        }
+        groups
+    }
+}
+
+/// The sides of face `f` as (smaller, larger) endpoint.
+fn sides(f: &[u32]) -> impl Iterator<Item = (u32, u32)> + '_ {
+    (0..f.len()).map(move |k| {
+        let (a, b) = (f[k], f[(k + 1) % f.len()]);
+        (a.min(b), a.max(b))
+    })
 }
 
 #[cfg(test)]
@@ -174,7 +205,7 @@ mod tests {
     }
 
     /// Boundary vertices and edge components as computed before, with a hash map keyed by edge.
-    fn reference_boundary_and_components(faces: &[&[u32]], nv: usize) -> (Vec<bool>, Vec<Vec<usize>>) {
+    fn reference_boundary_and_components(faces: &[&[u32]], nv: usize) -> (Vec<bool>, Vec<Vec<u32>>) {
         let key = |f: &[u32], k: usize| {
             let (a, b) = (f[k], f[(k + 1) % f.len()]);
             (a.min(b), a.max(b))
@@ -205,7 +236,7 @@ mod tests {
                 boundary[b as usize] = true;
             }
         }
-        let mut groups: Vec<Vec<usize>> = Vec::new();
+        let mut groups: Vec<Vec<u32>> = Vec::new();
         let mut slot: HashMap<usize, usize> = HashMap::new();
         for i in 0..faces.len() {
             let r = find(&mut parent, i);
@@ -213,7 +244,7 @@ mod tests {
                 groups.push(Vec::new());
                 groups.len() - 1
             });
-            groups[s].push(i);
+            groups[s].push(i as u32);
         }
         (boundary, groups)
     }
@@ -222,9 +253,8 @@ mod tests {
     fn agrees_with_the_hash_map_version_on_random_face_soups() {
         let mut rng = StdRng::seed_from_u64(27);
         for case in 0..400 {
-            // Few vertices make shared, non-manifold and repeated edges common; many vertices
-            // (case % 4 == 0) take the comparison-sort path of `sorted_sides`.
-            let nv = if case % 4 == 0 { 5000 } else { rng.gen_range(3..30) };
+            // Few vertices make shared, non-manifold and repeated edges common.
+            let nv = if case % 4 == 0 { 500 } else { rng.gen_range(3..30) };
             let used = rng.gen_range(3..30).min(nv) as u32;
             let mut list = FaceList::with_capacity(0, 0);
             let mut want = Vec::new();
@@ -240,11 +270,11 @@ mod tests {
                     want.push(r);
                 }
             }
-            let faces: Vec<&[u32]> = (0..list.len()).map(|i| list.face(i)).collect();
-            let sides = sorted_sides(&faces, nv);
+            let faces: Vec<&[u32]> = list.corners_by_face().collect();
+            let sides = Sides::new(&list, nv);
             let (boundary, groups) = reference_boundary_and_components(&faces, nv);
-            assert_eq!(boundary_vertices(&sides, nv), boundary, "case {case}");
-            assert_eq!(edge_components(faces.len(), &sides), groups, "case {case}");
+            assert_eq!(sides.boundary_vertices(), boundary, "case {case}");
+            assert_eq!(sides.edge_components(faces.len()), groups, "case {case}");
         }
     }
 
@@ -261,23 +291,28 @@ mod tests {
         assert_eq!((l.len(), l.face(1), l.source(1)), (2, &[6u32, 1, 2][..], 4));
     }
 
-    #[test]
-    fn components_and_boundary_of_two_squares_and_a_lone_triangle() {
-        // Two triangles sharing edge 1-2, a triangle touching them at vertex 2 only, and one more
-        // sharing edge 2-5 with the third.
-        let faces: [&[u32]; 4] = [&[0, 1, 2], &[2, 1, 3], &[2, 4, 5], &[5, 4, 6]];
-        for nv in [7, 1000] {
-            // 1000 vertices take the comparison-sort path; both give the same order.
-            let sides = sorted_sides(&faces, nv);
-            assert!(sides.windows(2).all(|w| w[0] < w[1]));
-            assert_eq!(edge_components(4, &sides), vec![vec![0, 1], vec![2, 3]]);
-            let b = boundary_vertices(&sides, nv);
-            assert_eq!(&b[..7], &[true; 7]);
+    fn list(faces: &[&[u32]]) -> FaceList {
+        let mut l = FaceList::with_capacity(faces.len(), 0);
+        for (i, f) in faces.iter().enumerate() {
+            assert!(l.push_clean(i as u32, f, |_| true, |v| v));
         }
+        l
+    }
+
+    #[test]
+    fn components_and_boundary_of_two_pairs_touching_at_a_vertex() {
+        // Two triangles sharing edge 1-2, and two more sharing edge 4-5 that touch the first pair
+        // at vertex 2 only.
+        let sides = Sides::new(&list(&[&[0, 1, 2], &[2, 1, 3], &[2, 4, 5], &[5, 4, 6]]), 7);
+        assert_eq!(sides.edge_components(4), vec![vec![0, 1], vec![2, 3]]);
+        assert_eq!(sides.boundary_vertices(), vec![true; 7]);
         // A closed tetrahedron has no boundary.
-        let tet: [&[u32]; 4] = [&[0, 2, 1], &[0, 1, 3], &[1, 2, 3], &[2, 0, 3]];
-        let sides = sorted_sides(&tet, 4);
-        assert_eq!(boundary_vertices(&sides, 4), vec![false; 4]);
-        assert_eq!(edge_components(4, &sides), vec![vec![0, 1, 2, 3]]);
+        let sides = Sides::new(&list(&[&[0, 2, 1], &[0, 1, 3], &[1, 2, 3], &[2, 0, 3]]), 4);
+        assert_eq!(sides.boundary_vertices(), vec![false; 4]);
+        assert_eq!(sides.edge_components(4), vec![vec![0, 1, 2, 3]]);
+        // Within a bucket the sides are ordered by far endpoint, then face.
+        let mut edges = Vec::new();
+        sides.for_each_edge(|lo, hi, run| edges.push((lo, hi, run.len())));
+        assert_eq!(edges, vec![(0, 1, 2), (0, 2, 2), (0, 3, 2), (1, 2, 2), (1, 3, 2), (2, 3, 2)]);
     }
 }

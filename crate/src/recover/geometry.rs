@@ -23,6 +23,42 @@ pub fn dihedral_deg(n1: DVec3, n2: DVec3) -> Option<f64> {
     Some(180.0 - angle_deg(a, b))
 }
 
+/// The test `dihedral_deg(n1, n2) < min_deg` (or a degenerate normal), decided by the tangent
+/// where the angle is clearly away from the limit: the arctangent is the costly part of scoring
+/// candidates, and where its rounding could matter the exact test runs.
+pub struct SharpTest {
+    min_deg: f64,
+    /// tan(180° − min_deg), when that angle is strictly between 0° and 90°.
+    tan_limit: Option<f64>,
+}
+
+impl SharpTest {
+    /// The test for dihedral angles below `min_deg`.
+    pub fn new(min_deg: f64) -> Self {
+        let limit = 180.0 - min_deg;
+        let tan_limit = (limit > 0.0 && limit < 90.0).then(|| limit.to_radians().tan());
+        Self { min_deg, tan_limit }
+    }
+
+    /// True when the faces with normals `n1`, `n2` meet at a dihedral angle below the limit, or
+    /// a normal is degenerate: `dihedral_deg(n1, n2).is_none_or(|d| d < min_deg)`.
+    pub fn is_sharp(&self, n1: DVec3, n2: DVec3) -> bool {
+        let (Some(a), Some(b)) = (n1.try_normalize(), n2.try_normalize()) else { return true };
+        if let Some(t) = self.tan_limit {
+            let (c, d) = (a.cross(b).length(), a.dot(b));
+            // The angle between the normals is atan2(c, d); a relative margin of 1e-9 on its
+            // tangent is far beyond the rounding of atan2 and the conversion to degrees.
+            if d > 0.0 && c < d * t * (1.0 - 1e-9) {
+                return false;
+            }
+            if d > 0.0 && c > d * t * (1.0 + 1e-9) {
+                return true;
+            }
+        }
+        180.0 - angle_deg(a, b) < self.min_deg
+    }
+}
+
 /// Rectangularity Σ|∠ᵢ − 90°| (degrees) of the quad `p` projected to the plane of its Newell
 /// normal, or `None` if the projected quad is not strictly convex (or degenerate).
 pub fn convex_rectangularity(p: [DVec3; 4]) -> Option<f64> {
@@ -70,6 +106,27 @@ mod tests {
         cw.reverse();
         assert!(convex_rectangularity(cw).unwrap() < 1e-9);
         assert!(convex_rectangularity([DVec3::ZERO; 4]).is_none());
+    }
+
+    #[test]
+    fn sharp_test_agrees_with_the_dihedral_angle_near_and_far_from_the_limit() {
+        use rand::{rngs::StdRng, Rng, SeedableRng};
+        let mut rng = StdRng::seed_from_u64(11);
+        for min_deg in [120.0, 150.0, 170.0, 90.0, 60.0, 180.0] {
+            let test = SharpTest::new(min_deg);
+            for i in 0..20_000 {
+                // Angles spread over the whole range, and (odd cases) within 1e-9° of the limit.
+                let theta: f64 = if i % 2 == 0 { rng.gen_range(0.0..180.0) } else { 180.0 - min_deg + rng.gen_range(-1e-9..1e-9) };
+                let random = |rng: &mut StdRng| DVec3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0));
+                let n1 = random(&mut rng) * 10f64.powf(rng.gen_range(-3.0..3.0));
+                // Rotating about an axis perpendicular to n1 turns it by exactly theta.
+                let axis = n1.cross(random(&mut rng)).try_normalize().unwrap_or(DVec3::Z);
+                let n2 = glam::DQuat::from_axis_angle(axis, theta.to_radians()) * n1 * rng.gen_range(0.5..2.0);
+                let want = dihedral_deg(n1, n2).is_none_or(|d| d < min_deg);
+                assert_eq!(test.is_sharp(n1, n2), want, "min {min_deg}, theta {theta}");
+            }
+            assert!(test.is_sharp(DVec3::ZERO, DVec3::X));
+        }
     }
 
     #[test]

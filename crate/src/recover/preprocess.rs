@@ -4,8 +4,8 @@
 //! and normal seams), split into edge-connected components, and discard components that stay
 //! non-manifold; each discarded submesh is reported.
 
-use super::face_list::{boundary_vertices, edge_components, sorted_sides, FaceList};
-use crate::mesh::{bounding_box, HalfEdgeMesh, PolyMesh, TopologyError, Validation};
+use super::face_list::{FaceList, Sides};
+use crate::mesh::{HalfEdgeMesh, PolyMesh, TopologyError, Validation};
 use glam::DVec3;
 use std::collections::HashMap;
 
@@ -63,41 +63,63 @@ pub(crate) fn split_components(mesh: &PolyMesh, weld_tolerance: f64) -> (Vec<Bui
     let mut report = PreprocessReport::default();
     let nv = mesh.num_vertices();
     let faces = valid_faces(mesh, &mut report);
-    let sides = sorted_sides(&face_slices(&faces), nv);
-    let remap = if weld_tolerance >= 0.0 { weld_boundary(&mesh.positions, &boundary_vertices(&sides, nv), weld_tolerance) } else { (0..nv as u32).collect() };
+    let sides = Sides::new(&faces, nv);
+    let remap = if weld_tolerance >= 0.0 { weld_boundary(&mesh.positions, &sides.boundary_vertices(), weld_tolerance) } else { (0..nv as u32).collect() };
     report.welded_vertices = remap.iter().enumerate().filter(|(v, r)| **r as usize != *v).count();
-    // Without a weld the welded faces are the cleaned ones, and so are their sorted sides.
+    // Without a weld the welded faces are the cleaned ones, and so are their sides.
     let welded = (report.welded_vertices > 0).then(|| weld_faces(&faces, &remap, &mut report));
     let (welded, raw, sides) = match &welded {
-        Some((w, raw)) => (w, raw, sorted_sides(&face_slices(w), nv)),
+        Some((w, raw)) => (w, raw, Sides::new(w, nv)),
         None => (&faces, &faces, sides),
     };
+    let groups = sides.edge_components(welded.len());
+    // Its memory is reused by the half-edge structures built next (fresh pages cost more).
+    drop(sides);
     let mut out = Vec::new();
     let mut local = vec![NONE; nv];
-    for group in edge_components(welded.len(), &sides) {
-        let faces: Vec<(u32, &[u32])> = group.iter().map(|&i| (welded.source(i), welded.face(i))).collect();
-        match build(mesh, &faces, &mut local, &mut report) {
+    for group in groups {
+        match build(mesh, welded, &group, &mut local, &mut report) {
             Ok(c) => out.push(c),
             Err(e) => {
                 // Welding may have made a manifold submesh non-manifold: retry its seams apart.
-                let raw_faces: Vec<(u32, &[u32])> = group.iter().map(|&i| (raw.source(i), raw.face(i))).collect();
-                let changed = raw_faces.iter().zip(&faces).any(|(a, b)| a.1 != b.1);
-                if !changed {
-                    report.dropped.push(DroppedComponent { faces: faces.len(), reason: e.to_string() });
+                if group.iter().all(|&i| raw.face(i as usize) == welded.face(i as usize)) {
+                    report.dropped.push(DroppedComponent { faces: group.len(), reason: e.to_string() });
                     continue;
                 }
-                let raw_slices: Vec<&[u32]> = raw_faces.iter().map(|(_, f)| *f).collect();
-                for sub in edge_components(raw_slices.len(), &sorted_sides(&raw_slices, nv)) {
-                    let sub_faces: Vec<(u32, &[u32])> = sub.iter().map(|&i| raw_faces[i]).collect();
-                    match build(mesh, &sub_faces, &mut local, &mut report) {
+                for sub in raw_components(raw, &group, &mut local) {
+                    match build(mesh, raw, &sub, &mut local, &mut report) {
                         Ok(c) => out.push(c),
-                        Err(e) => report.dropped.push(DroppedComponent { faces: sub_faces.len(), reason: e.to_string() }),
+                        Err(e) => report.dropped.push(DroppedComponent { faces: sub.len(), reason: e.to_string() }),
                     }
                 }
             }
         }
     }
     (out, report, remap)
+}
+
+/// The edge-connected parts of the faces `group` of `raw` (as indices into `raw`), through a
+/// local numbering of their vertices (`local`, as in [`build`]): the group is small beside the
+/// mesh.
+fn raw_components(raw: &FaceList, group: &[u32], local: &mut [u32]) -> Vec<Vec<u32>> {
+    let mut vertices = Vec::new();
+    let mut faces = FaceList::with_capacity(group.len(), 0);
+    for &i in group {
+        let f = raw.face(i as usize);
+        for &v in f {
+            if local[v as usize] == NONE {
+                local[v as usize] = vertices.len() as u32;
+                vertices.push(v);
+            }
+        }
+        let kept = faces.push_clean(i, f, |_| true, |v| local[v as usize]);
+        debug_assert!(kept, "raw faces are clean and the renumbering is one-to-one");
+    }
+    for &v in &vertices {
+        local[v as usize] = NONE;
+    }
+    let parts = Sides::new(&faces, vertices.len()).edge_components(faces.len());
+    parts.into_iter().map(|p| p.into_iter().map(|k| group[k as usize]).collect()).collect()
 }
 
 const NONE: u32 = u32::MAX;
@@ -129,10 +151,6 @@ fn weld_faces(faces: &FaceList, remap: &[u32], report: &mut PreprocessReport) ->
         }
     }
     (welded, raw)
-}
-
-fn face_slices(faces: &FaceList) -> Vec<&[u32]> {
-    (0..faces.len()).map(|i| faces.face(i)).collect()
 }
 
 /// Per vertex its representative: `boundary` vertices within `tol` of each other are clustered
@@ -192,15 +210,19 @@ const NEIGHBOUR_CELLS: [[i64; 3]; 27] = {
     out
 };
 
-/// Builds a component with local vertex numbering (`local`: per input vertex its local index,
-/// all [`NONE`] before and after); faces that disagree on orientation are flipped by the mesh
-/// module's repair, anything non-manifold is an error.
-fn build(input: &PolyMesh, faces: &[(u32, &[u32])], local: &mut [u32], report: &mut PreprocessReport) -> Result<Built, TopologyError> {
-    let mut vertex_map = Vec::new();
-    let mut positions = Vec::new();
-    let mut corners: Vec<u32> = Vec::with_capacity(faces.iter().map(|(_, f)| f.len()).sum());
-    for (_, f) in faces {
-        for &v in *f {
+/// Builds a component of the faces `group` of `list` with local vertex numbering (`local`: per
+/// input vertex its local index, all [`NONE`] before and after); faces that disagree on
+/// orientation are flipped by the mesh module's repair, anything non-manifold is an error.
+fn build(input: &PolyMesh, list: &FaceList, group: &[u32], local: &mut [u32], report: &mut PreprocessReport) -> Result<Built, TopologyError> {
+    let num_corners: usize = group.iter().map(|&i| list.face(i as usize).len()).sum();
+    let mut vertex_map = Vec::with_capacity(num_corners.min(input.num_vertices()));
+    let mut positions = Vec::with_capacity(vertex_map.capacity());
+    let mut mesh = PolyMesh::new();
+    mesh.reserve(group.len(), num_corners);
+    let mut corners: Vec<u32> = Vec::new();
+    for &i in group {
+        corners.clear();
+        for &v in list.face(i as usize) {
             if local[v as usize] == NONE {
                 local[v as usize] = vertex_map.len() as u32;
                 vertex_map.push(v);
@@ -208,17 +230,13 @@ fn build(input: &PolyMesh, faces: &[(u32, &[u32])], local: &mut [u32], report: &
             }
             corners.push(local[v as usize]);
         }
+        mesh.push_face(&corners);
     }
     for &v in &vertex_map {
         local[v as usize] = NONE;
     }
-    let mut mesh = PolyMesh::from_faces(positions, std::iter::empty::<[u32; 3]>());
-    let mut at = 0;
-    for (_, f) in faces {
-        mesh.push_face(&corners[at..at + f.len()]);
-        at += f.len();
-    }
-    let source_faces: Vec<u32> = faces.iter().map(|(f, _)| *f).collect();
+    mesh.positions = positions;
+    let source_faces: Vec<u32> = group.iter().map(|&i| list.source(i as usize)).collect();
     match HalfEdgeMesh::new(&mesh) {
         Ok(he) => Ok(Built { component: Component { mesh, source_faces, vertex_map }, halfedges: Some(he) }),
         Err(TopologyError::InconsistentOrientation { a, b }) => {
@@ -246,6 +264,8 @@ fn build(input: &PolyMesh, faces: &[(u32, &[u32])], local: &mut [u32], report: &
 
 /// Bounding-box diagonal of the referenced, finite vertices (0 when there are none).
 pub fn diagonal(mesh: &PolyMesh) -> f64 {
-    let pts: Vec<DVec3> = mesh.positions.iter().copied().filter(|p| p.is_finite()).collect();
-    bounding_box(&pts).map_or(0.0, |(lo, hi)| (hi - lo).length())
+    let mut finite = mesh.positions.iter().copied().filter(|p| p.is_finite());
+    let Some(first) = finite.next() else { return 0.0 };
+    let (lo, hi) = finite.fold((first, first), |(lo, hi), p| (lo.min(p), hi.max(p)));
+    (hi - lo).length()
 }
