@@ -23,28 +23,42 @@ pub(crate) fn misalignment(c: &Candidates, current: EdgeId, side: HalfedgeId, ca
 
 /// [`misalignment`] with the current quad given by its vertices `q` ([`quad_vertices`]).
 fn misalignment_from(c: &Candidates, q: &[u32; 4], side: HalfedgeId, cand: EdgeId) -> f64 {
-    let he = c.he;
-    let p = |v: u32| c.positions[v as usize];
-    let n = quad_vertices(he, he.edge_halfedge(cand));
-    let (x, y) = (he.tail(side).0, he.head(side).0);
-    let (Some(ix), Some(iy)) = (q.iter().position(|&v| v == x), n.iter().position(|&v| v == x)) else {
+    let (x, y) = (c.he.tail(side).0, c.he.head(side).0);
+    let (Some(ix), Some(jy)) = (q.iter().position(|&v| v == x), q.iter().position(|&v| v == y)) else {
         return f64::INFINITY;
-    };
-    let (Some(jy), Some(ny)) = (q.iter().position(|&v| v == y), n.iter().position(|&v| v == y)) else {
-        return f64::INFINITY;
-    };
-    // In the current quad the neighbour of x other than y (and of y other than x).
-    let other = |quad: &[u32; 4], i: usize, not: u32| {
-        let (a, b) = (quad[(i + 3) % 4], quad[(i + 1) % 4]);
-        if a == not {
-            b
-        } else {
-            a
-        }
     };
     let (qx, qy) = (other(q, ix, y), other(q, jy, x));
+    continued(c, [x, y], [qx, qy], cand)
+}
+
+/// [`misalignment`] across side `i` of the current quad `q`, the quad of a mergeable edge: its
+/// corners differ (it is strictly convex), so side `i` ([`quad_sides`] order) runs from `q[i]`
+/// to `q[i + 1]` and the sides ending there start at `q[i - 1]` and `q[i + 2]`.
+fn misalignment_at(c: &Candidates, q: &[u32; 4], i: usize, cand: EdgeId) -> f64 {
+    debug_assert!((0..4).all(|k| !q[..k].contains(&q[k])), "quad corners differ");
+    continued(c, [q[i], q[(i + 1) % 4]], [q[(i + 3) % 4], q[(i + 2) % 4]], cand)
+}
+
+/// The misalignment score at the ends `[x, y]` of a side, where the current quad's sides come
+/// from `[qx, qy]`, into the quad of `cand`.
+fn continued(c: &Candidates, [x, y]: [u32; 2], [qx, qy]: [u32; 2], cand: EdgeId) -> f64 {
+    let p = |v: u32| c.positions[v as usize];
+    let n = quad_vertices(c.he, c.he.edge_halfedge(cand));
+    let (Some(iy), Some(ny)) = (n.iter().position(|&v| v == x), n.iter().position(|&v| v == y)) else {
+        return f64::INFINITY;
+    };
     let (cx, cy) = (other(&n, iy, y), other(&n, ny, x));
     angle_deg(p(x) - p(qx), p(cx) - p(x)) + angle_deg(p(y) - p(qy), p(cy) - p(y))
+}
+
+/// In a quad, the neighbour of corner `i` other than `not`.
+fn other(quad: &[u32; 4], i: usize, not: u32) -> u32 {
+    let (a, b) = (quad[(i + 3) % 4], quad[(i + 1) % 4]);
+    if a == not {
+        b
+    } else {
+        a
+    }
 }
 
 /// Grows merges over the whole component; `max_misalignment` (degrees, summed over both ends)
@@ -81,7 +95,7 @@ pub(crate) fn grow_loops(c: &Candidates, pairing: &mut Pairing, max_misalignment
             }
             pairing.merge(a, b);
             let q = quad_vertices(he, he.edge_halfedge(edge));
-            for side in quad_sides(he, he.edge_halfedge(edge)) {
+            for (i, side) in quad_sides(he, he.edge_halfedge(edge)).into_iter().enumerate() {
                 let Some(g) = he.face(he.twin(side)) else { continue };
                 if !c.is_triangle[g.idx()] || !pairing.is_free(g) {
                     continue;
@@ -100,7 +114,7 @@ pub(crate) fn grow_loops(c: &Candidates, pairing: &mut Pairing, max_misalignment
                     if !pairing.is_free(g2) {
                         continue;
                     }
-                    let m = misalignment_from(c, &q, side, e);
+                    let m = misalignment_at(c, &q, i, e);
                     let key = order_key(m);
                     if m <= max_misalignment && key < queued[e.idx()] {
                         queued[e.idx()] = key;
