@@ -66,7 +66,11 @@ fn main() {
     // Median and least of each phase: on a shared machine the least is the closest to idle.
     let phase = |f: fn(&PhaseSeconds) -> f64| {
         let v: Vec<f64> = phases.iter().map(f).collect();
-        format!("{:.3}s ({:.3}s)", median(v.clone()), v.iter().copied().fold(f64::INFINITY, f64::min))
+        format!(
+            "{:.3}s ({:.3}s)",
+            median(v.clone()),
+            v.iter().copied().fold(f64::INFINITY, f64::min)
+        )
     };
     println!(
         "phases, median (least): preprocess {} connectivity {} candidates {} grow {} shift {} fallback {} output {}",

@@ -61,3 +61,8 @@ pub mod refine;
 pub mod remesh;
 #[cfg(target_arch = "wasm32")]
 pub mod wasm;
+
+// The shared test data lookup, one module for every unit test that reads ../shared.
+#[cfg(test)]
+#[path = "../tests/common/shared.rs"]
+mod shared_data;

@@ -4,14 +4,12 @@
 //! kept local so a pass over half a million triangles costs a pass, not a rebuild. Each vertex
 //! carries its target edge length, resampled from the input's sizing field where it is projected.
 
-use crate::mesh::bvh::Bvh;
 use super::sizing::{barycentric, segment_parameter};
 use super::{tri_normal, DiscretizeError};
-use crate::mesh::{morton_order, TriMesh};
+use crate::mesh::bvh::Bvh;
+use crate::mesh::{morton_order, next, prev, TriMesh, NONE};
 use glam::DVec3;
 use std::collections::HashMap;
-
-const NONE: u32 = u32::MAX;
 
 /// What may move a vertex.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -42,18 +40,14 @@ pub(super) struct EditMesh {
     line_size: Vec<[f64; 2]>,
 }
 
-#[inline]
-fn next(h: u32) -> u32 {
-    if h % 3 == 2 { h - 2 } else { h + 1 }
-}
-#[inline]
-fn prev(h: u32) -> u32 {
-    if h % 3 == 0 { h + 2 } else { h - 1 }
-}
-
 impl EditMesh {
     /// The editable copy of `mesh`, with `size` (one target edge length per vertex).
-    pub(super) fn new(mesh: &TriMesh, size: Vec<f64>, feature_angle_deg: f64, corner_angle_deg: f64) -> Result<Self, DiscretizeError> {
+    pub(super) fn new(
+        mesh: &TriMesh,
+        size: Vec<f64>,
+        feature_angle_deg: f64,
+        corner_angle_deg: f64,
+    ) -> Result<Self, DiscretizeError> {
         let nt = mesh.triangles.len();
         let mut opp = vec![NONE; 3 * nt];
         let mut directed: HashMap<(u32, u32), u32> = HashMap::with_capacity(3 * nt);
@@ -71,10 +65,12 @@ impl EditMesh {
             }
         }
         let cos_max = feature_angle_deg.to_radians().cos();
-        let normals: Vec<DVec3> = (0..nt).map(|t| {
-            let [a, b, c] = mesh.triangle_positions(t);
-            tri_normal(a, b, c)
-        }).collect();
+        let normals: Vec<DVec3> = (0..nt)
+            .map(|t| {
+                let [a, b, c] = mesh.triangle_positions(t);
+                tri_normal(a, b, c)
+            })
+            .collect();
         let mut feat = vec![false; 3 * nt];
         for h in 0..3 * nt {
             let g = opp[h];
@@ -113,7 +109,11 @@ impl EditMesh {
                     let p = mesh.positions[v];
                     let d0 = (p - mesh.positions[fnb[v][0] as usize]).normalize_or_zero();
                     let d1 = (mesh.positions[fnb[v][1] as usize] - p).normalize_or_zero();
-                    if d0.dot(d1) < cos_corner { Kind::Corner } else { Kind::Line }
+                    if d0.dot(d1) < cos_corner {
+                        Kind::Corner
+                    } else {
+                        Kind::Line
+                    }
                 }
                 _ => Kind::Corner,
             })
@@ -149,7 +149,10 @@ impl EditMesh {
                 if !self.alive[o as usize / 3] {
                     return Err(format!("{h}: opposite {o} dead"));
                 }
-                if self.opp[o as usize] != h || self.tail(o) != self.head(h) || self.head(o) != self.tail(h) {
+                if self.opp[o as usize] != h
+                    || self.tail(o) != self.head(h)
+                    || self.head(o) != self.tail(h)
+                {
                     return Err(format!("{h}: bad opposite {o}"));
                 }
                 if self.feat[o as usize] != self.feat[h as usize] {
@@ -373,7 +376,8 @@ impl EditMesh {
             }
             let [x, y, z] = self.tri[t as usize];
             let p = |v: u32| if v == a { pb } else { self.pos[v as usize] };
-            let n_old = tri_normal(self.pos[x as usize], self.pos[y as usize], self.pos[z as usize]);
+            let n_old =
+                tri_normal(self.pos[x as usize], self.pos[y as usize], self.pos[z as usize]);
             let n_new = tri_normal(p(x), p(y), p(z));
             if n_old.dot(n_new) < 0.2 || n_new == DVec3::ZERO {
                 return false;
@@ -479,7 +483,8 @@ impl EditMesh {
             if nc.contains(&d) {
                 continue;
             }
-            let vals: Vec<(i64, i64)> = [a, b, c, d].iter().map(|&v| self.valence(v, &mut scratch)).collect();
+            let vals: Vec<(i64, i64)> =
+                [a, b, c, d].iter().map(|&v| self.valence(v, &mut scratch)).collect();
             if vals[0].0 <= 3 || vals[1].0 <= 3 {
                 continue;
             }
@@ -515,7 +520,8 @@ impl EditMesh {
         self.tri[t0 as usize] = [c, a, d];
         self.tri[t1 as usize] = [d, b, c];
         let (e0, e1) = (3 * t0, 3 * t1);
-        for (g, (x, f)) in [(e0, (ca, cf)), (e0 + 1, (ad, af)), (e1, (db, df)), (e1 + 1, (bc, bf))] {
+        for (g, (x, f)) in [(e0, (ca, cf)), (e0 + 1, (ad, af)), (e1, (db, df)), (e1 + 1, (bc, bf))]
+        {
             self.link(g, x);
             self.feat[g as usize] = f;
         }
@@ -556,12 +562,14 @@ impl EditMesh {
                     if nb.is_empty() {
                         continue;
                     }
-                    let centroid = nb.iter().map(|&u| self.pos[u as usize]).sum::<DVec3>() / nb.len() as f64;
+                    let centroid =
+                        nb.iter().map(|&u| self.pos[u as usize]).sum::<DVec3>() / nb.len() as f64;
                     let n = normal[v as usize].normalize_or_zero();
                     let d = centroid - p;
                     let q = p + (d - n * n.dot(d));
                     if let Some(hit) = self.surface.closest(q) {
-                        let w = barycentric(hit.point, self.surface.primitives()[hit.index as usize]);
+                        let w =
+                            barycentric(hit.point, self.surface.primitives()[hit.index as usize]);
                         let s = self.surface_size[hit.index as usize];
                         new_pos[v as usize] = hit.point;
                         new_size[v as usize] = w[0] * s[0] + w[1] * s[1] + w[2] * s[2];
@@ -590,7 +598,10 @@ impl EditMesh {
                     let q = 0.5 * (self.pos[ends[0] as usize] + self.pos[ends[1] as usize]);
                     let q = p + 0.5 * (q - p);
                     if let Some(hit) = self.lines.closest(q) {
-                        let t = segment_parameter(hit.point, self.lines.primitives()[hit.index as usize]);
+                        let t = segment_parameter(
+                            hit.point,
+                            self.lines.primitives()[hit.index as usize],
+                        );
                         let s = self.line_size[hit.index as usize];
                         new_pos[v as usize] = hit.point;
                         new_size[v as usize] = (1.0 - t) * s[0] + t * s[1];
@@ -612,10 +623,13 @@ impl EditMesh {
         let mut features = Vec::new();
         // Triangles in Z-order of their centres, vertices in order of first use: every later
         // stage walks neighbourhoods, and split order would scatter them through memory.
-        let live: Vec<u32> = (0..self.tri.len() as u32).filter(|&t| self.alive[t as usize]).collect();
+        let live: Vec<u32> =
+            (0..self.tri.len() as u32).filter(|&t| self.alive[t as usize]).collect();
         let centres: Vec<DVec3> = live
             .iter()
-            .map(|&t| self.tri[t as usize].iter().map(|&v| self.pos[v as usize]).sum::<DVec3>() / 3.0)
+            .map(|&t| {
+                self.tri[t as usize].iter().map(|&v| self.pos[v as usize]).sum::<DVec3>() / 3.0
+            })
             .collect();
         for k in morton_order(&centres) {
             let tri = &self.tri[live[k as usize] as usize];
@@ -632,7 +646,8 @@ impl EditMesh {
         for h in 0..self.opp.len() {
             let o = self.opp[h];
             if self.alive[h / 3] && self.feat[h] && (o == NONE || (h as u32) < o) {
-                let (a, b) = (remap[self.tail(h as u32) as usize], remap[self.head(h as u32) as usize]);
+                let (a, b) =
+                    (remap[self.tail(h as u32) as usize], remap[self.head(h as u32) as usize]);
                 features.push([a.min(b), a.max(b)]);
             }
         }

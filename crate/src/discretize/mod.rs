@@ -15,8 +15,8 @@
 //! ([`sizing`]), against which each edge's split and collapse thresholds are taken. The round
 //! trip grades it by the input layout's chart sizes, so that narrow charts get enough triangles.
 
-pub mod sizing;
 mod edit_mesh;
+pub mod sizing;
 #[cfg(test)]
 mod tests;
 
@@ -98,12 +98,17 @@ impl DiscretizeOptions {
     /// The target edge length on `mesh`: `target_edge`, else `target_fraction` of its
     /// bounding-box diagonal (`None` for a mesh without vertices).
     pub fn target_edge_on(&self, mesh: &TriMesh) -> Option<f64> {
-        self.target_edge.or_else(|| mesh.bounding_box().map(|(lo, hi)| self.target_fraction * (hi - lo).length()))
+        self.target_edge.or_else(|| {
+            mesh.bounding_box().map(|(lo, hi)| self.target_fraction * (hi - lo).length())
+        })
     }
 }
 
 /// Remeshes `mesh` isotropically, keeping its sharp features.
-pub fn discretize(mesh: &TriMesh, options: &DiscretizeOptions) -> Result<Discretized, DiscretizeError> {
+pub fn discretize(
+    mesh: &TriMesh,
+    options: &DiscretizeOptions,
+) -> Result<Discretized, DiscretizeError> {
     check_input(mesh, options)?;
     let target = options.target_edge_on(mesh).ok_or(DiscretizeError::Empty)?;
     if !(target > 0.0) || !target.is_finite() {
@@ -115,7 +120,11 @@ pub fn discretize(mesh: &TriMesh, options: &DiscretizeOptions) -> Result<Discret
 /// Remeshes `mesh` with a target edge length per input vertex (`sizing`, interpolated over the
 /// triangles and graded by `options.grading_rate`), keeping its sharp features. The options'
 /// own target is not used.
-pub fn discretize_graded(mesh: &TriMesh, options: &DiscretizeOptions, sizing: &[f64]) -> Result<Discretized, DiscretizeError> {
+pub fn discretize_graded(
+    mesh: &TriMesh,
+    options: &DiscretizeOptions,
+    sizing: &[f64],
+) -> Result<Discretized, DiscretizeError> {
     check_input(mesh, options)?;
     if sizing.len() != mesh.num_vertices() {
         return Err(DiscretizeError::BadOption("the sizing field needs one target per vertex"));
@@ -148,7 +157,11 @@ fn check_input(mesh: &TriMesh, options: &DiscretizeOptions) -> Result<(), Discre
     for (t, tri) in mesh.triangles.iter().enumerate() {
         for &v in tri {
             if v as usize >= mesh.positions.len() {
-                return Err(DiscretizeError::BadIndex { triangle: t, vertex: v, count: mesh.positions.len() });
+                return Err(DiscretizeError::BadIndex {
+                    triangle: t,
+                    vertex: v,
+                    count: mesh.positions.len(),
+                });
             }
         }
         if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
@@ -159,14 +172,23 @@ fn check_input(mesh: &TriMesh, options: &DiscretizeOptions) -> Result<(), Discre
 }
 
 /// The remeshing rounds at a checked per-vertex target.
-fn run(mesh: &TriMesh, options: &DiscretizeOptions, size: Vec<f64>) -> Result<Discretized, DiscretizeError> {
+fn run(
+    mesh: &TriMesh,
+    options: &DiscretizeOptions,
+    size: Vec<f64>,
+) -> Result<Discretized, DiscretizeError> {
     let finest = size.iter().copied().fold(f64::INFINITY, f64::min);
     let coarsest = size.iter().copied().fold(0.0, f64::max);
     let estimate = sizing::estimated_triangles(mesh, &size);
     if estimate > options.max_triangles as f64 {
-        return Err(DiscretizeError::TooFine { target: finest, estimate, limit: options.max_triangles });
+        return Err(DiscretizeError::TooFine {
+            target: finest,
+            estimate,
+            limit: options.max_triangles,
+        });
     }
-    let mut w = edit_mesh::EditMesh::new(mesh, size, options.feature_angle_deg, options.corner_angle_deg)?;
+    let mut w =
+        edit_mesh::EditMesh::new(mesh, size, options.feature_angle_deg, options.corner_angle_deg)?;
     // Botsch–Kobbelt bounds, relative to the local target.
     let (lo, hi) = (0.8, 4.0 / 3.0);
     for _ in 0..options.iterations {
@@ -177,30 +199,6 @@ fn run(mesh: &TriMesh, options: &DiscretizeOptions, size: Vec<f64>) -> Result<Di
     }
     let (mesh, feature_edges) = w.finish();
     Ok(Discretized { mesh, feature_edges, target_edge: coarsest })
-}
-
-/// Sharp edges of a triangle mesh: interior edges whose face normals differ by more than
-/// `feature_angle_deg`, and boundary edges (smaller vertex index first, sorted).
-pub fn feature_edges(mesh: &TriMesh, feature_angle_deg: f64) -> Vec<[u32; 2]> {
-    let cos_max = feature_angle_deg.to_radians().cos();
-    let normal = |t: usize| {
-        let [a, b, c] = mesh.triangle_positions(t);
-        (b - a).cross(c - a).normalize_or_zero()
-    };
-    let mut map: std::collections::HashMap<[u32; 2], Vec<usize>> = std::collections::HashMap::new();
-    for (t, tri) in mesh.triangles.iter().enumerate() {
-        for i in 0..3 {
-            let (a, b) = (tri[i], tri[(i + 1) % 3]);
-            map.entry([a.min(b), a.max(b)]).or_default().push(t);
-        }
-    }
-    let mut out: Vec<[u32; 2]> = map
-        .into_iter()
-        .filter(|(_, ts)| ts.len() != 2 || normal(ts[0]).dot(normal(ts[1])) < cos_max)
-        .map(|(e, _)| e)
-        .collect();
-    out.sort_unstable();
-    out
 }
 
 /// Unit normal of triangle (a, b, c), zero when degenerate.

@@ -24,7 +24,8 @@ pub fn graded(mesh: &TriMesh, sizing: &[f64], rate: f64) -> Vec<f64> {
     }
     let mut size = sizing.to_vec();
     // Sizes are positive, so their bit patterns order like the values.
-    let mut heap: BinaryHeap<Reverse<(u64, u32)>> = size.iter().enumerate().map(|(v, s)| Reverse((s.to_bits(), v as u32))).collect();
+    let mut heap: BinaryHeap<Reverse<(u64, u32)>> =
+        size.iter().enumerate().map(|(v, s)| Reverse((s.to_bits(), v as u32))).collect();
     while let Some(Reverse((bits, v))) = heap.pop() {
         let s = f64::from_bits(bits);
         if s > size[v as usize] {

@@ -12,7 +12,10 @@ fn edge_lengths(m: &TriMesh) -> Vec<f64> {
         .collect();
     edges.sort_unstable();
     edges.dedup();
-    edges.iter().map(|e| (m.positions[e[0] as usize] - m.positions[e[1] as usize]).length()).collect()
+    edges
+        .iter()
+        .map(|e| (m.positions[e[0] as usize] - m.positions[e[1] as usize]).length())
+        .collect()
 }
 
 fn euler(m: &TriMesh) -> i64 {
@@ -23,7 +26,8 @@ fn euler(m: &TriMesh) -> i64 {
 fn check_lengths(m: &TriMesh, target: f64) {
     let l = edge_lengths(m);
     let mean = l.iter().sum::<f64>() / l.len() as f64;
-    let within = l.iter().filter(|&&x| x > 0.5 * target && x < 1.5 * target).count() as f64 / l.len() as f64;
+    let within =
+        l.iter().filter(|&&x| x > 0.5 * target && x < 1.5 * target).count() as f64 / l.len() as f64;
     assert!(mean > 0.8 * target && mean < 1.2 * target, "mean edge {mean} vs target {target}");
     assert!(within > 0.9, "only {within} of edges within [0.5, 1.5] target");
 }
@@ -32,26 +36,36 @@ fn check_lengths(m: &TriMesh, target: f64) {
 fn cube_keeps_its_twelve_edges_and_corners() {
     let (input, _) = cube(1).triangulated();
     let target = 0.1;
-    let r = discretize(&input, &DiscretizeOptions { target_edge: Some(target), ..Default::default() }).unwrap();
+    let r =
+        discretize(&input, &DiscretizeOptions { target_edge: Some(target), ..Default::default() })
+            .unwrap();
     assert_eq!(euler(&r.mesh), 2);
     check_lengths(&r.mesh, target);
     // All eight corners are still vertices.
     for s in 0..8 {
-        let c = DVec3::new(if s & 1 == 0 { -1.0 } else { 1.0 }, if s & 2 == 0 { -1.0 } else { 1.0 }, if s & 4 == 0 { -1.0 } else { 1.0 });
+        let c = DVec3::new(
+            if s & 1 == 0 { -1.0 } else { 1.0 },
+            if s & 2 == 0 { -1.0 } else { 1.0 },
+            if s & 4 == 0 { -1.0 } else { 1.0 },
+        );
         assert!(r.mesh.positions.iter().any(|p| (*p - c).length() < 1e-12), "corner {c} lost");
     }
     // Every feature edge lies on a cube edge (two coordinates at ±1), and their lengths cover
     // the twelve cube edges (total 24) exactly.
-    let on_edge = |p: DVec3| p.to_array().iter().filter(|x| (x.abs() - 1.0).abs() < 1e-9).count() >= 2;
+    let on_edge =
+        |p: DVec3| p.to_array().iter().filter(|x| (x.abs() - 1.0).abs() < 1e-9).count() >= 2;
     let mut total = 0.0;
     for e in &r.feature_edges {
         let (a, b) = (r.mesh.positions[e[0] as usize], r.mesh.positions[e[1] as usize]);
-        assert!(on_edge(a) && on_edge(b) && on_edge(0.5 * (a + b)), "feature edge off the cube edges: {a} {b}");
+        assert!(
+            on_edge(a) && on_edge(b) && on_edge(0.5 * (a + b)),
+            "feature edge off the cube edges: {a} {b}"
+        );
         total += (a - b).length();
     }
     assert!((total - 24.0).abs() < 1e-9, "feature length {total}");
     // And the detected features of the output agree with the tracked ones.
-    assert_eq!(feature_edges(&r.mesh, 10.0), r.feature_edges);
+    assert_eq!(crate::extract::sharp_edges(&r.mesh, 10.0), r.feature_edges);
     // Every vertex stays on the cube surface.
     for p in &r.mesh.positions {
         assert!((p.abs().max_element() - 1.0).abs() < 1e-9, "vertex {p} off the surface");
@@ -62,7 +76,9 @@ fn cube_keeps_its_twelve_edges_and_corners() {
 fn torus_lengths_and_topology() {
     let (input, _) = torus(96, 48, 1.0, 0.4).triangulated();
     let target = 0.08;
-    let r = discretize(&input, &DiscretizeOptions { target_edge: Some(target), ..Default::default() }).unwrap();
+    let r =
+        discretize(&input, &DiscretizeOptions { target_edge: Some(target), ..Default::default() })
+            .unwrap();
     assert!(r.feature_edges.is_empty(), "smooth torus has no features: {}", r.feature_edges.len());
     assert_eq!(euler(&r.mesh), euler(&input));
     check_lengths(&r.mesh, target);
@@ -78,7 +94,9 @@ fn torus_lengths_and_topology() {
 fn open_cylinder_keeps_boundary() {
     let (input, _) = cylinder(32, 8, 1.0, 2.0).triangulated();
     let before = HalfEdgeMesh::new(&PolyMesh::from(input.clone())).unwrap().boundary_loops().len();
-    let r = discretize(&input, &DiscretizeOptions { target_edge: Some(0.15), ..Default::default() }).unwrap();
+    let r =
+        discretize(&input, &DiscretizeOptions { target_edge: Some(0.15), ..Default::default() })
+            .unwrap();
     let he = HalfEdgeMesh::new(&PolyMesh::from(r.mesh.clone())).unwrap();
     assert_eq!(he.boundary_loops().len(), before);
     assert_eq!(he.euler_characteristic(), euler(&input));
@@ -89,15 +107,22 @@ fn open_cylinder_keeps_boundary() {
 fn coarsening_and_errors() {
     // From a fine cube to a coarse one: collapses do the work.
     let (input, _) = cube(16).triangulated();
-    let r = discretize(&input, &DiscretizeOptions { target_edge: Some(0.3), ..Default::default() }).unwrap();
+    let r = discretize(&input, &DiscretizeOptions { target_edge: Some(0.3), ..Default::default() })
+        .unwrap();
     assert!(r.mesh.triangles.len() < input.triangles.len() / 2);
     assert_eq!(euler(&r.mesh), 2);
-    assert_eq!(discretize(&TriMesh::default(), &DiscretizeOptions::default()).unwrap_err(), DiscretizeError::Empty);
+    assert_eq!(
+        discretize(&TriMesh::default(), &DiscretizeOptions::default()).unwrap_err(),
+        DiscretizeError::Empty
+    );
     let too_fine = DiscretizeOptions { target_edge: Some(1e-6), ..Default::default() };
     assert!(matches!(discretize(&input, &too_fine), Err(DiscretizeError::TooFine { .. })));
     let mut bad = input.clone();
     bad.triangles.push(bad.triangles[0]);
-    assert!(matches!(discretize(&bad, &DiscretizeOptions::default()), Err(DiscretizeError::NonManifoldEdge(..))));
+    assert!(matches!(
+        discretize(&bad, &DiscretizeOptions::default()),
+        Err(DiscretizeError::NonManifoldEdge(..))
+    ));
 }
 
 #[test]
@@ -139,7 +164,8 @@ fn graded_sizing_grows_at_most_at_the_rate() {
 fn graded_remeshing_follows_the_sizing_and_keeps_features() {
     let (input, _) = cube(4).triangulated();
     // Fine (0.05) on the +x face, coarse (0.2) elsewhere.
-    let size: Vec<f64> = input.positions.iter().map(|p| if p.x > 0.99 { 0.05 } else { 0.2 }).collect();
+    let size: Vec<f64> =
+        input.positions.iter().map(|p| if p.x > 0.99 { 0.05 } else { 0.2 }).collect();
     let r = discretize_graded(&input, &DiscretizeOptions::default(), &size).unwrap();
     assert_eq!(euler(&r.mesh), 2);
     assert_eq!(r.target_edge, 0.2);
@@ -162,14 +188,23 @@ fn graded_remeshing_follows_the_sizing_and_keeps_features() {
     assert!(fine > 0.04 && fine < 0.065, "fine face mean edge {fine}");
     assert!(coarse > 0.16 && coarse < 0.24, "coarse face mean edge {coarse}");
     for s in 0..8 {
-        let c = DVec3::new(if s & 1 == 0 { -1.0 } else { 1.0 }, if s & 2 == 0 { -1.0 } else { 1.0 }, if s & 4 == 0 { -1.0 } else { 1.0 });
+        let c = DVec3::new(
+            if s & 1 == 0 { -1.0 } else { 1.0 },
+            if s & 2 == 0 { -1.0 } else { 1.0 },
+            if s & 4 == 0 { -1.0 } else { 1.0 },
+        );
         assert!(r.mesh.positions.iter().any(|p| (*p - c).length() < 1e-12), "corner {c} lost");
     }
     for p in &r.mesh.positions {
         assert!((p.abs().max_element() - 1.0).abs() < 1e-9, "vertex {p} off the surface");
     }
     // Between the uniform counts at the two targets.
-    let at = |t: f64| discretize(&input, &DiscretizeOptions { target_edge: Some(t), ..Default::default() }).unwrap().mesh.num_triangles();
+    let at = |t: f64| {
+        discretize(&input, &DiscretizeOptions { target_edge: Some(t), ..Default::default() })
+            .unwrap()
+            .mesh
+            .num_triangles()
+    };
     let n = r.mesh.num_triangles();
     assert!(n > at(0.2) && n < at(0.05), "{n} triangles");
 }
@@ -184,5 +219,8 @@ fn graded_remeshing_rejects_a_bad_sizing_field() {
     assert!(matches!(discretize_graded(&input, &o, &s), Err(DiscretizeError::BadOption(_))));
     s[0] = 0.0;
     assert!(matches!(discretize_graded(&input, &o, &s), Err(DiscretizeError::BadOption(_))));
-    assert!(matches!(discretize_graded(&input, &o, &vec![1e-6; input.num_vertices()]), Err(DiscretizeError::TooFine { .. })));
+    assert!(matches!(
+        discretize_graded(&input, &o, &vec![1e-6; input.num_vertices()]),
+        Err(DiscretizeError::TooFine { .. })
+    ));
 }

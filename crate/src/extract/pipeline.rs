@@ -224,8 +224,7 @@ pub(super) fn extract_stages(
 }
 
 /// Sharp edges of `mesh`: interior edges whose face normals differ by more than
-/// `deviation_deg`, boundary and non-manifold edges (smaller vertex first, sorted); the same set
-/// as [`crate::discretize::feature_edges`] on a consistently oriented mesh, read from the twins of
+/// `deviation_deg`, boundary and non-manifold edges (smaller vertex first, sorted), read from the twins of
 /// [`TriAdjacency`] (no hashing or sorting of every edge, which matters at half a million
 /// triangles). Empty when the mesh has no faces or an index out of range.
 pub fn sharp_edges(mesh: &TriMesh, deviation_deg: f64) -> Vec<[u32; 2]> {

@@ -523,7 +523,10 @@ mod pipeline_tests {
         let mut faces_of: std::collections::HashMap<[u32; 2], Vec<usize>> = Default::default();
         for (t, tri) in mesh.triangles.iter().enumerate() {
             for i in 0..3 {
-                faces_of.entry(crate::mesh::edge_key(tri[i], tri[(i + 1) % 3])).or_default().push(t);
+                faces_of
+                    .entry(crate::mesh::edge_key(tri[i], tri[(i + 1) % 3]))
+                    .or_default()
+                    .push(t);
             }
         }
         let mut out: Vec<[u32; 2]> = faces_of

@@ -425,7 +425,10 @@ struct DirectedHalfedges {
 impl DirectedHalfedges {
     /// The half-edges of `faces`; faces with fewer than three corners, a repeated vertex or a
     /// vertex out of range are errors.
-    fn new<'a>(num_vertices: usize, faces: impl IntoIterator<Item = &'a [u32]>) -> Result<Self, TopologyError> {
+    fn new<'a>(
+        num_vertices: usize,
+        faces: impl IntoIterator<Item = &'a [u32]>,
+    ) -> Result<Self, TopologyError> {
         // Directed face half-edges in face order; their edge slots are decided after sorting.
         let faces = faces.into_iter();
         // Room for triangles (most inputs): pushing into empty vectors copies them as they grow.
@@ -441,7 +444,11 @@ impl DirectedHalfedges {
             }
             for (i, &a) in face.iter().enumerate() {
                 if a as usize >= num_vertices {
-                    return Err(TopologyError::IndexOutOfRange { face: f, vertex: a, num_vertices });
+                    return Err(TopologyError::IndexOutOfRange {
+                        face: f,
+                        vertex: a,
+                        num_vertices,
+                    });
                 }
                 if face[..i].contains(&a) {
                     return Err(TopologyError::DegenerateFace { face: f });
@@ -555,14 +562,18 @@ mod tests {
     use super::*;
 
     /// The edge numbering as computed before its bucket sort read packed integers.
-    fn reference_edge_slots(dir: &DirectedHalfedges, num_vertices: usize) -> Result<(Vec<u32>, u32), TopologyError> {
+    fn reference_edge_slots(
+        dir: &DirectedHalfedges,
+        num_vertices: usize,
+    ) -> Result<(Vec<u32>, u32), TopologyError> {
         let (dir_tail, dir_head) = (&dir.tail, &dir.head);
         let nd = dir_tail.len();
         let lo = |d: usize| dir_tail[d].min(dir_head[d]);
         let hi = |d: usize| dir_tail[d].max(dir_head[d]);
         let mut order: Vec<u32> = (0..nd as u32).collect();
         order.sort_by_key(|&d| (lo(d as usize), hi(d as usize), d));
-        let keys: Vec<(u32, u32)> = order.iter().map(|&d| (lo(d as usize), hi(d as usize))).collect();
+        let keys: Vec<(u32, u32)> =
+            order.iter().map(|&d| (lo(d as usize), hi(d as usize))).collect();
         let _ = num_vertices;
         let mut slot = vec![NONE; nd];
         let mut num_edges = 0u32;
@@ -597,7 +608,8 @@ mod tests {
         use rand::{rngs::StdRng, seq::SliceRandom, Rng, SeedableRng};
         let mut rng = StdRng::seed_from_u64(5);
         let grid = crate::mesh::shapes::grid(7, 5);
-        let mut cases: Vec<(usize, Vec<Vec<u32>>)> = vec![(grid.num_vertices(), grid.faces().map(|f| f.to_vec()).collect())];
+        let mut cases: Vec<(usize, Vec<Vec<u32>>)> =
+            vec![(grid.num_vertices(), grid.faces().map(|f| f.to_vec()).collect())];
         for _ in 0..300 {
             // Random triangles on few vertices: shared, non-manifold and misoriented edges.
             let nv = rng.gen_range(3..12);
@@ -684,9 +696,15 @@ mod tests {
         let m = PolyMesh::from_faces(p.clone(), [[0, 1, 2], [1, 0, 3], [0, 1, 4]]);
         assert!(matches!(HalfEdgeMesh::new(&m), Err(TopologyError::NonManifoldEdge { .. })));
         let m = PolyMesh::from_faces(p.clone(), [[0, 1, 2], [0, 1, 3]]);
-        assert!(matches!(HalfEdgeMesh::new(&m), Err(TopologyError::InconsistentOrientation { .. })));
+        assert!(matches!(
+            HalfEdgeMesh::new(&m),
+            Err(TopologyError::InconsistentOrientation { .. })
+        ));
         // bowtie: two triangles sharing only vertex 0
         let m = PolyMesh::from_faces(p, [[0, 1, 2], [0, 3, 4]]);
-        assert!(matches!(HalfEdgeMesh::new(&m), Err(TopologyError::NonManifoldVertex { vertex: 0 })));
+        assert!(matches!(
+            HalfEdgeMesh::new(&m),
+            Err(TopologyError::NonManifoldVertex { vertex: 0 })
+        ));
     }
 }

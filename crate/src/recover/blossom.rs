@@ -17,8 +17,16 @@ pub type WeightedEdge = (usize, usize, i64);
 
 /// Maximum-weight matching of the graph on `num_vertices` vertices; `mate[v]` is the partner of
 /// `v` or `None`. Self-loops are ignored; parallel edges are allowed.
-pub fn max_weight_matching(num_vertices: usize, edges: &[WeightedEdge], max_cardinality: bool) -> Vec<Option<usize>> {
-    let edges: Vec<WeightedEdge> = edges.iter().copied().filter(|&(i, j, _)| i != j && i < num_vertices && j < num_vertices).collect();
+pub fn max_weight_matching(
+    num_vertices: usize,
+    edges: &[WeightedEdge],
+    max_cardinality: bool,
+) -> Vec<Option<usize>> {
+    let edges: Vec<WeightedEdge> = edges
+        .iter()
+        .copied()
+        .filter(|&(i, j, _)| i != j && i < num_vertices && j < num_vertices)
+        .collect();
     if edges.is_empty() || num_vertices == 0 {
         return vec![None; num_vertices];
     }
@@ -210,7 +218,11 @@ impl Matcher {
         for &sub in &path {
             let lists: Vec<usize> = match self.blossombestedges[sub].take() {
                 Some(list) => list,
-                None => self.leaves(sub).iter().flat_map(|&u| self.neighbend[u].iter().map(|p| p / 2)).collect(),
+                None => self
+                    .leaves(sub)
+                    .iter()
+                    .flat_map(|&u| self.neighbend[u].iter().map(|p| p / 2))
+                    .collect(),
             };
             for kk in lists {
                 let (mut i, mut j, _) = self.edges[kk];
@@ -219,7 +231,10 @@ impl Matcher {
                 }
                 let _ = i;
                 let bj = self.inblossom[j];
-                if bj != b && self.label[bj] == 1 && (bestedgeto[bj] == NIL || self.slack(kk) < self.slack(bestedgeto[bj])) {
+                if bj != b
+                    && self.label[bj] == 1
+                    && (bestedgeto[bj] == NIL || self.slack(kk) < self.slack(bestedgeto[bj]))
+                {
                     bestedgeto[bj] = kk;
                 }
             }
@@ -260,7 +275,9 @@ impl Matcher {
             // Relabel the children on the even-length path from the entry child to the base.
             let len = childs.len() as isize;
             let entrychild = self.inblossom[self.endpoint[self.labelend[b] ^ 1]];
-            let mut j = childs.iter().position(|&c| c == entrychild).expect("entry child in blossom") as isize;
+            let mut j =
+                childs.iter().position(|&c| c == entrychild).expect("entry child in blossom")
+                    as isize;
             let (jstep, endptrick) = if j & 1 == 1 {
                 j -= len;
                 (1isize, 0usize)
@@ -345,7 +362,8 @@ impl Matcher {
         while j != 0 {
             j += jstep;
             let t = self.blossomchilds[b][j.rem_euclid(len) as usize];
-            let p = self.blossomendps[b][(j - endptrick as isize).rem_euclid(len) as usize] ^ endptrick;
+            let p =
+                self.blossomendps[b][(j - endptrick as isize).rem_euclid(len) as usize] ^ endptrick;
             if t >= self.nv {
                 let e = self.endpoint[p];
                 self.augment_blossom(t, e);
@@ -500,7 +518,9 @@ impl Matcher {
             if self.bestedge[b] == NIL || kslack < self.slack(self.bestedge[b]) {
                 self.bestedge[b] = k;
             }
-        } else if self.label[w] == 0 && (self.bestedge[w] == NIL || kslack < self.slack(self.bestedge[w])) {
+        } else if self.label[w] == 0
+            && (self.bestedge[w] == NIL || kslack < self.slack(self.bestedge[w]))
+        {
             self.bestedge[w] = k;
         }
         false
@@ -536,7 +556,9 @@ impl Matcher {
         }
         // Nothing else bounds the update: maximum cardinality reached, one last update to reach
         // optimality.
-        best.unwrap_or_else(|| ((*self.dualvar[..nv].iter().min().expect("nv > 0")).max(0), DualStep::Optimum))
+        best.unwrap_or_else(|| {
+            ((*self.dualvar[..nv].iter().min().expect("nv > 0")).max(0), DualStep::Optimum)
+        })
     }
 
     /// Moves the duals by `delta`: S-vertices down and T-vertices up, top-level S-blossoms up
@@ -564,7 +586,11 @@ impl Matcher {
     /// End of stage: top-level S-blossoms whose dual reached zero are expanded.
     fn expand_zero_dual_blossoms(&mut self) {
         for b in self.nv..2 * self.nv {
-            if self.blossomparent[b] == NIL && self.blossombase[b] != NIL && self.label[b] == 1 && self.dualvar[b] == 0 {
+            if self.blossomparent[b] == NIL
+                && self.blossombase[b] != NIL
+                && self.label[b] == 1
+                && self.dualvar[b] == 0
+            {
                 self.expand_blossom(b, true);
             }
         }
@@ -591,7 +617,15 @@ mod tests {
 
     /// Best (cardinality, weight) over all matchings, by exhaustive search.
     fn brute(n: usize, edges: &[WeightedEdge], maxcard: bool) -> (usize, i64) {
-        fn go(v: usize, n: usize, adj: &[Vec<(usize, i64)>], used: &mut Vec<bool>, card: usize, w: i64, best: &mut Vec<(usize, i64)>) {
+        fn go(
+            v: usize,
+            n: usize,
+            adj: &[Vec<(usize, i64)>],
+            used: &mut Vec<bool>,
+            card: usize,
+            w: i64,
+            best: &mut Vec<(usize, i64)>,
+        ) {
             if v == n {
                 best.push((card, w));
                 return;
@@ -633,7 +667,12 @@ mod tests {
                 if v < u {
                     card += 1;
                     // Parallel edges: the matching may use the heaviest of them.
-                    w += edges.iter().filter(|e| (e.0 == v && e.1 == u) || (e.0 == u && e.1 == v)).map(|e| e.2).max().unwrap();
+                    w += edges
+                        .iter()
+                        .filter(|e| (e.0 == v && e.1 == u) || (e.0 == u && e.1 == v))
+                        .map(|e| e.2)
+                        .max()
+                        .unwrap();
                 }
             }
         }
@@ -666,7 +705,8 @@ mod tests {
             for i in 0..n {
                 for j in i + 1..n {
                     if rng.gen_bool(p) {
-                        let w = if case % 3 == 0 { rng.gen_range(1..4) } else { rng.gen_range(1..100) };
+                        let w =
+                            if case % 3 == 0 { rng.gen_range(1..4) } else { rng.gen_range(1..100) };
                         edges.push((i, j, w));
                     }
                 }

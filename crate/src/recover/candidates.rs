@@ -23,7 +23,12 @@ pub(crate) struct Candidates<'a> {
 
 impl<'a> Candidates<'a> {
     /// Scores every edge of `he` whose two faces are triangles.
-    pub fn new(he: &'a HalfEdgeMesh, positions: &'a [DVec3], min_dihedral_deg: f64, fallback_any_pair: bool) -> Self {
+    pub fn new(
+        he: &'a HalfEdgeMesh,
+        positions: &'a [DVec3],
+        min_dihedral_deg: f64,
+        fallback_any_pair: bool,
+    ) -> Self {
         let is_triangle: Vec<bool> = he.faces().map(|f| he.face_degree(f) == 3).collect();
         // Faces and edges are scored independently, so rayon may split them any way: the indexed
         // collects give the same tables on any thread count.
@@ -54,12 +59,20 @@ impl<'a> Candidates<'a> {
     /// The two faces of a mergeable edge.
     pub fn faces(&self, e: EdgeId) -> (FaceId, FaceId) {
         let h = self.he.edge_halfedge(e);
-        (self.he.face(h).expect("candidate edges are interior"), self.he.face(self.he.twin(h)).expect("interior"))
+        (
+            self.he.face(h).expect("candidate edges are interior"),
+            self.he.face(self.he.twin(h)).expect("interior"),
+        )
     }
 
     /// Mergeable edges, best (lowest rectangularity) first, ties by edge id.
     pub fn sorted(&self) -> Vec<EdgeId> {
-        let es: Vec<(u64, u32)> = self.rect.iter().enumerate().filter_map(|(e, r)| r.map(|r| (order_key(r), e as u32))).collect();
+        let es: Vec<(u64, u32)> = self
+            .rect
+            .iter()
+            .enumerate()
+            .filter_map(|(e, r)| r.map(|r| (order_key(r), e as u32)))
+            .collect();
         // Listed by edge id, so a stable sort by key alone breaks ties by edge id.
         radix_sort(es).into_iter().map(|(_, e)| EdgeId(e)).collect()
     }
@@ -75,7 +88,7 @@ fn radix_sort(mut v: Vec<(u64, u32)>) -> Vec<(u64, u32)> {
         for &(k, _) in &v {
             count[(k >> shift) as usize & 0xffff] += 1;
         }
-        if count.iter().any(|&c| c == v.len()) {
+        if count.contains(&v.len()) {
             continue;
         }
         let mut at = 0;
@@ -100,7 +113,10 @@ const PAR_MIN_LEN: usize = 4096;
 fn face_normal(he: &HalfEdgeMesh, positions: &[DVec3], f: FaceId) -> DVec3 {
     let n = he.face_degree(f);
     if n > 8 {
-        return polygon_vector_area(positions, &he.face_vertices(f).map(|v| v.0).collect::<Vec<_>>());
+        return polygon_vector_area(
+            positions,
+            &he.face_vertices(f).map(|v| v.0).collect::<Vec<_>>(),
+        );
     }
     let mut vs = [0u32; 8];
     for (slot, v) in vs.iter_mut().zip(he.face_vertices(f)) {
@@ -174,7 +190,10 @@ impl Pairing {
                 let vs: Vec<u32> = he.face_vertices(f).map(|v| v.0).collect();
                 out.push_face(&vs);
             } else if f.0 < m {
-                let h = he.face_halfedges(f).find(|&h| he.face(he.twin(h)) == Some(FaceId(m))).expect("partners are adjacent");
+                let h = he
+                    .face_halfedges(f)
+                    .find(|&h| he.face(he.twin(h)) == Some(FaceId(m)))
+                    .expect("partners are adjacent");
                 out.push_face(&quad_vertices(he, h));
             }
         }
@@ -192,7 +211,8 @@ mod tests {
         let mut rng = StdRng::seed_from_u64(3);
         for n in [0, 1, 2, 17, 1000] {
             // Few distinct keys, so ties are common; some bytes vary, some do not.
-            let v: Vec<(u64, u32)> = (0..n).map(|i| (order_key(rng.gen_range(0..40) as f64 * 0.25), i)).collect();
+            let v: Vec<(u64, u32)> =
+                (0..n).map(|i| (order_key(rng.gen_range(0..40) as f64 * 0.25), i)).collect();
             let mut want = v.clone();
             want.sort_by_key(|x| x.0);
             assert_eq!(radix_sort(v), want);

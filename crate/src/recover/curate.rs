@@ -5,8 +5,8 @@
 //! near-duplicates are removed by a geometry-plus-connectivity signature.
 
 use super::RecoveredComponent;
-use crate::metrics::{analyze_component, ComplexMode};
 use crate::mesh::{polygon_vector_area, HalfEdgeMesh, Normalization, PolyMesh};
+use crate::metrics::{analyze_component, ComplexMode};
 use glam::DVec3;
 use std::collections::HashSet;
 
@@ -172,17 +172,28 @@ pub fn judge(comp: &RecoveredComponent, opts: &CurateOptions) -> Verdict {
         return Verdict::reject(Reason::TooFewFaces, faces);
     }
     let mesh = normalize_to_cube(&comp.mesh);
-    let Ok(he) = HalfEdgeMesh::new(&mesh) else { return Verdict::reject(Reason::AnalysisFailed, faces) };
+    let Ok(he) = HalfEdgeMesh::new(&mesh) else {
+        return Verdict::reject(Reason::AnalysisFailed, faces);
+    };
     let boundaries = he.boundary_loops().len();
     if boundaries > opts.max_boundaries {
         return Verdict::reject(Reason::TooManyBoundaries, faces);
     }
-    let Ok(analysed) = analyze_component(mesh.clone(), (0..faces as u32).collect(), ComplexMode::Layout) else {
+    let Ok(analysed) =
+        analyze_component(mesh.clone(), (0..faces as u32).collect(), ComplexMode::Layout)
+    else {
         return Verdict::reject(Reason::AnalysisFailed, faces);
     };
     let metrics = analysed.metrics();
     let charts = analysed.complex.num_charts();
-    let mut v = Verdict { reason: Reason::Accepted, faces, charts: Some(charts), s_l: Some(metrics.s_l), normalized: None, signature: None };
+    let mut v = Verdict {
+        reason: Reason::Accepted,
+        faces,
+        charts: Some(charts),
+        s_l: Some(metrics.s_l),
+        normalized: None,
+        signature: None,
+    };
     v.reason = (|| {
         if !(metrics.s_l >= opts.min_loop_simplicity) {
             return Reason::LowLoopSimplicity;
@@ -193,7 +204,8 @@ pub fn judge(comp: &RecoveredComponent, opts: &CurateOptions) -> Verdict {
         if charts > opts.max_charts {
             return Reason::TooManyCharts;
         }
-        let area: Vec<f64> = mesh.faces().map(|f| polygon_vector_area(&mesh.positions, f).length()).collect();
+        let area: Vec<f64> =
+            mesh.faces().map(|f| polygon_vector_area(&mesh.positions, f).length()).collect();
         let total: f64 = area.iter().sum();
         let che = &analysed.halfedges;
         for chart in &analysed.complex.charts {
@@ -205,7 +217,10 @@ pub fn judge(comp: &RecoveredComponent, opts: &CurateOptions) -> Verdict {
                 for side in &grid.sides {
                     let len: f64 = side
                         .iter()
-                        .map(|&h| mesh.positions[che.tail(h).idx()].distance(mesh.positions[che.head(h).idx()]))
+                        .map(|&h| {
+                            mesh.positions[che.tail(h).idx()]
+                                .distance(mesh.positions[che.head(h).idx()])
+                        })
                         .sum();
                     if len < opts.min_chart_side {
                         return Reason::ShortChartSide;
@@ -215,7 +230,9 @@ pub fn judge(comp: &RecoveredComponent, opts: &CurateOptions) -> Verdict {
         }
         if boundaries > 0 {
             let interior_singular = che.vertices().any(|v| {
-                !che.is_boundary_vertex(v) && che.vertex_halfedge(v).is_some() && crate::metrics::is_irregular(che, v)
+                !che.is_boundary_vertex(v)
+                    && che.vertex_halfedge(v).is_some()
+                    && crate::metrics::is_irregular(che, v)
             });
             if !interior_singular {
                 return Reason::NoInteriorSingularity;
@@ -294,7 +311,11 @@ mod tests {
         assert!((v.s_l.unwrap() - 1.0).abs() < 1e-9);
         let n = v.normalized.as_ref().unwrap();
         let (lo, hi) = n.bounding_box().unwrap();
-        assert!((hi - lo).max_element() > 1.999 && lo.min_element() >= -1.0 - 1e-9 && hi.max_element() <= 1.0 + 1e-9);
+        assert!(
+            (hi - lo).max_element() > 1.999
+                && lo.min_element() >= -1.0 - 1e-9
+                && hi.max_element() <= 1.0 + 1e-9
+        );
         // Too small.
         assert_eq!(judge(&one(&shapes::cube(1)), &opts).reason, Reason::TooFewFaces);
         // An open grid has no interior singularity.
@@ -302,7 +323,10 @@ mod tests {
         // A long thin grid has a chart side shorter than 1/32 of the normalised size.
         assert_eq!(judge(&one(&shapes::grid(80, 1)), &opts).reason, Reason::ShortChartSide);
         // A helical strip's face loop spirals.
-        assert_eq!(judge(&one(&shapes::helix_strip(12, 4)), &opts).reason, Reason::LowLoopSimplicity);
+        assert_eq!(
+            judge(&one(&shapes::helix_strip(12, 4)), &opts).reason,
+            Reason::LowLoopSimplicity
+        );
         // Triangles left.
         let tri = PolyMesh::from_faces(vec![DVec3::ZERO, DVec3::X, DVec3::Y], [[0u32, 1, 2]]);
         assert_eq!(judge(&one(&tri), &opts).reason, Reason::NotAllQuad);

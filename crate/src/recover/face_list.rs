@@ -40,7 +40,13 @@ impl FaceList {
     /// Appends `face` with every corner replaced by `map(corner)`, without consecutive repeats;
     /// false (and nothing appended) if a corner is rejected by `ok` (before mapping), fewer than
     /// three distinct corners remain, or a corner repeats.
-    pub fn push_clean(&mut self, source: u32, face: &[u32], ok: impl Fn(u32) -> bool, map: impl Fn(u32) -> u32) -> bool {
+    pub fn push_clean(
+        &mut self,
+        source: u32,
+        face: &[u32],
+        ok: impl Fn(u32) -> bool,
+        map: impl Fn(u32) -> u32,
+    ) -> bool {
         if !face.iter().all(|&v| ok(v)) {
             return false;
         }
@@ -62,7 +68,9 @@ impl FaceList {
                 self.corners.push(m);
             }
         }
-        while self.corners.len() - start > 1 && self.corners[start] == self.corners[self.corners.len() - 1] {
+        while self.corners.len() - start > 1
+            && self.corners[start] == self.corners[self.corners.len() - 1]
+        {
             self.corners.pop();
         }
         let vs = &self.corners[start..];
@@ -77,9 +85,9 @@ impl FaceList {
     }
 }
 
-/// Every side of every face, grouped by its smaller endpoint `lo`: `entries[start[lo]..start[lo
-/// + 1]]` holds `hi << 32 | face` (`hi` the larger endpoint) in increasing order, so the sides of
-/// one edge are consecutive.
+/// Every side of every face, grouped by its smaller endpoint `lo`:
+/// `entries[start[lo]..start[lo + 1]]` holds `hi << 32 | face` (`hi` the larger endpoint) in
+/// increasing order, so the sides of one edge are consecutive.
 pub(crate) struct Sides {
     start: Vec<u32>,
     entries: Vec<u64>,
@@ -205,7 +213,10 @@ mod tests {
     }
 
     /// Boundary vertices and edge components as computed before, with a hash map keyed by edge.
-    fn reference_boundary_and_components(faces: &[&[u32]], nv: usize) -> (Vec<bool>, Vec<Vec<u32>>) {
+    fn reference_boundary_and_components(
+        faces: &[&[u32]],
+        nv: usize,
+    ) -> (Vec<bool>, Vec<Vec<u32>>) {
         let key = |f: &[u32], k: usize| {
             let (a, b) = (f[k], f[(k + 1) % f.len()]);
             (a.min(b), a.max(b))

@@ -107,7 +107,8 @@ pub(crate) fn local_rematch(c: &Candidates, p: &mut Pairing, max_region: usize) 
     let he = c.he;
     let mut radius = 4usize;
     loop {
-        let free: Vec<FaceId> = he.faces().filter(|&f| c.is_triangle[f.idx()] && p.is_free(f)).collect();
+        let free: Vec<FaceId> =
+            he.faces().filter(|&f| c.is_triangle[f.idx()] && p.is_free(f)).collect();
         if free.is_empty() {
             return;
         }

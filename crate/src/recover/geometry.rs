@@ -99,7 +99,12 @@ mod tests {
         // Angles 56.3° and 123.7°: four deviations of 33.7°.
         assert!((r - 4.0 * (90.0 - 1f64.atan2(0.5).to_degrees())).abs() < 1e-9, "{r}");
         // A dart is not convex.
-        let dart = [DVec3::ZERO, DVec3::new(2.0, 1.0, 0.0), DVec3::new(0.0, 2.0, 0.0), DVec3::new(0.5, 1.0, 0.0)];
+        let dart = [
+            DVec3::ZERO,
+            DVec3::new(2.0, 1.0, 0.0),
+            DVec3::new(0.0, 2.0, 0.0),
+            DVec3::new(0.5, 1.0, 0.0),
+        ];
         assert!(convex_rectangularity(dart).is_none());
         // Clockwise is fine too: the Newell normal flips with it.
         let mut cw = sq;
@@ -116,12 +121,24 @@ mod tests {
             let test = SharpTest::new(min_deg);
             for i in 0..20_000 {
                 // Angles spread over the whole range, and (odd cases) within 1e-9° of the limit.
-                let theta: f64 = if i % 2 == 0 { rng.gen_range(0.0..180.0) } else { 180.0 - min_deg + rng.gen_range(-1e-9..1e-9) };
-                let random = |rng: &mut StdRng| DVec3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0));
+                let theta: f64 = if i % 2 == 0 {
+                    rng.gen_range(0.0..180.0)
+                } else {
+                    180.0 - min_deg + rng.gen_range(-1e-9..1e-9)
+                };
+                let random = |rng: &mut StdRng| {
+                    DVec3::new(
+                        rng.gen_range(-1.0..1.0),
+                        rng.gen_range(-1.0..1.0),
+                        rng.gen_range(-1.0..1.0),
+                    )
+                };
                 let n1 = random(&mut rng) * 10f64.powf(rng.gen_range(-3.0..3.0));
                 // Rotating about an axis perpendicular to n1 turns it by exactly theta.
                 let axis = n1.cross(random(&mut rng)).try_normalize().unwrap_or(DVec3::Z);
-                let n2 = glam::DQuat::from_axis_angle(axis, theta.to_radians()) * n1 * rng.gen_range(0.5..2.0);
+                let n2 = glam::DQuat::from_axis_angle(axis, theta.to_radians())
+                    * n1
+                    * rng.gen_range(0.5..2.0);
                 let want = dihedral_deg(n1, n2).is_none_or(|d| d < min_deg);
                 assert_eq!(test.is_sharp(n1, n2), want, "min {min_deg}, theta {theta}");
             }

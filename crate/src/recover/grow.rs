@@ -24,7 +24,8 @@ pub(crate) fn misalignment(c: &Candidates, current: EdgeId, side: HalfedgeId, ca
 /// [`misalignment`] with the current quad given by its vertices `q` ([`quad_vertices`]).
 fn misalignment_from(c: &Candidates, q: &[u32; 4], side: HalfedgeId, cand: EdgeId) -> f64 {
     let (x, y) = (c.he.tail(side).0, c.he.head(side).0);
-    let (Some(ix), Some(jy)) = (q.iter().position(|&v| v == x), q.iter().position(|&v| v == y)) else {
+    let (Some(ix), Some(jy)) = (q.iter().position(|&v| v == x), q.iter().position(|&v| v == y))
+    else {
         return f64::INFINITY;
     };
     let (qx, qy) = (other(q, ix, y), other(q, jy, x));
@@ -44,7 +45,8 @@ fn misalignment_at(c: &Candidates, q: &[u32; 4], i: usize, cand: EdgeId) -> f64 
 fn continued(c: &Candidates, [x, y]: [u32; 2], [qx, qy]: [u32; 2], cand: EdgeId) -> f64 {
     let p = |v: u32| c.positions[v as usize];
     let n = quad_vertices(c.he, c.he.edge_halfedge(cand));
-    let (Some(iy), Some(ny)) = (n.iter().position(|&v| v == x), n.iter().position(|&v| v == y)) else {
+    let (Some(iy), Some(ny)) = (n.iter().position(|&v| v == x), n.iter().position(|&v| v == y))
+    else {
         return f64::INFINITY;
     };
     let (cx, cy) = (other(&n, iy, y), other(&n, ny, x));
@@ -127,14 +129,10 @@ pub(crate) fn grow_loops(c: &Candidates, pairing: &mut Pairing, max_misalignment
 }
 
 #[cfg(test)]
-#[path = "../../tests/common/shared.rs"]
-mod shared_data;
-
-#[cfg(test)]
 mod tests {
+    use super::super::preprocess::{diagonal, split_components};
     use super::*;
     use crate::io::read_mesh_path;
-    use super::super::preprocess::{diagonal, split_components};
     use crate::mesh::{shapes, PolyMesh};
     use rand::{rngs::StdRng, Rng, SeedableRng};
     use std::cmp::Ordering;
@@ -158,7 +156,10 @@ mod tests {
     }
     impl Ord for Step {
         fn cmp(&self, o: &Self) -> Ordering {
-            o.misalignment.total_cmp(&self.misalignment).then(o.rect.total_cmp(&self.rect)).then(o.edge.cmp(&self.edge))
+            o.misalignment
+                .total_cmp(&self.misalignment)
+                .then(o.rect.total_cmp(&self.rect))
+                .then(o.edge.cmp(&self.edge))
         }
     }
 
@@ -166,7 +167,8 @@ mod tests {
     fn reference_grow_loops(c: &Candidates, pairing: &mut Pairing, max_misalignment: f64) {
         let he = c.he;
         let mut heap = BinaryHeap::new();
-        let mut seeds: Vec<(f64, EdgeId)> = he.edges().filter_map(|e| c.rect[e.idx()].map(|r| (r, e))).collect();
+        let mut seeds: Vec<(f64, EdgeId)> =
+            he.edges().filter_map(|e| c.rect[e.idx()].map(|r| (r, e))).collect();
         seeds.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         for (_, seed) in seeds {
             let (a, b) = c.faces(seed);
@@ -174,7 +176,11 @@ mod tests {
                 continue;
             }
             heap.clear();
-            heap.push(Step { misalignment: 0.0, rect: c.rect[seed.idx()].unwrap_or(f64::INFINITY), edge: seed });
+            heap.push(Step {
+                misalignment: 0.0,
+                rect: c.rect[seed.idx()].unwrap_or(f64::INFINITY),
+                edge: seed,
+            });
             while let Some(step) = heap.pop() {
                 let (a, b) = c.faces(step.edge);
                 if !(pairing.is_free(a) && pairing.is_free(b)) {
@@ -211,7 +217,9 @@ mod tests {
         let mut out = PolyMesh::from_faces(mesh.positions.clone(), std::iter::empty::<[u32; 3]>());
         for f in mesh.faces() {
             match *f {
-                [a, b, c, d] if rng.gen_bool(0.5) => out.push_face(&[a, b, c]) + out.push_face(&[a, c, d]),
+                [a, b, c, d] if rng.gen_bool(0.5) => {
+                    out.push_face(&[a, b, c]) + out.push_face(&[a, c, d])
+                }
                 [a, b, c, d] => out.push_face(&[a, b, d]) + out.push_face(&[b, c, d]),
                 _ => out.push_face(f),
             };
@@ -221,7 +229,7 @@ mod tests {
 
     #[test]
     fn pruned_queue_grows_the_same_pairing_as_the_full_queue() {
-        let shared = super::shared_data::shared_dir().join("meshes");
+        let shared = crate::shared_data::shared_dir().join("meshes");
         let read = |p: &str| read_mesh_path(shared.join(p)).unwrap_or_else(|e| panic!("{p}: {e}"));
         let meshes = [
             split(&shapes::torus(40, 25, 3.0, 1.0), 1),
@@ -235,15 +243,25 @@ mod tests {
         for (i, mesh) in meshes.iter().enumerate() {
             // The largest component, as preprocessing hands it on.
             let (built, _, _) = split_components(mesh, 1e-6 * diagonal(mesh));
-            let comp = built.into_iter().max_by_key(|b| b.component.mesh.num_faces()).expect("a component");
+            let comp = built
+                .into_iter()
+                .max_by_key(|b| b.component.mesh.num_faces())
+                .expect("a component");
             let (mesh, he) = (&comp.component.mesh, comp.halfedges.expect("connectivity"));
             for (dihedral, max_mis) in [(120.0, 90.0), (60.0, 30.0), (150.0, 180.0)] {
                 let c = Candidates::new(&he, &mesh.positions, dihedral, true);
-                let (mut fast, mut reference) = (Pairing::new(he.num_faces()), Pairing::new(he.num_faces()));
+                let (mut fast, mut reference) =
+                    (Pairing::new(he.num_faces()), Pairing::new(he.num_faces()));
                 grow_loops(&c, &mut fast, max_mis);
                 reference_grow_loops(&c, &mut reference, max_mis);
-                assert_eq!(fast.mate, reference.mate, "mesh {i}, dihedral {dihedral}, misalignment {max_mis}");
-                assert!(fast.free_triangles(&c) < he.num_faces() / 4, "mesh {i}: loop growing merged little");
+                assert_eq!(
+                    fast.mate, reference.mate,
+                    "mesh {i}, dihedral {dihedral}, misalignment {max_mis}"
+                );
+                assert!(
+                    fast.free_triangles(&c) < he.num_faces() / 4,
+                    "mesh {i}: loop growing merged little"
+                );
             }
         }
     }

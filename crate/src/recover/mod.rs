@@ -149,7 +149,13 @@ pub struct PhaseSeconds {
 impl PhaseSeconds {
     /// The sum of all phases.
     pub fn total(&self) -> f64 {
-        self.preprocess + self.connectivity + self.candidates + self.grow + self.shift + self.fallback + self.output
+        self.preprocess
+            + self.connectivity
+            + self.candidates
+            + self.grow
+            + self.shift
+            + self.fallback
+            + self.output
     }
     fn add(&mut self, o: &PhaseSeconds) {
         self.preprocess += o.preprocess;
@@ -262,13 +268,21 @@ pub fn recover(mesh: &PolyMesh, opts: &RecoverOptions) -> Result<Recovery, Recov
         return Err(RecoverError::Empty);
     }
     let triangles_in = mesh.faces().filter(|f| f.len() == 3).count();
-    let tol = if opts.weld_tolerance < 0.0 { -1.0 } else { opts.weld_tolerance * preprocess::diagonal(mesh) };
+    let tol = if opts.weld_tolerance < 0.0 {
+        -1.0
+    } else {
+        opts.weld_tolerance * preprocess::diagonal(mesh)
+    };
     let mut seconds = PhaseSeconds::default();
-    let (components, report, vertex_representative) = timed(&mut seconds.preprocess, || preprocess::split_components(mesh, tol));
+    let (components, report, vertex_representative) =
+        timed(&mut seconds.preprocess, || preprocess::split_components(mesh, tol));
     // Components are independent: rayon spreads them over the threads (native, or the browser's
     // threaded build), and the indexed collect keeps them in input order, so the output does not
     // depend on the thread count.
-    let components: Vec<RecoveredComponent> = components.into_par_iter().map(|b| recover_built(b.component, b.halfedges, 0.0, opts)).collect();
+    let components: Vec<RecoveredComponent> = components
+        .into_par_iter()
+        .map(|b| recover_built(b.component, b.halfedges, 0.0, opts))
+        .collect();
     for c in &components {
         seconds.add(&c.seconds);
     }
@@ -283,7 +297,12 @@ pub fn recover_component(comp: Component, opts: &RecoverOptions) -> RecoveredCom
 }
 
 /// [`recover_component`] with the connectivity already built (in `connectivity` seconds).
-fn recover_built(comp: Component, he: Option<HalfEdgeMesh>, connectivity: f64, opts: &RecoverOptions) -> RecoveredComponent {
+fn recover_built(
+    comp: Component,
+    he: Option<HalfEdgeMesh>,
+    connectivity: f64,
+    opts: &RecoverOptions,
+) -> RecoveredComponent {
     let mut seconds = PhaseSeconds { connectivity, ..Default::default() };
     let Some(he) = he else {
         // Preprocessing only hands on meshes the half-edge structure accepts; keep it unmerged.
@@ -298,11 +317,17 @@ fn recover_built(comp: Component, he: Option<HalfEdgeMesh>, connectivity: f64, o
             seconds,
         };
     };
-    let c = timed(&mut seconds.candidates, || Candidates::new(&he, &comp.mesh.positions, opts.min_dihedral_deg, opts.fallback_any_pair));
+    let c = timed(&mut seconds.candidates, || {
+        Candidates::new(&he, &comp.mesh.positions, opts.min_dihedral_deg, opts.fallback_any_pair)
+    });
     let triangles_in = c.is_triangle.iter().filter(|&&t| t).count();
     let mut p = Pairing::new(he.num_faces());
     timed(&mut seconds.grow, || grow::grow_loops(&c, &mut p, opts.max_misalignment_deg));
-    let shifts = if opts.loop_shifting { timed(&mut seconds.shift, || shift::shift_loops(&c, &mut p, he.num_faces())) } else { 0 };
+    let shifts = if opts.loop_shifting {
+        timed(&mut seconds.shift, || shift::shift_loops(&c, &mut p, he.num_faces()))
+    } else {
+        0
+    };
     let mut left = p.free_triangles(&c);
     let mut method = Method::LoopGrowing;
     if left > 0 && opts.blossom_fallback {
@@ -326,5 +351,13 @@ fn recover_built(comp: Component, he: Option<HalfEdgeMesh>, connectivity: f64, o
         });
     }
     let mesh = timed(&mut seconds.output, || p.to_mesh(&c));
-    RecoveredComponent { mesh, vertex_map: comp.vertex_map, triangles_in, triangles_left: left, shifts, method, seconds }
+    RecoveredComponent {
+        mesh,
+        vertex_map: comp.vertex_map,
+        triangles_in,
+        triangles_left: left,
+        shifts,
+        method,
+        seconds,
+    }
 }

@@ -46,7 +46,10 @@ pub struct PreprocessReport {
 /// Splits `mesh` into manifold components after welding boundary vertices closer than
 /// `weld_tolerance` (absolute; negative disables welding). Also returns per input vertex its
 /// weld representative.
-pub fn preprocess(mesh: &PolyMesh, weld_tolerance: f64) -> (Vec<Component>, PreprocessReport, Vec<u32>) {
+pub fn preprocess(
+    mesh: &PolyMesh,
+    weld_tolerance: f64,
+) -> (Vec<Component>, PreprocessReport, Vec<u32>) {
     let (built, report, remap) = split_components(mesh, weld_tolerance);
     (built.into_iter().map(|b| b.component).collect(), report, remap)
 }
@@ -59,12 +62,19 @@ pub(crate) struct Built {
 }
 
 /// [`preprocess`], keeping each component's half-edge connectivity for recovery.
-pub(crate) fn split_components(mesh: &PolyMesh, weld_tolerance: f64) -> (Vec<Built>, PreprocessReport, Vec<u32>) {
+pub(crate) fn split_components(
+    mesh: &PolyMesh,
+    weld_tolerance: f64,
+) -> (Vec<Built>, PreprocessReport, Vec<u32>) {
     let mut report = PreprocessReport::default();
     let nv = mesh.num_vertices();
     let faces = valid_faces(mesh, &mut report);
     let sides = Sides::new(&faces, nv);
-    let remap = if weld_tolerance >= 0.0 { weld_boundary(&mesh.positions, &sides.boundary_vertices(), weld_tolerance) } else { (0..nv as u32).collect() };
+    let remap = if weld_tolerance >= 0.0 {
+        weld_boundary(&mesh.positions, &sides.boundary_vertices(), weld_tolerance)
+    } else {
+        (0..nv as u32).collect()
+    };
     report.welded_vertices = remap.iter().enumerate().filter(|(v, r)| **r as usize != *v).count();
     // Without a weld the welded faces are the cleaned ones, and so are their sides.
     let welded = (report.welded_vertices > 0).then(|| weld_faces(&faces, &remap, &mut report));
@@ -83,13 +93,17 @@ pub(crate) fn split_components(mesh: &PolyMesh, weld_tolerance: f64) -> (Vec<Bui
             Err(e) => {
                 // Welding may have made a manifold submesh non-manifold: retry its seams apart.
                 if group.iter().all(|&i| raw.face(i as usize) == welded.face(i as usize)) {
-                    report.dropped.push(DroppedComponent { faces: group.len(), reason: e.to_string() });
+                    report
+                        .dropped
+                        .push(DroppedComponent { faces: group.len(), reason: e.to_string() });
                     continue;
                 }
                 for sub in raw_components(raw, &group, &mut local) {
                     match build(mesh, raw, &sub, &mut local, &mut report) {
                         Ok(c) => out.push(c),
-                        Err(e) => report.dropped.push(DroppedComponent { faces: sub.len(), reason: e.to_string() }),
+                        Err(e) => report
+                            .dropped
+                            .push(DroppedComponent { faces: sub.len(), reason: e.to_string() }),
                     }
                 }
             }
@@ -140,7 +154,11 @@ fn valid_faces(mesh: &PolyMesh, report: &mut PreprocessReport) -> FaceList {
 
 /// The faces after welding (`remap`), those that stay valid, and beside them the same faces
 /// unwelded.
-fn weld_faces(faces: &FaceList, remap: &[u32], report: &mut PreprocessReport) -> (FaceList, FaceList) {
+fn weld_faces(
+    faces: &FaceList,
+    remap: &[u32],
+    report: &mut PreprocessReport,
+) -> (FaceList, FaceList) {
     let mut welded = FaceList::with_capacity(faces.len(), faces.corners().len());
     let mut raw = FaceList::with_capacity(faces.len(), faces.corners().len());
     for i in 0..faces.len() {
@@ -213,7 +231,13 @@ const NEIGHBOUR_CELLS: [[i64; 3]; 27] = {
 /// Builds a component of the faces `group` of `list` with local vertex numbering (`local`: per
 /// input vertex its local index, all [`NONE`] before and after); faces that disagree on
 /// orientation are flipped by the mesh module's repair, anything non-manifold is an error.
-fn build(input: &PolyMesh, list: &FaceList, group: &[u32], local: &mut [u32], report: &mut PreprocessReport) -> Result<Built, TopologyError> {
+fn build(
+    input: &PolyMesh,
+    list: &FaceList,
+    group: &[u32],
+    local: &mut [u32],
+    report: &mut PreprocessReport,
+) -> Result<Built, TopologyError> {
     let num_corners: usize = group.iter().map(|&i| list.face(i as usize).len()).sum();
     let mut vertex_map = Vec::with_capacity(num_corners.min(input.num_vertices()));
     let mut positions = Vec::with_capacity(vertex_map.capacity());
@@ -238,13 +262,18 @@ fn build(input: &PolyMesh, list: &FaceList, group: &[u32], local: &mut [u32], re
     mesh.positions = positions;
     let source_faces: Vec<u32> = group.iter().map(|&i| list.source(i as usize)).collect();
     match HalfEdgeMesh::new(&mesh) {
-        Ok(he) => Ok(Built { component: Component { mesh, source_faces, vertex_map }, halfedges: Some(he) }),
+        Ok(he) => Ok(Built {
+            component: Component { mesh, source_faces, vertex_map },
+            halfedges: Some(he),
+        }),
         Err(TopologyError::InconsistentOrientation { a, b }) => {
             // Only orientation is wrong: let validation flip faces, but keep every face and vertex.
-            let repair = Validation { zero_area_ratio: -1.0, ..Validation::repair().with_weld_tolerance(None) };
-            let fixed = repair
-                .check(&mesh)
-                .map_err(|_| TopologyError::InconsistentOrientation { a, b })?;
+            let repair = Validation {
+                zero_area_ratio: -1.0,
+                ..Validation::repair().with_weld_tolerance(None)
+            };
+            let fixed =
+                repair.check(&mesh).map_err(|_| TopologyError::InconsistentOrientation { a, b })?;
             let r = &fixed.report;
             if r.non_orientable_components > 0
                 || !r.non_manifold_edges.is_empty()
@@ -256,7 +285,10 @@ fn build(input: &PolyMesh, list: &FaceList, group: &[u32], local: &mut [u32], re
             }
             report.reoriented_faces += r.reoriented_faces.len();
             let halfedges = HalfEdgeMesh::new(&fixed.mesh).ok();
-            Ok(Built { component: Component { mesh: fixed.mesh, source_faces, vertex_map }, halfedges })
+            Ok(Built {
+                component: Component { mesh: fixed.mesh, source_faces, vertex_map },
+                halfedges,
+            })
         }
         Err(e) => Err(e),
     }

@@ -83,7 +83,14 @@ impl Scores {
 
 /// Walks the face loop that enters the merged quad next to free triangle `u` through its side
 /// `hu` (a half-edge of `u`).
-fn walk(c: &Candidates, p: &Pairing, visited: &mut Visited, u: FaceId, hu: HalfedgeId, max_len: usize) -> Option<Strip> {
+fn walk(
+    c: &Candidates,
+    p: &Pairing,
+    visited: &mut Visited,
+    u: FaceId,
+    hu: HalfedgeId,
+    max_len: usize,
+) -> Option<Strip> {
     let he = c.he;
     let first = he.edge(hu);
     c.rect[first.idx()]?;
@@ -165,7 +172,8 @@ fn apply(c: &Candidates, p: &mut Pairing, s: &Strip) -> Option<FaceId> {
 /// Applies loop shifts until none qualifies; returns how many were applied.
 pub(crate) fn shift_loops(c: &Candidates, p: &mut Pairing, max_strip: usize) -> usize {
     let he = c.he;
-    let mut queue: VecDeque<FaceId> = he.faces().filter(|&f| c.is_triangle[f.idx()] && p.is_free(f)).collect();
+    let mut queue: VecDeque<FaceId> =
+        he.faces().filter(|&f| c.is_triangle[f.idx()] && p.is_free(f)).collect();
     let budget = 8 * he.num_faces() + 16;
     let mut applied = 0;
     if queue.is_empty() {

@@ -33,8 +33,15 @@ fn vertex_sets(faces: impl Iterator<Item = Vec<u32>>) -> BTreeSet<Vec<u32>> {
 }
 
 fn same_faces(original: &PolyMesh, r: &Recovery) -> bool {
-    let want = vertex_sets(original.faces().map(|f| f.iter().map(|&v| r.vertex_representative[v as usize]).collect()));
-    let got = vertex_sets(r.components.iter().flat_map(|c| c.mesh.faces().map(|f| f.iter().map(|&v| c.vertex_map[v as usize]).collect()).collect::<Vec<_>>()));
+    let want = vertex_sets(
+        original.faces().map(|f| f.iter().map(|&v| r.vertex_representative[v as usize]).collect()),
+    );
+    let got = vertex_sets(r.components.iter().flat_map(|c| {
+        c.mesh
+            .faces()
+            .map(|f| f.iter().map(|&v| c.vertex_map[v as usize]).collect())
+            .collect::<Vec<_>>()
+    }));
     want == got
 }
 
@@ -51,8 +58,12 @@ fn sheared_row(n: u32) -> (PolyMesh, PolyMesh) {
         positions.push(DVec3::new(i as f64 + s, 1.0, 0.0));
     }
     let top = |i: u32| n + 1 + i;
-    let quads = PolyMesh::from_faces(positions.clone(), (0..n).map(|i| [i, i + 1, top(i + 1), top(i)]));
-    let tris = PolyMesh::from_faces(positions, (0..n).flat_map(|i| [[i, i + 1, top(i + 1)], [i, top(i + 1), top(i)]]));
+    let quads =
+        PolyMesh::from_faces(positions.clone(), (0..n).map(|i| [i, i + 1, top(i + 1), top(i)]));
+    let tris = PolyMesh::from_faces(
+        positions,
+        (0..n).flat_map(|i| [[i, i + 1, top(i + 1)], [i, top(i + 1), top(i)]]),
+    );
     (quads, tris)
 }
 
@@ -60,7 +71,8 @@ fn sheared_row(n: u32) -> (PolyMesh, PolyMesh) {
 fn loop_growing_recovers_a_split_grid() {
     let quads = shapes::grid(9, 6);
     let tris = split(&quads, 3);
-    let opts = RecoverOptions { loop_shifting: false, blossom_fallback: false, ..Default::default() };
+    let opts =
+        RecoverOptions { loop_shifting: false, blossom_fallback: false, ..Default::default() };
     let r = recover(&tris, &opts).unwrap();
     assert!(r.all_quad());
     assert_eq!(r.quads_out(), 54);
@@ -71,7 +83,8 @@ fn loop_growing_recovers_a_split_grid() {
 #[test]
 fn loop_shifting_absorbs_dangling_triangles() {
     let (quads, tris) = sheared_row(8);
-    let plain = RecoverOptions { loop_shifting: false, blossom_fallback: false, ..Default::default() };
+    let plain =
+        RecoverOptions { loop_shifting: false, blossom_fallback: false, ..Default::default() };
     let r = recover(&tris, &plain).unwrap();
     assert_eq!(r.triangles_left(), 2, "greedy merging pairs across the slanted sides");
     let shifting = RecoverOptions { blossom_fallback: false, ..Default::default() };
@@ -102,7 +115,12 @@ fn sharp_edges_and_non_convex_pairs_are_merged_only_by_the_fallback() {
     let strict = RecoverOptions { fallback_any_pair: false, ..Default::default() };
     // Two triangles folded at 90° along the x axis (a roof): dihedral below 120°.
     let fold = PolyMesh::from_faces(
-        vec![DVec3::ZERO, DVec3::new(2.0, 0.0, 0.0), DVec3::new(1.0, 1.0, 0.0), DVec3::new(1.0, 0.0, 1.0)],
+        vec![
+            DVec3::ZERO,
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::new(1.0, 0.0, 1.0),
+        ],
         [[0u32, 1, 2], [1, 0, 3]],
     );
     let r = recover(&fold, &strict).unwrap();
@@ -111,7 +129,12 @@ fn sharp_edges_and_non_convex_pairs_are_merged_only_by_the_fallback() {
     assert_eq!((r.triangles_left(), r.components[0].method), (0, Method::Blossom));
     // A flat dart (reflex corner at 3) is not convex.
     let dart = PolyMesh::from_faces(
-        vec![DVec3::ZERO, DVec3::new(2.0, 1.0, 0.0), DVec3::new(0.0, 2.0, 0.0), DVec3::new(0.5, 1.0, 0.0)],
+        vec![
+            DVec3::ZERO,
+            DVec3::new(2.0, 1.0, 0.0),
+            DVec3::new(0.0, 2.0, 0.0),
+            DVec3::new(0.5, 1.0, 0.0),
+        ],
         [[0u32, 1, 3], [1, 2, 3]],
     );
     let r = recover(&dart, &strict).unwrap();
@@ -141,7 +164,8 @@ fn seams_are_welded_and_reported() {
     assert_eq!(r.components.len(), 1);
     assert_eq!(r.preprocess.welded_vertices, 3);
     assert!(r.all_quad());
-    let unwelded = recover(&seamed, &RecoverOptions { weld_tolerance: -1.0, ..Default::default() }).unwrap();
+    let unwelded =
+        recover(&seamed, &RecoverOptions { weld_tolerance: -1.0, ..Default::default() }).unwrap();
     assert_eq!(unwelded.components.len(), 2);
 }
 
@@ -155,7 +179,10 @@ fn orientation_is_repaired_and_result_is_deterministic() {
     assert_eq!(a.preprocess.reoriented_faces, 1);
     assert!(a.all_quad());
     let b = recover(&tris, &RecoverOptions::default()).unwrap();
-    assert_eq!(a.mesh().faces().map(|f| f.to_vec()).collect::<Vec<_>>(), b.mesh().faces().map(|f| f.to_vec()).collect::<Vec<_>>());
+    assert_eq!(
+        a.mesh().faces().map(|f| f.to_vec()).collect::<Vec<_>>(),
+        b.mesh().faces().map(|f| f.to_vec()).collect::<Vec<_>>()
+    );
 }
 
 #[test]
@@ -172,7 +199,14 @@ fn existing_quads_are_kept() {
 fn components_in_parallel_give_the_same_result_on_any_thread_count() {
     // Six separate shapes, each split along random diagonals, in one mesh.
     let mut quads = PolyMesh::new();
-    let parts = [shapes::cube(3), shapes::torus(12, 6, 2.0, 0.5), shapes::grid(5, 4), shapes::cylinder(10, 3, 1.0, 2.0), shapes::l_polycube(1), shapes::cube(1)];
+    let parts = [
+        shapes::cube(3),
+        shapes::torus(12, 6, 2.0, 0.5),
+        shapes::grid(5, 4),
+        shapes::cylinder(10, 3, 1.0, 2.0),
+        shapes::l_polycube(1),
+        shapes::cube(1),
+    ];
     for (i, part) in parts.iter().enumerate() {
         let base = quads.positions.len() as u32;
         let offset = DVec3::new(10.0 * i as f64, 0.0, 0.0);
@@ -189,6 +223,11 @@ fn components_in_parallel_give_the_same_result_on_any_thread_count() {
     let (one, four) = (run(1), run(4));
     assert_eq!(one.components.len(), parts.len());
     assert!(one.all_quad() && same_faces(&quads, &one));
-    let faces = |r: &Recovery| r.components.iter().map(|c| (c.vertex_map.clone(), c.mesh.faces().map(|f| f.to_vec()).collect::<Vec<_>>())).collect::<Vec<_>>();
+    let faces = |r: &Recovery| {
+        r.components
+            .iter()
+            .map(|c| (c.vertex_map.clone(), c.mesh.faces().map(|f| f.to_vec()).collect::<Vec<_>>()))
+            .collect::<Vec<_>>()
+    };
     assert_eq!(faces(&one), faces(&four));
 }

@@ -171,10 +171,6 @@ fn pca_of_a_known_ellipsoid() {
 }
 
 #[cfg(feature = "nets")]
-#[path = "../../tests/common/shared.rs"]
-mod shared_data;
-
-#[cfg(feature = "nets")]
 mod with_nets {
     use super::*;
     use crate::remesh::generate::{generate, Models};
@@ -183,7 +179,7 @@ mod with_nets {
     use std::path::PathBuf;
 
     fn parity() -> PathBuf {
-        super::shared_data::shared_dir().join("parity")
+        crate::shared_data::shared_dir().join("parity")
     }
 
     #[test]
