@@ -4,7 +4,7 @@
 //! `cargo bench -p squadgen --bench recover` (`SQUADGEN_BENCH_REPS`, default 7); with
 //! `SQUADGEN_BENCH_OBJ=torus.obj` it also writes the mesh, for `squadgen recover torus.obj --json`.
 
-use rand::{rngs::StdRng, Rng, SeedableRng};
+use rand::{rngs::StdRng, SeedableRng};
 use squadgen::io::{write_mesh_path, MeshAttributes};
 use squadgen::mesh::{shapes, PolyMesh};
 use squadgen::recover::{recover, PhaseSeconds, RecoverOptions};
@@ -15,20 +15,7 @@ use common::{cpu_seconds, median};
 
 /// The torus of issue 27, each quad split along a random diagonal (seed 27).
 fn split_torus() -> PolyMesh {
-    let quads = shapes::torus(400, 250, 3.0, 1.0);
-    let mut rng = StdRng::seed_from_u64(27);
-    let mut out = PolyMesh::from_faces(quads.positions.clone(), std::iter::empty::<[u32; 3]>());
-    for f in quads.faces() {
-        let [a, b, c, d] = *f else { unreachable!("the torus is all quads") };
-        if rng.gen_bool(0.5) {
-            out.push_face(&[a, b, c]);
-            out.push_face(&[a, c, d]);
-        } else {
-            out.push_face(&[a, b, d]);
-            out.push_face(&[b, c, d]);
-        }
-    }
-    out
+    shapes::split_quads(&shapes::torus(400, 250, 3.0, 1.0), &mut StdRng::seed_from_u64(27))
 }
 
 fn main() {

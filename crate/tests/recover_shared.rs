@@ -5,7 +5,7 @@
 //! never panic.
 
 use glam::DVec3;
-use rand::{rngs::StdRng, Rng, SeedableRng};
+use rand::{rngs::StdRng, SeedableRng};
 use squadgen::io::read_mesh_path;
 use squadgen::mesh::{shapes, PolyMesh};
 use squadgen::recover::{recover, RecoverOptions, Recovery};
@@ -14,25 +14,6 @@ use std::path::PathBuf;
 
 mod common;
 use common::shared_dir;
-
-/// Splits every quad along a random diagonal; other faces are kept.
-fn split_quads(mesh: &PolyMesh, rng: &mut StdRng) -> PolyMesh {
-    let mut out = PolyMesh::from_faces(mesh.positions.clone(), std::iter::empty::<[u32; 3]>());
-    for f in mesh.faces() {
-        if let [a, b, c, d] = *f {
-            if rng.gen_bool(0.5) {
-                out.push_face(&[a, b, c]);
-                out.push_face(&[a, c, d]);
-            } else {
-                out.push_face(&[a, b, d]);
-                out.push_face(&[b, c, d]);
-            }
-        } else {
-            out.push_face(f);
-        }
-    }
-    out
-}
 
 fn face_set(faces: impl Iterator<Item = Vec<u32>>) -> BTreeSet<Vec<u32>> {
     faces
@@ -145,7 +126,7 @@ fn recover_split_quad_meshes_come_back_identical() {
     for (name, quads) in &cases {
         let want = face_set(quads.faces().map(|f| f.to_vec()));
         for &seed in &seeds {
-            let tris = split_quads(quads, &mut StdRng::seed_from_u64(seed));
+            let tris = squadgen::mesh::shapes::split_quads(quads, &mut StdRng::seed_from_u64(seed));
             let r = recover(&tris, &RecoverOptions::default()).expect("recoverable");
             let want_mapped = face_set(
                 want.iter()
@@ -208,7 +189,8 @@ fn recover_bad_inputs_do_not_panic() {
     assert_eq!(r.preprocess.dropped.len(), 1);
     assert_eq!(r.preprocess.dropped[0].faces, 3);
     // Open mesh: a split grid with one triangle removed leaves exactly one triangle.
-    let mut open = split_quads(&shapes::grid(6, 6), &mut StdRng::seed_from_u64(5));
+    let mut open =
+        squadgen::mesh::shapes::split_quads(&shapes::grid(6, 6), &mut StdRng::seed_from_u64(5));
     open.retain_faces(|f, _| f != 17);
     let r = recover(&open, &opts).unwrap();
     assert_eq!(r.triangles_left(), 1);

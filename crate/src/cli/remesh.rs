@@ -191,36 +191,7 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
     if args.json {
         print_json(&report)?;
     } else {
-        println!("{} -> {}", report.input, args.output.display());
-        println!("  config / backend    {} / {}", report.config, report.backend);
-        println!(
-            "  samples, queries    {}, {} (remesh: {} vertices)",
-            report.samples, report.queries, report.remeshed_vertices
-        );
-        println!(
-            "  sampler             {} ({} velocity evaluations)",
-            report.sampler, report.evaluations
-        );
-        for (k, s) in &report.fields {
-            println!(
-                "  field {k:<13} mean {:>10.5}  min {:>10.5}  max {:>10.5}",
-                s.mean, s.min, s.max
-            );
-        }
-        if let Some(x) = &report.extraction {
-            let o = &x.output;
-            println!(
-                "  faces               {} (quads {}, non-quads {})",
-                o.faces, o.quads, o.non_quads
-            );
-            println!("  charts (N_c)        {}", o.charts);
-            println!("  irregular (N_I)     {}", o.irregular_vertices);
-        }
-        let s = &report.seconds;
-        println!(
-            "  seconds             prepare {:.3}  load {:.3}  generate {:.3}  extract {:.3}",
-            s.prepare, s.load, s.generate, s.extract
-        );
+        print_text(&report, &args.output);
     }
     match &report.extract_error {
         // The fields came out (and were written with --fields-out), but no layout could be
@@ -231,4 +202,35 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
         ))),
         None => Ok(ExitCode::SUCCESS),
     }
+}
+
+/// The report as text on stdout.
+fn print_text(report: &Report, output: &std::path::Path) {
+    println!("{} -> {}", report.input, output.display());
+    println!("  config / backend    {} / {}", report.config, report.backend);
+    println!(
+        "  samples, queries    {}, {} (remesh: {} vertices)",
+        report.samples, report.queries, report.remeshed_vertices
+    );
+    println!(
+        "  sampler             {} ({} velocity evaluations)",
+        report.sampler, report.evaluations
+    );
+    for (k, s) in &report.fields {
+        println!("  field {k:<13} mean {:>10.5}  min {:>10.5}  max {:>10.5}", s.mean, s.min, s.max);
+    }
+    if let Some(x) = &report.extraction {
+        let o = &x.output;
+        println!(
+            "  faces               {} (quads {}, non-quads {})",
+            o.faces, o.quads, o.non_quads
+        );
+        println!("  charts (N_c)        {}", o.charts);
+        println!("  irregular (N_I)     {}", o.irregular_vertices);
+    }
+    let s = &report.seconds;
+    println!(
+        "  seconds             prepare {:.3}  load {:.3}  generate {:.3}  extract {:.3}",
+        s.prepare, s.load, s.generate, s.extract
+    );
 }

@@ -212,6 +212,17 @@ struct Primitive {
     triangles: Vec<[u32; 3]>,
 }
 
+/// How an accessor's elements lie: their count, components each, component type, whether
+/// integers are normalised, and bytes per element.
+#[derive(Clone, Copy)]
+struct AccessorLayout {
+    count: usize,
+    dims: usize,
+    component: ComponentType,
+    normalized: bool,
+    elem: usize,
+}
+
 struct Reader<'a> {
     file: &'a str,
     root: &'a json::Root,
@@ -668,53 +679,69 @@ impl<'a> Reader<'a> {
             return Err(self.err(format!("{what}: accessor {a} could not be read")));
         }
         if let Some(sparse) = &acc.sparse {
-            let n = usize::try_from(sparse.count.0).unwrap_or(usize::MAX);
-            let index_type = match sparse.indices.component_type {
-                Checked::Valid(t) => t.0,
-                Checked::Invalid => {
-                    return Err(self.err(format!("{what}: sparse indices have an invalid type")))
-                }
-            };
-            let isize_ = index_type.size();
-            let (idata, _) = self.view(sparse.indices.buffer_view.value(), what)?;
-            let ioff = sparse.indices.byte_offset.0;
-            let ibytes = idata
-                .get(ioff as usize..)
-                .and_then(|d| d.get(..n.checked_mul(isize_)?))
-                .ok_or_else(|| {
-                    MeshIoError::gltf(
-                        file,
-                        format!("{what}: sparse indices reach past their buffer view"),
-                    )
-                })?
-                .to_vec();
-            let (vdata, _) = self.view(sparse.values.buffer_view.value(), what)?;
-            let voff = sparse.values.byte_offset.0;
-            let vbytes = vdata
-                .get(voff as usize..)
-                .and_then(|d| d.get(..n.checked_mul(elem)?))
-                .ok_or_else(|| {
-                    MeshIoError::gltf(
-                        file,
-                        format!("{what}: sparse values reach past their buffer view"),
-                    )
-                })?;
-            for (i, value) in ibytes.chunks_exact(isize_).zip(vbytes.chunks_exact(elem)) {
-                let target = decode(index_type, false, i);
-                if !(target >= 0.0 && target < count as f64) {
-                    return Err(self.err(format!(
-                        "{what}: sparse index {target} out of range ({count} elements)"
-                    )));
-                }
-                let base = target as usize * dims;
-                for (c, bytes) in value.chunks_exact(ct.size()).enumerate() {
-                    if let Some(slot) = out.get_mut(base + c) {
-                        *slot = decode(ct, normalized, bytes);
-                    }
+            let layout = AccessorLayout { count, dims, component: ct, normalized, elem };
+            self.apply_sparse(sparse, &layout, what, &mut out)?;
+        }
+        Ok((out, dims))
+    }
+
+    /// Writes the sparse substitutions of an accessor (indices and values in their own buffer
+    /// views) over its dense values `out`.
+    fn apply_sparse(
+        &mut self,
+        sparse: &json::accessor::sparse::Sparse,
+        layout: &AccessorLayout,
+        what: &str,
+        out: &mut [f64],
+    ) -> Result<(), MeshIoError> {
+        let file = self.file;
+        let AccessorLayout { count, dims, component: ct, normalized, elem } = *layout;
+        let n = usize::try_from(sparse.count.0).unwrap_or(usize::MAX);
+        let index_type = match sparse.indices.component_type {
+            Checked::Valid(t) => t.0,
+            Checked::Invalid => {
+                return Err(self.err(format!("{what}: sparse indices have an invalid type")))
+            }
+        };
+        let isize_ = index_type.size();
+        let (idata, _) = self.view(sparse.indices.buffer_view.value(), what)?;
+        let ioff = sparse.indices.byte_offset.0;
+        let ibytes = idata
+            .get(ioff as usize..)
+            .and_then(|d| d.get(..n.checked_mul(isize_)?))
+            .ok_or_else(|| {
+                MeshIoError::gltf(
+                    file,
+                    format!("{what}: sparse indices reach past their buffer view"),
+                )
+            })?
+            .to_vec();
+        let (vdata, _) = self.view(sparse.values.buffer_view.value(), what)?;
+        let voff = sparse.values.byte_offset.0;
+        let vbytes = vdata
+            .get(voff as usize..)
+            .and_then(|d| d.get(..n.checked_mul(elem)?))
+            .ok_or_else(|| {
+                MeshIoError::gltf(
+                    file,
+                    format!("{what}: sparse values reach past their buffer view"),
+                )
+            })?;
+        for (i, value) in ibytes.chunks_exact(isize_).zip(vbytes.chunks_exact(elem)) {
+            let target = decode(index_type, false, i);
+            if !(target >= 0.0 && target < count as f64) {
+                return Err(self.err(format!(
+                    "{what}: sparse index {target} out of range ({count} elements)"
+                )));
+            }
+            let base = target as usize * dims;
+            for (c, bytes) in value.chunks_exact(ct.size()).enumerate() {
+                if let Some(slot) = out.get_mut(base + c) {
+                    *slot = decode(ct, normalized, bytes);
                 }
             }
         }
-        Ok((out, dims))
+        Ok(())
     }
 }
 

@@ -271,6 +271,27 @@ pub fn figure_eight_ribbon(k: u32) -> PolyMesh {
     PolyMesh::from_faces(positions, faces)
 }
 
+/// `mesh` with every quad split along a diagonal drawn from `rng` (either with probability 1/2)
+/// and other faces kept: the triangle soups the recovery stage (paper section 7.1) must pair
+/// back into the quads.
+pub fn split_quads(mesh: &PolyMesh, rng: &mut impl rand::Rng) -> PolyMesh {
+    let mut out = PolyMesh::from_faces(mesh.positions.clone(), std::iter::empty::<[u32; 3]>());
+    for f in mesh.faces() {
+        if let [a, b, c, d] = *f {
+            if rng.gen_bool(0.5) {
+                out.push_face(&[a, b, c]);
+                out.push_face(&[a, c, d]);
+            } else {
+                out.push_face(&[a, b, d]);
+                out.push_face(&[b, c, d]);
+            }
+        } else {
+            out.push_face(f);
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,23 +4,11 @@
 use super::*;
 use crate::mesh::shapes;
 use glam::DVec3;
-use rand::{rngs::StdRng, Rng, SeedableRng};
+use rand::{rngs::StdRng, SeedableRng};
 use std::collections::BTreeSet;
 
 fn split(mesh: &PolyMesh, seed: u64) -> PolyMesh {
-    let mut rng = StdRng::seed_from_u64(seed);
-    let mut out = PolyMesh::from_faces(mesh.positions.clone(), std::iter::empty::<[u32; 3]>());
-    for f in mesh.faces() {
-        let [a, b, c, d] = *f else { panic!("quad input") };
-        if rng.gen_bool(0.5) {
-            out.push_face(&[a, b, c]);
-            out.push_face(&[a, c, d]);
-        } else {
-            out.push_face(&[a, b, d]);
-            out.push_face(&[b, c, d]);
-        }
-    }
-    out
+    crate::mesh::shapes::split_quads(mesh, &mut StdRng::seed_from_u64(seed))
 }
 
 fn vertex_sets(faces: impl Iterator<Item = Vec<u32>>) -> BTreeSet<Vec<u32>> {
