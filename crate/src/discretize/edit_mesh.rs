@@ -4,7 +4,7 @@
 //! kept local so a pass over half a million triangles costs a pass, not a rebuild. Each vertex
 //! carries its target edge length, resampled from the input's sizing field where it is projected.
 
-use super::sizing::{barycentric, segment_parameter};
+use super::sizing::{clamped_barycentric, segment_parameter};
 use super::{tri_normal, DiscretizeError};
 use crate::mesh::bvh::Bvh;
 use crate::mesh::{morton_order, next, prev, TriMesh, NONE};
@@ -568,8 +568,10 @@ impl EditMesh {
                     let d = centroid - p;
                     let q = p + (d - n * n.dot(d));
                     if let Some(hit) = self.surface.closest(q) {
-                        let w =
-                            barycentric(hit.point, self.surface.primitives()[hit.index as usize]);
+                        let w = clamped_barycentric(
+                            hit.point,
+                            self.surface.primitives()[hit.index as usize],
+                        );
                         let s = self.surface_size[hit.index as usize];
                         new_pos[v as usize] = hit.point;
                         new_size[v as usize] = w[0] * s[0] + w[1] * s[1] + w[2] * s[2];

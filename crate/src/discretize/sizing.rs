@@ -59,16 +59,13 @@ pub fn estimated_triangles(mesh: &TriMesh, sizing: &[f64]) -> f64 {
 
 /// Barycentric coordinates of `p` (on or near the triangle) in triangle (a, b, c), clamped to
 /// the triangle; the centroid's when it is degenerate.
-pub(super) fn barycentric(p: DVec3, [a, b, c]: [DVec3; 3]) -> [f64; 3] {
-    let (e0, e1, ep) = (b - a, c - a, p - a);
-    let (d00, d01, d11) = (e0.dot(e0), e0.dot(e1), e1.dot(e1));
-    let (d20, d21) = (ep.dot(e0), ep.dot(e1));
-    let det = d00 * d11 - d01 * d01;
-    if !(det > 1e-300) {
+pub(super) fn clamped_barycentric(p: DVec3, [a, b, c]: [DVec3; 3]) -> [f64; 3] {
+    let [_, v, w] = crate::mesh::bvh::barycentric(a, b, c, p);
+    if !(v.is_finite() && w.is_finite()) {
         return [1.0 / 3.0; 3];
     }
-    let v = ((d11 * d20 - d01 * d21) / det).clamp(0.0, 1.0);
-    let w = ((d00 * d21 - d01 * d20) / det).clamp(0.0, 1.0 - v);
+    let v = v.clamp(0.0, 1.0);
+    let w = w.clamp(0.0, 1.0 - v);
     [1.0 - v - w, v, w]
 }
 
