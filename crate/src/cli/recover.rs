@@ -4,7 +4,7 @@
 use super::input::read_surface;
 use super::{print_json, UserError};
 use squadgen::io::{write_mesh_path, MeshAttributes};
-use squadgen::recover::{recover, RecoverOptions, RecoverySummary};
+use squadgen::recover::{recover, PhaseSeconds, RecoverOptions, RecoverySummary};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -22,12 +22,14 @@ pub struct RecoverArgs {
     json: bool,
 }
 
-/// The JSON shape of `recover --json`: the library's summary plus the time taken.
+/// The JSON shape of `recover --json`: the library's summary plus the time taken, in all and
+/// per phase.
 #[derive(serde::Serialize)]
 struct RecoverJson {
     #[serde(flatten)]
     summary: RecoverySummary,
     seconds: f64,
+    phase_seconds: PhaseSeconds,
 }
 
 /// Runs `recover`.
@@ -39,7 +41,7 @@ pub fn run(args: &RecoverArgs) -> Result<ExitCode, UserError> {
     let seconds = start.elapsed().as_secs_f64();
     r.ensure_recovered().map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;
     write_mesh_path(&args.output, &r.mesh(), &MeshAttributes::default())?;
-    let out = RecoverJson { summary: r.summary(), seconds };
+    let out = RecoverJson { summary: r.summary(), seconds, phase_seconds: r.seconds };
     if args.json {
         print_json(&out)?;
     } else {
