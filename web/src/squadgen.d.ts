@@ -17,6 +17,8 @@ export interface MeshInfo {
   /** One genus for all components, one per component, or null where undefined. */
   genus: number | null | (number | null)[];
   bbox: [[number, number, number], [number, number, number]] | null;
+  /** Why the mesh has no surface to process (all faces degenerate, all vertices on one point), or null. */
+  degenerate: string | null;
   component_topology: {
     vertices: number;
     edges: number;
