@@ -1,8 +1,9 @@
 //! Benchmark of triangle-to-quad recovery (paper section 7.1; issue 27) on the issue's mesh: a
 //! 400 × 250 quad torus (100k quads) with every quad split along a seeded random diagonal (200k
 //! triangles). Prints the median of several runs and the time per phase. Run with
-//! `cargo bench -p squadgen --bench recover` (`SQUADGEN_BENCH_REPS`, default 7); with
-//! `SQUADGEN_BENCH_OBJ=torus.obj` it also writes the mesh, for `squadgen recover torus.obj --json`.
+//! `cargo bench -p squadgen --no-default-features --bench recover` (`SQUADGEN_BENCH_REPS`,
+//! default 7); with `SQUADGEN_BENCH_OBJ=torus.obj` it also writes the mesh, for
+//! `squadgen recover torus.obj -o out.obj --json`.
 
 use rand::{rngs::StdRng, Rng, SeedableRng};
 use squadgen::io::{write_mesh_path, MeshAttributes};
