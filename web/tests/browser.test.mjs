@@ -155,7 +155,9 @@ test('recovering quads of the triangulated Spot agrees with `squadgen recover`, 
     const native = spawnSync(BIN, ['recover', join(SAMPLES, 'spot.obj'), '-o', join(dir, 'native.obj'), '--json'], { encoding: 'utf8' });
     assert.equal(native.status, 0, native.stderr);
     const expected = JSON.parse(native.stdout);
-    delete expected.seconds; // timing differs by nature; the page reports its own
+    // Timings differ by nature; the page reports its own total.
+    delete expected.seconds;
+    delete expected.phase_seconds;
     for (const [key, value] of Object.entries(expected)) assert.deepEqual(report[key], value, key);
     assert.deepEqual(strip(downloaded), strip(nativeInfo(dir, 'native.obj')));
   } finally {
