@@ -14,7 +14,7 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/squadgen/target}"
 SHARED="${SQUADGEN_SHARED:-$(cd "$ROOT/.." && pwd)/shared}"
-SELECTION=(--locked -p squadgen -p squadgen-sampling -p squadgen-nets --features squadgen/wgpu)
+SELECTION=(--locked -p squadgen -p squadgen-sampling -p squadgen-nets --features squadgen/wgpu,squadgen/train)
 BIN="$CARGO_TARGET_DIR/debug/squadgen"
 cd "$ROOT"
 

@@ -226,6 +226,18 @@ impl NetsConfig {
         Self::scaled("small", 256, 8, 32, 32, 8, 6, 64)
     }
 
+    /// Our compact model: small enough to train on a 2-core CPU in hours and to run in seconds
+    /// (D = 128, 4 layers, 32-channel latents, SiT 4 × 4 heads of 32, 256 latents), with the
+    /// autoencoders' attention heads at the published hard-coded 8 × 64 so that the official
+    /// factories build the same key layout.
+    pub fn compact() -> Self {
+        let mut c = Self::scaled("compact", 128, 4, 32, 32, 4, 4, 32);
+        c.num_latents = 256;
+        c.sit.target_mu = vec![0.0; 32];
+        c.sit.target_std = vec![1.0; 32];
+        c
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn scaled(
         name: &str,
@@ -315,10 +327,57 @@ impl NetsConfig {
         match name {
             "released" => Ok(Self::released()),
             "small" => Ok(Self::small()),
+            "compact" => Ok(Self::compact()),
             other => Err(NetsError::Config(format!(
-                "unknown preset `{other}` (known: released, small, reduced = a fixture's reduced_config.json)"
+                "unknown preset `{other}` (known: released, small, compact, reduced = a fixture's reduced_config.json)"
             ))),
         }
+    }
+}
+
+impl NetsConfig {
+    /// The config as a `reduced_config.json` (the OmegaConf dicts [`Self::from_json`] reads), so
+    /// trained weights travel with the config that built them, latent statistics included.
+    pub fn to_json(&self) -> Value {
+        let vae = |c: Option<&VaeConfig>, kl: f64| match c {
+            Some(c) => serde_json::json!({
+                "in_keys_list": c.in_keys,
+                "out_keys_list": c.out_keys,
+                "out_weights_list": vec![1; c.out_keys.len()],
+                "dim": c.dim,
+                "num_latents": self.num_latents,
+                "latent_dim": c.latent_dim,
+                "attn_depth": c.depth,
+                "loss_params": { "kl_weight": kl },
+                "is_context_norm": u8::from(c.context_norm),
+                "use_geom_code_as_fps": u8::from(c.geom_code_dim.is_some()),
+                "use_geom_code_and_pe_as_fps": u8::from(c.geom_code_and_pe),
+                "gcolor_grad_norm_in": u8::from(c.grad_norm_in),
+            }),
+            None => serde_json::json!({
+                "in_keys_list": ["dcdf"], "out_keys_list": ["dcdf"], "out_weights_list": [0],
+                "dim": 8, "num_latents": 8, "latent_dim": 8, "attn_depth": 0,
+            }),
+        };
+        let joint = |j: &JointConfig| {
+            serde_json::json!({
+                "cond_vae_params": vae(Some(&j.cond), 0.0),
+                "latent_vae_params": vae(j.latent.as_ref(), 0.001),
+            })
+        };
+        let s = &self.sit;
+        serde_json::json!({
+            "geom_ae": joint(&self.geom_ae),
+            "sqvae_geomae": joint(&self.sqvae),
+            "sqdiffuse": {
+                "depth": s.depth, "n_heads": s.heads, "d_head": s.head_dim,
+                "condition_global_keys_list": [], "is_last_feature": 1,
+                "qk_norm": u8::from(s.qk_norm), "is_pecode_latent": u8::from(s.pecode),
+                "is_pecode_latent_pe": u8::from(s.pecode_pe),
+                "target_mu": s.target_mu, "target_std": s.target_std,
+            },
+            "common": { "num_latents": self.num_latents },
+        })
     }
 }
 
@@ -493,5 +552,28 @@ impl NetsConfig {
             ))
         })?;
         Self::from_json(if spec == "reduced" { "reduced" } else { spec }, &text)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::info::all_specs;
+
+    #[test]
+    fn to_json_round_trips_through_from_json() {
+        for mut c in [NetsConfig::compact(), NetsConfig::small(), NetsConfig::released()] {
+            c.sit.target_mu[3] = 0.25;
+            let back = NetsConfig::from_json(&c.name, &c.to_json().to_string()).unwrap();
+            assert_eq!(back, c, "{}", c.name);
+        }
+    }
+
+    #[test]
+    fn the_compact_model_fits_the_shipping_budget() {
+        // 20 MB shipped at f16 allows 10M parameters; the compact model must stay well under.
+        let total: usize =
+            all_specs(&NetsConfig::compact()).unwrap().iter().map(|(_, s)| s.numel()).sum();
+        assert!((1_000_000..8_000_000).contains(&total), "{total} parameters");
     }
 }

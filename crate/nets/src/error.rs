@@ -42,6 +42,9 @@ pub enum NetsError {
     /// A numeric procedure failed (e.g. the ODE solver did not converge).
     #[error("numerical failure: {0}")]
     Numeric(String),
+    /// Training data that cannot be used (a shard of the wrong form, an empty folder).
+    #[error("training data: {0}")]
+    Dataset(String),
     /// Reading a file failed.
     #[error("i/o error on {path}: {source}")]
     Io {

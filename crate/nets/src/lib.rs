@@ -25,6 +25,8 @@ pub mod pipeline;
 pub mod sampler;
 pub mod sit;
 pub mod taubin;
+#[cfg(feature = "train")]
+pub mod train;
 #[cfg(test)]
 mod test_util;
 

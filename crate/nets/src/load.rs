@@ -308,6 +308,11 @@ impl Weights {
         Self { map }
     }
 
+    /// Wraps flat tensors with their shapes (training builds models from its parameters).
+    pub fn from_flat(map: HashMap<String, (Tensor<1>, Vec<usize>)>) -> Self {
+        Self { map }
+    }
+
     /// Removes a parameter and returns it with rank `D`.
     pub fn take<const D: usize>(&mut self, key: &str) -> Result<Tensor<D>> {
         let (t, shape) = self.map.remove(key).ok_or_else(|| {

@@ -13,10 +13,14 @@ mod input;
 mod metrics;
 #[cfg(feature = "nets")]
 mod nets;
+#[cfg(feature = "train")]
+mod loss_plot;
 mod recover;
 #[cfg(feature = "nets")]
 mod remesh;
 mod roundtrip;
+#[cfg(feature = "train")]
+mod train;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -51,6 +55,9 @@ enum Command {
     /// Remesh a triangle mesh into quads with the networks (paper §6, the published inference).
     #[cfg(feature = "nets")]
     Remesh(remesh::RemeshArgs),
+    /// Train one of the networks on dataset shards (paper §8).
+    #[cfg(feature = "train")]
+    Train(train::TrainArgs),
 }
 
 /// A failure the user can act on: bad input or a bad argument (exit code 2).
@@ -107,6 +114,8 @@ fn run(command: Command) -> Result<ExitCode, UserError> {
         Command::Nets(args) => nets::run(&args).map_err(UserError),
         #[cfg(feature = "nets")]
         Command::Remesh(args) => remesh::run(&args),
+        #[cfg(feature = "train")]
+        Command::Train(args) => train::run(&args),
     }
 }
 
