@@ -12,6 +12,7 @@
 //! file ─► io ─► mesh ─► metrics                    layout analysis and scores (§4, §8)
 //!                 ├───► recover                    quads back from triangles, curation (§7)
 //!                 ├───► cdf                        fields of a known layout: training data (§5)
+//!                 │      └──► dataset              training shards, synthetic shapes (§7, §8)
 //!                 └───► remesh ─► nets ─► fields   the published inference (§6)
 //!                                           │
 //!       discretize ─► extract (cluster, trace) ─► refine ─► io ─► quad mesh file (§6.4)
@@ -23,6 +24,8 @@
 //! - [`metrics`]: the layout analysis: loops, base complex, loop-simplicity scores.
 //! - [`recover`]: loop-aware triangle-to-quad recovery and dataset curation.
 //! - [`cdf`]: chart distance fields of a quad layout and their samples.
+//! - [`dataset`]: training shards (network-frame features, FPS order, UDF queries) from curated
+//!   and procedural quad meshes.
 //! - [`remesh`]: the networks' inputs from a triangle mesh and their outputs back on it.
 //! - [`discretize`]: isotropic remeshing with sharp features, the surface fields are queried on.
 //! - [`extract`]: face clustering on the fields, layout tracing, and the round trip that checks
@@ -51,6 +54,7 @@
 
 pub mod cdf;
 mod clock;
+pub mod dataset;
 pub mod discretize;
 pub mod extract;
 pub mod io;

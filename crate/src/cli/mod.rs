@@ -7,6 +7,7 @@
 mod args;
 mod cdf;
 mod curate;
+mod dataset;
 mod extract;
 mod info;
 mod input;
@@ -41,6 +42,8 @@ enum Command {
     Curate(curate::CurateArgs),
     /// Chart distance fields of a quad mesh: PLY for viewing, CSV or safetensors samples (paper §5).
     Cdf(cdf::CdfArgs),
+    /// Training shards for the networks: synthetic shapes or curated quad meshes (paper §7, §8).
+    Dataset(dataset::DatasetArgs),
     /// Extract a quad mesh from per-face fields of a triangle mesh (paper §6.4, QuadExtraction).
     Extract(extract::ExtractArgs),
     /// Oracle round trip of a quad mesh: remesh, exact fields (+ noise), extract, compare.
@@ -101,6 +104,7 @@ fn run(command: Command) -> Result<ExitCode, UserError> {
         Command::Recover(args) => recover::run(&args),
         Command::Curate(args) => curate::run(&args),
         Command::Cdf(args) => cdf::run(&args),
+        Command::Dataset(args) => dataset::run(&args),
         Command::Extract(args) => extract::run(&args),
         Command::Roundtrip(args) => roundtrip::run(&args),
         #[cfg(feature = "nets")]
@@ -131,6 +135,8 @@ mod tests {
         for args in [
             &["cdf", "m.obj", "-o", "o.ply"][..],
             &["curate", "m.obj", "-o", "dir"],
+            &["dataset", "synth", "--count", "3", "-o", "dir"],
+            &["dataset", "build", "m.obj", "-o", "dir", "--shard", "3/8"],
             &["extract", "m.obj", "--fields", "f.npz", "-o", "o.obj"],
             &["roundtrip", "m.obj", "-o", "o.obj"],
         ] {
@@ -188,6 +194,16 @@ mod tests {
                 "1e400 is not a finite number",
             ),
             (&["roundtrip", "m.obj", "-o", "o.obj", "--levels", "17"], "17 is not in 0..=16"),
+            (&["dataset", "synth", "--count", "0", "-o", "d"], "0 is not in 1..=10000000"),
+            (
+                &["dataset", "synth", "--count", "2", "-o", "d", "--points", "2"],
+                "2 is not in 4..=1000000",
+            ),
+            (
+                &["dataset", "synth", "--count", "2", "-o", "d", "--families", "cone"],
+                "\"cone\" is not one of",
+            ),
+            (&["dataset", "build", "m.obj", "-o", "d", "--shard", "8/8"], "need 0 <= i < n"),
         ] {
             let e = parse(args).err().unwrap_or_else(|| panic!("{args:?} parsed"));
             assert_eq!(e.kind(), clap::error::ErrorKind::ValueValidation, "{args:?}");

@@ -78,9 +78,19 @@ pub fn cube(k: u32) -> PolyMesh {
 /// high), every unit square split into `k` × `k` quads: 14k² faces, 14k² + 2 vertices, ten
 /// convex corners of valence 3 and two reflex corners of valence 5.
 pub fn l_polycube(k: u32) -> PolyMesh {
+    polycube(&[[0, 0, 0], [1, 0, 0], [0, 1, 0]], k)
+}
+
+/// The boundary surface of a set of unit cells on the integer lattice (cell `[x, y, z]` is the
+/// cube `[x, x+1] × [y, y+1] × [z, z+1]`), every unit square split into `k` × `k` quads,
+/// outward. Cells listed twice count once. The result is a manifold only when no two cells
+/// meet along an edge or at a corner alone; check with [`super::HalfEdgeMesh::new`]
+/// (the dataset stage redraws such sets).
+pub fn polycube(cells: &[[i32; 3]], k: u32) -> PolyMesh {
     let k = k.max(1);
-    let cells = [[0i32, 0, 0], [1, 0, 0], [0, 1, 0]];
-    let filled = |c: [i32; 3]| cells.contains(&c);
+    let filled: std::collections::HashSet<[i32; 3]> = cells.iter().copied().collect();
+    let mut ordered: Vec<[i32; 3]> = filled.iter().copied().collect();
+    ordered.sort_unstable();
     let mut positions: Vec<DVec3> = Vec::new();
     let mut index = std::collections::HashMap::new();
     // Lattice coordinates in units of 1/k, so vertices shared by cells weld exactly.
@@ -91,13 +101,13 @@ pub fn l_polycube(k: u32) -> PolyMesh {
         })
     };
     let ki = k as i32;
-    let mut faces = Vec::with_capacity(14 * (k * k) as usize);
-    for cell in cells {
+    let mut faces = Vec::new();
+    for cell in ordered {
         for axis in 0..3 {
             for high in [false, true] {
                 let mut next = cell;
                 next[axis] += if high { 1 } else { -1 };
-                if filled(next) {
+                if filled.contains(&next) {
                     continue;
                 }
                 // Same orientation rule as `cube`: u × v points out of the cell.
@@ -122,6 +132,88 @@ pub fn l_polycube(k: u32) -> PolyMesh {
                         ]);
                     }
                 }
+            }
+        }
+    }
+    PolyMesh::from_faces(positions, faces)
+}
+
+/// Shirley and Chiu's concentric map of the square `[-1, 1]²` onto the unit disk, as polar
+/// `(ρ, φ)`: the square's boundary, walked at constant speed, goes round the circle at constant
+/// angular speed, with the square's corners at φ = π/4 + jπ/2.
+pub fn square_to_disk(a: f64, b: f64) -> (f64, f64) {
+    use std::f64::consts::FRAC_PI_4;
+    if a == 0.0 && b == 0.0 {
+        (0.0, 0.0)
+    } else if a.abs() >= b.abs() {
+        (a.abs(), if a > 0.0 { FRAC_PI_4 * b / a } else { FRAC_PI_4 * (4.0 + b / a) })
+    } else {
+        (b.abs(), if b > 0.0 { FRAC_PI_4 * (2.0 - a / b) } else { FRAC_PI_4 * (6.0 - a / b) })
+    }
+}
+
+/// A closed tube with both ends capped, a topological cube: `4c` quads around, `n_along`
+/// along, and each cap a `c` × `c` grid laid onto the end disk by [`square_to_disk`], so the
+/// caps are single four-sided charts. `point(t, φ, ρ)` places the surface: `t ∈ [0, 1]` along
+/// the tube, `φ` the angle around it, `ρ = 1` on the tube wall; the caps use `t = 0` and `t = 1`
+/// with `ρ ∈ [0, 1]` (`ρ = 0` the cap centre). `6` charts, `8` valence-3 vertices on the cap
+/// rims (φ = π/4 + jπ/2), `4c² · 2 + 4c · n_along` faces. Faces are oriented consistently, and
+/// outward when the tube wall runs counter-clockwise around the `t` direction.
+pub fn capped_tube(c: u32, n_along: u32, point: impl Fn(f64, f64, f64) -> DVec3) -> PolyMesh {
+    let (c, m) = (c.max(1), n_along.max(1));
+    let n = 4 * c;
+    // Wall vertex (i, j): angle of the i-th point of the cap rim, row j along.
+    let angle = |i: u32| std::f64::consts::FRAC_PI_4 + TAU * (i % n) as f64 / n as f64;
+    let mut positions = Vec::new();
+    for j in 0..=m {
+        for i in 0..n {
+            positions.push(point(j as f64 / m as f64, angle(i), 1.0));
+        }
+    }
+    let wall = |i: u32, j: u32| j * n + (i % n);
+    let mut faces: Vec<[u32; 4]> = Vec::new();
+    for j in 0..m {
+        for i in 0..n {
+            faces.push([wall(i, j), wall(i + 1, j), wall(i + 1, j + 1), wall(i, j + 1)]);
+        }
+    }
+    // Rim index of the square's boundary point (a, b), counter-clockwise from the corner (1, 1)
+    // like `angle`; the concentric map sends it to the same angle.
+    let rim = |a: u32, b: u32| -> u32 {
+        if b == c {
+            c - a
+        } else if a == 0 {
+            c + (c - b)
+        } else if b == 0 {
+            2 * c + a
+        } else {
+            3 * c + b
+        }
+    };
+    for (end, t) in [(0u32, 0.0), (m, 1.0)] {
+        let mut id = std::collections::HashMap::new();
+        for b in 0..=c {
+            for a in 0..=c {
+                let on_rim = a == 0 || b == 0 || a == c || b == c;
+                let v = if on_rim {
+                    wall(rim(a, b) % n, end)
+                } else {
+                    let (rho, phi) = square_to_disk(
+                        2.0 * a as f64 / c as f64 - 1.0,
+                        2.0 * b as f64 / c as f64 - 1.0,
+                    );
+                    positions.push(point(t, phi, rho));
+                    (positions.len() - 1) as u32
+                };
+                id.insert((a, b), v);
+            }
+        }
+        // The wall's end rim runs counter-clockwise seen along +t; the cap grid too, so the far
+        // cap keeps the grid's order and the near cap is reversed.
+        for b in 0..c {
+            for a in 0..c {
+                let q = [id[&(a, b)], id[&(a + 1, b)], id[&(a + 1, b + 1)], id[&(a, b + 1)]];
+                faces.push(if end == 0 { [q[0], q[3], q[2], q[1]] } else { q });
             }
         }
     }

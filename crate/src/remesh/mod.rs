@@ -145,6 +145,12 @@ impl Frame {
         self.pca * v * self.scale
     }
 
+    /// An offset of the mesh's frame in the network's: `pcaᵀ · v / scale`, the inverse of
+    /// [`Frame::offset_from_net`] (the PCA matrix is orthonormal).
+    pub fn offset_to_net(&self, v: DVec3) -> DVec3 {
+        self.pca.transpose() * v / self.scale
+    }
+
     /// The published `invT` (3 × 4, row-major): `[R · scale | centre]`.
     pub fn inv_t(&self) -> [[f64; 4]; 3] {
         let m = self.pca * self.scale;
