@@ -79,6 +79,10 @@ struct BuildArgs {
     /// `$SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT`.
     #[arg(long, value_parser = ShardSpec::parse)]
     shard: Option<ShardSpec>,
+    /// Repair each mesh (weld, drop bad faces, reorient) and split non-quads instead of
+    /// rejecting it.
+    #[arg(long)]
+    repair: bool,
     #[command(flatten)]
     common: Common,
 }
@@ -143,7 +147,7 @@ fn build(a: &BuildArgs) -> Result<Summary, UserError> {
     let chosen = inputs::select(list, shard);
     let c = &a.common;
     let mut w = writer(c, shard)?;
-    w.run(&chosen, |(i, p)| file_item(p, *i, c.points, c.seed), |_, _| String::new())
+    w.run(&chosen, |(i, p)| file_item(p, *i, c.points, c.seed, a.repair), |_, _| String::new())
         .map_err(|e| UserError(e.to_string()))?;
     w.finish().map_err(|e| UserError(e.to_string()))
 }

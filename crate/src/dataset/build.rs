@@ -37,13 +37,14 @@ fn rejected(source: String, family: &str, e: &DatasetError, faces: Option<usize>
 }
 
 /// Input file `path`, index `index` of the sorted input list, into a sample of `points` with
-/// seed `derive_seed(seed, index)`; a failure becomes a rejected row with its reason.
-pub fn file_item(path: &Path, index: usize, points: usize, seed: u64) -> Item {
+/// seed `derive_seed(seed, index)`; a failure becomes a rejected row with its reason. `repair`
+/// as [`prepare_quad_mesh`]'s (weld, drop bad faces, reorient, split non-quads).
+pub fn file_item(path: &Path, index: usize, points: usize, seed: u64, repair: bool) -> Item {
     let source = path.display().to_string();
     let mesh =
         match read_mesh_path(path).map_err(|e| DatasetError::Read(e.to_string())).and_then(|m| {
             check_has_area(&m).map_err(|e| DatasetError::Read(e.to_string()))?;
-            Ok(prepare_quad_mesh(&m, false)?.mesh)
+            Ok(prepare_quad_mesh(&m, repair)?.mesh)
         }) {
             Ok(m) => m,
             Err(e) => return rejected(source, "file", &e, None),

@@ -232,7 +232,7 @@ fn writer_shards_records_failures_and_splits_work() {
     let all = inputs::select(inputs, ShardSpec::default());
     let options = WriterOptions { points: 64, seed: 0, per_shard: 1, shard: ShardSpec::default() };
     let mut w = DatasetWriter::new(&out, options).unwrap();
-    w.run(&all, |(i, p)| file_item(p, *i, 64, 0), |_, _| String::new()).unwrap();
+    w.run(&all, |(i, p)| file_item(p, *i, 64, 0, false), |_, _| String::new()).unwrap();
     let summary = w.finish().unwrap();
     assert_eq!(summary.accepted(), 1);
     let reasons: Vec<(&str, bool)> =
