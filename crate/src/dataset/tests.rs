@@ -176,6 +176,16 @@ fn shard_round_trip_through_the_safetensors_reader() {
         let linf = m.iter().fold(0.0f64, |a, x| a.max(x.abs()));
         assert!((linf - 1.0).abs() < 1e-4, "{m:?}");
     }
+    // Offsets are in the network frame too: xyz + offset is the own chart corner, which inv_t
+    // maps to a corner (±1, ±1, ±1) of the cube.
+    let corner = f32s(&st, "offset");
+    for (c, o) in xyz[..p * 3].chunks(3).zip(corner.chunks(3)) {
+        let m: [f64; 3] = std::array::from_fn(|r| {
+            (0..3).map(|j| inv[r * 4 + j] as f64 * (c[j] + o[j]) as f64).sum::<f64>()
+                + inv[r * 4 + 3] as f64
+        });
+        assert!(m.iter().all(|x| (x.abs() - 1.0).abs() < 1e-4), "{m:?}");
+    }
     // An on-surface point has distance ~0; a box query's stored distance is its distance.
     let frame =
         crate::remesh::Frame::fit(&build_sample_positions(&cube, p, 11), sample::PCA_POINTS, 0)
