@@ -54,6 +54,8 @@
 
 pub mod cdf;
 mod clock;
+// Native only: it reads and writes files (the browser has no use for training shards).
+#[cfg(not(target_arch = "wasm32"))]
 pub mod dataset;
 pub mod discretize;
 pub mod extract;
