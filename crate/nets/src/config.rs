@@ -215,6 +215,11 @@ pub const TARGET_STD: [f32; 32] = [
     1.6851431131362915,
 ];
 
+/// Attention heads of every published autoencoder layer (models_ae fixes them).
+const PUBLISHED_HEADS: usize = 8;
+/// Width of each of those heads.
+const PUBLISHED_DIM_HEAD: usize = 64;
+
 impl NetsConfig {
     /// Exactly the published sizes (107,505,537 + 114,834,775 + 802,034,528 parameters).
     pub fn released() -> Self {
@@ -227,14 +232,20 @@ impl NetsConfig {
     }
 
     /// Our compact model: small enough to train on a 2-core CPU in hours and to run in seconds
-    /// (D = 128, 4 layers, 32-channel latents, SiT 4 × 4 heads of 32, 256 latents), with the
-    /// autoencoders' attention heads at the published hard-coded 8 × 64 so that the official
-    /// factories build the same key layout.
+    /// (D = 128, 4 layers, 32-channel latents, attention 4 heads of 32 in the autoencoders and the
+    /// SiT, 256 latents). The published factories hard-code 8 × 64 heads, which at D = 128 would
+    /// give every attention an inner width of 512: 1.5× the parameters and slower training, so
+    /// the head layout travels in `config.json` (`heads`, `dim_head`) instead.
     pub fn compact() -> Self {
         let mut c = Self::scaled("compact", 128, 4, 32, 32, 4, 4, 32);
         c.num_latents = 256;
         c.sit.target_mu = vec![0.0; 32];
         c.sit.target_std = vec![1.0; 32];
+        let vaes = [&mut c.geom_ae.cond, &mut c.sqvae.cond];
+        for v in vaes.into_iter().chain(c.sqvae.latent.as_mut()) {
+            v.heads = 4;
+            v.dim_head = 32;
+        }
         c
     }
 
@@ -255,8 +266,8 @@ impl NetsConfig {
             dim,
             latent_dim: geom_latent,
             depth,
-            heads: 8,
-            dim_head: 64,
+            heads: PUBLISHED_HEADS,
+            dim_head: PUBLISHED_DIM_HEAD,
             context_norm: true,
             geom_code_dim: None,
             geom_code_and_pe: false,
@@ -268,8 +279,8 @@ impl NetsConfig {
             dim,
             latent_dim: sq_latent,
             depth,
-            heads: 8,
-            dim_head: 64,
+            heads: PUBLISHED_HEADS,
+            dim_head: PUBLISHED_DIM_HEAD,
             context_norm: false,
             geom_code_dim: Some(dim),
             geom_code_and_pe: true,
@@ -348,6 +359,8 @@ impl NetsConfig {
                 "num_latents": self.num_latents,
                 "latent_dim": c.latent_dim,
                 "attn_depth": c.depth,
+                "heads": c.heads,
+                "dim_head": c.dim_head,
                 "loss_params": { "kl_weight": kl },
                 "is_context_norm": u8::from(c.context_norm),
                 "use_geom_code_as_fps": u8::from(c.geom_code_dim.is_some()),
@@ -390,6 +403,14 @@ fn get_usize(v: &Value, key: &str) -> Result<usize> {
         .as_u64()
         .map(|n| n as usize)
         .ok_or_else(|| NetsError::Config(format!("`{key}` is not a non-negative integer")))
+}
+
+/// `key` when present, else `default` (keys our own configs add to the published layout).
+fn get_usize_or(v: &Value, key: &str, default: usize) -> Result<usize> {
+    match v.get(key) {
+        None | Some(Value::Null) => Ok(default),
+        Some(_) => get_usize(v, key),
+    }
 }
 
 fn get_flag(v: &Value, key: &str, default: bool) -> Result<bool> {
@@ -460,8 +481,8 @@ fn parse_vae(v: &Value, geom_code_dim: Option<usize>) -> Result<Option<VaeConfig
         dim: get_usize(v, "dim")?,
         latent_dim: get_usize(v, "latent_dim")?,
         depth: get_usize(v, "attn_depth")?,
-        heads: 8,
-        dim_head: 64,
+        heads: get_usize_or(v, "heads", PUBLISHED_HEADS)?,
+        dim_head: get_usize_or(v, "dim_head", PUBLISHED_DIM_HEAD)?,
         context_norm: get_flag(v, "is_context_norm", true)?,
         geom_code_dim: if geom_code { geom_code_dim } else { None },
         geom_code_and_pe: get_flag(v, "use_geom_code_and_pe_as_fps", false)?,
@@ -566,14 +587,24 @@ mod tests {
             c.sit.target_mu[3] = 0.25;
             let back = NetsConfig::from_json(&c.name, &c.to_json().to_string()).unwrap();
             assert_eq!(back, c, "{}", c.name);
+            // A head layout other than the published 8 × 64 (the tiny training tests use one).
+            c.geom_ae.cond.heads = 2;
+            c.sqvae.cond.dim_head = 16;
+            let back = NetsConfig::from_json(&c.name, &c.to_json().to_string()).unwrap();
+            assert_eq!(back, c, "{}", c.name);
         }
     }
 
     #[test]
     fn the_compact_model_fits_the_shipping_budget() {
-        // 20 MB shipped at f16 allows 10M parameters; the compact model must stay well under.
-        let total: usize =
-            all_specs(&NetsConfig::compact()).unwrap().iter().map(|(_, s)| s.numel()).sum();
-        assert!((1_000_000..8_000_000).contains(&total), "{total} parameters");
+        // What ships: the joint SQ-VAE file (the frozen Geom-AE inside) and the SiT. 20 MB at
+        // f16 allows 10M parameters; the compact model must stay well under.
+        let shipped: usize = all_specs(&NetsConfig::compact())
+            .unwrap()
+            .iter()
+            .filter(|(name, _)| name != "geom_ae")
+            .map(|(_, s)| s.numel())
+            .sum();
+        assert!((1_000_000..8_000_000).contains(&shipped), "{shipped} parameters");
     }
 }

@@ -25,10 +25,10 @@ pub mod pipeline;
 pub mod sampler;
 pub mod sit;
 pub mod taubin;
-#[cfg(feature = "train")]
-pub mod train;
 #[cfg(test)]
 mod test_util;
+#[cfg(feature = "train")]
+pub mod train;
 
 pub use burn::tensor::{DType, Device, Tensor};
 pub use config::{JointConfig, NetsConfig, SitConfig, VaeConfig};

@@ -35,17 +35,17 @@ pub fn loss_plot(csv: &str) -> Image {
         .collect();
     let mut img = Image { width: WIDTH, height: HEIGHT, rgb: vec![255; 3 * WIDTH * HEIGHT] };
     let positive = |v: f64| v.is_finite() && v > 0.0;
-    let values = rows.iter().flat_map(|r| drawn.iter().map(move |&i| r[i])).filter(|v| positive(*v));
-    let (lo, hi) = values.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v.log10()), b.max(v.log10())));
+    let values =
+        rows.iter().flat_map(|r| drawn.iter().map(move |&i| r[i])).filter(|v| positive(*v));
+    let (lo, hi) =
+        values.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v.log10()), b.max(v.log10())));
     if rows.len() < 2 || lo > hi {
         return img;
     }
     let (lo, hi) = (lo.floor(), hi.ceil().max(lo.floor() + 1.0));
     let (s0, s1) = (rows[0][0], rows[rows.len() - 1][0].max(rows[0][0] + 1.0));
     let x_of = |s: f64| MARGIN as f64 + (s - s0) / (s1 - s0) * (WIDTH - 2 * MARGIN) as f64;
-    let y_of = |v: f64| {
-        MARGIN as f64 + (hi - v.log10()) / (hi - lo) * (HEIGHT - 2 * MARGIN) as f64
-    };
+    let y_of = |v: f64| MARGIN as f64 + (hi - v.log10()) / (hi - lo) * (HEIGHT - 2 * MARGIN) as f64;
     for decade in lo as i32..=hi as i32 {
         let y = y_of(10f64.powi(decade));
         line(&mut img, (x_of(s0), y), (x_of(s1), y), [210, 210, 210]);
@@ -92,7 +92,8 @@ mod tests {
 
     #[test]
     fn a_falling_loss_runs_from_top_left_to_bottom_right() {
-        let csv = "step,loss,grad_norm,lr,seconds\n0,1.0,1,1e-4,1\n1,0.1,1,1e-4,1\n2,0.01,1,1e-4,1\n";
+        let csv =
+            "step,loss,grad_norm,lr,seconds\n0,1.0,1,1e-4,1\n1,0.1,1,1e-4,1\n2,0.01,1,1e-4,1\n";
         let img = loss_plot(csv);
         assert_eq!((img.width, img.height), (WIDTH, HEIGHT));
         assert_eq!(pixel(&img, MARGIN, MARGIN), [0, 0, 0], "1.0 at the top decade line");

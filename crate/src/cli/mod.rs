@@ -11,11 +11,11 @@ mod dataset;
 mod extract;
 mod info;
 mod input;
+#[cfg(feature = "train")]
+mod loss_plot;
 mod metrics;
 #[cfg(feature = "nets")]
 mod nets;
-#[cfg(feature = "train")]
-mod loss_plot;
 mod recover;
 #[cfg(feature = "nets")]
 mod remesh;

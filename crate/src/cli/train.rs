@@ -89,7 +89,8 @@ struct TrainJson {
 
 /// Runs `train`.
 pub fn run(args: &TrainArgs) -> Result<ExitCode, UserError> {
-    let net: Net = args.net.parse().map_err(|e: squadgen_nets::NetsError| UserError(e.to_string()))?;
+    let net: Net =
+        args.net.parse().map_err(|e: squadgen_nets::NetsError| UserError(e.to_string()))?;
     let kind: BackendKind =
         args.backend.parse().map_err(|e: squadgen_nets::NetsError| UserError(e.to_string()))?;
     let device = squadgen_nets::device(kind).map_err(|e| UserError(e.to_string()))?;
@@ -153,7 +154,11 @@ fn read_conditioning(path: &Path) -> Result<BTreeMap<String, HostTensor>, UserEr
 }
 
 /// Steps until the schedule's end (or `--max-steps-now`), checkpointing on the way.
-fn train_loop(session: &mut Session, data: &Dataset, args: &TrainArgs) -> Result<TrainJson, UserError> {
+fn train_loop(
+    session: &mut Session,
+    data: &Dataset,
+    args: &TrainArgs,
+) -> Result<TrainJson, UserError> {
     let total = session.config().steps;
     let first_step = session.step_index();
     let end = args.max_steps_now.map_or(total, |m| (first_step + m).min(total));
@@ -176,7 +181,7 @@ fn train_loop(session: &mut Session, data: &Dataset, args: &TrainArgs) -> Result
         last_loss = Some(r.loss);
         bar.set_message(format!("{:.5}", r.loss));
         bar.inc(1);
-        if session.step_index() % args.checkpoint_every == 0 {
+        if session.step_index().is_multiple_of(args.checkpoint_every) {
             session.save().map_err(fail)?;
         }
     }

@@ -20,7 +20,9 @@ pub fn write_safetensors(
 ) -> Result<()> {
     let bytes: Vec<(String, Vec<u8>, Vec<usize>)> = tensors
         .iter()
-        .map(|(k, h)| (k.clone(), h.data.iter().flat_map(|v| v.to_le_bytes()).collect(), h.shape.clone()))
+        .map(|(k, h)| {
+            (k.clone(), h.data.iter().flat_map(|v| v.to_le_bytes()).collect(), h.shape.clone())
+        })
         .collect();
     let views = bytes
         .iter()
@@ -31,8 +33,8 @@ pub fn write_safetensors(
         })
         .collect::<Result<Vec<_>>>()?;
     let meta: HashMap<String, String> = metadata.clone().into_iter().collect();
-    let data = safetensors::serialize(views, &Some(meta))
-        .map_err(|e| NetsError::Format(e.to_string()))?;
+    let data =
+        safetensors::serialize(views, &Some(meta)).map_err(|e| NetsError::Format(e.to_string()))?;
     let tmp = path.with_extension("safetensors.part");
     let io = |source| NetsError::Io { path: path.display().to_string(), source };
     std::fs::write(&tmp, data).map_err(io)?;
@@ -45,7 +47,8 @@ pub fn read_safetensors(
 ) -> Result<(BTreeMap<String, HostTensor>, BTreeMap<String, String>)> {
     let bytes = std::fs::read(path)
         .map_err(|source| NetsError::Io { path: path.display().to_string(), source })?;
-    let fmt = |e: safetensors::SafeTensorError| NetsError::Format(format!("{}: {e}", path.display()));
+    let fmt =
+        |e: safetensors::SafeTensorError| NetsError::Format(format!("{}: {e}", path.display()));
     let st = SafeTensors::deserialize(&bytes).map_err(fmt)?;
     let (_, meta) = SafeTensors::read_metadata(&bytes).map_err(fmt)?;
     let mut out = BTreeMap::new();
@@ -53,8 +56,11 @@ pub fn read_safetensors(
         if v.dtype() != Dtype::F32 {
             return Err(NetsError::Dtype { key: k, dtype: format!("{:?}", v.dtype()) });
         }
-        let data =
-            v.data().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+        let data = v
+            .data()
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect();
         out.insert(k, HostTensor::new(v.shape().to_vec(), data)?);
     }
     let metadata = meta.metadata().clone().unwrap_or_default().into_iter().collect();

@@ -114,7 +114,10 @@ fn read_shard(bytes: &[u8]) -> std::result::Result<Vec<Sample>, String> {
         if let Ok(t) = st.tensor(key) {
             let width = feature_dim(key).unwrap_or(3);
             if t.shape() != [m, p, width] {
-                return Err(format!("{key} has shape {:?}, expected [{m}, {p}, {width}]", t.shape()));
+                return Err(format!(
+                    "{key} has shape {:?}, expected [{m}, {p}, {width}]",
+                    t.shape()
+                ));
             }
             surface.insert(key, f32s(key, &t)?);
         }
@@ -228,7 +231,12 @@ fn fps_set(batch: &[&Sample], k: usize, keys: &[String], ctx: &Ctx) -> Result<Po
 }
 
 /// The latent set (n farthest points) and the context set (4n) with the features `keys`.
-pub fn surface_sets(batch: &[&Sample], n: usize, keys: &[String], ctx: &Ctx) -> Result<SurfaceSets> {
+pub fn surface_sets(
+    batch: &[&Sample],
+    n: usize,
+    keys: &[String],
+    ctx: &Ctx,
+) -> Result<SurfaceSets> {
     Ok(SurfaceSets {
         latent: fps_set(batch, n, keys, ctx)?,
         context: fps_set(batch, 4 * n, keys, ctx)?,

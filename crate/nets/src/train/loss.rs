@@ -117,7 +117,8 @@ pub fn sq_vae_loss(
     let mut total = kl.clone();
     for head in vae.cfg.heads_out() {
         let pred = out.get(&head).ok_or_else(|| NetsError::MissingTensor(head.clone()))?;
-        let want = targets.values.get(&head).ok_or_else(|| NetsError::MissingTensor(head.clone()))?;
+        let want =
+            targets.values.get(&head).ok_or_else(|| NetsError::MissingTensor(head.clone()))?;
         let part = l1(pred.clone(), want.clone());
         total = total + part.clone();
         parts.push((head, part));

@@ -80,9 +80,9 @@ impl Optimizer {
             .with_weight_decay(cfg.weight_decay as f32)
             .with_epsilon(1e-8)
             .build();
-        let ema = cfg.ema_decay.map(|_| {
-            params.iter().map(|(k, p)| (k.clone(), p.value.clone().inner())).collect()
-        });
+        let ema = cfg
+            .ema_decay
+            .map(|_| params.iter().map(|(k, p)| (k.clone(), p.value.clone().inner())).collect());
         Self { cfg: cfg.clone(), adamw, states: BTreeMap::new(), ema }
     }
 
@@ -96,7 +96,8 @@ impl Optimizer {
             }
         }
         let grad_norm = global_norm(found.iter().map(|(_, _, g)| g))?;
-        let scale = if grad_norm > self.cfg.clip_norm { self.cfg.clip_norm / grad_norm } else { 1.0 };
+        let scale =
+            if grad_norm > self.cfg.clip_norm { self.cfg.clip_norm / grad_norm } else { 1.0 };
         for (k, value, g) in found {
             let g = if scale < 1.0 { g.mul_scalar(scale) } else { g };
             let state = self.states.remove(&k);

@@ -53,7 +53,9 @@ impl FromStr for Net {
             "geom-ae" => Ok(Self::GeomAe),
             "sq-vae" => Ok(Self::SqVae),
             "sit" => Ok(Self::Sit),
-            other => Err(NetsError::Config(format!("unknown net `{other}` (geom-ae, sq-vae, sit)"))),
+            other => {
+                Err(NetsError::Config(format!("unknown net `{other}` (geom-ae, sq-vae, sit)")))
+            }
         }
     }
 }
@@ -175,7 +177,8 @@ impl Session {
         let params = Params::init(&specs, cfg.seed, ctx);
         let optim = Optimizer::new(&cfg.optim, &params);
         std::fs::create_dir_all(dir).map_err(|source| io_error(dir, source))?;
-        let s = Self { cfg, nets, ctx: ctx.clone(), params, optim, frozen, step: 0, dir: dir.into() };
+        let s =
+            Self { cfg, nets, ctx: ctx.clone(), params, optim, frozen, step: 0, dir: dir.into() };
         std::fs::write(s.dir.join(LOSS_FILE), s.csv_header())
             .map_err(|source| io_error(&s.dir.join(LOSS_FILE), source))?;
         Ok(s)
@@ -234,6 +237,7 @@ impl Session {
     }
 
     /// The trainable parameters, to change (tests perturb them).
+    #[cfg(test)]
     pub(crate) fn params_mut(&mut self) -> &mut Params {
         &mut self.params
     }
@@ -307,7 +311,8 @@ impl Session {
                 let sets = self.layout_sets(batch)?;
                 let code = geometry_code(self.frozen.geom()?, &sets)?;
                 let c = self.nets.sit.in_channels;
-                let post = self.frozen.vae()?.encode(&sets.latent, &sets.context, Some(code.clone()))?;
+                let post =
+                    self.frozen.vae()?.encode(&sets.latent, &sets.context, Some(code.clone()))?;
                 let z = post.sample_with(self.noise(rng, [b, n, c]));
                 let x1 = sit.normalize(z);
                 let x0 = self.noise(rng, [b, n, c]);
@@ -353,7 +358,8 @@ impl Session {
             Some(ema) => ema
                 .iter()
                 .map(|(k, t)| {
-                    let shape = self.params.iter().find(|(pk, _)| *pk == k).map(|(_, p)| p.shape.clone());
+                    let shape =
+                        self.params.iter().find(|(pk, _)| *pk == k).map(|(_, p)| p.shape.clone());
                     let mut h = HostTensor::from_tensor(t.clone())?;
                     h.shape = shape.unwrap_or(h.shape);
                     Ok((k.clone(), h))
@@ -443,19 +449,26 @@ impl Frozen {
         }
         let host = conditioning.ok_or_else(|| {
             NetsError::Config(match net {
-                Net::SqVae => "training the SQ-VAE needs the trained Geom-AE (geom_ae.safetensors)".into(),
+                Net::SqVae => {
+                    "training the SQ-VAE needs the trained Geom-AE (geom_ae.safetensors)".into()
+                }
                 _ => "training the SiT needs the trained SQ-VAE (sqvae_geomae.safetensors)".into(),
             })
         })?;
         let inner = Ctx { device: ctx.device.clone().inner(), dtype: ctx.dtype };
-        let geom_host: BTreeMap<String, HostTensor> =
-            host.iter().filter(|(k, _)| k.starts_with("cond_vae.")).map(|(k, v)| (k.clone(), v.clone())).collect();
+        let geom_host: BTreeMap<String, HostTensor> = host
+            .iter()
+            .filter(|(k, _)| k.starts_with("cond_vae."))
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect();
         let frozen = Params::from_host(host, &inner);
         let mut w: Weights = frozen.weights();
         let geom = KlAutoEncoder::take(&mut w, "cond_vae", &nets.sqvae.cond)?;
         let vae = match (net, &nets.sqvae.latent) {
             (Net::Sit, Some(cfg)) => Some(KlAutoEncoder::take(&mut w, "latent_vae", cfg)?),
-            (Net::Sit, None) => return Err(NetsError::Config("the nets config has no SQ-VAE".into())),
+            (Net::Sit, None) => {
+                return Err(NetsError::Config("the nets config has no SQ-VAE".into()))
+            }
             _ => None,
         };
         Ok(Self { geom: Some(geom), vae, geom_host })
@@ -476,7 +489,8 @@ fn trainable_specs(net: Net, nets: &NetsConfig) -> Result<SpecList> {
         Net::GeomAe => JointVae::spec(&nets.geom_ae),
         Net::SqVae => {
             let all = JointVae::spec(&nets.sqvae)?;
-            let specs = all.specs.into_iter().filter(|s| s.key.starts_with("latent_vae.")).collect();
+            let specs =
+                all.specs.into_iter().filter(|s| s.key.starts_with("latent_vae.")).collect();
             Ok(SpecList { specs })
         }
         Net::Sit => Sit::spec(&nets.sit),
@@ -531,7 +545,11 @@ fn step_rng(seed: u64, step: usize) -> StdRng {
 }
 
 /// `batch` samples drawn uniformly with replacement.
-pub fn pick_batch<'a>(data: &'a Dataset, batch: usize, rng: &mut StdRng) -> Result<Vec<&'a Sample>> {
+pub fn pick_batch<'a>(
+    data: &'a Dataset,
+    batch: usize,
+    rng: &mut StdRng,
+) -> Result<Vec<&'a Sample>> {
     if data.is_empty() {
         return Err(NetsError::Dataset("the dataset is empty".into()));
     }
@@ -553,7 +571,11 @@ fn truncate_csv(path: &Path, step: usize) -> Result<()> {
     let mut out = String::new();
     for (i, line) in text.lines().enumerate() {
         let keep = i == 0
-            || line.split(',').next().and_then(|s| s.parse::<usize>().ok()).is_some_and(|s| s < step);
+            || line
+                .split(',')
+                .next()
+                .and_then(|s| s.parse::<usize>().ok())
+                .is_some_and(|s| s < step);
         if keep {
             out.push_str(line);
             out.push('\n');

@@ -247,14 +247,17 @@ fn fifty_seeded_steps_lower_the_geom_ae_loss_and_resume_continues_the_curve() {
         }
     }
     let after = loss_at(&s, &data).0;
-    eprintln!("fixed-batch loss {before:.4} -> {after:.4}");
     assert!(after < 0.8 * before, "the fixed-batch loss fell from {before:.4} to {after:.4} only");
     // Resumed at step 40, the run repeats steps 40..50 (same batches, noise and state).
     let mut r = Session::resume(&dir, None, &ctx).unwrap();
     assert_eq!(r.step_index(), 40);
     for step in 40..50 {
         let l = r.train_step(&data).unwrap().loss;
-        assert!((l - losses[step]).abs() <= 1e-5 * losses[step].abs(), "step {step}: {l} vs {}", losses[step]);
+        assert!(
+            (l - losses[step]).abs() <= 1e-5 * losses[step].abs(),
+            "step {step}: {l} vs {}",
+            losses[step]
+        );
     }
     let csv = std::fs::read_to_string(dir.join("loss.csv")).unwrap();
     assert_eq!(csv.lines().count(), 51, "one header and 50 rows after the resume");
