@@ -561,14 +561,20 @@ impl NetsConfig {
         } else {
             let p = std::path::PathBuf::from(spec);
             if p.is_dir() {
-                p.join("reduced_config.json")
+                // A fixture folder holds reduced_config.json, a training run's folder config.json.
+                let fixture = p.join("reduced_config.json");
+                if fixture.exists() {
+                    fixture
+                } else {
+                    p.join("config.json")
+                }
             } else {
                 p
             }
         };
         let text = std::fs::read_to_string(&path).map_err(|e| {
             NetsError::Config(format!(
-                "`{spec}` is not a preset (released, small, reduced) and {} is unreadable: {e}",
+                "`{spec}` is not a preset (compact, released, small, reduced) and {} is unreadable: {e}",
                 path.display()
             ))
         })?;

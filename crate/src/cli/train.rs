@@ -26,9 +26,9 @@ pub struct TrainArgs {
     /// Which net: geom-ae, then sq-vae (on the trained Geom-AE), then sit (on the SQ-VAE).
     #[arg(value_parser = ["geom-ae", "sq-vae", "sit"])]
     net: String,
-    /// Folder of dataset shards (`squadgen dataset synth|build -o DIR`).
-    #[arg(long)]
-    data: PathBuf,
+    /// Folder of dataset shards (`squadgen dataset synth|build -o DIR`); repeat for several.
+    #[arg(long, required = true)]
+    data: Vec<PathBuf>,
     /// Output folder: checkpoint, config.json, train_state.safetensors, loss.csv, loss.png.
     #[arg(long)]
     out: PathBuf,
@@ -49,6 +49,10 @@ pub struct TrainArgs {
     /// Latent tokens n (context set 4n; default: the config's).
     #[arg(long, value_parser = args::count(1, MAX_LATENTS))]
     latents: Option<usize>,
+    /// Queries per shape: the Geom-AE's UDF queries (split 2:1:1 over surface, near and box;
+    /// published 4096) or the SQ-VAE's field queries (published 8192). Default: published.
+    #[arg(long, value_parser = args::count(4, 1 << 20))]
+    queries: Option<usize>,
     /// Peak learning rate (published 1e-4).
     #[arg(long, default_value_t = 1e-4, value_parser = args::LEARNING_RATE)]
     lr: f64,
@@ -95,7 +99,7 @@ pub fn run(args: &TrainArgs) -> Result<ExitCode, UserError> {
         args.backend.parse().map_err(|e: squadgen_nets::NetsError| UserError(e.to_string()))?;
     let device = squadgen_nets::device(kind).map_err(|e| UserError(e.to_string()))?;
     let ctx = Ctx::new(device.autodiff());
-    let data = Dataset::open(&args.data).map_err(|e| UserError(e.to_string()))?;
+    let data = Dataset::open_all(&args.data).map_err(|e| UserError(e.to_string()))?;
     let conditioning = match &args.conditioning {
         Some(p) => Some(read_conditioning(p)?),
         None => None,
@@ -107,6 +111,10 @@ pub fn run(args: &TrainArgs) -> Result<ExitCode, UserError> {
         let latents = args.latents.unwrap_or(nets.num_latents);
         let mut cfg = TrainConfig::new(net, args.steps, args.batch, latents, args.seed);
         cfg.optim.lr = args.lr;
+        if let Some(q) = args.queries {
+            cfg.udf_queries = [q / 2, q / 4, q - q / 2 - q / 4];
+            cfg.field_queries = q;
+        }
         if net == Net::Sit {
             cfg.optim.lr_min = args.lr;
         }

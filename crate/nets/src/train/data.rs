@@ -78,6 +78,16 @@ impl Dataset {
         Ok(Self { samples })
     }
 
+    /// The samples of every folder in `dirs`, folder by folder (e.g. synthetic shapes and real
+    /// quad meshes built apart).
+    pub fn open_all(dirs: &[PathBuf]) -> Result<Self> {
+        let mut samples = Vec::new();
+        for dir in dirs {
+            samples.extend(Self::open(dir)?.samples);
+        }
+        Ok(Self { samples })
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.samples.len()
