@@ -515,6 +515,7 @@ fn roundtrip_cli_json_and_errors() {
         assert!(line.starts_with("squadgen: ") && line.contains(what), "{what}: {log}");
     }
     let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["repairs"], serde_json::json!([]), "a clean cube needs no repair");
     assert_eq!(j["input"]["charts"], 6);
     assert_eq!(j["input"]["irregular_vertices"], 8);
     assert_eq!(j["output"]["charts"], 6);
@@ -557,13 +558,19 @@ fn roundtrip_cli_json_and_errors() {
         "{}",
         String::from_utf8_lossy(&a.stderr)
     );
-    assert!(a.status.code() == Some(0) || a.status.code() == Some(2), "{:?}", a.status);
-    if a.status.success() {
+    // 0: accepted; 1: ran, not accepted (the JSON still printed); 2: refused.
+    assert!(matches!(a.status.code(), Some(0..=2)), "{:?}", a.status);
+    if a.status.code() != Some(2) {
         let (ja, jb): (serde_json::Value, serde_json::Value) = (
             serde_json::from_slice(&a.stdout).unwrap(),
             serde_json::from_slice(&b.stdout).unwrap(),
         );
         assert_eq!(ja["output"], jb["output"]);
+        assert_eq!(
+            ja["accepted"].as_bool(),
+            Some(a.status.success()),
+            "exit 0 exactly when accepted"
+        );
     }
     let bad = squadgen(&[
         "roundtrip",
@@ -587,6 +594,18 @@ fn roundtrip_cli_json_and_errors() {
     let bad_file = squadgen(&["roundtrip", broken.to_str().unwrap(), "-o", out.to_str().unwrap()]);
     assert_eq!(bad_file.status.code(), Some(2), "{}", String::from_utf8_lossy(&bad_file.stderr));
     assert!(String::from_utf8_lossy(&bad_file.stderr).contains("broken.obj"));
+    // A triangle mesh is not a quad layout: refused at once, not split and traced for minutes.
+    let tri = dir.join("cube_tri.obj");
+    write_obj(&tri, &PolyMesh::from(cube(40).triangulated().0));
+    let started = std::time::Instant::now();
+    let refused = squadgen(&["roundtrip", tri.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert_eq!(refused.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("cube_tri.obj") && err.contains("not a quad layout: 0 of 19200 faces"),
+        "{err}"
+    );
+    assert!(started.elapsed().as_secs() < 60, "refused before any remeshing");
     let missing = squadgen(&[
         "roundtrip",
         dir.join("nope.obj").to_str().unwrap(),

@@ -193,6 +193,7 @@ function showMetrics(result) {
     ['SJ mean / min', `${fmt(m.sj_mean)} / ${fmt(m.sj_min)}`],
     ['quads / non-quads', `${m.quads} / ${m.non_quads}`],
     ['components', m.components.length],
+    ['repairs', m.repairs.length ? `measured after repair: ${m.repairs.join('; ')}` : 'none'],
     ['time', ms(result.timings.metrics_ms)],
   ]);
   ui.metricsSection.hidden = false;
@@ -369,6 +370,7 @@ async function runRecover() {
     ['dropped submeshes', r.dropped_components],
     ['invalid faces', r.invalid_faces],
     ['welded vertices', r.welded_vertices],
+    ['repairs', r.repairs.length ? r.repairs.join('; ') : 'none'],
     ['time', ms(result.timings.recover_ms)],
   ]);
   showReport(ui.recoverSection, r, `Recovered ${r.quads_out} quads, ${r.triangles_left} triangles left`, 'recovered');
@@ -410,7 +412,8 @@ async function runMetrics() {
   ui.charts.checked = true;
   redraw(true);
   const m = result.metrics;
-  setStatus(`Metrics: S_l ${fmt(m.s_l, 3)}, ${m.charts} charts, ${m.irregular_vertices} irregular vertices`, 'metrics');
+  const repaired = m.repairs.length ? ` (of the repaired mesh: ${m.repairs.length} kinds of defect fixed)` : '';
+  setStatus(`Metrics: S_l ${fmt(m.s_l, 3)}, ${m.charts} charts, ${m.irregular_vertices} irregular vertices${repaired}`, 'metrics');
   updateControls();
 }
 

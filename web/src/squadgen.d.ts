@@ -50,6 +50,8 @@ export interface ComponentMetrics {
 export interface LayoutMetrics extends ComponentMetrics {
   hausdorff: number | null;
   components: ComponentMetrics[];
+  /** What was repaired in the mesh before it was measured, one line each (empty: as read). */
+  repairs: string[];
 }
 
 /** Buffers for drawing: positions (xyz), fan triangles, their source faces, polygon edges. */
@@ -106,6 +108,8 @@ export interface RecoverReport {
   invalid_faces: number;
   welded_vertices: number;
   dropped: { faces: number; reason: string }[];
+  /** What was repaired in the input before recovery, one line each (empty: as read). */
+  repairs: string[];
 }
 
 export interface RecoverResult extends LoadResult {

@@ -5,7 +5,7 @@
 //! sample under the published feature names, plus `_fps_K` subsets for each K of `--fps`.
 
 use super::args::{self, MAX_SAMPLES};
-use super::input::read_surface;
+use super::input::{read_repaired, RepairArgs};
 use super::UserError;
 use squadgen::cdf::densify::MAX_DENSIFY;
 use squadgen::cdf::write::{to_csv, to_safetensors, vertex_attributes, ColorField};
@@ -13,7 +13,7 @@ use squadgen::cdf::{
     farthest_point_sampling, prepare_quad_mesh, ChartSplit, DEFAULT_SAMPLES,
     DEFAULT_SHARP_ANGLE_DEG,
 };
-use squadgen::io::write_mesh_path;
+use squadgen::io::{write_atomically, write_mesh_path};
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -52,9 +52,12 @@ pub struct CdfArgs {
     /// Dihedral angle in degrees below which edge loops bound charts (CDFGen's -a; in (0, 180]).
     #[arg(long, default_value_t = DEFAULT_SHARP_ANGLE_DEG, value_parser = args::ANGLE_DEG)]
     sharp_angle: f64,
-    /// Repair the mesh (weld, drop bad faces, reorient) and split non-quads instead of failing.
+    /// Also split every face into quads (through edge midpoints and centroids) when the mesh has
+    /// non-quad faces, instead of failing; defects are repaired without it (see --strict).
     #[arg(long)]
     repair: bool,
+    #[command(flatten)]
+    input_repair: RepairArgs,
     /// Field shown by the PLY output's vertex colours.
     #[arg(long, value_enum, default_value_t = ColorArg::Cdf)]
     color: ColorArg,
@@ -87,7 +90,7 @@ pub fn run(args: &CdfArgs) -> Result<ExitCode, UserError> {
         }
     }
     let file = args.mesh.display().to_string();
-    let input = read_surface(&args.mesh)?;
+    let input = read_repaired(&args.mesh, &args.input_repair)?.mesh;
     let prepared =
         prepare_quad_mesh(&input, args.repair).map_err(|e| UserError(format!("{file}: {e}")))?;
     for line in &prepared.repairs {
@@ -129,7 +132,7 @@ pub fn run(args: &CdfArgs) -> Result<ExitCode, UserError> {
                 ]);
                 to_safetensors(&samples, fps.as_deref().unwrap_or(&[]), &args.fps, meta)?
             };
-            std::fs::write(&args.output, bytes)
+            write_atomically(&args.output, &bytes)
                 .map_err(|e| UserError(format!("{out_name}: {e}")))?;
             let rows = fps.as_ref().map_or(samples.len(), |f| f.len());
             let what = if matches!(kind, Output::Csv) {

@@ -2,9 +2,10 @@
 //! the paper's section 8 layout metrics (S_l, N_c, N_I, SJ, d_h) with QuadQuality's conventions.
 //! Argument parsing and printing only; the work is in `squadgen::metrics`.
 
-use super::input::read_surface;
+use super::input::{read_repaired, read_surface, RepairArgs};
 use super::{print_json, UserError};
-use squadgen::io::{write_ply, MeshAttributes};
+use squadgen::io::{write_atomically, write_ply, MeshAttributes};
+use squadgen::mesh::ReportWithRepairs;
 use squadgen::metrics::{analyze, ComplexMode, ComponentMetrics, MetricsOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -28,11 +29,23 @@ pub struct MetricsArgs {
     /// Write the measured mesh as binary PLY with per-face `chart` id and a chart colour.
     #[arg(long, value_name = "FILE.ply")]
     pub charts_out: Option<PathBuf>,
+    #[command(flatten)]
+    pub repair: RepairArgs,
 }
 
 /// Runs `metrics`.
 pub fn run(args: &MetricsArgs) -> Result<ExitCode, UserError> {
-    let mesh = read_surface(&args.mesh)?;
+    if let Some(out) = &args.charts_out {
+        let is_ply = out.extension().is_some_and(|e| e.eq_ignore_ascii_case("ply"));
+        if !is_ply {
+            return Err(UserError(format!(
+                "{}: --charts-out writes PLY (per-face chart ids and colours): name the file .ply",
+                out.display()
+            )));
+        }
+    }
+    let surface = read_repaired(&args.mesh, &args.repair)?;
+    let mesh = surface.mesh;
     let at = |e: squadgen::metrics::LayoutError| UserError(format!("{}: {e}", args.mesh.display()));
     let options = MetricsOptions {
         mode: if args.layout_mode { ComplexMode::Layout } else { ComplexMode::Evaluation },
@@ -53,13 +66,16 @@ pub fn run(args: &MetricsArgs) -> Result<ExitCode, UserError> {
         };
         let name = out.display().to_string();
         let bytes = write_ply(&name, &chart_mesh, &attributes)?;
-        std::fs::write(out, bytes).map_err(|e| UserError(format!("{name}: {e}")))?;
+        write_atomically(out, &bytes).map_err(|e| UserError(format!("{name}: {e}")))?;
     }
     if args.json {
-        print_json(&metrics)?;
+        print_json(&ReportWithRepairs { report: &metrics, repairs: &surface.repairs })?;
         return Ok(ExitCode::SUCCESS);
     }
     println!("file: {}", args.mesh.display());
+    if !surface.repairs.is_empty() {
+        println!("measured after repair ({} kinds of defect; see stderr)", surface.repairs.len());
+    }
     println!(
         "chart mode: {}",
         if args.layout_mode { "layout (4-sided disks)" } else { "evaluation (QuadQuality)" }

@@ -1,7 +1,7 @@
 //! `squadgen recover MESH -o OUT.obj [--json]`: loop-aware triangle-to-quad recovery (paper
 //! section 7.1) of any supported mesh file; writes the merged mesh and reports what is left.
 
-use super::input::read_surface;
+use super::input::{read_repaired, RepairArgs};
 use super::{print_json, UserError};
 use squadgen::io::{write_mesh_path, MeshAttributes};
 use squadgen::recover::{recover, PhaseSeconds, RecoverOptions, RecoverySummary};
@@ -20,6 +20,8 @@ pub struct RecoverArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    repair: RepairArgs,
 }
 
 /// The JSON shape of `recover --json`: the library's summary plus the time taken, in all and
@@ -28,20 +30,27 @@ pub struct RecoverArgs {
 struct RecoverJson {
     #[serde(flatten)]
     summary: RecoverySummary,
+    repairs: Vec<String>,
     seconds: f64,
     phase_seconds: PhaseSeconds,
 }
 
 /// Runs `recover`.
 pub fn run(args: &RecoverArgs) -> Result<ExitCode, UserError> {
-    let mesh = read_surface(&args.mesh)?;
+    let surface = read_repaired(&args.mesh, &args.repair)?;
+    let mesh = surface.mesh;
     let start = Instant::now();
     let r = recover(&mesh, &RecoverOptions::default())
         .map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;
     let seconds = start.elapsed().as_secs_f64();
     r.ensure_recovered().map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;
     write_mesh_path(&args.output, &r.mesh(), &MeshAttributes::default())?;
-    let out = RecoverJson { summary: r.summary(), seconds, phase_seconds: r.seconds };
+    let out = RecoverJson {
+        summary: r.summary(),
+        repairs: surface.repairs,
+        seconds,
+        phase_seconds: r.seconds,
+    };
     if args.json {
         print_json(&out)?;
     } else {

@@ -6,7 +6,7 @@
 
 use super::args;
 use super::extract::{print_seconds, StageArgs};
-use super::input::read_surface;
+use super::input::{read_repaired, RepairArgs};
 use super::{print_json, UserError};
 use squadgen::extract::chart_size::ChartGrading;
 use squadgen::extract::DiscretizeTarget;
@@ -49,12 +49,16 @@ pub struct RoundTripArgs {
     json: bool,
     #[command(flatten)]
     stages: StageArgs,
+    #[command(flatten)]
+    repair: RepairArgs,
 }
 
 /// The JSON shape of `roundtrip --json`.
 #[derive(serde::Serialize)]
 struct RoundTripJson {
     input: InputSummary,
+    /// What was repaired in the input before the round trip.
+    repairs: Vec<String>,
     output: OutputSummary,
     accepted: bool,
     target_edge: f64,
@@ -77,7 +81,8 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
     let grading = (args.edges_across > 0.0)
         .then(|| ChartGrading { edges_across: args.edges_across, ..ChartGrading::default() });
     let extract = args.stages.options();
-    let quad = read_surface(&args.mesh)?;
+    let surface = read_repaired(&args.mesh, &args.repair)?;
+    let quad = surface.mesh;
     let options = RoundTripOptions {
         extract,
         target,
@@ -92,6 +97,7 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
     write_mesh_path(&args.output, &r.extraction.mesh, &MeshAttributes::default())?;
     let out = RoundTripJson {
         input: r.input,
+        repairs: surface.repairs,
         output: r.output,
         accepted: r.accepted(),
         target_edge: r.target_edge,
@@ -101,9 +107,11 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
         seconds: r.extraction.seconds,
         input_at_output_faces: r.input_at_output_faces,
     };
+    // Exit 1 when the round trip ran and its acceptance check failed (the README's exit codes).
+    let status = if out.accepted { ExitCode::SUCCESS } else { ExitCode::from(1) };
     if args.json {
         print_json(&out)?;
-        return Ok(ExitCode::SUCCESS);
+        return Ok(status);
     }
     let (i, o) = (&out.input, &out.output);
     println!("{} -> {}", args.mesh.display(), args.output.display());
@@ -129,5 +137,5 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
     println!("  hausdorff                   {:.6} (input bbox diagonals)", o.hausdorff);
     println!("  accepted            {}", out.accepted);
     print_seconds(&out.seconds);
-    Ok(ExitCode::SUCCESS)
+    Ok(status)
 }

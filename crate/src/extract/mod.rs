@@ -88,6 +88,10 @@ pub enum ExtractError {
     /// A field file lacks a key the extractor reads.
     #[error("field file lacks `{0}`")]
     MissingKey(&'static str),
+    /// A round trip's input is not a quad layout: fewer than half of its faces are quads (a
+    /// triangle mesh would be split into a chart per triangle corner and traced for minutes).
+    #[error("not a quad layout: {quads} of {faces} faces are quads (the round trip needs a quad mesh; `squadgen recover` pairs triangles into quads)")]
+    NotQuadLayout { quads: usize, faces: usize },
     /// The triangle mesh cannot be clustered.
     #[error("mesh: {0}")]
     Mesh(String),

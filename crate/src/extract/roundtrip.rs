@@ -99,7 +99,8 @@ impl RoundTrip {
     }
 }
 
-/// Round trip of a quad layout (quad-dominant inputs split into quads): remesh its surface,
+/// Round trip of a quad layout (quad-dominant inputs split into quads; fewer than half quads is
+/// [`ExtractError::NotQuadLayout`]): remesh its surface,
 /// evaluate its fields by the oracle (plus noise), extract and refine, and measure input and
 /// output the same way. The densification factors of `options.densify` are tried until one gives
 /// a layout that traces, refines and can be measured, first the one whose unrefined layout is
@@ -117,6 +118,10 @@ pub fn roundtrip_reporting(
 ) -> Result<RoundTrip, ExtractError> {
     // A quad-dominant input is split into quads first (edge midpoints and centroids), the mesh
     // QuadQuality and `squadgen metrics` measure for it, so input figures are unchanged.
+    let kinds = quad.face_kind_counts();
+    if kinds.quads * 2 < quad.num_faces() {
+        return Err(ExtractError::NotQuadLayout { quads: kinds.quads, faces: quad.num_faces() });
+    }
     let split;
     let quad = if quad.is_all_quad() {
         quad

@@ -19,6 +19,9 @@ mod validate;
 pub use validate::{
     check_has_area, MeshError, ValidatedMesh, Validation, ValidationMode, ValidationReport,
 };
+mod surface;
+
+pub use surface::{repaired_surface, RepairedSurface, ReportWithRepairs};
 mod normalize;
 
 pub(crate) use normalize::symmetric_eigen;

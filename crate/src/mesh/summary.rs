@@ -22,7 +22,8 @@ pub struct ComponentTopology {
     pub boundary_loops: usize,
     /// V − E + F.
     pub euler_characteristic: i64,
-    /// (2 − χ − b) / 2; `None` when that is not a whole number (non-orientable or non-manifold).
+    /// (2 − χ − b) / 2; `None` when the component has a non-manifold edge or that is not a
+    /// whole non-negative number (non-orientable).
     pub genus: Option<i64>,
 }
 
@@ -112,15 +113,15 @@ pub fn summarize(mesh: &PolyMesh) -> MeshSummary {
     let edges = edge_face_counts(mesh, &valid_face);
     let components = VertexComponents::new(mesh, &valid_face);
     let (comp_of, referenced) = (&components.comp_of, &components.referenced);
-    let mut topo: Vec<(usize, usize, usize, usize)> = vec![(0, 0, 0, 0); components.count]; // V, E, F, b
+    let mut topo = vec![ComponentCounts::default(); components.count];
     for v in 0..nv {
         if referenced[v] {
-            topo[comp_of[v] as usize].0 += 1;
+            topo[comp_of[v] as usize].vertices += 1;
         }
     }
     for face in mesh.faces().filter(|f| valid_face(f)) {
         if let Some(&v) = face.first() {
-            topo[comp_of[v as usize] as usize].2 += 1;
+            topo[comp_of[v as usize] as usize].faces += 1;
         }
     }
     let (boundary_edges, non_manifold_edges) = count_edges_and_loops(&edges, comp_of, &mut topo);
@@ -209,12 +210,22 @@ impl VertexComponents {
     }
 }
 
-/// Adds each component's edges and boundary loops to `topo` (V, E, F, b per component);
-/// returns the numbers of boundary and non-manifold edges.
+/// What one component's topology is computed from, counted per component.
+#[derive(Clone, Copy, Debug, Default)]
+struct ComponentCounts {
+    vertices: usize,
+    edges: usize,
+    faces: usize,
+    boundary_loops: usize,
+    non_manifold_edges: usize,
+}
+
+/// Adds each component's edges, non-manifold edges and boundary loops to `topo`; returns the
+/// numbers of boundary and non-manifold edges.
 fn count_edges_and_loops(
     edges: &[((u32, u32), u32)],
     comp_of: &[u32],
-    topo: &mut [(usize, usize, usize, usize)],
+    topo: &mut [ComponentCounts],
 ) -> (usize, usize) {
     let nv = comp_of.len();
     // Boundary graph: a loop per component of it, plus one more per extra pair of boundary edges
@@ -223,7 +234,8 @@ fn count_edges_and_loops(
     let mut bparent: Vec<u32> = (0..nv as u32).collect();
     let (mut boundary_edges, mut non_manifold_edges) = (0, 0);
     for &((a, b), n) in edges {
-        topo[comp_of[a as usize] as usize].1 += 1;
+        let c = comp_of[a as usize] as usize;
+        topo[c].edges += 1;
         if n == 1 {
             boundary_edges += 1;
             bdeg[a as usize] += 1;
@@ -232,6 +244,7 @@ fn count_edges_and_loops(
             bparent[ra as usize] = rb;
         } else if n > 2 {
             non_manifold_edges += 1;
+            topo[c].non_manifold_edges += 1;
         }
     }
     for v in 0..nv {
@@ -240,27 +253,29 @@ fn count_edges_and_loops(
         }
         let c = comp_of[v] as usize;
         if find_root(&mut bparent, v as u32) == v as u32 {
-            topo[c].3 += 1;
+            topo[c].boundary_loops += 1;
         }
-        topo[c].3 += (bdeg[v] / 2).saturating_sub(1) as usize;
+        topo[c].boundary_loops += (bdeg[v] / 2).saturating_sub(1) as usize;
     }
     (boundary_edges, non_manifold_edges)
 }
 
-/// The topology of each component from its (V, E, F, b), largest first.
-fn component_topologies(topo: Vec<(usize, usize, usize, usize)>) -> Vec<ComponentTopology> {
+/// The topology of each component from its counts, largest first. A component with a
+/// non-manifold edge has no genus: χ = 2 − 2g − b holds for surfaces only.
+fn component_topologies(topo: Vec<ComponentCounts>) -> Vec<ComponentTopology> {
     let mut component_topology: Vec<ComponentTopology> = topo
         .into_iter()
-        .map(|(v, e, f, b)| {
-            let chi = v as i64 - e as i64 + f as i64;
-            let twice = 2 - chi - b as i64;
+        .map(|c| {
+            let chi = c.vertices as i64 - c.edges as i64 + c.faces as i64;
+            let twice = 2 - chi - c.boundary_loops as i64;
+            let surface = c.non_manifold_edges == 0;
             ComponentTopology {
-                vertices: v,
-                edges: e,
-                faces: f,
-                boundary_loops: b,
+                vertices: c.vertices,
+                edges: c.edges,
+                faces: c.faces,
+                boundary_loops: c.boundary_loops,
                 euler_characteristic: chi,
-                genus: (twice >= 0 && twice % 2 == 0).then_some(twice / 2),
+                genus: (surface && twice >= 0 && twice % 2 == 0).then_some(twice / 2),
             }
         })
         .collect();
@@ -289,6 +304,26 @@ mod tests {
         assert_eq!((s.components, s.boundary_loops, s.non_manifold_edges), (1, 0, 0));
         assert_eq!(s.component_topology[0].genus, Some(0));
         assert_eq!(s.bbox, Some([[0.0; 3], [1.0; 3]]));
+    }
+
+    #[test]
+    fn a_component_with_a_non_manifold_edge_has_no_genus() {
+        // The cube with a fin: a third face on edge 0-2. χ = 10 − 15 + 7 = 2 would read as genus
+        // 0, but the component is not a surface.
+        let mut m = cube();
+        m.positions.extend([DVec3::new(-1.0, 0.0, 0.5), DVec3::new(-1.0, 1.0, 0.5)]);
+        m.push_face(&[0, 2, 9, 8]);
+        let s = summarize(&m);
+        assert_eq!((s.components, s.non_manifold_edges), (1, 1));
+        assert_eq!(s.component_topology[0].euler_characteristic, 2);
+        assert_eq!(s.component_topology[0].genus, None);
+        // The fin alone, apart from the cube, is a disk again.
+        let mut apart = cube();
+        apart.positions.extend([DVec3::new(5.0, 0.0, 0.0), DVec3::new(5.0, 1.0, 0.0)]);
+        apart.positions.extend([DVec3::new(6.0, 1.0, 0.0), DVec3::new(6.0, 0.0, 0.0)]);
+        apart.push_face(&[8, 9, 10, 11]);
+        let s = summarize(&apart);
+        assert!(s.component_topology.iter().all(|c| c.genus == Some(0)), "{s:?}");
     }
 
     #[test]

@@ -120,6 +120,16 @@ pub enum MeshError {
         /// Distinct vertices the faces use.
         vertices: usize,
     },
+    /// A connected component cannot be oriented consistently (a Möbius strip): no repair makes
+    /// it a surface the stages can process.
+    #[error(
+        "{components} connected component(s) cannot be oriented consistently (a Möbius-like, \
+         non-orientable surface); no repair fixes that"
+    )]
+    NotOrientable {
+        /// Non-orientable components.
+        components: usize,
+    },
     /// Every face has zero area (below the zero-area threshold): there is no surface to process.
     #[error("all {faces} faces have zero area: the mesh has no surface")]
     NoArea {

@@ -1,8 +1,9 @@
 //! The layout analysis (paper sections 4 and 8) on a loaded mesh: metrics and chart colouring.
 
-use super::error::{argument_error, to_js};
+use super::error::{argument_error, js_error, to_js, variant_name};
 use super::mesh::{to_js_object, Mesh};
 use crate::io::MeshAttributes;
+use crate::mesh::{repaired_surface, ReportWithRepairs};
 use crate::metrics::{analyze, irregular_vertices, ComplexMode, LayoutAnalysis, LayoutMetrics};
 use wasm_bindgen::prelude::*;
 
@@ -11,6 +12,8 @@ use wasm_bindgen::prelude::*;
 pub struct Layout {
     analysis: LayoutAnalysis,
     metrics: LayoutMetrics,
+    /// What was repaired in the mesh before it was measured (`repairs` of the metrics).
+    repairs: Vec<String>,
     name: String,
 }
 
@@ -26,14 +29,19 @@ fn parse_mode(mode: Option<String>) -> Result<ComplexMode, JsValue> {
 
 #[wasm_bindgen]
 impl Mesh {
-    /// Analyses the mesh as a quad layout (a non-quad mesh is first split into quads);
-    /// `mode` is `evaluation` (QuadQuality's chart count, the default) or `layout`.
+    /// Analyses the mesh as a quad layout, repaired first as `squadgen metrics` does (a non-quad
+    /// mesh is then split into quads); `mode` is `evaluation` (QuadQuality's chart count, the
+    /// default) or `layout`.
     #[wasm_bindgen(js_name = analyzeLayout)]
     pub fn analyze_layout(&self, mode: Option<String>) -> Result<Layout, JsValue> {
-        let analysis = analyze(self.poly(), parse_mode(mode)?).map_err(to_js("LayoutError"))?;
+        let mode = parse_mode(mode)?;
+        let name = self.name();
+        let surface = repaired_surface(self.poly())
+            .map_err(|e| js_error("MeshError", &variant_name(&e), &format!("{name}: {e}")))?;
+        let analysis = analyze(&surface.mesh, mode).map_err(to_js("LayoutError"))?;
         // No reference mesh in the browser yet, so no Hausdorff distance (and no sampling cost).
         let metrics = analysis.metrics(None, 0).map_err(to_js("LayoutError"))?;
-        Ok(Layout { analysis, metrics, name: self.name() })
+        Ok(Layout { analysis, metrics, repairs: surface.repairs, name })
     }
 
     /// The section 8 metrics alone (what `squadgen metrics --json` prints), for callers that
@@ -48,7 +56,7 @@ impl Layout {
     /// The section 8 metrics (S_l, N_c, N_I, SJ, ...) pooled and per component, with the keys
     /// of `squadgen metrics --json`.
     pub fn metrics(&self) -> Result<JsValue, JsValue> {
-        to_js_object(&self.metrics)
+        to_js_object(&ReportWithRepairs { report: &self.metrics, repairs: &self.repairs })
     }
 
     /// The measured pure-quad mesh of all components (what the charts and metrics describe).

@@ -4,6 +4,7 @@
 use super::error::{argument_error, js_error, variant_name};
 use super::mesh::{to_js_object, Mesh};
 use crate::io::MeshAttributes;
+use crate::mesh::{repaired_surface, ReportWithRepairs};
 use crate::recover::{recover, RecoverOptions, RecoverySummary};
 use wasm_bindgen::prelude::*;
 
@@ -12,22 +13,27 @@ use wasm_bindgen::prelude::*;
 pub struct Recovered {
     mesh: Option<Mesh>,
     report: RecoverySummary,
+    /// What was repaired in the input before recovery.
+    repairs: Vec<String>,
 }
 
 #[wasm_bindgen]
 impl Mesh {
-    /// Pairs triangles back into quads (the paper's defaults); fails when no manifold component
-    /// is left to recover, as the CLI does.
+    /// Pairs triangles back into quads (the paper's defaults) after repairing the mesh as
+    /// `squadgen recover` does; fails when no manifold component is left to recover, as the CLI
+    /// does.
     #[wasm_bindgen(js_name = recoverQuads)]
     pub fn recover_quads(&self) -> Result<Recovered, JsValue> {
         let name = self.name();
-        let r = recover(self.poly(), &RecoverOptions::default())
+        let surface = repaired_surface(self.poly())
+            .map_err(|e| js_error("MeshError", &variant_name(&e), &format!("{name}: {e}")))?;
+        let r = recover(&surface.mesh, &RecoverOptions::default())
             .map_err(|e| js_error("RecoverError", &variant_name(&e), &format!("{name}: {e}")))?;
         r.ensure_recovered()
             .map_err(|e| js_error("RecoverError", &variant_name(&e), &format!("{name}: {e}")))?;
         let report = r.summary();
         let mesh = Mesh::from_parts(name, r.mesh(), MeshAttributes::default());
-        Ok(Recovered { mesh: Some(mesh), report })
+        Ok(Recovered { mesh: Some(mesh), report, repairs: surface.repairs })
     }
 }
 
@@ -35,7 +41,7 @@ impl Mesh {
 impl Recovered {
     /// The report, as a plain object.
     pub fn report(&self) -> Result<JsValue, JsValue> {
-        to_js_object(&self.report)
+        to_js_object(&ReportWithRepairs { report: &self.report, repairs: &self.repairs })
     }
 
     /// Moves the recovered mesh out (once; later calls throw), so it lives on as its own handle.

@@ -1,0 +1,159 @@
+//! Repair by default (issue 25, group 1): the commands that need a manifold surface (metrics,
+//! recover, cdf, roundtrip) repair a mesh with a fin (a third face on an edge) and a flipped face,
+//! measure the repaired mesh and list the repairs on stderr and under `repairs` in `--json`;
+//! `--strict` refuses it as before; a Möbius strip is refused as non-orientable either way.
+
+use glam::DVec3;
+use squadgen::mesh::{shapes, PolyMesh};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn squadgen(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_squadgen")).args(args).output().expect("run squadgen")
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("squadgen-cli-repair-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn write(path: &Path, mesh: &PolyMesh) {
+    std::fs::write(path, squadgen::io::write_obj("test.obj", mesh).unwrap()).unwrap();
+}
+
+/// `mesh` with its first face flipped and a fin: one more face on the edge of face 1's first two
+/// corners, so that edge has three faces.
+fn broken(mesh: &PolyMesh) -> PolyMesh {
+    let mut positions = mesh.positions.clone();
+    let mut faces: Vec<Vec<u32>> = mesh.faces().map(|f| f.to_vec()).collect();
+    faces[0].reverse();
+    let (a, b) = (faces[1][0], faces[1][1]);
+    let n = positions.len() as u32;
+    positions.push(DVec3::new(3.0, 3.0, 3.0));
+    positions.push(DVec3::new(3.0, 4.0, 3.0));
+    faces.push(if faces[1].len() == 4 { vec![a, b, n, n + 1] } else { vec![a, b, n] });
+    PolyMesh::from_faces(positions, faces)
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn repairs(j: &serde_json::Value) -> String {
+    j["repairs"]
+        .as_array()
+        .expect("a repairs list")
+        .iter()
+        .map(|l| l.as_str().unwrap())
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn quad_commands_repair_a_fin_and_a_flipped_face_and_strict_refuses() {
+    let dir = temp("quad");
+    let file = dir.join("cube_fin.obj");
+    write(&file, &broken(&shapes::cube(3)));
+    let f = file.to_str().unwrap();
+
+    let m = squadgen(&["metrics", f, "--json"]);
+    let j = json(&m);
+    let text = repairs(&j);
+    assert!(
+        text.contains("non-manifold edges") && text.contains("inconsistent orientation"),
+        "{text}"
+    );
+    assert!(String::from_utf8_lossy(&m.stderr).contains("repaired: "), "a line on stderr too");
+    // The metrics of the repaired mesh: the 3 × 3 cube.
+    assert_eq!((j["faces"].as_u64(), j["charts"].as_u64()), (Some(54), Some(6)));
+    assert_eq!(j["irregular_vertices"], 8);
+
+    let strict = squadgen(&["metrics", f, "--strict"]);
+    assert_eq!(strict.status.code(), Some(2), "{}", String::from_utf8_lossy(&strict.stderr));
+    assert!(String::from_utf8_lossy(&strict.stderr).contains("cube_fin.obj"));
+
+    let rt = squadgen(&["roundtrip", f, "-o", dir.join("rt.obj").to_str().unwrap(), "--json"]);
+    let j = json(&rt);
+    assert!(repairs(&j).contains("non-manifold edges"));
+    assert_eq!((j["input"]["charts"].as_u64(), j["output"]["charts"].as_u64()), (Some(6), Some(6)));
+
+    let cdf = squadgen(&["cdf", f, "-o", dir.join("cdf.ply").to_str().unwrap()]);
+    assert!(cdf.status.success(), "{}", String::from_utf8_lossy(&cdf.stderr));
+    assert!(String::from_utf8_lossy(&cdf.stderr).contains("repaired: "));
+    let cdf_strict =
+        squadgen(&["cdf", f, "--strict", "-o", dir.join("cdf2.ply").to_str().unwrap()]);
+    assert_eq!(cdf_strict.status.code(), Some(2));
+}
+
+#[test]
+fn recover_repairs_a_triangle_soup_with_a_fin() {
+    let dir = temp("tri");
+    let (tri, _) = shapes::cube(3).triangulated();
+    let file = dir.join("cube_tri_fin.obj");
+    write(&file, &broken(&PolyMesh::from(tri)));
+    let out = dir.join("quads.obj");
+    let j = json(&squadgen(&[
+        "recover",
+        file.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--json",
+    ]));
+    assert!(repairs(&j).contains("non-manifold edges"), "{j}");
+    assert_eq!(j["quads_out"], 54);
+    assert_eq!(j["triangles_left"], 0);
+}
+
+#[test]
+fn a_moebius_strip_is_refused_as_non_orientable() {
+    let n = 8u32;
+    let mut positions = Vec::new();
+    for i in 0..n {
+        let t = std::f64::consts::TAU * i as f64 / n as f64;
+        let (c, s) = ((t / 2.0).cos() * 0.3, (t / 2.0).sin() * 0.3);
+        positions.push(DVec3::new((1.0 + c) * t.cos(), (1.0 + c) * t.sin(), s));
+        positions.push(DVec3::new((1.0 - c) * t.cos(), (1.0 - c) * t.sin(), -s));
+    }
+    let faces = (0..n).map(|i| {
+        let (a, b) = (2 * i, 2 * i + 1);
+        if i + 1 < n {
+            vec![a, b, b + 2, a + 2]
+        } else {
+            vec![a, b, 0, 1]
+        }
+    });
+    let dir = temp("moebius");
+    let file = dir.join("moebius.obj");
+    write(&file, &PolyMesh::from_faces(positions, faces));
+    // Repaired by default or refused with --strict: either way it is said to be non-orientable.
+    for strict in [false, true] {
+        let mut args = vec!["metrics", file.to_str().unwrap()];
+        if strict {
+            args.push("--strict");
+        }
+        let out = squadgen(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("moebius.obj") && err.contains("cannot be oriented"), "{err}");
+    }
+    // One flipped face is another matter: repairable, and under --strict named as an orientation
+    // mismatch at an edge, not as a non-orientable surface.
+    let mut faces: Vec<Vec<u32>> = shapes::cube(1).faces().map(|f| f.to_vec()).collect();
+    faces[0].reverse();
+    let flipped = dir.join("flipped.obj");
+    write(&flipped, &PolyMesh::from_faces(shapes::cube(1).positions.clone(), faces));
+    let out = squadgen(&["metrics", flipped.to_str().unwrap(), "--strict"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("inconsistently oriented") && !err.contains("cannot be oriented"),
+        "{err}"
+    );
+    let out = squadgen(&["metrics", flipped.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(err.contains("repaired: ") && err.contains("inconsistent orientation"), "{err}");
+}
