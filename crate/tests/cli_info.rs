@@ -166,7 +166,9 @@ fn non_finite_degenerate_and_unsupported_input_is_named() {
     ] {
         let out = squadgen(&args);
         let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        // curate records an unusable input in its manifest, goes on, and exits 1 at the end.
+        let code = if args[0] == "curate" { 1 } else { 2 };
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
         assert!(
             err.contains("the mesh has no surface")
                 && (err.contains("line.obj") || err.contains("point.obj")),
@@ -180,12 +182,29 @@ fn non_finite_degenerate_and_unsupported_input_is_named() {
         br#"{"asset":{"version":"2.0"},"extensionsUsed":["KHR_draco_mesh_compression"],
             "extensionsRequired":["KHR_draco_mesh_compression"],"meshes":[],"nodes":[]}"#,
     );
+    let needs_draco = "draco.gltf: the asset (extensionsRequired) needs glTF extension \
+                       KHR_draco_mesh_compression";
     for args in [vec!["info", &draco], vec!["curate", &draco, "-o", curated]] {
         let out = squadgen(&args);
         let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains("draco.gltf: the asset (extensionsRequired) needs glTF extension KHR_draco_mesh_compression"), "{err}");
+        let code = if args[0] == "curate" { 1 } else { 2 };
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
+        assert!(err.contains(needs_draco), "{err}");
     }
+    // Together with a good input: the cube is curated, the glTF gets a row with its error.
+    let out = squadgen(&["curate", &draco, cube, "-o", curated]);
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let tsv = std::fs::read_to_string(dir.join("curated/manifest.tsv")).unwrap();
+    let rows: Vec<Vec<&str>> = tsv.lines().map(|l| l.split('\t').collect()).collect();
+    assert_eq!(
+        rows[0],
+        ["source", "component", "accepted", "reason", "faces", "charts", "s_l", "detail"]
+    );
+    assert_eq!(rows.len(), 3, "{tsv}");
+    assert_eq!(&rows[1][..5], [draco.as_str(), "0", "false", "unreadable", "0"], "{tsv}");
+    assert!(rows[1][7].contains(needs_draco), "{tsv}");
+    assert_eq!(rows[2][0], cube, "{tsv}");
+    assert!(rows.iter().all(|r| r.len() == 8), "{tsv}");
 
     // Numeric options are refused when parsed, before any file is read.
     for (args, wrong) in [
@@ -204,4 +223,51 @@ fn non_finite_degenerate_and_unsupported_input_is_named() {
         assert!(err.contains(wrong), "{args:?}: {err}");
     }
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+#[cfg(unix)]
+fn fifos_and_devices_are_refused_before_reading() {
+    let dir = std::env::temp_dir().join(format!("squadgen-fifo-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let fifo = dir.join("pipe.obj");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status().expect("mkfifo runs");
+    assert!(made.success());
+    let fifo = fifo.to_str().unwrap();
+    let cube =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/io/cube_quads.obj");
+    let cube = cube.to_str().unwrap();
+    let tetra =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/io/tetra_ascii.stl");
+    let tetra = tetra.to_str().unwrap();
+    let out_obj = dir.join("out.obj");
+    let out_obj = out_obj.to_str().unwrap();
+    // Opening a FIFO for reading blocks until a writer comes: a command that opened it would hang
+    // here, so the test passing at all shows nothing opened it.
+    for (args, what) in [
+        (vec!["info", fifo], format!("{fifo}: not a regular file (FIFO)")),
+        (vec!["metrics", "/dev/zero"], "/dev/zero: not a regular file (device)".to_owned()),
+        (
+            vec!["curate", "/dev/zero", cube, "-o", dir.join("c").to_str().unwrap()],
+            "/dev/zero: not a regular file (device)".to_owned(),
+        ),
+        (
+            vec!["extract", tetra, "--fields", "/dev/zero", "-o", out_obj],
+            "/dev/zero: not a regular file (device)".to_owned(),
+        ),
+        (
+            vec!["recover", dir.to_str().unwrap(), "-o", out_obj],
+            "not a regular file (folder)".to_owned(),
+        ),
+    ] {
+        let out = squadgen(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        // curate records the input as unreadable and goes on: exit 1 at the end.
+        let code = if args[0] == "curate" { 1 } else { 2 };
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
+        assert!(err.contains(&what), "{args:?}: {err}");
+    }
+    assert!(!std::path::Path::new(out_obj).exists());
+    std::fs::remove_dir_all(&dir).unwrap();
 }

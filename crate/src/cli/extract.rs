@@ -11,7 +11,7 @@ use squadgen::extract::StageSeconds;
 use squadgen::extract::{
     extract_quad_mesh_reporting, ExtractOptions, ExtractReport, FileFields, Stage,
 };
-use squadgen::io::{write_mesh_path, MeshAttributes};
+use squadgen::io::{read_regular_file, write_mesh_path, MeshAttributes};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -114,8 +114,7 @@ pub fn run(args: &ExtractArgs) -> Result<ExitCode, UserError> {
         return Err(at(&"not a triangle mesh (the fields are read per triangle)"));
     }
     let (tri, _) = poly.triangulated();
-    let bytes = std::fs::read(&args.fields)
-        .map_err(|e| UserError(format!("{}: {e}", args.fields.display())))?;
+    let bytes = read_regular_file(&args.fields)?;
     let fat =
         |e: squadgen::extract::ExtractError| UserError(format!("{}: {e}", args.fields.display()));
     let name =
@@ -128,8 +127,9 @@ pub fn run(args: &ExtractArgs) -> Result<ExitCode, UserError> {
     let (x, densify) =
         extract_with_retries(&tri, &fields, &options, &|stage: Stage| log.line(stage))
             .map_err(|e| at(&e))?;
-    write_mesh_path(&args.output, &x.mesh, &MeshAttributes::default())?;
+    // Measured before writing, so a report that fails leaves no output behind.
     let out = ExtractReport::new(&tri, &x).map_err(|e| at(&e))?;
+    write_mesh_path(&args.output, &x.mesh, &MeshAttributes::default())?;
     if args.json {
         print_json(&out)?;
         return Ok(ExitCode::SUCCESS);

@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 use squadgen::extract::{extract_quad_mesh_reporting, ExtractOptions, ExtractReport};
-use squadgen::io::{write_mesh_path, MeshAttributes};
+use squadgen::io::{write_atomically, write_mesh_path, MeshAttributes};
 use squadgen::remesh::generate::{generate, Models};
 use squadgen::remesh::{
     field_safetensors, field_source, prepare, summarize_fields, FieldSummary, Frame, PrepareOptions,
@@ -151,7 +151,8 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
     if let Some(path) = &args.fields_out {
         let bytes =
             field_safetensors(&inputs.frame, &fields, inputs.queries.len()).map_err(|e| at(&e))?;
-        std::fs::write(path, bytes).map_err(|e| UserError(format!("{}: {e}", path.display())))?;
+        write_atomically(path, &bytes)
+            .map_err(|e| UserError(format!("{}: {e}", path.display())))?;
     }
 
     let t = Instant::now();

@@ -9,6 +9,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use serde::Serialize;
+use squadgen::io::write_atomically;
 use squadgen_nets::train::checkpoint::read_safetensors;
 use squadgen_nets::train::{Dataset, Net, Session, TrainConfig};
 use squadgen_nets::{BackendKind, Ctx, HostTensor, NetsConfig};
@@ -217,6 +218,6 @@ fn write_plot(dir: &Path) -> Result<(), UserError> {
     let text =
         std::fs::read_to_string(&csv).map_err(|e| UserError(format!("{}: {e}", csv.display())))?;
     let png = dir.join("loss.png");
-    std::fs::write(&png, loss_plot(&text).to_png())
+    write_atomically(&png, &loss_plot(&text).to_png())
         .map_err(|e| UserError(format!("{}: {e}", png.display())))
 }

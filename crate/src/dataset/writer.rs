@@ -96,7 +96,8 @@ impl DatasetWriter {
             let path = dir.join(mesh_name);
             let bytes =
                 crate::io::write_obj(mesh_name, mesh).map_err(|e| DatasetError::write(&path, e))?;
-            std::fs::write(&path, bytes).map_err(|e| DatasetError::write(&path, e))?;
+            crate::io::write_atomically(&path, &bytes)
+                .map_err(|e| DatasetError::write(&path, e))?;
         }
         self.rows.push(item.row);
         if let Some(sample) = item.sample {
@@ -116,7 +117,7 @@ impl DatasetWriter {
         let number = self.options.shard.shard_number(self.shards.len());
         let path = self.dir.join(format!("shard-{number:05}.safetensors"));
         let bytes = shard_bytes(&self.pending, self.options.points, self.options.seed)?;
-        std::fs::write(&path, bytes).map_err(|e| DatasetError::write(&path, e))?;
+        crate::io::write_atomically(&path, &bytes).map_err(|e| DatasetError::write(&path, e))?;
         for &r in &self.pending_rows {
             self.rows[r].shard = Some(number);
         }
@@ -130,7 +131,7 @@ impl DatasetWriter {
     pub fn finish(mut self) -> Result<Summary, DatasetError> {
         self.flush()?;
         let manifest = self.dir.join(self.options.shard.manifest_name());
-        std::fs::write(&manifest, to_tsv(&self.rows))
+        crate::io::write_atomically(&manifest, to_tsv(&self.rows).as_bytes())
             .map_err(|e| DatasetError::write(&manifest, e))?;
         Ok(Summary { rows: self.rows, shards: self.shards, manifest })
     }

@@ -41,6 +41,15 @@ pub enum MeshIoError {
         #[source]
         source: std::io::Error,
     },
+    /// The path names a FIFO, a device, a socket or a folder: only regular files are read, so
+    /// `/dev/zero` or a pipe never hangs a command or fills memory.
+    #[error("{file}: not a regular file ({kind}); only regular files are read")]
+    NotRegularFile {
+        /// The path.
+        file: String,
+        /// What it is instead: `folder`, `FIFO`, `device`, `socket` or `special file`.
+        kind: &'static str,
+    },
     /// Neither the file name nor the contents identify a supported format.
     #[error("{file}: unknown mesh format (supported: .obj, .ply, .stl, .off, .gltf, .glb)")]
     UnknownFormat {
@@ -213,6 +222,7 @@ impl MeshIoError {
     pub fn file(&self) -> &str {
         match self {
             MeshIoError::Io { file, .. }
+            | MeshIoError::NotRegularFile { file, .. }
             | MeshIoError::UnknownFormat { file }
             | MeshIoError::Unsupported { file, .. }
             | MeshIoError::Header { file, .. }

@@ -13,6 +13,8 @@
 
 pub mod attributes;
 pub mod error;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod file;
 pub mod gltf;
 pub mod npz;
 pub mod obj;
@@ -26,6 +28,8 @@ use std::str::FromStr;
 
 pub use self::attributes::MeshAttributes;
 pub use self::error::{Location, MeshIoError};
+#[cfg(not(target_arch = "wasm32"))]
+pub use self::file::{read_regular_file, write_atomically};
 pub use self::gltf::{
     read_gltf, read_gltf_with_options, read_gltf_with_resources, write_glb, write_gltf_embedded,
     GltfInstancing, GltfOptions,
@@ -211,8 +215,8 @@ pub fn write_mesh_bytes(
     }
 }
 
-/// Reads a mesh file, choosing the reader by extension (else by contents) and resolving a
-/// `.gltf` file's external buffers relative to its folder.
+/// Reads a mesh file (a regular file only), choosing the reader by extension (else by contents)
+/// and resolving a `.gltf` file's external buffers relative to its folder.
 #[cfg(not(target_arch = "wasm32"))]
 pub fn read_mesh_path(path: impl AsRef<std::path::Path>) -> Result<PolyMesh, MeshIoError> {
     read_mesh_path_with_attributes(path).map(|(mesh, _)| mesh)
@@ -234,8 +238,7 @@ pub fn read_mesh_path_with_options(
 ) -> Result<(PolyMesh, MeshAttributes), MeshIoError> {
     let path = path.as_ref();
     let name = path.display().to_string();
-    let bytes =
-        std::fs::read(path).map_err(|source| MeshIoError::Io { file: name.clone(), source })?;
+    let bytes = read_regular_file(path)?;
     match MeshFormat::detect(&name, &bytes) {
         Some(MeshFormat::Gltf | MeshFormat::Glb) => {
             let dir = path.parent().map(std::path::Path::to_path_buf).unwrap_or_default();
@@ -269,7 +272,8 @@ fn read_resource_in(dir: &std::path::Path, relative: &str, max: u64) -> Option<V
     Some(data)
 }
 
-/// Writes a mesh file in the format its extension names (`.gltf` gets an embedded buffer).
+/// Writes a mesh file in the format its extension names (`.gltf` gets an embedded buffer), whole
+/// or not at all ([`write_atomically`]).
 #[cfg(not(target_arch = "wasm32"))]
 pub fn write_mesh_path(
     path: impl AsRef<std::path::Path>,
@@ -281,7 +285,7 @@ pub fn write_mesh_path(
     let format = MeshFormat::from_extension(&name)
         .ok_or_else(|| MeshIoError::UnknownFormat { file: name.clone() })?;
     let bytes = write_mesh_bytes(&name, format, mesh, attributes)?;
-    std::fs::write(path, bytes).map_err(|source| MeshIoError::Io { file: name, source })
+    write_atomically(path, &bytes).map_err(|source| MeshIoError::Io { file: name, source })
 }
 
 /// Refuses to write a mesh whose faces name vertices it does not have.
