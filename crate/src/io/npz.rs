@@ -294,9 +294,13 @@ impl<'a> NpzArchive<'a> {
 }
 
 /// Inflates a deflated entry into a buffer of its declared size, allocated fallibly: the
-/// declared size is first checked against [`MAX_ENTRY_BYTES`], and data that would inflate
-/// past it are an error (a deflate bomb stops there).
+/// declared size is first checked against [`MAX_ENTRY_BYTES`], data that would inflate past it
+/// are an error (a deflate bomb stops there), and so are data that end short of it. The buffer
+/// is reserved, not zeroed, and filled in chunks, so memory in use follows the bytes inflated,
+/// not what a header claims.
 fn inflate(e: &Entry, raw: &[u8]) -> Result<Vec<u8>, NpzError> {
+    use miniz_oxide::inflate::stream::{inflate as inflate_chunk, InflateState};
+    use miniz_oxide::{DataFormat, MZFlush, MZStatus};
     if e.declared > MAX_ENTRY_BYTES {
         return Err(NpzError::EntryTooLarge {
             entry: e.name.clone(),
@@ -306,26 +310,32 @@ fn inflate(e: &Entry, raw: &[u8]) -> Result<Vec<u8>, NpzError> {
     }
     // At most MAX_ENTRY_BYTES, so the size fits `usize` on every platform.
     let size = e.declared as usize;
+    let failed = |message: String| NpzError::Inflate { entry: e.name.clone(), message };
     let mut out = Vec::new();
     out.try_reserve_exact(size)
         .map_err(|_| NpzError::OutOfMemory { entry: e.name.clone(), bytes: e.declared })?;
-    out.resize(size, 0);
-    let written = miniz_oxide::inflate::decompress_slice_iter_to_slice(
-        &mut out,
-        std::iter::once(raw),
-        false,
-        true,
-    )
-    .map_err(|status| {
-        let message = match status {
-            miniz_oxide::inflate::TINFLStatus::HasMoreOutput => {
-                format!("more data than the {size} bytes declared")
-            }
-            other => format!("{other:?}"),
-        };
-        NpzError::Inflate { entry: e.name.clone(), message }
-    })?;
-    out.truncate(written);
+    let mut state = InflateState::new_boxed(DataFormat::Raw);
+    let mut chunk = vec![0u8; 1 << 16];
+    let mut input = raw;
+    loop {
+        let step = inflate_chunk(&mut state, input, &mut chunk, MZFlush::None);
+        input = &input[step.bytes_consumed..];
+        if out.len() + step.bytes_written > size {
+            return Err(failed(format!("more data than the {size} bytes declared")));
+        }
+        out.extend_from_slice(&chunk[..step.bytes_written]);
+        match step.status {
+            Ok(MZStatus::StreamEnd) => break,
+            Ok(_) if step.bytes_consumed + step.bytes_written > 0 => {}
+            Ok(status) => return Err(failed(format!("stalled ({status:?})"))),
+            Err(error) => return Err(failed(format!("{error:?}"))),
+        }
+    }
+    // A shorter entry is corrupt (or a header that claims a gigabyte to make the reader reserve
+    // one); the CRC alone would not say so, since it is taken over the bytes that are there.
+    if out.len() != size {
+        return Err(failed(format!("{} bytes of data, {size} declared", out.len())));
+    }
     Ok(out)
 }
 
@@ -561,6 +571,16 @@ mod tests {
         let e = NpzArchive::open(&small).unwrap().entry("cdf.npy").unwrap_err();
         assert!(
             matches!(&e, NpzError::Inflate { entry, message } if entry == "cdf.npy" && message.contains("100 bytes declared")),
+            "{e}"
+        );
+        // And an entry that claims a gigabyte but holds 16 bytes is corrupt, found without
+        // touching the gigabyte (the buffer is reserved, then filled as data inflate).
+        let mut claims = zip(&[("cdf.npy", npy(&[4], &[0.5; 4]))], true);
+        let cd = directory(&claims);
+        claims[cd + 24..cd + 28].copy_from_slice(&(1u32 << 30).to_le_bytes());
+        let e = NpzArchive::open(&claims).unwrap().entry("cdf.npy").unwrap_err();
+        assert!(
+            matches!(&e, NpzError::Inflate { message, .. } if message.ends_with("bytes of data, 1073741824 declared")),
             "{e}"
         );
         // A header whose shape claims more than its entry holds is refused before the values
