@@ -38,7 +38,7 @@ fn chart_extents(quad: &PolyMesh) -> Vec<(f64, Vec<u32>)> {
         for chart in &c.complex.charts {
             let Some(grid) = &chart.grid else { continue };
             let len = |i: usize| -> f64 {
-                grid.sides[i]
+                grid.side(i)
                     .iter()
                     .map(|&h| (pos[he.head(h).idx()] - pos[he.tail(h).idx()]).length())
                     .sum()

@@ -51,9 +51,11 @@ pub enum CutKind {
 pub struct Chart {
     /// The chart's faces, in ascending id order.
     pub faces: Vec<FaceId>,
-    /// The grid structure when the chart is a disk with four sides (always in layout mode,
-    /// unless the input defeats the construction).
-    pub grid: Option<ChartGrid>,
+    /// Layout mode: the grid structure of the chart, a disk with four sides (always, unless
+    /// the input defeats the construction). Evaluation mode builds none: it counts charts, and
+    /// a triangle mesh split into quads has about one chart per quad, whose grids took most of
+    /// the memory of its metrics. Boxed, to keep a chart without one small.
+    pub grid: Option<Box<ChartGrid>>,
 }
 
 /// A chart that is an m × n grid of quads with four sides.
@@ -61,8 +63,10 @@ pub struct Chart {
 pub struct ChartGrid {
     /// The four corners, counter-clockwise (chart on the left of the sides).
     pub corners: [VertexId; 4],
-    /// `sides[i]` runs from `corners[i]` to `corners[(i + 1) % 4]`; half-edges inside the chart.
-    pub sides: [Vec<HalfedgeId>; 4],
+    /// The four sides one after another, m + n + m + n half-edges inside the chart (one
+    /// allocation rather than four: most charts of a split triangle mesh are single quads);
+    /// [`ChartGrid::side`] cuts it up.
+    boundary: Vec<HalfedgeId>,
     /// `[m, n]`: faces along sides 0 and 2, and along sides 1 and 3.
     pub size: [usize; 2],
     /// Faces row-major: `cells[j * m + i]` is column i (along side 0) of row j (row 0 on side 0).
@@ -72,6 +76,13 @@ pub struct ChartGrid {
 }
 
 impl ChartGrid {
+    /// Side `i`: runs from `corners[i]` to `corners[(i + 1) % 4]`.
+    pub fn side(&self, i: usize) -> &[HalfedgeId] {
+        let [m, n] = self.size;
+        let start = [0, m, m + n, 2 * m + n][i];
+        &self.boundary[start..start + self.size[i % 2]]
+    }
+
     /// The face at column `i`, row `j`.
     pub fn cell(&self, i: usize, j: usize) -> FaceId {
         self.cells[j * self.size[0] + i]
@@ -137,9 +148,13 @@ impl BaseComplex {
         for f in mesh.faces() {
             charts[face_chart[f.idx()] as usize].faces.push(f);
         }
+        if mode == ComplexMode::Evaluation {
+            return Self { mode, face_chart, edge_cut, charts };
+        }
         let mut seen = vec![false; mesh.num_halfedges()];
         for (c, chart) in charts.iter_mut().enumerate() {
-            chart.grid = chart_grid(mesh, &cut, &face_chart, c as u32, &chart.faces, &mut seen);
+            chart.grid = chart_grid(mesh, &cut, &face_chart, c as u32, &chart.faces, &mut seen)
+                .map(Box::new);
         }
         Self { mode, face_chart, edge_cut, charts }
     }
@@ -149,7 +164,7 @@ impl BaseComplex {
         self.charts.len()
     }
 
-    /// True when every chart is a 4-sided grid.
+    /// True when every chart is a 4-sided grid (layout mode; evaluation mode builds no grids).
     pub fn is_quad_layout(&self) -> bool {
         self.charts.iter().all(|c| c.grid.is_some())
     }
@@ -341,7 +356,8 @@ fn chart_grid(
     if sorted.len() != faces.len() {
         return None;
     }
-    Some(ChartGrid { corners, sides, size: [m, n], cells, cell_bottoms })
+    let boundary = sides.concat();
+    Some(ChartGrid { corners, boundary, size: [m, n], cells, cell_bottoms })
 }
 
 /// Per chart: number of boundary loops and Euler characteristic of the chart cut open.
@@ -529,7 +545,8 @@ mod tests {
     fn cube_has_six_square_charts() {
         let (eval, layout) = complexes(&shapes::cube(3));
         assert_eq!(eval.num_charts(), 6);
-        assert!(eval.is_quad_layout());
+        assert!(eval.charts.iter().all(|c| c.grid.is_none()), "evaluation mode builds no grids");
+        assert!(!eval.is_quad_layout());
         assert_eq!(layout.num_charts(), 6, "cube edges are separatrices, no extra cut");
         for c in &layout.charts {
             assert_eq!(c.grid.as_ref().unwrap().size, [3, 3]);
@@ -572,16 +589,16 @@ mod tests {
             let g = chart.grid.as_ref().expect("4-sided chart");
             let [m, n] = g.size;
             assert_eq!(
-                [g.sides[0].len(), g.sides[1].len(), g.sides[2].len(), g.sides[3].len()],
+                [g.side(0).len(), g.side(1).len(), g.side(2).len(), g.side(3).len()],
                 [m, n, m, n]
             );
             for i in 0..4 {
-                assert_eq!(he.tail(g.sides[i][0]), g.corners[i]);
-                assert_eq!(he.head(*g.sides[i].last().unwrap()), g.corners[(i + 1) % 4]);
-                for w in g.sides[i].windows(2) {
+                assert_eq!(he.tail(g.side(i)[0]), g.corners[i]);
+                assert_eq!(he.head(*g.side(i).last().unwrap()), g.corners[(i + 1) % 4]);
+                for w in g.side(i).windows(2) {
                     assert_eq!(he.head(w[0]), he.tail(w[1]));
                 }
-                assert!(g.sides[i].iter().all(|&h| bc.edge_cut[he.edge(h).idx()] != CutKind::None));
+                assert!(g.side(i).iter().all(|&h| bc.edge_cut[he.edge(h).idx()] != CutKind::None));
             }
             for j in 0..n {
                 for i in 0..m {
@@ -590,7 +607,7 @@ mod tests {
                     assert_eq!(bc.face_chart[f.idx()], c as u32);
                     covered[f.idx()] += 1;
                     if j == 0 {
-                        assert_eq!(b, g.sides[0][i]);
+                        assert_eq!(b, g.side(0)[i]);
                     }
                     if i + 1 < m {
                         // The right neighbour shares this cell's right edge.

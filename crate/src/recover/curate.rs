@@ -214,7 +214,7 @@ pub fn judge(comp: &RecoveredComponent, opts: &CurateOptions) -> Verdict {
                 return Reason::SmallChart;
             }
             if let Some(grid) = &chart.grid {
-                for side in &grid.sides {
+                for side in (0..4).map(|i| grid.side(i)) {
                     let len: f64 = side
                         .iter()
                         .map(|&h| {
