@@ -129,6 +129,78 @@ test('metrics of the quad control mesh, with chart colours', async () => {
   await page.screenshot({ path: join(OUT, 'spot_control_mesh_charts.png') });
 });
 
+/**
+ * Writes a glTF (`NAME.gltf` + its `.bin`, or the buffer at `uri`) of two tetrahedra that share
+ * one vertex, as artist meshes often do: a pinched, non-manifold vertex.
+ */
+function writeBowTieGltf(dir, name, uri = `${name}.bin`) {
+  const positions = [0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, -1, 0, 0, 0, -1, 0, 0, 0, -1];
+  const indices = [0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3, 0, 4, 5, 0, 6, 4, 0, 5, 6, 4, 6, 5];
+  const bin = Buffer.alloc(positions.length * 4 + indices.length * 2);
+  positions.forEach((v, i) => bin.writeFloatLE(v, 4 * i));
+  indices.forEach((v, i) => bin.writeUInt16LE(v, positions.length * 4 + 2 * i));
+  const gltf = {
+    asset: { version: '2.0' },
+    scene: 0,
+    scenes: [{ nodes: [0] }],
+    nodes: [{ mesh: 0 }],
+    meshes: [{ primitives: [{ attributes: { POSITION: 0 }, indices: 1 }] }],
+    buffers: [{ byteLength: bin.length, uri }],
+    bufferViews: [
+      { buffer: 0, byteOffset: 0, byteLength: positions.length * 4 },
+      { buffer: 0, byteOffset: positions.length * 4, byteLength: indices.length * 2 },
+    ],
+    accessors: [
+      { bufferView: 0, componentType: 5126, count: 7, type: 'VEC3', min: [-1, -1, -1], max: [1, 1, 1] },
+      { bufferView: 1, componentType: 5123, count: indices.length, type: 'SCALAR' },
+    ],
+  };
+  writeFileSync(join(dir, `${name}.gltf`), JSON.stringify(gltf));
+  writeFileSync(join(dir, `${name}.bin`), bin);
+  return [join(dir, `${name}.gltf`), join(dir, `${name}.bin`)];
+}
+
+test('Metrics on an artist glTF with a pinched vertex: the metrics of the repaired mesh, a repair notice, as `squadgen metrics`', async () => {
+  const dir = mkdtempSync(join(tmpdir(), 'squadgen-pinched-'));
+  try {
+    await loadFiles(page, writeBowTieGltf(dir, 'pinched'));
+    const m = await runStage(page, 'run-metrics', 'metrics');
+    assertDeclared('LayoutMetrics', m);
+    assert.ok(m.repairs.some((line) => line.includes('non-manifold vertices')), JSON.stringify(m.repairs));
+    const native = spawnSync(BIN, ['metrics', '--json', 'pinched.gltf'], { cwd: dir, encoding: 'utf8' });
+    assert.equal(native.status, 0, native.stderr);
+    assert.match(native.stderr, /pinched\.gltf: repaired: .*non-manifold vertices/);
+    const expected = JSON.parse(native.stdout);
+    for (const key of ['faces', 'charts', 'irregular_vertices', 's_l', 'sj_mean', 'sj_min', 'repairs']) {
+      assert.deepEqual(m[key], expected[key], key);
+    }
+    assert.equal(m.components.length, 2, 'the pinch split: two tetrahedra');
+    assert.match(await page.getByTestId('status').textContent(), /of the repaired mesh/);
+    const notice = await page.locator('[data-testid=metrics-panel] tr[data-key="repairs"] td:last-child').textContent();
+    assert.match(notice, /^measured after repair: .*non-manifold vertices/);
+  } finally {
+    rmSync(dir, { recursive: true, force: true });
+  }
+});
+
+test('a glTF whose buffer URI leaves its folder is refused, though the file was dropped with it', async () => {
+  const dir = mkdtempSync(join(tmpdir(), 'squadgen-escape-'));
+  try {
+    const [gltf, bin] = writeBowTieGltf(dir, 'escape', '../escape.bin');
+    const native = spawnSync(BIN, ['info', 'escape.gltf'], { cwd: dir, encoding: 'utf8' });
+    assert.equal(native.status, 2, native.stderr);
+    const message = native.stderr.trim().replace(/^squadgen: error: /, '');
+    assert.match(message, /^escape\.gltf: resource "\.\.\/escape\.bin" is outside the folder of the glTF file/);
+    await page.getByTestId('file-input').setInputFiles([gltf, bin]);
+    await page.waitForFunction(() => document.querySelector('[data-testid=status]').dataset.state === 'error');
+    const error = page.getByTestId('error');
+    assert.match(await error.locator('.kind').textContent(), /^MeshIoError \(\w+\)$/);
+    assert.ok((await error.textContent()).endsWith(message), await error.textContent());
+  } finally {
+    rmSync(dir, { recursive: true, force: true });
+  }
+});
+
 test('recovering quads of the triangulated Spot agrees with `squadgen recover`, panel and OBJ download too', async () => {
   await loadFiles(page, join(SAMPLES, 'spot.obj'));
   const report = await runStage(page, 'run-recover', 'recovered');
