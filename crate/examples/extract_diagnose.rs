@@ -53,7 +53,8 @@ fn diagnose_mesh() {
         });
     }
     let levels = std::env::var("SQUADGEN_RT_LEVELS").ok().and_then(|s| s.parse().ok()).unwrap_or(8);
-    options.extract.refine.as_mut().unwrap().levels = levels;
+    options.extract.refine.as_mut().unwrap().target =
+        squadgen::refine::RefineTarget::Levels(levels);
     if let Some(m) = std::env::var("SQUADGEN_DIAG_MAX_FACES").ok().and_then(|s| s.parse().ok()) {
         options.extract.refine.as_mut().unwrap().max_faces = m;
     }

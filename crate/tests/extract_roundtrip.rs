@@ -74,7 +74,7 @@ fn roundtrip_table() {
     // capped at 20k faces.
     if let Some(levels) = std::env::var("SQUADGEN_RT_LEVELS").ok().and_then(|s| s.parse().ok()) {
         if let Some(r) = options.extract.refine.as_mut() {
-            r.levels = levels;
+            r.target = squadgen::refine::RefineTarget::Levels(levels);
         }
     }
     // SQUADGEN_RT_DENSIFY=0,1: the densification factors to try (default 0, 1, 2).

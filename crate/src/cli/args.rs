@@ -102,6 +102,43 @@ impl Real {
     }
 }
 
+/// A length on the command line: in mesh units (`0.05`), or a percentage of the bounding-box
+/// diagonal (`1%`, in (0, 100]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Length {
+    /// In mesh units.
+    Absolute(f64),
+    /// Percent of the bounding-box diagonal.
+    DiagonalPercent(f64),
+}
+
+/// Percentages of a diagonal: (0, 100].
+const PERCENT: Real = Real::open_closed(0.0, 100.0);
+
+impl Length {
+    /// Parses `0.05` or `1%`: finite and positive, a percentage at most 100.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        if let Some(p) = text.trim().strip_suffix('%') {
+            return Ok(Self::DiagonalPercent(PERCENT.parse(p)?));
+        }
+        let x: f64 = text.trim().parse().map_err(|_| {
+            format!("{text:?} is not a length (a number in mesh units, or a percentage of the diagonal such as 1%)")
+        })?;
+        if !(x.is_finite() && x > 0.0) {
+            return Err(format!("{text} is not a positive finite length"));
+        }
+        Ok(Self::Absolute(x))
+    }
+
+    /// The length in mesh units on a mesh whose bounding-box diagonal is `diagonal`.
+    pub fn resolve(self, diagonal: f64) -> f64 {
+        match self {
+            Self::Absolute(x) => x,
+            Self::DiagonalPercent(p) => p / 100.0 * diagonal,
+        }
+    }
+}
+
 impl std::fmt::Display for Real {
     /// Interval notation: `(0, 180]`.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -156,6 +193,19 @@ mod tests {
         assert_eq!(EDGES_ACROSS.parse("0"), Ok(0.0));
         assert!(EDGES_ACROSS.parse("65").is_err());
         assert_eq!(THRESHOLD.to_string(), "[0, 1)");
+    }
+
+    #[test]
+    fn lengths_are_absolute_or_a_percentage_of_the_diagonal() {
+        assert_eq!(Length::parse("0.05"), Ok(Length::Absolute(0.05)));
+        assert_eq!(Length::parse("1%"), Ok(Length::DiagonalPercent(1.0)));
+        assert_eq!(Length::parse("1%").unwrap().resolve(3.0), 0.03);
+        assert_eq!(Length::parse("2.5").unwrap().resolve(3.0), 2.5);
+        assert_eq!(Length::parse("0"), Err("0 is not a positive finite length".to_owned()));
+        assert_eq!(Length::parse("nan"), Err("nan is not a positive finite length".to_owned()));
+        assert_eq!(Length::parse("101%"), Err("101 is not in (0, 100]".to_owned()));
+        assert_eq!(Length::parse("0%"), Err("0 is not in (0, 100]".to_owned()));
+        assert!(Length::parse("1d").unwrap_err().contains("is not a length"));
     }
 
     #[test]

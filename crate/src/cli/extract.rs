@@ -12,6 +12,7 @@ use squadgen::extract::{
     extract_quad_mesh_reporting, ExtractOptions, ExtractReport, FileFields, Stage,
 };
 use squadgen::io::{write_mesh_path, MeshAttributes};
+use squadgen::refine::{RefineOptions, RefineTarget};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -28,13 +29,28 @@ pub struct StageArgs {
     /// (0, 180]).
     #[arg(long, default_value_t = 150.0, value_parser = args::ANGLE_DEG)]
     pub sharp_angle: f64,
-    /// Subdivision levels of the refinement (-s; 0 writes the layout itself; at most 16).
-    #[arg(long, default_value_t = 3, value_parser = args::count_u32(0, MAX_LEVELS))]
-    pub levels: u32,
+    /// Refinement target: this many subdivision levels (-s; 0 writes the layout itself; at most
+    /// 16). One target at most of --levels, --faces, --edge, --max-deviation; without one, the
+    /// default target (DEFAULT_TARGET_HELP).
+    #[arg(long, value_parser = args::count_u32(0, MAX_LEVELS))]
+    pub levels: Option<u32>,
+    /// Refinement target: about this many quads (within 10 %; 1 to 10 000 000), levels while they
+    /// fit, then sheet splits where the surface is farthest.
+    #[arg(long, conflicts_with_all = ["levels", "edge", "max_deviation"], value_parser = args::count(1, MAX_REFINED_FACES))]
+    pub faces: Option<usize>,
+    /// Refinement target: mean edge length at or below this, in mesh units (0.05) or as a
+    /// percentage of the bounding-box diagonal (1%).
+    #[arg(long, conflicts_with_all = ["levels", "max_deviation"], value_parser = args::Length::parse)]
+    pub edge: Option<args::Length>,
+    /// Refinement target: symmetric Hausdorff distance to the surface at or below this, in
+    /// bounding-box diagonals (0.002 = 0.2 %; in (0, 1]).
+    #[arg(long, conflicts_with = "levels", value_parser = args::FRACTION)]
+    pub max_deviation: Option<f64>,
     /// Smoothing rounds per refinement level (-r; 0 to 1000).
     #[arg(long, default_value_t = 15, value_parser = args::count_u32(0, MAX_SMOOTH))]
     pub smooth: u32,
-    /// No refinement level is started that would give more faces than this (1 to 10 000 000).
+    /// The hard cap of every target: no level or sheet split is done that would give more faces
+    /// than this (1 to 10 000 000).
     #[arg(long, default_value_t = 20_000, value_parser = args::count(1, MAX_REFINED_FACES))]
     pub max_faces: usize,
     /// Print each stage to stderr as it starts (the default when stderr is a terminal).
@@ -70,21 +86,41 @@ impl StageArgs {
         StageLog { start: std::time::Instant::now(), enabled }
     }
 
-    /// The extraction options these arguments describe (remeshing left to the caller); the
-    /// values were range-checked when parsed ([`super::args`]).
-    pub fn options(&self) -> ExtractOptions {
+    /// The refinement target these arguments ask for; `diagonal` (the input's bounding-box
+    /// diagonal) turns a percentage `--edge` into mesh units.
+    pub fn target(&self, diagonal: f64) -> RefineTarget {
+        // At most one is given (clap checks the conflicts).
+        match (self.levels, self.faces, self.edge, self.max_deviation) {
+            (Some(n), ..) => RefineTarget::Levels(n),
+            (_, Some(n), ..) => RefineTarget::Faces(n),
+            (_, _, Some(l), _) => RefineTarget::EdgeLength(l.resolve(diagonal)),
+            (.., Some(d)) => RefineTarget::MaxDeviation(d),
+            _ => RefineOptions::default().target,
+        }
+    }
+
+    /// The extraction options these arguments describe for an input whose bounding-box
+    /// diagonal is `diagonal` (remeshing left to the caller); the values were range-checked when
+    /// parsed ([`super::args`]).
+    pub fn options(&self, diagonal: f64) -> ExtractOptions {
         let mut o = ExtractOptions::default();
         o.cluster.ring_size = self.ring_size;
         o.cluster.threshold = self.threshold;
         o.sharp_angle_deg = self.sharp_angle;
-        o.refine = (self.levels > 0).then(|| squadgen::refine::RefineOptions {
-            levels: self.levels,
+        let target = self.target(diagonal);
+        o.refine = (target != RefineTarget::Levels(0)).then(|| RefineOptions {
+            target,
             smoothing_iterations: self.smooth,
             max_faces: self.max_faces,
             ..Default::default()
         });
         o
     }
+}
+
+/// The bounding-box diagonal of `positions` (0 without any).
+pub fn diagonal(positions: &[glam::DVec3]) -> f64 {
+    squadgen::mesh::bounding_box(positions).map_or(0.0, |(lo, hi)| (hi - lo).length())
 }
 
 /// Arguments of `squadgen extract`.
@@ -107,8 +143,8 @@ pub struct ExtractArgs {
 
 /// Runs `extract`.
 pub fn run(args: &ExtractArgs) -> Result<ExitCode, UserError> {
-    let options = args.stages.options();
     let poly = read_surface(&args.mesh)?;
+    let options = args.stages.options(diagonal(&poly.positions));
     let at = |e: &dyn std::fmt::Display| UserError(format!("{}: {e}", args.mesh.display()));
     if !poly.is_all_triangle() {
         return Err(at(&"not a triangle mesh (the fields are read per triangle)"));
@@ -150,6 +186,7 @@ pub fn run(args: &ExtractArgs) -> Result<ExitCode, UserError> {
     println!("  irregular (N_I)     {}", o.irregular_vertices);
     println!("  S_l                 {:.4}", o.s_l);
     println!("  hausdorff           {:.6} (input bbox diagonals)", o.hausdorff);
+    print_target(&out.target, &out.reached);
     print_seconds(&out.seconds);
     Ok(ExitCode::SUCCESS)
 }
@@ -179,6 +216,23 @@ fn extract_with_retries(
         }
     }
     Err(first)
+}
+
+/// Prints the refinement target and what was reached.
+pub fn print_target(target: &RefineTarget, reached: &squadgen::extract::ReachedSummary) {
+    let asked = match *target {
+        RefineTarget::Levels(n) => format!("{n} levels"),
+        RefineTarget::Faces(n) => format!("{n} faces"),
+        RefineTarget::EdgeLength(l) => format!("mean edge {l:.6}"),
+        RefineTarget::MaxDeviation(d) => format!("Hausdorff {d:.6}"),
+    };
+    println!(
+        "  target              {asked}: reached {} faces, mean edge {:.6}, Hausdorff {:.6}{}",
+        reached.faces,
+        reached.edge_length,
+        reached.hausdorff,
+        if reached.capped { " (stopped by --max-faces)" } else { "" }
+    );
 }
 
 /// Prints the per-stage times.

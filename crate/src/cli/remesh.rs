@@ -107,12 +107,12 @@ struct Report {
 /// Runs `remesh`.
 pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
     // The numbers were range-checked when parsed (super::args).
-    let stage_options = args.stages.options();
     // clap admits only Sampler::NAMES.
     let sampler = Sampler::from_name(&args.sampler, args.steps).unwrap_or_default();
     let at = |e: &dyn std::fmt::Display| UserError(format!("{}: {e}", args.mesh.display()));
     let poly = read_surface(&args.mesh)?;
     let (tri, _) = poly.triangulated();
+    let stage_options = args.stages.options(super::extract::diagonal(&tri.positions));
     let log = args.stages.stage_log();
 
     log.line(format_args!(

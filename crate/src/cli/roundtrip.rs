@@ -5,15 +5,16 @@
 //! Hausdorff distance with the input. The work is in `squadgen::extract::roundtrip`.
 
 use super::args;
-use super::extract::{print_seconds, StageArgs};
+use super::extract::{diagonal, print_seconds, print_target, StageArgs};
 use super::input::read_surface;
 use super::{print_json, UserError};
 use squadgen::extract::chart_size::ChartGrading;
 use squadgen::extract::DiscretizeTarget;
 use squadgen::extract::StageSeconds;
 use squadgen::extract::{roundtrip_reporting, RoundTripOptions};
-use squadgen::extract::{InputAtOutputFaces, InputSummary, OutputSummary};
+use squadgen::extract::{InputAtOutputFaces, InputSummary, OutputSummary, ReachedSummary};
 use squadgen::io::{write_mesh_path, MeshAttributes};
+use squadgen::refine::RefineTarget;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -56,6 +57,10 @@ pub struct RoundTripArgs {
 struct RoundTripJson {
     input: InputSummary,
     output: OutputSummary,
+    /// The refinement target asked for (`{kind, value}`).
+    target: RefineTarget,
+    /// What the refinement reached (Hausdorff to the input, as `output`).
+    reached: ReachedSummary,
     accepted: bool,
     target_edge: f64,
     densify: u32,
@@ -76,8 +81,8 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
     };
     let grading = (args.edges_across > 0.0)
         .then(|| ChartGrading { edges_across: args.edges_across, ..ChartGrading::default() });
-    let extract = args.stages.options();
     let quad = read_surface(&args.mesh)?;
+    let extract = args.stages.options(diagonal(&quad.positions));
     let options = RoundTripOptions {
         extract,
         target,
@@ -90,9 +95,12 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
     let r = roundtrip_reporting(&quad, &options, &|stage| log.line(stage))
         .map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;
     write_mesh_path(&args.output, &r.extraction.mesh, &MeshAttributes::default())?;
+    let (target, reached) = ReachedSummary::of(&r.extraction, &r.output);
     let out = RoundTripJson {
         input: r.input,
         output: r.output,
+        target,
+        reached,
         accepted: r.accepted(),
         target_edge: r.target_edge,
         densify: r.densify,
@@ -128,6 +136,7 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
     println!("  faces                       {} quads, {} non-quads", o.quads, o.non_quads);
     println!("  hausdorff                   {:.6} (input bbox diagonals)", o.hausdorff);
     println!("  accepted            {}", out.accepted);
+    print_target(&out.target, &out.reached);
     print_seconds(&out.seconds);
     Ok(ExitCode::SUCCESS)
 }

@@ -41,6 +41,7 @@ pub use pipeline::{
 };
 pub use report::{
     input_at_output_faces, ExtractReport, InputAtOutputFaces, InputSummary, OutputSummary,
+    ReachedSummary,
 };
 pub use roundtrip::{
     roundtrip, roundtrip_reporting, DiscretizeTarget, RoundTrip, RoundTripOptions,

@@ -32,7 +32,7 @@ pub struct ExtractOptions {
     /// QuadExtraction's sharp angle in degrees (dihedral, 180 = flat; published 150): edges at
     /// or below it are features that clustering avoids crossing and refinement follows.
     pub sharp_angle_deg: f64,
-    /// Refinement (3 levels, 15 smoothing rounds, at most 20k faces); `None` returns the layout.
+    /// Refinement (its default target, 15 smoothing rounds, at most 20k faces); `None` returns the layout.
     pub refine: Option<RefineOptions>,
 }
 
@@ -115,6 +115,8 @@ pub struct Extraction {
     pub levels: u32,
     /// Charts whose interior refinement re-placed because projection had folded them.
     pub unfolded_charts: usize,
+    /// The refinement's target and what it reached (`None` without refinement).
+    pub reached: Option<crate::refine::Reached>,
     /// The traced layout (one polygon per cluster).
     pub layout: TracedLayout,
     /// The discretised surface the fields were queried on.
@@ -200,14 +202,14 @@ pub(super) fn extract_stages(
         trace_layout_with(&surface, &adjacency, &clustering, &surface_features)
     })?;
     drop(adjacency);
-    let (mesh, mesh_features, levels, unfolded_charts) = match &options.refine {
-        None => (layout.mesh.clone(), layout.feature_edges.clone(), 0, 0),
+    let (mesh, mesh_features, levels, unfolded_charts, reached) = match &options.refine {
+        None => (layout.mesh.clone(), layout.feature_edges.clone(), 0, 0, None),
         Some(o) => {
             report(Stage::Refine { faces: layout.mesh.num_faces() });
             let r = timed(&mut seconds.refine, || {
                 refine_layout(&layout, &surface, &surface_features, &clustering, o)
             })?;
-            (r.mesh, r.feature_edges, r.levels, r.unfolded_charts)
+            (r.mesh, r.feature_edges, r.levels, r.unfolded_charts, Some(r.reached))
         }
     };
     Ok(Extraction {
@@ -215,6 +217,7 @@ pub(super) fn extract_stages(
         mesh_features,
         levels,
         unfolded_charts,
+        reached,
         layout,
         surface,
         surface_features,

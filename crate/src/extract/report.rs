@@ -6,6 +6,8 @@
 use super::pipeline::{Extraction, StageSeconds};
 use crate::mesh::{PolyMesh, TriMesh};
 use crate::metrics::{analyze, ComplexMode};
+use crate::refine::target::{mean_edge_length, DEVIATION_SAMPLES};
+use crate::refine::RefineTarget;
 use serde::Serialize;
 
 /// Layout figures of the round trip's input (section 8 metrics, QuadQuality's evaluation mode).
@@ -95,6 +97,36 @@ impl OutputSummary {
     }
 }
 
+/// What the refinement reached, as the reports give it beside the target it was asked for.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ReachedSummary {
+    /// Faces of the result.
+    pub faces: usize,
+    /// Mean edge length of the result (each edge once), in mesh units.
+    pub edge_length: f64,
+    /// The report's own Hausdorff distance ([`OutputSummary::hausdorff`]: to the surface the
+    /// report measures against, in its diagonals).
+    pub hausdorff: f64,
+    /// Whether the face cap stopped the refinement before the target was met.
+    pub capped: bool,
+}
+
+impl ReachedSummary {
+    /// The target of `extraction`'s refinement (`Levels(0)` when it was not refined) and what
+    /// it reached, with the Hausdorff distance of `output`.
+    pub fn of(extraction: &Extraction, output: &OutputSummary) -> (RefineTarget, Self) {
+        let reached = extraction.reached.as_ref();
+        let target = reached.map_or(RefineTarget::Levels(0), |r| r.target);
+        let summary = Self {
+            faces: extraction.mesh.num_faces(),
+            edge_length: mean_edge_length(&extraction.mesh),
+            hausdorff: output.hausdorff,
+            capped: reached.is_some_and(|r| r.capped),
+        };
+        (target, summary)
+    }
+}
+
 /// What one extraction from a field file reports (`squadgen extract --json`, the browser's
 /// `Mesh.extract`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -111,6 +143,10 @@ pub struct ExtractReport {
     pub unfolded_charts: usize,
     /// Figures of the extracted mesh.
     pub output: OutputSummary,
+    /// The refinement target asked for (`{kind, value}`).
+    pub target: RefineTarget,
+    /// What the refinement reached.
+    pub reached: ReachedSummary,
     /// Time per stage.
     pub seconds: StageSeconds,
 }
@@ -121,13 +157,17 @@ impl ExtractReport {
         tri: &TriMesh,
         extraction: &Extraction,
     ) -> Result<Self, crate::metrics::LayoutError> {
+        let output = OutputSummary::measure(&extraction.mesh, tri, DEVIATION_SAMPLES)?;
+        let (target, reached) = ReachedSummary::of(extraction, &output);
         Ok(Self {
             triangles: tri.num_triangles(),
             clusters: extraction.clustering.count,
             layout_faces: extraction.layout.mesh.num_faces(),
             levels: extraction.levels,
             unfolded_charts: extraction.unfolded_charts,
-            output: OutputSummary::measure(&extraction.mesh, tri, 100_000)?,
+            output,
+            target,
+            reached,
             seconds: extraction.seconds,
         })
     }

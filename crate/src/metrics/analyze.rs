@@ -7,7 +7,7 @@
 
 use super::complex::{BaseComplex, ComplexMode};
 use super::error::LayoutError;
-use super::hausdorff::hausdorff_distance;
+use super::hausdorff::{hausdorff_distance, poly_triangles};
 use super::loops::LoopSet;
 use super::quadify::split_into_quads;
 use super::scores::{face_areas, loop_scores, scaled_jacobians, RatioSums};
@@ -307,7 +307,7 @@ impl LayoutAnalysis {
             None => None,
             Some(r) => {
                 let surface: Vec<[DVec3; 3]> =
-                    self.components.iter().flat_map(|c| triangles_of(&c.mesh)).collect();
+                    self.components.iter().flat_map(|c| poly_triangles(&c.mesh)).collect();
                 let reference: Vec<[DVec3; 3]> =
                     (0..r.num_triangles()).map(|t| r.triangle_positions(t)).collect();
                 Some(
@@ -338,11 +338,6 @@ impl LayoutAnalysis {
         }
         (out, chart_ids)
     }
-}
-
-fn triangles_of(mesh: &PolyMesh) -> Vec<[DVec3; 3]> {
-    let (tri, _) = mesh.triangulated();
-    (0..tri.num_triangles()).map(|t| tri.triangle_positions(t)).collect()
 }
 
 /// Section 8 metrics of `mesh` (optionally against a reference triangle mesh).

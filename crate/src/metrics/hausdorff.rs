@@ -6,7 +6,9 @@
 //! is found through a bounding-volume hierarchy over its triangles.
 
 use crate::mesh::bvh::Bvh;
+use crate::mesh::PolyMesh;
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// Sample points on triangles: their corners and, per triangle, the centroids of a regular
 /// s × s subdivision with s chosen so the spacing is about `spacing`.
@@ -38,29 +40,82 @@ pub fn hausdorff_distance(
     reference: &[[DVec3; 3]],
     samples: usize,
 ) -> Option<f64> {
-    if surface.is_empty() || reference.is_empty() {
-        return None;
+    HausdorffReference::new(reference.to_vec(), samples)?.distance(surface)
+}
+
+/// The triangles of a polygon mesh as the Hausdorff distance measures it (its faces fanned as
+/// [`PolyMesh::triangulated`] does).
+pub fn poly_triangles(mesh: &PolyMesh) -> Vec<[DVec3; 3]> {
+    let (tri, _) = mesh.triangulated();
+    (0..tri.num_triangles()).map(|t| tri.triangle_positions(t)).collect()
+}
+
+/// A reference surface prepared once for many [`HausdorffReference::distance`] calls: its
+/// tree, its samples and its diagonal. Refinement towards a deviation bound measures every round
+/// against the same surface, which can be a million triangles.
+pub struct HausdorffReference {
+    bvh: Bvh<[DVec3; 3]>,
+    samples: Vec<DVec3>,
+    diagonal: f64,
+    samples_per_surface: usize,
+}
+
+impl HausdorffReference {
+    /// Prepares `reference` for distances sampled at about `samples` points per surface;
+    /// `None` when it is empty or has zero extent.
+    pub fn new(reference: Vec<[DVec3; 3]>, samples: usize) -> Option<Self> {
+        if reference.is_empty() {
+            return None;
+        }
+        let (lo, hi) =
+            reference.iter().flatten().fold(
+                (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+                |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+            );
+        let diagonal = (hi - lo).length();
+        if !(diagonal > 0.0 && diagonal.is_finite()) {
+            return None;
+        }
+        let points = surface_samples(&reference, sample_spacing(&reference, samples));
+        Some(Self {
+            bvh: Bvh::new(reference),
+            samples: points,
+            diagonal,
+            samples_per_surface: samples,
+        })
     }
-    let (lo, hi) = reference
-        .iter()
-        .flatten()
-        .fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(lo, hi), p| {
-            (lo.min(*p), hi.max(*p))
-        });
-    let diagonal = (hi - lo).length();
-    if !(diagonal > 0.0 && diagonal.is_finite()) {
-        return None;
+
+    /// The bounding-box diagonal of the reference (the unit of [`Self::distance`]).
+    pub fn diagonal(&self) -> f64 {
+        self.diagonal
     }
-    let one_sided = |from: &[[DVec3; 3]], to: &[[DVec3; 3]]| {
-        let area: f64 = from.iter().map(|t| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length()).sum();
-        let spacing = (2.0 * area / samples.max(1) as f64).sqrt();
-        let bvh = Bvh::new(to.to_vec());
-        surface_samples(from, spacing)
-            .into_iter()
-            .map(|p| bvh.closest(p).map_or(f64::INFINITY, |hit| hit.dist2.sqrt()))
-            .fold(0.0, f64::max)
-    };
-    Some(one_sided(surface, reference).max(one_sided(reference, surface)) / diagonal)
+
+    /// Symmetric Hausdorff distance of `surface` to the reference, in reference diagonals;
+    /// `None` when `surface` is empty.
+    pub fn distance(&self, surface: &[[DVec3; 3]]) -> Option<f64> {
+        if surface.is_empty() {
+            return None;
+        }
+        let own = surface_samples(surface, sample_spacing(surface, self.samples_per_surface));
+        let to_reference = farthest(&own, &self.bvh);
+        let to_surface = farthest(&self.samples, &Bvh::new(surface.to_vec()));
+        Some(to_reference.max(to_surface) / self.diagonal)
+    }
+}
+
+/// The sample spacing that gives about `samples` samples on `triangles`.
+fn sample_spacing(triangles: &[[DVec3; 3]], samples: usize) -> f64 {
+    let area: f64 = triangles.iter().map(|t| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length()).sum();
+    (2.0 * area / samples.max(1) as f64).sqrt()
+}
+
+/// The largest distance from a point of `points` to the triangles of `to` (a maximum, so the
+/// parallel order does not change it).
+fn farthest(points: &[DVec3], to: &Bvh<[DVec3; 3]>) -> f64 {
+    points
+        .par_iter()
+        .map(|&p| to.closest(p).map_or(f64::INFINITY, |hit| hit.dist2.sqrt()))
+        .reduce(|| 0.0, f64::max)
 }
 
 #[cfg(test)]

@@ -11,6 +11,10 @@
 //! whose edge midpoints lie farthest from the surface first: a full level quadruples tiny
 //! charts too, and large charts can stay coarser than the surface they cover. What those rounds
 //! leave (their next sheets too big for the budget) goes to the smaller sheets that still fit.
+//! That is the [`RefineTarget::Levels`] target; the others (a face count, a mean edge length, a
+//! Hausdorff bound, [`target`]) take full levels while the target needs a whole one and it
+//! fits, then rounds of sheet splits until the target is met or the cap stops them
+//! ([`steps`]); a sheet split, like a level, adds no irregular vertex and keeps the charts.
 //! Last, a chart whose refined faces cover too little of its surface (projection folded it
 //! onto a strip, as round a thin fin) has its interior re-placed through a map onto a polygon
 //! ([`unfold`]).
@@ -28,26 +32,29 @@ mod input;
 mod project;
 mod sheets;
 mod smooth;
+mod steps;
 mod subdivide;
+pub mod target;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_target;
 mod unfold;
+
+pub use target::{Reached, RefineTarget};
 
 use crate::mesh::{PolyMesh, TriMesh};
 use glam::DVec3;
 
-/// Rounds of sheet splits at most per [`sheets::Phase`] after the last full level (each round
-/// halves the edges of the sheets it splits; a few rounds use the budget a level leaves).
-const MAX_SHEET_ROUNDS: u32 = 8;
-
 /// Refinement settings (published defaults: `-s 3 -r 15`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct RefineOptions {
-    /// Maximum number of subdivision levels.
-    pub levels: u32,
+    /// What the refinement aims for (the published `-s 3`: three levels).
+    pub target: RefineTarget,
     /// Smoothing + projection rounds per level.
     pub smoothing_iterations: u32,
-    /// No level is started whose result would have more faces than this (except the first level of a non-quad layout).
+    /// The hard cap: no level or sheet split is done whose result would have more faces than
+    /// this (except the first level of a non-quad layout), whatever the target.
     pub max_faces: usize,
     /// Smoothing rule.
     pub smoothing: Smoothing,
@@ -56,7 +63,7 @@ pub struct RefineOptions {
 impl Default for RefineOptions {
     fn default() -> Self {
         Self {
-            levels: 3,
+            target: RefineTarget::Levels(3),
             smoothing_iterations: 15,
             max_faces: 20_000,
             smoothing: Smoothing::OneRing,
@@ -115,6 +122,8 @@ pub struct Refined {
     pub sheet_rounds: u32,
     /// Charts whose interior was re-placed because projection had folded them (see [`unfold`]).
     pub unfolded_charts: usize,
+    /// The target and what the result reached.
+    pub reached: Reached,
 }
 
 /// Why the input cannot be refined.
@@ -149,7 +158,8 @@ pub enum RefineError {
     NonFinite { what: &'static str, index: usize },
 }
 
-/// Refines `layout` into an all-quad mesh on `target.surface` (see the module docs).
+/// Refines `layout` into an all-quad mesh on `target.surface` towards `options.target` (see
+/// the module docs).
 pub fn refine(
     layout: &LayoutInput,
     target: &Target,
@@ -157,47 +167,36 @@ pub fn refine(
 ) -> Result<Refined, RefineError> {
     let checked = input::check(layout, target)?;
     let projector = project::Projector::new(target, &checked);
-    let mut work = subdivide::RefiningMesh::from_layout(layout, &checked);
-    let relax = |work: &mut subdivide::RefiningMesh| {
-        let topo = smooth::Topology::new(work);
-        projector.project_all(work);
-        for _ in 0..options.smoothing_iterations {
-            smooth::smooth(work, &topo, options.smoothing);
-            projector.project_all(work);
-        }
+    let work = subdivide::RefiningMesh::from_layout(layout, &checked);
+    let meter = target::Meter::new(&options.target, target.surface);
+    let mut steps = steps::Steps::new(&checked, &projector, options, work);
+    let capped = match options.target {
+        RefineTarget::Levels(n) => steps.to_levels(n),
+        goal => steps.to_goal(goal, &meter, surface_diagonal(target.surface)),
     };
-    let mut levels = 0;
-    let mut capped = false;
-    while levels < options.levels {
-        let next_faces = work.mesh.num_corners();
-        let must = levels == 0 && !work.mesh.is_all_quad();
-        if next_faces > options.max_faces && !must {
-            capped = true;
-            break;
-        }
-        work = work.subdivide(&checked, &|r| projector.path_length(r));
-        levels += 1;
-        relax(&mut work);
-    }
-    // The cap stopped a level: the faces it leaves go to the sheets farthest from the surface
-    // (see [`sheets`]). Not on the bare layout, which stays as traced.
-    let mut rounds = 0;
-    if capped && levels > 0 {
-        for phase in [sheets::Phase::Rounds, sheets::Phase::Leftover] {
-            for _ in 0..MAX_SHEET_ROUNDS {
-                let Some(next) =
-                    sheets::split(&work, &checked, &projector, options.max_faces, phase)
-                else {
-                    break;
-                };
-                work = next;
-                rounds += 1;
-                relax(&mut work);
-            }
-        }
-    }
+    let (levels, rounds, mut work) = (steps.levels, steps.rounds, steps.work);
     let unfolded_charts =
         if levels > 0 { unfold::unfold_folded_charts(&mut work, target, layout.mesh) } else { 0 };
     let feature_edges = work.feature_edges(&checked);
-    Ok(Refined { mesh: work.mesh, feature_edges, levels, sheet_rounds: rounds, unfolded_charts })
+    let figures = meter.figures(&work.mesh);
+    let reached = Reached {
+        target: options.target,
+        faces: figures.faces,
+        edge_length: figures.edge_length,
+        hausdorff: figures.hausdorff,
+        capped,
+    };
+    Ok(Refined {
+        mesh: work.mesh,
+        feature_edges,
+        levels,
+        sheet_rounds: rounds,
+        unfolded_charts,
+        reached,
+    })
+}
+
+/// The bounding-box diagonal of `surface` (0 without vertices).
+fn surface_diagonal(surface: &TriMesh) -> f64 {
+    surface.bounding_box().map_or(0.0, |(lo, hi)| (hi - lo).length())
 }

@@ -19,6 +19,39 @@ use std::collections::HashMap;
 /// left for a later round, so that the budget goes where the splits of earlier rounds did not help.
 const ROUND_SHARE: f64 = 0.5;
 
+/// What ranks the sheets of a round.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Priority {
+    /// The distance of their edges' midpoints from the surface, largest first (where the mesh
+    /// cuts across the surface).
+    Deviation,
+    /// The length of their edges, longest first (for an edge-length target, and for a face
+    /// target on a surface where every sheet lies flat).
+    Length,
+}
+
+/// Why [`split`] split nothing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Stop {
+    /// No sheet that scores fits under the face budget.
+    Full,
+    /// Every sheet scores zero or below the minimum (lies flat), or the mesh is not all-quad.
+    Flat,
+}
+
+/// What one round of [`split`] may do.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Budget {
+    /// Faces the split mesh may have.
+    pub max_faces: usize,
+    /// How the round picks its sheets.
+    pub phase: Phase,
+    /// What ranks them.
+    pub priority: Priority,
+    /// Sheets scoring below this are left alone (noise on a flat surface is no deviation).
+    pub min_score: f64,
+}
+
 /// How a round picks its sheets.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum Phase {
@@ -32,38 +65,45 @@ pub(super) enum Phase {
 }
 
 /// Splits the sheets of the all-quad `work` with the largest edge deviation from the surface
-/// whose faces fit under `max_faces`, as `phase` picks them; `None` when no sheet fits or every
-/// sheet lies flat.
+/// whose faces fit under `budget.max_faces`, as its phase picks them and its priority ranks
+/// them; else why none was split.
 pub(super) fn split(
     work: &RefiningMesh,
     checked: &Checked,
     projector: &Projector,
-    max_faces: usize,
-    phase: Phase,
-) -> Option<RefiningMesh> {
+    budget: Budget,
+) -> Result<RefiningMesh, Stop> {
+    let Budget { max_faces, phase, priority, min_score } = budget;
     let mesh = &work.mesh;
     let nf = mesh.num_faces();
-    if !mesh.is_all_quad() || nf >= max_faces {
-        return None;
+    if !mesh.is_all_quad() {
+        return Err(Stop::Flat);
+    }
+    if nf >= max_faces {
+        return Err(Stop::Full);
     }
     let sheets = Sheets::new(work);
-    let deviation = sheets.deviations(work, checked, projector);
+    let edge_score = match priority {
+        Priority::Deviation => sheets.deviations(work, checked, projector),
+        Priority::Length => sheets.lengths(work),
+    };
     let mut score: HashMap<u32, f64> = HashMap::new();
     for (e, &s) in sheets.sheet_of.iter().enumerate() {
         let v = score.entry(s).or_insert(0.0);
-        *v = v.max(deviation[e]);
+        *v = v.max(edge_score[e]);
     }
     let mut order: Vec<(f64, u32)> = score.into_iter().map(|(s, d)| (d, s)).collect();
     order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-    let top = order.first()?.0;
-    if top.is_nan() || top <= 0.0 {
-        return None;
+    let top = order.first().ok_or(Stop::Flat)?.0;
+    if top.is_nan() || top <= 0.0 || top < min_score {
+        return Err(Stop::Flat);
     }
+    order.retain(|&(d, _)| d >= min_score);
     let cuts = sheets.cuts(&order, top, nf, max_faces, phase);
     if cuts.picked.is_empty() {
-        return None;
+        return Err(Stop::Full);
     }
-    Some(sheets.split(work, checked, projector, &cuts))
+    Ok(sheets.split(work, checked, projector, &cuts))
 }
 
 /// The edges of an all-quad mesh and the sheets they form.
@@ -157,6 +197,12 @@ impl Sheets {
                 (projector.closest(m, self.role(work, checked, e)) - m).length()
             })
             .collect()
+    }
+
+    /// Length of each edge.
+    fn lengths(&self, work: &RefiningMesh) -> Vec<f64> {
+        let p = &work.mesh.positions;
+        self.edges.iter().map(|&[a, b]| (p[a as usize] - p[b as usize]).length()).collect()
     }
 
     /// Greedy: sheets in `order` (largest deviation first, `top` the largest) while the faces

@@ -80,7 +80,11 @@ fn cube_layout_refines_onto_the_cube() {
     for smoothing in [Smoothing::OneRing, Smoothing::Winslow] {
         for with_faces in [false, true] {
             for levels in 1..=3u32 {
-                let opts = RefineOptions { levels, smoothing, ..RefineOptions::default() };
+                let opts = RefineOptions {
+                    target: RefineTarget::Levels(levels),
+                    smoothing,
+                    ..RefineOptions::default()
+                };
                 let r = c.run(with_faces, &opts);
                 assert_eq!(r.levels, levels);
                 assert_eq!(r.mesh.num_faces(), 6 * 4usize.pow(levels));
@@ -149,9 +153,12 @@ fn triangle_and_pentagon_become_all_quad() {
     let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
     let target = Target { surface: &surface, surface_features: &feats, triangle_face: None };
     for smoothing in [Smoothing::OneRing, Smoothing::Winslow] {
-        let r =
-            refine(&input, &target, &RefineOptions { levels: 2, smoothing, ..Default::default() })
-                .unwrap();
+        let r = refine(
+            &input,
+            &target,
+            &RefineOptions { target: RefineTarget::Levels(2), smoothing, ..Default::default() },
+        )
+        .unwrap();
         assert_eq!(r.levels, 2);
         assert!(r.mesh.is_all_quad());
         assert_eq!(r.mesh.num_faces(), 11 * 4);
@@ -218,9 +225,12 @@ fn smoothing_keeps_a_planar_regular_grid() {
     let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
     let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
     for smoothing in [Smoothing::OneRing, Smoothing::Winslow] {
-        let r =
-            refine(&input, &target, &RefineOptions { levels: 2, smoothing, ..Default::default() })
-                .unwrap();
+        let r = refine(
+            &input,
+            &target,
+            &RefineOptions { target: RefineTarget::Levels(2), smoothing, ..Default::default() },
+        )
+        .unwrap();
         assert_eq!(r.mesh.num_faces(), 16 * 16);
         let mut seen = HashSet::new();
         for p in &r.mesh.positions {
@@ -250,8 +260,12 @@ fn smoothing_evens_out_a_perturbed_grid() {
     let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
     let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
     for smoothing in [Smoothing::OneRing, Smoothing::Winslow] {
-        let opts =
-            RefineOptions { levels: 2, smoothing_iterations: 200, smoothing, ..Default::default() };
+        let opts = RefineOptions {
+            target: RefineTarget::Levels(2),
+            smoothing_iterations: 200,
+            smoothing,
+            ..Default::default()
+        };
         let r = refine(&input, &target, &opts).unwrap();
         let worst = r
             .mesh
@@ -285,7 +299,8 @@ fn invariant_under_rigid_motion() {
     let mv = |p: DVec3| rot * p + shift;
     let fixed = vec![false; torus_layout.num_vertices()];
     for smoothing in [Smoothing::OneRing, Smoothing::Winslow] {
-        let opts = RefineOptions { levels: 2, smoothing, ..Default::default() };
+        let opts =
+            RefineOptions { target: RefineTarget::Levels(2), smoothing, ..Default::default() };
         let run = |layout: &PolyMesh, surface: &TriMesh| {
             let input =
                 LayoutInput { mesh: layout, feature_edges: &[], fixed: &fixed, side_paths: None };
@@ -330,7 +345,12 @@ fn side_paths_are_followed() {
     let input =
         LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: Some(&paths) };
     let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
-    let r = refine(&input, &target, &RefineOptions { levels: 3, ..Default::default() }).unwrap();
+    let r = refine(
+        &input,
+        &target,
+        &RefineOptions { target: RefineTarget::Levels(3), ..Default::default() },
+    )
+    .unwrap();
     assert_eq!(r.mesh.num_faces(), 64);
     // The bottom chain (2 corners + 7 new vertices) lies on the bent path; nothing else does.
     let on_bent = r
@@ -428,7 +448,7 @@ fn bad_input_is_an_error() {
 #[test]
 fn triangle_face_restricts_the_projection() {
     let c = cube(4);
-    let opts = RefineOptions { levels: 2, ..Default::default() };
+    let opts = RefineOptions { target: RefineTarget::Levels(2), ..Default::default() };
     let plain = c.run(false, &opts);
     // A face without triangles of its own falls back to the whole surface: same result.
     let mut all_zero = cube(4);
@@ -484,7 +504,12 @@ fn a_side_bent_past_a_half_turn_is_spread_by_arc_length() {
     let input =
         LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: Some(&paths) };
     let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
-    let r = refine(&input, &target, &RefineOptions { levels: 3, ..Default::default() }).unwrap();
+    let r = refine(
+        &input,
+        &target,
+        &RefineOptions { target: RefineTarget::Levels(3), ..Default::default() },
+    )
+    .unwrap();
     // Arc length of every refined vertex on the path: 9 of them, at k/8 of its length.
     let cum: Vec<f64> = std::iter::once(0.0)
         .chain(arc.windows(2).scan(0.0, |t, w| {
@@ -541,9 +566,12 @@ fn the_cap_leaves_its_faces_to_the_curved_sheets() {
     let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
     let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
     // Level 3 (64 faces) passes the cap of 40: level 2's 16 faces plus sheet splits.
-    let r =
-        refine(&input, &target, &RefineOptions { levels: 8, max_faces: 40, ..Default::default() })
-            .unwrap();
+    let r = refine(
+        &input,
+        &target,
+        &RefineOptions { target: RefineTarget::Levels(8), max_faces: 40, ..Default::default() },
+    )
+    .unwrap();
     assert_eq!(r.levels, 2);
     assert!(r.sheet_rounds > 0 && r.mesh.is_all_quad());
     assert!(r.mesh.num_faces() > 16 && r.mesh.num_faces() <= 40, "{}", r.mesh.num_faces());
@@ -609,9 +637,12 @@ fn the_budget_the_rounds_leave_goes_to_smaller_sheets() {
     let fixed = vec![true; layout.num_vertices()];
     let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
     let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
-    let r =
-        refine(&input, &target, &RefineOptions { levels: 8, max_faces: 90, ..Default::default() })
-            .unwrap();
+    let r = refine(
+        &input,
+        &target,
+        &RefineOptions { target: RefineTarget::Levels(8), max_faces: 90, ..Default::default() },
+    )
+    .unwrap();
     assert_eq!(r.levels, 2);
     assert!(r.mesh.is_all_quad());
     assert!(r.mesh.num_faces() > 80 && r.mesh.num_faces() <= 90, "{} faces", r.mesh.num_faces());
@@ -716,8 +747,12 @@ fn interior_side_paths_are_smoothed_and_feature_sides_kept() {
             fixed: &fixed,
             side_paths: Some(&paths),
         };
-        let r =
-            refine(&input, &target, &RefineOptions { levels: 3, ..Default::default() }).unwrap();
+        let r = refine(
+            &input,
+            &target,
+            &RefineOptions { target: RefineTarget::Levels(3), ..Default::default() },
+        )
+        .unwrap();
         // The refined vertices of the shared side: x near 1, strictly between its ends.
         r.mesh
             .positions
@@ -840,8 +875,12 @@ fn a_chart_wrapping_a_thin_plate_is_spread_over_all_of_it() {
     // On the surface, not only near it.
     assert!(surface_distances(&surface, &r.mesh.positions).iter().all(|&x| x < 1e-9));
     // Finer grids reach the rim's corners (0.45 of the diagonal away without the repair).
-    let fine =
-        refine(&input, &target, &RefineOptions { levels: 5, ..RefineOptions::default() }).unwrap();
+    let fine = refine(
+        &input,
+        &target,
+        &RefineOptions { target: RefineTarget::Levels(5), ..RefineOptions::default() },
+    )
+    .unwrap();
     let d = hausdorff_distance(&tris(&fine.mesh), &surface_tris, 20_000).unwrap();
     assert!(d < 0.03, "Hausdorff {d}");
 }

@@ -1,0 +1,140 @@
+//! What a refinement aims for ([`RefineTarget`]) and how far the mesh being refined is from it:
+//! its face count, its mean edge length, and its Hausdorff distance to the surface (measured by
+//! the same code as the section 8 evaluation, [`crate::metrics::hausdorff`]).
+
+use crate::mesh::{edge_key, PolyMesh, TriMesh};
+use crate::metrics::hausdorff::{poly_triangles, HausdorffReference};
+use serde::Serialize;
+use std::collections::HashSet;
+
+/// Surface samples per side of the Hausdorff distance a [`RefineTarget::MaxDeviation`] target
+/// is checked with: the count the extraction reports measure with, so that the refinement stops
+/// where the report agrees.
+pub const DEVIATION_SAMPLES: usize = 100_000;
+
+/// Share of a [`RefineTarget::Faces`] count the result may miss it by.
+pub const FACES_TOLERANCE: f64 = 0.1;
+
+/// What refinement aims for; every target stays under [`super::RefineOptions::max_faces`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", content = "value", rename_all = "snake_case")]
+pub enum RefineTarget {
+    /// This many full midpoint levels (the published `-s`), then sheet splits when the cap
+    /// stopped a level.
+    Levels(u32),
+    /// About this many quads (within [`FACES_TOLERANCE`]): full levels while they stay at or
+    /// under it, then sheet splits up to it.
+    Faces(usize),
+    /// Mean length of the mesh's edges (each edge once) at or below this, in mesh units.
+    EdgeLength(f64),
+    /// Symmetric Hausdorff distance to the surface at or below this, in units of the surface's
+    /// bounding-box diagonal.
+    MaxDeviation(f64),
+}
+
+impl RefineTarget {
+    /// Whether `faces` faces and the measured `figures` meet this target (a `Levels` target is
+    /// met by the level count, which [`super::refine`] checks itself).
+    pub fn met(&self, figures: &Figures) -> bool {
+        match *self {
+            Self::Levels(_) => false,
+            Self::Faces(n) => within_faces(figures.faces, n),
+            Self::EdgeLength(l) => figures.edge_length <= l,
+            Self::MaxDeviation(d) => figures.hausdorff.is_some_and(|h| h <= d),
+        }
+    }
+
+    /// The faces a round of splits may grow the mesh to: the count itself for `Faces`, the
+    /// count a mesh of even quads with the target edge would have for `EdgeLength` (quads of
+    /// side `l` cover the area of `faces` quads of the current mean side `m` with
+    /// `faces · (m / l)²`), the cap otherwise; never above `cap`.
+    pub fn budget(&self, figures: &Figures, cap: usize) -> usize {
+        let budget = match *self {
+            Self::Faces(n) => n,
+            Self::EdgeLength(l) => {
+                let ratio = figures.edge_length / l;
+                (figures.faces as f64 * ratio * ratio).ceil().min(cap as f64) as usize
+            }
+            Self::Levels(_) | Self::MaxDeviation(_) => cap,
+        };
+        budget.min(cap)
+    }
+}
+
+/// Whether `faces` is within [`FACES_TOLERANCE`] of `target`.
+pub fn within_faces(faces: usize, target: usize) -> bool {
+    (faces as f64 - target as f64).abs() <= FACES_TOLERANCE * target as f64
+}
+
+/// The figures of a refined mesh a target is judged by.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Figures {
+    /// Faces.
+    pub faces: usize,
+    /// Mean edge length (each edge once), in mesh units.
+    pub edge_length: f64,
+    /// Symmetric Hausdorff distance to the surface in its diagonals, when measured.
+    pub hausdorff: Option<f64>,
+}
+
+/// What a refinement reached beside its target.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Reached {
+    /// The target asked for.
+    pub target: RefineTarget,
+    /// Faces of the result.
+    pub faces: usize,
+    /// Mean edge length of the result (each edge once), in mesh units.
+    pub edge_length: f64,
+    /// The last Hausdorff distance the refinement measured against its surface (diagonals);
+    /// `None` when the target did not need it.
+    pub hausdorff: Option<f64>,
+    /// Whether the face cap stopped the refinement before the target was met.
+    pub capped: bool,
+}
+
+/// Mean length of the edges of `mesh`, each undirected edge once; 0 without edges.
+pub fn mean_edge_length(mesh: &PolyMesh) -> f64 {
+    let mut seen: HashSet<[u32; 2]> = HashSet::with_capacity(2 * mesh.num_faces());
+    let mut total = 0.0;
+    for face in mesh.faces() {
+        for i in 0..face.len() {
+            let (a, b) = (face[i], face[(i + 1) % face.len()]);
+            if seen.insert(edge_key(a, b)) {
+                total += (mesh.positions[a as usize] - mesh.positions[b as usize]).length();
+            }
+        }
+    }
+    if seen.is_empty() {
+        0.0
+    } else {
+        total / seen.len() as f64
+    }
+}
+
+/// Measures refined meshes for a target: the Hausdorff reference is prepared once, and only
+/// for a target that needs it (a million-triangle surface takes a while to sample).
+pub struct Meter {
+    reference: Option<HausdorffReference>,
+}
+
+impl Meter {
+    /// A meter for `target` on `surface`.
+    pub fn new(target: &RefineTarget, surface: &TriMesh) -> Self {
+        let reference = matches!(target, RefineTarget::MaxDeviation(_)).then(|| {
+            let triangles =
+                (0..surface.num_triangles()).map(|t| surface.triangle_positions(t)).collect();
+            HausdorffReference::new(triangles, DEVIATION_SAMPLES)
+        });
+        Self { reference: reference.flatten() }
+    }
+
+    /// The figures of `mesh`.
+    pub fn figures(&self, mesh: &PolyMesh) -> Figures {
+        Figures {
+            faces: mesh.num_faces(),
+            edge_length: mean_edge_length(mesh),
+            hausdorff: self.reference.as_ref().and_then(|r| r.distance(&poly_triangles(mesh))),
+        }
+    }
+}
