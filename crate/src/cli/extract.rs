@@ -31,7 +31,7 @@ pub struct StageArgs {
     pub sharp_angle: f64,
     /// Refinement target: this many subdivision levels (-s; 0 writes the layout itself; at most
     /// 16). One target at most of --levels, --faces, --edge, --max-deviation; without one, the
-    /// default target (DEFAULT_TARGET_HELP).
+    /// default target: --max-deviation 0.005 under --max-faces.
     #[arg(long, value_parser = args::count_u32(0, MAX_LEVELS))]
     pub levels: Option<u32>,
     /// Refinement target: about this many quads (within 10 %; 1 to 10 000 000), levels while they
@@ -226,12 +226,14 @@ pub fn print_target(target: &RefineTarget, reached: &squadgen::extract::ReachedS
         RefineTarget::EdgeLength(l) => format!("mean edge {l:.6}"),
         RefineTarget::MaxDeviation(d) => format!("Hausdorff {d:.6}"),
     };
+    let outcome = match (reached.met, reached.capped) {
+        (true, _) => "met",
+        (false, true) => "not met: stopped by --max-faces",
+        (false, false) => "not met",
+    };
     println!(
-        "  target              {asked}: reached {} faces, mean edge {:.6}, Hausdorff {:.6}{}",
-        reached.faces,
-        reached.edge_length,
-        reached.hausdorff,
-        if reached.capped { " (stopped by --max-faces)" } else { "" }
+        "  target              {asked}: {outcome}; {} faces, mean edge {:.6}, Hausdorff {:.6}",
+        reached.faces, reached.edge_length, reached.hausdorff,
     );
 }
 

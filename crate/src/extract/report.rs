@@ -107,6 +107,10 @@ pub struct ReachedSummary {
     /// The report's own Hausdorff distance ([`OutputSummary::hausdorff`]: to the surface the
     /// report measures against, in its diagonals).
     pub hausdorff: f64,
+    /// Whether the refinement met its target, as it measured it (the Hausdorff distance to the
+    /// discretised surface it projects onto, which [`Self::hausdorff`] can exceed by the
+    /// discretisation's own distance to the input).
+    pub met: bool,
     /// Whether the face cap stopped the refinement before the target was met.
     pub capped: bool,
 }
@@ -121,6 +125,8 @@ impl ReachedSummary {
             faces: extraction.mesh.num_faces(),
             edge_length: mean_edge_length(&extraction.mesh),
             hausdorff: output.hausdorff,
+            // An unrefined extraction asked for the layout itself (`Levels(0)`) and got it.
+            met: reached.is_none_or(|r| r.met),
             capped: reached.is_some_and(|r| r.capped),
         };
         (target, summary)

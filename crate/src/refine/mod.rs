@@ -41,15 +41,16 @@ mod tests;
 mod tests_target;
 mod unfold;
 
-pub use target::{Reached, RefineTarget};
+pub use target::{Reached, RefineTarget, DEFAULT_TARGET};
 
 use crate::mesh::{PolyMesh, TriMesh};
 use glam::DVec3;
 
-/// Refinement settings (published defaults: `-s 3 -r 15`).
+/// Refinement settings (defaults: [`DEFAULT_TARGET`], the published `-r 15`, at most 20k faces).
 #[derive(Clone, Debug, PartialEq)]
 pub struct RefineOptions {
-    /// What the refinement aims for (the published `-s 3`: three levels).
+    /// What the refinement aims for ([`DEFAULT_TARGET`]; the published `-s 3` is
+    /// `RefineTarget::Levels(3)`).
     pub target: RefineTarget,
     /// Smoothing + projection rounds per level.
     pub smoothing_iterations: u32,
@@ -63,7 +64,7 @@ pub struct RefineOptions {
 impl Default for RefineOptions {
     fn default() -> Self {
         Self {
-            target: RefineTarget::Levels(3),
+            target: DEFAULT_TARGET,
             smoothing_iterations: 15,
             max_faces: 20_000,
             smoothing: Smoothing::OneRing,
@@ -169,14 +170,14 @@ pub fn refine(
     let projector = project::Projector::new(target, &checked);
     let work = subdivide::RefiningMesh::from_layout(layout, &checked);
     let meter = target::Meter::new(&options.target, target.surface);
-    let mut steps = steps::Steps::new(&checked, &projector, options, work);
+    let mut steps = steps::Steps::new(&checked, &projector, options, target, layout.mesh, work);
     let capped = match options.target {
         RefineTarget::Levels(n) => steps.to_levels(n),
         goal => steps.to_goal(goal, &meter, surface_diagonal(target.surface)),
     };
-    let (levels, rounds, mut work) = (steps.levels, steps.rounds, steps.work);
-    let unfolded_charts =
-        if levels > 0 { unfold::unfold_folded_charts(&mut work, target, layout.mesh) } else { 0 };
+    steps.unfold();
+    let (levels, rounds, unfolded_charts, work) =
+        (steps.levels, steps.rounds, steps.unfolded.len(), steps.work);
     let feature_edges = work.feature_edges(&checked);
     let figures = meter.figures(&work.mesh);
     let reached = Reached {
@@ -184,6 +185,10 @@ pub fn refine(
         faces: figures.faces,
         edge_length: figures.edge_length,
         hausdorff: figures.hausdorff,
+        met: match options.target {
+            RefineTarget::Levels(n) => levels == n,
+            goal => goal.met(&figures),
+        },
         capped,
     };
     Ok(Refined {

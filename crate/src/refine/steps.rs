@@ -3,6 +3,9 @@
 //! mesh is farthest from the surface (or, for an edge length, where its edges are longest),
 //! each followed by smoothing and projection, until the target is met or the face cap stops
 //! them. Neither step adds or removes an irregular vertex or changes the layout's charts.
+//! Towards a target the folded-chart repair ([`super::unfold`]) runs after every step rather
+//! than once at the end: a folded chart is far from its surface whatever its density, so a
+//! deviation bound measured before the repair would spend the whole budget on it.
 
 use super::input::Checked;
 use super::project::Projector;
@@ -10,7 +13,10 @@ use super::sheets::{self, Budget, Phase, Priority, Stop};
 use super::smooth;
 use super::subdivide::RefiningMesh;
 use super::target::{Figures, Meter, RefineTarget};
-use super::RefineOptions;
+use super::unfold;
+use super::{RefineOptions, Target};
+use crate::mesh::PolyMesh;
+use std::collections::BTreeSet;
 
 /// Rounds of sheet splits at most per [`sheets::Phase`] after the last full level of a
 /// [`RefineTarget::Levels`] run (each halves the edges of the sheets it splits; a few rounds
@@ -37,23 +43,55 @@ pub(super) struct Steps<'a> {
     checked: &'a Checked,
     projector: &'a Projector<'a>,
     options: &'a RefineOptions,
+    /// The surface, for the folded-chart repair.
+    target: &'a Target<'a>,
+    /// The unrefined layout, whose faces are the charts.
+    layout: &'a PolyMesh,
     /// The mesh being refined.
     pub work: RefiningMesh,
     /// Full levels done.
     pub levels: u32,
     /// Sheet rounds done.
     pub rounds: u32,
+    /// Charts the folded-chart repair re-placed (each once, however often).
+    pub unfolded: BTreeSet<usize>,
 }
 
 impl<'a> Steps<'a> {
-    /// Starts from the unrefined layout `work`.
+    /// Starts from `work`, the unrefined `layout`, on `target`'s surface.
     pub fn new(
         checked: &'a Checked,
         projector: &'a Projector<'a>,
         options: &'a RefineOptions,
+        target: &'a Target<'a>,
+        layout: &'a PolyMesh,
         work: RefiningMesh,
     ) -> Self {
-        Self { checked, projector, options, work, levels: 0, rounds: 0 }
+        Self {
+            checked,
+            projector,
+            options,
+            target,
+            layout,
+            work,
+            levels: 0,
+            rounds: 0,
+            unfolded: BTreeSet::new(),
+        }
+    }
+
+    /// The folded-chart repair ([`unfold`]); not on the bare layout, which stays as traced.
+    pub fn unfold(&mut self) {
+        if self.levels > 0 {
+            let charts = unfold::unfold_folded_charts(&mut self.work, self.target, self.layout);
+            self.unfolded.extend(charts);
+        }
+    }
+
+    /// The figures of the mesh as it stands, repaired first.
+    fn measure(&mut self, meter: &Meter) -> Figures {
+        self.unfold();
+        meter.figures(&self.work.mesh)
     }
 
     /// Smoothing alternating with projection, after every step.
@@ -133,7 +171,7 @@ impl<'a> Steps<'a> {
         for phase in [Phase::Rounds, Phase::Leftover] {
             stop = None;
             for _ in 0..MAX_GOAL_ROUNDS {
-                let figures = meter.figures(&self.work.mesh);
+                let figures = self.measure(meter);
                 if goal.met(&figures) {
                     return false;
                 }
@@ -147,7 +185,7 @@ impl<'a> Steps<'a> {
         }
         // A face target under the cap is limited by its own count, not by the cap.
         let budget_is_cap = !matches!(goal, RefineTarget::Faces(n) if n < cap);
-        let met = goal.met(&meter.figures(&self.work.mesh));
+        let met = goal.met(&self.measure(meter));
         !met && stop == Some(Stop::Full) && budget_is_cap
     }
 
@@ -160,7 +198,7 @@ impl<'a> Steps<'a> {
                 self.level();
                 continue;
             }
-            let figures = meter.figures(&self.work.mesh);
+            let figures = self.measure(meter);
             if goal.met(&figures) {
                 return Some(false);
             }

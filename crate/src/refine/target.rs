@@ -15,6 +15,11 @@ pub const DEVIATION_SAMPLES: usize = 100_000;
 /// Share of a [`RefineTarget::Faces`] count the result may miss it by.
 pub const FACES_TOLERANCE: f64 = 0.1;
 
+/// The target when none is asked for: a Hausdorff distance of 0.5 % of the diagonal, so that
+/// the default output is a faithful surface whatever the layout's chart count (three levels of
+/// a six-chart layout are 384 quads, far from a curved input), under the 20k-face cap.
+pub const DEFAULT_TARGET: RefineTarget = RefineTarget::MaxDeviation(0.005);
+
 /// What refinement aims for; every target stays under [`super::RefineOptions::max_faces`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 #[serde(tag = "kind", content = "value", rename_all = "snake_case")]
@@ -89,6 +94,8 @@ pub struct Reached {
     /// The last Hausdorff distance the refinement measured against its surface (diagonals);
     /// `None` when the target did not need it.
     pub hausdorff: Option<f64>,
+    /// Whether the result meets the target (measured on the refinement's own surface).
+    pub met: bool,
     /// Whether the face cap stopped the refinement before the target was met.
     pub capped: bool,
 }

@@ -201,9 +201,15 @@ fn triangle_and_pentagon_become_all_quad() {
 #[test]
 fn max_faces_caps_the_level() {
     let c = cube(4);
-    let r = c.run(false, &RefineOptions { max_faces: 100, ..Default::default() });
+    let r = c.run(
+        false,
+        &RefineOptions { target: RefineTarget::Levels(3), max_faces: 100, ..Default::default() },
+    );
     assert_eq!((r.levels, r.mesh.num_faces()), (2, 96));
-    let r = c.run(false, &RefineOptions { max_faces: 10, ..Default::default() });
+    let r = c.run(
+        false,
+        &RefineOptions { target: RefineTarget::Levels(3), max_faces: 10, ..Default::default() },
+    );
     assert_eq!((r.levels, r.mesh.num_faces()), (0, 6));
     assert_eq!(r.mesh, c.layout);
     assert_eq!(r.feature_edges.len(), 12);
@@ -212,7 +218,12 @@ fn max_faces_caps_the_level() {
     let fixed = vec![false; layout.num_vertices()];
     let input = LayoutInput { mesh: &layout, feature_edges: &[], fixed: &fixed, side_paths: None };
     let target = Target { surface: &surface, surface_features: &[], triangle_face: None };
-    let r = refine(&input, &target, &RefineOptions { max_faces: 1, ..Default::default() }).unwrap();
+    let r = refine(
+        &input,
+        &target,
+        &RefineOptions { target: RefineTarget::Levels(3), max_faces: 1, ..Default::default() },
+    )
+    .unwrap();
     assert_eq!((r.levels, r.mesh.num_faces()), (1, 11));
     assert!(r.mesh.is_all_quad());
 }
@@ -866,7 +877,8 @@ fn a_chart_wrapping_a_thin_plate_is_spread_over_all_of_it() {
     };
     let surface_tris: Vec<[DVec3; 3]> =
         (0..surface.num_triangles()).map(|t| surface.triangle_positions(t)).collect();
-    let r = refine(&input, &target, &RefineOptions::default()).unwrap();
+    let three = RefineOptions { target: RefineTarget::Levels(3), ..RefineOptions::default() };
+    let r = refine(&input, &target, &three).unwrap();
     assert_eq!(r.unfolded_charts, 1);
     assert_eq!(r.mesh.num_faces(), 64);
     // Projection alone had covered 4 % of the plate.
@@ -882,5 +894,12 @@ fn a_chart_wrapping_a_thin_plate_is_spread_over_all_of_it() {
     )
     .unwrap();
     let d = hausdorff_distance(&tris(&fine.mesh), &surface_tris, 20_000).unwrap();
-    assert!(d < 0.03, "Hausdorff {d}");
+    assert!(d < 0.03, "Hausdorff {d}"); // Towards a deviation bound the repair runs between the steps (each step's smoothing folds
+                                        // the chart again). It is not enough here to meet the default bound (the rounds reach about
+                                        // 1 % of the diagonal between repairs), and the report says the cap stopped it.
+    let bound = refine(&input, &target, &RefineOptions::default()).unwrap();
+    assert_eq!(bound.unfolded_charts, 1);
+    assert!(bound.reached.met || bound.reached.capped, "{:?}", bound.reached);
+    let cover = area(&tris(&bound.mesh)) / area(&surface_tris);
+    assert!(cover > 0.9, "cover {cover}");
 }

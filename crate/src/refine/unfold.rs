@@ -34,14 +34,14 @@ const EVEN_LENGTH_ROUNDS: usize = 40;
 const MAX_CG_ROUNDS: usize = 5000;
 
 /// Re-places the interior vertices of the folded charts of `work` (see the module docs) and
-/// returns how many charts it re-placed. `layout` is the unrefined layout, whose face `f` is the
+/// returns the charts it re-placed. `layout` is the unrefined layout, whose face `f` is the
 /// chart of the refined faces with `face_root == f`.
 pub(super) fn unfold_folded_charts(
     work: &mut RefiningMesh,
     target: &Target,
     layout: &PolyMesh,
-) -> usize {
-    let Some(triangle_face) = target.triangle_face else { return 0 };
+) -> Vec<usize> {
+    let Some(triangle_face) = target.triangle_face else { return Vec::new() };
     let charts = layout.num_faces();
     let surface = target.surface;
     let mut triangles: Vec<Vec<[u32; 3]>> = vec![Vec::new(); charts];
@@ -64,7 +64,7 @@ pub(super) fn unfold_folded_charts(
     let folded: Vec<usize> = (0..charts)
         .filter(|&f| surface_area[f] > 0.0 && patch_area[f] < MIN_COVER * surface_area[f])
         .collect();
-    let moves: Vec<Vec<(u32, DVec3)>> = folded
+    let moves: Vec<(usize, Vec<(u32, DVec3)>)> = folded
         .par_iter()
         .filter_map(|&f| {
             let faces: Vec<&[u32]> = patches[f].iter().map(|&g| work.mesh.face(g)).collect();
@@ -80,13 +80,13 @@ pub(super) fn unfold_folded_charts(
             let new_at =
                 |v: u32| moved_at.get(&v).copied().unwrap_or(work.mesh.positions[v as usize]);
             let new_area: f64 = faces.iter().map(|face| fan_area(face, &new_at)).sum();
-            (new_area > patch_area[f]).then_some(moved)
+            (new_area > patch_area[f]).then_some((f, moved))
         })
         .collect();
-    for &(v, p) in moves.iter().flatten() {
+    for &(v, p) in moves.iter().flat_map(|(_, m)| m) {
         work.mesh.positions[v as usize] = p;
     }
-    moves.len()
+    moves.into_iter().map(|(f, _)| f).collect()
 }
 
 /// Area of a polygon as the fan of triangles from its first vertex.
