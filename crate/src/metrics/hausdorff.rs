@@ -76,7 +76,13 @@ impl HausdorffReference {
         if !(diagonal > 0.0 && diagonal.is_finite()) {
             return None;
         }
-        let points = surface_samples(&reference, sample_spacing(&reference, samples));
+        // Every corner is sampled once per triangle round it; the maximum needs it once, and
+        // on a fine reference the corners are most of the samples.
+        let mut points = surface_samples(&reference, sample_spacing(&reference, samples));
+        points.sort_unstable_by(|a, b| {
+            a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)).then(a.z.total_cmp(&b.z))
+        });
+        points.dedup();
         Some(Self {
             bvh: Bvh::new(reference),
             samples: points,
@@ -88,6 +94,13 @@ impl HausdorffReference {
     /// The bounding-box diagonal of the reference (the unit of [`Self::distance`]).
     pub fn diagonal(&self) -> f64 {
         self.diagonal
+    }
+
+    /// The largest distance of `points` to the reference, in reference diagonals (0 without
+    /// points): points on a surface give a lower bound of its distance to the reference, at the
+    /// cost of those points alone.
+    pub fn farthest_of(&self, points: &[DVec3]) -> f64 {
+        farthest(points, &self.bvh) / self.diagonal
     }
 
     /// Symmetric Hausdorff distance of `surface` to the reference, in reference diagonals;

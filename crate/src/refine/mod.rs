@@ -176,10 +176,10 @@ pub fn refine(
         goal => steps.to_goal(goal, &meter, surface_diagonal(target.surface)),
     };
     steps.unfold();
+    let figures = steps.figures(&meter);
     let (levels, rounds, unfolded_charts, work) =
         (steps.levels, steps.rounds, steps.unfolded.len(), steps.work);
     let feature_edges = work.feature_edges(&checked);
-    let figures = meter.figures(&work.mesh);
     let reached = Reached {
         target: options.target,
         faces: figures.faces,

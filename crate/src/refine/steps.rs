@@ -3,9 +3,11 @@
 //! mesh is farthest from the surface (or, for an edge length, where its edges are longest),
 //! each followed by smoothing and projection, until the target is met or the face cap stops
 //! them. Neither step adds or removes an irregular vertex or changes the layout's charts.
-//! Towards a target the folded-chart repair ([`super::unfold`]) runs after every step rather
-//! than once at the end: a folded chart is far from its surface whatever its density, so a
-//! deviation bound measured before the repair would spend the whole budget on it.
+//! Towards a deviation bound the folded-chart repair ([`super::unfold`]) runs after every step
+//! from the third level on rather than once at the end: a folded chart is far from its surface
+//! whatever its density, so a bound measured before the repair would spend the whole budget on
+//! it. Not earlier: a chart of a few quads covers less of a curved surface than the repair's
+//! threshold by its chords alone, and the repair of a chart costs seconds.
 
 use super::input::Checked;
 use super::project::Projector;
@@ -34,6 +36,10 @@ const MAX_GOAL_ROUNDS: u32 = 12;
 /// surface are split alone.
 const WHOLE_LEVEL_FACTOR: f64 = 4.0;
 
+/// Levels from which the repair runs between the steps towards a deviation bound: the level
+/// count its [`unfold::MIN_COVER`] was measured at (the published `-s 3`).
+const REPAIR_FROM_LEVEL: u32 = 3;
+
 /// Sheets whose edge midpoints lie closer to the surface than this share of its diagonal lie
 /// flat: the distance is rounding noise, and ranking by it would split at random.
 const FLAT_SHARE: f64 = 1e-9;
@@ -55,6 +61,9 @@ pub(super) struct Steps<'a> {
     pub rounds: u32,
     /// Charts the folded-chart repair re-placed (each once, however often).
     pub unfolded: BTreeSet<usize>,
+    /// The figures of `work` as it stands, once measured (a Hausdorff distance to a fine
+    /// surface takes seconds).
+    figures: Option<Figures>,
 }
 
 impl<'a> Steps<'a> {
@@ -77,6 +86,7 @@ impl<'a> Steps<'a> {
             levels: 0,
             rounds: 0,
             unfolded: BTreeSet::new(),
+            figures: None,
         }
     }
 
@@ -84,18 +94,35 @@ impl<'a> Steps<'a> {
     pub fn unfold(&mut self) {
         if self.levels > 0 {
             let charts = unfold::unfold_folded_charts(&mut self.work, self.target, self.layout);
+            if !charts.is_empty() {
+                self.figures = None;
+            }
             self.unfolded.extend(charts);
         }
     }
 
-    /// The figures of the mesh as it stands, repaired first.
+    /// The figures of the mesh as it stands; repaired first when `meter` measures the deviation
+    /// and the mesh is fine enough ([`REPAIR_FROM_LEVEL`]).
     fn measure(&mut self, meter: &Meter) -> Figures {
-        self.unfold();
-        meter.figures(&self.work.mesh)
+        self.repair_if_due(meter);
+        self.figures(meter)
+    }
+
+    /// The repair between the steps towards a deviation bound, once the mesh is fine enough.
+    fn repair_if_due(&mut self, meter: &Meter) {
+        if meter.measures_deviation() && self.levels >= REPAIR_FROM_LEVEL {
+            self.unfold();
+        }
+    }
+
+    /// The figures of the mesh as it stands, measured by `meter` unless already known.
+    pub fn figures(&mut self, meter: &Meter) -> Figures {
+        *self.figures.get_or_insert_with(|| meter.figures(&self.work.mesh))
     }
 
     /// Smoothing alternating with projection, after every step.
     fn relax(&mut self) {
+        self.figures = None;
         let topo = smooth::Topology::new(&self.work);
         self.projector.project_all(&mut self.work);
         for _ in 0..self.options.smoothing_iterations {
@@ -198,11 +225,21 @@ impl<'a> Steps<'a> {
                 self.level();
                 continue;
             }
+            let next = self.next_level_faces();
+            // Far above the bound by a cheap lower bound: a whole level is needed, no need to
+            // measure (the decision the Hausdorff distance gives, up to its sampling).
+            if let RefineTarget::MaxDeviation(d) = goal {
+                self.repair_if_due(meter);
+                if next <= cap && meter.deviation_at_least(&self.work.mesh) > WHOLE_LEVEL_FACTOR * d
+                {
+                    self.level();
+                    continue;
+                }
+            }
             let figures = self.measure(meter);
             if goal.met(&figures) {
                 return Some(false);
             }
-            let next = self.next_level_faces();
             let whole = match goal {
                 RefineTarget::MaxDeviation(d) => {
                     figures.hausdorff.is_some_and(|h| h > WHOLE_LEVEL_FACTOR * d)

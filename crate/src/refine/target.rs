@@ -136,6 +136,29 @@ impl Meter {
         Self { reference: reference.flatten() }
     }
 
+    /// Whether the figures include the Hausdorff distance.
+    pub fn measures_deviation(&self) -> bool {
+        self.reference.is_some()
+    }
+
+    /// A lower bound of the Hausdorff distance of `mesh` to the surface, from its face centres
+    /// and edge midpoints alone (where a coarse mesh is farthest); 0 when the meter does not
+    /// measure the deviation. A fraction of the cost of [`Self::figures`] on a coarse mesh,
+    /// whose samples lie far from a fine surface and search much of its tree.
+    pub fn deviation_at_least(&self, mesh: &PolyMesh) -> f64 {
+        let Some(reference) = &self.reference else { return 0.0 };
+        let p = &mesh.positions;
+        let mut points = Vec::with_capacity(3 * mesh.num_faces());
+        for face in mesh.faces() {
+            let n = face.len();
+            points.push(face.iter().map(|&v| p[v as usize]).sum::<glam::DVec3>() / n as f64);
+            for i in 0..n {
+                points.push(0.5 * (p[face[i] as usize] + p[face[(i + 1) % n] as usize]));
+            }
+        }
+        reference.farthest_of(&points)
+    }
+
     /// The figures of `mesh`.
     pub fn figures(&self, mesh: &PolyMesh) -> Figures {
         Figures {
