@@ -496,6 +496,8 @@ fn roundtrip_cli_json_and_errors() {
         "0.025",
         "--json",
         "--progress",
+        "--levels",
+        "3",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // --progress: one stderr line per stage, in order; stdout stays the JSON object alone.
@@ -533,6 +535,59 @@ fn roundtrip_cli_json_and_errors() {
     let written = squadgen::io::read_mesh_path(&out).unwrap();
     assert_eq!(written.num_faces(), 384);
     assert!(written.is_all_quad());
+    assert_eq!(j["target"], serde_json::json!({"kind": "levels", "value": 3}));
+    assert_eq!(j["reached"]["faces"], 384);
+    assert_eq!(
+        (j["reached"]["met"].as_bool(), j["reached"]["capped"].as_bool()),
+        (Some(true), Some(false))
+    );
+    // The default target (a deviation of 0.5 % of the diagonal) and the others: each reported
+    // as asked, met, the layout kept; two targets at once are an argument error.
+    let run = |extra: &[&str]| {
+        let mut a = vec!["roundtrip", input.to_str().unwrap(), "-o", out.to_str().unwrap()];
+        a.extend_from_slice(&["--chart-side", "0.025", "--json"]);
+        a.extend_from_slice(extra);
+        let o = squadgen(&a);
+        assert!(o.status.success(), "{extra:?}: {}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    for (extra, kind, value) in [
+        (&[][..], "max_deviation", 0.005),
+        (&["--max-deviation", "0.002"][..], "max_deviation", 0.002),
+        (&["--faces", "1000"][..], "faces", 1000.0),
+        // 5 % of the cube's diagonal (2·√3).
+        (&["--edge", "5%"][..], "edge_length", 0.05 * 12f64.sqrt()),
+        (&["--edge", "0.2"][..], "edge_length", 0.2),
+    ] {
+        let j = run(extra);
+        assert_eq!(j["target"]["kind"], kind, "{extra:?}");
+        assert!((j["target"]["value"].as_f64().unwrap() - value).abs() < 1e-12, "{extra:?}");
+        assert_eq!(j["reached"]["met"], true, "{extra:?}: {}", j["reached"]);
+        assert_eq!(
+            (j["output"]["charts"].as_u64(), j["output"]["irregular_vertices"].as_u64()),
+            (Some(6), Some(8))
+        );
+        if kind == "faces" {
+            let faces = j["reached"]["faces"].as_u64().unwrap();
+            assert!((900..=1100).contains(&faces), "{faces}");
+        }
+    }
+    for both in
+        [&["--faces", "100", "--max-deviation", "0.01"][..], &["--levels", "2", "--edge", "1%"]]
+    {
+        let mut a = vec!["roundtrip", input.to_str().unwrap(), "-o", out.to_str().unwrap()];
+        a.extend_from_slice(both);
+        assert_eq!(squadgen(&a).status.code(), Some(2), "{both:?}");
+    }
+    let bad_edge = squadgen(&[
+        "roundtrip",
+        input.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--edge",
+        "0%",
+    ]);
+    assert_eq!(bad_edge.status.code(), Some(2));
     // Noise runs and is reproducible; bad arguments and inputs are exit 2, never a panic.
     let noisy = |seed: &str| {
         squadgen(&[
@@ -671,6 +726,8 @@ fn extract_cli_reads_safetensors_fields() {
         out.to_str().unwrap(),
         "--json",
         "--progress",
+        "--levels",
+        "3",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // The file's mesh is used as is: no remeshing line.
@@ -691,6 +748,29 @@ fn extract_cli_reads_safetensors_fields() {
     assert_eq!(j["output"]["non_quads"], 0);
     assert!(j["output"]["hausdorff"].as_f64().unwrap() < 0.01);
     assert_eq!(squadgen::io::read_mesh_path(&out).unwrap().num_faces(), 384);
+    assert_eq!(j["target"], serde_json::json!({"kind": "levels", "value": 3}));
+    assert_eq!(j["reached"]["faces"], 384);
+    assert_eq!(j["reached"]["met"], true);
+    assert_eq!(j["reached"]["capped"], false);
+    // A face target, on the same files.
+    let o = squadgen(&[
+        "extract",
+        mesh.to_str().unwrap(),
+        "--fields",
+        fields.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--json",
+        "--faces",
+        "1000",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["target"], serde_json::json!({"kind": "faces", "value": 1000}));
+    let faces = j["reached"]["faces"].as_u64().unwrap();
+    assert!((900..=1100).contains(&faces), "{faces}");
+    assert_eq!(j["output"]["charts"], 6);
+    assert_eq!(j["output"]["irregular_vertices"], 8);
     // Fields for another mesh, an unknown extension, a quad input: exit 2 with the file named.
     let other = dir.join("other.obj");
     write_obj(&other, &cube(3).triangulated().0.to_poly());

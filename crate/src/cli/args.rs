@@ -62,6 +62,7 @@ pub const UNIT: Real = Real::closed(0.0, 1.0);
 /// Thresholds on fields in [0, 1] that must leave some values above them: [0, 1).
 pub const THRESHOLD: Real = Real::closed_open(0.0, 1.0);
 /// Learning rates: (0, 1].
+#[cfg(feature = "train")]
 pub const LEARNING_RATE: Real = Real::open_closed(0.0, 1.0);
 /// Target edges across a chart; 0 turns grading off: [0, 64].
 pub const EDGES_ACROSS: Real = Real::closed(0.0, MAX_EDGES_ACROSS);

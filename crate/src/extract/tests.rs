@@ -248,8 +248,12 @@ mod pipeline_tests {
     #[test]
     fn cube_round_trip_is_exact() {
         let stages = std::cell::RefCell::new(Vec::new());
-        let r =
-            roundtrip_reporting(&cube(4), &quick(0.0), &|s| stages.borrow_mut().push(s)).unwrap();
+        // The published three levels (the default deviation target keeps the exact six quads).
+        let mut options = quick(0.0);
+        if let Some(r) = options.extract.refine.as_mut() {
+            r.target = crate::refine::RefineTarget::Levels(3);
+        }
+        let r = roundtrip_reporting(&cube(4), &options, &|s| stages.borrow_mut().push(s)).unwrap();
         // Every stage once, in order: one part, so one round of trials, and the plain fields trace.
         let n = r.extraction.surface.num_triangles();
         assert_eq!(

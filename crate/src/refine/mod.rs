@@ -172,8 +172,8 @@ pub fn refine(
     let meter = target::Meter::new(&options.target, target.surface);
     let mut steps = steps::Steps::new(&checked, &projector, options, target, layout.mesh, work);
     let capped = match options.target {
-        RefineTarget::Levels(n) => steps.to_levels(n),
-        goal => steps.to_goal(goal, &meter, surface_diagonal(target.surface)),
+        RefineTarget::Levels(n) => steps.run_levels(n),
+        goal => steps.run_towards(goal, &meter, surface_diagonal(target.surface)),
     };
     steps.unfold();
     let figures = steps.figures(&meter);

@@ -160,7 +160,7 @@ impl<'a> Steps<'a> {
     /// Today's published refinement: `n` full levels while they fit under the cap; when the cap
     /// stopped one, the faces left go to the sheets farthest from the surface. Returns whether
     /// the cap stopped a level.
-    pub fn to_levels(&mut self, n: u32) -> bool {
+    pub fn run_levels(&mut self, n: u32) -> bool {
         let max_faces = self.options.max_faces;
         let mut capped = false;
         while self.levels < n {
@@ -187,7 +187,7 @@ impl<'a> Steps<'a> {
 
     /// Steps towards `goal` (not a `Levels` target), measured by `meter`; `diagonal` is the
     /// surface's. Returns whether the cap stopped the refinement before the goal was met.
-    pub fn to_goal(&mut self, goal: RefineTarget, meter: &Meter, diagonal: f64) -> bool {
+    pub fn run_towards(&mut self, goal: RefineTarget, meter: &Meter, diagonal: f64) -> bool {
         let cap = self.options.max_faces;
         if let Some(capped) = self.full_levels(goal, meter) {
             return capped;
