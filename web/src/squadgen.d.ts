@@ -144,6 +144,10 @@ export interface ExtractReport {
     non_quads: number;
     hausdorff: number;
   };
+  /** The refinement target (the browser uses the default, a deviation of 0.005 diagonals). */
+  target: { kind: 'max_deviation' | 'faces' | 'edge_length' | 'levels'; value: number };
+  /** What the refinement reached, whether it met the target, whether the 20k cap stopped it. */
+  reached: { faces: number; edge_length: number; hausdorff: number; met: boolean; capped: boolean };
   seconds: { remesh: number; fields: number; cluster: number; layout: number; refine: number };
 }
 

@@ -25,9 +25,9 @@ fn extract_error(prefix: &str, e: &ExtractError) -> JsValue {
 impl Mesh {
     /// Extracts a quad mesh from this triangle mesh and the per-triangle fields in the file
     /// `fields_name` (its extension, `.npz` or `.safetensors`, picks the reader) with the bytes
-    /// `fields`, with the published QuadExtraction defaults (ring size 8, threshold 0.1, sharp
-    /// angle 150°, 3 refinement levels, 15 smoothing rounds, at most 20k faces). Errors name the
-    /// mesh or the field file, as the CLI's do.
+    /// `fields`, with `extract`'s defaults (the published ring size 8, threshold 0.1, sharp angle
+    /// 150° and 15 smoothing rounds; refinement to a Hausdorff distance of 0.5 % of the diagonal,
+    /// at most 20k faces). Errors name the mesh or the field file, as the CLI's do.
     pub fn extract(&self, fields_name: &str, fields: &[u8]) -> Result<Extracted, JsValue> {
         let name = self.name();
         let poly = self.poly();
