@@ -283,6 +283,10 @@ test('extraction from a field file agrees with `squadgen extract --json`', async
   assert.ok(Math.abs(report.output.hausdorff - expected.output.hausdorff) < 1e-9, JSON.stringify([report.output, expected.output]));
   delete expected.output.hausdorff;
   delete report.output.hausdorff;
+  // What the refinement reached carries the same distance.
+  assert.ok(Math.abs(report.reached.hausdorff - expected.reached.hausdorff) < 1e-9, JSON.stringify([report.reached, expected.reached]));
+  delete expected.reached.hausdorff;
+  delete report.reached.hausdorff;
   assert.deepEqual(report, expected);
   assert.equal(report.output.charts, 6);
   assert.equal(Number(await page.locator('[data-testid=info-panel] tr[data-key="quads"] td:last-child').textContent()), report.output.quads);

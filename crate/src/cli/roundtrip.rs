@@ -5,15 +5,16 @@
 //! Hausdorff distance with the input. The work is in `squadgen::extract::roundtrip`.
 
 use super::args;
-use super::extract::{print_seconds, StageArgs};
+use super::extract::{diagonal, print_seconds, print_target, StageArgs};
 use super::input::{read_repaired, RepairArgs};
 use super::{print_json, UserError};
 use squadgen::extract::chart_size::ChartGrading;
 use squadgen::extract::DiscretizeTarget;
 use squadgen::extract::StageSeconds;
 use squadgen::extract::{roundtrip_reporting, RoundTripOptions};
-use squadgen::extract::{InputAtOutputFaces, InputSummary, OutputSummary};
+use squadgen::extract::{InputAtOutputFaces, InputSummary, OutputSummary, ReachedSummary};
 use squadgen::io::{write_mesh_path, MeshAttributes};
+use squadgen::refine::RefineTarget;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -60,6 +61,10 @@ struct RoundTripJson {
     /// What was repaired in the input before the round trip.
     repairs: Vec<String>,
     output: OutputSummary,
+    /// The refinement target asked for (`{kind, value}`).
+    target: RefineTarget,
+    /// What the refinement reached (Hausdorff to the input, as `output`).
+    reached: ReachedSummary,
     accepted: bool,
     target_edge: f64,
     densify: u32,
@@ -80,9 +85,9 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
     };
     let grading = (args.edges_across > 0.0)
         .then(|| ChartGrading { edges_across: args.edges_across, ..ChartGrading::default() });
-    let extract = args.stages.options();
     let surface = read_repaired(&args.mesh, &args.repair)?;
     let quad = surface.mesh;
+    let extract = args.stages.options(diagonal(&quad.positions));
     let options = RoundTripOptions {
         extract,
         target,
@@ -95,10 +100,13 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
     let r = roundtrip_reporting(&quad, &options, &|stage| log.line(stage))
         .map_err(|e| UserError(format!("{}: {e}", args.mesh.display())))?;
     write_mesh_path(&args.output, &r.extraction.mesh, &MeshAttributes::default())?;
+    let (target, reached) = ReachedSummary::of(&r.extraction, &r.output);
     let out = RoundTripJson {
         input: r.input,
         repairs: surface.repairs,
         output: r.output,
+        target,
+        reached,
         accepted: r.accepted(),
         target_edge: r.target_edge,
         densify: r.densify,
@@ -136,6 +144,7 @@ pub fn run(args: &RoundTripArgs) -> Result<ExitCode, UserError> {
     println!("  faces                       {} quads, {} non-quads", o.quads, o.non_quads);
     println!("  hausdorff                   {:.6} (input bbox diagonals)", o.hausdorff);
     println!("  accepted            {}", out.accepted);
+    print_target(&out.target, &out.reached);
     print_seconds(&out.seconds);
     Ok(status)
 }
