@@ -3,7 +3,6 @@
 //! measure the repaired mesh and list the repairs on stderr and under `repairs` in `--json`;
 //! `--strict` refuses it as before; a Möbius strip is refused as non-orientable either way.
 
-use glam::DVec3;
 use squadgen::mesh::{shapes, PolyMesh};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -21,20 +20,6 @@ fn temp(name: &str) -> PathBuf {
 
 fn write(path: &Path, mesh: &PolyMesh) {
     std::fs::write(path, squadgen::io::write_obj("test.obj", mesh).unwrap()).unwrap();
-}
-
-/// `mesh` with its first face flipped and a fin: one more face on the edge of face 1's first two
-/// corners, so that edge has three faces.
-fn broken(mesh: &PolyMesh) -> PolyMesh {
-    let mut positions = mesh.positions.clone();
-    let mut faces: Vec<Vec<u32>> = mesh.faces().map(|f| f.to_vec()).collect();
-    faces[0].reverse();
-    let (a, b) = (faces[1][0], faces[1][1]);
-    let n = positions.len() as u32;
-    positions.push(DVec3::new(3.0, 3.0, 3.0));
-    positions.push(DVec3::new(3.0, 4.0, 3.0));
-    faces.push(if faces[1].len() == 4 { vec![a, b, n, n + 1] } else { vec![a, b, n] });
-    PolyMesh::from_faces(positions, faces)
 }
 
 fn json(out: &Output) -> serde_json::Value {
@@ -56,7 +41,7 @@ fn repairs(j: &serde_json::Value) -> String {
 fn quad_commands_repair_a_fin_and_a_flipped_face_and_strict_refuses() {
     let dir = temp("quad");
     let file = dir.join("cube_fin.obj");
-    write(&file, &broken(&shapes::cube(3)));
+    write(&file, &shapes::with_fin_and_flipped_face(&shapes::cube(3)));
     let f = file.to_str().unwrap();
 
     let m = squadgen(&["metrics", f, "--json"]);
@@ -93,7 +78,7 @@ fn recover_repairs_a_triangle_soup_with_a_fin() {
     let dir = temp("tri");
     let (tri, _) = shapes::cube(3).triangulated();
     let file = dir.join("cube_tri_fin.obj");
-    write(&file, &broken(&PolyMesh::from(tri)));
+    write(&file, &shapes::with_fin_and_flipped_face(&PolyMesh::from(tri)));
     let out = dir.join("quads.obj");
     let j = json(&squadgen(&[
         "recover",
@@ -109,25 +94,9 @@ fn recover_repairs_a_triangle_soup_with_a_fin() {
 
 #[test]
 fn a_moebius_strip_is_refused_as_non_orientable() {
-    let n = 8u32;
-    let mut positions = Vec::new();
-    for i in 0..n {
-        let t = std::f64::consts::TAU * i as f64 / n as f64;
-        let (c, s) = ((t / 2.0).cos() * 0.3, (t / 2.0).sin() * 0.3);
-        positions.push(DVec3::new((1.0 + c) * t.cos(), (1.0 + c) * t.sin(), s));
-        positions.push(DVec3::new((1.0 - c) * t.cos(), (1.0 - c) * t.sin(), -s));
-    }
-    let faces = (0..n).map(|i| {
-        let (a, b) = (2 * i, 2 * i + 1);
-        if i + 1 < n {
-            vec![a, b, b + 2, a + 2]
-        } else {
-            vec![a, b, 0, 1]
-        }
-    });
     let dir = temp("moebius");
     let file = dir.join("moebius.obj");
-    write(&file, &PolyMesh::from_faces(positions, faces));
+    write(&file, &shapes::moebius_strip(8));
     // Repaired by default or refused with --strict: either way it is said to be non-orientable.
     for strict in [false, true] {
         let mut args = vec!["metrics", file.to_str().unwrap()];

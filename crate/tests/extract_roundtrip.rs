@@ -736,18 +736,12 @@ fn extract_cli_reads_safetensors_fields() {
     let quad = cube(4);
     let (mesh, fields) = write_field_file(&dir, &quad, 0.08);
     let out = dir.join("quads.ply");
-    let o = squadgen(&[
-        "extract",
-        mesh.to_str().unwrap(),
-        "--fields",
-        fields.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--json",
-        "--progress",
-        "--levels",
-        "3",
-    ]);
+    let extract = |mesh: &Path, fields: &Path, extra: &[&str]| {
+        let (mesh, fields, out) =
+            (mesh.to_str().unwrap(), fields.to_str().unwrap(), out.to_str().unwrap());
+        squadgen(&[&["extract", mesh, "--fields", fields, "-o", out][..], extra].concat())
+    };
+    let o = extract(&mesh, &fields, &["--json", "--progress", "--levels", "3"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // The file's mesh is used as is: no remeshing line.
     let log = String::from_utf8_lossy(&o.stderr);
@@ -772,17 +766,7 @@ fn extract_cli_reads_safetensors_fields() {
     assert_eq!(j["reached"]["met"], true);
     assert_eq!(j["reached"]["capped"], false);
     // A face target, on the same files.
-    let o = squadgen(&[
-        "extract",
-        mesh.to_str().unwrap(),
-        "--fields",
-        fields.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--json",
-        "--faces",
-        "1000",
-    ]);
+    let o = extract(&mesh, &fields, &["--json", "--faces", "1000"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(j["target"], serde_json::json!({"kind": "faces", "value": 1000}));
@@ -793,45 +777,14 @@ fn extract_cli_reads_safetensors_fields() {
     // Fields for another mesh, an unknown extension, a quad input: exit 2 with the file named.
     let other = dir.join("other.obj");
     write_obj(&other, &cube(3).triangulated().0.to_poly());
-    let wrong = squadgen(&[
-        "extract",
-        other.to_str().unwrap(),
-        "--fields",
-        fields.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-    ]);
+    let wrong = extract(&other, &fields, &[]);
     assert_eq!(wrong.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&wrong.stderr).contains("fields.safetensors"));
     let txt = dir.join("fields.txt");
     std::fs::write(&txt, b"cdf").unwrap();
-    assert_eq!(
-        squadgen(&[
-            "extract",
-            mesh.to_str().unwrap(),
-            "--fields",
-            txt.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap()
-        ])
-        .status
-        .code(),
-        Some(2)
-    );
+    assert_eq!(extract(&mesh, &txt, &[]).status.code(), Some(2));
     let quads = dir.join("quads.obj");
     write_obj(&quads, &quad);
-    assert_eq!(
-        squadgen(&[
-            "extract",
-            quads.to_str().unwrap(),
-            "--fields",
-            fields.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap()
-        ])
-        .status
-        .code(),
-        Some(2)
-    );
+    assert_eq!(extract(&quads, &fields, &[]).status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
 }

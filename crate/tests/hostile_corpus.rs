@@ -125,20 +125,6 @@ fn obj(mesh: &PolyMesh) -> Vec<u8> {
     squadgen::io::write_obj("corpus.obj", mesh).unwrap()
 }
 
-/// `mesh` with its first face flipped and a fin (a third face on the edge of face 1's first two
-/// corners).
-fn with_fin_and_flip(mesh: &PolyMesh) -> PolyMesh {
-    let mut positions = mesh.positions.clone();
-    let mut faces: Vec<Vec<u32>> = mesh.faces().map(|f| f.to_vec()).collect();
-    faces[0].reverse();
-    let (a, b) = (faces[1][0], faces[1][1]);
-    let n = positions.len() as u32;
-    positions.push(DVec3::new(3.0, 3.0, 3.0));
-    positions.push(DVec3::new(3.0, 4.0, 3.0));
-    faces.push(if faces[1].len() == 4 { vec![a, b, n, n + 1] } else { vec![a, b, n] });
-    PolyMesh::from_faces(positions, faces)
-}
-
 /// Two cubes that touch at one corner: a pinched (non-manifold) vertex.
 fn bow_tie() -> PolyMesh {
     let a = shapes::cube(1);
@@ -160,26 +146,6 @@ fn bow_tie() -> PolyMesh {
             }
         }
     }
-    PolyMesh::from_faces(positions, faces)
-}
-
-fn moebius() -> PolyMesh {
-    let n = 8u32;
-    let mut positions = Vec::new();
-    for i in 0..n {
-        let t = std::f64::consts::TAU * i as f64 / n as f64;
-        let (c, s) = ((t / 2.0).cos() * 0.3, (t / 2.0).sin() * 0.3);
-        positions.push(DVec3::new((1.0 + c) * t.cos(), (1.0 + c) * t.sin(), s));
-        positions.push(DVec3::new((1.0 - c) * t.cos(), (1.0 - c) * t.sin(), -s));
-    }
-    let faces = (0..n).map(|i| {
-        let (a, b) = (2 * i, 2 * i + 1);
-        if i + 1 < n {
-            vec![a, b, b + 2, a + 2]
-        } else {
-            vec![a, b, 0, 1]
-        }
-    });
     PolyMesh::from_faces(positions, faces)
 }
 
@@ -304,10 +270,10 @@ fn corpus(dir: &Path) -> Vec<Case> {
     };
     let cube = shapes::cube(2);
     put("cube.obj", &obj(&cube));
-    put("fin.obj", &obj(&with_fin_and_flip(&cube)));
-    put("fin_tri.obj", &obj(&with_fin_and_flip(&triangulated(&cube))));
+    put("fin.obj", &obj(&shapes::with_fin_and_flipped_face(&cube)));
+    put("fin_tri.obj", &obj(&shapes::with_fin_and_flipped_face(&triangulated(&cube))));
     put("bow_tie.obj", &obj(&bow_tie()));
-    put("moebius.obj", &obj(&moebius()));
+    put("moebius.obj", &obj(&shapes::moebius_strip(8)));
     let mut doubled: Vec<Vec<u32>> = cube.faces().map(|f| f.to_vec()).collect();
     doubled.push(doubled[3].clone());
     put("duplicate_face.obj", &obj(&PolyMesh::from_faces(cube.positions.clone(), doubled)));

@@ -1,5 +1,6 @@
 //! Procedural quad meshes with known layouts: planar grids, subdivided cubes, an L-shaped
-//! polycube, tori, open cylinder bands, a bent tube, a helical strip and a self-crossing ribbon.
+//! polycube, tori, open cylinder bands, a bent tube, a helical strip and a self-crossing ribbon;
+//! and, for validation, a Möbius strip and a mesh with a fin and a flipped face.
 //!
 //! They are the known-answer inputs of the layout analysis (paper section 4: charts, irregular
 //! vertices, loop simplicity) and serve later stages (CDF, extraction) as test and benchmark
@@ -382,6 +383,44 @@ pub fn split_quads(mesh: &PolyMesh, rng: &mut impl rand::Rng) -> PolyMesh {
         }
     }
     out
+}
+
+/// A Möbius strip of `n` quads (at least 3), one quad wide: no orientation of its faces is
+/// consistent, so validation must call it non-orientable, not repair it.
+pub fn moebius_strip(n: u32) -> PolyMesh {
+    let n = n.max(3);
+    let mut positions = Vec::new();
+    for i in 0..n {
+        let t = TAU * i as f64 / n as f64;
+        let (c, s) = ((t / 2.0).cos() * 0.3, (t / 2.0).sin() * 0.3);
+        positions.push(DVec3::new((1.0 + c) * t.cos(), (1.0 + c) * t.sin(), s));
+        positions.push(DVec3::new((1.0 - c) * t.cos(), (1.0 - c) * t.sin(), -s));
+    }
+    let faces = (0..n).map(|i| {
+        let (a, b) = (2 * i, 2 * i + 1);
+        // The half twist: the last quad joins the strip's start flipped.
+        if i + 1 < n {
+            [a, b, b + 2, a + 2]
+        } else {
+            [a, b, 0, 1]
+        }
+    });
+    PolyMesh::from_faces(positions, faces)
+}
+
+/// `mesh` with two repairable defects, as real meshes have them: its first face flipped, and a
+/// fin (one more face on the edge of face 1's first two corners, so that edge has three faces).
+pub fn with_fin_and_flipped_face(mesh: &PolyMesh) -> PolyMesh {
+    let mut positions = mesh.positions.clone();
+    let mut faces: Vec<Vec<u32>> = mesh.faces().map(|f| f.to_vec()).collect();
+    faces[0].reverse();
+    let (a, b) = (faces[1][0], faces[1][1]);
+    let n = positions.len() as u32;
+    let far = positions.iter().copied().fold(DVec3::splat(f64::MIN), DVec3::max) + DVec3::ONE;
+    positions.push(far);
+    positions.push(far + DVec3::Y);
+    faces.push(if faces[1].len() == 4 { vec![a, b, n, n + 1] } else { vec![a, b, n] });
+    PolyMesh::from_faces(positions, faces)
 }
 
 #[cfg(test)]

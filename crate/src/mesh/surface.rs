@@ -48,7 +48,6 @@ pub fn repaired_surface(mesh: &PolyMesh) -> Result<RepairedSurface, MeshError> {
 mod tests {
     use super::*;
     use crate::mesh::shapes;
-    use glam::DVec3;
 
     #[test]
     fn a_clean_mesh_is_processed_as_read() {
@@ -60,17 +59,7 @@ mod tests {
 
     #[test]
     fn a_flipped_face_and_a_fin_are_repaired_and_reported() {
-        let cube = shapes::cube(1);
-        let mut positions = cube.positions.clone();
-        let mut faces: Vec<Vec<u32>> = cube.faces().map(|f| f.to_vec()).collect();
-        faces[0].reverse();
-        // A fin: a third quad on the edge of face 1's first two corners.
-        let (a, b) = (faces[1][0], faces[1][1]);
-        let n = positions.len() as u32;
-        positions.push(DVec3::new(5.0, 5.0, 5.0));
-        positions.push(DVec3::new(5.0, 6.0, 5.0));
-        faces.push(vec![a, b, n, n + 1]);
-        let broken = PolyMesh::from_faces(positions, faces);
+        let broken = shapes::with_fin_and_flipped_face(&shapes::cube(1));
         let r = repaired_surface(&broken).unwrap();
         let text = r.repairs.join("\n");
         assert!(text.contains("non-manifold edges"), "{text}");
@@ -81,27 +70,7 @@ mod tests {
 
     #[test]
     fn a_moebius_strip_is_an_error_not_a_repair() {
-        let n = 8;
-        let mut positions = Vec::new();
-        for i in 0..n {
-            let t = std::f64::consts::TAU * i as f64 / n as f64;
-            let (c, s) = ((t / 2.0).cos() * 0.3, (t / 2.0).sin() * 0.3);
-            let r = 1.0 + c;
-            positions.push(DVec3::new(r * t.cos(), r * t.sin(), s));
-            let r = 1.0 - c;
-            positions.push(DVec3::new(r * t.cos(), r * t.sin(), -s));
-        }
-        let faces: Vec<Vec<u32>> = (0..n as u32)
-            .map(|i| {
-                let (a, b) = (2 * i, 2 * i + 1);
-                if i + 1 < n as u32 {
-                    vec![a, b, b + 2, a + 2]
-                } else {
-                    vec![a, b, 0, 1] // the half twist: the last quad joins the strip flipped
-                }
-            })
-            .collect();
-        let strip = PolyMesh::from_faces(positions, faces);
+        let strip = shapes::moebius_strip(8);
         match repaired_surface(&strip) {
             Err(MeshError::NotOrientable { components: 1 }) => {}
             other => panic!("expected NotOrientable, got {other:?}"),

@@ -701,27 +701,7 @@ mod tests {
 
     #[test]
     fn non_orientable_strip_is_reported() {
-        // Möbius strip from 5 quads.
-        let n = 5;
-        let mut p = Vec::new();
-        for i in 0..n {
-            let t = i as f64 / n as f64 * std::f64::consts::TAU;
-            let (c, s) = ((t / 2.0).cos(), (t / 2.0).sin());
-            for w in [-0.3, 0.3] {
-                let r = 1.0 + w * c;
-                p.push(DVec3::new(r * t.cos(), r * t.sin(), w * s));
-            }
-        }
-        let mut faces = Vec::new();
-        for i in 0..n {
-            let (a, b) = (2 * i as u32, 2 * i as u32 + 1);
-            if i + 1 < n {
-                faces.push(vec![a, a + 2, b + 2, b]);
-            } else {
-                faces.push(vec![a, 1, 0, b]); // the half twist
-            }
-        }
-        let m = PolyMesh::from_faces(p, faces);
+        let m = crate::mesh::shapes::moebius_strip(5);
         let fixed = Validation::repair().check(&m).unwrap();
         assert_eq!(fixed.report.non_orientable_components, 1);
     }
