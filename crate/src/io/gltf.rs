@@ -824,9 +824,7 @@ fn decode_data_uri(rest: &str) -> Option<Vec<u8>> {
 /// folder, the folder itself, or a NUL byte. Backslashes count as separators, as Windows reads them.
 fn folder_relative(uri: &str) -> Option<String> {
     let uri = uri.replace('\\', "/");
-    let drive =
-        uri.len() >= 2 && uri.as_bytes()[0].is_ascii_alphabetic() && uri.as_bytes()[1] == b':';
-    if uri.starts_with('/') || drive || uri.contains('\0') {
+    if uri.starts_with('/') || uri.contains('\0') {
         return None;
     }
     let mut parts: Vec<&str> = Vec::new();
@@ -839,7 +837,17 @@ fn folder_relative(uri: &str) -> Option<String> {
             name => parts.push(name),
         }
     }
-    (!parts.is_empty()).then(|| parts.join("/"))
+    // A drive prefix is refused where it ends up, not only where it was written: `.//z:/x`
+    // normalises to `z:/x`, which Windows joins as an absolute path (found by fuzzing).
+    let drive = |part: &str| {
+        let b = part.as_bytes();
+        b.len() >= 2 && b[0].is_ascii_alphabetic() && b[1] == b':'
+    };
+    match parts.first() {
+        None => None,
+        Some(&first) if drive(first) => None,
+        Some(_) => Some(parts.join("/")),
+    }
 }
 
 /// `%XX` decoding of a relative URI (`my%20part.bin`); malformed escapes stay as written.
@@ -1184,6 +1192,8 @@ mod tests {
             ".",
             "a/..",
             "x\0.bin",
+            ".//z:/j//",
+            "a/../C:x.bin",
         ] {
             assert_eq!(folder_relative(uri), None, "{uri}");
         }
