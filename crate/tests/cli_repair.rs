@@ -7,6 +7,8 @@ use squadgen::mesh::{shapes, PolyMesh};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod common;
+
 fn squadgen(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_squadgen")).args(args).output().expect("run squadgen")
 }
@@ -125,4 +127,34 @@ fn a_moebius_strip_is_refused_as_non_orientable() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{err}");
     assert!(err.contains("repaired: ") && err.contains("inconsistent orientation"), "{err}");
+}
+
+/// Every shared real mesh (`MANIFEST.tsv`) is measured with repair by default, one stderr line
+/// per repair and the same lines under `repairs`; a mesh the manifest lists with non-manifold
+/// edges is repaired and said so, and `--strict` refuses it naming the file.
+#[test]
+fn every_shared_mesh_is_measured_with_its_repairs_reported() {
+    let dir = common::shared_dir().join("meshes");
+    let manifest = std::fs::read_to_string(dir.join("MANIFEST.tsv")).expect("MANIFEST.tsv");
+    let (mut meshes, mut non_manifold) = (0, 0);
+    for row in manifest.lines().skip(1) {
+        let cols: Vec<&str> = row.split('\t').collect();
+        let (file, notes) = (cols[1], cols[7]);
+        let path = dir.join(file);
+        let path = path.to_str().unwrap();
+        let out = squadgen(&["metrics", path, "--json"]);
+        let j = json(&out);
+        let lines = String::from_utf8_lossy(&out.stderr).matches("repaired: ").count();
+        assert_eq!(lines, j["repairs"].as_array().expect("repairs").len(), "{file}");
+        meshes += 1;
+        if notes.contains("nonmanifold_edges=") && !notes.contains("nonmanifold_edges=0;") {
+            non_manifold += 1;
+            assert!(repairs(&j).contains("non-manifold edges"), "{file}: {}", repairs(&j));
+            let strict = squadgen(&["metrics", path, "--strict"]);
+            let err = String::from_utf8_lossy(&strict.stderr);
+            assert_eq!(strict.status.code(), Some(2), "{file}: {err}");
+            assert!(err.contains(file) && err.contains("non-manifold"), "{err}");
+        }
+    }
+    assert!(meshes >= 30 && non_manifold >= 1, "{meshes} meshes, {non_manifold} non-manifold");
 }
