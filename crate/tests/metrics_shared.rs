@@ -58,12 +58,8 @@ fn every_b_quad_mesh_gets_metrics() {
                 c.complex.is_quad_layout(),
                 "{name}: a layout-mode chart is not a 4-sided grid"
             );
-            let cells: usize = c
-                .complex
-                .charts
-                .iter()
-                .map(|ch| ch.grid.as_ref().map_or(0, |g| g.cells.len()))
-                .sum();
+            let cells: usize =
+                c.complex.charts().map(|ch| ch.grid.map_or(0, |g| g.cells.len())).sum();
             assert_eq!(cells, c.mesh.num_faces(), "{name}: chart grids cover every face once");
         }
         println!(

@@ -132,10 +132,9 @@ pub fn charts_from_complex(
     complex: &BaseComplex,
 ) -> Result<Vec<ChartDesc>, CdfError> {
     complex
-        .charts
-        .iter()
+        .charts()
         .enumerate()
-        .map(|(c, chart)| match &chart.grid {
+        .map(|(c, chart)| match chart.grid {
             Some(g) => ChartDesc::from_chart_grid(mesh, c, g),
             None => Err(CdfError::ChartNotGrid { chart: c, faces: chart.faces.len() }),
         })

@@ -35,8 +35,8 @@ fn chart_extents(quad: &PolyMesh) -> Vec<(f64, Vec<u32>)> {
     for c in &analysis.components {
         let he = &c.halfedges;
         let pos = &c.mesh.positions;
-        for chart in &c.complex.charts {
-            let Some(grid) = &chart.grid else { continue };
+        for chart in c.complex.charts() {
+            let Some(grid) = chart.grid else { continue };
             let len = |i: usize| -> f64 {
                 grid.side(i)
                     .iter()

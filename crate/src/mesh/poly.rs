@@ -49,6 +49,12 @@ impl PolyMesh {
         faces: impl IntoIterator<Item = F>,
     ) -> Self {
         let mut mesh = Self { positions, ..Self::new() };
+        let mut faces = faces.into_iter().peekable();
+        // Room for as many faces as the iterator says, of the first face's size: exact for the
+        // large all-quad and all-triangle meshes, where doubling would leave up to half unused.
+        let (at_least, _) = faces.size_hint();
+        let sides = faces.peek().map_or(0, |f| f.as_ref().len());
+        mesh.reserve(at_least, at_least * sides);
         for face in faces {
             mesh.push_face(face.as_ref());
         }

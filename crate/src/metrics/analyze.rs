@@ -145,13 +145,7 @@ fn analyze_connected(
     let (mesh, halfedges, source_faces) = if mesh.is_all_quad() {
         (mesh, he, source_faces)
     } else {
-        let split = split_into_quads(&mesh, &he);
-        let mut src = Vec::with_capacity(split.num_faces());
-        for (f, face) in mesh.faces().enumerate() {
-            src.extend(std::iter::repeat_n(source_faces[f], face.len()));
-        }
-        let she = HalfEdgeMesh::new(&split)?;
-        (split, she, src)
+        split_component(mesh, he, &source_faces)?
     };
     let loops = LoopSet::trace(&halfedges);
     let complex = match mode {
@@ -159,6 +153,25 @@ fn analyze_connected(
         ComplexMode::Layout => BaseComplex::layout(&halfedges, &mesh.positions, &loops),
     };
     Ok(AnalyzedComponent { mesh, halfedges, source_faces, input_counts, loops, complex })
+}
+
+/// The component split into quads (section 8), with its connectivity and, per split face, its
+/// input face. The unsplit mesh and its connectivity are freed before the split's connectivity
+/// is built, so the two never take memory at once.
+fn split_component(
+    mesh: PolyMesh,
+    he: HalfEdgeMesh,
+    source_faces: &[u32],
+) -> Result<(PolyMesh, HalfEdgeMesh, Vec<u32>), LayoutError> {
+    let split = split_into_quads(&mesh, &he);
+    let mut src = Vec::with_capacity(split.num_faces());
+    for (f, face) in mesh.faces().enumerate() {
+        src.extend(std::iter::repeat_n(source_faces[f], face.len()));
+    }
+    drop(he);
+    drop(mesh);
+    let she = HalfEdgeMesh::new(&split)?;
+    Ok((split, she, src))
 }
 
 /// Splits `mesh` into edge-connected components and analyses each.

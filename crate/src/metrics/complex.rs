@@ -46,16 +46,14 @@ pub enum CutKind {
     Extra,
 }
 
-/// One chart of a base complex.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Chart {
+/// One chart of a base complex, borrowed from it ([`BaseComplex::charts`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Chart<'a> {
     /// The chart's faces, in ascending id order.
-    pub faces: Vec<FaceId>,
+    pub faces: &'a [FaceId],
     /// Layout mode: the grid structure of the chart, a disk with four sides (always, unless
-    /// the input defeats the construction). Evaluation mode builds none: it counts charts, and
-    /// a triangle mesh split into quads has about one chart per quad, whose grids took most of
-    /// the memory of its metrics. Boxed, to keep a chart without one small.
-    pub grid: Option<Box<ChartGrid>>,
+    /// the input defeats the construction). Evaluation mode builds none: it counts charts.
+    pub grid: Option<&'a ChartGrid>,
 }
 
 /// A chart that is an m × n grid of quads with four sides.
@@ -98,8 +96,15 @@ pub struct BaseComplex {
     pub face_chart: Vec<u32>,
     /// Per edge, why it is a chart boundary ([`CutKind::None`] inside a chart).
     pub edge_cut: Vec<CutKind>,
-    /// The charts; chart `c` holds the faces with `face_chart == c`.
-    pub charts: Vec<Chart>,
+    /// The faces of every chart, chart after chart, each chart's in ascending id order: chart
+    /// `c` is `chart_faces[chart_start[c]..chart_start[c + 1]]`, the faces with
+    /// `face_chart == c`. Flat rather than a list per chart: a triangle mesh split into quads
+    /// has about one chart per quad, and a list each was a fifth of its metrics' memory.
+    chart_faces: Vec<FaceId>,
+    /// Where each chart's faces start in `chart_faces`, plus the end: one more than charts.
+    chart_start: Vec<u32>,
+    /// Layout mode: per chart, its grid when it is a 4-sided disk; evaluation mode: empty.
+    grids: Vec<Option<ChartGrid>>,
 }
 
 impl BaseComplex {
@@ -143,31 +148,60 @@ impl BaseComplex {
         }
         let cut: Vec<bool> = edge_cut.iter().map(|&k| k != CutKind::None).collect();
         let (face_chart, n) = flood_fill(mesh, &cut);
-        let mut charts: Vec<Chart> =
-            (0..n).map(|_| Chart { faces: Vec::new(), grid: None }).collect();
-        for f in mesh.faces() {
-            charts[face_chart[f.idx()] as usize].faces.push(f);
+        let (chart_faces, chart_start) = faces_by_chart(&face_chart, n);
+        let mut complex =
+            Self { mode, face_chart, edge_cut, chart_faces, chart_start, grids: Vec::new() };
+        if mode == ComplexMode::Layout {
+            let mut seen = vec![false; mesh.num_halfedges()];
+            complex.grids = (0..n)
+                .map(|c| {
+                    let faces = complex.chart(c).faces;
+                    chart_grid(mesh, &cut, &complex.face_chart, c as u32, faces, &mut seen)
+                })
+                .collect();
         }
-        if mode == ComplexMode::Evaluation {
-            return Self { mode, face_chart, edge_cut, charts };
-        }
-        let mut seen = vec![false; mesh.num_halfedges()];
-        for (c, chart) in charts.iter_mut().enumerate() {
-            chart.grid = chart_grid(mesh, &cut, &face_chart, c as u32, &chart.faces, &mut seen)
-                .map(Box::new);
-        }
-        Self { mode, face_chart, edge_cut, charts }
+        complex
     }
 
     /// Number of charts (N_c).
     pub fn num_charts(&self) -> usize {
-        self.charts.len()
+        self.chart_start.len() - 1
+    }
+
+    /// Chart `c`: its faces and, in layout mode, its grid.
+    pub fn chart(&self, c: usize) -> Chart<'_> {
+        let range = self.chart_start[c] as usize..self.chart_start[c + 1] as usize;
+        Chart { faces: &self.chart_faces[range], grid: self.grids.get(c).and_then(Option::as_ref) }
+    }
+
+    /// The charts in index order.
+    pub fn charts(&self) -> impl ExactSizeIterator<Item = Chart<'_>> + '_ {
+        (0..self.num_charts()).map(|c| self.chart(c))
     }
 
     /// True when every chart is a 4-sided grid (layout mode; evaluation mode builds no grids).
     pub fn is_quad_layout(&self) -> bool {
-        self.charts.iter().all(|c| c.grid.is_some())
+        self.charts().all(|c| c.grid.is_some())
     }
+}
+
+/// The faces grouped by chart (a counting sort, so each chart's stay in ascending order) and
+/// where each chart's group starts, with the end appended.
+fn faces_by_chart(face_chart: &[u32], n: usize) -> (Vec<FaceId>, Vec<u32>) {
+    let mut start = vec![0u32; n + 1];
+    for &c in face_chart {
+        start[c as usize + 1] += 1;
+    }
+    for c in 0..n {
+        start[c + 1] += start[c];
+    }
+    let mut next = start.clone();
+    let mut faces = vec![FaceId(0); face_chart.len()];
+    for (f, &c) in face_chart.iter().enumerate() {
+        faces[next[c as usize] as usize] = FaceId(f as u32);
+        next[c as usize] += 1;
+    }
+    (faces, start)
 }
 
 fn initial_cuts(mesh: &HalfEdgeMesh, loops: &LoopSet) -> Vec<CutKind> {
@@ -533,7 +567,7 @@ mod tests {
         let (eval, layout) = complexes(&shapes::grid(5, 3));
         assert_eq!(eval.num_charts(), 1);
         assert_eq!(layout.num_charts(), 1);
-        let g = layout.charts[0].grid.as_ref().unwrap();
+        let g = layout.chart(0).grid.unwrap();
         let mut size = g.size;
         size.sort();
         assert_eq!(size, [3, 5]);
@@ -545,11 +579,11 @@ mod tests {
     fn cube_has_six_square_charts() {
         let (eval, layout) = complexes(&shapes::cube(3));
         assert_eq!(eval.num_charts(), 6);
-        assert!(eval.charts.iter().all(|c| c.grid.is_none()), "evaluation mode builds no grids");
+        assert!(eval.charts().all(|c| c.grid.is_none()), "evaluation mode builds no grids");
         assert!(!eval.is_quad_layout());
         assert_eq!(layout.num_charts(), 6, "cube edges are separatrices, no extra cut");
-        for c in &layout.charts {
-            assert_eq!(c.grid.as_ref().unwrap().size, [3, 3]);
+        for c in layout.charts() {
+            assert_eq!(c.grid.unwrap().size, [3, 3]);
         }
     }
 
@@ -560,7 +594,7 @@ mod tests {
         assert_eq!(eval.num_charts(), 1);
         assert!(!eval.is_quad_layout());
         assert_eq!(layout.num_charts(), 1);
-        let g = layout.charts[0].grid.as_ref().expect("torus cut open into one grid");
+        let g = layout.chart(0).grid.expect("torus cut open into one grid");
         let mut size = g.size;
         size.sort();
         assert_eq!(size, [12, 24]);
@@ -574,9 +608,9 @@ mod tests {
 
         let (eval, layout) = complexes(&shapes::cylinder(10, 4, 1.0, 2.0));
         assert_eq!(eval.num_charts(), 1);
-        assert!(eval.charts[0].grid.is_none());
+        assert!(eval.chart(0).grid.is_none());
         assert_eq!(layout.num_charts(), 1);
-        let g = layout.charts[0].grid.as_ref().unwrap();
+        let g = layout.chart(0).grid.unwrap();
         let mut size = g.size;
         size.sort();
         assert_eq!(size, [4, 10]);
@@ -585,8 +619,8 @@ mod tests {
     /// Corners, sides, cells and bottoms of every chart agree with each other and the mesh.
     fn assert_grids_consistent(he: &HalfEdgeMesh, bc: &BaseComplex) {
         let mut covered = vec![0u32; he.num_faces()];
-        for (c, chart) in bc.charts.iter().enumerate() {
-            let g = chart.grid.as_ref().expect("4-sided chart");
+        for (c, chart) in bc.charts().enumerate() {
+            let g = chart.grid.expect("4-sided chart");
             let [m, n] = g.size;
             assert_eq!(
                 [g.side(0).len(), g.side(1).len(), g.side(2).len(), g.side(3).len()],

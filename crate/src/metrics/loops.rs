@@ -158,6 +158,8 @@ fn trace_edge_loops(mesh: &HalfEdgeMesh, irregular: &[bool]) -> (Vec<EdgeLoop>, 
             loops.push(walker.edge_loop(mesh.edge_halfedge(e), &mut tagged, false));
         }
     }
+    // A split triangle mesh has about one loop per two faces: the doubling slack is sizeable.
+    loops.shrink_to_fit();
     let mut edge_loop_of = vec![u32::MAX; mesh.num_edges()];
     for (i, l) in loops.iter().enumerate() {
         for &h in &l.halfedges {
@@ -268,6 +270,7 @@ fn trace_face_loops(mesh: &HalfEdgeMesh) -> Vec<FaceLoop> {
         let closed = mesh.face_halfedges(first).any(|e| mesh.face(mesh.twin(e)) == Some(last));
         loops.push(FaceLoop { faces, entries, closed });
     }
+    loops.shrink_to_fit();
     loops
 }
 

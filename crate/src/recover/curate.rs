@@ -208,12 +208,12 @@ pub fn judge(comp: &RecoveredComponent, opts: &CurateOptions) -> Verdict {
             mesh.faces().map(|f| polygon_vector_area(&mesh.positions, f).length()).collect();
         let total: f64 = area.iter().sum();
         let che = &analysed.halfedges;
-        for chart in &analysed.complex.charts {
+        for chart in analysed.complex.charts() {
             let a: f64 = chart.faces.iter().map(|f| area[f.idx()]).sum();
             if a < opts.min_chart_area_share * total {
                 return Reason::SmallChart;
             }
-            if let Some(grid) = &chart.grid {
+            if let Some(grid) = chart.grid {
                 for side in (0..4).map(|i| grid.side(i)) {
                     let len: f64 = side
                         .iter()
