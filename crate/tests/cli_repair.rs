@@ -129,23 +129,28 @@ fn a_moebius_strip_is_refused_as_non_orientable() {
     assert!(err.contains("repaired: ") && err.contains("inconsistent orientation"), "{err}");
 }
 
-/// Every shared real mesh (`MANIFEST.tsv`) is measured with repair by default, one stderr line
-/// per repair and the same lines under `repairs`; a mesh the manifest lists with non-manifold
-/// edges is repaired and said so, and `--strict` refuses it naming the file.
+/// Every shared real mesh (`MANIFEST.tsv`) is measured and recovered with repair by default, one
+/// stderr line per repair and the same lines under `repairs`; a mesh the manifest lists with
+/// non-manifold edges is repaired and said so, and `--strict` refuses it naming the file.
 #[test]
 fn every_shared_mesh_is_measured_with_its_repairs_reported() {
-    let dir = common::shared_dir().join("meshes");
-    let manifest = std::fs::read_to_string(dir.join("MANIFEST.tsv")).expect("MANIFEST.tsv");
+    let meshes_dir = common::shared_dir().join("meshes");
+    let manifest = std::fs::read_to_string(meshes_dir.join("MANIFEST.tsv")).expect("MANIFEST.tsv");
+    let dir = temp("shared");
     let (mut meshes, mut non_manifold) = (0, 0);
     for row in manifest.lines().skip(1) {
         let cols: Vec<&str> = row.split('\t').collect();
         let (file, notes) = (cols[1], cols[7]);
-        let path = dir.join(file);
+        let path = meshes_dir.join(file);
         let path = path.to_str().unwrap();
         let out = squadgen(&["metrics", path, "--json"]);
         let j = json(&out);
         let lines = String::from_utf8_lossy(&out.stderr).matches("repaired: ").count();
         assert_eq!(lines, j["repairs"].as_array().expect("repairs").len(), "{file}");
+        let recovered = dir.join("recovered.obj");
+        let out = squadgen(&["recover", path, "-o", recovered.to_str().unwrap(), "--json"]);
+        let r = json(&out);
+        assert_eq!(r["repairs"], j["repairs"], "{file}: recover and metrics repair alike");
         meshes += 1;
         if notes.contains("nonmanifold_edges=") && !notes.contains("nonmanifold_edges=0;") {
             non_manifold += 1;
@@ -157,4 +162,5 @@ fn every_shared_mesh_is_measured_with_its_repairs_reported() {
         }
     }
     assert!(meshes >= 30 && non_manifold >= 1, "{meshes} meshes, {non_manifold} non-manifold");
+    std::fs::remove_dir_all(&dir).ok();
 }
