@@ -8,7 +8,10 @@
 
 use super::UserError;
 use squadgen::io::read_mesh_path;
-use squadgen::mesh::{check_has_area, repaired_surface, MeshError, PolyMesh, RepairedSurface};
+use squadgen::mesh::{
+    check_has_area, repaired_surface, MeshError, PolyMesh, RepairedSurface, Validation,
+    ValidationReport,
+};
 use std::path::Path;
 
 /// `--strict`, shared by the commands that repair their input by default.
@@ -28,12 +31,13 @@ pub fn read_repaired(path: &Path, repair: &RepairArgs) -> Result<RepairedSurface
     if repair.strict {
         // A Möbius strip is refused as not orientable, not with the stage's "inconsistently
         // oriented" edge that a flipped face also gets: the first has no repair, the second has.
-        if let Err(e @ MeshError::NotOrientable { .. }) = repaired_surface(&mesh) {
-            return Err(located(e));
+        let report = Validation::repair().check(&mesh).map(|checked| checked.report);
+        if let Ok(ValidationReport { non_orientable_components: components @ 1.., .. }) = report {
+            return Err(located(MeshError::NotOrientable { components }));
         }
         return Ok(RepairedSurface { mesh, repairs: Vec::new() });
     }
-    let surface = repaired_surface(&mesh).map_err(located)?;
+    let surface = repaired_surface(mesh).map_err(located)?;
     for line in &surface.repairs {
         eprintln!("squadgen: {}: {line}", path.display());
     }

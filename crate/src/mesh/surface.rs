@@ -31,14 +31,15 @@ pub struct ReportWithRepairs<'a, T> {
 /// duplicate faces dropped, exact duplicate vertices welded, the third and later faces on an
 /// edge dropped, pinched vertices split, faces oriented consistently. A component that no
 /// orientation makes consistent (a Möbius strip) is an error, since no repair fixes it.
-pub fn repaired_surface(mesh: &PolyMesh) -> Result<RepairedSurface, MeshError> {
-    let checked = Validation::repair().check(mesh)?;
+/// Takes the mesh, so that a clean one is processed as read without a copy.
+pub fn repaired_surface(mesh: PolyMesh) -> Result<RepairedSurface, MeshError> {
+    let checked = Validation::repair().check(&mesh)?;
     let report = &checked.report;
     if report.non_orientable_components > 0 {
         return Err(MeshError::NotOrientable { components: report.non_orientable_components });
     }
     if report.is_clean() {
-        return Ok(RepairedSurface { mesh: mesh.clone(), repairs: Vec::new() });
+        return Ok(RepairedSurface { mesh, repairs: Vec::new() });
     }
     let repairs = report.problems().into_iter().map(|p| format!("repaired: {p}")).collect();
     Ok(RepairedSurface { mesh: checked.mesh, repairs })
@@ -52,7 +53,7 @@ mod tests {
     #[test]
     fn a_clean_mesh_is_processed_as_read() {
         let cube = shapes::cube(2);
-        let r = repaired_surface(&cube).unwrap();
+        let r = repaired_surface(cube.clone()).unwrap();
         assert!(r.repairs.is_empty());
         assert_eq!(r.mesh, cube);
     }
@@ -60,7 +61,7 @@ mod tests {
     #[test]
     fn a_flipped_face_and_a_fin_are_repaired_and_reported() {
         let broken = shapes::with_fin_and_flipped_face(&shapes::cube(1));
-        let r = repaired_surface(&broken).unwrap();
+        let r = repaired_surface(broken).unwrap();
         let text = r.repairs.join("\n");
         assert!(text.contains("non-manifold edges"), "{text}");
         assert!(text.contains("inconsistent orientation"), "{text}");
@@ -71,7 +72,7 @@ mod tests {
     #[test]
     fn a_moebius_strip_is_an_error_not_a_repair() {
         let strip = shapes::moebius_strip(8);
-        match repaired_surface(&strip) {
+        match repaired_surface(strip) {
             Err(MeshError::NotOrientable { components: 1 }) => {}
             other => panic!("expected NotOrientable, got {other:?}"),
         }

@@ -36,7 +36,7 @@ impl Mesh {
     pub fn analyze_layout(&self, mode: Option<String>) -> Result<Layout, JsValue> {
         let mode = parse_mode(mode)?;
         let name = self.name();
-        let surface = repaired_surface(self.poly())
+        let surface = repaired_surface(self.poly().clone())
             .map_err(|e| js_error("MeshError", &variant_name(&e), &format!("{name}: {e}")))?;
         let analysis = analyze(&surface.mesh, mode).map_err(to_js("LayoutError"))?;
         // No reference mesh in the browser yet, so no Hausdorff distance (and no sampling cost).

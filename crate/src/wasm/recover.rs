@@ -25,7 +25,7 @@ impl Mesh {
     #[wasm_bindgen(js_name = recoverQuads)]
     pub fn recover_quads(&self) -> Result<Recovered, JsValue> {
         let name = self.name();
-        let surface = repaired_surface(self.poly())
+        let surface = repaired_surface(self.poly().clone())
             .map_err(|e| js_error("MeshError", &variant_name(&e), &format!("{name}: {e}")))?;
         let r = recover(&surface.mesh, &RecoverOptions::default())
             .map_err(|e| js_error("RecoverError", &variant_name(&e), &format!("{name}: {e}")))?;
