@@ -481,12 +481,23 @@ fn bad_input_gives_typed_errors() {
     let (n, _, m) = expect_err(mesh.export_mesh("xyz"), "export format");
     assert_eq!(n, "ArgumentError", "{m}");
     // Extraction needs a triangle mesh and a readable field file.
-    let (n, _, m) = expect_err(mesh.extract("fields.npz", b"PK"), "extract on quads");
+    let (n, _, m) = expect_err(mesh.extract("fields.npz", b"PK", None, None), "extract on quads");
     assert_eq!(n, "ExtractError", "{m}");
     assert!(m.starts_with("cube.obj: "), "{m}");
     let tris = load("tris.obj", &triangulated(&cube(1)).obj());
-    let (n, _, m) =
-        expect_err(tris.extract("fields.npz", b"not a zip"), "extract with a bad field file");
+    let (n, _, m) = expect_err(
+        tris.extract("fields.npz", b"not a zip", None, None),
+        "extract with a bad field file",
+    );
     assert_eq!(n, "ExtractError", "{m}");
     assert!(m.starts_with("fields.npz: "), "{m}");
+    // A refinement target out of range is refused before the field file is read.
+    let target = |k: &str, v: &str| (Some(k.to_owned()), Some(v.to_owned()));
+    let (kind, value) = target("faces", "0");
+    let (n, _, m) = expect_err(tris.extract("fields.npz", b"not a zip", kind, value), "faces 0");
+    assert_eq!(n, "ArgumentError", "{m}");
+    assert_eq!(m, "refinement target faces: 0 is not in 1..=10000000");
+    let (kind, value) = target("edge", "200%");
+    let (_, _, m) = expect_err(tris.extract("fields.npz", b"not a zip", kind, value), "edge");
+    assert_eq!(m, "refinement target edge: 200 is not in (0, 100]");
 }

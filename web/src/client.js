@@ -157,13 +157,15 @@ export function createClient(createWorker) {
      * mesh: `fields` is a `File` or `{ name, bytes }` of an `.npz` (the published
      * extract_mesh.npz) or `.safetensors` with the keys cdf, dcdf, offset, offsetc. Resolves
      * with a new mesh `{ meshId, report, info, render, timings }`; `report` has the keys of
-     * `squadgen extract --json`.
+     * `squadgen extract --json`. `target` is the refinement target, as the CLI's flags:
+     * `{ faces: 5000 }`, `{ edge: 0.05 }` or `{ edge: '1%' }`, `{ maxDeviation: 0.002 }`,
+     * `{ levels: 3 }`; without it, a Hausdorff distance of 0.5 % of the diagonal.
      */
-    async extract(meshId, fields, { onProgress } = {}) {
+    async extract(meshId, fields, { target, onProgress } = {}) {
       const name = fields.name;
       // Copied, so the caller's bytes stay usable after the transfer.
       const bytes = fields instanceof Blob ? await fields.arrayBuffer() : new Uint8Array(fields.bytes).slice().buffer;
-      return request('extract', { meshId, fieldsName: name, fields: bytes }, { onProgress, transfer: [bytes] });
+      return request('extract', { meshId, fieldsName: name, fields: bytes, target }, { onProgress, transfer: [bytes] });
     },
     /**
      * Remeshing with the networks (paper §6, `squadgen remesh`): `vae` and `sit` are the
@@ -171,15 +173,16 @@ export function createClient(createWorker) {
      * (fetched once, then kept in the Cache API); `backend` is `auto` (WebGPU, else the CPU with
      * `report.notice` saying so), `wgpu` or `ndarray`; `config` is `released` or the text of a
      * reduced_config.json; `prepare` `{ samples, targetFraction }` and `options` `{ numLatents,
-     * seed, sampler, steps, taubin }` override the published settings. Resolves with a new mesh
+     * seed, sampler, steps, taubin }` override the published settings; `target` is the
+     * extraction's refinement target (as `extract`'s). Resolves with a new mesh
      * `{ meshId, report, info, render, timings, fields }` (`fields`: the extract_mesh.safetensors
      * bytes); when no layout comes out of the fields, the mesh is the remeshed surface and
      * `report.extract_error` says why.
      */
     remesh(meshId, remeshOptions) {
       // Missing checkpoints are the worker's ArgumentError.
-      const { vae, sit, backend = 'auto', config = 'released', prepare = {}, options = {}, onProgress } = remeshOptions ?? {};
-      return request('remesh', { meshId, vae, sit, backend, config, prepare, options }, { onProgress });
+      const { vae, sit, backend = 'auto', config = 'released', prepare = {}, options = {}, target, onProgress } = remeshOptions ?? {};
+      return request('remesh', { meshId, vae, sit, backend, config, prepare, options, target }, { onProgress });
     },
     /** The mesh as file bytes (`obj`, `ply`, `stl`, `off`, `gltf`, `glb`). */
     async exportMesh(meshId, format) {

@@ -49,6 +49,8 @@ const ui = {
   netsSeed: $('nets-seed'),
   netsSamples: $('nets-samples'),
   netsEdge: $('nets-edge'),
+  refineKind: $('refine-kind'),
+  refineValue: $('refine-value'),
   netsNotice: $('nets-notice'),
   downloadFields: $('download-fields'),
   remeshSection: $('remesh-section'),
@@ -280,7 +282,7 @@ async function runCdf() {
 async function runExtract() {
   const source = state.meshId;
   const fields = state.fields;
-  const result = await busy(`Extracting with ${fields.name}`, () => squadgen.extract(source, fields, { onProgress }));
+  const result = await busy(`Extracting with ${fields.name}`, () => squadgen.extract(source, fields, { target: refineTarget(), onProgress }));
   if (!result) return;
   replaceMesh(source, result, 'quads');
   const r = result.report;
@@ -296,6 +298,7 @@ async function runExtract() {
     ['N_I (irregular vertices)', o.irregular_vertices],
     ['S_l', fmt(o.s_l)],
     ['Hausdorff (bbox diagonals)', fmt(o.hausdorff, 6)],
+    targetRow(r),
     ['stages (s)', `fields ${fmt(s.fields, 3)}, cluster ${fmt(s.cluster, 3)}, layout ${fmt(s.layout, 3)}, refine ${fmt(s.refine, 3)}`],
     ['time', ms(result.timings.extract_ms)],
   ]);
@@ -306,6 +309,40 @@ async function runExtract() {
 function num(input) {
   const v = Number(input.value);
   return input.value.trim() === '' || !Number.isFinite(v) ? undefined : v;
+}
+
+/** Each refinement target's value when it is picked: the default deviation, and round figures. */
+const TARGET_DEFAULTS = { maxDeviation: 0.5, faces: 5000, edge: 1, levels: 3 };
+
+/**
+ * The refinement target the controls ask for (the JS API's `RefineTarget`; percentages of the
+ * diagonal as the CLI takes them), or undefined for the default; out-of-range values reach the
+ * wasm module, whose error says which rule they break.
+ */
+function refineTarget() {
+  const v = num(ui.refineValue);
+  if (v === undefined) return undefined;
+  switch (ui.refineKind.value) {
+    case 'maxDeviation': return { maxDeviation: v / 100 };
+    case 'edge': return { edge: `${v}%` };
+    case 'faces': return { faces: v };
+    default: return { levels: v };
+  }
+}
+
+/** The target and what the refinement reached, for a panel row. */
+function targetRow(r) {
+  const t = r.target;
+  const x = r.reached;
+  const pct = (d) => `${fmt(d * 100, 3)} %`;
+  const asked = {
+    max_deviation: `Hausdorff ≤ ${pct(t.value)}`,
+    faces: `about ${t.value} faces`,
+    edge_length: `mean edge ≤ ${fmt(t.value, 5)}`,
+    levels: `${t.value} levels`,
+  }[t.kind];
+  const verdict = t.kind === 'levels' ? '' : x.met ? ', met' : x.capped ? ', stopped at the 20k-face cap' : ', not met';
+  return ['refinement target', `${asked}: ${x.faces} faces, mean edge ${fmt(x.edge_length, 5)}, Hausdorff ${pct(x.hausdorff)}${verdict}`];
 }
 
 async function runRemesh() {
@@ -322,6 +359,7 @@ async function runRemesh() {
     config: state.config ?? 'released',
     prepare: { samples: num(ui.netsSamples), targetFraction: edge === undefined ? undefined : edge / 100 },
     options: { numLatents: num(ui.netsLatents), seed: num(ui.netsSeed), steps: num(ui.netsSteps), sampler: ui.netsSampler.value || undefined },
+    target: refineTarget(),
     onProgress,
   };
   const result = await busy('Remeshing', () => squadgen.remesh(source, request));
@@ -343,7 +381,7 @@ async function runRemesh() {
     ['velocity evaluations', r.stats.evaluations],
     ['checkpoints', `vae ${r.checkpoints.vae.from}, sit ${r.checkpoints.sit.from}`],
     ...(o
-      ? [['faces (quads / non-quads)', `${o.faces} (${o.quads} / ${o.non_quads})`], ['N_c (charts)', o.charts], ['N_I (irregular vertices)', o.irregular_vertices], ['S_l', fmt(o.s_l)]]
+      ? [['faces (quads / non-quads)', `${o.faces} (${o.quads} / ${o.non_quads})`], ['N_c (charts)', o.charts], ['N_I (irregular vertices)', o.irregular_vertices], ['S_l', fmt(o.s_l)], targetRow(r.extraction)]
       : [['extraction', r.extract_error?.message ?? 'failed']]),
     ['time', `prepare ${ms(t.prepare_ms)}, nets ${ms(t.nets_ms)}, extract ${ms(t.extract_ms)}`],
   ]);
@@ -444,6 +482,9 @@ ui.metrics.addEventListener('click', runMetrics);
 ui.recover.addEventListener('click', runRecover);
 ui.cdf.addEventListener('click', runCdf);
 ui.extract.addEventListener('click', runExtract);
+ui.refineKind.addEventListener('change', () => {
+  ui.refineValue.value = String(TARGET_DEFAULTS[ui.refineKind.value]);
+});
 ui.remesh.addEventListener('click', runRemesh);
 for (const [input, key, label, name] of [[ui.vaeInput, 'vae', ui.vaeName, 'sqvae_geomae.safetensors'], [ui.sitInput, 'sit', ui.sitName, 'sqdiffuse.safetensors']]) {
   input.addEventListener('change', () => {

@@ -148,12 +148,20 @@ export interface ExtractReport {
     non_quads: number;
     hausdorff: number;
   };
-  /** The refinement target (the browser uses the default, a deviation of 0.005 diagonals). */
+  /** The refinement target asked for (default: a deviation of 0.005 diagonals); an edge length in mesh units. */
   target: { kind: 'max_deviation' | 'faces' | 'edge_length' | 'levels'; value: number };
   /** What the refinement reached, whether it met the target, whether the 20k cap stopped it. */
   reached: { faces: number; edge_length: number; hausdorff: number; met: boolean; capped: boolean };
   seconds: { remesh: number; fields: number; cluster: number; layout: number; refine: number };
 }
+
+/**
+ * A refinement target, as the CLI's flags (one key): about this many quads (±10 %), a mean edge
+ * length in mesh units or as a percentage of the diagonal (`'1%'`), a Hausdorff bound in
+ * diagonals, or a number of midpoint levels (0: the layout itself). Every target stays under the
+ * 20k-face cap; the report's `reached.capped` says when the cap stopped it.
+ */
+export type RefineTarget = { faces: number } | { edge: number | string } | { maxDeviation: number } | { levels: number };
 
 export interface ExtractResult {
   meshId: number;
@@ -186,6 +194,8 @@ export interface RemeshOptions {
   config?: string;
   prepare?: { samples?: number; targetFraction?: number };
   options?: { numLatents?: number; seed?: number; sampler?: 'euler' | 'heun' | 'dopri5'; steps?: number; taubin?: boolean; queryChunk?: number };
+  /** The extraction's refinement target (default: a Hausdorff distance of 0.5 % of the diagonal). */
+  target?: RefineTarget;
   onProgress?: (p: Progress) => void;
 }
 
@@ -250,7 +260,7 @@ export interface SquadGenClient {
   extract(
     meshId: number,
     fields: File | { name: string; bytes: ArrayBuffer | Uint8Array },
-    options?: { onProgress?: (p: Progress) => void },
+    options?: { target?: RefineTarget; onProgress?: (p: Progress) => void },
   ): Promise<ExtractResult>;
   /** Remeshing with the networks (geometry module + nets module, WebGPU or CPU). */
   remesh(meshId: number, options: RemeshOptions): Promise<RemeshResult>;

@@ -10,8 +10,8 @@
 //                   { id, op: 'metrics', meshId, mode }
 //                   { id, op: 'recover', meshId }                      result: a new mesh
 //                   { id, op: 'cdf', meshId, repair, densify, color }  result: a new mesh
-//                   { id, op: 'extract', meshId, fieldsName, fields }  result: a new mesh
-//                   { id, op: 'remesh', meshId, vae, sit, backend, config, prepare, options }
+//                   { id, op: 'extract', meshId, fieldsName, fields, target }  result: a new mesh
+//                   { id, op: 'remesh', meshId, vae, sit, backend, config, prepare, options, target }
 //                                       result: a new mesh (the quads, or the remeshed surface
 //                                       when extraction refuses the fields) and the fields file
 //                   { id, op: 'export', meshId, format }
@@ -117,6 +117,29 @@ function derived(meshId, stage, progress, run, { vertexColors = false } = {}) {
   return [{ meshId: newId, sourceMeshId: meshId, report, info, render, timings }, transfer];
 }
 
+/** The CLI's flag names of the refinement targets, by the JS API's key (D.RefineTarget). */
+const TARGET_FLAGS = { levels: 'levels', faces: 'faces', edge: 'edge', maxDeviation: 'max-deviation' };
+
+/**
+ * A refinement target of the JS API as the wasm extraction takes it: the CLI's flag name and
+ * its value as text (the wasm side parses and range-checks both, as the CLI does); no target,
+ * the default one.
+ * @param {D.RefineTarget | null | undefined} target
+ * @returns {[string | undefined, string | undefined]}
+ */
+function targetArgs(target) {
+  if (target === undefined || target === null) return [undefined, undefined];
+  const keys = typeof target === 'object' ? Object.keys(target) : [];
+  if (keys.length !== 1 || !(keys[0] in TARGET_FLAGS)) {
+    throw new SquadGenError({
+      name: 'ArgumentError',
+      kind: 'InvalidArgument',
+      message: `a refinement target is one of { levels }, { faces }, { edge }, { maxDeviation }, not ${JSON.stringify(target)}`,
+    });
+  }
+  return [TARGET_FLAGS[keys[0]], String(target[keys[0]])];
+}
+
 /** The operations by name; each resolves with `[result, buffers to transfer]`. */
 const ops = {
   /** @returns {[D.LoadResult, ArrayBufferLike[]]} */
@@ -169,9 +192,10 @@ const ops = {
       (mesh) => mesh.cdf(Boolean(repair), densify ?? 0, color ?? undefined), { vertexColors: true });
   },
 
-  extract({ meshId, fieldsName, fields }, progress) {
+  extract({ meshId, fieldsName, fields, target }, progress) {
+    const [kind, value] = targetArgs(target);
     return derived(meshId, 'extract', progress,
-      (mesh) => mesh.extract(fieldsName, new Uint8Array(fields)));
+      (mesh) => mesh.extract(fieldsName, new Uint8Array(fields), kind, value));
   },
 
   /**
@@ -181,12 +205,13 @@ const ops = {
    * extracts the quad mesh from it. Random or untrained weights can give fields no layout comes
    * out of: then the remeshed surface is the new mesh and `report.extract_error` says why.
    * @param {{ meshId: number, vae: D.Checkpoint, sit: D.Checkpoint, backend: D.RemeshOptions['backend'], config: string,
-   *   prepare?: D.RemeshOptions['prepare'], options?: D.RemeshOptions['options'] }} request
+   *   prepare?: D.RemeshOptions['prepare'], options?: D.RemeshOptions['options'], target?: D.RefineTarget }} request
    * @param {ProgressFn} progress
    * @returns {Promise<[D.RemeshResult, ArrayBufferLike[]]>}
    */
-  async remesh({ meshId, vae, sit, backend, config, prepare = {}, options = {} }, progress) {
+  async remesh({ meshId, vae, sit, backend, config, prepare = {}, options = {}, target }, progress) {
     const e = entry(meshId);
+    const [kind, value] = targetArgs(target);
     progress('prepare', 0);
     const t0 = performance.now();
     const inputs = e.mesh.netInputs(prepare.samples ?? undefined, prepare.targetFraction ?? undefined);
@@ -209,7 +234,7 @@ const ops = {
     let extraction = null;
     let extractError = null;
     try {
-      ({ report: extraction, mesh } = takeResult(surface.extract('extract_mesh.safetensors', fieldsBytes)));
+      ({ report: extraction, mesh } = takeResult(surface.extract('extract_mesh.safetensors', fieldsBytes, kind, value)));
       surface.free();
     } catch (err) {
       extractError = errorInfo(err);

@@ -264,7 +264,26 @@ test('CDF: a typed refusal without repair, then the PLY equals `squadgen cdf --r
   await page.screenshot({ path: join(OUT, 'spot_control_mesh_cdf.png') });
 });
 
-test('extraction from a field file agrees with `squadgen extract --json`', async () => {
+/**
+ * Asserts that the page's extraction report equals `squadgen extract --json` with `flags` on the
+ * same files (in `dir`), the Hausdorff distances up to rounding (random surface samples).
+ */
+function assertSameExtraction(report, dir, flags) {
+  assertDeclared('ExtractReport', report);
+  const native = spawnSync(BIN, ['extract', 'cube_tri.obj', '--fields', 'cube_fields.safetensors', '-o', join(OUT, 'extract_native.obj'), '--json', ...flags], { cwd: dir, encoding: 'utf8' });
+  assert.equal(native.status, 0, native.stderr);
+  const expected = JSON.parse(native.stdout);
+  const got = structuredClone(report);
+  for (const r of [expected, got]) delete r.seconds;
+  for (const key of ['output', 'reached']) {
+    assert.ok(Math.abs(got[key].hausdorff - expected[key].hausdorff) < 1e-9, JSON.stringify([got[key], expected[key]]));
+    delete expected[key].hausdorff;
+    delete got[key].hausdorff;
+  }
+  assert.deepEqual(got, expected);
+}
+
+test('extraction from a field file agrees with `squadgen extract --json`, at the default target and at the ones picked', async () => {
   // A remeshed cube (web/tests/fixtures) and its layout's exact fields per triangle, as
   // crate/tests/extract_roundtrip.rs builds them: the extractor must give back the cube.
   const dir = join(WEB, 'tests/fixtures');
@@ -273,23 +292,40 @@ test('extraction from a field file agrees with `squadgen extract --json`', async
   await page.getByTestId('fields-input').setInputFiles(join(dir, 'cube_fields.safetensors'));
   assert.equal(await page.getByTestId('fields-name').textContent(), 'cube_fields.safetensors');
   const report = await runStage(page, 'run-extract', 'extracted', 180_000);
-  assertDeclared('ExtractReport', report);
-  const native = spawnSync(BIN, ['extract', 'cube_tri.obj', '--fields', 'cube_fields.safetensors', '-o', join(OUT, 'extract_native.obj'), '--json'], { cwd: dir, encoding: 'utf8' });
-  assert.equal(native.status, 0, native.stderr);
-  const expected = JSON.parse(native.stdout);
-  delete expected.seconds;
-  delete report.seconds;
-  // Hausdorff samples the surfaces at random points: equal up to rounding, not bit for bit.
-  assert.ok(Math.abs(report.output.hausdorff - expected.output.hausdorff) < 1e-9, JSON.stringify([report.output, expected.output]));
-  delete expected.output.hausdorff;
-  delete report.output.hausdorff;
-  // What the refinement reached carries the same distance.
-  assert.ok(Math.abs(report.reached.hausdorff - expected.reached.hausdorff) < 1e-9, JSON.stringify([report.reached, expected.reached]));
-  delete expected.reached.hausdorff;
-  delete report.reached.hausdorff;
-  assert.deepEqual(report, expected);
+  assertSameExtraction(report, dir, []);
+  assert.deepEqual(report.target, { kind: 'max_deviation', value: 0.005 });
   assert.equal(report.output.charts, 6);
   assert.equal(Number(await page.locator('[data-testid=info-panel] tr[data-key="quads"] td:last-child').textContent()), report.output.quads);
+  // The refinement targets of the controls are the CLI's flags; picking a kind sets its default.
+  const targetRow = page.locator('[data-testid=extract-panel] tr[data-key="refinement target"] td:last-child');
+  assert.match(await targetRow.textContent(), /^Hausdorff ≤ 0\.5 %: \d+ faces, .*, met$/);
+  await page.getByTestId('refine-kind').selectOption('faces');
+  assert.equal(await page.getByTestId('refine-value').inputValue(), '5000');
+  await page.getByTestId('refine-value').fill('600');
+  // Each extraction replaces the page's mesh with its quads: the triangles again, same fields.
+  await loadFiles(page, join(dir, 'cube_tri.obj'));
+  const faces = await runStage(page, 'run-extract', 'extracted', 180_000);
+  assertSameExtraction(faces, dir, ['--faces', '600']);
+  assert.deepEqual(faces.target, { kind: 'faces', value: 600 });
+  assert.ok(faces.reached.met && Math.abs(faces.output.faces - 600) <= 60, JSON.stringify(faces.reached));
+  assert.equal(faces.output.charts, 6);
+  assert.match(await targetRow.textContent(), /^about 600 faces: \d+ faces, .*, met$/);
+  await page.getByTestId('refine-kind').selectOption('edge');
+  await page.getByTestId('refine-value').fill('4');
+  await loadFiles(page, join(dir, 'cube_tri.obj'));
+  const edge = await runStage(page, 'run-extract', 'extracted', 180_000);
+  assertSameExtraction(edge, dir, ['--edge', '4%']);
+  assert.equal(edge.target.kind, 'edge_length');
+  assert.ok(edge.reached.met && edge.reached.edge_length <= edge.target.value, JSON.stringify(edge.reached));
+  // Out of range: the CLI's rule, as a typed error.
+  await page.getByTestId('refine-kind').selectOption('faces');
+  await page.getByTestId('refine-value').fill('0');
+  await loadFiles(page, join(dir, 'cube_tri.obj'));
+  await page.getByTestId('run-extract').click();
+  await waitForState(page, 'error');
+  assert.match(await page.getByTestId('error').textContent(), /refinement target faces: 0 is not in 1\.\.=10000000/);
+  await page.getByTestId('refine-kind').selectOption('maxDeviation');
+  assert.equal(await page.getByTestId('refine-value').inputValue(), '0.5');
   // A field file for another mesh is refused with the CLI's typed error.
   await loadFiles(page, join(SAMPLES, 'spot.obj'));
   await page.getByTestId('run-extract').click();

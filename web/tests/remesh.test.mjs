@@ -28,8 +28,14 @@ const NO_NETS = existsSync(join(DIST, 'nets/squadgen_nets_bg.wasm')) ? false : '
 const MESH = 'spot.obj';
 const VAE = 'sqvae_weights.safetensors';
 const SIT = 'sqdiffuse_weights.safetensors';
-/** The run both sides make: fixture-size networks, few samples, a coarse remesh, Euler. */
-const RUN = { latents: 64, sampler: 'euler', steps: 2, seed: 3, samples: 4000, edgePercent: 5 };
+/**
+ * The run both sides make: fixture-size networks, few samples, a coarse remesh, Euler, and a
+ * face-count refinement target. (At the default deviation target the random weights' layout
+ * of about 80 charts, 13 % from the surface, refines to the 20k-face cap: 8 s of extraction in
+ * the page, and 50-60 s beside SwiftShader, whose GPU process keeps both cores busy after a
+ * WebGPU generation.)
+ */
+const RUN = { latents: 64, sampler: 'euler', steps: 2, seed: 3, samples: 4000, edgePercent: 5, faces: 2000 };
 
 let server, context, closeBrowser, native;
 const consoleErrors = [];
@@ -44,6 +50,7 @@ before(async () => {
     'remesh', join(SAMPLES, MESH), '--vae', join(PARITY, VAE), '--sit', join(PARITY, SIT), '--config', PARITY,
     '--backend', 'ndarray', '--latents', String(RUN.latents), '--sampler', RUN.sampler, '--steps', String(RUN.steps),
     '--seed', String(RUN.seed), '--samples', String(RUN.samples), '--target-fraction', String(RUN.edgePercent / 100),
+    '--faces', String(RUN.faces),
     '-o', join(dir, 'out.obj'), '--fields-out', join(dir, 'extract_mesh.safetensors'), '--json',
   ], { encoding: 'utf8' });
   rmSync(dir, { recursive: true, force: true });
@@ -95,6 +102,8 @@ async function remesh(page, { backend, files }) {
   await page.getByTestId('nets-seed').fill(String(RUN.seed));
   await page.getByTestId('nets-samples').fill(String(RUN.samples));
   await page.getByTestId('nets-edge').fill(String(RUN.edgePercent));
+  await page.getByTestId('refine-kind').selectOption('faces');
+  await page.getByTestId('refine-value').fill(String(RUN.faces));
   const t0 = Date.now();
   const report = await runStage(page, 'run-remesh', 'remeshed', 600_000);
   const wall_s = (Date.now() - t0) / 1000;
@@ -138,7 +147,12 @@ test('one Remesh with the fixture weights (files, ndarray) gives the native fiel
     assertFieldsMatch(r.fields, native.fields, 1e-4, 'ndarray');
     // Random weights: extraction may refuse the fields, but the page and the CLI agree on that.
     assert.equal(r.extraction === null, native.extraction === null, `browser: ${JSON.stringify(r.extract_error)}, native: ${native.extract_error}`);
-    if (r.extraction) assert.equal(r.extraction.output.faces, native.extraction.output.faces);
+    if (r.extraction) {
+      assert.deepEqual(r.extraction.target, { kind: 'faces', value: RUN.faces });
+      assert.deepEqual(r.extraction.target, native.extraction.target);
+      assert.equal(r.extraction.output.faces, native.extraction.output.faces);
+      assert.match(await page.locator('[data-testid=remesh-panel] tr[data-key="refinement target"] td:last-child').textContent(), /^about 2000 faces: /);
+    }
     else assert.ok(r.extract_error.message.length > 0);
     assert.equal(await page.getByTestId('download-fields').getAttribute('class'), '');
     await page.screenshot({ path: join(OUT, 'remesh_ndarray.png') });

@@ -14,11 +14,11 @@ pub const MAX_SAMPLES: u64 = 10_000_000;
 /// Most vertex rings of the extractor's seed test; the test's cost grows with the ring's area.
 pub const MAX_RING_SIZE: u64 = 64;
 /// Most refinement levels (each multiplies the faces by four; `--max-faces` stops earlier).
-pub const MAX_LEVELS: u64 = 16;
+pub const MAX_LEVELS: u64 = squadgen::refine::MAX_LEVELS as u64;
 /// Most smoothing rounds per refinement level.
 pub const MAX_SMOOTH: u64 = 1_000;
 /// Largest `--max-faces` of the refinement: a refined mesh of this size takes a few gigabytes.
-pub const MAX_REFINED_FACES: u64 = 10_000_000;
+pub const MAX_REFINED_FACES: u64 = squadgen::refine::MAX_FACES as u64;
 /// Largest face count a mesh can have (`u32` indices), the top of `curate --min-faces`.
 pub const MAX_MESH_FACES: u64 = u32::MAX as u64;
 /// Most latent tokens of `remesh` (the context is four times as long; the published inference
@@ -103,42 +103,7 @@ impl Real {
     }
 }
 
-/// A length on the command line: in mesh units (`0.05`), or a percentage of the bounding-box
-/// diagonal (`1%`, in (0, 100]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Length {
-    /// In mesh units.
-    Absolute(f64),
-    /// Percent of the bounding-box diagonal.
-    DiagonalPercent(f64),
-}
-
-/// Percentages of a diagonal: (0, 100].
-const PERCENT: Real = Real::open_closed(0.0, 100.0);
-
-impl Length {
-    /// Parses `0.05` or `1%`: finite and positive, a percentage at most 100.
-    pub fn parse(text: &str) -> Result<Self, String> {
-        if let Some(p) = text.trim().strip_suffix('%') {
-            return Ok(Self::DiagonalPercent(PERCENT.parse(p)?));
-        }
-        let x: f64 = text.trim().parse().map_err(|_| {
-            format!("{text:?} is not a length (a number in mesh units, or a percentage of the diagonal such as 1%)")
-        })?;
-        if !(x.is_finite() && x > 0.0) {
-            return Err(format!("{text} is not a positive finite length"));
-        }
-        Ok(Self::Absolute(x))
-    }
-
-    /// The length in mesh units on a mesh whose bounding-box diagonal is `diagonal`.
-    pub fn resolve(self, diagonal: f64) -> f64 {
-        match self {
-            Self::Absolute(x) => x,
-            Self::DiagonalPercent(p) => p / 100.0 * diagonal,
-        }
-    }
-}
+pub use squadgen::refine::Length;
 
 impl std::fmt::Display for Real {
     /// Interval notation: `(0, 180]`.

@@ -41,7 +41,7 @@ mod tests;
 mod tests_target;
 mod unfold;
 
-pub use target::{Reached, RefineTarget, DEFAULT_TARGET};
+pub use target::{Length, Reached, RefineTarget, DEFAULT_TARGET, MAX_FACES, MAX_LEVELS};
 
 use crate::mesh::{PolyMesh, TriMesh};
 use glam::DVec3;

@@ -20,6 +20,52 @@ pub const FACES_TOLERANCE: f64 = 0.1;
 /// a six-chart layout are 384 quads, far from a curved input), under the 20k-face cap.
 pub const DEFAULT_TARGET: RefineTarget = RefineTarget::MaxDeviation(0.005);
 
+/// Most full midpoint levels a [`RefineTarget::Levels`] target may ask for (each multiplies the
+/// faces by four; the face cap stops earlier).
+pub const MAX_LEVELS: u32 = 16;
+
+/// Largest face count a [`RefineTarget::Faces`] target or a face cap may ask for: a refined mesh
+/// of this size takes a few gigabytes.
+pub const MAX_FACES: usize = 10_000_000;
+
+/// A length as a user gives it: in mesh units (`0.05`), or a percentage of the bounding-box
+/// diagonal (`1%`, in (0, 100]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Length {
+    /// In mesh units.
+    Absolute(f64),
+    /// Percent of the bounding-box diagonal.
+    DiagonalPercent(f64),
+}
+
+impl Length {
+    /// Parses `0.05` or `1%`: finite and positive, a percentage in (0, 100].
+    pub fn parse(text: &str) -> Result<Self, String> {
+        if let Some(p) = text.trim().strip_suffix('%') {
+            let x: f64 = p.trim().parse().map_err(|_| format!("{p:?} is not a number"))?;
+            if !(x.is_finite() && x > 0.0 && x <= 100.0) {
+                return Err(format!("{p} is not in (0, 100]"));
+            }
+            return Ok(Self::DiagonalPercent(x));
+        }
+        let x: f64 = text.trim().parse().map_err(|_| {
+            format!("{text:?} is not a length (a number in mesh units, or a percentage of the diagonal such as 1%)")
+        })?;
+        if !(x.is_finite() && x > 0.0) {
+            return Err(format!("{text} is not a positive finite length"));
+        }
+        Ok(Self::Absolute(x))
+    }
+
+    /// The length in mesh units on a mesh whose bounding-box diagonal is `diagonal`.
+    pub fn resolve(self, diagonal: f64) -> f64 {
+        match self {
+            Self::Absolute(x) => x,
+            Self::DiagonalPercent(p) => p / 100.0 * diagonal,
+        }
+    }
+}
+
 /// What refinement aims for; every target stays under [`super::RefineOptions::max_faces`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 #[serde(tag = "kind", content = "value", rename_all = "snake_case")]
@@ -38,6 +84,41 @@ pub enum RefineTarget {
 }
 
 impl RefineTarget {
+    /// The target a user names as the CLI's flags do (`levels`, `faces`, `edge`,
+    /// `max-deviation`) with its value as text: levels in 0..=[`MAX_LEVELS`], faces in
+    /// 1..=[`MAX_FACES`], an edge [`Length`] (a percentage resolved on `diagonal`, the input's
+    /// bounding-box diagonal), a deviation in (0, 1] diagonals. The error says which rule broke.
+    pub fn parse(kind: &str, value: &str, diagonal: f64) -> Result<Self, String> {
+        let count = |max: u64| -> Result<u64, String> {
+            let n: u64 =
+                value.trim().parse().map_err(|_| format!("{value:?} is not a whole number"))?;
+            let min = u64::from(kind != "levels");
+            if n < min || n > max {
+                return Err(format!("{n} is not in {min}..={max}"));
+            }
+            Ok(n)
+        };
+        let target = match kind {
+            "levels" => Self::Levels(count(u64::from(MAX_LEVELS))? as u32),
+            "faces" => Self::Faces(count(MAX_FACES as u64)? as usize),
+            "edge" => Self::EdgeLength(Length::parse(value)?.resolve(diagonal)),
+            "max-deviation" => {
+                let d: f64 =
+                    value.trim().parse().map_err(|_| format!("{value:?} is not a number"))?;
+                if !(d.is_finite() && d > 0.0 && d <= 1.0) {
+                    return Err(format!("{value} is not in (0, 1]"));
+                }
+                Self::MaxDeviation(d)
+            }
+            _ => {
+                return Err(format!(
+                    "{kind:?} is not a refinement target (levels, faces, edge, max-deviation)"
+                ))
+            }
+        };
+        Ok(target)
+    }
+
     /// Whether `faces` faces and the measured `figures` meet this target (a `Levels` target is
     /// met by the level count, which [`super::refine`] checks itself).
     pub fn met(&self, figures: &Figures) -> bool {

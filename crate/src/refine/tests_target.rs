@@ -185,3 +185,22 @@ fn the_default_target_is_the_deviation_bound() {
     let r = Case::torus().check(RefineOptions::default().target, 20_000);
     assert!(r.reached.met && r.reached.hausdorff.unwrap() <= 0.005, "{:?}", r.reached);
 }
+
+#[test]
+fn targets_parse_as_the_cli_names_them_with_their_ranges() {
+    let parse = |k: &str, v: &str| RefineTarget::parse(k, v, 2.0);
+    assert_eq!(parse("levels", "0"), Ok(RefineTarget::Levels(0)));
+    assert_eq!(parse("levels", "16"), Ok(RefineTarget::Levels(16)));
+    assert_eq!(parse("faces", " 5000 "), Ok(RefineTarget::Faces(5000)));
+    assert_eq!(parse("edge", "0.05"), Ok(RefineTarget::EdgeLength(0.05)));
+    assert_eq!(parse("edge", "1%"), Ok(RefineTarget::EdgeLength(0.02)));
+    assert_eq!(parse("max-deviation", "0.002"), Ok(RefineTarget::MaxDeviation(0.002)));
+    assert_eq!(parse("levels", "17"), Err("17 is not in 0..=16".to_owned()));
+    assert_eq!(parse("faces", "0"), Err("0 is not in 1..=10000000".to_owned()));
+    assert_eq!(parse("faces", "1.5"), Err("\"1.5\" is not a whole number".to_owned()));
+    assert_eq!(parse("edge", "101%"), Err("101 is not in (0, 100]".to_owned()));
+    assert_eq!(parse("edge", "-1"), Err("-1 is not a positive finite length".to_owned()));
+    assert_eq!(parse("max-deviation", "0"), Err("0 is not in (0, 1]".to_owned()));
+    assert_eq!(parse("max-deviation", "NaN"), Err("NaN is not in (0, 1]".to_owned()));
+    assert!(parse("hausdorff", "0.1").unwrap_err().contains("not a refinement target"));
+}

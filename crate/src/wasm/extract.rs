@@ -8,6 +8,7 @@ use super::error::{argument_error, js_error, variant_name};
 use super::mesh::{to_js_object, Mesh};
 use crate::extract::{extract_quad_mesh, ExtractError, ExtractOptions, ExtractReport, FileFields};
 use crate::io::MeshAttributes;
+use crate::refine::{RefineOptions, RefineTarget};
 use wasm_bindgen::prelude::*;
 
 /// An extracted quad mesh and its report.
@@ -26,9 +27,17 @@ impl Mesh {
     /// Extracts a quad mesh from this triangle mesh and the per-triangle fields in the file
     /// `fields_name` (its extension, `.npz` or `.safetensors`, picks the reader) with the bytes
     /// `fields`, with `extract`'s defaults (the published ring size 8, threshold 0.1, sharp angle
-    /// 150° and 15 smoothing rounds; refinement to a Hausdorff distance of 0.5 % of the diagonal,
-    /// at most 20k faces). Errors name the mesh or the field file, as the CLI's do.
-    pub fn extract(&self, fields_name: &str, fields: &[u8]) -> Result<Extracted, JsValue> {
+    /// 150° and 15 smoothing rounds, at most 20k faces). The refinement target is the CLI's:
+    /// `target_kind` `levels`, `faces`, `edge` or `max-deviation` with `target_value` as the flag
+    /// takes it (`"5000"`, `"1%"`, `"0.002"`); without one, a Hausdorff distance of 0.5 % of the
+    /// diagonal. Errors name the mesh or the field file, as the CLI's do.
+    pub fn extract(
+        &self,
+        fields_name: &str,
+        fields: &[u8],
+        target_kind: Option<String>,
+        target_value: Option<String>,
+    ) -> Result<Extracted, JsValue> {
         let name = self.name();
         let poly = self.poly();
         if !poly.is_all_triangle() {
@@ -37,6 +46,14 @@ impl Mesh {
             return Err(extract_error(&name, &e));
         }
         let (tri, _) = poly.triangulated();
+        let mut options = ExtractOptions { discretize: None, ..ExtractOptions::default() };
+        if let (Some(kind), Some(value)) = (target_kind, target_value) {
+            let diagonal = tri.bounding_box().map_or(0.0, |(lo, hi)| (hi - lo).length());
+            let target = RefineTarget::parse(&kind, &value, diagonal)
+                .map_err(|e| argument_error(&format!("refinement target {kind}: {e}")))?;
+            options.refine = (target != RefineTarget::Levels(0))
+                .then(|| RefineOptions { target, ..RefineOptions::default() });
+        }
         let file = FileFields::from_named_bytes(
             fields_name,
             fields,
@@ -44,7 +61,6 @@ impl Mesh {
             tri.num_vertices(),
         )
         .map_err(|e| extract_error(fields_name, &e))?;
-        let options = ExtractOptions { discretize: None, ..ExtractOptions::default() };
         let x = extract_quad_mesh(&tri, &file, &options).map_err(|e| extract_error(&name, &e))?;
         let report = ExtractReport::new(&tri, &x)
             .map_err(|e| js_error("LayoutError", &variant_name(&e), &format!("{name}: {e}")))?;
