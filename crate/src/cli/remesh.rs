@@ -9,11 +9,14 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use serde::Serialize;
+use squadgen::extract::Extraction;
 use squadgen::extract::{extract_quad_mesh_reporting, ExtractOptions, ExtractReport};
 use squadgen::io::{write_atomically, write_mesh_path, MeshAttributes};
+use squadgen::remesh::candidates::{CandidateSummary, MAX_CANDIDATES};
 use squadgen::remesh::generate::{generate, Models};
 use squadgen::remesh::{
-    field_safetensors, field_source, prepare, summarize_fields, FieldSummary, Frame, PrepareOptions,
+    field_safetensors, field_source, prepare, summarize_fields, FieldSummary, Frame, NetFields,
+    NetInputs, PrepareOptions,
 };
 use squadgen_nets::pipeline::GenerateOptions;
 use squadgen_nets::sampler::Sampler;
@@ -51,9 +54,15 @@ pub struct RemeshArgs {
     /// Steps of euler or heun (1 to 10 000).
     #[arg(long, default_value_t = 25, value_parser = args::count(1, MAX_STEPS))]
     steps: usize,
-    /// Noise seed (the published code uses the generation index).
+    /// Noise seed (the published code uses the generation index); candidates take this seed
+    /// and the ones after it.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Generate and extract this many candidates (seeds --seed, --seed + 1, ...) and keep the
+    /// layout with the highest S_l, ties to fewer charts (the paper keeps the best of 4; 1 to
+    /// 16).
+    #[arg(long, default_value_t = 1, value_parser = args::count(1, MAX_CANDIDATES as u64))]
+    candidates: usize,
     /// Turn off the Taubin smoothing of the initial noise (`--use_latent_smoothing 0`).
     #[arg(long)]
     no_taubin: bool,
@@ -98,10 +107,32 @@ struct Report {
     evaluations: usize,
     /// Per generated field, in the network frame.
     fields: std::collections::BTreeMap<String, FieldSummary>,
-    /// The extraction's report, or `None` when it failed (then `extract_error` says why).
+    /// The kept candidate's extraction report, or `None` when every candidate's failed (then
+    /// `extract_error` says why the kept one's did).
     extraction: Option<ExtractReport>,
     extract_error: Option<String>,
+    /// Every candidate in seed order: its S_l, N_c, N_I and faces, or its error.
+    candidates: Vec<CandidateSummary>,
+    /// Index in `candidates` of the one written (the first when none gave a layout).
+    chosen: usize,
+    /// Summed over the candidates for `generate` and `extract`.
     seconds: Seconds,
+}
+
+/// One candidate's outcome: its fields and their extraction (or why it failed).
+struct Candidate {
+    fields: NetFields,
+    stats: squadgen_nets::sampler::SolveStats,
+    extracted: Result<(Extraction, ExtractReport), String>,
+}
+
+/// What the candidate loop leaves: the kept candidate, every summary, and the seconds spent.
+struct Candidates {
+    kept: Candidate,
+    chosen: usize,
+    summaries: Vec<CandidateSummary>,
+    generate_s: f64,
+    extract_s: f64,
 }
 
 /// Runs `remesh`.
@@ -134,7 +165,6 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
     let models = Models::load(&cfg, &args.vae, &args.sit, &ctx)?;
     let load_s = t.elapsed().as_secs_f64();
 
-    let t = Instant::now();
     let options = GenerateOptions {
         num_latents: args.latents,
         seed: args.seed,
@@ -142,32 +172,23 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
         taubin: (!args.no_taubin).then(TaubinParams::default),
         ..GenerateOptions::default()
     };
-    log.line(format_args!(
-        "generating fields ({} latents, {} sampler steps)",
-        args.latents, args.steps
-    ));
-    let (fields, stats) = generate(&ctx, &models, &inputs, &options)?;
-    let generate_s = t.elapsed().as_secs_f64();
+    let extract_options = ExtractOptions { discretize: None, ..stage_options };
+    let run = Candidates::run(args, &ctx, &models, &inputs, &options, &extract_options, &log)?;
+    let (kept, stats) = (&run.kept, run.kept.stats);
     if let Some(path) = &args.fields_out {
-        let bytes =
-            field_safetensors(&inputs.frame, &fields, inputs.queries.len()).map_err(|e| at(&e))?;
+        let bytes = field_safetensors(&inputs.frame, &kept.fields, inputs.queries.len())
+            .map_err(|e| at(&e))?;
         write_atomically(path, &bytes)
             .map_err(|e| UserError(format!("{}: {e}", path.display())))?;
     }
-
-    let t = Instant::now();
-    let source = field_source(&inputs.frame, &fields, &inputs.surface).map_err(|e| at(&e))?;
-    let options = ExtractOptions { discretize: None, ..stage_options };
-    let extracted =
-        extract_quad_mesh_reporting(&inputs.surface, &source, &options, &|stage| log.line(stage));
-    let (extraction, extract_error) = match extracted {
-        Ok(x) => {
+    let (extraction, extract_error) = match &kept.extracted {
+        Ok((x, report)) => {
             write_mesh_path(&args.output, &x.mesh, &MeshAttributes::default())?;
-            (Some(ExtractReport::new(&inputs.surface, &x).map_err(|e| at(&e))?), None)
+            (Some(report.clone()), None)
         }
-        Err(e) => (None, Some(e.to_string())),
+        Err(e) => (None, Some(e.clone())),
     };
-    let extract_s = t.elapsed().as_secs_f64();
+    let (fields, generate_s, extract_s) = (&kept.fields, run.generate_s, run.extract_s);
 
     let report = Report {
         input: args.mesh.display().to_string(),
@@ -179,9 +200,11 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
         frame: inputs.frame,
         sampler: args.sampler.clone(),
         evaluations: stats.evaluations,
-        fields: summarize_fields(&fields),
+        fields: summarize_fields(fields),
         extraction,
         extract_error,
+        candidates: run.summaries,
+        chosen: run.chosen,
         seconds: Seconds {
             prepare: prepare_s,
             load: load_s,
@@ -202,6 +225,63 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
             args.mesh.display()
         ))),
         None => Ok(ExitCode::SUCCESS),
+    }
+}
+
+impl Candidates {
+    /// Generates and extracts `args.candidates` seeds from `options.seed` on, keeping only the
+    /// best so far ([`CandidateSummary::beats`]: highest S_l, then fewer charts, then the earlier
+    /// seed), so that one candidate's fields and mesh are held at a time beside it.
+    fn run(
+        args: &RemeshArgs,
+        ctx: &Ctx,
+        models: &Models,
+        inputs: &NetInputs,
+        options: &GenerateOptions,
+        extract_options: &ExtractOptions,
+        log: &super::extract::StageLog,
+    ) -> Result<Self, UserError> {
+        let at = |e: &dyn std::fmt::Display| UserError(format!("{}: {e}", args.mesh.display()));
+        let (mut generate_s, mut extract_s) = (0.0, 0.0);
+        let mut summaries: Vec<CandidateSummary> = Vec::with_capacity(args.candidates);
+        let mut kept: Option<(usize, Candidate)> = None;
+        for i in 0..args.candidates {
+            let seed = options.seed + i as u64;
+            log.line(format_args!(
+                "generating fields ({} latents, {} sampler steps, seed {seed}; candidate {} of {})",
+                args.latents,
+                args.steps,
+                i + 1,
+                args.candidates
+            ));
+            let t = Instant::now();
+            let (fields, stats) =
+                generate(ctx, models, inputs, &GenerateOptions { seed, ..options.clone() })?;
+            generate_s += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let source =
+                field_source(&inputs.frame, &fields, &inputs.surface).map_err(|e| at(&e))?;
+            let extracted =
+                extract_quad_mesh_reporting(&inputs.surface, &source, extract_options, &|stage| {
+                    log.line(stage)
+                })
+                .map_err(|e| e.to_string())
+                .and_then(|x| match ExtractReport::new(&inputs.surface, &x) {
+                    Ok(report) => Ok((x, report)),
+                    Err(e) => Err(e.to_string()),
+                });
+            extract_s += t.elapsed().as_secs_f64();
+            let summary = CandidateSummary::new(
+                seed,
+                extracted.as_ref().map(|(_, r)| r).map_err(String::clone),
+            );
+            if kept.as_ref().is_none_or(|(k, _)| summary.beats(&summaries[*k])) {
+                kept = Some((i, Candidate { fields, stats, extracted }));
+            }
+            summaries.push(summary);
+        }
+        let (chosen, kept) = kept.expect("at least one candidate (clap's range starts at 1)");
+        Ok(Self { kept, chosen, summaries, generate_s, extract_s })
     }
 }
 
@@ -228,6 +308,22 @@ fn print_text(report: &Report, output: &std::path::Path) {
         );
         println!("  charts (N_c)        {}", o.charts);
         println!("  irregular (N_I)     {}", o.irregular_vertices);
+    }
+    if report.candidates.len() > 1 {
+        for (i, c) in report.candidates.iter().enumerate() {
+            let mark = if i == report.chosen { "kept" } else { "" };
+            match (c.s_l, c.charts, c.irregular_vertices) {
+                (Some(s_l), Some(n_c), Some(n_i)) => println!(
+                    "  candidate seed {:<4} S_l {s_l:.4}  N_c {n_c}  N_I {n_i}  {mark}",
+                    c.seed
+                ),
+                _ => println!(
+                    "  candidate seed {:<4} no layout: {}",
+                    c.seed,
+                    c.error.as_deref().unwrap_or("")
+                ),
+            }
+        }
     }
     let s = &report.seconds;
     println!(

@@ -22,8 +22,10 @@
 //!    published `extract_mesh.npz` holds them, plus `invT`; [`field_safetensors`] writes them for
 //!    `squadgen extract` and the browser's `Mesh.extract`.
 //!
-//! With the `nets` feature, [`generate`] runs the networks natively on top of this.
+//! With the `nets` feature, [`generate`] runs the networks natively on top of this;
+//! [`candidates`] keeps the best of several seeds' layouts (the paper's best of four).
 
+pub mod candidates;
 #[cfg(feature = "nets")]
 pub mod generate;
 #[cfg(test)]
