@@ -29,16 +29,6 @@ fn sync<const D: usize>(t: Tensor<D>) {
     let _ = t.into_data();
 }
 
-/// FLOPs (multiply-add = 2) of one SiT velocity evaluation at `n` tokens, geometry injection cached.
-fn sit_flops(cfg: &squadgen_nets::SitConfig, n: usize) -> f64 {
-    let h = cfg.hidden() as f64;
-    let n = n as f64;
-    let per_block =
-        2.0 * n * (3.0 * h * h + h * h + 2.0 * cfg.mlp_ratio as f64 * h * h) + 4.0 * n * n * h;
-    let io = 2.0 * n * h * cfg.in_channels as f64 * 2.0;
-    cfg.depth as f64 * per_block + io
-}
-
 fn main() {
     let shared =
         std::env::var_os("SQUADGEN_SHARED").map(std::path::PathBuf::from).unwrap_or_else(|| {
@@ -123,7 +113,7 @@ fn main() {
     for n in [1024usize, 4096, 8192] {
         println!(
             "released SiT, {n} tokens: {:.2} TFLOP per velocity evaluation",
-            sit_flops(&rel, n) / 1e12
+            rel.velocity_flops(n) / 1e12
         );
     }
     // The released SiT (802M parameters, random weights): meant for a GPU (wgpu) run.
@@ -148,7 +138,7 @@ fn main() {
             let t = median_ms(5, || sync(sit.forward(x.clone(), tt.clone(), &prep).unwrap()));
             println!(
                 "| 1 evaluation | {n} | {t:.1} | {:.1} |",
-                sit_flops(&rel, n) / (t * 1e-3) / 1e12
+                rel.velocity_flops(n) / (t * 1e-3) / 1e12
             );
         }
     }

@@ -111,6 +111,19 @@ impl SitConfig {
     pub fn hidden(&self) -> usize {
         self.heads * self.head_dim
     }
+
+    /// FLOPs (multiply-add = 2) of one velocity evaluation at `n` tokens: per block 24·N·H² for
+    /// the projections and MLP (at mlp_ratio 4) plus 4·N²·H for attention, plus the input and
+    /// output projections; the per-block geometry injection (computed once per shape) is not
+    /// counted.
+    pub fn velocity_flops(&self, n: usize) -> f64 {
+        let h = self.hidden() as f64;
+        let n = n as f64;
+        let per_block =
+            2.0 * n * (3.0 * h * h + h * h + 2.0 * self.mlp_ratio as f64 * h * h) + 4.0 * n * n * h;
+        let io = 2.0 * n * h * self.in_channels as f64 * 2.0;
+        self.depth as f64 * per_block + io
+    }
 }
 
 /// A full model set: Geom-AE alone, the joint VAE, and the SiT.
