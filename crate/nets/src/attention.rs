@@ -38,7 +38,8 @@ use crate::layers::{Linear, RmsNorm};
 use crate::load::{SpecList, Weights};
 
 /// Score elements (B·h·Bq·Bk) of one block: 2^24, 64 MiB in f32, half of WebGPU's default
-/// 128 MiB storage-buffer binding limit.
+/// 128 MiB storage-buffer binding limit (lavapipe refuses 256 MiB buffers; on ndarray the speed
+/// is flat from 128×1024 to 1024×2048 blocks: crate/nets/BENCHMARKS.md).
 pub const SCORE_BLOCK: usize = 1 << 24;
 /// Keys per block when the context is longer than this.
 pub const KEY_BLOCK: usize = 2048;
