@@ -22,6 +22,7 @@ mod remesh;
 mod roundtrip;
 #[cfg(feature = "train")]
 mod train;
+mod weights;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -61,6 +62,8 @@ enum Command {
     /// Train one of the networks on dataset shards (paper §8).
     #[cfg(feature = "train")]
     Train(train::TrainArgs),
+    /// Fetch the networks' checkpoints from the Hugging Face hub into its cache.
+    Weights(weights::WeightsArgs),
 }
 
 /// A failure the user can act on: bad input or a bad argument (exit code 2).
@@ -120,6 +123,7 @@ fn run(command: Command) -> Result<ExitCode, UserError> {
         Command::Remesh(args) => remesh::run(&args),
         #[cfg(feature = "train")]
         Command::Train(args) => train::run(&args),
+        Command::Weights(args) => weights::run(&args),
     }
 }
 

@@ -1,16 +1,20 @@
-//! `squadgen remesh MESH --vae sqvae_geomae.safetensors --sit sqdiffuse.safetensors -o OUT`:
-//! the published inference (paper §6, official-architecture.md §5) from a triangle mesh to a quad
-//! mesh: preprocessing (crate::remesh), generation by the networks (squadgen_nets), the fields
-//! mapped back and written as `extract_mesh.safetensors` when asked, then extraction
-//! (crate::extract) on the remeshed surface. Argument parsing and printing only.
+//! `squadgen remesh MESH [--model compact|released] [--vae W --sit W] -o OUT`: the published
+//! inference (paper §6, official-architecture.md §5) from a triangle mesh to a quad mesh. The
+//! checkpoints come first: given by hand, or the model's own (`--model released` fetches them
+//! from the Hugging Face hub on first use, super::weights), and their headers are checked against
+//! the config (squadgen::remesh::checkpoint) before the mesh is read. Then preprocessing
+//! (crate::remesh), generation by the networks (squadgen_nets), the fields mapped back and
+//! written as `extract_mesh.safetensors` when asked, and extraction (crate::extract) on the
+//! remeshed surface. Argument parsing and printing only.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
 use serde::Serialize;
 use squadgen::extract::{extract_quad_mesh_reporting, ExtractOptions, ExtractReport};
 use squadgen::io::{write_atomically, write_mesh_path, MeshAttributes};
+use squadgen::remesh::checkpoint::{check_checkpoint, CheckpointError, Role};
 use squadgen::remesh::generate::{generate, Models};
 use squadgen::remesh::{
     field_safetensors, field_source, prepare, summarize_fields, FieldSummary, Frame, PrepareOptions,
@@ -23,6 +27,7 @@ use squadgen_nets::{BackendKind, Ctx, NetsConfig};
 use super::args::{self, MAX_LATENTS, MAX_NET_SAMPLES, MAX_STEPS};
 use super::extract::StageArgs;
 use super::input::read_surface;
+use super::weights::{self, Model, Progress};
 use super::{print_json, UserError};
 
 /// Arguments of `squadgen remesh`.
@@ -30,15 +35,22 @@ use super::{print_json, UserError};
 pub struct RemeshArgs {
     /// Triangle mesh (.obj, .ply, .stl, .off, .gltf, .glb).
     mesh: PathBuf,
-    /// The joint VAE checkpoint (Geom-AE + SQ-VAE; released: sqvae_geomae.safetensors).
+    /// The networks: `compact` (no compact model ships yet: give --vae and --sit) or `released`
+    /// (the authors' checkpoints, fetched from the Hugging Face hub on first use, as `squadgen
+    /// weights pull` does).
+    #[arg(long, value_enum, default_value = "compact")]
+    model: Model,
+    /// A joint VAE checkpoint (Geom-AE + SQ-VAE; released: sqvae_geomae.safetensors) instead of
+    /// the model's; with --sit.
+    #[arg(long, requires = "sit")]
+    vae: Option<PathBuf>,
+    /// A SiT checkpoint (released: sqdiffuse.safetensors) instead of the model's; with --vae.
+    #[arg(long, requires = "vae")]
+    sit: Option<PathBuf>,
+    /// The networks' config: `compact`, `released`, `small`, `reduced` (shared/parity), or a
+    /// reduced_config.json / its folder (default: the model's).
     #[arg(long)]
-    vae: PathBuf,
-    /// The SiT checkpoint (released: sqdiffuse.safetensors).
-    #[arg(long)]
-    sit: PathBuf,
-    /// `released`, `small`, `reduced` (shared/parity), or a reduced_config.json / its folder.
-    #[arg(long, default_value = "released")]
-    config: String,
+    config: Option<String>,
     /// Backend of the networks.
     #[arg(long, default_value = "ndarray", value_parser = ["ndarray", "wgpu"])]
     backend: String,
@@ -88,7 +100,10 @@ struct Seconds {
 #[derive(Serialize)]
 struct Report {
     input: String,
+    model: Model,
     config: String,
+    vae: String,
+    sit: String,
     backend: String,
     samples: usize,
     queries: usize,
@@ -110,6 +125,13 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
     // clap admits only Sampler::NAMES.
     let sampler = Sampler::from_name(&args.sampler, args.steps).unwrap_or_default();
     let at = |e: &dyn std::fmt::Display| UserError(format!("{}: {e}", args.mesh.display()));
+    // The config and the checkpoints are checked before the mesh is read.
+    let config = args.config.as_deref().unwrap_or(args.model.config_name());
+    let cfg = NetsConfig::resolve(config).map_err(|e| UserError(format!("--config: {e}")))?;
+    let (vae, sit) = checkpoint_paths(args)?;
+    for (path, role) in [(&vae, Role::Vae), (&sit, Role::Sit)] {
+        check_checkpoint(&cfg, path, role).map_err(|e| checkpoint_error(e, args, path, role))?;
+    }
     let poly = read_surface(&args.mesh)?;
     let (tri, _) = poly.triangulated();
     let stage_options = args.stages.options(super::extract::diagonal(&tri.positions));
@@ -127,11 +149,10 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
 
     log.line("loading the networks");
     let t = Instant::now();
-    let cfg = NetsConfig::resolve(&args.config).map_err(|e| UserError(format!("--config: {e}")))?;
     let kind: BackendKind =
         args.backend.parse().map_err(|e: squadgen_nets::NetsError| UserError(e.to_string()))?;
     let ctx = Ctx::new(squadgen_nets::device(kind).map_err(|e| UserError(e.to_string()))?);
-    let models = Models::load(&cfg, &args.vae, &args.sit, &ctx)?;
+    let models = Models::load(&cfg, &vae, &sit, &ctx)?;
     let load_s = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
@@ -171,7 +192,10 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
 
     let report = Report {
         input: args.mesh.display().to_string(),
+        model: args.model,
         config: cfg.name.clone(),
+        vae: vae.display().to_string(),
+        sit: sit.display().to_string(),
         backend: kind.to_string(),
         samples: inputs.points.len(),
         queries: inputs.queries.len(),
@@ -202,6 +226,30 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
             args.mesh.display()
         ))),
         None => Ok(ExitCode::SUCCESS),
+    }
+}
+
+/// The checkpoints given by hand, else the model's own (fetched when not in the cache).
+fn checkpoint_paths(args: &RemeshArgs) -> Result<(PathBuf, PathBuf), UserError> {
+    if let (Some(vae), Some(sit)) = (&args.vae, &args.sit) {
+        return Ok((vae.clone(), sit.clone()));
+    }
+    let progress = Progress::from_flags(args.stages.progress, args.stages.quiet);
+    let got = weights::checkpoints(args.model, &progress)?;
+    Ok((got.vae.path, got.sit.path))
+}
+
+/// A checkpoint error, with a hint when a file given for the compact default is a released one.
+fn checkpoint_error(e: CheckpointError, args: &RemeshArgs, path: &Path, role: Role) -> UserError {
+    let released = NetsConfig::released();
+    let hint = matches!(e, CheckpointError::Mismatch { .. })
+        && args.config.is_none()
+        && args.model != Model::Released
+        && check_checkpoint(&released, path, role).is_ok();
+    if hint {
+        UserError(format!("{e}\nIt is the released checkpoint: add --model released."))
+    } else {
+        UserError(e.to_string())
     }
 }
 

@@ -23,8 +23,9 @@ pub fn read_regular_file(path: &Path) -> Result<Vec<u8>, MeshIoError> {
     std::fs::read(path).map_err(|source| MeshIoError::Io { file, source })
 }
 
-/// What a path that is not a regular file is, for the error message.
-fn special_kind(meta: &std::fs::Metadata) -> &'static str {
+/// What a path that is not a regular file is (`folder`, `FIFO`, `device`, `socket` or `special
+/// file`), for error messages.
+pub fn special_kind(meta: &std::fs::Metadata) -> &'static str {
     if meta.is_dir() {
         return "folder";
     }

@@ -22,8 +22,11 @@
 //!    published `extract_mesh.npz` holds them, plus `invT`; [`field_safetensors`] writes them for
 //!    `squadgen extract` and the browser's `Mesh.extract`.
 //!
-//! With the `nets` feature, [`generate`] runs the networks natively on top of this.
+//! With the `nets` feature, [`generate`] runs the networks natively on top of this, after
+//! [`checkpoint`] has checked the checkpoint files' headers.
 
+#[cfg(all(feature = "nets", not(target_arch = "wasm32")))]
+pub mod checkpoint;
 #[cfg(feature = "nets")]
 pub mod generate;
 #[cfg(test)]
