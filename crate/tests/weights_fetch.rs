@@ -545,3 +545,28 @@ fn the_compact_default_without_checkpoints_fails_at_once() {
     );
     assert!(err.contains("--vae") && !err.contains("no-such-mesh"), "{err}");
 }
+
+#[test]
+fn an_https_endpoint_goes_through_the_tls_stack() {
+    // A server that hangs up on the TLS hello: the client must have a TLS provider (no panic,
+    // exit 70) and report the endpoint as unreachable.
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let endpoint = format!("https://127.0.0.1:{}", listener.local_addr().unwrap().port());
+    std::thread::spawn(move || {
+        for stream in listener.incoming().flatten() {
+            drop(stream);
+        }
+    });
+    let home = temp("tls");
+    let out = squadgen(
+        &["weights", "pull"],
+        &[("HF_HOME", home.to_str().unwrap()), ("HF_ENDPOINT", &endpoint)],
+    );
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains(&format!("cannot reach {endpoint}")),
+        "{}",
+        text(&out.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&home);
+}

@@ -100,12 +100,6 @@ pub fn role_specs(cfg: &NetsConfig, role: Role) -> Result<SpecList, NetsError> {
     }
 }
 
-/// Checks both checkpoints of the published inference against `cfg`, the VAE first.
-pub fn check_checkpoints(cfg: &NetsConfig, vae: &Path, sit: &Path) -> Result<(), CheckpointError> {
-    check_checkpoint(cfg, vae, Role::Vae)?;
-    check_checkpoint(cfg, sit, Role::Sit)
-}
-
 /// Checks that `path` is a regular file holding a safetensors header whose tensors are exactly
 /// those of the `role` network of `cfg`, and that the file is as long as the header says.
 pub fn check_checkpoint(cfg: &NetsConfig, path: &Path, role: Role) -> Result<(), CheckpointError> {
