@@ -11,7 +11,7 @@
 #![cfg(target_arch = "wasm32")]
 
 use serde_json::{json, Value};
-use squadgen::wasm::{load_mesh, supported_formats, version, Mesh};
+use squadgen::wasm::{best_candidate, load_mesh, supported_formats, version, Mesh};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use wasm_bindgen::{JsCast, JsValue};
 use wasm_bindgen_test::{wasm_bindgen_test, wasm_bindgen_test_configure};
@@ -500,4 +500,20 @@ fn bad_input_gives_typed_errors() {
     let (kind, value) = target("edge", "200%");
     let (_, _, m) = expect_err(tris.extract("fields.npz", b"not a zip", kind, value), "edge");
     assert_eq!(m, "refinement target edge: 200 is not in (0, 100]");
+}
+
+/// The page's best of k picks with the CLI's rule (squadgen::remesh::candidates): the highest
+/// S_l, ties to fewer charts; failed candidates only when nothing else is there.
+#[wasm_bindgen_test]
+fn best_candidate_follows_the_cli_rule() {
+    let js = |v: Value| {
+        serde::Serialize::serialize(&v, &serde_wasm_bindgen::Serializer::json_compatible()).unwrap()
+    };
+    let scored = |seed: u64, s_l: f64, charts: u64| json!({"seed": seed, "s_l": s_l, "charts": charts, "irregular_vertices": 8, "faces": 900, "error": null});
+    let failed = |seed: u64| json!({"seed": seed, "s_l": null, "charts": null, "irregular_vertices": null, "faces": null, "error": "no layout"});
+    let list = json!([failed(0), scored(1, 0.5, 30), scored(2, 0.9, 40), scored(3, 0.9, 12)]);
+    assert_eq!(best_candidate(js(list)).unwrap(), Some(3));
+    assert_eq!(best_candidate(js(json!([failed(0), failed(1)]))).unwrap(), None);
+    let (n, _, m) = expect_err(best_candidate(js(json!([{"seed": "x"}]))), "bad candidates");
+    assert_eq!(n, "ArgumentError", "{m}");
 }

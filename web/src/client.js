@@ -174,15 +174,21 @@ export function createClient(createWorker) {
      * `report.notice` saying so), `wgpu` or `ndarray`; `config` is `released` or the text of a
      * reduced_config.json; `prepare` `{ samples, targetFraction }` and `options` `{ numLatents,
      * seed, sampler, steps, taubin }` override the published settings; `target` is the
-     * extraction's refinement target (as `extract`'s). Resolves with a new mesh
+     * extraction's refinement target (as `extract`'s); `candidates` (1 to 16; the paper uses
+     * 4) generates that many seeds from `options.seed` and keeps the best S_l, listing every
+     * candidate in `report.candidates` with a `meshId` to `view`. Resolves with a new mesh
      * `{ meshId, report, info, render, timings, fields }` (`fields`: the extract_mesh.safetensors
      * bytes); when no layout comes out of the fields, the mesh is the remeshed surface and
      * `report.extract_error` says why.
      */
     remesh(meshId, remeshOptions) {
       // Missing checkpoints are the worker's ArgumentError.
-      const { vae, sit, backend = 'auto', config = 'released', prepare = {}, options = {}, target, onProgress } = remeshOptions ?? {};
-      return request('remesh', { meshId, vae, sit, backend, config, prepare, options, target }, { onProgress });
+      const { vae, sit, backend = 'auto', config = 'released', prepare = {}, options = {}, target, candidates = 1, onProgress } = remeshOptions ?? {};
+      return request('remesh', { meshId, vae, sit, backend, config, prepare, options, target, candidates }, { onProgress });
+    },
+    /** A loaded mesh's `{ meshId, info, render }` again, to show it (a Remesh candidate). */
+    view(meshId) {
+      return request('view', { meshId });
     },
     /** The mesh as file bytes (`obj`, `ply`, `stl`, `off`, `gltf`, `glb`). */
     async exportMesh(meshId, format) {
@@ -229,6 +235,7 @@ export function apiFor(defaultWorker) {
     cdf: (meshId, options) => client().cdf(meshId, options),
     extract: (meshId, fields, options) => client().extract(meshId, fields, options),
     remesh: (meshId, options) => client().remesh(meshId, options),
+    view: (meshId) => client().view(meshId),
     exportMesh: (meshId, format) => client().exportMesh(meshId, format),
     freeMesh: (meshId) => client().freeMesh(meshId),
     cancel: () => client().cancel(),

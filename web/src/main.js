@@ -55,6 +55,8 @@ const ui = {
   downloadFields: $('download-fields'),
   remeshSection: $('remesh-section'),
   remeshPanel: $('remesh-panel'),
+  remeshCandidates: $('remesh-candidates'),
+  netsCandidates: $('nets-candidates'),
   cancel: $('cancel'),
   wireframe: $('wireframe-toggle'),
   charts: $('charts-toggle'),
@@ -360,10 +362,12 @@ async function runRemesh() {
     prepare: { samples: num(ui.netsSamples), targetFraction: edge === undefined ? undefined : edge / 100 },
     options: { numLatents: num(ui.netsLatents), seed: num(ui.netsSeed), steps: num(ui.netsSteps), sampler: ui.netsSampler.value || undefined },
     target: refineTarget(),
+    candidates: num(ui.netsCandidates),
     onProgress,
   };
   const result = await busy('Remeshing', () => squadgen.remesh(source, request));
   if (!result) return;
+  freeCandidates();
   const r = result.report;
   ui.netsNotice.hidden = !r.notice;
   ui.netsNotice.textContent = r.notice ?? '';
@@ -385,6 +389,7 @@ async function runRemesh() {
       : [['extraction', r.extract_error?.message ?? 'failed']]),
     ['time', `prepare ${ms(t.prepare_ms)}, nets ${ms(t.nets_ms)}, extract ${ms(t.extract_ms)}`],
   ]);
+  showCandidates(r.candidates, r.chosen);
   showReport(
     ui.remeshSection,
     r,
@@ -392,6 +397,44 @@ async function runRemesh() {
       : `Remeshed fields on ${r.queries} triangles; no layout came out of them (${r.extract_error?.message ?? 'extraction failed'})`,
     'remeshed',
   );
+}
+
+/** The meshes of the last Remesh's candidates (freed when the next Remesh comes). */
+let candidateMeshes = [];
+
+function freeCandidates() {
+  for (const id of candidateMeshes) if (id !== state.meshId) squadgen.freeMesh(id).catch(() => {});
+  candidateMeshes = [];
+  ui.remeshCandidates.replaceChildren();
+}
+
+/**
+ * One button per candidate of a Remesh (seed, S_l, N_c, N_I, or its error); pressing one shows
+ * that candidate's layout, which downloads and later stages then take.
+ */
+function showCandidates(candidates, chosen) {
+  candidateMeshes = candidates.map((c) => c.meshId).filter((id) => id !== null);
+  if (candidates.length < 2) return;
+  const buttons = candidates.map((c, i) => {
+    const b = document.createElement('button');
+    b.dataset.testid = 'candidate';
+    b.dataset.meshId = String(c.meshId ?? '');
+    b.textContent = c.s_l === null
+      ? `seed ${c.seed}: no layout (${c.error})`
+      : `seed ${c.seed}: S_l ${fmt(c.s_l)}, N_c ${c.charts}, N_I ${c.irregular_vertices}, ${c.faces} faces${i === chosen ? ' (kept)' : ''}`;
+    b.disabled = c.meshId === null;
+    b.setAttribute('aria-pressed', String(i === chosen));
+    b.addEventListener('click', async () => {
+      const result = await busy(`Showing seed ${c.seed}`, () => squadgen.view(c.meshId));
+      if (!result) return;
+      showMesh(result);
+      for (const other of buttons) other.setAttribute('aria-pressed', String(other === b));
+      setStatus(`Showing candidate seed ${c.seed}`, 'remeshed');
+      updateControls();
+    });
+    return b;
+  });
+  ui.remeshCandidates.replaceChildren(...buttons);
 }
 
 async function runRecover() {

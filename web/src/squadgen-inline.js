@@ -25,5 +25,5 @@ export const SquadGen = api.SquadGen;
 export const createSquadGen = api.createSquadGen;
 /** Starts the shared client's worker; resolves with `{ version, formats }` when ready. */
 export const init = api.init;
-export const { loadMesh, metrics, recover, cdf, extract, remesh, exportMesh, freeMesh, cancel } = SquadGen;
+export const { loadMesh, metrics, recover, cdf, extract, remesh, view, exportMesh, freeMesh, cancel } = SquadGen;
 export default SquadGen;

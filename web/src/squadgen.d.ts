@@ -196,7 +196,20 @@ export interface RemeshOptions {
   options?: { numLatents?: number; seed?: number; sampler?: 'euler' | 'heun' | 'dopri5'; steps?: number; taubin?: boolean; queryChunk?: number };
   /** The extraction's refinement target (default: a Hausdorff distance of 0.5 % of the diagonal). */
   target?: RefineTarget;
+  /** Seeds to generate and extract (1 to 16, default 1; the paper keeps the best of 4): the highest S_l is kept, ties to fewer charts. */
+  candidates?: number;
   onProgress?: (p: Progress) => void;
+}
+
+/** One candidate of a Remesh: its seed and its layout's figures, or why no layout came out. */
+export interface RemeshCandidate {
+  seed: number;
+  s_l: number | null;
+  charts: number | null;
+  irregular_vertices: number | null;
+  faces: number | null;
+  error: string | null;
+  meshId: number | null;
 }
 
 export interface RemeshResult {
@@ -214,6 +227,10 @@ export interface RemeshResult {
     /** The extraction's report, or null when no layout came out of the fields. */
     extraction: ExtractReport | null;
     extract_error: { name: string; kind: string | null; message: string } | null;
+    /** Every candidate in seed order, as `squadgen remesh --json` lists them; `meshId` views its layout (null: none came out). */
+    candidates: RemeshCandidate[];
+    /** Index in `candidates` of the kept one (this result's mesh). */
+    chosen: number;
   };
   info: MeshInfo;
   render: RenderBuffers;
@@ -264,6 +281,8 @@ export interface SquadGenClient {
   ): Promise<ExtractResult>;
   /** Remeshing with the networks (geometry module + nets module, WebGPU or CPU). */
   remesh(meshId: number, options: RemeshOptions): Promise<RemeshResult>;
+  /** A loaded mesh's info and render buffers again (to show a Remesh candidate). */
+  view(meshId: number): Promise<LoadResult>;
   exportMesh(meshId: number, format: ExportFormat): Promise<Uint8Array<ArrayBuffer>>;
   freeMesh(meshId: number): Promise<{ meshId: number }>;
   cancel(): void;
@@ -280,6 +299,7 @@ export const recover: SquadGenClient['recover'];
 export const cdf: SquadGenClient['cdf'];
 export const extract: SquadGenClient['extract'];
 export const remesh: SquadGenClient['remesh'];
+export const view: SquadGenClient['view'];
 export const exportMesh: SquadGenClient['exportMesh'];
 export const freeMesh: SquadGenClient['freeMesh'];
 export const cancel: SquadGenClient['cancel'];

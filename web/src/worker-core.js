@@ -11,9 +11,10 @@
 //                   { id, op: 'recover', meshId }                      result: a new mesh
 //                   { id, op: 'cdf', meshId, repair, densify, color }  result: a new mesh
 //                   { id, op: 'extract', meshId, fieldsName, fields, target }  result: a new mesh
-//                   { id, op: 'remesh', meshId, vae, sit, backend, config, prepare, options, target }
+//                   { id, op: 'remesh', meshId, vae, sit, backend, config, prepare, options, target, candidates }
 //                                       result: a new mesh (the quads, or the remeshed surface
 //                                       when extraction refuses the fields) and the fields file
+//                   { id, op: 'view', meshId }                       result: its info and render buffers
 //                   { id, op: 'export', meshId, format }
 //                   { id, op: 'free', meshId }
 //   worker -> page  { type: 'ready', version, formats, build, threads, crossOriginIsolated, fallback }
@@ -204,57 +205,108 @@ const ops = {
    * module generates the fields, the geometry module maps them back into a field file and
    * extracts the quad mesh from it. Random or untrained weights can give fields no layout comes
    * out of: then the remeshed surface is the new mesh and `report.extract_error` says why.
+   * With `candidates` > 1 (paper §8: four), that many seeds (`options.seed` and the ones after
+   * it) are generated and extracted and the layout with the highest S_l is kept, by the CLI's
+   * rule (`bestCandidate`); every candidate is listed in `report.candidates` and its mesh stays
+   * loaded under its `meshId`, to be viewed (`view`).
    * @param {{ meshId: number, vae: D.Checkpoint, sit: D.Checkpoint, backend: D.RemeshOptions['backend'], config: string,
-   *   prepare?: D.RemeshOptions['prepare'], options?: D.RemeshOptions['options'], target?: D.RefineTarget }} request
+   *   prepare?: D.RemeshOptions['prepare'], options?: D.RemeshOptions['options'], target?: D.RefineTarget, candidates?: number }} request
    * @param {ProgressFn} progress
    * @returns {Promise<[D.RemeshResult, ArrayBufferLike[]]>}
    */
-  async remesh({ meshId, vae, sit, backend, config, prepare = {}, options = {}, target }, progress) {
+  async remesh({ meshId, vae, sit, backend, config, prepare = {}, options = {}, target, candidates = 1 }, progress) {
     const e = entry(meshId);
     const [kind, value] = targetArgs(target);
+    const count = Number(candidates);
+    if (!Number.isInteger(count) || count < 1 || count > 16) {
+      throw new SquadGenError({ name: 'ArgumentError', kind: 'InvalidArgument', message: `candidates: ${candidates} is not in 1..=16` });
+    }
     progress('prepare', 0);
     const t0 = performance.now();
     const inputs = e.mesh.netInputs(prepare.samples ?? undefined, prepare.targetFraction ?? undefined);
-    let fieldsBytes, summary, gen, surface, frame;
     const t1 = performance.now();
+    const runs = [];
+    /** The best candidate so far (by the CLI's rule): its index, generation and field file. */
+    let best = null;
+    let surface, frame;
+    let netsMs = 0;
+    let extractMs = 0;
     try {
       const arrays = { points: inputs.points, normals: inputs.normals, queries: inputs.queries };
-      gen = await generateFields(netsUrl, { backend, config, vae, sit, options }, arrays, progress);
-      progress('fields', 0.8);
-      fieldsBytes = inputs.fieldFile(gen.generated);
-      summary = inputs.summarizeFields(gen.generated);
       frame = inputs.frame();
       surface = inputs.surface();
+      for (let i = 0; i < count; i++) {
+        const seed = (options.seed ?? 0) + i;
+        const ta = performance.now();
+        const gen = await generateFields(netsUrl, { backend, config, vae, sit, options: { ...options, seed } }, arrays, progress);
+        progress('fields', 0.8);
+        const fields = inputs.fieldFile(gen.generated);
+        const summary = inputs.summarizeFields(gen.generated);
+        const tb = performance.now();
+        progress('extract', 0.85);
+        let extraction = null;
+        let extractError = null;
+        let mesh = null;
+        try {
+          ({ report: extraction, mesh } = takeResult(surface.extract('extract_mesh.safetensors', fields, kind, value)));
+        } catch (err) {
+          extractError = errorInfo(err);
+        }
+        netsMs += tb - ta;
+        extractMs += performance.now() - tb;
+        const candidate = {
+          seed,
+          s_l: extraction?.output.s_l ?? null,
+          charts: extraction?.output.charts ?? null,
+          irregular_vertices: extraction?.output.irregular_vertices ?? null,
+          faces: extraction?.output.faces ?? null,
+          error: extractError?.message ?? null,
+        };
+        runs.push({ candidate, mesh });
+        // Only the best so far keeps its fields: one candidate's field file at a time beside it.
+        if (!best || wasm.bestCandidate([runs[best.index].candidate, candidate]) === 1) {
+          const { backend: b, notice, checkpoints } = gen;
+          best = { index: i, extraction, extractError, summary, fields, gen: { backend: b, notice, checkpoints, count: gen.generated.count, stats: gen.generated.stats } };
+        }
+      }
     } finally {
       inputs.free();
     }
-    const t2 = performance.now();
-    progress('extract', 0.85);
-    let mesh = surface;
-    let extraction = null;
-    let extractError = null;
-    try {
-      ({ report: extraction, mesh } = takeResult(surface.extract('extract_mesh.safetensors', fieldsBytes, kind, value)));
-      surface.free();
-    } catch (err) {
-      extractError = errorInfo(err);
-    }
-    const t3 = performance.now();
-    const { meshId: newId, info, render, transfer } = newMesh(mesh);
+    const chosen = best.index;
+    const kept = runs[chosen];
+    // The kept layout (or, when no candidate gave one, the remeshed surface) is the new mesh;
+    // the other candidates' layouts stay loaded to be viewed.
+    const listed = runs.map((r, i) => ({ ...r.candidate, meshId: i !== chosen && r.mesh ? addMesh(r.mesh) : null }));
+    if (kept.mesh) surface.free();
+    const { meshId: newId, info, render, transfer } = newMesh(kept.mesh ?? surface);
+    listed[chosen].meshId = newId;
     const report = {
-      backend: gen.backend,
-      notice: gen.notice,
-      checkpoints: gen.checkpoints,
-      queries: gen.generated.count,
-      stats: gen.generated.stats,
+      backend: best.gen.backend,
+      notice: best.gen.notice,
+      checkpoints: best.gen.checkpoints,
+      queries: best.gen.count,
+      stats: best.gen.stats,
       frame: { centre: frame.centre, scale: frame.scale },
-      fields: summary,
-      extraction,
-      extract_error: extractError,
+      fields: best.summary,
+      extraction: best.extraction,
+      extract_error: best.extractError,
+      candidates: listed,
+      chosen,
     };
-    const timings = { prepare_ms: t1 - t0, nets_ms: t2 - t1, extract_ms: t3 - t2 };
-    transfer.push(fieldsBytes.buffer);
-    return [{ meshId: newId, sourceMeshId: meshId, report, info, render, timings, fields: fieldsBytes }, transfer];
+    const timings = { prepare_ms: t1 - t0, nets_ms: netsMs, extract_ms: extractMs };
+    transfer.push(best.fields.buffer);
+    return [{ meshId: newId, sourceMeshId: meshId, report, info, render, timings, fields: best.fields }, transfer];
+  },
+
+  /**
+   * The info and render buffers of a loaded mesh, to show it again (a Remesh candidate).
+   * @returns {[D.LoadResult, ArrayBufferLike[]]}
+   */
+  view({ meshId }) {
+    const { mesh } = entry(meshId);
+    const info = mesh.info();
+    const [render, transfer] = renderBuffers(mesh);
+    return [{ meshId, info, render, timings: {} }, transfer];
   },
 
   export({ meshId, format }) {

@@ -37,7 +37,21 @@ const SIT = 'sqdiffuse_weights.safetensors';
  */
 const RUN = { latents: 64, sampler: 'euler', steps: 2, seed: 3, samples: 4000, edgePercent: 5, faces: 2000 };
 
-let server, context, closeBrowser, native;
+let server, context, closeBrowser, native, nativeBestOf2;
+
+/** `squadgen remesh --json` of the run, plus `extra`, writing into `dir`. */
+function nativeRemesh(dir, extra) {
+  const r = spawnSync(NETS_BIN, [
+    'remesh', join(SAMPLES, MESH), '--vae', join(PARITY, VAE), '--sit', join(PARITY, SIT), '--config', PARITY,
+    '--backend', 'ndarray', '--latents', String(RUN.latents), '--sampler', RUN.sampler, '--steps', String(RUN.steps),
+    '--seed', String(RUN.seed), '--samples', String(RUN.samples), '--target-fraction', String(RUN.edgePercent / 100),
+    '--faces', String(RUN.faces),
+    '-o', join(dir, 'out.obj'), '--fields-out', join(dir, 'extract_mesh.safetensors'), '--json', ...extra,
+  ], { encoding: 'utf8' });
+  // Exit 2 with the report printed: the fields came out but no layout (random weights).
+  assert.ok(r.status === 0 || (r.status === 2 && r.stdout.trim()), `squadgen remesh: ${r.status}\n${r.stderr}`);
+  return JSON.parse(r.stdout);
+}
 const consoleErrors = [];
 
 before(async () => {
@@ -46,17 +60,9 @@ before(async () => {
   assert.ok(existsSync(NETS_BIN), `no native squadgen with the nets feature at ${NETS_BIN}: set SQUADGEN_NETS_BIN or run web/test.sh`);
   mkdirSync(OUT, { recursive: true });
   const dir = mkdtempSync(join(tmpdir(), 'squadgen-remesh-'));
-  const r = spawnSync(NETS_BIN, [
-    'remesh', join(SAMPLES, MESH), '--vae', join(PARITY, VAE), '--sit', join(PARITY, SIT), '--config', PARITY,
-    '--backend', 'ndarray', '--latents', String(RUN.latents), '--sampler', RUN.sampler, '--steps', String(RUN.steps),
-    '--seed', String(RUN.seed), '--samples', String(RUN.samples), '--target-fraction', String(RUN.edgePercent / 100),
-    '--faces', String(RUN.faces),
-    '-o', join(dir, 'out.obj'), '--fields-out', join(dir, 'extract_mesh.safetensors'), '--json',
-  ], { encoding: 'utf8' });
+  native = nativeRemesh(dir, []);
+  nativeBestOf2 = nativeRemesh(dir, ['--candidates', '2']);
   rmSync(dir, { recursive: true, force: true });
-  // Exit 2 with the report printed: the fields came out but no layout (random weights).
-  assert.ok(r.status === 0 || (r.status === 2 && r.stdout.trim()), `squadgen remesh: ${r.status}\n${r.stderr}`);
-  native = JSON.parse(r.stdout);
   // The URL runs fetch the checkpoints from the page's own server.
   mkdirSync(join(DIST, 'test-ckpt'), { recursive: true });
   for (const f of [VAE, SIT]) copyFileSync(join(PARITY, f), join(DIST, 'test-ckpt', f));
@@ -84,7 +90,7 @@ async function withPage(use) {
  * Loads the mesh, sets the run's settings, and runs one Remesh; resolves with the report (of the
  * declared type) and the run's wall time.
  */
-async function remesh(page, { backend, files }) {
+async function remesh(page, { backend, files, candidates = 1 }) {
   await loadFiles(page, join(SAMPLES, MESH));
   if (files) {
     await page.getByTestId('vae-input').setInputFiles(join(PARITY, VAE));
@@ -100,6 +106,7 @@ async function remesh(page, { backend, files }) {
   await page.getByTestId('nets-sampler').selectOption(RUN.sampler);
   await page.getByTestId('nets-steps').fill(String(RUN.steps));
   await page.getByTestId('nets-seed').fill(String(RUN.seed));
+  await page.getByTestId('nets-candidates').fill(String(candidates));
   await page.getByTestId('nets-samples').fill(String(RUN.samples));
   await page.getByTestId('nets-edge').fill(String(RUN.edgePercent));
   await page.getByTestId('refine-kind').selectOption('faces');
@@ -156,6 +163,32 @@ test('one Remesh with the fixture weights (files, ndarray) gives the native fiel
     else assert.ok(r.extract_error.message.length > 0);
     assert.equal(await page.getByTestId('download-fields').getAttribute('class'), '');
     await page.screenshot({ path: join(OUT, 'remesh_ndarray.png') });
+  }));
+
+test('best of two candidates (ndarray) keeps the one `squadgen remesh --candidates 2` keeps, and each one can be viewed', { skip: NO_NETS }, () =>
+  withPage(async (page) => {
+    const r = await remesh(page, { backend: 'ndarray', files: true, candidates: 2 });
+    const want = nativeBestOf2.candidates;
+    assert.deepEqual(r.candidates.map((c) => c.seed), [RUN.seed, RUN.seed + 1]);
+    assert.equal(r.chosen, nativeBestOf2.chosen);
+    r.candidates.forEach((c, i) => {
+      for (const k of ['charts', 'irregular_vertices', 'faces']) assert.equal(c[k], want[i][k], `candidate ${i} ${k}`);
+      assert.equal(c.s_l === null, want[i].s_l === null, `candidate ${i}: ${c.error} / ${want[i].error}`);
+      if (c.s_l !== null) assert.ok(Math.abs(c.s_l - want[i].s_l) < 1e-6, `candidate ${i} S_l ${c.s_l} vs ${want[i].s_l}`);
+    });
+    assertFieldsMatch(r.fields, nativeBestOf2.fields, 1e-4, 'best of 2');
+    const buttons = page.getByTestId('candidate');
+    assert.equal(await buttons.count(), 2);
+    assert.equal(await buttons.nth(r.chosen).getAttribute('aria-pressed'), 'true');
+    // The other candidate, when it has a layout, is shown on pressing its button.
+    const other = 1 - r.chosen;
+    if (r.candidates[other].meshId !== null) {
+      await buttons.nth(other).click();
+      await page.waitForFunction(() => document.querySelector('[data-testid=status]').textContent.startsWith('Showing candidate'));
+      assert.equal(await buttons.nth(other).getAttribute('aria-pressed'), 'true');
+      const faces = await page.locator('[data-testid=info-panel] tr[data-key="faces"] td:last-child').textContent();
+      assert.equal(Number(faces), r.candidates[other].faces);
+    }
   }));
 
 test('Remesh from URLs on the auto backend, then again from the Cache API', { skip: NO_NETS }, async () => {

@@ -6,7 +6,7 @@
 //! The rule lives here, with no networks in it, so that the CLI (`remesh --candidates K`) and the
 //! browser's geometry module pick alike.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::extract::ExtractReport;
 
@@ -14,7 +14,7 @@ use crate::extract::ExtractReport;
 pub const MAX_CANDIDATES: usize = 16;
 
 /// One candidate as the reports list it.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CandidateSummary {
     /// The noise seed its fields were generated with.
     pub seed: u64,

@@ -23,7 +23,7 @@ pub use self::extract::Extracted;
 pub use self::mesh::{load_mesh, Mesh};
 pub use self::metrics::Layout;
 pub use self::recover::Recovered;
-pub use self::remesh::RemeshInputs;
+pub use self::remesh::{best_candidate, RemeshInputs};
 
 /// The threaded build (`threads` feature, atomics + shared memory) exports `initThreadPool(n)`,
 /// which starts `n` Web Workers on the same module and memory and makes them rayon's global

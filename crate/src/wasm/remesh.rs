@@ -10,6 +10,7 @@ use super::error::{js_error, variant_name};
 use super::Mesh;
 use crate::io::MeshAttributes;
 use crate::mesh::PolyMesh;
+use crate::remesh::candidates::{best, CandidateSummary};
 use crate::remesh::{
     field_safetensors, prepare, summarize_fields, NetFields, NetInputs, PrepareOptions, RemeshError,
 };
@@ -155,4 +156,14 @@ fn read_fields(generated: &JsValue) -> Result<NetFields, JsValue> {
         out.insert(name, (width as usize, Float32Array::from(arr).to_vec()));
     }
     Ok(out)
+}
+
+/// Index of the candidate kept among `summaries` (an array of `{ seed, s_l, charts,
+/// irregular_vertices, faces, error }`, as `squadgen remesh --json` lists them): the highest S_l,
+/// ties to fewer charts, then the earlier one; `undefined` when none has a layout.
+#[wasm_bindgen(js_name = bestCandidate)]
+pub fn best_candidate(summaries: JsValue) -> Result<Option<usize>, JsValue> {
+    let list: Vec<CandidateSummary> = serde_wasm_bindgen::from_value(summaries)
+        .map_err(|e| super::error::argument_error(&format!("candidates: {e}")))?;
+    Ok(best(&list))
 }
