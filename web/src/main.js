@@ -39,6 +39,7 @@ const ui = {
   vaeName: $('vae-name'),
   sitName: $('sit-name'),
   vaeUrl: $('vae-url'),
+  releasedModel: $('released-model'),
   sitUrl: $('sit-url'),
   configInput: $('config-input'),
   configName: $('config-name'),
@@ -539,6 +540,20 @@ for (const [input, key, label, name] of [[ui.vaeInput, 'vae', ui.vaeName, 'sqvae
   });
 }
 for (const input of [ui.vaeUrl, ui.sitUrl]) input.addEventListener('input', updateControls);
+/** Where the authors' released checkpoints are (`squadgen weights pull` fetches the same files). */
+const RELEASED_CKPTS = 'https://huggingface.co/microsoft/SQuadGen/resolve/main/ckpts/';
+ui.releasedModel.addEventListener('click', () => {
+  ui.vaeUrl.value = `${RELEASED_CKPTS}sqvae_geomae.safetensors`;
+  ui.sitUrl.value = `${RELEASED_CKPTS}sqdiffuse.safetensors`;
+  // The URLs are used only when no file is picked, with the released config.
+  state.vae = null;
+  state.sit = null;
+  ui.vaeName.textContent = 'sqvae_geomae.safetensors: none';
+  ui.sitName.textContent = 'sqdiffuse.safetensors: none';
+  state.config = null;
+  ui.configName.textContent = 'released';
+  updateControls();
+});
 ui.configInput.addEventListener('change', async () => {
   const file = ui.configInput.files[0];
   ui.configInput.value = '';

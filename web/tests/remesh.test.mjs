@@ -237,6 +237,17 @@ test('one network layer (the transformer MLP) on WebGPU agrees with ndarray', { 
     assert.ok(r.maxRel < 1e-4, `max relative difference ${r.maxRel}`);
   }));
 
+test('the released-model button points both checkpoints at the hub and the config at released', { skip: NO_NETS }, () =>
+  withPage(async (page) => {
+    await page.getByTestId('config-input').setInputFiles(join(PARITY, 'reduced_config.json'));
+    await page.waitForFunction(() => document.querySelector('[data-testid=config-name]').textContent === 'reduced_config.json');
+    await page.getByTestId('released-model').click();
+    const hub = 'https://huggingface.co/microsoft/SQuadGen/resolve/main/ckpts/';
+    assert.equal(await page.getByTestId('vae-url').inputValue(), `${hub}sqvae_geomae.safetensors`);
+    assert.equal(await page.getByTestId('sit-url').inputValue(), `${hub}sqdiffuse.safetensors`);
+    assert.equal(await page.getByTestId('config-name').textContent(), 'released');
+  }));
+
 test('no uncaught errors in the Remesh pages', { skip: NO_NETS }, () => {
   assert.deepEqual(consoleErrors, []);
 });
