@@ -92,15 +92,8 @@ fn sphere(count: usize) -> Vec<[f32; 3]> {
 
 fn velocity_row(o: &Opts, ctx: &Ctx, sit: &Sit, n: usize) {
     let c = &sit.cfg;
-    let up = |shape: &[usize], seed: u64| ctx.upload::<3>("x", &gaussian(shape, seed)).unwrap();
-    let cond = SitCondition {
-        code: up(&[1, n, c.cond_dim], 1),
-        xyz: up(&[1, n, 3], 2),
-        normal: up(&[1, n, 3], 3),
-    };
+    let (cond, x, t) = SitCondition::random_velocity_inputs(ctx, c, n).expect("inputs");
     let prep = sit.prepare(&cond).expect("prepare");
-    let x = up(&[1, n, c.in_channels], 4);
-    let t = ctx.tensor::<1>(vec![0.3], vec![1]);
     let sync = |y: Tensor<3>| {
         let _ = y.into_data();
     };

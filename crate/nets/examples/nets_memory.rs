@@ -139,14 +139,8 @@ fn stage(o: &Opts, ctx: &Ctx) -> Box<dyn Fn() -> Vec<Tensor<3>>> {
         let c = cfg.sit;
         let sit = Sit::from_weights(Weights::random(&Sit::spec(&c).unwrap(), 3, ctx), &c, ctx)
             .expect("SiT");
-        let cond = SitCondition {
-            code: up(&[1, n, c.cond_dim], 1),
-            xyz: up(&[1, n, 3], 2),
-            normal: up(&[1, n, 3], 3),
-        };
+        let (cond, x, t) = SitCondition::random_velocity_inputs(ctx, &c, n).expect("inputs");
         let prep = sit.prepare(&cond).expect("prepare");
-        let x = up(&[1, n, c.in_channels], 4);
-        let t = ctx.tensor::<1>(vec![0.3], vec![1]);
         Box::new(move || vec![sit.forward(x.clone(), t.clone(), &prep).expect("velocity")])
     } else {
         let mut c = cfg.sqvae.latent.expect("released SQ-VAE");

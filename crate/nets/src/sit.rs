@@ -89,6 +89,27 @@ pub struct SitCondition {
     pub normal: Tensor<3>,
 }
 
+impl SitCondition {
+    /// Seeded Gaussian inputs of one velocity evaluation at `n` tokens for the network `c`
+    /// (condition, state x [1, n, in_channels], time t = 0.3): what benchmarks of random-weight
+    /// networks evaluate.
+    pub fn random_velocity_inputs(
+        ctx: &Ctx,
+        c: &SitConfig,
+        n: usize,
+    ) -> Result<(Self, Tensor<3>, Tensor<1>)> {
+        let up = |shape: &[usize], seed: u64| {
+            ctx.upload::<3>("random input", &crate::noise::gaussian(shape, seed))
+        };
+        let cond = Self {
+            code: up(&[1, n, c.cond_dim], 1)?,
+            xyz: up(&[1, n, 3], 2)?,
+            normal: up(&[1, n, 3], 3)?,
+        };
+        Ok((cond, up(&[1, n, c.in_channels], 4)?, ctx.tensor::<1>(vec![0.3], vec![1])))
+    }
+}
+
 /// Per-block injections computed once per shape (they do not depend on x or t).
 #[derive(Debug, Clone)]
 pub struct PreparedCondition {
