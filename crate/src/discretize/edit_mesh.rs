@@ -9,7 +9,16 @@ use super::{tri_normal, DiscretizeError};
 use crate::mesh::bvh::Bvh;
 use crate::mesh::{morton_order, next, prev, TriMesh, NONE};
 use glam::DVec3;
+use rayon::prelude::*;
 use std::collections::HashMap;
+
+/// Buffers the collapse checks reuse from edge to edge: a ring and two neighbour lists.
+#[derive(Default)]
+struct Scratch {
+    ring: Vec<u32>,
+    na: Vec<u32>,
+    nb: Vec<u32>,
+}
 
 /// What may move a vertex.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -233,15 +242,58 @@ impl EditMesh {
         true
     }
 
-    fn neighbours(&self, v: u32, scratch: &mut Vec<u32>) -> (Vec<u32>, bool) {
-        let boundary = self.ring(v, scratch);
-        let mut n: Vec<u32> = scratch.iter().map(|&h| self.head(h)).collect();
+    /// The neighbours of `v` into `out`, in the order of [`EditMesh::ring`] (the heads of its
+    /// outgoing half-edges, then on the boundary the far end of the incoming boundary edge), with
+    /// `ring` as scratch; whether `v` is on the boundary.
+    fn neighbours(&self, v: u32, ring: &mut Vec<u32>, out: &mut Vec<u32>) -> bool {
+        let boundary = self.ring(v, ring);
+        out.clear();
+        out.extend(ring.iter().map(|&h| self.head(h)));
         if boundary {
-            if let Some(&last) = scratch.last() {
-                n.push(self.tail(prev(last)));
+            if let Some(&last) = ring.last() {
+                out.push(self.tail(prev(last)));
             }
         }
-        (n, boundary)
+        boundary
+    }
+
+    /// Visits the neighbours of `v` (those of [`EditMesh::neighbours`], in another order) without
+    /// storing them, and returns their number and whether `v` is on the boundary: the flip pass
+    /// asks this for every edge, where building the list would cost an allocation each.
+    fn walk_neighbours(&self, v: u32, mut visit: impl FnMut(u32)) -> (usize, bool) {
+        let h0 = self.vout[v as usize];
+        if h0 == NONE {
+            return (0, false);
+        }
+        // The same walk and the same 4096 cap as `ring`, so the counts agree with its list.
+        let (mut h, mut count) = (h0, 0);
+        let last = loop {
+            visit(self.head(h));
+            count += 1;
+            let g = self.opp[prev(h) as usize];
+            if g == NONE {
+                break h;
+            }
+            if g == h0 || count > 4096 {
+                return (count, false);
+            }
+            h = g;
+        };
+        let mut h = h0;
+        loop {
+            let g = self.opp[h as usize];
+            if g == NONE {
+                break;
+            }
+            h = next(g);
+            visit(self.head(h));
+            count += 1;
+            if count > 4096 {
+                break;
+            }
+        }
+        visit(self.tail(prev(last)));
+        (count + 1, true)
     }
 
     fn push_tri(&mut self, t: [u32; 3]) -> u32 {
@@ -300,8 +352,9 @@ impl EditMesh {
 
     /// Splits every edge longer than `hi` times its target, longest (relative to the target) first:
     /// longest-edge bisection keeps the triangles well shaped, where splitting in index order
-    /// builds long fans that never settle.
-    pub(super) fn split_long(&mut self, hi: f64) {
+    /// builds long fans that never settle. Returns the number of splits.
+    pub(super) fn split_long(&mut self, hi: f64) -> usize {
+        let mut count = 0;
         use std::collections::BinaryHeap;
         // Ratios are positive, so their bit patterns order like the values.
         let mut heap: BinaryHeap<(u64, u32, u32, u32)> = BinaryHeap::new();
@@ -321,24 +374,33 @@ impl EditMesh {
             let first_new = self.tri.len() as u32;
             let hp = self.opp[h as usize];
             self.split(h);
-            let mut touched = vec![h, next(h)];
-            if hp != NONE {
-                touched.push(prev(hp));
-                touched.push(hp);
+            count += 1;
+            let mut touched = [NONE; 10];
+            let mut n = 0;
+            for g in [h, next(h)]
+                .into_iter()
+                .chain(if hp != NONE { [prev(hp), hp] } else { [NONE; 2] })
+                .filter(|&g| g != NONE)
+                .chain(3 * first_new..3 * self.tri.len() as u32)
+            {
+                touched[n] = g;
+                n += 1;
             }
-            touched.extend(3 * first_new..3 * self.tri.len() as u32);
-            for g in touched {
+            for &g in &touched[..n] {
                 let l = self.ratio(g);
                 if l > hi {
                     heap.push((l.to_bits(), g, self.tail(g), self.head(g)));
                 }
             }
         }
+        count
     }
 
     /// Whether collapsing `h` (tail into head) is allowed; the checks of the module docs (no new
-    /// edge longer than `hi` times its target).
-    fn can_collapse(&self, h: u32, hi: f64, scratch: &mut Vec<u32>) -> bool {
+    /// edge longer than `hi` times its target). The checks are independent, so they run cheapest
+    /// and most often failing first: on a graded mesh most short edges fail the length check,
+    /// round after round (a tenth of all edges on `Dolphin_1`), and it needs only `a`'s ring.
+    fn can_collapse(&self, h: u32, hi: f64, scratch: &mut Scratch) -> bool {
         let (a, b) = (self.tail(h), self.head(h));
         let feature = self.feat[h as usize];
         match self.kind[a as usize] {
@@ -350,8 +412,23 @@ impl EditMesh {
         let hp = self.opp[h as usize];
         let c = self.head(next(h));
         let d = if hp == NONE { NONE } else { self.head(next(hp)) };
-        let (na, _) = self.neighbours(a, scratch);
-        let (nb, _) = self.neighbours(b, scratch);
+        let Scratch { ring, na, nb } = scratch;
+        let pb = self.pos[b as usize];
+        let (t0, t1) = (h / 3, if hp == NONE { NONE } else { hp / 3 });
+        self.ring(a, ring);
+        for &g in ring.iter() {
+            let t = g / 3;
+            if t == t0 || t == t1 {
+                continue;
+            }
+            let other = self.head(g);
+            let target = 0.5 * (self.size[other as usize] + self.size[b as usize]);
+            if (self.pos[other as usize] - pb).length() > hi * target {
+                return false;
+            }
+        }
+        self.neighbours(a, ring, na);
+        self.neighbours(b, ring, nb);
         // Link condition: the common neighbours are exactly the opposite vertices.
         let common = na.iter().filter(|v| nb.contains(v)).count();
         let expected = if d == NONE { 1 } else { 2 };
@@ -359,17 +436,15 @@ impl EditMesh {
             return false;
         }
         for v in [c, d] {
-            if v != NONE && self.neighbours(v, scratch).0.len() <= 3 {
+            if v != NONE && self.walk_neighbours(v, |_| {}).0 <= 3 {
                 return false;
             }
         }
         if na.len() + nb.len() < 7 {
             return false; // would leave a vertex of degree < 3
         }
-        let pb = self.pos[b as usize];
-        let (t0, t1) = (h / 3, if hp == NONE { NONE } else { hp / 3 });
-        self.ring(a, scratch);
-        for &g in scratch.iter() {
+        self.ring(a, ring);
+        for &g in ring.iter() {
             let t = g / 3;
             if t == t0 || t == t1 {
                 continue;
@@ -380,11 +455,6 @@ impl EditMesh {
                 tri_normal(self.pos[x as usize], self.pos[y as usize], self.pos[z as usize]);
             let n_new = tri_normal(p(x), p(y), p(z));
             if n_old.dot(n_new) < 0.2 || n_new == DVec3::ZERO {
-                return false;
-            }
-            let other = self.head(g);
-            let target = 0.5 * (self.size[other as usize] + self.size[b as usize]);
-            if (self.pos[other as usize] - pb).length() > hi * target {
                 return false;
             }
         }
@@ -443,8 +513,11 @@ impl EditMesh {
         }
     }
 
-    pub(super) fn collapse_short(&mut self, lo: f64, hi: f64) {
-        let mut scratch = Vec::new();
+    /// Collapses, in half-edge order, every edge shorter than `lo` times its target that
+    /// [`EditMesh::can_collapse`] allows one way or the other. Returns the number of collapses.
+    pub(super) fn collapse_short(&mut self, lo: f64, hi: f64) -> usize {
+        let mut scratch = Scratch::default();
+        let mut count = 0;
         for h in 0..self.opp.len() as u32 {
             let t = h as usize / 3;
             if !self.alive[t] {
@@ -455,20 +528,30 @@ impl EditMesh {
                 continue;
             }
             if self.can_collapse(h, hi, &mut scratch) {
-                self.collapse(h, &mut scratch);
+                self.collapse(h, &mut scratch.ring);
+                count += 1;
             } else if o != NONE && self.can_collapse(o, hi, &mut scratch) {
-                self.collapse(o, &mut scratch);
+                self.collapse(o, &mut scratch.ring);
+                count += 1;
             }
         }
+        count
     }
 
-    fn valence(&self, v: u32, scratch: &mut Vec<u32>) -> (i64, i64) {
-        let (n, boundary) = self.neighbours(v, scratch);
-        (n.len() as i64, if boundary { 4 } else { 6 })
+    /// Valence and the valence aimed at (6 inside, 4 on the boundary) of `v`.
+    fn valence(&self, v: u32) -> (i64, i64) {
+        let (n, boundary) = self.walk_neighbours(v, |_| {});
+        (n as i64, if boundary { 4 } else { 6 })
     }
 
-    pub(super) fn flip_to_valence(&mut self) {
-        let mut scratch = Vec::new();
+    /// Flips, in half-edge order, every edge whose flip brings its four vertices closer to their
+    /// aimed valence without folding a triangle. The valences are taken once for all vertices and
+    /// retaken for the four of each flip, which are the only ones a flip changes. Returns the
+    /// number of flips.
+    pub(super) fn flip_to_valence(&mut self) -> usize {
+        let mut valence: Vec<(i64, i64)> =
+            (0..self.pos.len() as u32).into_par_iter().map(|v| self.valence(v)).collect();
+        let mut count = 0;
         for h in 0..self.opp.len() as u32 {
             let o = self.opp[h as usize];
             if o == NONE || h > o || !self.alive[h as usize / 3] || self.feat[h as usize] {
@@ -479,12 +562,7 @@ impl EditMesh {
             if c == d {
                 continue;
             }
-            let (nc, _) = self.neighbours(c, &mut scratch);
-            if nc.contains(&d) {
-                continue;
-            }
-            let vals: Vec<(i64, i64)> =
-                [a, b, c, d].iter().map(|&v| self.valence(v, &mut scratch)).collect();
+            let vals = [a, b, c, d].map(|v| valence[v as usize]);
             if vals[0].0 <= 3 || vals[1].0 <= 3 {
                 continue;
             }
@@ -492,6 +570,11 @@ impl EditMesh {
                 x.iter().zip(delta).map(|(&(n, t), dd)| (n + dd - t).abs()).sum()
             };
             if dev(&vals, [-1, -1, 1, 1]) >= dev(&vals, [0; 4]) {
+                continue;
+            }
+            let mut adjacent = false;
+            self.walk_neighbours(c, |u| adjacent |= u == d);
+            if adjacent {
                 continue;
             }
             let p = |v: u32| self.pos[v as usize];
@@ -504,7 +587,12 @@ impl EditMesh {
                 continue;
             }
             self.flip(h);
+            for v in [a, b, c, d] {
+                valence[v as usize] = self.valence(v);
+            }
+            count += 1;
         }
+        count
     }
 
     fn flip(&mut self, h: u32) {
@@ -534,8 +622,11 @@ impl EditMesh {
         self.vout[b as usize] = e1 + 1;
     }
 
+    /// Tangential relaxation and projection of every vertex, Jacobi-style: each new position is
+    /// computed from the old ones, so the vertices are independent and run in parallel, and the
+    /// result does not depend on the number of threads.
     pub(super) fn relax_and_project(&mut self) {
-        // Area-weighted vertex normals.
+        // Area-weighted vertex normals (in triangle order, as every round before).
         let mut normal = vec![DVec3::ZERO; self.pos.len()];
         for (t, tri) in self.tri.iter().enumerate() {
             if !self.alive[t] {
@@ -547,74 +638,96 @@ impl EditMesh {
                 normal[v as usize] += n;
             }
         }
-        let mut scratch = Vec::new();
-        let mut new_pos = self.pos.clone();
-        let mut new_size = self.size.clone();
-        for v in 0..self.pos.len() as u32 {
-            if self.vout[v as usize] == NONE {
-                continue;
-            }
-            let p = self.pos[v as usize];
-            match self.kind[v as usize] {
-                Kind::Corner => {}
-                Kind::Free => {
-                    let (nb, _) = self.neighbours(v, &mut scratch);
-                    if nb.is_empty() {
-                        continue;
-                    }
-                    let centroid =
-                        nb.iter().map(|&u| self.pos[u as usize]).sum::<DVec3>() / nb.len() as f64;
-                    let n = normal[v as usize].normalize_or_zero();
-                    let d = centroid - p;
-                    let q = p + (d - n * n.dot(d));
-                    if let Some(hit) = self.surface.closest(q) {
+        let (pos, size) = (0..self.pos.len() as u32)
+            .into_par_iter()
+            .map_init(Vec::new, |ring, v| self.relaxed(v, normal[v as usize], ring))
+            .unzip();
+        self.pos = pos;
+        self.size = size;
+    }
+
+    /// The new position and target of `v` (area-weighted normal `normal`, unnormalised), with
+    /// `ring` as scratch: free vertices move to their neighbours' centroid in the tangent plane
+    /// and onto the input surface, line vertices halfway to their line neighbours' midpoint and
+    /// onto the input's feature lines; corners and removed vertices stay.
+    fn relaxed(&self, v: u32, normal: DVec3, ring: &mut Vec<u32>) -> (DVec3, f64) {
+        let (p, s) = (self.pos[v as usize], self.size[v as usize]);
+        if self.vout[v as usize] == NONE {
+            return (p, s);
+        }
+        match self.kind[v as usize] {
+            Kind::Corner => (p, s),
+            Kind::Free => {
+                let boundary = self.ring(v, ring);
+                if ring.is_empty() {
+                    return (p, s);
+                }
+                // The neighbours' sum in the order of `neighbours`, so it rounds as it did.
+                let mut sum =
+                    ring.iter().fold(DVec3::ZERO, |acc, &h| acc + self.pos[self.head(h) as usize]);
+                let mut count = ring.len();
+                if boundary {
+                    sum += self.pos[self.tail(prev(ring[ring.len() - 1])) as usize];
+                    count += 1;
+                }
+                let centroid = sum / count as f64;
+                let n = normal.normalize_or_zero();
+                let d = centroid - p;
+                let q = p + (d - n * n.dot(d));
+                match self.surface.closest(q) {
+                    Some(hit) => {
                         let w = clamped_barycentric(
                             hit.point,
                             self.surface.primitives()[hit.index as usize],
                         );
-                        let s = self.surface_size[hit.index as usize];
-                        new_pos[v as usize] = hit.point;
-                        new_size[v as usize] = w[0] * s[0] + w[1] * s[1] + w[2] * s[2];
-                    } else {
-                        new_pos[v as usize] = q;
+                        let t = self.surface_size[hit.index as usize];
+                        (hit.point, w[0] * t[0] + w[1] * t[1] + w[2] * t[2])
+                    }
+                    None => (q, s),
+                }
+            }
+            Kind::Line => {
+                self.ring(v, ring);
+                let mut ends = [NONE; 2];
+                let mut n_ends = 0;
+                let mut add = |u: u32| {
+                    // At most two distinct ends: a third makes the vertex stay.
+                    if !ends[..n_ends.min(2)].contains(&u) {
+                        if n_ends < 2 {
+                            ends[n_ends] = u;
+                        }
+                        n_ends += 1;
+                    }
+                };
+                for &g in ring.iter() {
+                    if self.feat[g as usize] {
+                        add(self.head(g));
+                    }
+                    // The incoming boundary half-edge is not in the ring's outgoing list.
+                    let pv = prev(g);
+                    if self.opp[pv as usize] == NONE && self.feat[pv as usize] {
+                        add(self.tail(pv));
                     }
                 }
-                Kind::Line => {
-                    self.ring(v, &mut scratch);
-                    let mut ends = Vec::with_capacity(2);
-                    for &g in scratch.iter() {
-                        if self.feat[g as usize] {
-                            ends.push(self.head(g));
-                        }
-                        // The incoming boundary half-edge is not in the ring's outgoing list.
-                        let pv = prev(g);
-                        if self.opp[pv as usize] == NONE && self.feat[pv as usize] {
-                            ends.push(self.tail(pv));
-                        }
-                    }
-                    ends.sort_unstable();
-                    ends.dedup();
-                    if ends.len() != 2 {
-                        continue;
-                    }
-                    let q = 0.5 * (self.pos[ends[0] as usize] + self.pos[ends[1] as usize]);
-                    let q = p + 0.5 * (q - p);
-                    if let Some(hit) = self.lines.closest(q) {
+                if n_ends != 2 {
+                    return (p, s);
+                }
+                let (e0, e1) = (ends[0].min(ends[1]), ends[0].max(ends[1]));
+                let q = 0.5 * (self.pos[e0 as usize] + self.pos[e1 as usize]);
+                let q = p + 0.5 * (q - p);
+                match self.lines.closest(q) {
+                    Some(hit) => {
                         let t = segment_parameter(
                             hit.point,
                             self.lines.primitives()[hit.index as usize],
                         );
-                        let s = self.line_size[hit.index as usize];
-                        new_pos[v as usize] = hit.point;
-                        new_size[v as usize] = (1.0 - t) * s[0] + t * s[1];
-                    } else {
-                        new_pos[v as usize] = q;
+                        let l = self.line_size[hit.index as usize];
+                        (hit.point, (1.0 - t) * l[0] + t * l[1])
                     }
+                    None => (q, s),
                 }
             }
         }
-        self.pos = new_pos;
-        self.size = new_size;
     }
 
     /// The live triangles with compacted vertices, and the feature edges in the new indices.

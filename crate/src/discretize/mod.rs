@@ -20,6 +20,7 @@ pub mod sizing;
 #[cfg(test)]
 mod tests;
 
+use crate::clock::timed;
 use crate::mesh::TriMesh;
 use glam::DVec3;
 
@@ -92,6 +93,21 @@ pub struct Discretized {
     pub feature_edges: Vec<[u32; 2]>,
     /// The target edge length used (graded: the largest target).
     pub target_edge: f64,
+    /// What each round did and how long its phases took (the benchmark's profile).
+    pub rounds: Vec<RoundStats>,
+}
+
+/// The edits and the wall-clock seconds of one remeshing round.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RoundStats {
+    /// Edges split.
+    pub splits: usize,
+    /// Edges collapsed.
+    pub collapses: usize,
+    /// Edges flipped.
+    pub flips: usize,
+    /// Seconds of split, collapse, flip, and relaxation with projection.
+    pub seconds: [f64; 4],
 }
 
 impl DiscretizeOptions {
@@ -191,14 +207,17 @@ fn run(
         edit_mesh::EditMesh::new(mesh, size, options.feature_angle_deg, options.corner_angle_deg)?;
     // Botsch–Kobbelt bounds, relative to the local target.
     let (lo, hi) = (0.8, 4.0 / 3.0);
+    let mut rounds = Vec::with_capacity(options.iterations);
     for _ in 0..options.iterations {
-        w.split_long(hi);
-        w.collapse_short(lo, hi);
-        w.flip_to_valence();
-        w.relax_and_project();
+        let mut r = RoundStats::default();
+        r.splits = timed(&mut r.seconds[0], || w.split_long(hi));
+        r.collapses = timed(&mut r.seconds[1], || w.collapse_short(lo, hi));
+        r.flips = timed(&mut r.seconds[2], || w.flip_to_valence());
+        timed(&mut r.seconds[3], || w.relax_and_project());
+        rounds.push(r);
     }
     let (mesh, feature_edges) = w.finish();
-    Ok(Discretized { mesh, feature_edges, target_edge: coarsest })
+    Ok(Discretized { mesh, feature_edges, target_edge: coarsest, rounds })
 }
 
 /// Unit normal of triangle (a, b, c), zero when degenerate.

@@ -224,3 +224,30 @@ fn graded_remeshing_rejects_a_bad_sizing_field() {
         Err(DiscretizeError::TooFine { .. })
     ));
 }
+
+#[test]
+fn the_result_does_not_depend_on_the_thread_count() {
+    // Relaxation runs in parallel from a snapshot of the positions, and the flip pass takes the
+    // valences in parallel: one thread and two must give the same mesh, bit for bit. A cube
+    // (feature lines and corners) beside an open cylinder (boundary) covers every vertex kind.
+    let (mut input, _) = cube(2).triangulated();
+    let (cyl, _) = cylinder(24, 6, 0.5, 1.5).triangulated();
+    let base = input.positions.len() as u32;
+    input.positions.extend(cyl.positions.iter().map(|&p| p + DVec3::new(4.0, 0.0, 0.0)));
+    input.triangles.extend(cyl.triangles.iter().map(|t| t.map(|v| v + base)));
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            discretize(&input, &DiscretizeOptions { target_edge: Some(0.07), ..Default::default() })
+                .unwrap()
+        })
+    };
+    let (one, two) = (run(1), run(2));
+    assert!(one.mesh.num_triangles() > 2000);
+    let bits = |r: &Discretized| -> Vec<[u64; 3]> {
+        r.mesh.positions.iter().map(|p| p.to_array().map(f64::to_bits)).collect()
+    };
+    assert_eq!(bits(&one), bits(&two));
+    assert_eq!(one.mesh.triangles, two.mesh.triangles);
+    assert_eq!(one.feature_edges, two.feature_edges);
+}

@@ -239,9 +239,16 @@ impl<P: Primitive> Bvh<P> {
         }
         let mut best: Option<Hit> = None;
         let mut best_d2 = f64::INFINITY;
-        let mut stack: Vec<(u32, f64)> =
-            vec![(0, box_dist2(self.nodes[0].lo, self.nodes[0].hi, p))];
-        while let Some((ni, d2)) = stack.pop() {
+        // A fixed stack instead of a Vec: the remesher asks a query per vertex per round, and the
+        // allocation was a good part of a query. Each level pops one node and pushes two, so the
+        // stack never holds more than the depth plus one, and a median split of at most 2^32
+        // primitives is at most 33 levels deep.
+        let mut stack = [(0u32, 0f64); 64];
+        stack[0] = (0, box_dist2(self.nodes[0].lo, self.nodes[0].hi, p));
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let (ni, d2) = stack[top];
             if d2 >= best_d2 {
                 continue;
             }
@@ -263,13 +270,10 @@ impl<P: Primitive> Bvh<P> {
                 let dl = box_dist2(self.nodes[l as usize].lo, self.nodes[l as usize].hi, p);
                 let dr = box_dist2(self.nodes[r as usize].lo, self.nodes[r as usize].hi, p);
                 // Push the farther child first so the nearer one is searched first.
-                if dl < dr {
-                    stack.push((r, dr));
-                    stack.push((l, dl));
-                } else {
-                    stack.push((l, dl));
-                    stack.push((r, dr));
-                }
+                let (first, second) = if dl < dr { ((r, dr), (l, dl)) } else { ((l, dl), (r, dr)) };
+                stack[top] = first;
+                stack[top + 1] = second;
+                top += 2;
             }
         }
         best
