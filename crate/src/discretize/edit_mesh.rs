@@ -43,6 +43,9 @@ pub(super) struct EditMesh {
     lines: Bvh<[DVec3; 2]>,
     /// Target edge length per vertex.
     size: Vec<f64>,
+    /// Per vertex, the primitive of `surface` (free vertices) or `lines` (line vertices) it was
+    /// last projected onto, or NONE: the next projection's starting bound.
+    hint: Vec<u32>,
     /// The sizing field at the corners of each input triangle (indexed like `surface`).
     surface_size: Vec<[f64; 3]>,
     /// The sizing field at the ends of each input feature segment (indexed like `lines`).
@@ -111,7 +114,7 @@ impl EditMesh {
             }
         }
         let cos_corner = corner_angle_deg.to_radians().cos();
-        let kind = (0..nv)
+        let kind: Vec<Kind> = (0..nv)
             .map(|v| match fdeg[v] {
                 0 => Kind::Free,
                 2 => {
@@ -130,6 +133,10 @@ impl EditMesh {
         let surface = Bvh::new((0..nt).map(|t| mesh.triangle_positions(t)).collect());
         let surface_size = mesh.triangles.iter().map(|tri| tri.map(|v| size[v as usize])).collect();
         let lines = Bvh::new(segments);
+        // An input vertex lies on its own triangles; line vertices find their segment in round 1.
+        let hint = (0..nv)
+            .map(|v| if kind[v] == Kind::Free && vout[v] != NONE { vout[v] / 3 } else { NONE })
+            .collect();
         Ok(Self {
             pos: mesh.positions.clone(),
             kind,
@@ -141,6 +148,7 @@ impl EditMesh {
             surface,
             lines,
             size,
+            hint,
             surface_size,
             line_size,
         })
@@ -314,7 +322,12 @@ impl EditMesh {
         let m = self.pos.len() as u32;
         self.pos.push(0.5 * (self.pos[a as usize] + self.pos[b as usize]));
         self.size.push(0.5 * (self.size[a as usize] + self.size[b as usize]));
-        self.kind.push(if f { Kind::Line } else { Kind::Free });
+        let kind = if f { Kind::Line } else { Kind::Free };
+        self.kind.push(kind);
+        // The midpoint lies on the primitive of an end of the same kind, or near it.
+        let same = |v: u32| self.kind[v as usize] == kind && self.hint[v as usize] != NONE;
+        let hint = [a, b].into_iter().find(|&v| same(v)).map_or(NONE, |v| self.hint[v as usize]);
+        self.hint.push(hint);
         self.vout.push(NONE);
         let t0 = h / 3;
         let nh = next(h);
@@ -638,29 +651,30 @@ impl EditMesh {
                 normal[v as usize] += n;
             }
         }
-        let (pos, size) = (0..self.pos.len() as u32)
+        let moved: Vec<(DVec3, f64, u32)> = (0..self.pos.len() as u32)
             .into_par_iter()
             .map_init(Vec::new, |ring, v| self.relaxed(v, normal[v as usize], ring))
-            .unzip();
-        self.pos = pos;
-        self.size = size;
+            .collect();
+        for (v, (p, s, h)) in moved.into_iter().enumerate() {
+            (self.pos[v], self.size[v], self.hint[v]) = (p, s, h);
+        }
     }
 
     /// The new position and target of `v` (area-weighted normal `normal`, unnormalised), with
     /// `ring` as scratch: free vertices move to their neighbours' centroid in the tangent plane
     /// and onto the input surface, line vertices halfway to their line neighbours' midpoint and
     /// onto the input's feature lines; corners and removed vertices stay.
-    fn relaxed(&self, v: u32, normal: DVec3, ring: &mut Vec<u32>) -> (DVec3, f64) {
-        let (p, s) = (self.pos[v as usize], self.size[v as usize]);
+    fn relaxed(&self, v: u32, normal: DVec3, ring: &mut Vec<u32>) -> (DVec3, f64, u32) {
+        let (p, s, hint) = (self.pos[v as usize], self.size[v as usize], self.hint[v as usize]);
         if self.vout[v as usize] == NONE {
-            return (p, s);
+            return (p, s, hint);
         }
         match self.kind[v as usize] {
-            Kind::Corner => (p, s),
+            Kind::Corner => (p, s, hint),
             Kind::Free => {
                 let boundary = self.ring(v, ring);
                 if ring.is_empty() {
-                    return (p, s);
+                    return (p, s, hint);
                 }
                 // The neighbours' sum in the order of `neighbours`, so it rounds as it did.
                 let mut sum =
@@ -674,16 +688,16 @@ impl EditMesh {
                 let n = normal.normalize_or_zero();
                 let d = centroid - p;
                 let q = p + (d - n * n.dot(d));
-                match self.surface.closest(q) {
+                match self.surface.closest_near(q, hint) {
                     Some(hit) => {
                         let w = clamped_barycentric(
                             hit.point,
                             self.surface.primitives()[hit.index as usize],
                         );
                         let t = self.surface_size[hit.index as usize];
-                        (hit.point, w[0] * t[0] + w[1] * t[1] + w[2] * t[2])
+                        (hit.point, w[0] * t[0] + w[1] * t[1] + w[2] * t[2], hit.index)
                     }
-                    None => (q, s),
+                    None => (q, s, hint),
                 }
             }
             Kind::Line => {
@@ -710,21 +724,21 @@ impl EditMesh {
                     }
                 }
                 if n_ends != 2 {
-                    return (p, s);
+                    return (p, s, hint);
                 }
                 let (e0, e1) = (ends[0].min(ends[1]), ends[0].max(ends[1]));
                 let q = 0.5 * (self.pos[e0 as usize] + self.pos[e1 as usize]);
                 let q = p + 0.5 * (q - p);
-                match self.lines.closest(q) {
+                match self.lines.closest_near(q, hint) {
                     Some(hit) => {
                         let t = segment_parameter(
                             hit.point,
                             self.lines.primitives()[hit.index as usize],
                         );
                         let l = self.line_size[hit.index as usize];
-                        (hit.point, (1.0 - t) * l[0] + t * l[1])
+                        (hit.point, (1.0 - t) * l[0] + t * l[1], hit.index)
                     }
-                    None => (q, s),
+                    None => (q, s, hint),
                 }
             }
         }

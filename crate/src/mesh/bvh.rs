@@ -217,7 +217,25 @@ impl<P: Primitive> Bvh<P> {
 
     /// The closest primitive point to `p`, or `None` for an empty tree.
     pub fn closest(&self, p: DVec3) -> Option<Hit> {
-        self.search(p, |_| true)
+        self.search(p, |_| true, f64::INFINITY)
+    }
+
+    /// The same hit as [`Bvh::closest`], found faster when primitive `hint` is near the closest
+    /// (the remesher passes each vertex's primitive of the round before): the search starts with
+    /// the hint's distance as its bound, so it never opens a node farther than that. The first
+    /// primitive in search order at the least distance is still the one returned, because every
+    /// node on the way to it is nearer than the bound.
+    pub fn closest_near(&self, p: DVec3, hint: u32) -> Option<Hit> {
+        let Some(prim) = self.prims.get(hint as usize) else {
+            return self.closest(p);
+        };
+        let d2 = (prim.closest(p) - p).length_squared();
+        if !d2.is_finite() {
+            return self.closest(p);
+        }
+        // Strictly above the hint's distance, so that the hint itself (or a tie before it) is found.
+        let bound = f64::from_bits(d2.to_bits() + 1);
+        self.search(p, |_| true, bound).or_else(|| self.closest(p))
     }
 
     /// The closest point to `p` among primitives for which `keep(index)` holds.
@@ -225,20 +243,20 @@ impl<P: Primitive> Bvh<P> {
         // The closest primitive overall, when kept, is the answer, and the unfiltered search is
         // the cheap one: a filtered search cannot prune until it meets a kept primitive, so a
         // point among rejected ones can make it read tens of thousands of them.
-        match self.search(p, |_| true) {
+        match self.search(p, |_| true, f64::INFINITY) {
             Some(hit) if keep(hit.index) => Some(hit),
-            Some(_) => self.search(p, keep),
+            Some(_) => self.search(p, keep, f64::INFINITY),
             None => None,
         }
     }
 
-    /// Best-first search for the closest kept primitive.
-    fn search(&self, p: DVec3, keep: impl Fn(u32) -> bool) -> Option<Hit> {
+    /// Best-first search for the closest kept primitive nearer than `bound` (squared).
+    fn search(&self, p: DVec3, keep: impl Fn(u32) -> bool, bound: f64) -> Option<Hit> {
         if self.nodes.is_empty() {
             return None;
         }
         let mut best: Option<Hit> = None;
-        let mut best_d2 = f64::INFINITY;
+        let mut best_d2 = bound;
         // A fixed stack instead of a Vec: the remesher asks a query per vertex per round, and the
         // allocation was a good part of a query. Each level pops one node and pushes two, so the
         // stack never holds more than the depth plus one, and a median split of at most 2^32
@@ -312,6 +330,10 @@ mod tests {
                 .fold(f64::INFINITY, f64::min);
             assert!((hit.dist2 - brute).abs() < 1e-12, "query {k}: {} vs {}", hit.dist2, brute);
             assert!(((hit.point - q).length_squared() - hit.dist2).abs() < 1e-12);
+            // Any hint, near or far, gives the same hit bit for bit.
+            for hint in [hit.index, 0, (k * 7 % tris.len()) as u32, u32::MAX] {
+                assert_eq!(bvh.closest_near(q, hint), Some(hit), "query {k}, hint {hint}");
+            }
         }
     }
 
