@@ -744,53 +744,6 @@ impl EditMesh {
         }
     }
 
-    /// Renumbers the live triangles in Z-order of their centres and the vertices in order of
-    /// first use, dropping removed ones. Splitting a coarse input appends every new triangle and
-    /// vertex at the end, so after the first round neighbours lie far apart in memory and every
-    /// later pass (ring walks, edge scans, relaxation) waits on cache misses; the passes after a
-    /// renumbering visit edges in the new order, which changes their result like any other order.
-    pub(super) fn renumber(&mut self) {
-        let live: Vec<u32> =
-            (0..self.tri.len() as u32).filter(|&t| self.alive[t as usize]).collect();
-        let centres: Vec<DVec3> = live
-            .iter()
-            .map(|&t| {
-                self.tri[t as usize].iter().map(|&v| self.pos[v as usize]).sum::<DVec3>() / 3.0
-            })
-            .collect();
-        let order: Vec<u32> =
-            morton_order(&centres).into_iter().map(|k| live[k as usize]).collect();
-        let mut tmap = vec![NONE; self.tri.len()];
-        for (new, &old) in order.iter().enumerate() {
-            tmap[old as usize] = new as u32;
-        }
-        let half = |h: u32| if h == NONE { NONE } else { 3 * tmap[h as usize / 3] + h % 3 };
-        let mut vmap = vec![NONE; self.pos.len()];
-        let mut vorder = Vec::with_capacity(self.pos.len());
-        let mut tri = Vec::with_capacity(order.len());
-        let (mut opp, mut feat) = (Vec::with_capacity(3 * order.len()), Vec::new());
-        for &t in &order {
-            tri.push(self.tri[t as usize].map(|v| {
-                if vmap[v as usize] == NONE {
-                    vmap[v as usize] = vorder.len() as u32;
-                    vorder.push(v);
-                }
-                vmap[v as usize]
-            }));
-            for h in 3 * t..3 * t + 3 {
-                opp.push(half(self.opp[h as usize]));
-                feat.push(self.feat[h as usize]);
-            }
-        }
-        self.vout = vorder.iter().map(|&v| half(self.vout[v as usize])).collect();
-        self.pos = vorder.iter().map(|&v| self.pos[v as usize]).collect();
-        self.size = vorder.iter().map(|&v| self.size[v as usize]).collect();
-        self.kind = vorder.iter().map(|&v| self.kind[v as usize]).collect();
-        self.hint = vorder.iter().map(|&v| self.hint[v as usize]).collect();
-        self.alive = vec![true; tri.len()];
-        (self.tri, self.opp, self.feat) = (tri, opp, feat);
-    }
-
     /// The live triangles with compacted vertices, and the feature edges in the new indices.
     pub(super) fn finish(self) -> (TriMesh, Vec<[u32; 2]>) {
         let mut remap = vec![NONE; self.pos.len()];

@@ -106,8 +106,7 @@ pub struct RoundStats {
     pub collapses: usize,
     /// Edges flipped.
     pub flips: usize,
-    /// Seconds of split (in the first round with the renumbering after it), collapse, flip, and
-    /// relaxation with projection.
+    /// Seconds of split, collapse, flip, and relaxation with projection.
     pub seconds: [f64; 4],
 }
 
@@ -209,17 +208,9 @@ fn run(
     // Botsch–Kobbelt bounds, relative to the local target.
     let (lo, hi) = (0.8, 4.0 / 3.0);
     let mut rounds = Vec::with_capacity(options.iterations);
-    for round in 0..options.iterations {
+    for _ in 0..options.iterations {
         let mut r = RoundStats::default();
-        r.splits = timed(&mut r.seconds[0], || {
-            let splits = w.split_long(hi);
-            if round == 0 {
-                // The first split makes most of the elements (a coarse input is split hundreds
-                // of times over), scattered through memory; the rest run on them in order.
-                w.renumber();
-            }
-            splits
-        });
+        r.splits = timed(&mut r.seconds[0], || w.split_long(hi));
         r.collapses = timed(&mut r.seconds[1], || w.collapse_short(lo, hi));
         r.flips = timed(&mut r.seconds[2], || w.flip_to_valence());
         timed(&mut r.seconds[3], || w.relax_and_project());

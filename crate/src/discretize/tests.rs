@@ -137,12 +137,6 @@ fn connectivity_stays_consistent() {
     w.check().expect("after collapse");
     w.flip_to_valence();
     w.check().expect("after flip");
-    w.relax_and_project();
-    w.renumber();
-    w.check().expect("after renumbering");
-    w.split_long(4.0 / 3.0);
-    w.collapse_short(0.8, 4.0 / 3.0);
-    w.check().expect("after a second split and collapse");
 }
 
 #[test]
