@@ -11,6 +11,10 @@
 //! projected onto the input's feature segments; feature corners (feature degree ≠ 2, or a turn
 //! sharper than [`DiscretizeOptions::corner_angle_deg`]) never move.
 //!
+//! Relaxation runs on rayon from a snapshot of the positions, and the other passes are
+//! sequential, so the mesh does not depend on the thread count; the passes visit edges in the
+//! order they were made, which the result depends on.
+//!
 //! [`discretize()`] uses one target edge length; [`discretize_graded`] a target per input vertex
 //! ([`sizing`]), against which each edge's split and collapse thresholds are taken. The round
 //! trip grades it by the input layout's chart sizes, so that narrow charts get enough triangles.
