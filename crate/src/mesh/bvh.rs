@@ -217,7 +217,25 @@ impl<P: Primitive> Bvh<P> {
 
     /// The closest primitive point to `p`, or `None` for an empty tree.
     pub fn closest(&self, p: DVec3) -> Option<Hit> {
-        self.search(p, |_| true)
+        self.search(p, |_| true, f64::INFINITY)
+    }
+
+    /// The same hit as [`Bvh::closest`], found faster when primitive `hint` is near the closest
+    /// (the remesher passes each vertex's primitive of the round before): the search starts with
+    /// the hint's distance as its bound, so it never opens a node farther than that. The first
+    /// primitive in search order at the least distance is still the one returned, because every
+    /// node on the way to it is nearer than the bound.
+    pub fn closest_near(&self, p: DVec3, hint: u32) -> Option<Hit> {
+        let Some(prim) = self.prims.get(hint as usize) else {
+            return self.closest(p);
+        };
+        let d2 = (prim.closest(p) - p).length_squared();
+        if !d2.is_finite() {
+            return self.closest(p);
+        }
+        // Strictly above the hint's distance, so that the hint itself (or a tie before it) is found.
+        let bound = f64::from_bits(d2.to_bits() + 1);
+        self.search(p, |_| true, bound).or_else(|| self.closest(p))
     }
 
     /// The closest point to `p` among primitives for which `keep(index)` holds.
@@ -225,23 +243,30 @@ impl<P: Primitive> Bvh<P> {
         // The closest primitive overall, when kept, is the answer, and the unfiltered search is
         // the cheap one: a filtered search cannot prune until it meets a kept primitive, so a
         // point among rejected ones can make it read tens of thousands of them.
-        match self.search(p, |_| true) {
+        match self.search(p, |_| true, f64::INFINITY) {
             Some(hit) if keep(hit.index) => Some(hit),
-            Some(_) => self.search(p, keep),
+            Some(_) => self.search(p, keep, f64::INFINITY),
             None => None,
         }
     }
 
-    /// Best-first search for the closest kept primitive.
-    fn search(&self, p: DVec3, keep: impl Fn(u32) -> bool) -> Option<Hit> {
+    /// Best-first search for the closest kept primitive nearer than `bound` (squared).
+    fn search(&self, p: DVec3, keep: impl Fn(u32) -> bool, bound: f64) -> Option<Hit> {
         if self.nodes.is_empty() {
             return None;
         }
         let mut best: Option<Hit> = None;
-        let mut best_d2 = f64::INFINITY;
-        let mut stack: Vec<(u32, f64)> =
-            vec![(0, box_dist2(self.nodes[0].lo, self.nodes[0].hi, p))];
-        while let Some((ni, d2)) = stack.pop() {
+        let mut best_d2 = bound;
+        // A fixed stack instead of a Vec: the remesher asks a query per vertex per round, and the
+        // allocation was a good part of a query. Each level pops one node and pushes two, so the
+        // stack never holds more than the depth plus one, and a median split of at most 2^32
+        // primitives is at most 33 levels deep.
+        let mut stack = [(0u32, 0f64); 64];
+        stack[0] = (0, box_dist2(self.nodes[0].lo, self.nodes[0].hi, p));
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let (ni, d2) = stack[top];
             if d2 >= best_d2 {
                 continue;
             }
@@ -263,13 +288,10 @@ impl<P: Primitive> Bvh<P> {
                 let dl = box_dist2(self.nodes[l as usize].lo, self.nodes[l as usize].hi, p);
                 let dr = box_dist2(self.nodes[r as usize].lo, self.nodes[r as usize].hi, p);
                 // Push the farther child first so the nearer one is searched first.
-                if dl < dr {
-                    stack.push((r, dr));
-                    stack.push((l, dl));
-                } else {
-                    stack.push((l, dl));
-                    stack.push((r, dr));
-                }
+                let (first, second) = if dl < dr { ((r, dr), (l, dl)) } else { ((l, dl), (r, dr)) };
+                stack[top] = first;
+                stack[top + 1] = second;
+                top += 2;
             }
         }
         best
@@ -308,6 +330,10 @@ mod tests {
                 .fold(f64::INFINITY, f64::min);
             assert!((hit.dist2 - brute).abs() < 1e-12, "query {k}: {} vs {}", hit.dist2, brute);
             assert!(((hit.point - q).length_squared() - hit.dist2).abs() < 1e-12);
+            // Any hint, near or far, gives the same hit bit for bit.
+            for hint in [hit.index, 0, (k * 7 % tris.len()) as u32, u32::MAX] {
+                assert_eq!(bvh.closest_near(q, hint), Some(hit), "query {k}, hint {hint}");
+            }
         }
     }
 
