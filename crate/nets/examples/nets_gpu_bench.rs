@@ -14,7 +14,6 @@
 use std::time::Instant;
 
 use squadgen_nets::kl_ae::JointVae;
-use squadgen_nets::noise::gaussian;
 use squadgen_nets::pipeline::{generate, GenerateOptions};
 use squadgen_nets::sampler::Sampler;
 use squadgen_nets::sit::{Sit, SitCondition};
