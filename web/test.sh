@@ -31,4 +31,7 @@ if [ -z "${SQUADGEN_BIN:-}" ] || [ -z "${SQUADGEN_NETS_BIN:-}" ]; then
 fi
 
 cd "$WEB"
-node --test --test-reporter=spec tests/
+# One test file at a time: after a WebGPU run, SwiftShader's GPU process keeps the cores busy
+# until its browser closes, and the page tests beside it slowed from 30 s to 265 s (the
+# threaded build's workers starve); in sequence the files take less than they did in parallel.
+node --test --test-concurrency=1 --test-reporter=spec tests/
