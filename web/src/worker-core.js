@@ -80,13 +80,21 @@ function takeResult(result) {
 }
 
 /**
+ * What the page shows of a mesh: its info and render buffers, with the buffers to transfer.
+ * @returns {{ info: D.MeshInfo, render: D.RenderBuffers, transfer: ArrayBufferLike[] }}
+ */
+function meshView(mesh) {
+  const [render, transfer] = renderBuffers(mesh);
+  return { info: mesh.info(), render, transfer };
+}
+
+/**
  * A new mesh made by a stage, kept, with its info and render buffers (plus per-vertex colours
  * when asked) and the buffers to transfer.
  * @returns {{ meshId: number, info: D.MeshInfo, render: D.RenderBuffers & { vertexColors?: Uint8Array }, transfer: ArrayBufferLike[] }}
  */
 function newMesh(mesh, { vertexColors = false } = {}) {
-  const info = mesh.info();
-  const [buffers, transfer] = renderBuffers(mesh);
+  const { info, render: buffers, transfer } = meshView(mesh);
   /** @type {D.RenderBuffers & { vertexColors?: Uint8Array }} */
   const render = buffers;
   if (vertexColors) {
@@ -303,9 +311,7 @@ const ops = {
    * @returns {[D.LoadResult, ArrayBufferLike[]]}
    */
   view({ meshId }) {
-    const { mesh } = entry(meshId);
-    const info = mesh.info();
-    const [render, transfer] = renderBuffers(mesh);
+    const { info, render, transfer } = meshView(entry(meshId).mesh);
     return [{ meshId, info, render, timings: {} }, transfer];
   },
 
