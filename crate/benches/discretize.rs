@@ -7,8 +7,8 @@
 //! `SQUADGEN_BENCH_MESH=quads.obj` it remeshes that quad mesh instead, as `squadgen roundtrip`
 //! does by default (0.2 % of the diagonal, graded by the charts).
 
-use squadgen::discretize::{discretize, discretize_graded, DiscretizeOptions, Discretized};
-use squadgen::extract::chart_size::{chart_sizing, ChartGrading};
+use squadgen::discretize::{discretize, discretize_piecewise, DiscretizeOptions, Discretized};
+use squadgen::extract::chart_size::{chart_face_sizing, ChartGrading};
 use squadgen::io::read_mesh_path;
 use squadgen::mesh::shapes;
 use std::time::Instant;
@@ -26,7 +26,7 @@ fn main() {
         Some(path) => read_mesh_path(path).expect("read the mesh"),
         None => shapes::l_polycube(6),
     };
-    let (tris, _) = quad.triangulated();
+    let (tris, origin) = quad.triangulated();
     let edge = match &file {
         Some(_) => {
             let (lo, hi) = tris.bounding_box().expect("vertices");
@@ -36,10 +36,13 @@ fn main() {
         None => (14.0 / (0.25 * 3f64.sqrt() * 500_000.0)).sqrt(),
     };
     let options = DiscretizeOptions { target_edge: Some(edge), ..Default::default() };
-    let sizing = file.as_ref().map(|_| chart_sizing(&quad, edge, &ChartGrading::default()));
+    let sizing = file.as_ref().map(|_| {
+        let faces = chart_face_sizing(&quad, edge, &ChartGrading::default());
+        origin.iter().map(|&f| faces[f as usize]).collect::<Vec<f64>>()
+    });
     let remesh = || -> Discretized {
         match &sizing {
-            Some(s) => discretize_graded(&tris, &options, s),
+            Some(s) => discretize_piecewise(&tris, &options, s),
             None => discretize(&tris, &options),
         }
         .expect("remesh")

@@ -53,10 +53,13 @@ pub(super) struct EditMesh {
 }
 
 impl EditMesh {
-    /// The editable copy of `mesh`, with `size` (one target edge length per vertex).
+    /// The editable copy of `mesh`, with `size` (one target edge length per vertex) and, when
+    /// given, one target per triangle that projected points take instead of the corners'
+    /// interpolation.
     pub(super) fn new(
         mesh: &TriMesh,
         size: Vec<f64>,
+        triangle_size: Option<&[f64]>,
         feature_angle_deg: f64,
         corner_angle_deg: f64,
     ) -> Result<Self, DiscretizeError> {
@@ -103,7 +106,14 @@ impl EditMesh {
                 // Count each feature edge once: boundary half-edges, or the smaller-index side.
                 if feat[h] && (opp[h] == NONE || (h as u32) < opp[h]) {
                     segments.push([mesh.positions[a as usize], mesh.positions[b as usize]]);
-                    line_size.push([size[a as usize], size[b as usize]]);
+                    line_size.push(match triangle_size {
+                        Some(ts) => {
+                            let other =
+                                if opp[h] == NONE { ts[t] } else { ts[opp[h] as usize / 3] };
+                            [ts[t].min(other); 2]
+                        }
+                        None => [size[a as usize], size[b as usize]],
+                    });
                     for (v, o) in [(a, b), (b, a)] {
                         let k = fdeg[v as usize] as usize;
                         if k < 2 {
@@ -132,7 +142,10 @@ impl EditMesh {
             })
             .collect();
         let surface = Bvh::new((0..nt).map(|t| mesh.triangle_positions(t)).collect());
-        let surface_size = mesh.triangles.iter().map(|tri| tri.map(|v| size[v as usize])).collect();
+        let surface_size = match triangle_size {
+            Some(ts) => ts.iter().map(|&s| [s; 3]).collect(),
+            None => mesh.triangles.iter().map(|tri| tri.map(|v| size[v as usize])).collect(),
+        };
         let lines = Bvh::new(segments);
         // An input vertex lies on its own triangles; line vertices find their segment in round 1.
         let hint = (0..nv)

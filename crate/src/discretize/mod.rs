@@ -134,7 +134,7 @@ pub fn discretize(
     if !(target > 0.0) || !target.is_finite() {
         return Err(DiscretizeError::BadOption("target edge length must be positive and finite"));
     }
-    run(mesh, options, vec![target; mesh.num_vertices()])
+    run(mesh, options, vec![target; mesh.num_vertices()], None)
 }
 
 /// Remeshes `mesh` with a target edge length per input vertex (`sizing`, interpolated over the
@@ -155,7 +155,41 @@ pub fn discretize_graded(
     if !(options.grading_rate > 0.0) || !options.grading_rate.is_finite() {
         return Err(DiscretizeError::BadOption("grading rate must be positive and finite"));
     }
-    run(mesh, options, sizing::graded(mesh, sizing, options.grading_rate))
+    run(mesh, options, sizing::graded(mesh, sizing, options.grading_rate), None)
+}
+
+/// Remeshes `mesh` with a target edge length per input triangle (`triangle_sizing`), constant
+/// over each triangle: a point takes the target of the triangle it lies on, so a small target
+/// stays on its own triangles however large their neighbours are (a corner-interpolated field
+/// spreads it across them). Vertices start at the largest target around them, so that the
+/// first round does not refine a large triangle towards a small neighbour's target; from the
+/// first projection on, each vertex has the target of the triangle it lies on.
+pub fn discretize_piecewise(
+    mesh: &TriMesh,
+    options: &DiscretizeOptions,
+    triangle_sizing: &[f64],
+) -> Result<Discretized, DiscretizeError> {
+    check_input(mesh, options)?;
+    if triangle_sizing.len() != mesh.num_triangles() {
+        return Err(DiscretizeError::BadOption("the sizing needs one target per triangle"));
+    }
+    if !triangle_sizing.iter().all(|s| *s > 0.0 && s.is_finite()) {
+        return Err(DiscretizeError::BadOption("target edge length must be positive and finite"));
+    }
+    let coarsest = triangle_sizing.iter().copied().fold(0.0, f64::max);
+    // A vertex no triangle uses keeps the coarsest target.
+    let mut size = vec![0.0; mesh.num_vertices()];
+    for (tri, &s) in mesh.triangles.iter().zip(triangle_sizing) {
+        for &v in tri {
+            size[v as usize] = f64::max(size[v as usize], s);
+        }
+    }
+    for s in &mut size {
+        if *s == 0.0 {
+            *s = coarsest;
+        }
+    }
+    run(mesh, options, size, Some(triangle_sizing))
 }
 
 /// Input checks shared by both entry points.
@@ -196,10 +230,14 @@ fn run(
     mesh: &TriMesh,
     options: &DiscretizeOptions,
     size: Vec<f64>,
+    triangle_size: Option<&[f64]>,
 ) -> Result<Discretized, DiscretizeError> {
     let finest = size.iter().copied().fold(f64::INFINITY, f64::min);
     let coarsest = size.iter().copied().fold(0.0, f64::max);
-    let estimate = sizing::estimated_triangles(mesh, &size);
+    let estimate = match triangle_size {
+        Some(ts) => sizing::estimated_triangles_piecewise(mesh, ts),
+        None => sizing::estimated_triangles(mesh, &size),
+    };
     if estimate > options.max_triangles as f64 {
         return Err(DiscretizeError::TooFine {
             target: finest,
@@ -207,8 +245,13 @@ fn run(
             limit: options.max_triangles,
         });
     }
-    let mut w =
-        edit_mesh::EditMesh::new(mesh, size, options.feature_angle_deg, options.corner_angle_deg)?;
+    let mut w = edit_mesh::EditMesh::new(
+        mesh,
+        size,
+        triangle_size,
+        options.feature_angle_deg,
+        options.corner_angle_deg,
+    )?;
     // Botsch–Kobbelt bounds, relative to the local target.
     let (lo, hi) = (0.8, 4.0 / 3.0);
     let mut rounds = Vec::with_capacity(options.iterations);

@@ -57,6 +57,17 @@ pub fn estimated_triangles(mesh: &TriMesh, sizing: &[f64]) -> f64 {
         .sum()
 }
 
+/// Estimated triangle count of an isotropic remeshing of `mesh` at one target per triangle.
+pub fn estimated_triangles_piecewise(mesh: &TriMesh, triangle_sizing: &[f64]) -> f64 {
+    (0..mesh.num_triangles())
+        .map(|t| {
+            let [a, b, c] = mesh.triangle_positions(t);
+            let s = triangle_sizing[t];
+            0.5 * (b - a).cross(c - a).length() / (0.25 * 3f64.sqrt() * s * s)
+        })
+        .sum()
+}
+
 /// Barycentric coordinates of `p` (on or near the triangle) in triangle (a, b, c), clamped to
 /// the triangle; the centroid's when it is degenerate.
 pub(super) fn clamped_barycentric(p: DVec3, [a, b, c]: [DVec3; 3]) -> [f64; 3] {

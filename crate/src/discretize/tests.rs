@@ -126,7 +126,7 @@ fn coarsening_and_errors() {
 fn connectivity_stays_consistent() {
     let (input, _) = cube(1).triangulated();
     let target = vec![0.3; input.num_vertices()];
-    let mut w = edit_mesh::EditMesh::new(&input, target, 10.0, 45.0).unwrap();
+    let mut w = edit_mesh::EditMesh::new(&input, target, None, 10.0, 45.0).unwrap();
     w.check().unwrap();
     w.split_long(4.0 / 3.0);
     w.check().expect("after split");
@@ -218,6 +218,79 @@ fn graded_remeshing_rejects_a_bad_sizing_field() {
     assert!(matches!(discretize_graded(&input, &o, &s), Err(DiscretizeError::BadOption(_))));
     assert!(matches!(
         discretize_graded(&input, &o, &vec![1e-6; input.num_vertices()]),
+        Err(DiscretizeError::TooFine { .. })
+    ));
+}
+
+/// Mean length of the edges of `m` whose two ends pass `keep`.
+fn mean_edge_where(m: &TriMesh, keep: &dyn Fn(DVec3) -> bool) -> f64 {
+    let mut l = Vec::new();
+    for tri in &m.triangles {
+        for i in 0..3 {
+            let (a, b) = (m.positions[tri[i] as usize], m.positions[tri[(i + 1) % 3] as usize]);
+            if keep(a) && keep(b) {
+                l.push((a - b).length());
+            }
+        }
+    }
+    assert!(!l.is_empty());
+    l.iter().sum::<f64>() / l.len() as f64
+}
+
+#[test]
+fn piecewise_sizing_stays_on_its_own_triangles() {
+    // One quad per cube face: the +x face fine (0.05), the rest coarse (0.2). The +y face shares
+    // an edge and two corners with it; interpolated from the corners, the fine target would
+    // cover half of it.
+    let quad = cube(1);
+    let (input, origin) = quad.triangulated();
+    let fine_face =
+        |f: u32| quad.face(f as usize).iter().all(|&v| quad.positions[v as usize].x > 0.99);
+    let sizing: Vec<f64> = origin.iter().map(|&f| if fine_face(f) { 0.05 } else { 0.2 }).collect();
+    let r = discretize_piecewise(&input, &DiscretizeOptions::default(), &sizing).unwrap();
+    assert_eq!(euler(&r.mesh), 2);
+    assert_eq!(r.target_edge, 0.2);
+    let fine = mean_edge_where(&r.mesh, &|p| p.x > 0.99 && p.y.abs() < 0.8 && p.z.abs() < 0.8);
+    assert!(fine > 0.04 && fine < 0.065, "fine face mean edge {fine}");
+    // On the +y face, the half next to the fine face is as coarse as the far half.
+    let near = mean_edge_where(&r.mesh, &|p| p.y > 0.99 && p.x > 0.3 && p.x < 0.9);
+    let far = mean_edge_where(&r.mesh, &|p| p.y > 0.99 && p.x < -0.3);
+    assert!(near > 0.16 && near < 0.24, "+y face next to the fine face: mean edge {near}");
+    assert!(far > 0.16 && far < 0.24, "+y face far from the fine face: mean edge {far}");
+    for p in &r.mesh.positions {
+        assert!((p.abs().max_element() - 1.0).abs() < 1e-9, "vertex {p} off the surface");
+    }
+}
+
+#[test]
+fn constant_piecewise_sizing_is_the_uniform_remesh() {
+    let (input, _) = cube(3).triangulated();
+    let o = DiscretizeOptions { target_edge: Some(0.1), ..Default::default() };
+    let uniform = discretize(&input, &o).unwrap();
+    let piecewise = discretize_piecewise(&input, &o, &vec![0.1; input.num_triangles()]).unwrap();
+    let bits = |r: &Discretized| -> Vec<[u64; 3]> {
+        r.mesh.positions.iter().map(|p| p.to_array().map(f64::to_bits)).collect()
+    };
+    assert_eq!(bits(&uniform), bits(&piecewise));
+    assert_eq!(uniform.mesh.triangles, piecewise.mesh.triangles);
+    assert_eq!(uniform.feature_edges, piecewise.feature_edges);
+}
+
+#[test]
+fn piecewise_remeshing_rejects_a_bad_sizing() {
+    let (input, _) = cube(1).triangulated();
+    let o = DiscretizeOptions::default();
+    let bad = |s: &[f64]| {
+        matches!(discretize_piecewise(&input, &o, s), Err(DiscretizeError::BadOption(_)))
+    };
+    assert!(bad(&[0.1; 3]));
+    let mut s = vec![0.1; input.num_triangles()];
+    s[0] = f64::NAN;
+    assert!(bad(&s));
+    s[0] = -1.0;
+    assert!(bad(&s));
+    assert!(matches!(
+        discretize_piecewise(&input, &o, &vec![1e-6; input.num_triangles()]),
         Err(DiscretizeError::TooFine { .. })
     ));
 }

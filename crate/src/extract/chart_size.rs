@@ -3,6 +3,11 @@
 //! are only a few such triangles wide (a horse's hooves, a car's small boxes) loses charts there,
 //! because a seed needs a CDF peak several rings wide. A graded target ([`ChartGrading`]) keeps
 //! every chart some triangles across and leaves the rest of the surface at the published size.
+//! The target is one per face ([`chart_face_sizing`]), from the chart's width at that face, which
+//! the remesher holds constant over the face's triangles (`discretize::discretize_piecewise`).
+//! Both matter on coarse layouts such as the 58-quad Dolphin: interpolated from the corners, a
+//! narrow chart's target spread over whole neighbouring faces, and a strip that tapers to a pole
+//! was refined along its whole length for the width of its narrow end.
 
 use crate::mesh::PolyMesh;
 use crate::metrics::{analyze, ComplexMode};
@@ -10,7 +15,7 @@ use crate::metrics::{analyze, ComplexMode};
 /// Grading of the round trip's discretisation by chart size.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ChartGrading {
-    /// Each chart gets at least this many target edges across its shorter extent.
+    /// Each chart gets at least this many target edges across, at every face (its local width).
     pub edges_across: f64,
     /// The target never drops below this fraction of the uniform target.
     pub finest: f64,
@@ -26,8 +31,8 @@ impl Default for ChartGrading {
 }
 
 /// Per layout-mode chart of `quad` with a grid (four sides), its shorter extent (mean length of
-/// its two shorter opposite sides) and the input faces it covers.
-fn chart_extents(quad: &PolyMesh) -> Vec<(f64, Vec<u32>)> {
+/// its two shorter opposite sides).
+fn chart_extents(quad: &PolyMesh) -> Vec<f64> {
     let Ok(analysis) = analyze(quad, ComplexMode::Layout) else {
         return Vec::new();
     };
@@ -45,7 +50,49 @@ fn chart_extents(quad: &PolyMesh) -> Vec<(f64, Vec<u32>)> {
             };
             let extent = (0.5 * (len(0) + len(2))).min(0.5 * (len(1) + len(3)));
             if extent > 0.0 && extent.is_finite() {
-                out.push((extent, chart.faces.iter().map(|f| c.source_faces[f.idx()]).collect()));
+                out.push(extent);
+            }
+        }
+    }
+    out
+}
+
+/// Per input face of `quad` in a layout-mode grid chart, the chart's local width there: the
+/// smaller of the length of the face's row (the mean of the row's two long sides, along chart
+/// sides 0 and 2) and of its column (along sides 1 and 3). A chart that tapers (a strip
+/// converging on a pole) is narrow only near its narrow end. Faces outside grid charts: `None`.
+fn local_chart_widths(quad: &PolyMesh) -> Vec<Option<f64>> {
+    let mut out = vec![None; quad.num_faces()];
+    let Ok(analysis) = analyze(quad, ComplexMode::Layout) else {
+        return out;
+    };
+    for c in &analysis.components {
+        let he = &c.halfedges;
+        let pos = &c.mesh.positions;
+        let len = |h| (pos[he.head(h).idx()] - pos[he.tail(h).idx()]).length();
+        for chart in c.complex.charts() {
+            let Some(grid) = chart.grid else { continue };
+            let [m, n] = grid.size;
+            let (mut rows, mut columns) = (vec![0.0; n], vec![0.0; m]);
+            for j in 0..n {
+                for i in 0..m {
+                    // A cell's sides in order: bottom (along side 0), right, top, left.
+                    let bottom = grid.cell_bottoms[j * m + i];
+                    let right = he.next(bottom);
+                    let top = he.next(right);
+                    let left = he.next(top);
+                    rows[j] += 0.5 * (len(bottom) + len(top));
+                    columns[i] += 0.5 * (len(right) + len(left));
+                }
+            }
+            for j in 0..n {
+                for i in 0..m {
+                    let width = rows[j].min(columns[i]);
+                    let f = c.source_faces[grid.cell(i, j).idx()] as usize;
+                    if width > 0.0 && width.is_finite() {
+                        out[f] = Some(out[f].map_or(width, |w: f64| w.min(width)));
+                    }
+                }
             }
         }
     }
@@ -55,7 +102,7 @@ fn chart_extents(quad: &PolyMesh) -> Vec<(f64, Vec<u32>)> {
 /// Median over the layout-mode charts of `quad` (its 4-sided grid charts) of the chart's
 /// shorter extent (mean length of its two shorter opposite sides).
 pub fn median_chart_side(quad: &PolyMesh) -> Option<f64> {
-    let mut extents: Vec<f64> = chart_extents(quad).into_iter().map(|(e, _)| e).collect();
+    let mut extents = chart_extents(quad);
     if extents.is_empty() {
         return None;
     }
@@ -63,25 +110,13 @@ pub fn median_chart_side(quad: &PolyMesh) -> Option<f64> {
     Some(extents[extents.len() / 2])
 }
 
-/// Target edge length per vertex of `quad` (and of its triangulation, which keeps the
-/// vertices): `uniform`, lowered around each chart narrower than `edges_across` targets to its
-/// extent / `edges_across`, never below `finest × uniform`. Charts without four sides keep
-/// `uniform`.
-pub fn chart_sizing(quad: &PolyMesh, uniform: f64, grading: &ChartGrading) -> Vec<f64> {
-    let mut size = vec![uniform; quad.num_vertices()];
+/// Target edge length per face of `quad`: `uniform`, or for a face where its layout chart is
+/// narrower than `edges_across` targets ([`local_chart_widths`]), that width / `edges_across`,
+/// never below `finest × uniform`. Faces outside grid charts keep `uniform`.
+pub fn chart_face_sizing(quad: &PolyMesh, uniform: f64, grading: &ChartGrading) -> Vec<f64> {
     let floor = grading.finest * uniform;
-    let faces: Vec<&[u32]> = quad.faces().collect();
-    for (extent, chart_faces) in chart_extents(quad) {
-        let target = (extent / grading.edges_across).clamp(floor, uniform);
-        if target >= uniform {
-            continue;
-        }
-        for f in chart_faces {
-            for &v in faces[f as usize] {
-                let s = &mut size[v as usize];
-                *s = s.min(target);
-            }
-        }
-    }
-    size
+    local_chart_widths(quad)
+        .into_iter()
+        .map(|w| w.map_or(uniform, |w| (w / grading.edges_across).clamp(floor, uniform)))
+        .collect()
 }

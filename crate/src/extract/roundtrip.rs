@@ -14,7 +14,7 @@ use super::noise::NoisySource;
 use super::pipeline::{extract_stages, timed, ExtractOptions, Extraction, Stage};
 use super::report::{input_at_output_faces, InputAtOutputFaces, InputSummary, OutputSummary};
 use super::{ExtractError, OracleSource};
-use crate::discretize::{discretize, discretize_graded, DiscretizeOptions};
+use crate::discretize::{discretize, discretize_piecewise, DiscretizeOptions};
 use crate::mesh::{PolyMesh, TriMesh};
 use crate::metrics::{analyze, ComplexMode};
 
@@ -262,14 +262,11 @@ fn remeshed_surface(
             let r = DiscretizeOptions { target_edge: Some(target_edge), ..*r };
             match &options.grading {
                 Some(g) => {
-                    timed(seconds, || {
-                        discretize_graded(
-                            tris,
-                            &r,
-                            &super::chart_size::chart_sizing(quad, target_edge, g),
-                        )
-                    })?
-                    .mesh
+                    let faces = super::chart_size::chart_face_sizing(quad, target_edge, g);
+                    let (_, origin) = quad.triangulated();
+                    let per_triangle: Vec<f64> =
+                        origin.iter().map(|&f| faces[f as usize]).collect();
+                    timed(seconds, || discretize_piecewise(tris, &r, &per_triangle))?.mesh
                 }
                 None => timed(seconds, || discretize(tris, &r))?.mesh,
             }

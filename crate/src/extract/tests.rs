@@ -577,23 +577,43 @@ mod pipeline_tests {
 
     #[test]
     fn chart_sizing_refines_only_narrow_charts() {
-        use super::super::chart_size::chart_sizing;
+        use super::super::chart_size::chart_face_sizing;
         let m = slab();
         let grading = ChartGrading { edges_across: 8.0, finest: 0.125 };
-        let size = chart_sizing(&m, 0.5, &grading);
-        for (p, s) in m.positions.iter().zip(&size) {
-            // Rim vertices belong to a side chart 0.1 wide: 0.1 / 8 is below the floor 0.5 / 8.
-            // Inner vertices of the square faces: 2 / 8.
-            let expected =
-                if p.z.abs() < 0.05 - 1e-12 || p.x.abs() > 1.0 - 1e-12 || p.y.abs() > 1.0 - 1e-12 {
-                    0.0625
-                } else {
-                    0.25
-                };
-            assert!((s - expected).abs() < 1e-12, "vertex {p}: {s}, expected {expected}");
+        let size = chart_face_sizing(&m, 0.5, &grading);
+        for (f, s) in m.faces().zip(&size) {
+            // Rim faces belong to a side chart 0.1 wide: 0.1 / 8 is below the floor 0.5 / 8.
+            // The square faces' charts are 2 wide: 2 / 8.
+            let rim = f.iter().any(|&v| m.positions[v as usize].z.abs() < 0.05 - 1e-12);
+            let expected = if rim { 0.0625 } else { 0.25 };
+            assert!((s - expected).abs() < 1e-12, "face {f:?}: {s}, expected {expected}");
         }
         // Charts wider than eight targets keep the uniform target.
-        assert!(chart_sizing(&m, 0.01, &grading).iter().all(|&s| s == 0.01));
+        assert!(chart_face_sizing(&m, 0.01, &grading).iter().all(|&s| s == 0.01));
+    }
+
+    #[test]
+    fn chart_sizing_follows_a_tapering_chart() {
+        use super::super::chart_size::chart_face_sizing;
+        use glam::DVec3;
+        // One planar strip of four quads, 0.1 wide at x = 0 and doubling at every column.
+        let widths = [0.1, 0.2, 0.4, 0.8, 1.6];
+        let mut positions = Vec::new();
+        for (i, w) in widths.iter().enumerate() {
+            positions.push(DVec3::new(i as f64, 0.0, 0.0));
+            positions.push(DVec3::new(i as f64, *w, 0.0));
+        }
+        let faces: Vec<Vec<u32>> =
+            (0..4u32).map(|i| vec![2 * i, 2 * i + 2, 2 * i + 3, 2 * i + 1]).collect();
+        let m = PolyMesh::from_faces(positions, faces.iter());
+        let grading = ChartGrading { edges_across: 8.0, finest: 0.125 };
+        let size = chart_face_sizing(&m, 0.1, &grading);
+        // Each face's width is its mean column height, (w_i + w_i+1) / 2: 0.15, 0.3, 0.6, 1.2,
+        // over eight, between the floor 0.0125 and the uniform 0.1.
+        let expected = [0.15 / 8.0, 0.3 / 8.0, 0.6 / 8.0, 0.1];
+        for (f, (s, e)) in size.iter().zip(expected).enumerate() {
+            assert!((s - e).abs() < 1e-12, "face {f}: {s}, expected {e}");
+        }
     }
 
     #[test]
