@@ -30,12 +30,16 @@ struct Seen {
 }
 
 /// A file the fake hub serves: its bytes, the SHA-256 it announces, whether its first GET breaks
-/// off half-way.
+/// off half-way, or sends half and then holds the connection open without a byte (a stall).
 struct Served {
     bytes: Vec<u8>,
     announced: String,
     cut_first: bool,
+    stall_first: bool,
 }
+
+/// How long a stalled connection is held open: far beyond the stall timeout the tests set.
+const STALL_HOLD: std::time::Duration = std::time::Duration::from_secs(20);
 
 /// The fake hub: the endpoint port, the CDN port, and what was asked.
 struct FakeHub {
@@ -156,6 +160,17 @@ fn answer(
         let _ = stream.shutdown(std::net::Shutdown::Write);
         return;
     }
+    if file.stall_first && first && !name.is_empty() {
+        // Half the body, then silence with the connection open; held on another thread so the
+        // listener can answer the client's next request.
+        let _ = stream.write_all(&body[..body.len() / 2]);
+        let _ = stream.flush();
+        std::thread::spawn(move || {
+            std::thread::sleep(STALL_HOLD);
+            drop(stream);
+        });
+        return;
+    }
     let _ = stream.write_all(body);
 }
 
@@ -187,7 +202,10 @@ fn served(cut_vae: bool) -> Vec<(&'static str, Served)> {
         .map(|(name, n, seed)| {
             let bytes = fake_safetensors(n, seed);
             let announced = sha256_hex(&bytes);
-            (name, Served { bytes, announced, cut_first: cut_vae && name == VAE })
+            (
+                name,
+                Served { bytes, announced, cut_first: cut_vae && name == VAE, stall_first: false },
+            )
         })
         .collect()
 }
@@ -315,6 +333,36 @@ fn a_broken_download_resumes_with_a_range_request() {
     assert_eq!(sit_gets.len(), 1, "{sit_gets:?}");
     assert_eq!(sit_gets[0].headers.get("range"), Some(&format!("bytes={kept}-")));
     assert_eq!(sit_gets[0].status, 206);
+    assert!(text(&out.stderr).contains("resuming at byte"), "{}", text(&out.stderr));
+    let _ = std::fs::remove_dir_all(&home);
+}
+
+#[test]
+fn a_stalled_download_resumes_after_the_stall_timeout() {
+    let mut files = served(false);
+    files[0].1.stall_first = true;
+    let hub = FakeHub::start(files);
+    let home = temp("stall");
+    let t = std::time::Instant::now();
+    let out = squadgen(
+        &["weights", "pull", "--progress"],
+        &[
+            ("HF_HOME", home.to_str().unwrap()),
+            ("HF_ENDPOINT", &hub.endpoint),
+            ("SQUADGEN_DOWNLOAD_STALL_S", "1"),
+        ],
+    );
+    let wall = t.elapsed();
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert_layout(&home.join("hub"), &served(false));
+    // The stalled connection was given up after about a second, not when the server let go.
+    assert!(wall < STALL_HOLD / 2, "took {wall:?}");
+    let vae: Vec<Seen> =
+        hub.seen().into_iter().filter(|s| s.path == format!("/cdn/{VAE}")).collect();
+    assert_eq!(vae.len(), 2, "{vae:?}");
+    let range = vae[1].headers.get("range").expect("the retry sends Range");
+    assert_ne!(range, "bytes=0-", "{range}");
+    assert_eq!(vae[1].status, 206);
     assert!(text(&out.stderr).contains("resuming at byte"), "{}", text(&out.stderr));
     let _ = std::fs::remove_dir_all(&home);
 }

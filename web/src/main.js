@@ -419,6 +419,7 @@ async function runRemesh() {
   const t = result.timings;
   table(ui.remeshPanel, [
     ['backend', r.backend === 'wgpu' ? 'WebGPU' : 'CPU (ndarray)'],
+    ['precision', r.precision === 'f16-weights' ? 'f16 weights, f32 activations' : 'f32'],
     ['queries (remeshed triangles)', r.queries],
     ['velocity evaluations', r.stats.evaluations],
     ['checkpoints', checkpointsLine(r.checkpoints)],

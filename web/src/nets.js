@@ -20,6 +20,12 @@ import { formatBytes } from './hub.js';
  */
 export const RELEASED_NEEDS = { weights: 889_361_248 + 3_208_138_112, largestTensor: 31_850_496 };
 /**
+ * The same with the weight matrices in f16 (the session's precision on an adapter with
+ * shader-f16; crate/nets/src/info.rs asserts the figure); each matrix is widened to f32 where it
+ * is used, so the largest buffer is the same f32 tensor.
+ */
+export const RELEASED_NEEDS_F16_WEIGHTS = { weights: 2_050_698_976, largestTensor: 31_850_496 };
+/**
  * Working memory of one evaluation beside the weights at the published 4096 latents: at most
  * 0.6 GiB measured (crate/nets/BENCHMARKS.md, SQ-VAE decode of a 100k-query chunk), rounded up.
  */
@@ -105,7 +111,9 @@ export async function pickBackend(backend, config) {
   if (backend !== 'auto' && backend !== 'wgpu') return { kind: backend, notice: null }; // the nets module names it
   const { adapter, missing } = await webgpuAdapter();
   const deviceMemory = /** @type {{ deviceMemory?: number }} */ (self.navigator).deviceMemory;
-  const gpu = missing ?? (config === 'released' ? deviceFit(RELEASED_NEEDS, adapter.limits, deviceMemory) : null);
+  // The session stores f16 weight matrices where the adapter has shader-f16.
+  const needs = adapter?.features?.has('shader-f16') ? RELEASED_NEEDS_F16_WEIGHTS : RELEASED_NEEDS;
+  const gpu = missing ?? (config === 'released' ? deviceFit(needs, adapter.limits, deviceMemory) : null);
   if (!gpu) return { kind: 'wgpu', notice: null };
   if (backend === 'wgpu') {
     if (missing) return { kind: 'wgpu', notice: null }; // NetsSession.create rejects, saying so
@@ -211,5 +219,5 @@ export async function generateFields(url, { backend = 'auto', config = 'released
   progress('generate', 0.5);
   const sampler = samplerFor(s.backend, options);
   const generated = await s.generate(inputs.points, inputs.normals, inputs.queries, { ...options, sampler: sampler.name, steps: sampler.steps ?? undefined });
-  return { generated, backend: s.backend, notice, checkpoints, sampler };
+  return { generated, backend: s.backend, precision: s.precision, notice, checkpoints, sampler };
 }

@@ -258,6 +258,11 @@ export interface RemeshResult {
      * was asked for.
      */
     sampler: { name: 'dopri5' | 'heun' | 'euler'; steps: number | null; published: boolean; notice: string | null };
+    /**
+     * The networks' float types: `f16-weights` (weight matrices in f16, activations f32) on a
+     * WebGPU adapter with shader-f16, else `f32`.
+     */
+    precision: 'f32' | 'f16-weights';
     checkpoints: Record<'vae' | 'sit', CheckpointReport & { tensors: number | null }>;
     queries: number;
     stats: { evaluations: number; accepted: number; rejected: number };

@@ -280,8 +280,8 @@ const ops = {
         runs.push({ candidate, mesh });
         // Only the best so far keeps its fields: one candidate's field file at a time beside it.
         if (!best || wasm.bestCandidate([runs[best.index].candidate, candidate]) === 1) {
-          const { backend: b, notice, checkpoints, sampler } = gen;
-          best = { index: i, extraction, extractError, summary, fields, gen: { backend: b, notice, checkpoints, sampler, count: gen.generated.count, stats: gen.generated.stats } };
+          const { backend: b, notice, checkpoints, sampler, precision } = gen;
+          best = { index: i, extraction, extractError, summary, fields, gen: { backend: b, notice, checkpoints, sampler, precision, count: gen.generated.count, stats: gen.generated.stats } };
         }
       }
     } finally {
@@ -299,6 +299,7 @@ const ops = {
       backend: best.gen.backend,
       notice: best.gen.notice,
       sampler: best.gen.sampler,
+      precision: best.gen.precision,
       checkpoints: best.gen.checkpoints,
       queries: best.gen.count,
       stats: best.gen.stats,

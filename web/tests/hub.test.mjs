@@ -8,7 +8,7 @@ import assert from 'node:assert/strict';
 import {
   contentRangeStart, contentRangeTotal, formatBytes, isHubUrl, parsePointer, releasedCheckpoints, resolveUrl, sha256OfEtag,
 } from '../src/hub.js';
-import { RELEASED_NEEDS, WORKING_BYTES, cpuFit, deviceFit, samplerFor } from '../src/nets.js';
+import { RELEASED_NEEDS, RELEASED_NEEDS_F16_WEIGHTS, WORKING_BYTES, cpuFit, deviceFit, samplerFor } from '../src/nets.js';
 
 test('the sampler: the published dopri5 unless asked otherwise, Heun with a notice on WebGPU', () => {
   assert.deepEqual(samplerFor('ndarray'), { name: 'dopri5', steps: null, published: true, notice: null });
@@ -70,6 +70,9 @@ test('whether a device holds the released networks: buffer limits, device memory
   assert.match(deviceFit(RELEASED_NEEDS, { ...roomy, maxBufferSize: 2 ** 24 }, 8), /maxBufferSize \(16\.8 MB\)$/);
   assert.match(deviceFit(RELEASED_NEEDS, roomy, 4), /^4\.10 GB of weights and about 1\.07 GB of working memory exceed this device's 4 GiB of memory/);
   assert.match(cpuFit(RELEASED_NEEDS), /exceed the 4 GiB a wasm32 module can address$/);
+  // With f16 weight matrices (adapters with shader-f16) a 4 GiB device holds them.
+  assert.equal(deviceFit(RELEASED_NEEDS_F16_WEIGHTS, roomy, 4), null);
+  assert.match(deviceFit(RELEASED_NEEDS_F16_WEIGHTS, roomy, 2), /^2\.05 GB of weights and about 1\.07 GB of working memory exceed this device's 2 GiB/);
   // The reduced fixtures' size (5 MB) fits the CPU.
   assert.equal(cpuFit({ weights: 5e6, largestTensor: 262_144 }), null);
   assert.equal(cpuFit({ weights: 2 ** 32 - WORKING_BYTES, largestTensor: 1 }), null);

@@ -147,6 +147,7 @@ test('one Remesh with the fixture weights (files, ndarray) gives the native fiel
     assert.equal(r.backend, 'ndarray');
     assert.equal(r.notice, null);
     assert.deepEqual(r.sampler, { name: RUN.sampler, steps: RUN.steps, published: false, notice: null });
+    assert.equal(r.precision, 'f32', 'ndarray has no f16');
     assert.equal(await page.getByTestId('nets-notice').isVisible(), false);
     assert.deepEqual(r.checkpoints.vae, { from: 'file', bytes: 4270984, sha256: null, verified: false, tensors: 198 });
     assert.equal(r.checkpoints.sit.tensors, 50);
@@ -195,10 +196,15 @@ test('best of two candidates (ndarray) keeps the one `squadgen remesh --candidat
 
 test('Remesh from URLs on the auto backend, then again from the browser\'s store', { skip: NO_NETS }, async () => {
   const r = await withPage(async (page) => {
-    const hasAdapter = await page.evaluate(async () => Boolean(await navigator.gpu?.requestAdapter()));
+    const [hasAdapter, hasF16] = await page.evaluate(async () => {
+      const a = await navigator.gpu?.requestAdapter();
+      return [Boolean(a), Boolean(a?.features.has('shader-f16'))];
+    });
     const r = await remesh(page, { backend: 'auto', files: false });
-    console.log(`# browser auto remesh: backend ${r.backend} (adapter: ${hasAdapter}), ${r.wall_s.toFixed(1)} s`);
+    console.log(`# browser auto remesh: backend ${r.backend} (adapter: ${hasAdapter}, shader-f16: ${hasF16}), precision ${r.precision}, ${r.wall_s.toFixed(1)} s`);
     assert.equal(r.backend, hasAdapter ? 'wgpu' : 'ndarray');
+    // f16 weight matrices exactly where the adapter has shader-f16.
+    assert.equal(r.precision, r.backend === 'wgpu' && hasF16 ? 'f16-weights' : 'f32');
     // The notice shows exactly when the networks fell back to the CPU.
     assert.equal(await page.getByTestId('nets-notice').isVisible(), r.backend === 'ndarray');
     if (r.backend === 'ndarray') assert.match(r.notice, /No WebGPU adapter/);
@@ -208,8 +214,10 @@ test('Remesh from URLs on the auto backend, then again from the browser\'s store
     // Not a hub URL: no published digest to check against, but the SHA-256 is computed and kept.
     assert.equal(r.checkpoints.vae.verified, false);
     assert.equal(r.checkpoints.vae.sha256, createHash('sha256').update(readFileSync(join(PARITY, VAE))).digest('hex'));
-    // WebGPU (SwiftShader) computes in f32 in another order than ndarray.
-    assertFieldsMatch(r.fields, native.fields, r.backend === 'wgpu' ? 5e-3 : 1e-4, r.backend);
+    // WebGPU (SwiftShader) computes in f32 in another order than ndarray (5e-3); f16 weights
+    // add the f16 parity tolerance (1e-2, crate/nets/src/parity.rs).
+    const tol = r.backend !== 'wgpu' ? 1e-4 : r.precision === 'f16-weights' ? 1.5e-2 : 5e-3;
+    assertFieldsMatch(r.fields, native.fields, tol, `${r.backend} ${r.precision}`);
     await page.screenshot({ path: join(OUT, `remesh_${r.backend}.png`) });
     return r;
   });

@@ -10,7 +10,9 @@ use js_sys::{Float32Array, Object, Reflect};
 use squadgen_nets::kl_ae::JointVae;
 use squadgen_nets::pipeline::{generate_on_device, DeviceGeneration};
 use squadgen_nets::sit::Sit;
-use squadgen_nets::{BackendKind, Ctx, Device, HostTensor, NetsConfig, Precision, WeightsBuilder};
+use squadgen_nets::{
+    BackendKind, Ctx, DType, Device, HostTensor, NetsConfig, Precision, WeightsBuilder,
+};
 use wasm_bindgen::prelude::*;
 
 use crate::Options;
@@ -138,8 +140,15 @@ impl NetsSession {
             BackendKind::Ndarray => squadgen_nets::device(kind).map_err(err("ndarray"))?,
             BackendKind::Wgpu => wgpu_device().await?,
         };
+        // f16 weight matrices where the adapter has f16 (WebGPU's shader-f16): half the weights'
+        // memory, within 1e-2 of f32 (crate/nets/BENCHMARKS.md); activations stay f32.
+        let precision = if kind == BackendKind::Wgpu && device.supports_dtype(DType::F16) {
+            Precision::F16Weights
+        } else {
+            Precision::F32
+        };
         Ok(NetsSession {
-            ctx: Ctx::new(device),
+            ctx: Ctx::with_precision(device, precision),
             backend: kind,
             cfg,
             inner: Rc::new(RefCell::new(Inner::default())),
@@ -152,6 +161,13 @@ impl NetsSession {
         self.backend.to_string()
     }
 
+    /// The float types of the networks: `f16-weights` (weight matrices in f16, on a WebGPU
+    /// adapter with shader-f16) or `f32`.
+    #[wasm_bindgen(getter)]
+    pub fn precision(&self) -> String {
+        self.ctx.precision.to_string()
+    }
+
     /// Starts loading a checkpoint (`vae` or `sit`) from its header: the file's first bytes,
     /// at least `8 + header length`. Checks every key and shape against the config and returns
     /// the tensors to supply as `[[name, begin, end], ...]` (absolute byte offsets, file order).
@@ -159,7 +175,7 @@ impl NetsSession {
         let vae = which(checkpoint)?;
         let specs = if vae { JointVae::spec(&self.cfg.sqvae) } else { Sit::spec(&self.cfg.sit) }
             .map_err(err(checkpoint))?;
-        let b = WeightsBuilder::new(header, &specs, Precision::F32, &self.ctx)
+        let b = WeightsBuilder::new(header, &specs, self.ctx.precision, &self.ctx)
             .map_err(err(checkpoint))?;
         let pending = js_sys::Array::new();
         for (k, [lo, hi]) in b.pending() {

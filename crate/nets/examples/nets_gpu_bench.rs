@@ -4,12 +4,13 @@
 //! work. Meant for a machine with a GPU (`crate/nets/bench/gpu.sh` runs f32 and f16).
 //!
 //! ```text
-//! nets_gpu_bench [--backend wgpu|ndarray] [--precision f32|f16] [--tokens 4096,8192]
+//! nets_gpu_bench [--backend wgpu|ndarray] [--precision f32|f16-weights|f16] [--tokens 4096,8192]
 //!                [--reps 5] [--generate 1] [--queries 200000] [--steps 0]
 //! ```
 //!
 //! `--steps 0` samples with the published dopri5 (random weights make its step count arbitrary,
-//! so the generation's TFLOP/s counts the evaluations it made); `--steps K` uses K Heun steps.
+//! so the generation's TFLOP/s counts the evaluations it made); `--steps K` uses K Heun steps,
+//! and all-f16 runs take 25 Heun steps by default (dopri5 does not run in f16 activations).
 
 use std::time::Instant;
 
@@ -45,13 +46,7 @@ fn parse() -> Opts {
         let v = pair.get(1).unwrap_or_else(|| panic!("{} needs a value", pair[0]));
         match pair[0].as_str() {
             "--backend" => o.backend = v.parse().expect("backend"),
-            "--precision" => {
-                o.precision = match v.as_str() {
-                    "f32" => Precision::F32,
-                    "f16" => Precision::F16,
-                    other => panic!("--precision f32|f16, not {other}"),
-                }
-            }
+            "--precision" => o.precision = v.parse().expect("precision"),
             "--tokens" => o.tokens = v.split(',').map(|t| t.parse().expect("tokens")).collect(),
             "--reps" => o.reps = v.parse().expect("reps"),
             "--generate" => o.generate = v != "0",
@@ -110,7 +105,10 @@ fn velocity_row(o: &Opts, ctx: &Ctx, sit: &Sit, n: usize) {
 fn generation_row(o: &Opts, ctx: &Ctx, vae: &JointVae, sit: &Sit, n: usize) {
     let pts = sphere(8 * n);
     let queries: Vec<[f32; 3]> = sphere(o.queries).iter().map(|p| p.map(|v| 0.9 * v)).collect();
-    let sampler = if o.steps == 0 { Sampler::default() } else { Sampler::Heun { steps: o.steps } };
+    // dopri5 cannot control its error in f16 activations (crate/nets/BENCHMARKS.md), so the
+    // all-f16 generation takes 25 Heun steps unless --steps says otherwise.
+    let steps = if o.steps == 0 && o.precision == Precision::F16 { 25 } else { o.steps };
+    let sampler = if steps == 0 { Sampler::default() } else { Sampler::Heun { steps } };
     let opt = GenerateOptions { num_latents: n, sampler, ..GenerateOptions::default() };
     let t = Instant::now();
     let g = generate(ctx, vae, sit, &pts, &pts, &queries, &opt).expect("generate");

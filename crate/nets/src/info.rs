@@ -121,6 +121,21 @@ mod tests {
     }
 
     #[test]
+    fn released_weights_bytes_by_precision() {
+        use crate::load::Precision;
+        let cfg = NetsConfig::released();
+        let bytes = |p: Precision| {
+            JointVae::spec(&cfg.sqvae).unwrap().stored_bytes(p)
+                + Sit::spec(&cfg.sit).unwrap().stored_bytes(p)
+        };
+        // The two released files hold f32: 889,361,248 + 3,208,138,112 bytes.
+        assert_eq!(bytes(Precision::F32), 889_361_248 + 3_208_138_112);
+        // web/src/nets.js RELEASED_NEEDS_F16_WEIGHTS holds this figure.
+        assert_eq!(bytes(Precision::F16Weights), 2_050_698_976);
+        assert_eq!(bytes(Precision::F16), bytes(Precision::F32) / 2);
+    }
+
+    #[test]
     fn group_paths() {
         assert_eq!(group_path("cond_vae.layers.3.0.fn.to_q.weight"), "cond_vae.layers.*");
         assert_eq!(group_path("blocks.7.attn.qkv.weight"), "blocks.*");

@@ -2,7 +2,7 @@
 //! LayerNorm, RMSNorm, GELU variants. Weights come from [`crate::load::Weights`] under the official
 //! key names (`{prefix}.weight` [out, in], `{prefix}.bias`).
 
-use burn::tensor::{activation, Tensor};
+use burn::tensor::{activation, DType, FloatDType, Tensor};
 
 use crate::error::Result;
 use crate::load::{SpecList, Weights};
@@ -10,7 +10,8 @@ use crate::load::{SpecList, Weights};
 /// `y = x Wᵀ + b` over the last axis of a rank-3 input.
 #[derive(Debug, Clone)]
 pub struct Linear {
-    /// Transposed weight [in, out] so the forward is a plain matmul.
+    /// Transposed weight [in, out] so the forward is a plain matmul, in the dtype it is stored in
+    /// (f16 under [`crate::Precision::F16Weights`], widened to the input's at each use).
     wt: Tensor<2>,
     bias: Option<Tensor<1>>,
 }
@@ -36,11 +37,17 @@ impl Linear {
         self.wt.dims()[0]
     }
 
+    /// The transposed weight in `dtype` (the stored tensor itself when it already is).
+    fn weight_like(&self, dtype: DType) -> Tensor<2> {
+        self.wt.clone().cast(FloatDType::from(dtype))
+    }
+
     /// Applies the layer to [B, N, in].
     pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
         let [b, n, k] = x.dims();
         let out = self.wt.dims()[1];
-        let y = x.reshape([b * n, k]).matmul(self.wt.clone());
+        let wt = self.weight_like(x.dtype());
+        let y = x.reshape([b * n, k]).matmul(wt);
         let y = match &self.bias {
             Some(bias) => y + bias.clone().unsqueeze_dim::<2>(0),
             None => y,
@@ -50,7 +57,8 @@ impl Linear {
 
     /// Applies the layer to [B, in].
     pub fn forward2(&self, x: Tensor<2>) -> Tensor<2> {
-        let y = x.matmul(self.wt.clone());
+        let wt = self.weight_like(x.dtype());
+        let y = x.matmul(wt);
         match &self.bias {
             Some(bias) => y + bias.clone().unsqueeze_dim::<2>(0),
             None => y,

@@ -45,6 +45,16 @@ impl SpecList {
         self.specs.push(ParamSpec { key, shape });
     }
 
+    /// Device bytes of these parameters stored under `precision`.
+    pub fn stored_bytes(&self, precision: Precision) -> usize {
+        self.specs
+            .iter()
+            .map(|s| {
+                s.numel() * if precision.stored_dtype(s.shape.len()) == DType::F16 { 2 } else { 4 }
+            })
+            .sum()
+    }
+
     /// Total scalar count.
     pub fn numel(&self) -> usize {
         self.specs.iter().map(ParamSpec::numel).sum()
@@ -65,23 +75,62 @@ pub fn key(prefix: &str, name: &str) -> String {
     }
 }
 
-/// Options of checkpoint loading.
+/// The float types a model run stores its parameters in and computes in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Precision {
-    /// Keep f32 (parity runs).
+    /// Everything in f32 (parity runs, the CPU).
     #[default]
     F32,
-    /// Convert every tensor to f16 on load (GPU memory and bandwidth).
+    /// Weight matrices (every parameter of rank 2 or more: the linear layers, nearly all of a
+    /// model's bytes) stored in f16 and widened to f32 at each use; vectors and activations in
+    /// f32. Halves the weights' device memory at the f16 rounding of the weights alone, so the
+    /// published dopri5 sampler still runs.
+    F16Weights,
+    /// Parameters and activations in f16: timings only. Its rounding noise defeats dopri5's
+    /// error control and moves the fields by about 1 % (crate/nets/BENCHMARKS.md).
     F16,
 }
 
 impl Precision {
-    /// The burn dtype.
+    /// The dtype activations are computed in.
     pub fn dtype(self) -> DType {
         match self {
-            Precision::F32 => DType::F32,
+            Precision::F32 | Precision::F16Weights => DType::F32,
             Precision::F16 => DType::F16,
         }
+    }
+
+    /// The dtype a parameter of `rank` dimensions is stored in on the device.
+    pub fn stored_dtype(self, rank: usize) -> DType {
+        match self {
+            Precision::F32 => DType::F32,
+            Precision::F16Weights if rank < 2 => DType::F32,
+            Precision::F16Weights | Precision::F16 => DType::F16,
+        }
+    }
+}
+
+impl std::str::FromStr for Precision {
+    type Err = NetsError;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "f32" => Ok(Self::F32),
+            "f16-weights" => Ok(Self::F16Weights),
+            "f16" => Ok(Self::F16),
+            other => Err(NetsError::Backend(format!(
+                "unknown precision `{other}` (f32, f16-weights, f16)"
+            ))),
+        }
+    }
+}
+
+impl std::fmt::Display for Precision {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::F32 => "f32",
+            Self::F16Weights => "f16-weights",
+            Self::F16 => "f16",
+        })
     }
 }
 
@@ -267,11 +316,10 @@ impl Weights {
             return Err(NetsError::KeyMismatch(mismatch));
         }
         let mut map = HashMap::with_capacity(specs.specs.len());
-        let ctx = Ctx { device: ctx.device.clone(), dtype: precision.dtype() };
+        let ctx = Ctx::with_precision(ctx.device.clone(), precision);
         stream_tensors(&mut r, &header, |key, dtype, shape, bytes| {
             let data = decode_f32(key, dtype, bytes)?;
-            let n = data.len();
-            map.insert(key.to_string(), (ctx.tensor::<1>(data, vec![n]), shape.to_vec()));
+            map.insert(key.to_string(), (ctx.parameter(data, shape), shape.to_vec()));
             Ok(())
         })?;
         Ok(Self { map })
@@ -303,7 +351,7 @@ impl Weights {
             } else {
                 z.iter().map(|v| 0.05 * v).collect()
             };
-            map.insert(s.key.clone(), (ctx.tensor::<1>(data, vec![n]), s.shape.clone()));
+            map.insert(s.key.clone(), (ctx.parameter(data, &s.shape), s.shape.clone()));
         }
         Self { map }
     }
@@ -379,7 +427,7 @@ impl WeightsBuilder {
         }
         Ok(Self {
             header,
-            ctx: Ctx { device: ctx.device.clone(), dtype: precision.dtype() },
+            ctx: Ctx::with_precision(ctx.device.clone(), precision),
             map: HashMap::with_capacity(specs.specs.len()),
         })
     }
@@ -427,8 +475,7 @@ impl WeightsBuilder {
             }
         }
         let data = decode_f32(key, dtype, bytes)?;
-        let n = data.len();
-        self.map.insert(key.to_string(), (self.ctx.tensor::<1>(data, vec![n]), shape.clone()));
+        self.map.insert(key.to_string(), (self.ctx.parameter(data, shape), shape.clone()));
         Ok(())
     }
 

@@ -197,6 +197,8 @@ impl Run<'_> {
                 format!("shape {:?} vs reference {:?}", ours.shape, reference.shape),
             ),
         };
+        // Exact entries (tolerance 0: indices) stay exact under every precision.
+        let tol = if tol > 0.0 { tol.max(precision_tolerance(self.ctx.precision)) } else { tol };
         self.entries.push(ParityEntry {
             group: group.into(),
             name: name.into(),
@@ -236,7 +238,21 @@ impl Run<'_> {
     }
 
     fn weights(&self, fx: &Fixtures, file: &str, specs: &SpecList) -> Result<Weights> {
-        Weights::from_bytes(fx.bytes(file)?, specs, Precision::F32, self.ctx)
+        Weights::from_bytes(fx.bytes(file)?, specs, self.ctx.precision, self.ctx)
+    }
+}
+
+/// The smallest relative tolerance a float tensor is held to under `precision`. f16 storage
+/// rounds each weight by up to 2⁻¹¹ ≈ 4.9e-4 of its value; through the networks' depth that
+/// moved the shared fixtures' outputs by at most 6.2e-3 (the CDF decoded from our dopri5
+/// trajectory; wgpu on lavapipe, f16 weights), so 1e-2: above the measured worst, and a tenth
+/// of the extractor's wall threshold on the CDF (0.1), which the fields are read against.
+/// All-f16 runs are held to the same bound and miss it (1.1e-2 on the decoded offsets, and
+/// dopri5 stops: its error estimate never falls below the tolerances).
+pub fn precision_tolerance(precision: Precision) -> f64 {
+    match precision {
+        Precision::F32 => 0.0,
+        Precision::F16Weights | Precision::F16 => 1e-2,
     }
 }
 

@@ -1,7 +1,8 @@
 //! Parity of ../shared/parity on the wgpu backend. Runs only when `SQUADGEN_WGPU=1` (CI sets it
 //! and installs lavapipe); then a missing adapter is a failure, not a skip. Runs twice: with the
 //! kernels `attention::choose` picks (plain at fixture sizes) and with every attention forced
-//! onto the blockwise kernel, with blocks that leave ragged last blocks.
+//! onto the blockwise kernel, with blocks that leave ragged last blocks; then with the weight
+//! matrices stored in f16 (`Precision::F16Weights`), held to `precision_tolerance`.
 
 #[cfg(feature = "wgpu")]
 mod common;
@@ -10,7 +11,7 @@ mod common;
 #[test]
 fn shared_parity_fixtures_pass_on_wgpu() {
     use squadgen_nets::attention::{with_kernel, Blocks, Kernel};
-    use squadgen_nets::{device, run_parity, BackendKind, Ctx, Fixtures};
+    use squadgen_nets::{device, run_parity, BackendKind, Ctx, Fixtures, Precision};
     if std::env::var("SQUADGEN_WGPU").ok().as_deref() != Some("1") {
         eprintln!("SKIPPED: wgpu parity runs only with SQUADGEN_WGPU=1 (CI sets it)");
         return;
@@ -29,6 +30,11 @@ fn shared_parity_fixtures_pass_on_wgpu() {
         println!("kernel: {kernel:?}");
         failed.extend(report_failures(&report, &format!("{kernel:?}")));
     }
+    let f16 = Ctx::checked(ctx.device.clone(), Precision::F16Weights)
+        .expect("SQUADGEN_WGPU=1 but the adapter cannot store f16 weights");
+    let report = run_parity(&fx, &f16, "wgpu").unwrap();
+    println!("precision: f16-weights");
+    failed.extend(report_failures(&report, "f16-weights"));
     assert!(failed.is_empty(), "failed: {failed:?}");
 }
 

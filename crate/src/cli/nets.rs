@@ -7,7 +7,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Subcommand};
-use squadgen_nets::{device, nets_info, run_parity, BackendKind, Ctx, Fixtures, NetsConfig};
+use squadgen_nets::{
+    device, nets_info, run_parity, BackendKind, Ctx, Fixtures, NetsConfig, Precision,
+};
 
 /// Arguments of `squadgen nets`.
 #[derive(Args, Debug)]
@@ -37,6 +39,10 @@ pub enum NetsCommand {
         /// Backend to run on.
         #[arg(long, default_value = "ndarray", value_parser = ["ndarray", "wgpu"])]
         backend: String,
+        /// Float types: f32; f16-weights (weight matrices f16, activations f32); f16 (all f16).
+        /// f16 needs wgpu on an adapter with shader-f16.
+        #[arg(long, default_value = "f32", value_parser = ["f32", "f16-weights", "f16"])]
+        precision: String,
         /// Print the report as JSON.
         #[arg(long)]
         json: bool,
@@ -47,7 +53,9 @@ pub enum NetsCommand {
 pub fn run(args: &NetsArgs) -> Result<ExitCode, String> {
     match &args.command {
         NetsCommand::Info { config, json } => info(config, *json),
-        NetsCommand::Check { dir, backend, json } => check(dir, backend, *json),
+        NetsCommand::Check { dir, backend, precision, json } => {
+            check(dir, backend, precision, *json)
+        }
     }
 }
 
@@ -83,11 +91,19 @@ fn info(config: &str, json: bool) -> Result<ExitCode, String> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn check(dir: &std::path::Path, backend: &str, json: bool) -> Result<ExitCode, String> {
+fn check(
+    dir: &std::path::Path,
+    backend: &str,
+    precision: &str,
+    json: bool,
+) -> Result<ExitCode, String> {
     let kind: BackendKind = backend.parse().map_err(|e: squadgen_nets::NetsError| e.to_string())?;
     let dev = device(kind).map_err(|e| e.to_string())?;
     let fx = Fixtures::from_dir(dir).map_err(|e| e.to_string())?;
-    let report = run_parity(&fx, &Ctx::new(dev), backend).map_err(|e| e.to_string())?;
+    let precision: Precision =
+        precision.parse().map_err(|e: squadgen_nets::NetsError| e.to_string())?;
+    let ctx = Ctx::checked(dev, precision).map_err(|e| e.to_string())?;
+    let report = run_parity(&fx, &ctx, backend).map_err(|e| e.to_string())?;
     if json {
         println!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
     } else {

@@ -25,7 +25,7 @@ use squadgen::remesh::{
 use squadgen_nets::pipeline::GenerateOptions;
 use squadgen_nets::sampler::Sampler;
 use squadgen_nets::taubin::TaubinParams;
-use squadgen_nets::{BackendKind, Ctx, NetsConfig};
+use squadgen_nets::{BackendKind, Ctx, NetsConfig, Precision};
 
 use super::args::{self, MAX_LATENTS, MAX_NET_SAMPLES, MAX_STEPS};
 use super::extract::StageArgs;
@@ -57,6 +57,11 @@ pub struct RemeshArgs {
     /// Backend of the networks.
     #[arg(long, default_value = "ndarray", value_parser = ["ndarray", "wgpu"])]
     backend: String,
+    /// Float types of the networks: f32; f16-weights (weight matrices in f16, half the device
+    /// memory, activations f32); f16 (all f16, timings only: dopri5 cannot run); auto:
+    /// f16-weights on a wgpu adapter with f16, else f32.
+    #[arg(long, default_value = "auto", value_parser = ["auto", "f32", "f16-weights", "f16"])]
+    precision: String,
     /// Latent tokens n (context 4n; the published inference uses 4096 or 8192; 1 to 16 384).
     #[arg(long, default_value_t = 4096, value_parser = args::count(1, MAX_LATENTS))]
     latents: usize,
@@ -114,6 +119,7 @@ struct Report {
     vae: String,
     sit: String,
     backend: String,
+    precision: String,
     samples: usize,
     queries: usize,
     remeshed_vertices: usize,
@@ -182,7 +188,15 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
     let t = Instant::now();
     let kind: BackendKind =
         args.backend.parse().map_err(|e: squadgen_nets::NetsError| UserError(e.to_string()))?;
-    let ctx = Ctx::new(squadgen_nets::device(kind).map_err(|e| UserError(e.to_string()))?);
+    let device = squadgen_nets::device(kind).map_err(|e| UserError(e.to_string()))?;
+    let precision = match args.precision.as_str() {
+        "auto" if kind == BackendKind::Wgpu && device.supports_dtype(squadgen_nets::DType::F16) => {
+            Precision::F16Weights
+        }
+        "auto" => Precision::F32,
+        p => p.parse().map_err(|e: squadgen_nets::NetsError| UserError(e.to_string()))?,
+    };
+    let ctx = Ctx::checked(device, precision).map_err(|e| UserError(e.to_string()))?;
     let models = Models::load(&cfg, &vae, &sit, &ctx)?;
     let load_s = t.elapsed().as_secs_f64();
 
@@ -218,6 +232,7 @@ pub fn run(args: &RemeshArgs) -> Result<ExitCode, UserError> {
         vae: vae.display().to_string(),
         sit: sit.display().to_string(),
         backend: kind.to_string(),
+        precision: precision.to_string(),
         samples: inputs.points.len(),
         queries: inputs.queries.len(),
         remeshed_vertices: inputs.surface.num_vertices(),

@@ -10,7 +10,7 @@ use squadgen_nets::kl_ae::JointVae;
 use squadgen_nets::pipeline::{generate as run_pipeline, GenerateOptions};
 use squadgen_nets::sampler::SolveStats;
 use squadgen_nets::sit::Sit;
-use squadgen_nets::{Ctx, NetsConfig, NetsError, Precision, Weights};
+use squadgen_nets::{Ctx, NetsConfig, NetsError, Weights};
 
 use super::checkpoint::{role_specs, Role};
 use super::{NetFields, NetInputs};
@@ -62,10 +62,10 @@ impl Models {
             move |source| GenerateError::Nets { context, source }
         };
         let spec_v = role_specs(cfg, Role::Vae).map_err(nets(vae))?;
-        let w = Weights::load(open(vae)?, &spec_v, Precision::F32, ctx).map_err(nets(vae))?;
+        let w = Weights::load(open(vae)?, &spec_v, ctx.precision, ctx).map_err(nets(vae))?;
         let vae_m = JointVae::from_weights(w, &cfg.sqvae).map_err(nets(vae))?;
         let spec_s = role_specs(cfg, Role::Sit).map_err(nets(sit))?;
-        let w = Weights::load(open(sit)?, &spec_s, Precision::F32, ctx).map_err(nets(sit))?;
+        let w = Weights::load(open(sit)?, &spec_s, ctx.precision, ctx).map_err(nets(sit))?;
         let sit_m = Sit::from_weights(w, &cfg.sit, ctx).map_err(nets(sit))?;
         Ok(Self { vae: vae_m, sit: sit_m })
     }

@@ -146,7 +146,7 @@ impl Optimizer {
         times: &BTreeMap<String, usize>,
         ctx: &Ctx,
     ) -> Result<()> {
-        let inner = Ctx { device: ctx.device.clone().inner(), dtype: ctx.dtype };
+        let inner = ctx.on(ctx.device.clone().inner());
         let get = |name: String| -> Result<Tensor<1>> {
             let h = tensors.get(&name).ok_or_else(|| NetsError::MissingTensor(name.clone()))?;
             Ok(inner.tensor(h.data.clone(), vec![h.len()]))

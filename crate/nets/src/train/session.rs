@@ -455,7 +455,7 @@ impl Frozen {
                 _ => "training the SiT needs the trained SQ-VAE (sqvae_geomae.safetensors)".into(),
             })
         })?;
-        let inner = Ctx { device: ctx.device.clone().inner(), dtype: ctx.dtype };
+        let inner = ctx.on(ctx.device.clone().inner());
         let geom_host: BTreeMap<String, HostTensor> = host
             .iter()
             .filter(|(k, _)| k.starts_with("cond_vae."))
@@ -508,7 +508,7 @@ fn latent_statistics(
 ) -> Result<(Vec<f32>, Vec<f32>)> {
     let cfg = nets.sqvae.latent.as_ref().ok_or_else(|| NetsError::Config("no SQ-VAE".into()))?;
     let c = cfg.latent_dim;
-    let inner = Ctx { device: ctx.device.clone().inner(), dtype: ctx.dtype };
+    let inner = ctx.on(ctx.device.clone().inner());
     let mut keys = cfg.in_keys.clone();
     if !keys.iter().any(|k| k == "normal") {
         keys.push("normal".into());

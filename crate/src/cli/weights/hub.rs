@@ -22,6 +22,15 @@ use super::progress::Progress;
 const TRIES: usize = 5;
 /// Relative redirects (a renamed repository) followed while asking what a file is.
 const MAX_RELATIVE_REDIRECTS: usize = 5;
+/// Seconds a download may go without a byte before it is resumed on a new connection
+/// (`SQUADGEN_DOWNLOAD_STALL_S` sets it).
+const STALL_SECONDS: u64 = 60;
+
+/// The stall timeout: `SQUADGEN_DOWNLOAD_STALL_S` (seconds, more than 0), else 60 s.
+fn stall_timeout() -> Duration {
+    let secs = std::env::var("SQUADGEN_DOWNLOAD_STALL_S").ok().and_then(|s| s.trim().parse().ok());
+    Duration::from_secs(secs.filter(|&s: &u64| s > 0).unwrap_or(STALL_SECONDS))
+}
 
 /// What the hub says about one file.
 #[derive(Debug, Clone)]
@@ -71,12 +80,15 @@ impl Hub {
             .trim()
             .trim_end_matches('/')
             .to_string();
+        // A read that waits longer than the stall timeout fails, and the download resumes.
+        let stall = stall_timeout();
         let agent = |redirects: u32| -> Agent {
             Agent::config_builder()
                 .http_status_as_error(false)
                 .max_redirects(redirects)
                 .timeout_connect(Some(Duration::from_secs(20)))
                 .timeout_recv_response(Some(Duration::from_secs(60)))
+                .timeout_per_read(Some(stall))
                 .user_agent(concat!("squadgen/", env!("CARGO_PKG_VERSION")))
                 .build()
                 .into()
