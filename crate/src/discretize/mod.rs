@@ -146,12 +146,7 @@ pub fn discretize_graded(
     sizing: &[f64],
 ) -> Result<Discretized, DiscretizeError> {
     check_input(mesh, options)?;
-    if sizing.len() != mesh.num_vertices() {
-        return Err(DiscretizeError::BadOption("the sizing field needs one target per vertex"));
-    }
-    if !sizing.iter().all(|s| *s > 0.0 && s.is_finite()) {
-        return Err(DiscretizeError::BadOption("target edge length must be positive and finite"));
-    }
+    check_sizing(sizing, mesh.num_vertices(), "the sizing field needs one target per vertex")?;
     if !(options.grading_rate > 0.0) || !options.grading_rate.is_finite() {
         return Err(DiscretizeError::BadOption("grading rate must be positive and finite"));
     }
@@ -170,12 +165,11 @@ pub fn discretize_piecewise(
     triangle_sizing: &[f64],
 ) -> Result<Discretized, DiscretizeError> {
     check_input(mesh, options)?;
-    if triangle_sizing.len() != mesh.num_triangles() {
-        return Err(DiscretizeError::BadOption("the sizing needs one target per triangle"));
-    }
-    if !triangle_sizing.iter().all(|s| *s > 0.0 && s.is_finite()) {
-        return Err(DiscretizeError::BadOption("target edge length must be positive and finite"));
-    }
+    check_sizing(
+        triangle_sizing,
+        mesh.num_triangles(),
+        "the sizing needs one target per triangle",
+    )?;
     let coarsest = triangle_sizing.iter().copied().fold(0.0, f64::max);
     // A vertex no triangle uses keeps the coarsest target.
     let mut size = vec![0.0; mesh.num_vertices()];
@@ -192,7 +186,22 @@ pub fn discretize_piecewise(
     run(mesh, options, size, Some(triangle_sizing))
 }
 
-/// Input checks shared by both entry points.
+/// A sizing of `expected` targets, each positive and finite; `count_error` when the count differs.
+fn check_sizing(
+    sizing: &[f64],
+    expected: usize,
+    count_error: &'static str,
+) -> Result<(), DiscretizeError> {
+    if sizing.len() != expected {
+        return Err(DiscretizeError::BadOption(count_error));
+    }
+    if !sizing.iter().all(|s| *s > 0.0 && s.is_finite()) {
+        return Err(DiscretizeError::BadOption("target edge length must be positive and finite"));
+    }
+    Ok(())
+}
+
+/// Input checks shared by every entry point.
 fn check_input(mesh: &TriMesh, options: &DiscretizeOptions) -> Result<(), DiscretizeError> {
     if mesh.triangles.is_empty() {
         return Err(DiscretizeError::Empty);

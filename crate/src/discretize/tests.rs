@@ -166,20 +166,7 @@ fn graded_remeshing_follows_the_sizing_and_keeps_features() {
     let r = discretize_graded(&input, &DiscretizeOptions::default(), &size).unwrap();
     assert_eq!(euler(&r.mesh), 2);
     assert_eq!(r.target_edge, 0.2);
-    let mean_edge = |keep: &dyn Fn(DVec3) -> bool| {
-        let m = &r.mesh;
-        let mut l = Vec::new();
-        for tri in &m.triangles {
-            for i in 0..3 {
-                let (a, b) = (m.positions[tri[i] as usize], m.positions[tri[(i + 1) % 3] as usize]);
-                if keep(a) && keep(b) {
-                    l.push((a - b).length());
-                }
-            }
-        }
-        assert!(!l.is_empty());
-        l.iter().sum::<f64>() / l.len() as f64
-    };
+    let mean_edge = |keep: &dyn Fn(DVec3) -> bool| mean_edge_where(&r.mesh, keep);
     let fine = mean_edge(&|p| p.x > 0.99 && p.y.abs() < 0.5 && p.z.abs() < 0.5);
     let coarse = mean_edge(&|p| p.x < -0.99);
     assert!(fine > 0.04 && fine < 0.065, "fine face mean edge {fine}");
