@@ -181,6 +181,22 @@ fn write_obj(path: &Path, mesh: &PolyMesh) {
     std::fs::write(path, squadgen::io::write_obj("test.obj", mesh).unwrap()).unwrap();
 }
 
+/// The Dolphin at the published discretisation: a 58-quad layout whose two tapering strip charts
+/// are narrow only at their ends. The per-face grading refines those ends alone; the former
+/// corner-interpolated grading gave 1,240,470 triangles here (the uniform remesh gives about
+/// 278k), and the round trip must still be accepted.
+#[test]
+fn the_dolphin_is_graded_only_where_its_charts_are_narrow() {
+    let path = shared().join("meshes/B_quad/hexbnd_sweep2016_Dolphin_1.obj");
+    let mesh = squadgen::io::read_mesh_path(&path).unwrap();
+    let r = roundtrip(&mesh, &RoundTripOptions { hausdorff_samples: 20_000, ..Default::default() })
+        .unwrap();
+    let triangles = r.extraction.surface.num_triangles();
+    assert!((278_000..320_000).contains(&triangles), "{triangles} triangles");
+    assert_eq!((r.output.charts, r.output.irregular_vertices), (6, 8));
+    assert!(r.accepted(), "{:?}", r.output);
+}
+
 #[test]
 fn roundtrip_cli_json_and_errors() {
     let dir = std::env::temp_dir().join(format!("squadgen-rt-{}", std::process::id()));
