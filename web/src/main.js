@@ -351,7 +351,8 @@ function targetRow(r) {
     edge_length: `mean edge ≤ ${fmt(t.value, 5)}`,
     levels: `${t.value} levels`,
   }[t.kind];
-  const verdict = t.kind === 'levels' ? '' : x.met ? ', met' : x.capped ? ', stopped at the 20k-face cap' : ', not met';
+  const verdict = t.kind === 'levels' ? '' : x.met ? ', met' : x.capped ? ', stopped at the 20k-face cap'
+    : x.below_layout ? ', not met: the layout alone has more faces' : ', not met';
   return ['refinement target', `${asked}: ${x.faces} faces, mean edge ${fmt(x.edge_length, 5)}, Hausdorff ${pct(x.hausdorff)}${verdict}`];
 }
 

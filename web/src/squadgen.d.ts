@@ -161,7 +161,8 @@ export interface ExtractReport {
   /** The refinement target asked for (default: a deviation of 0.005 diagonals); an edge length in mesh units. */
   target: { kind: 'max_deviation' | 'faces' | 'edge_length' | 'levels'; value: number };
   /** What the refinement reached, whether it met the target, whether the 20k cap stopped it. */
-  reached: { faces: number; edge_length: number; hausdorff: number; met: boolean; capped: boolean };
+  /** `below_layout`: the layout alone has more faces than the face target allows (never merged). */
+  reached: { faces: number; edge_length: number; hausdorff: number; met: boolean; capped: boolean; below_layout: boolean };
   seconds: { remesh: number; fields: number; cluster: number; layout: number; refine: number };
 }
 

@@ -226,10 +226,13 @@ pub fn print_target(target: &RefineTarget, reached: &squadgen::extract::ReachedS
         RefineTarget::EdgeLength(l) => format!("mean edge {l:.6}"),
         RefineTarget::MaxDeviation(d) => format!("Hausdorff {d:.6}"),
     };
-    let outcome = match (reached.met, reached.capped) {
-        (true, _) => "met",
-        (false, true) => "not met: stopped by --max-faces",
-        (false, false) => "not met",
+    let outcome = match (reached.met, reached.capped, reached.below_layout) {
+        (true, _, _) => "met",
+        (false, true, _) => "not met: stopped by --max-faces",
+        (false, false, true) => {
+            "not met: the layout alone has more faces (charts are never merged)"
+        }
+        (false, false, false) => "not met",
     };
     println!(
         "  target              {asked}: {outcome}; {} faces, mean edge {:.6}, Hausdorff {:.6}",

@@ -113,6 +113,9 @@ pub struct ReachedSummary {
     pub met: bool,
     /// Whether the face cap stopped the refinement before the target was met.
     pub capped: bool,
+    /// Whether the layout alone has more faces than the face target allows (refinement never
+    /// merges charts, so the layout is returned).
+    pub below_layout: bool,
 }
 
 impl ReachedSummary {
@@ -128,6 +131,7 @@ impl ReachedSummary {
             // An unrefined extraction asked for the layout itself (`Levels(0)`) and got it.
             met: reached.is_none_or(|r| r.met),
             capped: reached.is_some_and(|r| r.capped),
+            below_layout: reached.is_some_and(|r| r.below_layout),
         };
         (target, summary)
     }

@@ -193,6 +193,7 @@ pub fn refine(
             goal => goal.met(&figures),
         },
         capped,
+        below_layout: options.target.below_layout(layout.mesh.num_faces()),
     };
     Ok(Refined {
         mesh: work.mesh,

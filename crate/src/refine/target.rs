@@ -124,6 +124,16 @@ impl RefineTarget {
 
     /// Whether `faces` faces and the measured `figures` meet this target (a `Levels` target is
     /// met by the level count, which [`super::refine`] checks itself).
+    /// Whether the target asks for fewer faces than `layout_faces` allows (a face target whose
+    /// upper bound is below the layout's own face count).
+    pub fn below_layout(&self, layout_faces: usize) -> bool {
+        match *self {
+            Self::Faces(n) => layout_faces as f64 > (1.0 + FACES_TOLERANCE) * n as f64,
+            _ => false,
+        }
+    }
+
+    /// Whether `figures` meet the target.
     pub fn met(&self, figures: &Figures) -> bool {
         match *self {
             Self::Levels(_) => false,
@@ -182,6 +192,9 @@ pub struct Reached {
     pub met: bool,
     /// Whether the face cap stopped the refinement before the target was met.
     pub capped: bool,
+    /// Whether the layout alone has more faces than a face target allows (beyond its 10 %):
+    /// refinement never merges charts, so no refinement reaches it.
+    pub below_layout: bool,
 }
 
 /// Mean length of the edges of `mesh`, each undirected edge once; 0 without edges.

@@ -176,7 +176,13 @@ fn deviation_splits_go_where_the_surface_bends() {
 fn a_face_target_below_the_layout_keeps_the_layout() {
     let r = Case::cube().check(RefineTarget::Faces(3), 20_000);
     assert_eq!(r.mesh.num_faces(), 6);
-    assert!(!r.reached.met && !r.reached.capped);
+    assert!(!r.reached.met && !r.reached.capped && r.reached.below_layout, "{:?}", r.reached);
+    // Within the target's 10 % the layout is not below it: 6 faces meet a target of 6, and a
+    // larger target is reached by refinement.
+    assert!(!RefineTarget::Faces(6).below_layout(6) && RefineTarget::Faces(5).below_layout(6));
+    let r = Case::cube().check(RefineTarget::Faces(24), 20_000);
+    assert!(r.reached.met && !r.reached.below_layout, "{:?}", r.reached);
+    assert!(!RefineTarget::MaxDeviation(1e-9).below_layout(1_000_000));
 }
 
 #[test]
