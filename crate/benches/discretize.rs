@@ -8,7 +8,7 @@
 //! does by default (0.2 % of the diagonal, graded by the charts).
 
 use squadgen::discretize::{discretize, discretize_piecewise, DiscretizeOptions, Discretized};
-use squadgen::extract::chart_size::{chart_face_sizing, ChartGrading};
+use squadgen::extract::chart_size::{chart_triangle_sizing, ChartGrading};
 use squadgen::io::read_mesh_path;
 use squadgen::mesh::shapes;
 use std::time::Instant;
@@ -36,10 +36,9 @@ fn main() {
         None => (14.0 / (0.25 * 3f64.sqrt() * 500_000.0)).sqrt(),
     };
     let options = DiscretizeOptions { target_edge: Some(edge), ..Default::default() };
-    let sizing = file.as_ref().map(|_| {
-        let faces = chart_face_sizing(&quad, edge, &ChartGrading::default());
-        origin.iter().map(|&f| faces[f as usize]).collect::<Vec<f64>>()
-    });
+    let sizing = file
+        .as_ref()
+        .map(|_| chart_triangle_sizing(&quad, &origin, edge, &ChartGrading::default()));
     let remesh = || -> Discretized {
         match &sizing {
             Some(s) => discretize_piecewise(&tris, &options, s),

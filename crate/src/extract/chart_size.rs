@@ -120,3 +120,16 @@ pub fn chart_face_sizing(quad: &PolyMesh, uniform: f64, grading: &ChartGrading) 
         .map(|w| w.map_or(uniform, |w| (w / grading.edges_across).clamp(floor, uniform)))
         .collect()
 }
+
+/// [`chart_face_sizing`] per triangle of `quad`'s triangulation, whose triangle `t` comes from
+/// face `triangle_faces[t]` (`PolyMesh::triangulated`'s second value): the sizing
+/// `discretize::discretize_piecewise` takes.
+pub fn chart_triangle_sizing(
+    quad: &PolyMesh,
+    triangle_faces: &[u32],
+    uniform: f64,
+    grading: &ChartGrading,
+) -> Vec<f64> {
+    let faces = chart_face_sizing(quad, uniform, grading);
+    triangle_faces.iter().map(|&f| faces[f as usize]).collect()
+}

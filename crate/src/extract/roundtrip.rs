@@ -8,7 +8,7 @@
 //! with densified oracle fields, the factor chosen by trial extractions
 //! (`densify_choice`). `squadgen roundtrip` runs it; like the pipeline it needs no file system.
 
-use super::chart_size::{median_chart_side, ChartGrading};
+use super::chart_size::{chart_triangle_sizing, median_chart_side, ChartGrading};
 use super::densify_choice::component_densify_factors;
 use super::noise::NoisySource;
 use super::pipeline::{extract_stages, timed, ExtractOptions, Extraction, Stage};
@@ -135,11 +135,18 @@ pub fn roundtrip_reporting(
     let input = input_summary(quad)?;
     // The oracle checks the input (pure quad, manifold, charts) before the costly remeshing.
     let mut oracle = OracleSource::new(quad, options.oracle_sharp_angle_deg)?;
-    let (tris, _) = quad.triangulated();
+    let (tris, triangle_faces) = quad.triangulated();
     let target_edge = remesh_target_edge(quad, &tris, options.target)?;
     // Remesh once; every densification attempt reuses the surface.
     let mut remesh_seconds = 0.0;
-    let surface = remeshed_surface(quad, &tris, target_edge, options, &mut remesh_seconds, report)?;
+    let surface = remeshed_surface(
+        quad,
+        (&tris, &triangle_faces),
+        target_edge,
+        options,
+        &mut remesh_seconds,
+        report,
+    )?;
     let extract = ExtractOptions { discretize: None, ..options.extract.clone() };
     let factors: &[u32] = if options.densify.is_empty() { &[0] } else { &options.densify };
     let measured = |extraction: Result<Extraction, ExtractError>| {
@@ -246,11 +253,12 @@ fn remesh_target_edge(
     })
 }
 
-/// The surface `tris` of `quad` remeshed at `target_edge` (graded by the charts when the
-/// options say so; as is without discretisation), its time in `seconds`.
+/// The surface `tris` of `quad` (its triangle `t` from face `triangle_faces[t]`) remeshed at
+/// `target_edge` (graded by the charts when the options say so; as is without discretisation),
+/// its time in `seconds`.
 fn remeshed_surface(
     quad: &PolyMesh,
-    tris: &TriMesh,
+    (tris, triangle_faces): (&TriMesh, &[u32]),
     target_edge: f64,
     options: &RoundTripOptions,
     seconds: &mut f64,
@@ -262,11 +270,8 @@ fn remeshed_surface(
             let r = DiscretizeOptions { target_edge: Some(target_edge), ..*r };
             match &options.grading {
                 Some(g) => {
-                    let faces = super::chart_size::chart_face_sizing(quad, target_edge, g);
-                    let (_, origin) = quad.triangulated();
-                    let per_triangle: Vec<f64> =
-                        origin.iter().map(|&f| faces[f as usize]).collect();
-                    timed(seconds, || discretize_piecewise(tris, &r, &per_triangle))?.mesh
+                    let sizing = chart_triangle_sizing(quad, triangle_faces, target_edge, g);
+                    timed(seconds, || discretize_piecewise(tris, &r, &sizing))?.mesh
                 }
                 None => timed(seconds, || discretize(tris, &r))?.mesh,
             }
