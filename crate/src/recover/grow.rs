@@ -6,51 +6,109 @@
 use super::candidates::{order_key, quad_sides, quad_vertices, Candidates, Pairing};
 use super::geometry::angle_deg;
 use crate::mesh::{EdgeId, HalfedgeId};
+use glam::DVec3;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-/// A candidate merge reached from a merged quad: (misalignment as an [`order_key`], the edge's
-/// place among the seeds, the edge). The place orders like (rectangularity, edge), so the heap
-/// pops in the order of (misalignment, rectangularity, edge) and compares integers only.
+/// A candidate merge reached from a merged quad: (its [`Turns::order`] as an [`order_key`], the
+/// edge's place among the seeds, the edge). The place orders like (rectangularity, edge), so the
+/// heap pops in the order of (misalignment, rectangularity, edge) and compares integers only.
 type Step = Reverse<(u64, u32, u32)>;
+
+/// The two turns of a merge across a side from x to y: at x from the current quad's side
+/// arriving there (`into_x`) to the candidate's side leaving there (`out_x`), and the same at y.
+#[derive(Clone, Copy, Debug)]
+struct Turns {
+    into_x: DVec3,
+    out_x: DVec3,
+    into_y: DVec3,
+    out_y: DVec3,
+}
+
+impl Turns {
+    /// The misalignment score in degrees: the angles of both turns summed.
+    fn degrees(&self) -> f64 {
+        angle_deg(self.into_x, self.out_x) + angle_deg(self.into_y, self.out_y)
+    }
+
+    /// A number that orders like [`Self::degrees`], in [0, 4], with no trigonometry (the queue
+    /// computes one per candidate, and the arctangents were a quarter of loop growing): each turn
+    /// as a complex number `dot + i |cross|`, whose argument is its angle; their product, whose
+    /// argument is the angle sum; that argument mapped monotonically to [0, 4], one per right
+    /// angle (the "diamond angle").
+    fn order(&self) -> f64 {
+        let (x1, y1) = complex_turn(self.into_x, self.out_x);
+        let (x2, y2) = complex_turn(self.into_y, self.out_y);
+        if y1 == 0.0 && y2 == 0.0 && x1 < 0.0 && x2 < 0.0 {
+            // Two half turns: the product is real and positive, but the sum is a full turn.
+            return 4.0;
+        }
+        diamond_angle(x1 * x2 - y1 * y2, y1 * x2 + x1 * y2)
+    }
+}
+
+/// The turn from `a` to `b` as a complex number whose argument is the angle between them,
+/// in [0°, 180°]; a half turn where either is degenerate, as [`angle_deg`] gives 180° there.
+fn complex_turn(a: DVec3, b: DVec3) -> (f64, f64) {
+    let (sin, cos) = (a.cross(b).length(), a.dot(b));
+    if !(sin.is_finite() && cos.is_finite()) || (sin == 0.0 && cos == 0.0) {
+        return (-1.0, 0.0);
+    }
+    (cos, sin)
+}
+
+/// The argument of `x + i y`, taken in [0, 2π), mapped monotonically to [0, 4): 1 per right angle,
+/// exactly 1, 2, 3 on the axes. The origin gives 2 (a half turn).
+fn diamond_angle(x: f64, y: f64) -> f64 {
+    let r = x.abs() + y.abs();
+    if r == 0.0 || !r.is_finite() {
+        return 2.0;
+    }
+    if y >= 0.0 {
+        1.0 - x / r
+    } else {
+        3.0 + x / r
+    }
+}
+
+/// The [`Turns::order`] of a misalignment of `deg` degrees (4 from a full turn on): the
+/// queue's limit.
+fn order_of_degrees(deg: f64) -> f64 {
+    if deg.is_nan() || deg < 0.0 {
+        return -1.0;
+    }
+    if deg >= 360.0 {
+        return 4.0;
+    }
+    if deg % 90.0 == 0.0 {
+        return deg / 90.0;
+    }
+    let r = deg.to_radians();
+    diamond_angle(r.cos(), r.sin())
+}
 
 /// Misalignment (degrees) of merging across `side` (a side of the quad `current`) into the quad
 /// of edge `cand`: at both ends of the side, the angle between the current quad's side that ends
 /// there, continued outward, and the candidate's side that starts there.
 pub(crate) fn misalignment(c: &Candidates, current: EdgeId, side: HalfedgeId, cand: EdgeId) -> f64 {
-    misalignment_from(c, &quad_vertices(c.he, c.he.edge_halfedge(current)), side, cand)
+    turns(c, current, side, cand).map_or(f64::INFINITY, |t| t.degrees())
 }
 
-/// [`misalignment`] with the current quad given by its vertices `q` ([`quad_vertices`]).
-fn misalignment_from(c: &Candidates, q: &[u32; 4], side: HalfedgeId, cand: EdgeId) -> f64 {
-    let (x, y) = (c.he.tail(side).0, c.he.head(side).0);
-    let (Some(ix), Some(jy)) = (q.iter().position(|&v| v == x), q.iter().position(|&v| v == y))
-    else {
-        return f64::INFINITY;
-    };
-    let (qx, qy) = (other(q, ix, y), other(q, jy, x));
-    continued(c, [x, y], [qx, qy], cand)
-}
-
-/// [`misalignment`] across side `i` of the current quad `q`, the quad of a mergeable edge: its
-/// corners differ (it is strictly convex), so side `i` ([`quad_sides`] order) runs from `q[i]`
-/// to `q[i + 1]` and the sides ending there start at `q[i - 1]` and `q[i + 2]`.
-fn misalignment_at(c: &Candidates, q: &[u32; 4], i: usize, cand: EdgeId) -> f64 {
-    debug_assert!((0..4).all(|k| !q[..k].contains(&q[k])), "quad corners differ");
-    continued(c, [q[i], q[(i + 1) % 4]], [q[(i + 3) % 4], q[(i + 2) % 4]], cand)
-}
-
-/// The misalignment score at the ends `[x, y]` of a side, where the current quad's sides come
-/// from `[qx, qy]`, into the quad of `cand`.
-fn continued(c: &Candidates, [x, y]: [u32; 2], [qx, qy]: [u32; 2], cand: EdgeId) -> f64 {
+/// The [`Turns`] of [`misalignment`], or `None` if `side` is not a side of both quads.
+fn turns(c: &Candidates, current: EdgeId, side: HalfedgeId, cand: EdgeId) -> Option<Turns> {
     let p = |v: u32| c.positions[v as usize];
+    let q = quad_vertices(c.he, c.he.edge_halfedge(current));
     let n = quad_vertices(c.he, c.he.edge_halfedge(cand));
-    let (Some(iy), Some(ny)) = (n.iter().position(|&v| v == x), n.iter().position(|&v| v == y))
-    else {
-        return f64::INFINITY;
-    };
-    let (cx, cy) = (other(&n, iy, y), other(&n, ny, x));
-    angle_deg(p(x) - p(qx), p(cx) - p(x)) + angle_deg(p(y) - p(qy), p(cy) - p(y))
+    let (x, y) = (c.he.tail(side).0, c.he.head(side).0);
+    let at = |quad: &[u32; 4], v: u32| quad.iter().position(|&u| u == v);
+    let (qx, qy) = (other(&q, at(&q, x)?, y), other(&q, at(&q, y)?, x));
+    let (cx, cy) = (other(&n, at(&n, x)?, y), other(&n, at(&n, y)?, x));
+    Some(Turns {
+        into_x: p(x) - p(qx),
+        out_x: p(cx) - p(x),
+        into_y: p(y) - p(qy),
+        out_y: p(cy) - p(y),
+    })
 }
 
 /// In a quad, the neighbour of corner `i` other than `not`.
@@ -72,56 +130,100 @@ fn other(quad: &[u32; 4], i: usize, not: u32) -> u32 {
 /// than one already queued for the same edge can never be the one that merges it: it is not
 /// queued at all, with the result of queueing everything.
 pub(crate) fn grow_loops(c: &Candidates, pairing: &mut Pairing, max_misalignment: f64) {
-    let he = c.he;
     let seeds = c.sorted();
-    // Per edge, its place in `seeds` (u32::MAX: not mergeable).
-    let mut place = vec![u32::MAX; he.num_edges()];
-    for (i, e) in seeds.iter().enumerate() {
-        place[e.idx()] = i as u32;
-    }
-    let mut heap: BinaryHeap<Step> = BinaryHeap::new();
-    // Per edge, the least misalignment key queued for it (u64::MAX: none).
-    let mut queued: Vec<u64> = vec![u64::MAX; he.num_edges()];
+    let mut front = Front::new(c, &seeds, max_misalignment);
+    // Once fewer than two triangles are free nothing can merge, so what is left queued is moot.
+    let mut free = pairing.free_triangles(c);
     for (i, &seed) in seeds.iter().enumerate() {
+        if free < 2 {
+            return;
+        }
         let (a, b) = c.faces(seed);
         if !(pairing.is_free(a) && pairing.is_free(b)) {
             continue;
         }
-        heap.clear();
-        heap.push(Reverse((order_key(0.0), i as u32, seed.0)));
-        while let Some(Reverse((_, _, edge))) = heap.pop() {
+        front.heap.clear();
+        front.heap.push(Reverse((order_key(0.0), i as u32, seed.0)));
+        while let Some(Reverse((_, _, edge))) = front.heap.pop() {
             let edge = EdgeId(edge);
             let (a, b) = c.faces(edge);
             if !(pairing.is_free(a) && pairing.is_free(b)) {
                 continue;
             }
             pairing.merge(a, b);
-            let q = quad_vertices(he, he.edge_halfedge(edge));
-            for (i, side) in quad_sides(he, he.edge_halfedge(edge)).into_iter().enumerate() {
-                let Some(g) = he.face(he.twin(side)) else { continue };
-                if !c.is_triangle[g.idx()] || !pairing.is_free(g) {
+            free -= 2;
+            if free < 2 {
+                return;
+            }
+            front.queue_around(c, pairing, edge);
+        }
+    }
+}
+
+/// The merges queued while growing from one seed.
+struct Front {
+    /// Per edge, its place among the seeds (u32::MAX: not mergeable).
+    place: Vec<u32>,
+    /// Per edge, the least key queued for it (u64::MAX: none).
+    queued: Vec<u64>,
+    heap: BinaryHeap<Step>,
+    /// The [`Turns::order`] of the largest misalignment grown.
+    limit: f64,
+}
+
+impl Front {
+    fn new(c: &Candidates, seeds: &[EdgeId], max_misalignment: f64) -> Self {
+        let mut place = vec![u32::MAX; c.he.num_edges()];
+        for (i, e) in seeds.iter().enumerate() {
+            place[e.idx()] = i as u32;
+        }
+        Self {
+            place,
+            queued: vec![u64::MAX; c.he.num_edges()],
+            heap: BinaryHeap::new(),
+            limit: order_of_degrees(max_misalignment),
+        }
+    }
+
+    /// Queues the merges of free triangles across the sides of the quad just merged at `edge`.
+    fn queue_around(&mut self, c: &Candidates, pairing: &Pairing, edge: EdgeId) {
+        let he = c.he;
+        let h = he.edge_halfedge(edge);
+        let q = quad_vertices(he, h);
+        let at = q.map(|v| c.positions[v as usize]);
+        for (i, side) in quad_sides(he, h).into_iter().enumerate() {
+            // Side i runs from x = q[i] to y = q[i + 1]; the quad's sides arriving there start at
+            // q[i - 1] and q[i + 2] (the corners differ: a mergeable quad is convex).
+            let t = he.twin(side);
+            let Some(g) = he.face(t) else { continue };
+            if !c.is_triangle[g.idx()] || !pairing.is_free(g) {
+                continue;
+            }
+            let (px, py) = (at[i], at[(i + 1) % 4]);
+            let (into_x, into_y) = (px - at[(i + 3) % 4], py - at[(i + 2) % 4]);
+            // The triangle across is (y, x, z), `t` running y → x. It can merge through x → z or
+            // z → y with the triangle across that edge, whose far corner is w; the candidate
+            // quad's sides then leave x towards w and y towards z, or x towards z and y towards w.
+            let (to_z, from_z) = (he.next(t), he.prev(t));
+            let z = c.positions[he.head(to_z).idx()];
+            for (hc, through_xz) in [(to_z, true), (from_z, false)] {
+                let e = he.edge(hc);
+                let rank = self.place[e.idx()];
+                if rank == u32::MAX {
                     continue;
                 }
-                // The triangle across the side can merge through either of its other two edges.
-                for h in he.face_halfedges(g) {
-                    let e = he.edge(h);
-                    if e == he.edge(side) {
-                        continue;
-                    }
-                    let rank = place[e.idx()];
-                    if rank == u32::MAX {
-                        continue;
-                    }
-                    let Some(g2) = he.face(he.twin(h)) else { continue };
-                    if !pairing.is_free(g2) {
-                        continue;
-                    }
-                    let m = misalignment_at(c, &q, i, e);
-                    let key = order_key(m);
-                    if m <= max_misalignment && key < queued[e.idx()] {
-                        queued[e.idx()] = key;
-                        heap.push(Reverse((key, rank, e.0)));
-                    }
+                let across = he.twin(hc);
+                let Some(g2) = he.face(across) else { continue };
+                if !pairing.is_free(g2) {
+                    continue;
+                }
+                let w = c.positions[he.head(he.next(across)).idx()];
+                let (cx, cy) = if through_xz { (w, z) } else { (z, w) };
+                let m = Turns { into_x, out_x: cx - px, into_y, out_y: cy - py }.order();
+                let key = order_key(m);
+                if m <= self.limit && key < self.queued[e.idx()] {
+                    self.queued[e.idx()] = key;
+                    self.heap.push(Reverse((key, rank, e.0)));
                 }
             }
         }
@@ -163,7 +265,8 @@ mod tests {
         }
     }
 
-    /// The loop growing this module replaced: every reachable merge queued, floats compared.
+    /// The loop growing this module replaced: every reachable merge queued, floats compared, and
+    /// the turns found from the two quads' vertices.
     fn reference_grow_loops(c: &Candidates, pairing: &mut Pairing, max_misalignment: f64) {
         let he = c.he;
         let mut heap = BinaryHeap::new();
@@ -202,8 +305,9 @@ mod tests {
                         if !pairing.is_free(g2) {
                             continue;
                         }
-                        let m = misalignment(c, step.edge, side, e);
-                        if m <= max_misalignment {
+                        let Some(turns) = turns(c, step.edge, side, e) else { continue };
+                        let m = turns.order();
+                        if m <= order_of_degrees(max_misalignment) {
                             heap.push(Step { misalignment: m, rect, edge: e });
                         }
                     }
@@ -225,6 +329,60 @@ mod tests {
             };
         }
         out
+    }
+
+    #[test]
+    fn the_turn_order_orders_like_the_degrees() {
+        let mut rng = StdRng::seed_from_u64(7);
+        let v = |rng: &mut StdRng| {
+            let d = DVec3::new(
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+            );
+            // Now and then exactly straight on or exactly back, and now and then degenerate.
+            match rng.gen_range(0..20) {
+                0 => DVec3::ZERO,
+                _ => d * 10f64.powf(rng.gen_range(-4.0..4.0)),
+            }
+        };
+        let mut all: Vec<Turns> = Vec::new();
+        for _ in 0..4000 {
+            let (a, b) = (v(&mut rng), v(&mut rng));
+            let (out_x, out_y) = match rng.gen_range(0..6) {
+                0 => (a, b),
+                1 => (-a * 2.0, b),
+                _ => (v(&mut rng), v(&mut rng)),
+            };
+            all.push(Turns { into_x: a, out_x, into_y: b, out_y });
+        }
+        // Two half turns, one half turn, no turn: the axes of the order.
+        let (x, y) = (DVec3::X, DVec3::Y);
+        all.push(Turns { into_x: x, out_x: -x, into_y: y, out_y: -y });
+        all.push(Turns { into_x: x, out_x: -x, into_y: y, out_y: y });
+        all.push(Turns { into_x: x, out_x: x, into_y: y, out_y: y });
+        for t in &all {
+            let (d, o) = (t.degrees(), t.order());
+            assert!((0.0..=4.0).contains(&o), "{t:?}: {o}");
+            // The order at the degrees' own limit is the limit.
+            assert!((order_of_degrees(d) - o).abs() < 1e-9, "{t:?}: {d}° orders as {o}");
+        }
+        for w in all.windows(2) {
+            let (d0, d1) = (w[0].degrees(), w[1].degrees());
+            if (d0 - d1).abs() > 1e-9 {
+                assert_eq!(w[0].order() < w[1].order(), d0 < d1, "{:?} {:?}", w[0], w[1]);
+            }
+        }
+        assert_eq!(order_of_degrees(90.0), 1.0);
+        assert_eq!(order_of_degrees(180.0), 2.0);
+        assert_eq!(order_of_degrees(400.0), 4.0);
+        assert!(order_of_degrees(-1.0) < 0.0);
+        let mut last = -1.0;
+        for i in 0..=3600 {
+            let o = order_of_degrees(i as f64 * 0.1);
+            assert!(o > last, "{}°", i as f64 * 0.1);
+            last = o;
+        }
     }
 
     #[test]
