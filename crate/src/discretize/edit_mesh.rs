@@ -2,9 +2,9 @@
 //! corner-indexed half-edges (half-edge 3t + i runs from corner i to corner i + 1 of triangle t),
 //! their opposites, per-half-edge feature flags and per-vertex kinds, with split, collapse and flip
 //! kept local so a pass over half a million triangles costs a pass, not a rebuild. Each vertex
-//! carries its target edge length, resampled from the input's sizing field where it is projected.
+//! carries its target edge length: that of the input triangle (or feature segment) it was last
+//! projected onto.
 
-use super::sizing::{clamped_barycentric, segment_parameter};
 use super::{tri_normal, DiscretizeError};
 use crate::mesh::bvh::Bvh;
 use crate::mesh::{edge_key, morton_order, next, prev, TriMesh, NONE};
@@ -46,20 +46,20 @@ pub(super) struct EditMesh {
     /// Per vertex, the primitive of `surface` (free vertices) or `lines` (line vertices) it was
     /// last projected onto, or NONE: the next projection's starting bound.
     hint: Vec<u32>,
-    /// The sizing field at the corners of each input triangle (indexed like `surface`).
-    surface_size: Vec<[f64; 3]>,
-    /// The sizing field at the ends of each input feature segment (indexed like `lines`).
-    line_size: Vec<[f64; 2]>,
+    /// The target edge length of each input triangle (indexed like `surface`).
+    surface_size: Vec<f64>,
+    /// The target edge length of each input feature segment (indexed like `lines`): the smaller
+    /// of its two triangles' targets.
+    line_size: Vec<f64>,
 }
 
 impl EditMesh {
-    /// The editable copy of `mesh`, with `size` (one target edge length per vertex) and, when
-    /// given, one target per triangle that projected points take instead of the corners'
-    /// interpolation.
+    /// The editable copy of `mesh`, with `size` (one target edge length per vertex, where it
+    /// starts) and `triangle_size` (one per triangle, which projected points take).
     pub(super) fn new(
         mesh: &TriMesh,
         size: Vec<f64>,
-        triangle_size: Option<&[f64]>,
+        triangle_size: &[f64],
         feature_angle_deg: f64,
         corner_angle_deg: f64,
     ) -> Result<Self, DiscretizeError> {
@@ -106,14 +106,8 @@ impl EditMesh {
                 // Count each feature edge once: boundary half-edges, or the smaller-index side.
                 if feat[h] && (opp[h] == NONE || (h as u32) < opp[h]) {
                     segments.push([mesh.positions[a as usize], mesh.positions[b as usize]]);
-                    line_size.push(match triangle_size {
-                        Some(ts) => {
-                            let other =
-                                if opp[h] == NONE { ts[t] } else { ts[opp[h] as usize / 3] };
-                            [ts[t].min(other); 2]
-                        }
-                        None => [size[a as usize], size[b as usize]],
-                    });
+                    let other = if opp[h] == NONE { t } else { opp[h] as usize / 3 };
+                    line_size.push(triangle_size[t].min(triangle_size[other]));
                     for (v, o) in [(a, b), (b, a)] {
                         let k = fdeg[v as usize] as usize;
                         if k < 2 {
@@ -142,10 +136,7 @@ impl EditMesh {
             })
             .collect();
         let surface = Bvh::new((0..nt).map(|t| mesh.triangle_positions(t)).collect());
-        let surface_size = match triangle_size {
-            Some(ts) => ts.iter().map(|&s| [s; 3]).collect(),
-            None => mesh.triangles.iter().map(|tri| tri.map(|v| size[v as usize])).collect(),
-        };
+        let surface_size = triangle_size.to_vec();
         let lines = Bvh::new(segments);
         // An input vertex lies on its own triangles; line vertices find their segment in round 1.
         let hint = (0..nv)
@@ -703,14 +694,7 @@ impl EditMesh {
                 let d = centroid - p;
                 let q = p + (d - n * n.dot(d));
                 match self.surface.closest_near(q, hint) {
-                    Some(hit) => {
-                        let w = clamped_barycentric(
-                            hit.point,
-                            self.surface.primitives()[hit.index as usize],
-                        );
-                        let t = self.surface_size[hit.index as usize];
-                        (hit.point, w[0] * t[0] + w[1] * t[1] + w[2] * t[2], hit.index)
-                    }
+                    Some(hit) => (hit.point, self.surface_size[hit.index as usize], hit.index),
                     None => (q, s, hint),
                 }
             }
@@ -744,14 +728,7 @@ impl EditMesh {
                 let q = 0.5 * (self.pos[e0 as usize] + self.pos[e1 as usize]);
                 let q = p + 0.5 * (q - p);
                 match self.lines.closest_near(q, hint) {
-                    Some(hit) => {
-                        let t = segment_parameter(
-                            hit.point,
-                            self.lines.primitives()[hit.index as usize],
-                        );
-                        let l = self.line_size[hit.index as usize];
-                        (hit.point, (1.0 - t) * l[0] + t * l[1], hit.index)
-                    }
+                    Some(hit) => (hit.point, self.line_size[hit.index as usize], hit.index),
                     None => (q, s, hint),
                 }
             }

@@ -15,12 +15,12 @@
 //! sequential, so the mesh does not depend on the thread count; the passes visit edges in the
 //! order they were made, which the result depends on.
 //!
-//! [`discretize()`] uses one target edge length; [`discretize_graded`] a target per input vertex
-//! ([`sizing`]), against which each edge's split and collapse thresholds are taken. The round
-//! trip grades it by the input layout's chart sizes, so that narrow charts get enough triangles.
+//! [`discretize()`] uses one target edge length; [`discretize_piecewise`] one per input triangle,
+//! held constant over it, against which each edge's split and collapse thresholds are taken. The
+//! round trip grades it by the input layout's chart widths, so that narrow charts get enough
+//! triangles; the uniform remesh is the constant case of the same mechanism.
 
 mod edit_mesh;
-pub mod sizing;
 #[cfg(test)]
 mod tests;
 
@@ -43,9 +43,6 @@ pub struct DiscretizeOptions {
     pub iterations: usize,
     /// Refuse targets that would give more triangles than this (estimated from the area).
     pub max_triangles: usize,
-    /// How fast a graded target ([`discretize_graded`]) may grow: at most this much edge length per
-    /// unit of distance.
-    pub grading_rate: f64,
 }
 
 impl Default for DiscretizeOptions {
@@ -57,7 +54,6 @@ impl Default for DiscretizeOptions {
             corner_angle_deg: 45.0,
             iterations: 8,
             max_triangles: 8_000_000,
-            grading_rate: 0.3,
         }
     }
 }
@@ -95,7 +91,7 @@ pub struct Discretized {
     pub mesh: TriMesh,
     /// Feature (sharp or boundary) edges as vertex pairs, smaller index first, sorted.
     pub feature_edges: Vec<[u32; 2]>,
-    /// The target edge length used (graded: the largest target).
+    /// The target edge length used (per-triangle targets: the largest).
     pub target_edge: f64,
     /// What each round did and how long its phases took (the benchmark's profile).
     pub rounds: Vec<RoundStats>,
@@ -134,31 +130,13 @@ pub fn discretize(
     if !(target > 0.0) || !target.is_finite() {
         return Err(DiscretizeError::BadOption("target edge length must be positive and finite"));
     }
-    run(mesh, options, vec![target; mesh.num_vertices()], None)
-}
-
-/// Remeshes `mesh` with a target edge length per input vertex (`sizing`, interpolated over the
-/// triangles and graded by `options.grading_rate`), keeping its sharp features. The options'
-/// own target is not used.
-pub fn discretize_graded(
-    mesh: &TriMesh,
-    options: &DiscretizeOptions,
-    sizing: &[f64],
-) -> Result<Discretized, DiscretizeError> {
-    check_input(mesh, options)?;
-    check_sizing(sizing, mesh.num_vertices(), "the sizing field needs one target per vertex")?;
-    if !(options.grading_rate > 0.0) || !options.grading_rate.is_finite() {
-        return Err(DiscretizeError::BadOption("grading rate must be positive and finite"));
-    }
-    run(mesh, options, sizing::graded(mesh, sizing, options.grading_rate), None)
+    run(mesh, options, &vec![target; mesh.num_triangles()])
 }
 
 /// Remeshes `mesh` with a target edge length per input triangle (`triangle_sizing`), constant
 /// over each triangle: a point takes the target of the triangle it lies on, so a small target
 /// stays on its own triangles however large their neighbours are (a corner-interpolated field
-/// spreads it across them). Vertices start at the largest target around them, so that the
-/// first round does not refine a large triangle towards a small neighbour's target; from the
-/// first projection on, each vertex has the target of the triangle it lies on.
+/// spreads it across them). The options' own target is not used.
 pub fn discretize_piecewise(
     mesh: &TriMesh,
     options: &DiscretizeOptions,
@@ -170,20 +148,7 @@ pub fn discretize_piecewise(
         mesh.num_triangles(),
         "the sizing needs one target per triangle",
     )?;
-    let coarsest = triangle_sizing.iter().copied().fold(0.0, f64::max);
-    // A vertex no triangle uses keeps the coarsest target.
-    let mut size = vec![0.0; mesh.num_vertices()];
-    for (tri, &s) in mesh.triangles.iter().zip(triangle_sizing) {
-        for &v in tri {
-            size[v as usize] = f64::max(size[v as usize], s);
-        }
-    }
-    for s in &mut size {
-        if *s == 0.0 {
-            *s = coarsest;
-        }
-    }
-    run(mesh, options, size, Some(triangle_sizing))
+    run(mesh, options, triangle_sizing)
 }
 
 /// A sizing of `expected` targets, each positive and finite; `count_error` when the count differs.
@@ -234,19 +199,18 @@ fn check_input(mesh: &TriMesh, options: &DiscretizeOptions) -> Result<(), Discre
     Ok(())
 }
 
-/// The remeshing rounds at a checked per-vertex target.
+/// The remeshing rounds at a checked per-triangle target. Vertices start at the largest target
+/// around them, so that the first round does not refine a large triangle towards a small
+/// neighbour's target; from the first projection on, each vertex has the target of the triangle
+/// it lies on.
 fn run(
     mesh: &TriMesh,
     options: &DiscretizeOptions,
-    size: Vec<f64>,
-    triangle_size: Option<&[f64]>,
+    triangle_sizing: &[f64],
 ) -> Result<Discretized, DiscretizeError> {
-    let finest = size.iter().copied().fold(f64::INFINITY, f64::min);
-    let coarsest = size.iter().copied().fold(0.0, f64::max);
-    let estimate = match triangle_size {
-        Some(ts) => sizing::estimated_triangles_piecewise(mesh, ts),
-        None => sizing::estimated_triangles(mesh, &size),
-    };
+    let finest = triangle_sizing.iter().copied().fold(f64::INFINITY, f64::min);
+    let coarsest = triangle_sizing.iter().copied().fold(0.0, f64::max);
+    let estimate = estimated_triangles(mesh, triangle_sizing);
     if estimate > options.max_triangles as f64 {
         return Err(DiscretizeError::TooFine {
             target: finest,
@@ -254,10 +218,22 @@ fn run(
             limit: options.max_triangles,
         });
     }
+    // A vertex no triangle uses keeps the coarsest target.
+    let mut size = vec![0.0; mesh.num_vertices()];
+    for (tri, &s) in mesh.triangles.iter().zip(triangle_sizing) {
+        for &v in tri {
+            size[v as usize] = f64::max(size[v as usize], s);
+        }
+    }
+    for s in &mut size {
+        if *s == 0.0 {
+            *s = coarsest;
+        }
+    }
     let mut w = edit_mesh::EditMesh::new(
         mesh,
         size,
-        triangle_size,
+        triangle_sizing,
         options.feature_angle_deg,
         options.corner_angle_deg,
     )?;
@@ -274,6 +250,18 @@ fn run(
     }
     let (mesh, feature_edges) = w.finish();
     Ok(Discretized { mesh, feature_edges, target_edge: coarsest, rounds })
+}
+
+/// Estimated triangle count of an isotropic remeshing of `mesh` at one target per triangle
+/// (equilateral triangles of the target's edge).
+fn estimated_triangles(mesh: &TriMesh, triangle_sizing: &[f64]) -> f64 {
+    (0..mesh.num_triangles())
+        .map(|t| {
+            let [a, b, c] = mesh.triangle_positions(t);
+            let s = triangle_sizing[t];
+            0.5 * (b - a).cross(c - a).length() / (0.25 * 3f64.sqrt() * s * s)
+        })
+        .sum()
 }
 
 /// Unit normal of triangle (a, b, c), zero when degenerate.

@@ -126,7 +126,8 @@ fn coarsening_and_errors() {
 fn connectivity_stays_consistent() {
     let (input, _) = cube(1).triangulated();
     let target = vec![0.3; input.num_vertices()];
-    let mut w = edit_mesh::EditMesh::new(&input, target, None, 10.0, 45.0).unwrap();
+    let triangle_target = vec![0.3; input.num_triangles()];
+    let mut w = edit_mesh::EditMesh::new(&input, target, &triangle_target, 10.0, 45.0).unwrap();
     w.check().unwrap();
     w.split_long(4.0 / 3.0);
     w.check().expect("after split");
@@ -134,79 +135,6 @@ fn connectivity_stays_consistent() {
     w.check().expect("after collapse");
     w.flip_to_valence();
     w.check().expect("after flip");
-}
-
-#[test]
-fn graded_sizing_grows_at_most_at_the_rate() {
-    let (input, _) = cube(4).triangulated();
-    let mut size = vec![0.4; input.num_vertices()];
-    size[7] = 0.01;
-    let g = sizing::graded(&input, &size, 0.3);
-    assert_eq!(g[7], 0.01);
-    for (a, b) in g.iter().zip(&size) {
-        assert!(a <= b);
-    }
-    for tri in &input.triangles {
-        for i in 0..3 {
-            let (u, v) = (tri[i] as usize, tri[(i + 1) % 3] as usize);
-            let d = (input.positions[u] - input.positions[v]).length();
-            assert!((g[u] - g[v]).abs() <= 0.3 * d + 1e-12, "edge {u}-{v}: {} vs {}", g[u], g[v]);
-        }
-    }
-    // Somewhere the limit bites: a neighbour of the small target is lowered below 0.4.
-    assert!(g.iter().filter(|s| **s < 0.4).count() > 1);
-}
-
-#[test]
-fn graded_remeshing_follows_the_sizing_and_keeps_features() {
-    let (input, _) = cube(4).triangulated();
-    // Fine (0.05) on the +x face, coarse (0.2) elsewhere.
-    let size: Vec<f64> =
-        input.positions.iter().map(|p| if p.x > 0.99 { 0.05 } else { 0.2 }).collect();
-    let r = discretize_graded(&input, &DiscretizeOptions::default(), &size).unwrap();
-    assert_eq!(euler(&r.mesh), 2);
-    assert_eq!(r.target_edge, 0.2);
-    let mean_edge = |keep: &dyn Fn(DVec3) -> bool| mean_edge_where(&r.mesh, keep);
-    let fine = mean_edge(&|p| p.x > 0.99 && p.y.abs() < 0.5 && p.z.abs() < 0.5);
-    let coarse = mean_edge(&|p| p.x < -0.99);
-    assert!(fine > 0.04 && fine < 0.065, "fine face mean edge {fine}");
-    assert!(coarse > 0.16 && coarse < 0.24, "coarse face mean edge {coarse}");
-    for s in 0..8 {
-        let c = DVec3::new(
-            if s & 1 == 0 { -1.0 } else { 1.0 },
-            if s & 2 == 0 { -1.0 } else { 1.0 },
-            if s & 4 == 0 { -1.0 } else { 1.0 },
-        );
-        assert!(r.mesh.positions.iter().any(|p| (*p - c).length() < 1e-12), "corner {c} lost");
-    }
-    for p in &r.mesh.positions {
-        assert!((p.abs().max_element() - 1.0).abs() < 1e-9, "vertex {p} off the surface");
-    }
-    // Between the uniform counts at the two targets.
-    let at = |t: f64| {
-        discretize(&input, &DiscretizeOptions { target_edge: Some(t), ..Default::default() })
-            .unwrap()
-            .mesh
-            .num_triangles()
-    };
-    let n = r.mesh.num_triangles();
-    assert!(n > at(0.2) && n < at(0.05), "{n} triangles");
-}
-
-#[test]
-fn graded_remeshing_rejects_a_bad_sizing_field() {
-    let (input, _) = cube(1).triangulated();
-    let o = DiscretizeOptions::default();
-    assert!(matches!(discretize_graded(&input, &o, &[0.1; 3]), Err(DiscretizeError::BadOption(_))));
-    let mut s = vec![0.1; input.num_vertices()];
-    s[0] = f64::NAN;
-    assert!(matches!(discretize_graded(&input, &o, &s), Err(DiscretizeError::BadOption(_))));
-    s[0] = 0.0;
-    assert!(matches!(discretize_graded(&input, &o, &s), Err(DiscretizeError::BadOption(_))));
-    assert!(matches!(
-        discretize_graded(&input, &o, &vec![1e-6; input.num_vertices()]),
-        Err(DiscretizeError::TooFine { .. })
-    ));
 }
 
 /// Mean length of the edges of `m` whose two ends pass `keep`.
@@ -247,20 +175,23 @@ fn piecewise_sizing_stays_on_its_own_triangles() {
     for p in &r.mesh.positions {
         assert!((p.abs().max_element() - 1.0).abs() < 1e-9, "vertex {p} off the surface");
     }
-}
-
-#[test]
-fn constant_piecewise_sizing_is_the_uniform_remesh() {
-    let (input, _) = cube(3).triangulated();
-    let o = DiscretizeOptions { target_edge: Some(0.1), ..Default::default() };
-    let uniform = discretize(&input, &o).unwrap();
-    let piecewise = discretize_piecewise(&input, &o, &vec![0.1; input.num_triangles()]).unwrap();
-    let bits = |r: &Discretized| -> Vec<[u64; 3]> {
-        r.mesh.positions.iter().map(|p| p.to_array().map(f64::to_bits)).collect()
+    for s in 0..8 {
+        let c = DVec3::new(
+            if s & 1 == 0 { -1.0 } else { 1.0 },
+            if s & 2 == 0 { -1.0 } else { 1.0 },
+            if s & 4 == 0 { -1.0 } else { 1.0 },
+        );
+        assert!(r.mesh.positions.iter().any(|p| (*p - c).length() < 1e-12), "corner {c} lost");
+    }
+    // Between the uniform counts at the two targets.
+    let at = |t: f64| {
+        discretize(&input, &DiscretizeOptions { target_edge: Some(t), ..Default::default() })
+            .unwrap()
+            .mesh
+            .num_triangles()
     };
-    assert_eq!(bits(&uniform), bits(&piecewise));
-    assert_eq!(uniform.mesh.triangles, piecewise.mesh.triangles);
-    assert_eq!(uniform.feature_edges, piecewise.feature_edges);
+    let n = r.mesh.num_triangles();
+    assert!(n > at(0.2) && n < at(0.05), "{n} triangles");
 }
 
 #[test]
