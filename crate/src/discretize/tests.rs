@@ -20,6 +20,18 @@ fn euler(m: &TriMesh) -> i64 {
     he.euler_characteristic()
 }
 
+/// All eight corners of the cube [-1, 1]³ are still vertices of `m`.
+fn assert_keeps_cube_corners(m: &TriMesh) {
+    for s in 0..8 {
+        let c = DVec3::new(
+            if s & 1 == 0 { -1.0 } else { 1.0 },
+            if s & 2 == 0 { -1.0 } else { 1.0 },
+            if s & 4 == 0 { -1.0 } else { 1.0 },
+        );
+        assert!(m.positions.iter().any(|p| (*p - c).length() < 1e-12), "corner {c} lost");
+    }
+}
+
 fn check_lengths(m: &TriMesh, target: f64) {
     let l = edge_lengths(m);
     let mean = l.iter().sum::<f64>() / l.len() as f64;
@@ -38,15 +50,7 @@ fn cube_keeps_its_twelve_edges_and_corners() {
             .unwrap();
     assert_eq!(euler(&r.mesh), 2);
     check_lengths(&r.mesh, target);
-    // All eight corners are still vertices.
-    for s in 0..8 {
-        let c = DVec3::new(
-            if s & 1 == 0 { -1.0 } else { 1.0 },
-            if s & 2 == 0 { -1.0 } else { 1.0 },
-            if s & 4 == 0 { -1.0 } else { 1.0 },
-        );
-        assert!(r.mesh.positions.iter().any(|p| (*p - c).length() < 1e-12), "corner {c} lost");
-    }
+    assert_keeps_cube_corners(&r.mesh);
     // Every feature edge lies on a cube edge (two coordinates at ±1), and their lengths cover
     // the twelve cube edges (total 24) exactly.
     let on_edge =
@@ -175,14 +179,7 @@ fn piecewise_sizing_stays_on_its_own_triangles() {
     for p in &r.mesh.positions {
         assert!((p.abs().max_element() - 1.0).abs() < 1e-9, "vertex {p} off the surface");
     }
-    for s in 0..8 {
-        let c = DVec3::new(
-            if s & 1 == 0 { -1.0 } else { 1.0 },
-            if s & 2 == 0 { -1.0 } else { 1.0 },
-            if s & 4 == 0 { -1.0 } else { 1.0 },
-        );
-        assert!(r.mesh.positions.iter().any(|p| (*p - c).length() < 1e-12), "corner {c} lost");
-    }
+    assert_keeps_cube_corners(&r.mesh);
     // Between the uniform counts at the two targets.
     let at = |t: f64| {
         discretize(&input, &DiscretizeOptions { target_edge: Some(t), ..Default::default() })
