@@ -41,7 +41,8 @@ pub enum Model {
 }
 
 impl Model {
-    /// The name of the model's network config (`NetsConfig::resolve`).
+    /// The name of the model's network config (`NetsConfig::resolve`); only `remesh` runs nets.
+    #[cfg(feature = "nets")]
     pub fn config_name(self) -> &'static str {
         match self {
             Model::Compact => "compact",
