@@ -42,6 +42,11 @@ impl Linear {
         self.wt.clone().cast(FloatDType::from(dtype))
     }
 
+    /// The output width.
+    pub fn out_features(&self) -> usize {
+        self.wt.dims()[1]
+    }
+
     /// Applies the layer to [B, N, in].
     pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
         let [b, n, k] = x.dims();

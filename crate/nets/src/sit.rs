@@ -7,7 +7,7 @@
 
 use burn::tensor::Tensor;
 
-use crate::attention::SitAttention;
+use crate::attention::{SitAttention, SCORE_BLOCK};
 use crate::config::SitConfig;
 use crate::embed::{PointEmbed, TimestepEmbedder};
 use crate::error::{NetsError, Result};
@@ -69,14 +69,37 @@ impl SitBlock {
         let ln = LayerNorm::plain(LN_EPS);
         let h = self.attn.forward(modulate(ln.forward(x.clone()), shift_msa, scale_msa));
         let x = x + gate_msa.clone() * h;
-        let h = self.fc2.forward(gelu_tanh(self.fc1.forward(modulate(
-            ln.forward(x.clone()),
-            shift_mlp,
-            scale_mlp,
-        ))));
+        let h = self.mlp(modulate(ln.forward(x.clone()), shift_mlp, scale_mlp));
         x + gate_mlp.clone() * h
     }
+
+    /// The MLP, [`MLP_BLOCK`] hidden activations at a time: it acts on each token alone, and at
+    /// 8192 tokens its [N, 4·H] activations (144 MiB at the released width) would exceed the
+    /// 128 MiB storage-buffer binding that WebGPU grants by default and lavapipe enforces.
+    fn mlp(&self, x: Tensor<3>) -> Tensor<3> {
+        let b = x.dims()[0];
+        let tokens = MLP_BLOCK / (b * self.fc1.out_features()).max(1);
+        self.mlp_in_blocks(x, tokens.max(1))
+    }
+
+    /// The MLP over blocks of `tokens` tokens (the last may be shorter).
+    fn mlp_in_blocks(&self, x: Tensor<3>, tokens: usize) -> Tensor<3> {
+        let run = |x: Tensor<3>| self.fc2.forward(gelu_tanh(self.fc1.forward(x)));
+        let n = x.dims()[1];
+        if tokens >= n {
+            return run(x);
+        }
+        let parts: Vec<Tensor<3>> = (0..n)
+            .step_by(tokens)
+            .map(|start| run(x.clone().narrow(1, start, tokens.min(n - start))))
+            .collect();
+        Tensor::cat(parts, 1)
+    }
 }
+
+/// Hidden activation elements (B·tokens·mlp hidden) of one MLP block: the attention's score budget,
+/// 64 MiB in f32, half of WebGPU's default binding limit.
+const MLP_BLOCK: usize = SCORE_BLOCK;
 
 /// Geometry conditioning of one shape: the Geom-AE code and the latent positions with normals.
 #[derive(Debug, Clone)]
@@ -365,6 +388,32 @@ mod tests {
         );
         assert!(max_abs_diff(&permute_rows(&v, &perm), &vp) < 1e-5);
         assert!(v.data.iter().any(|x| x.abs() > 1e-4));
+    }
+
+    #[test]
+    fn the_mlp_in_blocks_of_tokens_is_the_whole_mlp() {
+        let ctx = cpu_ctx();
+        let cfg = tiny();
+        let sit =
+            Sit::from_weights(Weights::random(&Sit::spec(&cfg).unwrap(), 5, &ctx), &cfg, &ctx)
+                .unwrap();
+        let block = &sit.blocks[0];
+        let x = rand_host(&[2, 11, cfg.hidden()], 6);
+        let whole =
+            HostTensor::from_tensor(block.mlp_in_blocks(ctx.upload::<3>("x", &x).unwrap(), 11))
+                .unwrap();
+        assert_eq!(whole.shape, vec![2, 11, cfg.hidden()]);
+        // One token, ragged last blocks (11 = 3·3 + 2 = 2·4 + 3), and one block short of all.
+        for tokens in [1, 3, 4, 10] {
+            let blocks = HostTensor::from_tensor(
+                block.mlp_in_blocks(ctx.upload::<3>("x", &x).unwrap(), tokens),
+            )
+            .unwrap();
+            assert!(max_abs_diff(&whole, &blocks) < 1e-6, "{tokens} tokens per block");
+        }
+        // At the released width the 8192-token MLP runs in blocks under the budget.
+        let tokens = MLP_BLOCK / (4 * 1152);
+        assert!(tokens < 8192 && tokens * 4 * 1152 * 4 <= 64 << 20, "{tokens}");
     }
 
     #[test]
