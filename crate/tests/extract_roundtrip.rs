@@ -182,9 +182,9 @@ fn write_obj(path: &Path, mesh: &PolyMesh) {
 }
 
 /// The Dolphin at the published discretisation: a 58-quad layout whose two tapering strip charts
-/// are narrow only at their ends. The per-face grading refines those ends alone; the former
-/// corner-interpolated grading gave 1,240,470 triangles here (the uniform remesh gives about
-/// 278k), and the round trip must still be accepted.
+/// are narrow only at their ends. The per-face grading must refine those ends alone, near the
+/// uniform remesh's 278k triangles rather than the whole strips, and the round trip must still
+/// be accepted.
 #[test]
 fn the_dolphin_is_graded_only_where_its_charts_are_narrow() {
     let path = shared().join("meshes/B_quad/hexbnd_sweep2016_Dolphin_1.obj");

@@ -54,11 +54,12 @@ pub(super) struct EditMesh {
 }
 
 impl EditMesh {
-    /// The editable copy of `mesh`, with `size` (one target edge length per vertex, where it
-    /// starts) and `triangle_size` (one per triangle, which projected points take).
+    /// The editable copy of `mesh` with `triangle_size`, one target edge length per triangle,
+    /// which projected points take. Vertices start at the largest target around them, so that
+    /// the first round does not refine a large triangle towards a small neighbour's target (a
+    /// vertex no triangle uses keeps the coarsest).
     pub(super) fn new(
         mesh: &TriMesh,
-        size: Vec<f64>,
         triangle_size: &[f64],
         feature_angle_deg: f64,
         corner_angle_deg: f64,
@@ -136,6 +137,18 @@ impl EditMesh {
             })
             .collect();
         let surface = Bvh::new((0..nt).map(|t| mesh.triangle_positions(t)).collect());
+        let coarsest = triangle_size.iter().copied().fold(0.0, f64::max);
+        let mut size = vec![0.0; nv];
+        for (tri, &s) in mesh.triangles.iter().zip(triangle_size) {
+            for &v in tri {
+                size[v as usize] = f64::max(size[v as usize], s);
+            }
+        }
+        for s in &mut size {
+            if *s == 0.0 {
+                *s = coarsest;
+            }
+        }
         let surface_size = triangle_size.to_vec();
         let lines = Bvh::new(segments);
         // An input vertex lies on its own triangles; line vertices find their segment in round 1.

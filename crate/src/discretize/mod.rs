@@ -143,30 +143,16 @@ pub fn discretize_piecewise(
     triangle_sizing: &[f64],
 ) -> Result<Discretized, DiscretizeError> {
     check_input(mesh, options)?;
-    check_sizing(
-        triangle_sizing,
-        mesh.num_triangles(),
-        "the sizing needs one target per triangle",
-    )?;
+    if triangle_sizing.len() != mesh.num_triangles() {
+        return Err(DiscretizeError::BadOption("the sizing needs one target per triangle"));
+    }
+    if !triangle_sizing.iter().all(|s| *s > 0.0 && s.is_finite()) {
+        return Err(DiscretizeError::BadOption("target edge length must be positive and finite"));
+    }
     run(mesh, options, triangle_sizing)
 }
 
-/// A sizing of `expected` targets, each positive and finite; `count_error` when the count differs.
-fn check_sizing(
-    sizing: &[f64],
-    expected: usize,
-    count_error: &'static str,
-) -> Result<(), DiscretizeError> {
-    if sizing.len() != expected {
-        return Err(DiscretizeError::BadOption(count_error));
-    }
-    if !sizing.iter().all(|s| *s > 0.0 && s.is_finite()) {
-        return Err(DiscretizeError::BadOption("target edge length must be positive and finite"));
-    }
-    Ok(())
-}
-
-/// Input checks shared by every entry point.
+/// Input checks shared by both entry points.
 fn check_input(mesh: &TriMesh, options: &DiscretizeOptions) -> Result<(), DiscretizeError> {
     if mesh.triangles.is_empty() {
         return Err(DiscretizeError::Empty);
@@ -199,10 +185,8 @@ fn check_input(mesh: &TriMesh, options: &DiscretizeOptions) -> Result<(), Discre
     Ok(())
 }
 
-/// The remeshing rounds at a checked per-triangle target. Vertices start at the largest target
-/// around them, so that the first round does not refine a large triangle towards a small
-/// neighbour's target; from the first projection on, each vertex has the target of the triangle
-/// it lies on.
+/// The remeshing rounds at a checked per-triangle target; from the first projection on, each
+/// vertex has the target of the triangle it lies on.
 fn run(
     mesh: &TriMesh,
     options: &DiscretizeOptions,
@@ -218,21 +202,8 @@ fn run(
             limit: options.max_triangles,
         });
     }
-    // A vertex no triangle uses keeps the coarsest target.
-    let mut size = vec![0.0; mesh.num_vertices()];
-    for (tri, &s) in mesh.triangles.iter().zip(triangle_sizing) {
-        for &v in tri {
-            size[v as usize] = f64::max(size[v as usize], s);
-        }
-    }
-    for s in &mut size {
-        if *s == 0.0 {
-            *s = coarsest;
-        }
-    }
     let mut w = edit_mesh::EditMesh::new(
         mesh,
-        size,
         triangle_sizing,
         options.feature_angle_deg,
         options.corner_angle_deg,

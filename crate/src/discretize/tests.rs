@@ -129,9 +129,8 @@ fn coarsening_and_errors() {
 #[test]
 fn connectivity_stays_consistent() {
     let (input, _) = cube(1).triangulated();
-    let target = vec![0.3; input.num_vertices()];
-    let triangle_target = vec![0.3; input.num_triangles()];
-    let mut w = edit_mesh::EditMesh::new(&input, target, &triangle_target, 10.0, 45.0).unwrap();
+    let target = vec![0.3; input.num_triangles()];
+    let mut w = edit_mesh::EditMesh::new(&input, &target, 10.0, 45.0).unwrap();
     w.check().unwrap();
     w.split_long(4.0 / 3.0);
     w.check().expect("after split");

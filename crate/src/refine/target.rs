@@ -122,8 +122,6 @@ impl RefineTarget {
         Ok(target)
     }
 
-    /// Whether `faces` faces and the measured `figures` meet this target (a `Levels` target is
-    /// met by the level count, which [`super::refine`] checks itself).
     /// Whether the target asks for fewer faces than `layout_faces` allows (a face target whose
     /// upper bound is below the layout's own face count).
     pub fn below_layout(&self, layout_faces: usize) -> bool {
@@ -133,7 +131,8 @@ impl RefineTarget {
         }
     }
 
-    /// Whether `figures` meet the target.
+    /// Whether the measured `figures` meet this target (a `Levels` target is met by the level
+    /// count, which [`super::refine`] checks itself).
     pub fn met(&self, figures: &Figures) -> bool {
         match *self {
             Self::Levels(_) => false,
